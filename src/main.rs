@@ -1,0 +1,197 @@
+//! `mwm-pipe` command line: parses arguments, calls the library, prints results.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
+use mwm_pipe::maze::starts::{to_csv, StartSet};
+use mwm_pipe::maze::{EnvConfig, Pose, Variant};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(
+    name = "mwm-pipe",
+    version,
+    about = "Reproduce and extend the Morris Water Maze auxiliary-task RL study from one YAML file"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The maze environment: replay reference traces, draw the arena, print start sets.
+    #[command(subcommand)]
+    Env(EnvCommand),
+    /// Measure throughput.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum EnvCommand {
+    /// Replay golden traces (JSON Lines) and compare every step with the reference.
+    Replay {
+        /// Trace files in the shared/golden format.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Largest accepted absolute deviation.
+        #[arg(long, default_value_t = TOLERANCE)]
+        tolerance: f64,
+    },
+    /// Draw the arena with the agent and its sight lines (the paper's Fig. 1A / Fig. 2).
+    Render(RenderArgs),
+    /// Print a fixed start set of Appendix B as CSV (index,x,y,theta).
+    Starts {
+        /// evaluation, representation_random or representation_rim.
+        #[arg(long = "set")]
+        set: StartSet,
+    },
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Variant name (e.g. north_poster, 4_wall_colors).
+    #[arg(long)]
+    variant: Variant,
+    /// Output file, .png or .svg.
+    #[arg(long)]
+    out: PathBuf,
+    /// Agent position and heading (radians).
+    #[arg(long, default_value_t = 150.0)]
+    x: f64,
+    #[arg(long, default_value_t = 150.0)]
+    y: f64,
+    #[arg(long, default_value_t = std::f64::consts::FRAC_PI_2, allow_negative_numbers = true)]
+    theta: f64,
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Single-core env steps per second: one env, and a batch of envs, random actions.
+    Env {
+        #[arg(long, default_value = "north_poster")]
+        variant: Variant,
+        #[arg(long, default_value_t = 100)]
+        envs: usize,
+        /// Seconds per measurement.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Env(EnvCommand::Replay { files, tolerance }) => replay(&files, tolerance),
+        Command::Env(EnvCommand::Render(args)) => render(&args),
+        Command::Env(EnvCommand::Starts { set }) => {
+            print!("{}", to_csv(&set.generate()));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench(BenchCommand::Env {
+            variant,
+            envs,
+            seconds,
+            json,
+        }) => bench_env(variant, envs, seconds, json),
+    }
+}
+
+fn replay(files: &[PathBuf], tolerance: f64) -> Result<ExitCode> {
+    let (mut episodes, mut steps, mut mismatches, mut max_abs) = (0usize, 0usize, 0usize, 0.0f64);
+    for file in files {
+        for ep in read_trace_file(file)? {
+            let r = replay_episode(&ep, tolerance);
+            println!(
+                "{}:{} {:<26} steps {:>3}  max|Δ| obs {:.2e} reward {:.2e} pose {:.2e} aux {:.2e}  mismatches {}{}",
+                file.display(),
+                r.line,
+                r.variant.name(),
+                r.steps,
+                r.max_obs,
+                r.max_reward,
+                r.max_pose,
+                r.max_aux,
+                r.mismatches,
+                r.first_mismatch.as_deref().map(|m| format!(" (first: {m})")).unwrap_or_default()
+            );
+            episodes += 1;
+            steps += r.steps;
+            mismatches += r.mismatches;
+            max_abs = max_abs.max(r.max_abs());
+        }
+    }
+    println!("replayed {episodes} episodes, {steps} steps, max |Δ| = {max_abs:.3e}, mismatches = {mismatches}");
+    Ok(if mismatches == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn render(args: &RenderArgs) -> Result<ExitCode> {
+    for (v, name) in [(args.x, "--x"), (args.y, "--y")] {
+        if !(2.0..=298.0).contains(&v) {
+            bail!("{name} {v} is outside the reachable arena [2, 298]");
+        }
+    }
+    if !args.theta.is_finite() {
+        bail!("--theta must be a finite angle in radians");
+    }
+    let pose = Pose {
+        x: args.x,
+        y: args.y,
+        theta: args.theta,
+    };
+    mwm_pipe::report::arena::render(args.variant, pose, &args.out)
+        .with_context(|| format!("rendering {}", args.variant))?;
+    println!("wrote {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_env(variant: Variant, envs: usize, seconds: f64, json: bool) -> Result<ExitCode> {
+    if envs == 0 {
+        bail!("--envs must be at least 1");
+    }
+    if !(seconds.is_finite() && seconds > 0.0) {
+        bail!("--seconds must be a positive number");
+    }
+    let b = mwm_pipe::bench::bench_env(
+        EnvConfig::new(variant.layout()),
+        variant.name(),
+        envs,
+        Duration::from_secs_f64(seconds),
+    );
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        println!("env {} (one core, random actions)", b.variant);
+        println!(
+            "  1 env:          {:>12.0} steps/s",
+            b.single_env_steps_per_s
+        );
+        println!(
+            "  {} batched envs: {:>12.0} steps/s  ({:.0}x the reference Python env's ~{:.0} steps/s)",
+            b.batched_envs,
+            b.batched_steps_per_s,
+            b.ratio_to_reference,
+            mwm_pipe::bench::REFERENCE_ENV_STEPS_PER_S
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

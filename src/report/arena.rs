@@ -1,0 +1,143 @@
+//! The arena figure (the paper's Fig. 1A / Fig. 2): walls in their colours, the poster, the invisible
+//! platform outlined, the agent as a triangle and its 12 sight lines.
+
+use super::{register_fonts, FigureError, Format};
+use crate::maze::arena::{poster_segment, Colour, Side, POSTER_THICKNESS};
+use crate::maze::geometry::{GOAL_CORNER, GOAL_SIDE, MAX_LEN, NUM_RAYS};
+use crate::maze::{EnvConfig, MazeEnv, Pose, Variant};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Pixels per arena unit.
+const SCALE: u32 = 2;
+/// Height of the title band, pixels.
+const TITLE: u32 = 36;
+
+/// Draws `variant` with the agent at `pose` into `path` (`.png` or `.svg`).
+pub fn render(variant: Variant, pose: Pose, path: &Path) -> Result<(), FigureError> {
+    let format = Format::from_path(path)?;
+    register_fonts();
+    let size = (300 * SCALE, 300 * SCALE + TITLE);
+    let draw_err = |e: String| FigureError::Draw {
+        path: path.display().to_string(),
+        message: e,
+    };
+    match format {
+        Format::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(&root, variant, pose).map_err(draw_err)?;
+            root.present().map_err(|e| draw_err(e.to_string()))
+        }
+        Format::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(&root, variant, pose).map_err(draw_err)?;
+            root.present().map_err(|e| draw_err(e.to_string()))
+        }
+    }
+}
+
+fn rgb(c: Colour) -> RGBColor {
+    let (r, g, b) = c.rgb();
+    RGBColor(r, g, b)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    variant: Variant,
+    pose: Pose,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
+    root.fill(&BLACK).map_err(e)?;
+    let (title, arena) = root.split_vertically(TITLE);
+    title
+        .titled(
+            variant.paper_name(),
+            ("sans-serif", 24).into_font().color(&WHITE),
+        )
+        .map_err(e)?;
+    // Arena units → pixels, y pointing up.
+    let px = |x: f64, y: f64| {
+        (
+            (x * f64::from(SCALE)).round() as i32,
+            ((300.0 - y) * f64::from(SCALE)).round() as i32,
+        )
+    };
+    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| [px(x0, y1), px(x1, y0)];
+
+    let layout = variant.layout();
+    let wall_boxes = [
+        (Side::East, rect(299.0, 0.0, 300.0, 300.0)),
+        (Side::North, rect(0.0, 299.0, 300.0, 300.0)),
+        (Side::West, rect(0.0, 0.0, 1.0, 300.0)),
+        (Side::South, rect(0.0, 0.0, 300.0, 1.0)),
+    ];
+    // Walls are one unit thick; draw them three pixels wide so they stay visible.
+    for (side, r) in wall_boxes {
+        let colour = rgb(layout.walls.colour_of(side));
+        let grow = match side {
+            Side::East => [(-4, 0), (0, 0)],
+            Side::North => [(0, 0), (0, 4)],
+            Side::West => [(0, 0), (4, 0)],
+            Side::South => [(0, -4), (0, 0)],
+        };
+        let r = [
+            (r[0].0 + grow[0].0, r[0].1 + grow[0].1),
+            (r[1].0 + grow[1].0, r[1].1 + grow[1].1),
+        ];
+        arena.draw(&Rectangle::new(r, colour.filled())).map_err(e)?;
+    }
+    if let Some(side) = layout.poster {
+        let s = poster_segment(side);
+        let t = POSTER_THICKNESS;
+        let r = match side {
+            Side::East => rect(s.x3, s.y3, s.x3 + t, s.y4),
+            Side::West => rect(s.x3 - t, s.y3, s.x3, s.y4),
+            Side::North => rect(s.x3, s.y3, s.x4, s.y3 + t),
+            Side::South => rect(s.x3, s.y3 - t, s.x4, s.y3),
+        };
+        arena
+            .draw(&Rectangle::new(r, rgb(Colour::Yellow).filled()))
+            .map_err(e)?;
+    }
+    let [gx, gy] = GOAL_CORNER;
+    let goal = rect(gx, gy, gx + GOAL_SIDE, gy + GOAL_SIDE);
+    arena
+        .draw(&Rectangle::new(
+            goal,
+            rgb(Colour::Invisible).stroke_width(2),
+        ))
+        .map_err(e)?;
+
+    let mut env = MazeEnv::new(EnvConfig::new(layout), 0);
+    env.start_episode(pose);
+    let obs = env.observation();
+    let offsets = env.config().revision.ray_offsets();
+    for (i, offset) in offsets.iter().enumerate().take(NUM_RAYS) {
+        let d = obs[NUM_RAYS + i] * MAX_LEN;
+        let phi = pose.theta + offset;
+        let end = px(pose.x + d * phi.cos(), pose.y + d * phi.sin());
+        arena
+            .draw(&PathElement::new(
+                vec![px(pose.x, pose.y), end],
+                WHITE.stroke_width(1),
+            ))
+            .map_err(e)?;
+    }
+    let size = 10.0;
+    let tip = px(pose.x, pose.y);
+    let base = |delta: f64| {
+        let a = pose.theta + delta;
+        px(pose.x - size * a.cos(), pose.y - size * a.sin())
+    };
+    arena
+        .draw(&Polygon::new(
+            vec![tip, base(-0.3), base(0.3)],
+            rgb(Colour::Yellow).filled(),
+        ))
+        .map_err(e)?;
+    Ok(())
+}

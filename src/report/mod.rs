@@ -1,0 +1,58 @@
+//! Figures drawn with plotters. Fonts are embedded (DejaVu Sans), so figures render the same on a
+//! bare machine without fontconfig or system fonts.
+
+pub mod arena;
+
+use plotters::style::FontStyle;
+use std::sync::Once;
+
+/// Error producing a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    #[error("{path}: unsupported figure format (use a .png or .svg file name)")]
+    Format { path: String },
+    #[error("{path}: drawing failed: {message}")]
+    Draw { path: String, message: String },
+}
+
+static FONTS: Once = Once::new();
+
+/// Registers the embedded fonts under the family names the figures use (`sans-serif`).
+pub fn register_fonts() {
+    FONTS.call_once(|| {
+        for (style, bytes) in [
+            (FontStyle::Normal, dejavu::sans::regular()),
+            (FontStyle::Bold, dejavu::sans::bold()),
+            (FontStyle::Italic, dejavu::sans::oblique()),
+            (FontStyle::Oblique, dejavu::sans::oblique()),
+        ] {
+            // The bytes are a valid TrueType font shipped by the `dejavu` crate; a failure here would
+            // only drop text from figures, so it is not worth aborting for.
+            let _ = plotters::style::register_font("sans-serif", style, bytes);
+        }
+    });
+}
+
+/// Output format chosen from a file name's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    pub fn from_path(path: &std::path::Path) -> Result<Format, FigureError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("png") => Ok(Format::Png),
+            Some("svg") => Ok(Format::Svg),
+            _ => Err(FigureError::Format {
+                path: path.display().to_string(),
+            }),
+        }
+    }
+}
