@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
 use mwm_pipe::maze::starts::{to_csv, StartSet};
-use mwm_pipe::maze::{EnvConfig, Pose, Variant};
+use mwm_pipe::maze::{EnvConfig, Pose, Revision, Variant};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -40,6 +40,9 @@ enum EnvCommand {
         /// Largest accepted absolute deviation.
         #[arg(long, default_value_t = TOLERANCE)]
         tolerance: f64,
+        /// Reference code revision to follow: training (the paper's runs) or ppo_aux (later HEAD).
+        #[arg(long, default_value = "training", value_parser = parse_revision)]
+        revision: Revision,
     },
     /// Draw the arena with the agent and its sight lines (the paper's Fig. 1A / Fig. 2).
     Render(RenderArgs),
@@ -85,6 +88,16 @@ enum BenchCommand {
     },
 }
 
+fn parse_revision(s: &str) -> Result<Revision, String> {
+    match s {
+        "training" => Ok(Revision::Training),
+        "ppo_aux" => Ok(Revision::PpoAux),
+        _ => Err(format!(
+            "unknown revision `{s}`: expected training or ppo_aux"
+        )),
+    }
+}
+
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(code) => code,
@@ -97,7 +110,11 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
-        Command::Env(EnvCommand::Replay { files, tolerance }) => replay(&files, tolerance),
+        Command::Env(EnvCommand::Replay {
+            files,
+            tolerance,
+            revision,
+        }) => replay(&files, revision, tolerance),
         Command::Env(EnvCommand::Render(args)) => render(&args),
         Command::Env(EnvCommand::Starts { set }) => {
             print!("{}", to_csv(&set.generate()));
@@ -112,11 +129,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
-fn replay(files: &[PathBuf], tolerance: f64) -> Result<ExitCode> {
+fn replay(files: &[PathBuf], revision: Revision, tolerance: f64) -> Result<ExitCode> {
     let (mut episodes, mut steps, mut mismatches, mut max_abs) = (0usize, 0usize, 0usize, 0.0f64);
     for file in files {
         for ep in read_trace_file(file)? {
-            let r = replay_episode(&ep, tolerance);
+            let r = replay_episode(&ep, revision, tolerance);
             println!(
                 "{}:{} {:<26} steps {:>3}  max|Δ| obs {:.2e} reward {:.2e} pose {:.2e} aux {:.2e}  mismatches {}{}",
                 file.display(),

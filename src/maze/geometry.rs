@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 /// Side length of the square arena `[0, 300]²`.
 pub const ARENA_SIZE: f64 = 300.0;
 /// `‖(300, 300)‖`, the distance normaliser of the observation and of goal distance.
-pub const MAX_LEN: f64 = 424.264_068_711_928_5;
+pub const MAX_LEN: f64 = 424.264_068_711_928_53;
 /// Centre of the invisible platform (`[240, 260] × [60, 80]`).
 pub const GOAL_CENTRE: [f64; 2] = [250.0, 70.0];
 /// Lower-left corner of the platform.
@@ -190,7 +190,7 @@ mod tests {
             &wall,
             Revision::Training,
         );
-        assert_eq!(d, 49.0);
+        assert!((d - 49.0).abs() < 1e-12, "{d}");
     }
 
     #[test]

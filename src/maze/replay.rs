@@ -7,7 +7,7 @@
 
 use super::arena::Variant;
 use super::env::{Action, EnvConfig, MazeEnv, Pose, RewardShaping};
-use super::geometry::{ARENA_SIZE, MAX_GOAL_DIST, OBS_DIM};
+use super::geometry::{Revision, ARENA_SIZE, MAX_GOAL_DIST, OBS_DIM};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -310,16 +310,17 @@ fn deviation(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The env a trace episode ran in.
-pub fn episode_config(ep: &Episode) -> EnvConfig {
+/// The env a trace episode ran in, under the given code revision.
+pub fn episode_config(ep: &Episode, revision: Revision) -> EnvConfig {
     let mut config = EnvConfig::new(ep.variant.layout());
     config.reward = ep.reward;
+    config.revision = revision;
     config
 }
 
 /// Replays one episode and compares it with its trace.
-pub fn replay_episode(ep: &Episode, tolerance: f64) -> EpisodeReport {
-    let mut env = MazeEnv::new(episode_config(ep), 0);
+pub fn replay_episode(ep: &Episode, revision: Revision, tolerance: f64) -> EpisodeReport {
+    let mut env = MazeEnv::new(episode_config(ep, revision), 0);
     env.start_episode(ep.start);
     let mut report = EpisodeReport {
         line: ep.line,

@@ -226,7 +226,7 @@ mod tests {
 
     #[test]
     fn csv_errors_name_line_and_field() {
-        let e = parse_csv("index,x,y,theta\n0,1.5,2,0\n", "f.csv")
+        let e = parse_csv("index,x,y,theta\n0,0.5,2,0\n", "f.csv")
             .unwrap_err()
             .to_string();
         assert!(e.contains("f.csv:2: field `x`"), "{e}");
