@@ -291,12 +291,8 @@ impl MazeEnv {
                 reward = GOAL_REWARD;
                 done = true;
             }
-            Some(_) => {
-                if self.config.revision == Revision::Training {
-                    reward = COLLISION_PENALTY;
-                }
-            }
-            None => {}
+            Some(_) if self.config.revision == Revision::Training => reward = COLLISION_PENALTY,
+            Some(_) | None => {}
         }
         if self.steps > self.config.max_steps {
             done = true;

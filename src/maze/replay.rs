@@ -22,7 +22,7 @@ pub enum TraceError {
         path: String,
         source: std::io::Error,
     },
-    #[error("{path}:{line}:{column}: field `{field}`: {message}")]
+    #[error("{path}:{line}:{column}: {}{message}", field_prefix(.field))]
     Json {
         path: String,
         line: usize,
@@ -39,6 +39,14 @@ pub enum TraceError {
     },
     #[error("{path}: no episodes (the file is empty)")]
     Empty { path: String },
+}
+
+fn field_prefix(field: &str) -> String {
+    if field == "." {
+        String::new()
+    } else {
+        format!("field `{field}`: ")
+    }
 }
 
 #[derive(Debug, Deserialize)]

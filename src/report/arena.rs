@@ -93,11 +93,13 @@ where
     if let Some(side) = layout.poster {
         let s = poster_segment(side);
         let t = POSTER_THICKNESS;
+        // Drawn 3 units deep (2 are real) so it shows in front of the widened wall line.
+        let t = t + 1.0;
         let r = match side {
-            Side::East => rect(s.x3, s.y3, s.x3 + t, s.y4),
-            Side::West => rect(s.x3 - t, s.y3, s.x3, s.y4),
-            Side::North => rect(s.x3, s.y3, s.x4, s.y3 + t),
-            Side::South => rect(s.x3, s.y3 - t, s.x4, s.y3),
+            Side::East => rect(300.0 - t, s.y3, 300.0, s.y4),
+            Side::West => rect(0.0, s.y3, t, s.y4),
+            Side::North => rect(s.x3, 300.0 - t, s.x4, 300.0),
+            Side::South => rect(s.x3, 0.0, s.x4, t),
         };
         arena
             .draw(&Rectangle::new(r, rgb(Colour::Yellow).filled()))
