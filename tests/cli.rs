@@ -9,7 +9,9 @@ fn bin() -> Command {
 }
 
 fn golden(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/golden").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/golden")
+        .join(name)
 }
 
 fn run(args: &[&str]) -> Output {
@@ -28,18 +30,28 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 
 #[test]
 fn replay_prints_one_line_per_episode_and_a_summary() {
-    let files = ["north_poster.jsonl", "4_wall_colors.jsonl"].map(|f| golden(f).display().to_string());
+    let files =
+        ["north_poster.jsonl", "4_wall_colors.jsonl"].map(|f| golden(f).display().to_string());
     let o = run(&["env", "replay", &files[0], &files[1]]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines.len(), 5, "{out}");
-    assert!(lines[4].starts_with("replayed 4 episodes, 488 steps, max |Δ| = "), "{}", lines[4]);
+    assert!(
+        lines[4].starts_with("replayed 4 episodes, 488 steps, max |Δ| = "),
+        "{}",
+        lines[4]
+    );
     assert!(lines[4].ends_with("mismatches = 0"));
 }
 
 fn one_golden_line() -> String {
-    std::fs::read_to_string(golden("north_poster.jsonl")).unwrap().lines().next().unwrap().to_string()
+    std::fs::read_to_string(golden("north_poster.jsonl"))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string()
 }
 
 #[test]
@@ -59,18 +71,42 @@ fn bad_traces_name_file_line_and_field() {
     let truncated = format!("{good}\n{}", &good[..good.len() / 2]);
     let nan_start = good.replacen("\"start\": {\"x\": 200.5", "\"start\": {\"x\": NaN", 1);
     let string_start = good.replacen("\"start\": {\"x\": 200.5", "\"start\": {\"x\": \"a\"", 1);
-    let unknown = good.replacen("\"variant\": \"north_poster\"", "\"variant\": \"south_poster\"", 1);
+    let unknown = good.replacen(
+        "\"variant\": \"north_poster\"",
+        "\"variant\": \"south_poster\"",
+        1,
+    );
     let bad_action = good.replacen("\"action\": ", "\"action\": 7, \"was\": ", 1);
     let outside = good.replacen("\"start\": {\"x\": 200.5", "\"start\": {\"x\": 400.5", 1);
     let cases = [
         ("truncated.jsonl", truncated, ":2:", "the line is truncated"),
         ("nan.jsonl", nan_start, ":1:", "field `start.x`"),
         ("string.jsonl", string_start, ":1:", "field `start.x`"),
-        ("variant.jsonl", unknown, ":1:", "field `variant`: unknown maze variant `south_poster`"),
-        ("action.jsonl", bad_action, ":1:", "field `steps[0].action`: 7 is not an action"),
-        ("outside.jsonl", outside, ":1:", "field `start.x`: 400.5 is not a position"),
+        (
+            "variant.jsonl",
+            unknown,
+            ":1:",
+            "field `variant`: unknown maze variant `south_poster`",
+        ),
+        (
+            "action.jsonl",
+            bad_action,
+            ":1:",
+            "field `steps[0].action`: 7 is not an action",
+        ),
+        (
+            "outside.jsonl",
+            outside,
+            ":1:",
+            "field `start.x`: 400.5 is not a position",
+        ),
         ("empty.jsonl", String::new(), "", "no episodes"),
-        ("garbage.jsonl", "not json\n".into(), ":1:2: expected", "expected"),
+        (
+            "garbage.jsonl",
+            "not json\n".into(),
+            ":1:2: expected",
+            "expected",
+        ),
     ];
     for (name, text, pos, want) in cases {
         let f = write(dir.path(), name, &text);
@@ -91,7 +127,14 @@ fn render_writes_png_and_svg_and_rejects_bad_arguments() {
     let dir = tempfile::tempdir().unwrap();
     for variant in ["north_poster", "4_wall_colors", "west_poster"] {
         let png = dir.path().join(format!("{variant}.png"));
-        let o = run(&["env", "render", "--variant", variant, "--out", png.to_str().unwrap()]);
+        let o = run(&[
+            "env",
+            "render",
+            "--variant",
+            variant,
+            "--out",
+            png.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
         let bytes = std::fs::read(&png).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
@@ -100,7 +143,16 @@ fn render_writes_png_and_svg_and_rejects_bad_arguments() {
         assert_eq!(u32::from_be_bytes(bytes[20..24].try_into().unwrap()), 636);
     }
     let svg = dir.path().join("a.svg");
-    let o = run(&["env", "render", "--variant", "east_poster", "--out", svg.to_str().unwrap(), "--theta", "-1.0"]);
+    let o = run(&[
+        "env",
+        "render",
+        "--variant",
+        "east_poster",
+        "--out",
+        svg.to_str().unwrap(),
+        "--theta",
+        "-1.0",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.contains("<svg") && text.contains("East Poster"));
@@ -109,18 +161,46 @@ fn render_writes_png_and_svg_and_rejects_bad_arguments() {
 
     let o = run(&["env", "render", "--variant", "mars", "--out", "x.png"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("unknown maze variant `mars`"), "{}", stderr(&o));
-    let o = run(&["env", "render", "--variant", "north_poster", "--out", dir.path().join("x.gif").to_str().unwrap()]);
+    assert!(
+        stderr(&o).contains("unknown maze variant `mars`"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&[
+        "env",
+        "render",
+        "--variant",
+        "north_poster",
+        "--out",
+        dir.path().join("x.gif").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("unsupported figure format"));
-    let o = run(&["env", "render", "--variant", "north_poster", "--out", "x.png", "--x", "NaN"]);
+    let o = run(&[
+        "env",
+        "render",
+        "--variant",
+        "north_poster",
+        "--out",
+        "x.png",
+        "--x",
+        "NaN",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--x NaN is outside"), "{}", stderr(&o));
 }
 
 #[test]
 fn bench_env_json_reports_both_measurements() {
-    let o = run(&["bench", "env", "--seconds", "0.05", "--envs", "10", "--json"]);
+    let o = run(&[
+        "bench",
+        "env",
+        "--seconds",
+        "0.05",
+        "--envs",
+        "10",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["batched_envs"], 10);

@@ -24,7 +24,11 @@ fn shipped_files_equal_the_regenerated_sets() {
 
 fn printed_table(name: &str) -> Vec<Pose> {
     let text = std::fs::read_to_string(root().join("tests/fixtures").join(name)).unwrap();
-    let body: String = text.lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let body: String = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
     parse_csv(&body, name).unwrap()
 }
 
@@ -32,14 +36,20 @@ fn printed_table(name: &str) -> Vec<Pose> {
 fn sampler_reproduces_appendix_b_tables() {
     for (set, file) in [
         (StartSet::Evaluation, "appendix_b1_evaluation.csv"),
-        (StartSet::RepresentationRandom, "appendix_b2_representation_random.csv"),
+        (
+            StartSet::RepresentationRandom,
+            "appendix_b2_representation_random.csv",
+        ),
     ] {
         let printed = printed_table(file);
         let ours = set.generate();
         assert_eq!(printed.len(), ours.len());
         for (i, (p, o)) in printed.iter().zip(&ours).enumerate() {
             for (a, b) in [(p.x, o.x), (p.y, o.y), (p.theta, o.theta)] {
-                assert!((a - b).abs() <= 5e-7, "{file} row {i}: printed {a}, sampled {b}");
+                assert!(
+                    (a - b).abs() <= 5e-7,
+                    "{file} row {i}: printed {a}, sampled {b}"
+                );
             }
         }
     }
@@ -73,7 +83,9 @@ proptest! {
 fn code_starts_cover_the_whole_rim_band() {
     // Starts may lie as close as 3 units to a wall face: over many draws some fall in each band.
     let mut rng = Mt19937::new(0);
-    let starts: Vec<Pose> = (0..20_000).map(|_| sample_start(&mut rng, StartRule::Code)).collect();
+    let starts: Vec<Pose> = (0..20_000)
+        .map(|_| sample_start(&mut rng, StartRule::Code))
+        .collect();
     assert!(starts.iter().any(|p| p.x < 6.0));
     assert!(starts.iter().any(|p| p.y > 294.0));
     let near_goal = starts
