@@ -1,6 +1,7 @@
 //! mwm-pipe: a declarative, cached reproduction of the Morris Water Maze auxiliary-task study
 //! (Liu & Borisyuk). The library does all the work; the `mwm-pipe` binary is a thin CLI over it.
 
+pub mod agent;
 pub mod aux_tasks;
 pub mod bench;
 pub mod maze;

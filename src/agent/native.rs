@@ -1,0 +1,793 @@
+//! The native backend: forward, backward through time and the PPO/aux losses of the GRU actor-critic,
+//! written out in plain Rust over f32 buffers.
+//!
+//! Why hand-written: at width 16 a PyTorch/tch op costs more in dispatch than in arithmetic, so the same
+//! update through libtorch is ≈5–6× slower (TORCH_SETUP.md). The kernels are dot products with eight
+//! independent accumulators and `axpy`s, which the compiler vectorises; the summation order is fixed,
+//! so results are bit-identical with or without AVX.
+
+use super::model::{HeadKind, ModelSpec, ParamLayout};
+
+/// Offsets of every tensor in the flat parameter vector.
+#[derive(Debug, Clone)]
+struct Offsets {
+    w_ih: usize,
+    w_hh: usize,
+    b_ih: usize,
+    b_hh: usize,
+    actor: [(usize, usize); 2],
+    critic: [(usize, usize); 2],
+    value: (usize, usize),
+    aux: Vec<(usize, usize, usize, HeadKind)>,
+    policy: (usize, usize),
+}
+
+impl Offsets {
+    fn new(spec: &ModelSpec, layout: &ParamLayout) -> Offsets {
+        let at = |name: &str| {
+            layout
+                .get(name)
+                .map(|e| e.offset)
+                .unwrap_or_else(|| unreachable!("{name} is in every layout"))
+        };
+        let aux = spec
+            .aux_heads
+            .iter()
+            .enumerate()
+            .map(|(k, h)| {
+                let w = at(&format!("aux{k}.{}.weight", h.task.name()));
+                let b = at(&format!("aux{k}.{}.bias", h.task.name()));
+                (w, b, h.outputs(), h.kind)
+            })
+            .collect();
+        Offsets {
+            w_ih: at("gru.weight_ih"),
+            w_hh: at("gru.weight_hh"),
+            b_ih: at("gru.bias_ih"),
+            b_hh: at("gru.bias_hh"),
+            actor: [
+                (at("actor0.weight"), at("actor0.bias")),
+                (at("actor1.weight"), at("actor1.bias")),
+            ],
+            critic: [
+                (at("critic0.weight"), at("critic0.bias")),
+                (at("critic1.weight"), at("critic1.bias")),
+            ],
+            value: (at("critic_head.weight"), at("critic_head.bias")),
+            aux,
+            policy: (at("policy.weight"), at("policy.bias")),
+        }
+    }
+}
+
+/// Dot product with eight independent partial sums (vectorisable, fixed order).
+#[inline(always)]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f32; 8];
+    let chunks = n / 8;
+    for c in 0..chunks {
+        let (x, y) = (&a[c * 8..c * 8 + 8], &b[c * 8..c * 8 + 8]);
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    for k in chunks * 8..n {
+        acc[k - chunks * 8] += a[k] * b[k];
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
+}
+
+/// `y += alpha · x`.
+#[inline(always)]
+fn axpy(y: &mut [f32], alpha: f32, x: &[f32]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// `out = W x + b` for a row-major `(out.len(), x.len())` matrix.
+#[inline(always)]
+fn affine(w: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+    let n = x.len();
+    for (o, (out_o, b_o)) in out.iter_mut().zip(b).enumerate() {
+        *out_o = dot(&w[o * n..(o + 1) * n], x) + b_o;
+    }
+}
+
+/// Backward of `y = W x + b`: `dW += dy xᵀ`, `db += dy`, `dx += Wᵀ dy` (if wanted).
+#[inline(always)]
+fn affine_backward(
+    w: &[f32],
+    x: &[f32],
+    dy: &[f32],
+    dw: &mut [f32],
+    db: &mut [f32],
+    dx: Option<&mut [f32]>,
+) {
+    let n = x.len();
+    for (o, &g) in dy.iter().enumerate() {
+        if g != 0.0 {
+            axpy(&mut dw[o * n..(o + 1) * n], g, x);
+        }
+        db[o] += g;
+    }
+    if let Some(dx) = dx {
+        for (o, &g) in dy.iter().enumerate() {
+            if g != 0.0 {
+                axpy(dx, g, &w[o * n..(o + 1) * n]);
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// Log-softmax of `logits` into `out`.
+#[inline(always)]
+fn log_softmax(logits: &[f32], out: &mut [f32]) {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let sum: f32 = logits.iter().map(|l| (l - max).exp()).sum();
+    let lse = max + sum.ln();
+    for (o, l) in out.iter_mut().zip(logits) {
+        *o = l - lse;
+    }
+}
+
+/// How the categorical aux loss treats the head's softmax output (§B.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CategoricalLoss {
+    /// What the paper's runs optimised: `CrossEntropyLoss` applied to the softmax probabilities
+    /// (a second log-softmax), bounded in `[log(1+e⁻¹), log(1+e)]` for 2 classes.
+    #[default]
+    DoubleSoftmax,
+    /// Ordinary cross-entropy on the head's logits.
+    Standard,
+}
+
+/// Constants of the loss (PPO clip, value clipping, categorical loss path).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LossConfig {
+    pub clip: f32,
+    pub clip_value_loss: bool,
+    pub categorical: CategoricalLoss,
+}
+
+/// Multipliers of the four loss terms; PPO uses `(1, value_coef, entropy_coef, aux_coef)`.
+/// Setting all but one to zero gives that term's gradient alone (gradient-cosine analysis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LossWeights {
+    pub policy: f32,
+    pub value: f32,
+    pub entropy: f32,
+    pub aux: f32,
+}
+
+/// The loss terms of one minibatch, unweighted.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Losses {
+    /// `L_π = −mean(min(ρA, clip(ρ)A))`.
+    pub policy: f32,
+    /// `L_V = ½·mean(max((V − R)², (V_clip − R)²))`.
+    pub value: f32,
+    /// Mean policy entropy.
+    pub entropy: f32,
+    /// ½·MSE over numeric heads (averaged) plus cross-entropy per categorical head (summed).
+    pub aux: f32,
+    /// `mean(logπ_old − logπ)`.
+    pub approx_kl: f32,
+    /// Fraction of samples whose ratio left `[1 − ε, 1 + ε]`.
+    pub clip_fraction: f32,
+}
+
+/// A recurrent minibatch: whole `steps`-long sequences of `envs` environments, time-major
+/// (`index = t · envs + b`).
+#[derive(Debug, Clone, Copy)]
+pub struct Minibatch<'a> {
+    pub steps: usize,
+    pub envs: usize,
+    /// `steps × envs × obs_dim`, normalised observations.
+    pub obs: &'a [f32],
+    /// `envs × width`, hidden state before the first step.
+    pub h0: &'a [f32],
+    /// `steps × envs`: 0 where the observation starts a new episode.
+    pub masks: &'a [f32],
+    pub actions: &'a [u8],
+    pub old_log_probs: &'a [f32],
+    pub old_values: &'a [f32],
+    pub returns: &'a [f32],
+    pub advantages: &'a [f32],
+    /// `steps × envs × aux_heads`: the target value (numeric) or class index (categorical) per head.
+    pub aux_targets: &'a [f32],
+}
+
+/// What one acting step produces for one env.
+#[derive(Debug, Clone, Default)]
+pub struct StepOutput {
+    pub logits: Vec<f32>,
+    pub value: f32,
+    /// First actor layer (the paper's representation layer).
+    pub actor0: Vec<f32>,
+    /// Concatenated aux head outputs (numeric values; categorical softmax probabilities).
+    pub aux: Vec<f32>,
+}
+
+/// Activations of one minibatch kept for the backward pass.
+#[derive(Debug, Default)]
+struct Cache {
+    h_prev: Vec<f32>,
+    r: Vec<f32>,
+    z: Vec<f32>,
+    n: Vec<f32>,
+    gh_n: Vec<f32>,
+    h: Vec<f32>,
+    a0: Vec<f32>,
+    a1: Vec<f32>,
+    c0: Vec<f32>,
+    c1: Vec<f32>,
+    logits: Vec<f32>,
+    value: Vec<f32>,
+    aux: Vec<f32>,
+}
+
+impl Cache {
+    fn resize(&mut self, m: usize, spec: &ModelSpec, aux_outputs: usize) {
+        let h = spec.width;
+        for v in [
+            &mut self.h_prev,
+            &mut self.r,
+            &mut self.z,
+            &mut self.n,
+            &mut self.gh_n,
+            &mut self.h,
+            &mut self.a0,
+            &mut self.a1,
+            &mut self.c0,
+            &mut self.c1,
+        ] {
+            v.resize(m * h, 0.0);
+        }
+        self.logits.resize(m * spec.actions, 0.0);
+        self.value.resize(m, 0.0);
+        self.aux.resize(m * aux_outputs, 0.0);
+    }
+}
+
+/// The native actor-critic: a model spec plus scratch space. Parameters live outside (flat `&[f32]`),
+/// so the same struct serves training, analysis and stacked agents.
+#[derive(Debug)]
+pub struct NativeNet {
+    spec: ModelSpec,
+    layout: ParamLayout,
+    off: Offsets,
+    aux_outputs: usize,
+    cache: Cache,
+}
+
+impl NativeNet {
+    pub fn new(spec: ModelSpec) -> Self {
+        let layout = spec.layout();
+        let off = Offsets::new(&spec, &layout);
+        let aux_outputs = spec.aux_heads.iter().map(|h| h.outputs()).sum();
+        NativeNet {
+            spec,
+            layout,
+            off,
+            aux_outputs,
+            cache: Cache::default(),
+        }
+    }
+
+    pub fn spec(&self) -> &ModelSpec {
+        &self.spec
+    }
+
+    pub fn layout(&self) -> &ParamLayout {
+        &self.layout
+    }
+
+    /// GRU cell (§C.1, PyTorch gate order r, z, n) for one sample; writes gates and the new state.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn gru(
+        &self,
+        p: &[f32],
+        x: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
+    ) {
+        let (i, w) = (self.spec.obs_dim, self.spec.width);
+        let o = &self.off;
+        let wih = &p[o.w_ih..o.w_ih + 3 * w * i];
+        let whh = &p[o.w_hh..o.w_hh + 3 * w * w];
+        let bih = &p[o.b_ih..o.b_ih + 3 * w];
+        let bhh = &p[o.b_hh..o.b_hh + 3 * w];
+        for k in 0..w {
+            let (kr, kz, kn) = (k, w + k, 2 * w + k);
+            let gr = dot(&wih[kr * i..(kr + 1) * i], x)
+                + bih[kr]
+                + (dot(&whh[kr * w..(kr + 1) * w], hp) + bhh[kr]);
+            let gz = dot(&wih[kz * i..(kz + 1) * i], x)
+                + bih[kz]
+                + (dot(&whh[kz * w..(kz + 1) * w], hp) + bhh[kz]);
+            let ghn = dot(&whh[kn * w..(kn + 1) * w], hp) + bhh[kn];
+            let gin = dot(&wih[kn * i..(kn + 1) * i], x) + bih[kn];
+            r[k] = sigmoid(gr);
+            z[k] = sigmoid(gz);
+            gh_n[k] = ghn;
+            n[k] = (gin + r[k] * ghn).tanh();
+            h[k] = (1.0 - z[k]) * n[k] + z[k] * hp[k];
+        }
+    }
+
+    #[inline(always)]
+    fn tanh_layer(&self, p: &[f32], (w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]) {
+        let w = self.spec.width;
+        affine(&p[w_off..w_off + w * x.len()], &p[b_off..b_off + w], x, out);
+        for v in out.iter_mut() {
+            *v = v.tanh();
+        }
+    }
+
+    /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
+    #[inline(always)]
+    fn aux_forward(&self, p: &[f32], a1: &[f32], out: &mut [f32]) {
+        let w = self.spec.width;
+        let mut at = 0;
+        for &(wo, bo, outs, kind) in &self.off.aux {
+            let o = &mut out[at..at + outs];
+            affine(&p[wo..wo + outs * w], &p[bo..bo + outs], a1, o);
+            if let HeadKind::Categorical(_) = kind {
+                let mut ls = [0.0f32; 16];
+                log_softmax(o, &mut ls[..outs]);
+                for (v, l) in o.iter_mut().zip(&ls) {
+                    *v = l.exp();
+                }
+            }
+            at += outs;
+        }
+    }
+
+    /// One acting step for a batch of envs: updates `h` in place (`envs × width`, already masked by
+    /// the caller) and writes logits and values (`envs × actions`, `envs`).
+    pub fn act(
+        &self,
+        p: &[f32],
+        obs: &[f32],
+        h: &mut [f32],
+        logits: &mut [f32],
+        values: &mut [f32],
+    ) {
+        let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
+        let mut scratch = vec![0.0f32; 9 * w];
+        for (b, value) in values.iter_mut().enumerate() {
+            let (r, rest) = scratch.split_at_mut(w);
+            let (z, rest) = rest.split_at_mut(w);
+            let (n, rest) = rest.split_at_mut(w);
+            let (ghn, rest) = rest.split_at_mut(w);
+            let (hn, rest) = rest.split_at_mut(w);
+            let (a0, rest) = rest.split_at_mut(w);
+            let (a1, rest) = rest.split_at_mut(w);
+            let (c0, c1) = rest.split_at_mut(w);
+            let hb = &mut h[b * w..(b + 1) * w];
+            self.gru(p, &obs[b * i..(b + 1) * i], hb, r, z, n, ghn, hn);
+            hb.copy_from_slice(hn);
+            self.tanh_layer(p, self.off.actor[0], hn, a0);
+            self.tanh_layer(p, self.off.actor[1], a0, a1);
+            let (pw, pb) = self.off.policy;
+            affine(
+                &p[pw..pw + a * w],
+                &p[pb..pb + a],
+                a1,
+                &mut logits[b * a..(b + 1) * a],
+            );
+            self.tanh_layer(p, self.off.critic[0], hn, c0);
+            self.tanh_layer(p, self.off.critic[1], c0, c1);
+            let (vw, vb) = self.off.value;
+            *value = dot(&p[vw..vw + w], c1) + p[vb];
+        }
+    }
+
+    /// One step for one env with every output (analysis: representations, aux predictions).
+    pub fn step_full(&self, p: &[f32], obs: &[f32], h: &mut [f32]) -> StepOutput {
+        let (w, a) = (self.spec.width, self.spec.actions);
+        let mut g = vec![0.0f32; 5 * w];
+        let (r, rest) = g.split_at_mut(w);
+        let (z, rest) = rest.split_at_mut(w);
+        let (n, rest) = rest.split_at_mut(w);
+        let (ghn, hn) = rest.split_at_mut(w);
+        self.gru(p, obs, h, r, z, n, ghn, hn);
+        h.copy_from_slice(hn);
+        let mut out = StepOutput {
+            logits: vec![0.0; a],
+            value: 0.0,
+            actor0: vec![0.0; w],
+            aux: vec![0.0; self.aux_outputs],
+        };
+        let mut a1 = vec![0.0; w];
+        self.tanh_layer(p, self.off.actor[0], hn, &mut out.actor0);
+        self.tanh_layer(p, self.off.actor[1], &out.actor0, &mut a1);
+        let (pw, pb) = self.off.policy;
+        affine(&p[pw..pw + a * w], &p[pb..pb + a], &a1, &mut out.logits);
+        self.aux_forward(p, &a1, &mut out.aux);
+        let (mut c0, mut c1) = (vec![0.0; w], vec![0.0; w]);
+        self.tanh_layer(p, self.off.critic[0], hn, &mut c0);
+        self.tanh_layer(p, self.off.critic[1], &c0, &mut c1);
+        let (vw, vb) = self.off.value;
+        out.value = dot(&p[vw..vw + w], &c1) + p[vb];
+        out
+    }
+
+    /// Forward over a recurrent minibatch, then the loss and its gradient (accumulated into `grad`,
+    /// which the caller zeroes). Returns the unweighted loss terms.
+    pub fn loss_and_grad(
+        &mut self,
+        p: &[f32],
+        mb: &Minibatch,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+        grad: &mut [f32],
+    ) -> Losses {
+        let spec = self.spec.clone();
+        let (i, w, a) = (spec.obs_dim, spec.width, spec.actions);
+        let m = mb.steps * mb.envs;
+        let mut cache = std::mem::take(&mut self.cache);
+        cache.resize(m, &spec, self.aux_outputs);
+
+        // Forward through time.
+        for t in 0..mb.steps {
+            for b in 0..mb.envs {
+                let s = t * mb.envs + b;
+                let mask = mb.masks[s];
+                let hp = &mut cache.h_prev[s * w..(s + 1) * w];
+                let prev = if t == 0 {
+                    &mb.h0[b * w..(b + 1) * w]
+                } else {
+                    &cache.h[(s - mb.envs) * w..(s - mb.envs + 1) * w]
+                };
+                for (d, v) in hp.iter_mut().zip(prev) {
+                    *d = v * mask;
+                }
+                let x = &mb.obs[s * i..(s + 1) * i];
+                let sl = s * w..(s + 1) * w;
+                self.gru(
+                    p,
+                    x,
+                    &cache.h_prev[sl.clone()],
+                    &mut cache.r[sl.clone()],
+                    &mut cache.z[sl.clone()],
+                    &mut cache.n[sl.clone()],
+                    &mut cache.gh_n[sl.clone()],
+                    &mut cache.h[sl.clone()],
+                );
+                self.tanh_layer(
+                    p,
+                    self.off.actor[0],
+                    &cache.h[sl.clone()],
+                    &mut cache.a0[sl.clone()],
+                );
+                self.tanh_layer(
+                    p,
+                    self.off.actor[1],
+                    &cache.a0[sl.clone()],
+                    &mut cache.a1[sl.clone()],
+                );
+                self.tanh_layer(
+                    p,
+                    self.off.critic[0],
+                    &cache.h[sl.clone()],
+                    &mut cache.c0[sl.clone()],
+                );
+                self.tanh_layer(
+                    p,
+                    self.off.critic[1],
+                    &cache.c0[sl.clone()],
+                    &mut cache.c1[sl.clone()],
+                );
+                let (pw, pb) = self.off.policy;
+                affine(
+                    &p[pw..pw + a * w],
+                    &p[pb..pb + a],
+                    &cache.a1[sl.clone()],
+                    &mut cache.logits[s * a..(s + 1) * a],
+                );
+                let (vw, vb) = self.off.value;
+                cache.value[s] = dot(&p[vw..vw + w], &cache.c1[sl.clone()]) + p[vb];
+                let ao = self.aux_outputs;
+                self.aux_forward(p, &cache.a1[sl], &mut cache.aux[s * ao..(s + 1) * ao]);
+            }
+        }
+
+        // Loss terms and output gradients, then backward through time.
+        let mf = m as f32;
+        let numeric = spec.numeric_heads().max(1) as f32;
+        let mut losses = Losses::default();
+        let mut dh_next = vec![0.0f32; mb.envs * w];
+        let mut dh = vec![0.0f32; w];
+        let mut d_a1 = vec![0.0f32; w];
+        let mut d_a0 = vec![0.0f32; w];
+        let mut d_c1 = vec![0.0f32; w];
+        let mut d_c0 = vec![0.0f32; w];
+        let mut dlogits = vec![0.0f32; a];
+        let mut logp = vec![0.0f32; a];
+        let mut dgi = vec![0.0f32; 3 * w];
+        let mut dgh = vec![0.0f32; 3 * w];
+        let mut daux = vec![0.0f32; self.aux_outputs];
+        let o = self.off.clone();
+        for t in (0..mb.steps).rev() {
+            for b in 0..mb.envs {
+                let s = t * mb.envs + b;
+                let sl = s * w..(s + 1) * w;
+
+                // Policy and entropy.
+                let lg = &cache.logits[s * a..(s + 1) * a];
+                log_softmax(lg, &mut logp);
+                let act = usize::from(mb.actions[s]);
+                let adv = mb.advantages[s];
+                let ratio = (logp[act] - mb.old_log_probs[s]).exp();
+                let surr1 = ratio * adv;
+                let surr2 = ratio.clamp(1.0 - cfg.clip, 1.0 + cfg.clip) * adv;
+                losses.policy -= surr1.min(surr2) / mf;
+                losses.approx_kl += (mb.old_log_probs[s] - logp[act]) / mf;
+                if (ratio - 1.0).abs() > cfg.clip {
+                    losses.clip_fraction += 1.0 / mf;
+                }
+                let entropy: f32 = -logp.iter().map(|l| l.exp() * l).sum::<f32>();
+                losses.entropy += entropy / mf;
+                let g_logp = if surr1 <= surr2 {
+                    -adv * ratio / mf * weights.policy
+                } else {
+                    0.0
+                };
+                for k in 0..a {
+                    let pk = logp[k].exp();
+                    let onehot = if k == act { 1.0 } else { 0.0 };
+                    dlogits[k] =
+                        g_logp * (onehot - pk) + weights.entropy / mf * pk * (logp[k] + entropy);
+                }
+
+                // Value.
+                let v = cache.value[s];
+                let (v_old, ret) = (mb.old_values[s], mb.returns[s]);
+                let dv = if cfg.clip_value_loss {
+                    let delta = v - v_old;
+                    let v_clip = v_old + delta.clamp(-cfg.clip, cfg.clip);
+                    let (l1, l2) = ((v - ret) * (v - ret), (v_clip - ret) * (v_clip - ret));
+                    losses.value += 0.5 * l1.max(l2) / mf;
+                    let inside = if (-cfg.clip..=cfg.clip).contains(&delta) {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    let g = if l1 > l2 {
+                        2.0 * (v - ret)
+                    } else if l2 > l1 {
+                        2.0 * (v_clip - ret) * inside
+                    } else {
+                        (v - ret) + (v_clip - ret) * inside
+                    };
+                    0.5 * g / mf * weights.value
+                } else {
+                    losses.value += 0.5 * (v - ret) * (v - ret) / mf;
+                    (v - ret) / mf * weights.value
+                };
+
+                // Auxiliary heads.
+                let ao = self.aux_outputs;
+                let out = &cache.aux[s * ao..(s + 1) * ao];
+                let targets = &mb.aux_targets[s * o.aux.len()..(s + 1) * o.aux.len()];
+                let mut at = 0;
+                for (k, &(_, _, outs, kind)) in o.aux.iter().enumerate() {
+                    let y = targets[k];
+                    match kind {
+                        HeadKind::Numeric => {
+                            let e = out[at] - y;
+                            losses.aux += 0.5 * e * e / (mf * numeric);
+                            daux[at] = e / (mf * numeric) * weights.aux;
+                        }
+                        HeadKind::Categorical(_) => {
+                            let probs = &out[at..at + outs];
+                            let label = y as usize;
+                            match cfg.categorical {
+                                CategoricalLoss::DoubleSoftmax => {
+                                    let mut q = [0.0f32; 16];
+                                    log_softmax(probs, &mut q[..outs]);
+                                    losses.aux -= q[label] / mf;
+                                    let mut dp = [0.0f32; 16];
+                                    for c in 0..outs {
+                                        let onehot = if c == label { 1.0 } else { 0.0 };
+                                        dp[c] = (q[c].exp() - onehot) / mf * weights.aux;
+                                    }
+                                    let inner: f32 = (0..outs).map(|c| probs[c] * dp[c]).sum();
+                                    for c in 0..outs {
+                                        daux[at + c] = probs[c] * (dp[c] - inner);
+                                    }
+                                }
+                                CategoricalLoss::Standard => {
+                                    losses.aux -= probs[label].max(f32::MIN_POSITIVE).ln() / mf;
+                                    for c in 0..outs {
+                                        let onehot = if c == label { 1.0 } else { 0.0 };
+                                        daux[at + c] = (probs[c] - onehot) / mf * weights.aux;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    at += outs;
+                }
+
+                // Actor branch.
+                d_a1.iter_mut().for_each(|v| *v = 0.0);
+                let a1 = &cache.a1[sl.clone()];
+                {
+                    let (pw, pb) = o.policy;
+                    let (gw, gb) = split_two(grad, pw, a * w, pb, a);
+                    affine_backward(&p[pw..pw + a * w], a1, &dlogits, gw, gb, Some(&mut d_a1));
+                }
+                let mut at = 0;
+                for &(wo, bo, outs, _) in &o.aux {
+                    let (gw, gb) = split_two(grad, wo, outs * w, bo, outs);
+                    affine_backward(
+                        &p[wo..wo + outs * w],
+                        a1,
+                        &daux[at..at + outs],
+                        gw,
+                        gb,
+                        Some(&mut d_a1),
+                    );
+                    at += outs;
+                }
+                dh.iter_mut().for_each(|v| *v = 0.0);
+                let a0 = &cache.a0[sl.clone()];
+                let h_new = &cache.h[sl.clone()];
+                tanh_backward(&mut d_a1, a1);
+                d_a0.iter_mut().for_each(|v| *v = 0.0);
+                layer_backward(p, grad, o.actor[1], w, a0, &d_a1, &mut d_a0);
+                tanh_backward(&mut d_a0, a0);
+                layer_backward(p, grad, o.actor[0], w, h_new, &d_a0, &mut dh);
+
+                // Critic branch.
+                let c1 = &cache.c1[sl.clone()];
+                let c0 = &cache.c0[sl.clone()];
+                {
+                    let (vw, vb) = o.value;
+                    for k in 0..w {
+                        grad[vw + k] += dv * c1[k];
+                        d_c1[k] = dv * p[vw + k];
+                    }
+                    grad[vb] += dv;
+                }
+                tanh_backward(&mut d_c1, c1);
+                d_c0.iter_mut().for_each(|v| *v = 0.0);
+                layer_backward(p, grad, o.critic[1], w, c0, &d_c1, &mut d_c0);
+                tanh_backward(&mut d_c0, c0);
+                layer_backward(p, grad, o.critic[0], w, h_new, &d_c0, &mut dh);
+
+                // GRU, with the gradient arriving from step t + 1.
+                let dn_from_next = &mut dh_next[b * w..(b + 1) * w];
+                for (d, n) in dh.iter_mut().zip(dn_from_next.iter()) {
+                    *d += n;
+                }
+                let (r, z, n, ghn, hp) = (
+                    &cache.r[sl.clone()],
+                    &cache.z[sl.clone()],
+                    &cache.n[sl.clone()],
+                    &cache.gh_n[sl.clone()],
+                    &cache.h_prev[sl.clone()],
+                );
+                let mut dhp = vec![0.0f32; w];
+                for k in 0..w {
+                    let g = dh[k];
+                    let dn = g * (1.0 - z[k]);
+                    let dz = g * (hp[k] - n[k]);
+                    dhp[k] = g * z[k];
+                    let dn_pre = dn * (1.0 - n[k] * n[k]);
+                    let dr = dn_pre * ghn[k];
+                    let dr_pre = dr * r[k] * (1.0 - r[k]);
+                    let dz_pre = dz * z[k] * (1.0 - z[k]);
+                    dgi[k] = dr_pre;
+                    dgi[w + k] = dz_pre;
+                    dgi[2 * w + k] = dn_pre;
+                    dgh[k] = dr_pre;
+                    dgh[w + k] = dz_pre;
+                    dgh[2 * w + k] = dn_pre * r[k];
+                }
+                let x = &mb.obs[s * i..(s + 1) * i];
+                {
+                    let (gw, gb) = split_two(grad, o.w_ih, 3 * w * i, o.b_ih, 3 * w);
+                    affine_backward(&p[o.w_ih..o.w_ih + 3 * w * i], x, &dgi, gw, gb, None);
+                }
+                {
+                    let (gw, gb) = split_two(grad, o.w_hh, 3 * w * w, o.b_hh, 3 * w);
+                    affine_backward(
+                        &p[o.w_hh..o.w_hh + 3 * w * w],
+                        hp,
+                        &dgh,
+                        gw,
+                        gb,
+                        Some(&mut dhp),
+                    );
+                }
+                let mask = mb.masks[s];
+                for (d, v) in dn_from_next.iter_mut().zip(&dhp) {
+                    *d = v * mask;
+                }
+            }
+        }
+        self.cache = cache;
+        losses
+    }
+}
+
+/// `d ⊙= 1 − y²` (backward of `y = tanh(x)`).
+#[inline(always)]
+fn tanh_backward(d: &mut [f32], y: &[f32]) {
+    for (g, v) in d.iter_mut().zip(y) {
+        *g *= 1.0 - v * v;
+    }
+}
+
+/// Backward of a `width × x.len()` linear layer at `(w_off, b_off)`.
+#[inline(always)]
+fn layer_backward(
+    p: &[f32],
+    grad: &mut [f32],
+    (w_off, b_off): (usize, usize),
+    width: usize,
+    x: &[f32],
+    dy: &[f32],
+    dx: &mut [f32],
+) {
+    let n = x.len();
+    let (gw, gb) = split_two(grad, w_off, width * n, b_off, width);
+    affine_backward(&p[w_off..w_off + width * n], x, dy, gw, gb, Some(dx));
+}
+
+/// Two disjoint mutable windows of `v` (a weight and its bias, `a` before `b`).
+#[inline(always)]
+fn split_two(
+    v: &mut [f32],
+    a: usize,
+    a_len: usize,
+    b: usize,
+    b_len: usize,
+) -> (&mut [f32], &mut [f32]) {
+    debug_assert!(a + a_len <= b);
+    let (lo, hi) = v.split_at_mut(b);
+    (&mut lo[a..a + a_len], &mut hi[..b_len])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dot_matches_naive_sum() {
+        let a: Vec<f32> = (0..27).map(|k| k as f32 * 0.5 - 3.0).collect();
+        let b: Vec<f32> = (0..27).map(|k| 1.0 / (k as f32 + 1.0)).collect();
+        let naive: f64 = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| f64::from(*x) * f64::from(*y))
+            .sum();
+        assert!((f64::from(dot(&a, &b)) - naive).abs() < 1e-5);
+    }
+
+    #[test]
+    fn log_softmax_normalises() {
+        let mut out = [0.0; 4];
+        log_softmax(&[1.0, 2.0, 3.0, 1000.0], &mut out);
+        let total: f32 = out.iter().map(|l| l.exp()).sum();
+        assert!((total - 1.0).abs() < 1e-6);
+        assert!(out[3].abs() < 1e-6);
+    }
+}

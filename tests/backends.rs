@@ -1,0 +1,373 @@
+//! The native backend against its libtorch oracle: losses, total and per-term gradients, acting,
+//! and whole PPO updates, from identical weights and data.
+
+use mwm_pipe::agent::model::ModelSpec;
+use mwm_pipe::agent::ppo::{PpoConfig, Trainer};
+use mwm_pipe::agent::{
+    BackendKind, CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet, TchNet,
+};
+use mwm_pipe::aux_tasks::AuxTask;
+use mwm_pipe::maze::rng::FastRng;
+use mwm_pipe::maze::{Side, Variant};
+
+struct Data {
+    steps: usize,
+    envs: usize,
+    obs: Vec<f32>,
+    h0: Vec<f32>,
+    masks: Vec<f32>,
+    actions: Vec<u8>,
+    old_log_probs: Vec<f32>,
+    old_values: Vec<f32>,
+    returns: Vec<f32>,
+    advantages: Vec<f32>,
+    aux: Vec<f32>,
+}
+
+impl Data {
+    fn minibatch(&self) -> Minibatch<'_> {
+        Minibatch {
+            steps: self.steps,
+            envs: self.envs,
+            obs: &self.obs,
+            h0: &self.h0,
+            masks: &self.masks,
+            actions: &self.actions,
+            old_log_probs: &self.old_log_probs,
+            old_values: &self.old_values,
+            returns: &self.returns,
+            advantages: &self.advantages,
+            aux_targets: &self.aux,
+        }
+    }
+}
+
+fn uniform(rng: &mut FastRng, lo: f32, hi: f32) -> f32 {
+    lo + (hi - lo) * rng.next_f64() as f32
+}
+
+fn spec() -> ModelSpec {
+    ModelSpec::for_tasks(
+        16,
+        &[
+            AuxTask::GoalDistance,
+            AuxTask::FacedWall,
+            AuxTask::AngleDistance(Side::North),
+            AuxTask::LeftRight(Side::East),
+        ],
+    )
+}
+
+/// Random but plausible data: some episode boundaries, ratios inside and outside the clip range,
+/// value predictions on both sides of the value clip.
+fn data(spec: &ModelSpec, seed: u64) -> Data {
+    let (steps, envs) = (16, 10);
+    let m = steps * envs;
+    let mut rng = FastRng::new(seed);
+    let mut r = |lo, hi| uniform(&mut rng, lo, hi);
+    let obs = (0..m * spec.obs_dim).map(|_| r(-2.0, 2.0)).collect();
+    let h0 = (0..envs * spec.width).map(|_| r(-0.8, 0.8)).collect();
+    let masks = (0..m)
+        .map(|_| if r(0.0, 1.0) < 0.1 { 0.0 } else { 1.0 })
+        .collect();
+    let actions = (0..m).map(|_| (r(0.0, 3.999)) as u8).collect();
+    let old_log_probs = (0..m).map(|_| (0.25f32).ln() + r(-0.4, 0.4)).collect();
+    let old_values = (0..m).map(|_| r(-0.5, 0.5)).collect();
+    let returns = (0..m).map(|_| r(-1.0, 2.0)).collect();
+    let advantages = (0..m).map(|_| r(-2.0, 2.0)).collect();
+    let mut aux = Vec::new();
+    for _ in 0..m {
+        for h in &spec.aux_heads {
+            aux.push(match h.kind {
+                mwm_pipe::agent::HeadKind::Numeric => r(0.0, 1.0),
+                mwm_pipe::agent::HeadKind::Categorical(c) => (r(0.0, c as f32 - 0.001)).floor(),
+            });
+        }
+    }
+    Data {
+        steps,
+        envs,
+        obs,
+        h0,
+        masks,
+        actions,
+        old_log_probs,
+        old_values,
+        returns,
+        advantages,
+        aux,
+    }
+}
+
+/// Initial weights with non-zero biases and a policy head large enough to move the ratios.
+fn params(spec: &ModelSpec, seed: u64) -> Vec<f32> {
+    let layout = spec.layout();
+    let mut p = layout.init(seed);
+    let mut rng = FastRng::new(seed + 100);
+    for e in &layout.entries {
+        for v in &mut p[e.offset..e.offset + e.len] {
+            if e.shape.len() == 1 {
+                *v = uniform(&mut rng, -0.3, 0.3);
+            } else if e.name.starts_with("policy") || e.name.starts_with("aux") {
+                *v *= 60.0;
+            }
+        }
+    }
+    p
+}
+
+const PAPER: LossConfig = LossConfig {
+    clip: 0.2,
+    clip_value_loss: true,
+    categorical: CategoricalLoss::DoubleSoftmax,
+};
+
+fn compare(
+    spec: &ModelSpec,
+    cfg: &LossConfig,
+    w: &LossWeights,
+    seed: u64,
+    kind: tch::Kind,
+    grad_tol: f32,
+) -> (Losses, Losses) {
+    let p = params(spec, seed);
+    let d = data(spec, seed);
+    let mut native = NativeNet::new(spec.clone());
+    let oracle = TchNet::new(spec.clone(), kind);
+    let n = p.len();
+    let (mut gn, mut gt) = (vec![0.0f32; n], vec![0.0f32; n]);
+    let ln = native.loss_and_grad(&p, &d.minibatch(), cfg, w, &mut gn);
+    let lt = oracle.loss_and_grad(&p, &d.minibatch(), cfg, w, &mut gt);
+    for e in &spec.layout().entries {
+        let a = &gn[e.offset..e.offset + e.len];
+        let b = &gt[e.offset..e.offset + e.len];
+        let scale = b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst <= grad_tol * scale.max(1e-6),
+            "{} ({w:?}): max |Δ| {worst:e} vs scale {scale:e}",
+            e.name
+        );
+    }
+    (ln, lt)
+}
+
+fn assert_losses_close(a: &Losses, b: &Losses, tol: f32) {
+    for (name, x, y) in [
+        ("policy", a.policy, b.policy),
+        ("value", a.value, b.value),
+        ("entropy", a.entropy, b.entropy),
+        ("aux", a.aux, b.aux),
+        ("approx_kl", a.approx_kl, b.approx_kl),
+        ("clip_fraction", a.clip_fraction, b.clip_fraction),
+    ] {
+        assert!(
+            (x - y).abs() <= tol * y.abs().max(1.0),
+            "{name}: {x} vs {y}"
+        );
+    }
+}
+
+const TOTAL: LossWeights = LossWeights {
+    policy: 1.0,
+    value: 0.5,
+    entropy: 0.01,
+    aux: 1.0,
+};
+
+#[test]
+fn losses_and_gradients_match_libtorch_f64() {
+    let spec = spec();
+    for seed in [1, 2, 3] {
+        let (ln, lt) = compare(&spec, &PAPER, &TOTAL, seed, tch::Kind::Double, 1e-5);
+        assert_losses_close(&ln, &lt, 1e-6);
+        assert!(
+            ln.clip_fraction > 0.05 && ln.clip_fraction < 0.95,
+            "the data exercises clipping: {}",
+            ln.clip_fraction
+        );
+    }
+}
+
+#[test]
+fn losses_and_gradients_match_libtorch_f32() {
+    let spec = spec();
+    let (ln, lt) = compare(&spec, &PAPER, &TOTAL, 4, tch::Kind::Float, 1e-5);
+    assert_losses_close(&ln, &lt, 1e-6);
+}
+
+#[test]
+fn each_loss_term_gradient_matches_separately() {
+    let spec = spec();
+    let only = [
+        LossWeights {
+            policy: 1.0,
+            value: 0.0,
+            entropy: 0.0,
+            aux: 0.0,
+        },
+        LossWeights {
+            policy: 0.0,
+            value: 1.0,
+            entropy: 0.0,
+            aux: 0.0,
+        },
+        LossWeights {
+            policy: 0.0,
+            value: 0.0,
+            entropy: 1.0,
+            aux: 0.0,
+        },
+        LossWeights {
+            policy: 0.0,
+            value: 0.0,
+            entropy: 0.0,
+            aux: 1.0,
+        },
+    ];
+    for w in only {
+        compare(&spec, &PAPER, &w, 5, tch::Kind::Double, 1e-5);
+    }
+}
+
+#[test]
+fn variants_of_the_loss_match_too() {
+    let spec = spec();
+    let standard = LossConfig {
+        categorical: CategoricalLoss::Standard,
+        ..PAPER
+    };
+    let (ln, lt) = compare(&spec, &standard, &TOTAL, 6, tch::Kind::Double, 1e-5);
+    assert_losses_close(&ln, &lt, 1e-6);
+    let unclipped = LossConfig {
+        clip_value_loss: false,
+        ..PAPER
+    };
+    let (ln, lt) = compare(&spec, &unclipped, &TOTAL, 7, tch::Kind::Double, 1e-5);
+    assert_losses_close(&ln, &lt, 1e-6);
+    let wide = ModelSpec::for_tasks(
+        64,
+        &[AuxTask::QuadrantPosition, AuxTask::TerminalPrediction],
+    );
+    let (ln, lt) = compare(&wide, &PAPER, &TOTAL, 8, tch::Kind::Double, 1e-5);
+    assert_losses_close(&ln, &lt, 1e-6);
+}
+
+#[test]
+fn double_softmax_cross_entropy_is_bounded_as_the_spec_says() {
+    // One 2-class LR head, outputs forced by its bias alone.
+    let spec = ModelSpec::for_tasks(16, &[AuxTask::LeftRight(Side::East)]);
+    let layout = spec.layout();
+    let mut d = data(&spec, 9);
+    d.aux.iter_mut().for_each(|y| *y = 1.0);
+    let mut native = NativeNet::new(spec.clone());
+    let w = layout.get("aux0.left_right_e.weight").unwrap().clone();
+    let b = layout.get("aux0.left_right_e.bias").unwrap().clone();
+    let mut loss_for = |bias: [f32; 2]| {
+        let mut p = layout.init(1);
+        p[w.offset..w.offset + w.len]
+            .iter_mut()
+            .for_each(|v| *v = 0.0);
+        p[b.offset..b.offset + 2].copy_from_slice(&bias);
+        let mut g = vec![0.0; p.len()];
+        native
+            .loss_and_grad(&p, &d.minibatch(), &PAPER, &TOTAL, &mut g)
+            .aux
+    };
+    let chance = loss_for([0.0, 0.0]);
+    assert!(
+        (chance - 2f32.ln()).abs() < 1e-5,
+        "chance = log 2, got {chance}"
+    );
+    assert!(
+        (loss_for([-50.0, 50.0]) - (1.0 + (-1f32).exp()).ln()).abs() < 1e-5,
+        "lower bound log(1+e⁻¹)"
+    );
+    assert!(
+        (loss_for([50.0, -50.0]) - (1.0 + 1f32.exp()).ln()).abs() < 1e-5,
+        "upper bound log(1+e)"
+    );
+}
+
+#[test]
+fn acting_matches_libtorch() {
+    let spec = spec();
+    let p = params(&spec, 11);
+    let d = data(&spec, 11);
+    let n = 10;
+    let obs = &d.obs[..n * spec.obs_dim];
+    let native = NativeNet::new(spec.clone());
+    let oracle = TchNet::new(spec.clone(), tch::Kind::Double);
+    let (mut hn, mut ht) = (d.h0.clone(), d.h0.clone());
+    let (mut ln, mut lt) = (vec![0.0; n * 4], vec![0.0; n * 4]);
+    let (mut vn, mut vt) = (vec![0.0; n], vec![0.0; n]);
+    native.act(&p, obs, &mut hn, &mut ln, &mut vn);
+    oracle.act(&p, obs, &mut ht, &mut lt, &mut vt);
+    for (a, b) in hn
+        .iter()
+        .chain(&ln)
+        .chain(&vn)
+        .zip(ht.iter().chain(&lt).chain(&vt))
+    {
+        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+    }
+}
+
+/// Policy, value, entropy and aux loss of one update.
+type CurveRow = (f64, f64, f64, f64);
+
+fn small_run(backend: BackendKind) -> (Vec<f32>, Vec<CurveRow>) {
+    let config = PpoConfig {
+        variant: Variant::NorthPoster,
+        aux_tasks: vec![AuxTask::FacedWall, AuxTask::GoalDistance],
+        envs: 20,
+        minibatches: 4,
+        total_steps: 20 * 16 * 2,
+        backend,
+        seed: 3,
+        ..PpoConfig::default()
+    };
+    let mut t = Trainer::new(config).unwrap();
+    let mut curve = Vec::new();
+    for _ in 0..2 {
+        let s = t.train_update();
+        curve.push((s.policy_loss, s.value_loss, s.entropy, s.aux_loss));
+    }
+    (t.params.clone(), curve)
+}
+
+#[test]
+fn full_ppo_updates_agree_between_backends() {
+    let (pn, cn) = small_run(BackendKind::Native);
+    let (pt, ct) = small_run(BackendKind::Tch);
+    let worst = pn
+        .iter()
+        .zip(&pt)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        worst <= 1e-4,
+        "parameters differ by {worst:e} after two updates"
+    );
+    let init = mwm_pipe::agent::model::ModelSpec::for_tasks(
+        16,
+        &[AuxTask::FacedWall, AuxTask::GoalDistance],
+    )
+    .layout()
+    .init(3);
+    let moved = pn
+        .iter()
+        .zip(&init)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(moved > 1e-3, "the updates changed the weights ({moved:e})");
+    for (a, b) in cn.iter().zip(&ct) {
+        for (x, y) in [(a.0, b.0), (a.1, b.1), (a.2, b.2), (a.3, b.3)] {
+            assert!((x - y).abs() <= 1e-4 * y.abs().max(1.0), "{x} vs {y}");
+        }
+    }
+}
