@@ -65,3 +65,42 @@ pub fn bench_env(config: EnvConfig, variant: &str, batched_envs: usize, min: Dur
         ratio_to_reference: batched / REFERENCE_ENV_STEPS_PER_S,
     }
 }
+
+/// The authors' Python trainer on these machines (100 envs, batch 1600, one thread; TORCH_SETUP.md).
+pub const REFERENCE_TRAIN_STEPS_PER_S: f64 = 3_400.0;
+
+/// Single-core training throughput (env steps per second, environment and updates included).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TrainBench {
+    pub backend: String,
+    pub batch: usize,
+    pub updates: usize,
+    pub env_steps_per_s: f64,
+    /// Seconds a 3M-step agent would take at this speed.
+    pub seconds_per_3m_steps: f64,
+    pub ratio_to_reference: f64,
+}
+
+/// Times `updates` PPO updates of the paper's configuration (after one untimed warm-up update).
+pub fn bench_train(
+    config: crate::agent::ppo::PpoConfig,
+    updates: usize,
+) -> Result<TrainBench, crate::agent::ppo::ConfigError> {
+    let backend = format!("{:?}", config.backend).to_lowercase();
+    let batch = config.batch();
+    let mut trainer = crate::agent::ppo::Trainer::new(config)?;
+    trainer.train_update();
+    let start = Instant::now();
+    for _ in 0..updates {
+        trainer.train_update();
+    }
+    let rate = (updates * batch) as f64 / start.elapsed().as_secs_f64();
+    Ok(TrainBench {
+        backend,
+        batch,
+        updates,
+        env_steps_per_s: rate,
+        seconds_per_3m_steps: 3e6 / rate,
+        ratio_to_reference: rate / REFERENCE_TRAIN_STEPS_PER_S,
+    })
+}

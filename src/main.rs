@@ -2,6 +2,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use mwm_pipe::agent::ppo::PpoConfig;
+use mwm_pipe::agent::BackendKind;
 use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
 use mwm_pipe::maze::starts::{to_csv, StartSet};
 use mwm_pipe::maze::{EnvConfig, Pose, Revision, Variant};
@@ -86,6 +88,20 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Single-core PPO training throughput with the paper's configuration (batch 1600, 40 minibatch
+    /// steps per update, environment included).
+    Train {
+        #[arg(long, default_value = "native")]
+        backend: BackendKind,
+        /// Timed updates (after one warm-up update).
+        #[arg(long, default_value_t = 20)]
+        updates: usize,
+        /// Auxiliary tasks of the condition (e.g. faced_wall+quadrant_position).
+        #[arg(long, default_value = "none")]
+        aux: String,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn parse_revision(s: &str) -> Result<Revision, String> {
@@ -126,6 +142,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             seconds,
             json,
         }) => bench_env(variant, envs, seconds, json),
+        Command::Bench(BenchCommand::Train {
+            backend,
+            updates,
+            aux,
+            json,
+        }) => bench_train(backend, updates, &aux, json),
     }
 }
 
@@ -208,6 +230,34 @@ fn bench_env(variant: Variant, envs: usize, seconds: f64, json: bool) -> Result<
             b.batched_steps_per_s,
             b.ratio_to_reference,
             mwm_pipe::bench::REFERENCE_ENV_STEPS_PER_S
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_train(backend: BackendKind, updates: usize, aux: &str, json: bool) -> Result<ExitCode> {
+    if updates == 0 {
+        bail!("--updates must be at least 1");
+    }
+    let config = PpoConfig {
+        backend,
+        aux_tasks: mwm_pipe::aux_tasks::parse_condition(aux)?,
+        ..PpoConfig::default()
+    };
+    tch::set_num_threads(1);
+    let b = mwm_pipe::bench::bench_train(config, updates)?;
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        println!(
+            "train {} backend, batch {}, {} updates (one core): {:.0} env steps/s — a 3M-step agent in {:.0} s, {:.1}x the authors' Python trainer (~{:.0} steps/s)",
+            b.backend,
+            b.batch,
+            b.updates,
+            b.env_steps_per_s,
+            b.seconds_per_3m_steps,
+            b.ratio_to_reference,
+            mwm_pipe::bench::REFERENCE_TRAIN_STEPS_PER_S
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -138,17 +138,25 @@ fn compare(
     let (mut gn, mut gt) = (vec![0.0f32; n], vec![0.0f32; n]);
     let ln = native.loss_and_grad(&p, &d.minibatch(), cfg, w, &mut gn);
     let lt = oracle.loss_and_grad(&p, &d.minibatch(), cfg, w, &mut gt);
-    for e in &spec.layout().entries {
-        let a = &gn[e.offset..e.offset + e.len];
-        let b = &gt[e.offset..e.offset + e.len];
-        let scale = b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
-        let worst = a
-            .iter()
+    // Where a gradient is itself ill-conditioned in f32 (cancellation in a saturated softmax head),
+    // libtorch in f32 misses the f64 value by more than 1e-5 too; there native must be as close as
+    // three times libtorch-f32's own error.
+    let mut g32 = vec![0.0f32; n];
+    TchNet::new(spec.clone(), tch::Kind::Float).loss_and_grad(&p, &d.minibatch(), cfg, w, &mut g32);
+    let max_dev = |a: &[f32], b: &[f32]| {
+        a.iter()
             .zip(b)
             .map(|(x, y)| (x - y).abs())
-            .fold(0.0f32, f32::max);
+            .fold(0.0f32, f32::max)
+    };
+    for e in &spec.layout().entries {
+        let r = e.offset..e.offset + e.len;
+        let (a, b) = (&gn[r.clone()], &gt[r.clone()]);
+        let scale = b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        let worst = max_dev(a, b);
+        let allowed = (grad_tol * scale.max(1e-6)).max(3.0 * max_dev(&g32[r], b));
         assert!(
-            worst <= grad_tol * scale.max(1e-6),
+            worst <= allowed,
             "{} ({w:?}): max |Δ| {worst:e} vs scale {scale:e}",
             e.name
         );

@@ -122,9 +122,34 @@ fn affine_backward(
     }
 }
 
+/// `tanh` as a 13/6 rational approximation on `[−7.905, 7.905]` (Eigen's float kernel): within
+/// 6e-7 of the true value and branch-free, so whole layers vectorise (libm's `tanhf` took a quarter
+/// of a PPO update).
+#[inline(always)]
+fn tanh(v: f32) -> f32 {
+    let x = v.clamp(-7.905_311, 7.905_311);
+    let x2 = x * x;
+    let mut p = x2 * -2.760_768_5e-16 + 2.000_187_9e-13;
+    p = x2 * p + -8.604_672e-11;
+    p = x2 * p + 5.122_297e-8;
+    p = x2 * p + 1.485_722_4e-5;
+    p = x2 * p + 6.372_619_3e-4;
+    p = x2 * p + 4.893_524_6e-3;
+    p *= x;
+    let mut q = x2 * 1.198_258_4e-6 + 1.185_347_1e-4;
+    q = x2 * q + 2.268_434_6e-3;
+    q = x2 * q + 4.893_525e-3;
+    if v.abs() < 4e-4 {
+        v
+    } else {
+        p / q
+    }
+}
+
+/// `σ(x) = ½ + ½·tanh(x/2)`, vectorisable like [`tanh`].
 #[inline(always)]
 fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
+    0.5 + 0.5 * tanh(0.5 * x)
 }
 
 /// Log-softmax of `logits` into `out`.
@@ -311,20 +336,23 @@ impl NativeNet {
         let whh = &p[o.w_hh..o.w_hh + 3 * w * w];
         let bih = &p[o.b_ih..o.b_ih + 3 * w];
         let bhh = &p[o.b_hh..o.b_hh + 3 * w];
+        // Pre-activations first (dot products), then the gates in vectorisable loops; `h` holds the
+        // input part of the candidate until the last loop.
         for k in 0..w {
             let (kr, kz, kn) = (k, w + k, 2 * w + k);
-            let gr = dot(&wih[kr * i..(kr + 1) * i], x)
+            r[k] = dot(&wih[kr * i..(kr + 1) * i], x)
                 + bih[kr]
                 + (dot(&whh[kr * w..(kr + 1) * w], hp) + bhh[kr]);
-            let gz = dot(&wih[kz * i..(kz + 1) * i], x)
+            z[k] = dot(&wih[kz * i..(kz + 1) * i], x)
                 + bih[kz]
                 + (dot(&whh[kz * w..(kz + 1) * w], hp) + bhh[kz]);
-            let ghn = dot(&whh[kn * w..(kn + 1) * w], hp) + bhh[kn];
-            let gin = dot(&wih[kn * i..(kn + 1) * i], x) + bih[kn];
-            r[k] = sigmoid(gr);
-            z[k] = sigmoid(gz);
-            gh_n[k] = ghn;
-            n[k] = (gin + r[k] * ghn).tanh();
+            gh_n[k] = dot(&whh[kn * w..(kn + 1) * w], hp) + bhh[kn];
+            h[k] = dot(&wih[kn * i..(kn + 1) * i], x) + bih[kn];
+        }
+        for k in 0..w {
+            r[k] = sigmoid(r[k]);
+            z[k] = sigmoid(z[k]);
+            n[k] = tanh(h[k] + r[k] * gh_n[k]);
             h[k] = (1.0 - z[k]) * n[k] + z[k] * hp[k];
         }
     }
@@ -334,7 +362,7 @@ impl NativeNet {
         let w = self.spec.width;
         affine(&p[w_off..w_off + w * x.len()], &p[b_off..b_off + w], x, out);
         for v in out.iter_mut() {
-            *v = v.tanh();
+            *v = tanh(*v);
         }
     }
 
@@ -360,6 +388,36 @@ impl NativeNet {
     /// One acting step for a batch of envs: updates `h` in place (`envs × width`, already masked by
     /// the caller) and writes logits and values (`envs × actions`, `envs`).
     pub fn act(
+        &self,
+        p: &[f32],
+        obs: &[f32],
+        h: &mut [f32],
+        logits: &mut [f32],
+        values: &mut [f32],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the running CPU supports AVX2, checked just above.
+            return unsafe { self.act_avx2(p, obs, h, logits, values) };
+        }
+        self.act_impl(p, obs, h, logits, values)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn act_avx2(
+        &self,
+        p: &[f32],
+        obs: &[f32],
+        h: &mut [f32],
+        logits: &mut [f32],
+        values: &mut [f32],
+    ) {
+        self.act_impl(p, obs, h, logits, values)
+    }
+
+    #[inline(always)]
+    fn act_impl(
         &self,
         p: &[f32],
         obs: &[f32],
@@ -780,6 +838,19 @@ mod tests {
             .map(|(x, y)| f64::from(*x) * f64::from(*y))
             .sum();
         assert!((f64::from(dot(&a, &b)) - naive).abs() < 1e-5);
+    }
+
+    #[test]
+    fn fast_tanh_and_sigmoid_are_within_6e_7() {
+        for k in -200_000..=200_000 {
+            let x = k as f32 * 1e-4;
+            let want = f64::from(x).tanh();
+            assert!((f64::from(tanh(x)) - want).abs() < 6e-7, "tanh({x})");
+            let s = 1.0 / (1.0 + (-f64::from(x)).exp());
+            assert!((f64::from(sigmoid(x)) - s).abs() < 6e-7, "sigmoid({x})");
+        }
+        assert_eq!(tanh(100.0), tanh(7.905_311));
+        assert!((tanh(100.0) - 1.0).abs() < 6e-7);
     }
 
     #[test]
