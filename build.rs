@@ -1,7 +1,18 @@
-//! Gives every binary a RUNPATH to libtorch's lib folder, so `mwm-pipe` runs without LD_LIBRARY_PATH.
+//! Gives every binary a RUNPATH to libtorch's lib folder, so `mwm-pipe` runs without LD_LIBRARY_PATH,
+//! and records the git revision for output metadata.
 fn main() {
     println!("cargo:rerun-if-env-changed=LIBTORCH");
     if let Ok(dir) = std::env::var("LIBTORCH") {
         println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}/lib");
     }
+    println!("cargo:rerun-if-changed=.git/HEAD");
+    println!("cargo:rerun-if-changed=.git/refs/heads");
+    let rev = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".to_string());
+    println!("cargo:rustc-env=MWM_GIT_REV={rev}");
 }

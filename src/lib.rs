@@ -5,4 +5,6 @@ pub mod agent;
 pub mod aux_tasks;
 pub mod bench;
 pub mod maze;
+pub mod progress;
 pub mod report;
+pub mod table;

@@ -1,5 +1,7 @@
 //! `mwm-pipe` command line: parses arguments, calls the library, prints results.
 
+mod cli;
+
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mwm_pipe::agent::ppo::PpoConfig;
@@ -27,6 +29,19 @@ enum Command {
     /// The maze environment: replay reference traces, draw the arena, print start sets.
     #[command(subcommand)]
     Env(EnvCommand),
+    /// Train one agent and write its tables (curve, episodes, checkpoints, obs_rms) as Parquet.
+    Train {
+        /// Training parameters, e.g. `--set variant=north_poster --set aux=faced_wall --set seed=3`
+        /// (defaults are the paper's; see `PpoConfig`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Measure throughput.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -136,6 +151,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             print!("{}", to_csv(&set.generate()));
             Ok(ExitCode::SUCCESS)
         }
+        Command::Train { set, out, quiet } => train(&set, &out, quiet),
         Command::Bench(BenchCommand::Env {
             variant,
             envs,
@@ -260,5 +276,33 @@ fn bench_train(backend: BackendKind, updates: usize, aux: &str, json: bool) -> R
             mwm_pipe::bench::REFERENCE_TRAIN_STEPS_PER_S
         );
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn train(set: &[String], out: &std::path::Path, quiet: bool) -> Result<ExitCode> {
+    let mut config = PpoConfig::default();
+    for kv in set {
+        let (k, v) = kv
+            .split_once('=')
+            .with_context(|| format!("--set `{kv}`: expected KEY=VALUE"))?;
+        config
+            .set(k.trim(), v)
+            .with_context(|| format!("--set {kv}"))?;
+    }
+    config.validate()?;
+    tch::set_num_threads(1);
+    let mut progress = cli::CliProgress::new(&format!("train seed {}", config.seed), quiet);
+    let run = mwm_pipe::agent::run::train(&config, &mut progress)?;
+    progress.finish();
+    run.write(out)?;
+    let last = mwm_pipe::agent::run::final_mean_length(&run.episodes, 100_000)?;
+    println!(
+        "trained {} updates ({} env steps) at {:.0} steps/s; mean episode length over the last 100k steps: {:.1}; tables in {}",
+        config.updates(),
+        config.updates() * config.batch(),
+        run.steps_per_s,
+        last,
+        out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }

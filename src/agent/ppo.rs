@@ -177,6 +177,206 @@ impl PpoConfig {
         Ok(())
     }
 
+    /// Names accepted by [`PpoConfig::set`].
+    pub const KEYS: [&'static str; 26] = [
+        "variant",
+        "aux",
+        "start",
+        "revision",
+        "seed",
+        "envs",
+        "num_steps",
+        "batch_size",
+        "total_steps",
+        "width",
+        "backend",
+        "lr",
+        "adam_eps",
+        "gamma",
+        "use_gae",
+        "gae_lambda",
+        "clip",
+        "epochs",
+        "minibatches",
+        "value_coef",
+        "entropy_coef",
+        "aux_coef",
+        "max_grad_norm",
+        "clip_value_loss",
+        "categorical_loss",
+        "checkpoint_interval",
+    ];
+
+    /// Sets one parameter from text (`--set key=value`, pipeline params). `batch_size` sets
+    /// `num_steps = batch_size / envs`.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), ConfigError> {
+        let field: &'static str =
+            Self::KEYS
+                .iter()
+                .copied()
+                .find(|k| *k == key)
+                .ok_or_else(|| ConfigError {
+                    field: "set",
+                    message: format!(
+                        "unknown parameter `{key}`; known: {}",
+                        Self::KEYS.join(", ")
+                    ),
+                })?;
+        let bad = |what: &str| ConfigError {
+            field,
+            message: format!("`{value}` is not {what}"),
+        };
+        let v = value.trim();
+        let int = || parse_count(v).ok_or_else(|| bad("a non-negative integer"));
+        let float = || {
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| bad("a number"))
+        };
+        let boolean = || match v {
+            "true" | "1" | "yes" => Ok(true),
+            "false" | "0" | "no" => Ok(false),
+            _ => Err(bad("true or false")),
+        };
+        let usize_ = || int().and_then(|n| usize::try_from(n).map_err(|_| bad("a count")));
+        match field {
+            "variant" => {
+                self.variant =
+                    v.parse()
+                        .map_err(|e: crate::maze::arena::UnknownVariant| ConfigError {
+                            field,
+                            message: e.to_string(),
+                        })?
+            }
+            "aux" => {
+                self.aux_tasks = crate::aux_tasks::parse_condition(v).map_err(|e| ConfigError {
+                    field,
+                    message: e.to_string(),
+                })?
+            }
+            "start" => {
+                self.start = match v {
+                    "code" => StartRule::Code,
+                    "paper_text" => StartRule::PaperText,
+                    _ => return Err(bad("a start rule (code or paper_text)")),
+                }
+            }
+            "revision" => {
+                self.revision = match v {
+                    "training" => Revision::Training,
+                    "ppo_aux" => Revision::PpoAux,
+                    _ => return Err(bad("a code revision (training or ppo_aux)")),
+                }
+            }
+            "seed" => self.seed = u32::try_from(int()?).map_err(|_| bad("a seed below 2³²"))?,
+            "envs" => self.envs = usize_()?,
+            "num_steps" => self.num_steps = usize_()?,
+            "batch_size" => {
+                let b = usize_()?;
+                if self.envs == 0 || b % self.envs != 0 || b == 0 {
+                    return Err(ConfigError {
+                        field,
+                        message: format!("{b} is not a positive multiple of envs ({})", self.envs),
+                    });
+                }
+                self.num_steps = b / self.envs;
+            }
+            "total_steps" => self.total_steps = int()?,
+            "width" => self.width = usize_()?,
+            "backend" => {
+                self.backend = v
+                    .parse()
+                    .map_err(|e: String| ConfigError { field, message: e })?
+            }
+            "lr" => self.lr = float()? as f32,
+            "adam_eps" => self.adam_eps = float()? as f32,
+            "gamma" => self.gamma = float()?,
+            "use_gae" => self.use_gae = boolean()?,
+            "gae_lambda" => self.gae_lambda = float()?,
+            "clip" => self.clip = float()? as f32,
+            "epochs" => self.epochs = usize_()?,
+            "minibatches" => self.minibatches = usize_()?,
+            "value_coef" => self.value_coef = float()? as f32,
+            "entropy_coef" => self.entropy_coef = float()? as f32,
+            "aux_coef" => self.aux_coef = float()? as f32,
+            "max_grad_norm" => self.max_grad_norm = float()? as f32,
+            "clip_value_loss" => self.clip_value_loss = boolean()?,
+            "categorical_loss" => {
+                self.categorical_loss = match v {
+                    "double_softmax" => CategoricalLoss::DoubleSoftmax,
+                    "standard" => CategoricalLoss::Standard,
+                    _ => return Err(bad("double_softmax or standard")),
+                }
+            }
+            "checkpoint_interval" => self.checkpoint_interval = usize_()?,
+            _ => unreachable!("every key in KEYS is handled"),
+        }
+        Ok(())
+    }
+
+    /// Every parameter as text, in [`PpoConfig::KEYS`] order (`batch_size` derived), for metadata.
+    pub fn to_pairs(&self) -> Vec<(String, String)> {
+        let aux = if self.aux_tasks.is_empty() {
+            "none".to_string()
+        } else {
+            self.aux_tasks
+                .iter()
+                .map(|t| t.name())
+                .collect::<Vec<_>>()
+                .join("+")
+        };
+        let start = match self.start {
+            StartRule::Code => "code",
+            StartRule::PaperText => "paper_text",
+        };
+        let revision = match self.revision {
+            Revision::Training => "training",
+            Revision::PpoAux => "ppo_aux",
+        };
+        let categorical = match self.categorical_loss {
+            CategoricalLoss::DoubleSoftmax => "double_softmax",
+            CategoricalLoss::Standard => "standard",
+        };
+        let backend = match self.backend {
+            BackendKind::Native => "native",
+            BackendKind::Tch => "tch",
+        };
+        let values = [
+            self.variant.name().to_string(),
+            aux,
+            start.into(),
+            revision.into(),
+            self.seed.to_string(),
+            self.envs.to_string(),
+            self.num_steps.to_string(),
+            self.batch().to_string(),
+            self.total_steps.to_string(),
+            self.width.to_string(),
+            backend.into(),
+            self.lr.to_string(),
+            self.adam_eps.to_string(),
+            self.gamma.to_string(),
+            self.use_gae.to_string(),
+            self.gae_lambda.to_string(),
+            self.clip.to_string(),
+            self.epochs.to_string(),
+            self.minibatches.to_string(),
+            self.value_coef.to_string(),
+            self.entropy_coef.to_string(),
+            self.aux_coef.to_string(),
+            self.max_grad_norm.to_string(),
+            self.clip_value_loss.to_string(),
+            categorical.into(),
+            self.checkpoint_interval.to_string(),
+        ];
+        Self::KEYS
+            .iter()
+            .map(|k| k.to_string())
+            .zip(values)
+            .collect()
+    }
+
     pub fn model_spec(&self) -> ModelSpec {
         ModelSpec::for_tasks(self.width, &self.aux_tasks)
     }
@@ -590,6 +790,15 @@ impl Trainer {
     }
 }
 
+/// A non-negative integer written plainly, with `_` separators, or in float notation (`3e6`).
+fn parse_count(v: &str) -> Option<u64> {
+    let plain = v.replace('_', "");
+    plain.parse::<u64>().ok().or_else(|| {
+        let f: f64 = plain.parse().ok()?;
+        (f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 1.8e19).then_some(f as u64)
+    })
+}
+
 /// Samples an action from `Categorical(logits)`; returns it with its log-probability.
 fn sample(logits: &[f32], rng: &mut FastRng) -> (usize, f32) {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
@@ -679,6 +888,33 @@ mod tests {
             fields,
             vec!["width", "total_steps", "minibatches", "lr", "aux"]
         );
+    }
+
+    #[test]
+    fn set_parses_every_key_and_round_trips_through_pairs() {
+        let mut c = PpoConfig::default();
+        c.set("total_steps", "3e6").unwrap();
+        c.set("batch_size", "3200").unwrap();
+        c.set("aux", "catfacequad").unwrap();
+        c.set("variant", "4wall").unwrap();
+        assert_eq!((c.total_steps, c.num_steps), (3_000_000, 32));
+        assert_eq!(
+            c.aux_tasks,
+            vec![AuxTask::FacedWall, AuxTask::QuadrantPosition]
+        );
+        let mut d = PpoConfig::default();
+        for (k, v) in c.to_pairs() {
+            d.set(&k, &v).unwrap();
+        }
+        assert_eq!(c, d);
+        let e = c.set("learning_rate", "1").unwrap_err().to_string();
+        assert!(
+            e.contains("unknown parameter `learning_rate`") && e.contains("lr"),
+            "{e}"
+        );
+        assert_eq!(c.set("total_steps", "-5").unwrap_err().field, "total_steps");
+        assert_eq!(c.set("aux", "faced_wal").unwrap_err().field, "aux");
+        assert_eq!(c.set("batch_size", "150").unwrap_err().field, "batch_size");
     }
 
     #[test]

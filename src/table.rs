@@ -1,0 +1,585 @@
+//! Columnar tables and their Parquet files: every stage output is one of these, so anything that reads
+//! Parquet (polars, pandas, DuckDB) reads mwm-pipe's results directly.
+//!
+//! Writes are atomic (a temporary file in the same folder, fsynced, then renamed), so a killed
+//! process never leaves a half-written table under the final name.
+
+use arrow_array::builder::{Float32Builder, Float64Builder, ListBuilder, UInt64Builder};
+use arrow_array::{
+    Array, ArrayRef, BooleanArray, Float32Array, Float64Array, Int64Array, ListArray, RecordBatch,
+    StringArray, UInt32Array, UInt64Array,
+};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+
+/// One column's values. Equality is bitwise for floats, so NaN equals NaN and two tables are equal
+/// exactly when their files would be.
+#[derive(Debug, Clone)]
+pub enum Column {
+    U32(Vec<u32>),
+    U64(Vec<u64>),
+    I64(Vec<i64>),
+    F32(Vec<f32>),
+    F64(Vec<f64>),
+    Bool(Vec<bool>),
+    Str(Vec<String>),
+    ListF32(Vec<Vec<f32>>),
+    ListF64(Vec<Vec<f64>>),
+    ListU64(Vec<Vec<u64>>),
+}
+
+impl PartialEq for Column {
+    fn eq(&self, other: &Self) -> bool {
+        fn bits32(a: &[f32], b: &[f32]) -> bool {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        }
+        fn bits64(a: &[f64], b: &[f64]) -> bool {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        }
+        match (self, other) {
+            (Column::U32(a), Column::U32(b)) => a == b,
+            (Column::U64(a), Column::U64(b)) => a == b,
+            (Column::I64(a), Column::I64(b)) => a == b,
+            (Column::F32(a), Column::F32(b)) => bits32(a, b),
+            (Column::F64(a), Column::F64(b)) => bits64(a, b),
+            (Column::Bool(a), Column::Bool(b)) => a == b,
+            (Column::Str(a), Column::Str(b)) => a == b,
+            (Column::ListF32(a), Column::ListF32(b)) => {
+                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| bits32(x, y))
+            }
+            (Column::ListF64(a), Column::ListF64(b)) => {
+                a.len() == b.len() && a.iter().zip(b).all(|(x, y)| bits64(x, y))
+            }
+            (Column::ListU64(a), Column::ListU64(b)) => a == b,
+            _ => false,
+        }
+    }
+}
+
+impl Column {
+    pub fn len(&self) -> usize {
+        match self {
+            Column::U32(v) => v.len(),
+            Column::U64(v) => v.len(),
+            Column::I64(v) => v.len(),
+            Column::F32(v) => v.len(),
+            Column::F64(v) => v.len(),
+            Column::Bool(v) => v.len(),
+            Column::Str(v) => v.len(),
+            Column::ListF32(v) => v.len(),
+            Column::ListF64(v) => v.len(),
+            Column::ListU64(v) => v.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn type_name(&self) -> &'static str {
+        match self {
+            Column::U32(_) => "u32",
+            Column::U64(_) => "u64",
+            Column::I64(_) => "i64",
+            Column::F32(_) => "f32",
+            Column::F64(_) => "f64",
+            Column::Bool(_) => "bool",
+            Column::Str(_) => "string",
+            Column::ListF32(_) => "list<f32>",
+            Column::ListF64(_) => "list<f64>",
+            Column::ListU64(_) => "list<u64>",
+        }
+    }
+
+    fn to_arrow(&self) -> ArrayRef {
+        match self {
+            Column::U32(v) => Arc::new(UInt32Array::from(v.clone())),
+            Column::U64(v) => Arc::new(UInt64Array::from(v.clone())),
+            Column::I64(v) => Arc::new(Int64Array::from(v.clone())),
+            Column::F32(v) => Arc::new(Float32Array::from(v.clone())),
+            Column::F64(v) => Arc::new(Float64Array::from(v.clone())),
+            Column::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
+            Column::Str(v) => Arc::new(StringArray::from(v.clone())),
+            Column::ListF32(v) => {
+                let mut b = ListBuilder::new(Float32Builder::new());
+                for row in v {
+                    b.values().append_slice(row);
+                    b.append(true);
+                }
+                Arc::new(b.finish())
+            }
+            Column::ListF64(v) => {
+                let mut b = ListBuilder::new(Float64Builder::new());
+                for row in v {
+                    b.values().append_slice(row);
+                    b.append(true);
+                }
+                Arc::new(b.finish())
+            }
+            Column::ListU64(v) => {
+                let mut b = ListBuilder::new(UInt64Builder::new());
+                for row in v {
+                    b.values().append_slice(row);
+                    b.append(true);
+                }
+                Arc::new(b.finish())
+            }
+        }
+    }
+
+    fn from_arrow(a: &dyn Array) -> Option<Column> {
+        let any = a.as_any();
+        if a.null_count() > 0 {
+            return None;
+        }
+        Some(match a.data_type() {
+            DataType::UInt32 => Column::U32(any.downcast_ref::<UInt32Array>()?.values().to_vec()),
+            DataType::UInt64 => Column::U64(any.downcast_ref::<UInt64Array>()?.values().to_vec()),
+            DataType::Int64 => Column::I64(any.downcast_ref::<Int64Array>()?.values().to_vec()),
+            DataType::Float32 => Column::F32(any.downcast_ref::<Float32Array>()?.values().to_vec()),
+            DataType::Float64 => Column::F64(any.downcast_ref::<Float64Array>()?.values().to_vec()),
+            DataType::Boolean => {
+                let b = any.downcast_ref::<BooleanArray>()?;
+                Column::Bool((0..b.len()).map(|i| b.value(i)).collect())
+            }
+            DataType::Utf8 => {
+                let s = any.downcast_ref::<StringArray>()?;
+                Column::Str((0..s.len()).map(|i| s.value(i).to_string()).collect())
+            }
+            DataType::List(field) => {
+                let l = any.downcast_ref::<ListArray>()?;
+                let rows = 0..l.len();
+                match field.data_type() {
+                    DataType::Float32 => Column::ListF32(
+                        rows.map(|i| {
+                            l.value(i)
+                                .as_any()
+                                .downcast_ref::<Float32Array>()
+                                .map(|x| x.values().to_vec())
+                        })
+                        .collect::<Option<_>>()?,
+                    ),
+                    DataType::Float64 => Column::ListF64(
+                        rows.map(|i| {
+                            l.value(i)
+                                .as_any()
+                                .downcast_ref::<Float64Array>()
+                                .map(|x| x.values().to_vec())
+                        })
+                        .collect::<Option<_>>()?,
+                    ),
+                    DataType::UInt64 => Column::ListU64(
+                        rows.map(|i| {
+                            l.value(i)
+                                .as_any()
+                                .downcast_ref::<UInt64Array>()
+                                .map(|x| x.values().to_vec())
+                        })
+                        .collect::<Option<_>>()?,
+                    ),
+                    _ => return None,
+                }
+            }
+            _ => return None,
+        })
+    }
+
+    fn append(&mut self, other: Column) -> bool {
+        match (self, other) {
+            (Column::U32(a), Column::U32(b)) => a.extend(b),
+            (Column::U64(a), Column::U64(b)) => a.extend(b),
+            (Column::I64(a), Column::I64(b)) => a.extend(b),
+            (Column::F32(a), Column::F32(b)) => a.extend(b),
+            (Column::F64(a), Column::F64(b)) => a.extend(b),
+            (Column::Bool(a), Column::Bool(b)) => a.extend(b),
+            (Column::Str(a), Column::Str(b)) => a.extend(b),
+            (Column::ListF32(a), Column::ListF32(b)) => a.extend(b),
+            (Column::ListF64(a), Column::ListF64(b)) => a.extend(b),
+            (Column::ListU64(a), Column::ListU64(b)) => a.extend(b),
+            _ => return false,
+        }
+        true
+    }
+}
+
+/// Error reading, writing or using a table; always names the file (or table) and the column.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error(
+        "{path}: not a readable Parquet table ({message}); delete it and rerun to recompute it"
+    )]
+    Corrupt { path: String, message: String },
+    #[error("{table}: column `{column}` {message}")]
+    Column {
+        table: String,
+        column: String,
+        message: String,
+    },
+}
+
+/// Named columns of equal length, plus key–value metadata stored in the Parquet footer.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    pub name: String,
+    pub columns: Vec<(String, Column)>,
+    pub metadata: Vec<(String, String)>,
+}
+
+impl Table {
+    pub fn new(name: &str) -> Self {
+        Table {
+            name: name.to_string(),
+            ..Table::default()
+        }
+    }
+
+    /// Adds a column (builder style).
+    pub fn with(mut self, name: &str, column: Column) -> Self {
+        self.columns.push((name.to_string(), column));
+        self
+    }
+
+    pub fn with_meta(mut self, key: &str, value: impl Into<String>) -> Self {
+        self.metadata.push((key.to_string(), value.into()));
+        self
+    }
+
+    pub fn num_rows(&self) -> usize {
+        self.columns.first().map_or(0, |(_, c)| c.len())
+    }
+
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    pub fn column(&self, name: &str) -> Result<&Column, TableError> {
+        self.columns
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| c)
+            .ok_or_else(|| self.col_err(name, "is missing".into()))
+    }
+
+    fn col_err(&self, column: &str, message: String) -> TableError {
+        TableError::Column {
+            table: self.name.clone(),
+            column: column.to_string(),
+            message,
+        }
+    }
+
+    fn typed<'a, T>(
+        &'a self,
+        name: &str,
+        want: &str,
+        pick: impl Fn(&'a Column) -> Option<&'a T>,
+    ) -> Result<&'a T, TableError> {
+        let c = self.column(name)?;
+        pick(c).ok_or_else(|| {
+            self.col_err(name, format!("has type {}, expected {want}", c.type_name()))
+        })
+    }
+
+    pub fn f64s(&self, name: &str) -> Result<&Vec<f64>, TableError> {
+        self.typed(name, "f64", |c| {
+            if let Column::F64(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn f32s(&self, name: &str) -> Result<&Vec<f32>, TableError> {
+        self.typed(name, "f32", |c| {
+            if let Column::F32(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn u64s(&self, name: &str) -> Result<&Vec<u64>, TableError> {
+        self.typed(name, "u64", |c| {
+            if let Column::U64(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn u32s(&self, name: &str) -> Result<&Vec<u32>, TableError> {
+        self.typed(name, "u32", |c| {
+            if let Column::U32(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn bools(&self, name: &str) -> Result<&Vec<bool>, TableError> {
+        self.typed(name, "bool", |c| {
+            if let Column::Bool(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn strs(&self, name: &str) -> Result<&Vec<String>, TableError> {
+        self.typed(name, "string", |c| {
+            if let Column::Str(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn list_f32s(&self, name: &str) -> Result<&Vec<Vec<f32>>, TableError> {
+        self.typed(name, "list<f32>", |c| {
+            if let Column::ListF32(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn list_f64s(&self, name: &str) -> Result<&Vec<Vec<f64>>, TableError> {
+        self.typed(name, "list<f64>", |c| {
+            if let Column::ListF64(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    pub fn list_u64s(&self, name: &str) -> Result<&Vec<Vec<u64>>, TableError> {
+        self.typed(name, "list<u64>", |c| {
+            if let Column::ListU64(v) = c {
+                Some(v)
+            } else {
+                None
+            }
+        })
+    }
+
+    fn check(&self) -> Result<(), TableError> {
+        let n = self.num_rows();
+        for (name, c) in &self.columns {
+            if c.len() != n {
+                return Err(
+                    self.col_err(name, format!("has {} rows, the first column {n}", c.len()))
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the table as Parquet (snappy), atomically.
+    pub fn write_parquet(&self, path: &Path) -> Result<(), TableError> {
+        self.check()?;
+        let p = path.display().to_string();
+        let io = |e: &dyn std::fmt::Display| TableError::Io {
+            path: p.clone(),
+            message: e.to_string(),
+        };
+        let fields: Vec<Field> = self
+            .columns
+            .iter()
+            .map(|(n, c)| Field::new(n, c.to_arrow().data_type().clone(), false))
+            .collect();
+        let schema = Arc::new(Schema::new(fields));
+        let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, c)| c.to_arrow()).collect();
+        let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| io(&e))?;
+        let kv: Vec<KeyValue> = self
+            .metadata
+            .iter()
+            .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+            .chain(std::iter::once(KeyValue::new(
+                "mwm_pipe.table".into(),
+                self.name.clone(),
+            )))
+            .collect();
+        let props = WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_key_value_metadata(Some(kv))
+            .build();
+        let tmp = temp_name(path);
+        let file = std::fs::File::create(&tmp).map_err(|e| io(&e))?;
+        let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| io(&e))?;
+        writer.write(&batch).map_err(|e| io(&e))?;
+        let file = writer.into_inner().map_err(|e| io(&e))?;
+        file.sync_all().map_err(|e| io(&e))?;
+        std::fs::rename(&tmp, path).map_err(|e| io(&e))
+    }
+
+    /// Reads a Parquet table written by [`Table::write_parquet`] (or any flat Parquet file of the
+    /// supported column types).
+    pub fn read_parquet(path: &Path) -> Result<Table, TableError> {
+        let p = path.display().to_string();
+        let corrupt = |e: &dyn std::fmt::Display| TableError::Corrupt {
+            path: p.clone(),
+            message: e.to_string(),
+        };
+        let file = std::fs::File::open(path).map_err(|e| TableError::Io {
+            path: p.clone(),
+            message: format!("cannot open: {e}"),
+        })?;
+        let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| corrupt(&e))?;
+        let mut metadata: Vec<(String, String)> = builder
+            .metadata()
+            .file_metadata()
+            .key_value_metadata()
+            .map(|kv| {
+                kv.iter()
+                    .filter(|k| k.key != "ARROW:schema")
+                    .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                    .collect()
+            })
+            .unwrap_or_default();
+        let name = metadata
+            .iter()
+            .position(|(k, _)| k == "mwm_pipe.table")
+            .map(|i| metadata.remove(i).1)
+            .unwrap_or_else(|| p.clone());
+        let schema = builder.schema().clone();
+        let reader = builder.build().map_err(|e| corrupt(&e))?;
+        let mut columns: Vec<(String, Column)> = Vec::new();
+        for batch in reader {
+            let batch = batch.map_err(|e| corrupt(&e))?;
+            for (k, field) in schema.fields().iter().enumerate() {
+                let col = Column::from_arrow(batch.column(k).as_ref()).ok_or_else(|| {
+                    TableError::Column {
+                        table: p.clone(),
+                        column: field.name().clone(),
+                        message: format!("has unsupported type {} or nulls", field.data_type()),
+                    }
+                })?;
+                match columns.get_mut(k) {
+                    Some((_, c)) => {
+                        c.append(col);
+                    }
+                    None => columns.push((field.name().clone(), col)),
+                }
+            }
+        }
+        if columns.is_empty() {
+            for field in schema.fields() {
+                let empty =
+                    Column::from_arrow(arrow_array::new_empty_array(field.data_type()).as_ref())
+                        .ok_or_else(|| {
+                            corrupt(&format!("column `{}` has unsupported type", field.name()))
+                        })?;
+                columns.push((field.name().clone(), empty));
+            }
+        }
+        Ok(Table {
+            name,
+            columns,
+            metadata,
+        })
+    }
+}
+
+/// A temporary name beside `path`, unique to this process.
+pub fn temp_name(path: &Path) -> std::path::PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = temp_name(path);
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    std::fs::rename(&tmp, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Table {
+        Table::new("sample")
+            .with("update", Column::U64(vec![0, 1, 2]))
+            .with("loss", Column::F64(vec![0.5, f64::NAN, -1.25]))
+            .with("len", Column::F32(vec![1.0, 2.0, 3.0]))
+            .with("ok", Column::Bool(vec![true, false, true]))
+            .with("name", Column::Str(vec!["a".into(), "b".into(), "".into()]))
+            .with(
+                "values",
+                Column::ListF32(vec![vec![1.0, 2.0], vec![], vec![3.0]]),
+            )
+            .with(
+                "exact",
+                Column::ListF64(vec![vec![0.1], vec![0.2, 0.3], vec![]]),
+            )
+            .with(
+                "shape",
+                Column::ListU64(vec![vec![48, 24], vec![16], vec![]]),
+            )
+            .with("env", Column::U32(vec![7, 8, 9]))
+            .with("i", Column::I64(vec![-1, 0, 1]))
+            .with_meta("seed", "3")
+    }
+
+    #[test]
+    fn parquet_round_trip_keeps_values_and_metadata() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        let t = sample();
+        t.write_parquet(&path).unwrap();
+        let back = Table::read_parquet(&path).unwrap();
+        assert_eq!(back.name, "sample");
+        assert_eq!(back.meta("seed"), Some("3"));
+        assert_eq!(back.num_rows(), 3);
+        assert!(back.f64s("loss").unwrap()[1].is_nan());
+        assert_eq!(back, t, "bitwise equal, NaN included");
+        let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(leftovers.len(), 1, "no temporary file is left behind");
+    }
+
+    #[test]
+    fn errors_name_the_file_or_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.parquet");
+        std::fs::write(&path, b"PAR1 not really").unwrap();
+        let e = Table::read_parquet(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("bad.parquet") && e.contains("delete it and rerun"),
+            "{e}"
+        );
+        let t = sample();
+        let e = t.f64s("update").unwrap_err().to_string();
+        assert_eq!(e, "sample: column `update` has type u64, expected f64");
+        let e = t.column("nope").unwrap_err().to_string();
+        assert_eq!(e, "sample: column `nope` is missing");
+        let ragged = Table::new("r")
+            .with("a", Column::U64(vec![1]))
+            .with("b", Column::U64(vec![]));
+        assert!(ragged.write_parquet(&path).is_err());
+    }
+}

@@ -1,0 +1,149 @@
+//! Training runs as tables: determinism, checkpoint schedule, checkpoints loading in both backends,
+//! and parameter errors before any work.
+
+use mwm_pipe::agent::model::ModelSpec;
+use mwm_pipe::agent::ppo::PpoConfig;
+use mwm_pipe::agent::run::train;
+use mwm_pipe::agent::{NativeNet, TchNet};
+use mwm_pipe::aux_tasks::AuxTask;
+use mwm_pipe::progress::Silent;
+use mwm_pipe::table::Table;
+use std::process::Command;
+
+fn small(seed: u32) -> PpoConfig {
+    PpoConfig {
+        aux_tasks: vec![AuxTask::FacedWall, AuxTask::TerminalPrediction],
+        envs: 20,
+        minibatches: 4,
+        total_steps: 20 * 16 * 23,
+        seed,
+        ..PpoConfig::default()
+    }
+}
+
+#[test]
+fn same_seed_same_tables_and_different_seed_different_tables() {
+    let a = train(&small(1), &mut Silent).unwrap();
+    let b = train(&small(1), &mut Silent).unwrap();
+    let c = train(&small(2), &mut Silent).unwrap();
+    assert!(a.curve == b.curve, "curve differs between identical runs");
+    assert!(
+        a.episodes == b.episodes,
+        "episodes differ between identical runs"
+    );
+    assert!(
+        a.checkpoints == b.checkpoints,
+        "checkpoints differ between identical runs"
+    );
+    assert!(
+        a.obs_rms == b.obs_rms,
+        "obs_rms differs between identical runs"
+    );
+    assert!(
+        a.checkpoints != c.checkpoints,
+        "another seed gives other weights"
+    );
+    assert_eq!(a.curve.meta("seed"), Some("1"));
+    assert_eq!(
+        a.curve.meta("param.aux"),
+        Some("faced_wall+terminal_prediction")
+    );
+}
+
+#[test]
+fn checkpoints_every_ten_updates_and_at_the_end() {
+    let run = train(&small(3), &mut Silent).unwrap();
+    let mut updates = run.obs_rms.u64s("update").unwrap().clone();
+    updates.dedup();
+    assert_eq!(updates, vec![0, 10, 20, 22]);
+    let steps = run.obs_rms.u64s("env_steps").unwrap();
+    assert_eq!(
+        steps,
+        &vec![320, 11 * 320, 21 * 320, 23 * 320],
+        "checkpoint j holds (j+1)·batch steps"
+    );
+    let curve_steps = run.curve.u64s("env_steps").unwrap();
+    assert_eq!(curve_steps.len(), 23);
+    assert_eq!(curve_steps[22], 23 * 320);
+    // Aux loss is logged as the sum over 4 epochs × 4 minibatches; FW at chance ≈ 1.386 each.
+    let aux = run.curve.f64s("aux_loss").unwrap();
+    assert!(aux[0] > 16.0 * 1.2 && aux[0] < 16.0 * 2.0, "{}", aux[0]);
+}
+
+#[test]
+fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
+    let config = small(4);
+    let run = train(&config, &mut Silent).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    run.write(dir.path()).unwrap();
+    let ck = Table::read_parquet(&dir.path().join("checkpoints.parquet")).unwrap();
+    assert!(ck == run.checkpoints, "checkpoints change through Parquet");
+    let spec: ModelSpec = config.model_spec();
+    let layout = spec.layout();
+    let names = ck.strs("param").unwrap();
+    let values = ck.list_f32s("values").unwrap();
+    let updates = ck.u64s("update").unwrap();
+    let last = *updates.iter().max().unwrap();
+    let mut params = vec![f32::NAN; layout.total];
+    for ((name, v), u) in names.iter().zip(values).zip(updates) {
+        if *u == last {
+            let e = layout.get(name).unwrap();
+            params[e.offset..e.offset + e.len].copy_from_slice(v);
+        }
+    }
+    assert!(
+        params.iter().all(|p| p.is_finite()),
+        "every tensor is in the checkpoint"
+    );
+    let obs: Vec<f32> = (0..5 * 24)
+        .map(|k| ((k * 7) % 11) as f32 / 5.0 - 1.0)
+        .collect();
+    let (mut h1, mut h2) = (vec![0.1f32; 5 * 16], vec![0.1f32; 5 * 16]);
+    let (mut l1, mut l2) = (vec![0.0; 20], vec![0.0; 20]);
+    let (mut v1, mut v2) = (vec![0.0; 5], vec![0.0; 5]);
+    NativeNet::new(spec.clone()).act(&params, &obs, &mut h1, &mut l1, &mut v1);
+    TchNet::new(spec, tch::Kind::Float).act(&params, &obs, &mut h2, &mut l2, &mut v2);
+    for (a, b) in h1
+        .iter()
+        .chain(&l1)
+        .chain(&v1)
+        .zip(h2.iter().chain(&l2).chain(&v2))
+    {
+        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+    }
+}
+
+fn cli(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn bad_training_parameters_fail_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never");
+    let out = out.to_str().unwrap();
+    for (set, want) in [
+        ("total_steps=-5", "`-5` is not a non-negative integer"),
+        ("aux=faced_wal", "unknown auxiliary task `faced_wal`"),
+        (
+            "width=0",
+            "invalid training parameter `width`: must be at least 1",
+        ),
+        ("envs=0", "invalid training parameter `envs`"),
+        ("speed=3", "unknown parameter `speed`"),
+        ("total_steps=100", "is less than one batch"),
+        ("lr", "expected KEY=VALUE"),
+    ] {
+        let o = cli(&["train", "--set", set, "--out", out]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set}: {err}");
+        assert!(err.contains(want), "{set}: {err}");
+        assert!(
+            !std::path::Path::new(out).exists(),
+            "{set}: nothing was written"
+        );
+    }
+}
