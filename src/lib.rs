@@ -2,6 +2,7 @@
 //! (Liu & Borisyuk). The library does all the work; the `mwm-pipe` binary is a thin CLI over it.
 
 pub mod agent;
+pub mod analysis;
 pub mod aux_tasks;
 pub mod bench;
 pub mod maze;

@@ -42,9 +42,27 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Figures from tables.
+    #[command(subcommand)]
+    Report(ReportCommand),
     /// Measure throughput.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum ReportCommand {
+    /// Learning curves of training runs (§F.1 smoothing), one line and ±1 SD band per series, and
+    /// each run's mean episode length over its last 100k steps.
+    Curves {
+        /// `LABEL=DIR[,DIR…]`: the output folders of `mwm-pipe train` that form one condition.
+        #[arg(long = "series", required = true, value_name = "LABEL=DIRS")]
+        series: Vec<String>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value = "Learning curves")]
+        title: String,
+    },
 }
 
 #[derive(Subcommand)]
@@ -152,6 +170,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Train { set, out, quiet } => train(&set, &out, quiet),
+        Command::Report(ReportCommand::Curves { series, out, title }) => report_curves(&series, &out, &title),
         Command::Bench(BenchCommand::Env {
             variant,
             envs,
@@ -304,5 +323,43 @@ fn train(set: &[String], out: &std::path::Path, quiet: bool) -> Result<ExitCode>
         last,
         out.display()
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn report_curves(series: &[String], out: &std::path::Path, title: &str) -> Result<ExitCode> {
+    use mwm_pipe::analysis::curves::{smooth, EpisodeSeries, PAPER_ALPHA, PAPER_SPACING};
+    use mwm_pipe::table::Table;
+    let mut smoothed = Vec::new();
+    for spec in series {
+        let (label, dirs) = spec
+            .split_once('=')
+            .with_context(|| format!("--series `{spec}`: expected LABEL=DIR[,DIR…]"))?;
+        let mut agents = Vec::new();
+        let mut finals = Vec::new();
+        for dir in dirs.split(',') {
+            let path = std::path::Path::new(dir).join("episodes.parquet");
+            let t = Table::read_parquet(&path)?;
+            finals.push(mwm_pipe::agent::run::final_mean_length(&t, 100_000)?);
+            agents.push(EpisodeSeries {
+                steps: t.u64s("env_step")?.iter().map(|&s| s as f64).collect(),
+                lengths: t.u32s("length")?.iter().map(|&l| f64::from(l)).collect(),
+            });
+        }
+        let n = finals.len() as f64;
+        let mean = finals.iter().sum::<f64>() / n;
+        let sd = (finals.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let each: Vec<String> = finals.iter().map(|f| format!("{f:.1}")).collect();
+        println!(
+            "{label}: mean episode length over the last 100k steps = {mean:.1} ± {sd:.1} (population SD; runs: {})",
+            each.join(", ")
+        );
+        smoothed.push((label.to_string(), smooth(&agents, PAPER_ALPHA, PAPER_SPACING)));
+    }
+    let plotted: Vec<mwm_pipe::report::curves::Series> = smoothed
+        .iter()
+        .map(|(label, curves)| mwm_pipe::report::curves::Series { label, curves })
+        .collect();
+    mwm_pipe::report::curves::render(&plotted, title, out)?;
+    println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! bare machine without fontconfig or system fonts.
 
 pub mod arena;
+pub mod curves;
 
 use plotters::style::FontStyle;
 use std::sync::Once;

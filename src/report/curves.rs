@@ -1,0 +1,103 @@
+//! Learning-curve figure (the paper's Figs. 3, 6, 8): mean episode length over env steps per
+//! condition, with a ±1 SD band over agents.
+
+use super::{register_fonts, FigureError, Format};
+use crate::analysis::curves::SmoothedCurves;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One condition's curves and its legend label.
+pub struct Series<'a> {
+    pub label: &'a str,
+    pub curves: &'a SmoothedCurves,
+}
+
+/// The first grid points the paper does not draw (20,000 steps at a spacing of 200).
+pub const SKIP_POINTS: usize = 100;
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+/// Draws the series into `path` (`.png` or `.svg`).
+pub fn render(series: &[Series], title: &str, path: &Path) -> Result<(), FigureError> {
+    let format = Format::from_path(path)?;
+    register_fonts();
+    let err = |e: String| FigureError::Draw {
+        path: path.display().to_string(),
+        message: e,
+    };
+    let size = (900, 560);
+    match format {
+        Format::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw(&root, series, title).map_err(err)?;
+            root.present().map_err(|e| err(e.to_string()))
+        }
+        Format::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw(&root, series, title).map_err(err)?;
+            root.present().map_err(|e| err(e.to_string()))
+        }
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, series: &[Series], title: &str) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let x_max = series
+        .iter()
+        .filter_map(|s| s.curves.grid.last().copied())
+        .fold(1.0f64, f64::max);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(56)
+        .build_cartesian_2d(0.0..x_max, 0.0..205.0)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("environment steps")
+        .y_desc("episode length")
+        .x_label_formatter(&|v| format!("{:.1}M", v / 1e6))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (k, s) in series.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let c = s.curves;
+        let from = SKIP_POINTS.min(c.grid.len());
+        let upper: Vec<(f64, f64)> = (from..c.grid.len()).map(|i| (c.grid[i], c.mean[i] + c.std[i])).collect();
+        let lower: Vec<(f64, f64)> = (from..c.grid.len()).rev().map(|i| (c.grid[i], c.mean[i] - c.std[i])).collect();
+        let band: Vec<(f64, f64)> = upper.into_iter().chain(lower).collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.2).filled())))
+            .map_err(e)?;
+        let label = format!("{} (n = {})", s.label, c.per_agent.len());
+        chart
+            .draw_series(LineSeries::new((from..c.grid.len()).map(|i| (c.grid[i], c.mean[i])), colour.stroke_width(2)))
+            .map_err(e)?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
