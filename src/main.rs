@@ -170,7 +170,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Train { set, out, quiet } => train(&set, &out, quiet),
-        Command::Report(ReportCommand::Curves { series, out, title }) => report_curves(&series, &out, &title),
+        Command::Report(ReportCommand::Curves { series, out, title }) => {
+            report_curves(&series, &out, &title)
+        }
         Command::Bench(BenchCommand::Env {
             variant,
             envs,
@@ -353,7 +355,10 @@ fn report_curves(series: &[String], out: &std::path::Path, title: &str) -> Resul
             "{label}: mean episode length over the last 100k steps = {mean:.1} ± {sd:.1} (population SD; runs: {})",
             each.join(", ")
         );
-        smoothed.push((label.to_string(), smooth(&agents, PAPER_ALPHA, PAPER_SPACING)));
+        smoothed.push((
+            label.to_string(),
+            smooth(&agents, PAPER_ALPHA, PAPER_SPACING),
+        ));
     }
     let plotted: Vec<mwm_pipe::report::curves::Series> = smoothed
         .iter()

@@ -64,8 +64,14 @@ pub struct EpisodeSeries {
 /// §F.1 smoothing over agents; the grid runs from the latest first episode to the earliest last one.
 pub fn smooth(agents: &[EpisodeSeries], alpha: f64, spacing: f64) -> SmoothedCurves {
     let usable: Vec<&EpisodeSeries> = agents.iter().filter(|a| !a.steps.is_empty()).collect();
-    let start = usable.iter().map(|a| a.steps[0]).fold(f64::NEG_INFINITY, f64::max);
-    let end = usable.iter().map(|a| a.steps[a.steps.len() - 1]).fold(f64::INFINITY, f64::min);
+    let start = usable
+        .iter()
+        .map(|a| a.steps[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let end = usable
+        .iter()
+        .map(|a| a.steps[a.steps.len() - 1])
+        .fold(f64::INFINITY, f64::min);
     let mut grid = Vec::new();
     if usable.is_empty() || end < start {
         return SmoothedCurves {
@@ -85,9 +91,18 @@ pub fn smooth(agents: &[EpisodeSeries], alpha: f64, spacing: f64) -> SmoothedCur
         .map(|a| interpolate(&a.steps, &ewm_mean(&a.lengths, alpha), &grid))
         .collect();
     let n = per_agent.len() as f64;
-    let mean: Vec<f64> = (0..grid.len()).map(|k| per_agent.iter().map(|c| c[k]).sum::<f64>() / n).collect();
+    let mean: Vec<f64> = (0..grid.len())
+        .map(|k| per_agent.iter().map(|c| c[k]).sum::<f64>() / n)
+        .collect();
     let std = (0..grid.len())
-        .map(|k| (per_agent.iter().map(|c| (c[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt())
+        .map(|k| {
+            (per_agent
+                .iter()
+                .map(|c| (c[k] - mean[k]).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt()
+        })
         .collect();
     SmoothedCurves {
         grid,
@@ -114,7 +129,11 @@ mod tests {
 
     #[test]
     fn interpolation_is_linear_and_clamped() {
-        let y = interpolate(&[0.0, 10.0, 10.0, 20.0], &[0.0, 10.0, 30.0, 40.0], &[-5.0, 5.0, 15.0, 25.0]);
+        let y = interpolate(
+            &[0.0, 10.0, 10.0, 20.0],
+            &[0.0, 10.0, 30.0, 40.0],
+            &[-5.0, 5.0, 15.0, 25.0],
+        );
         assert_eq!(y, vec![0.0, 5.0, 35.0, 40.0]);
     }
 

@@ -50,7 +50,11 @@ pub fn render(series: &[Series], title: &str, path: &Path) -> Result<(), FigureE
     }
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, series: &[Series], title: &str) -> Result<(), String>
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    series: &[Series],
+    title: &str,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -79,18 +83,31 @@ where
         let colour = PALETTE[k % PALETTE.len()];
         let c = s.curves;
         let from = SKIP_POINTS.min(c.grid.len());
-        let upper: Vec<(f64, f64)> = (from..c.grid.len()).map(|i| (c.grid[i], c.mean[i] + c.std[i])).collect();
-        let lower: Vec<(f64, f64)> = (from..c.grid.len()).rev().map(|i| (c.grid[i], c.mean[i] - c.std[i])).collect();
+        let upper: Vec<(f64, f64)> = (from..c.grid.len())
+            .map(|i| (c.grid[i], c.mean[i] + c.std[i]))
+            .collect();
+        let lower: Vec<(f64, f64)> = (from..c.grid.len())
+            .rev()
+            .map(|i| (c.grid[i], c.mean[i] - c.std[i]))
+            .collect();
         let band: Vec<(f64, f64)> = upper.into_iter().chain(lower).collect();
         chart
-            .draw_series(std::iter::once(Polygon::new(band, colour.mix(0.2).filled())))
+            .draw_series(std::iter::once(Polygon::new(
+                band,
+                colour.mix(0.2).filled(),
+            )))
             .map_err(e)?;
         let label = format!("{} (n = {})", s.label, c.per_agent.len());
         chart
-            .draw_series(LineSeries::new((from..c.grid.len()).map(|i| (c.grid[i], c.mean[i])), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                (from..c.grid.len()).map(|i| (c.grid[i], c.mean[i])),
+                colour.stroke_width(2),
+            ))
             .map_err(e)?
             .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
