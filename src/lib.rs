@@ -6,6 +6,8 @@ pub mod analysis;
 pub mod aux_tasks;
 pub mod bench;
 pub mod maze;
+pub mod pipeline;
 pub mod progress;
 pub mod report;
+pub mod stages;
 pub mod table;

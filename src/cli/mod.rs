@@ -63,3 +63,104 @@ impl Progress for CliProgress {
         }
     }
 }
+
+/// Progress of a pipeline run: one bar per running instance plus an overall bar on a terminal;
+/// plain lines (start, finish, periodic progress) otherwise.
+pub struct RunDisplay {
+    multi: Option<indicatif::MultiProgress>,
+    overall: Option<ProgressBar>,
+    quiet: bool,
+}
+
+impl RunDisplay {
+    pub fn new(total: u64, quiet: bool) -> Self {
+        let tty = !quiet && std::io::stderr().is_terminal();
+        let multi = tty.then(indicatif::MultiProgress::new);
+        let overall = multi.as_ref().map(|m| {
+            let b = m.add(ProgressBar::new(total));
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{prefix:>12} [{bar:30}] {pos}/{len} instances {elapsed}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            b.set_prefix("pipeline");
+            b
+        });
+        RunDisplay {
+            multi,
+            overall,
+            quiet,
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(o) = &self.overall {
+            o.finish_and_clear();
+        }
+    }
+
+    fn line(&self, text: String) {
+        match &self.multi {
+            Some(m) => {
+                let _ = m.println(text);
+            }
+            None if !self.quiet => eprintln!("{text}"),
+            None => {}
+        }
+    }
+}
+
+struct InstanceBar {
+    bar: ProgressBar,
+}
+
+impl Progress for InstanceBar {
+    fn advance(&mut self, done: u64, total: u64, note: &str) {
+        self.bar.set_length(total);
+        self.bar.set_position(done);
+        self.bar.set_message(note.to_string());
+    }
+}
+
+impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
+    fn started(&self, id: &str) -> Box<dyn Progress + Send> {
+        match &self.multi {
+            Some(m) => {
+                let bar = m.insert_before(
+                    self.overall.as_ref().unwrap_or(&ProgressBar::hidden()),
+                    ProgressBar::new(0),
+                );
+                bar.set_style(
+                    ProgressStyle::with_template(
+                        "{prefix} [{bar:25}] {human_pos}/{human_len} {per_sec} ETA {eta} {msg}",
+                    )
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                );
+                bar.set_prefix(id.to_string());
+                Box::new(InstanceBar { bar })
+            }
+            None => {
+                self.line(format!("start  {id}"));
+                Box::new(CliProgress::new(id, self.quiet))
+            }
+        }
+    }
+
+    fn finished(&self, id: &str, outcome: &mwm_pipe::pipeline::exec::Outcome) {
+        use mwm_pipe::pipeline::exec::Outcome;
+        if let Some(o) = &self.overall {
+            o.inc(1);
+        }
+        match outcome {
+            Outcome::Ran { seconds } => self.line(format!("ran    {id} in {seconds:.1} s")),
+            Outcome::Cached => {}
+            Outcome::Failed { message, log } => {
+                self.line(format!("FAILED {id}: {message} (log: {})", log.display()))
+            }
+            Outcome::Skipped { because } => self.line(format!("skip   {id}: {because}")),
+        }
+    }
+}

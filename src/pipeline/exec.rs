@@ -1,0 +1,435 @@
+//! The local executor: runs a pipeline's instances in dependency order on up to `jobs` threads
+//! (each instance takes the threads it declares), skipping what the store already holds.
+//!
+//! A failed instance stops its dependents, not its siblings. Each instance runs under its key's lock
+//! and re-checks the store after taking it, so concurrent runs compute every instance once.
+
+use super::plan::{record, RunState};
+use super::spec::Pipeline;
+use super::store::{now_unix, Meta, Store, StoreError};
+use crate::progress::Progress;
+use crate::stages::{InputInstance, StageContext};
+use crate::table::{Column, Table};
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+
+/// Where a run keeps its data.
+#[derive(Debug, Clone)]
+pub struct Dirs {
+    /// `data/store`.
+    pub store: PathBuf,
+    /// `data/runs`.
+    pub runs: PathBuf,
+    /// `reports`.
+    pub reports: PathBuf,
+}
+
+impl Dirs {
+    pub fn under(data: &Path, reports: &Path) -> Dirs {
+        Dirs {
+            store: data.join("store"),
+            runs: data.join("runs"),
+            reports: reports.to_path_buf(),
+        }
+    }
+}
+
+/// Command-line choices of a run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub jobs: usize,
+    /// Run only these stages (and whatever they need that is not cached).
+    pub only: Vec<String>,
+    /// Recompute these stages' instances even if cached.
+    pub force: Vec<String>,
+}
+
+/// How one instance ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Ran { seconds: f64 },
+    Cached,
+    Failed { message: String, log: PathBuf },
+    Skipped { because: String },
+}
+
+/// Receives lifecycle events (the CLI draws progress bars from them).
+pub trait Observer: Sync {
+    /// An instance starts computing; returns where its progress goes.
+    fn started(&self, id: &str) -> Box<dyn Progress + Send>;
+    fn finished(&self, id: &str, outcome: &Outcome);
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// `(instance index, outcome)` for every selected instance.
+    pub outcomes: Vec<(usize, Outcome)>,
+    pub seconds: f64,
+}
+
+impl Summary {
+    pub fn count(&self, f: impl Fn(&Outcome) -> bool) -> usize {
+        self.outcomes.iter().filter(|(_, o)| f(o)).count()
+    }
+}
+
+/// A run that could not start or finish its bookkeeping.
+#[derive(Debug, thiserror::Error)]
+pub enum ExecError {
+    #[error("--{flag} {stage}: no stage of that name in the pipeline (stages: {known})")]
+    UnknownStage {
+        flag: &'static str,
+        stage: String,
+        known: String,
+    },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+}
+
+fn log_path(dirs: &Dirs, p: &Pipeline, id: &str) -> PathBuf {
+    let safe: String = id
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_=.,".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    dirs.runs
+        .join(&p.name)
+        .join("logs")
+        .join(format!("{safe}.log"))
+}
+
+fn input_instances(
+    p: &Pipeline,
+    store: &Store,
+    i: usize,
+) -> Result<Vec<InputInstance>, StoreError> {
+    p.instances[i]
+        .inputs
+        .iter()
+        .map(|&j| {
+            let inst = &p.instances[j];
+            let kind = p.stages[inst.stage].kind.kind();
+            store.verify(kind, &inst.key)?;
+            Ok(InputInstance {
+                stage: p.stages[inst.stage].name.clone(),
+                kind,
+                id: inst.id.clone(),
+                cell: inst.cell.clone(),
+                params: inst.params.clone(),
+                dir: store.entry_dir(kind, &inst.key),
+            })
+        })
+        .collect()
+}
+
+fn execute(p: &Pipeline, dirs: &Dirs, i: usize, force: bool, observer: &dyn Observer) -> Outcome {
+    let store = Store::new(&dirs.store);
+    let inst = &p.instances[i];
+    let decl = &p.stages[inst.stage];
+    let kind = decl.kind;
+    let log = log_path(dirs, p, &inst.id);
+    let fail = |message: String| {
+        if let Some(d) = log.parent() {
+            let _ = std::fs::create_dir_all(d);
+        }
+        let _ = std::fs::write(&log, format!("{}\n{message}\n", inst.id));
+        Outcome::Failed {
+            message,
+            log: log.clone(),
+        }
+    };
+    let _lock = match store.lock(kind.kind(), &inst.key) {
+        Ok(l) => l,
+        Err(e) => return fail(e.to_string()),
+    };
+    if store.exists(kind.kind(), &inst.key) {
+        match store.verify(kind.kind(), &inst.key) {
+            Ok(_) if !force => return Outcome::Cached,
+            Ok(_) => {}
+            Err(_) => {
+                if let Err(e) = store.retire(kind.kind(), &inst.key) {
+                    return fail(e.to_string());
+                }
+            }
+        }
+    }
+    let inputs = match input_instances(p, &store, i) {
+        Ok(v) => v,
+        Err(e) => return fail(format!("an input is not usable: {e}")),
+    };
+    let work_dir = store.work_dir(kind.kind(), &inst.key);
+    if let Err(e) = std::fs::create_dir_all(&work_dir) {
+        return fail(format!("{}: {e}", work_dir.display()));
+    }
+    let started = now_unix();
+    let mut progress = observer.started(&inst.id);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut ctx = StageContext {
+            pipeline: &p.name,
+            instance: &inst.id,
+            params: &inst.params,
+            inputs: &inputs,
+            work_dir: work_dir.clone(),
+            threads: decl.threads,
+            progress: progress.as_mut(),
+        };
+        kind.run(&mut ctx)
+    }));
+    let output = match result {
+        Ok(Ok(o)) => o,
+        Ok(Err(e)) => return fail(e.0),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            return fail(format!(
+                "the stage panicked (a bug in mwm-pipe, please report it): {what}"
+            ));
+        }
+    };
+    let meta = Meta {
+        key: inst.key.clone(),
+        kind: kind.kind().to_string(),
+        version: kind.version(),
+        pipeline: p.name.clone(),
+        instance: inst.id.clone(),
+        params: inst.params.clone(),
+        inputs: super::plan::input_pairs(p, i),
+        crate_version: env!("CARGO_PKG_VERSION").to_string(),
+        git: env!("MWM_GIT_REV").to_string(),
+        seed: inst.params.get("seed").cloned(),
+        started_unix: started,
+        finished_unix: now_unix(),
+        tables: vec![],
+        files: vec![],
+    };
+    if let Err(e) = store.commit(meta, &output) {
+        return fail(e.to_string());
+    }
+    let _ = std::fs::remove_dir_all(&work_dir);
+    Outcome::Ran {
+        seconds: now_unix() - started,
+    }
+}
+
+/// The instances a run touches: everything, or the `only` stages plus their transitive inputs.
+fn selection(p: &Pipeline, only: &[usize]) -> Vec<bool> {
+    let mut wanted = vec![only.is_empty(); p.instances.len()];
+    if only.is_empty() {
+        return wanted;
+    }
+    for i in (0..p.instances.len()).rev() {
+        if only.contains(&p.instances[i].stage) {
+            wanted[i] = true;
+        }
+        if wanted[i] {
+            for &j in &p.instances[i].inputs {
+                wanted[j] = true;
+            }
+        }
+    }
+    wanted
+}
+
+fn stage_indices(
+    p: &Pipeline,
+    names: &[String],
+    flag: &'static str,
+) -> Result<Vec<usize>, ExecError> {
+    names
+        .iter()
+        .map(|n| {
+            p.stages
+                .iter()
+                .position(|s| s.name == *n)
+                .ok_or_else(|| ExecError::UnknownStage {
+                    flag,
+                    stage: n.clone(),
+                    known: p
+                        .stages
+                        .iter()
+                        .map(|s| s.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+        })
+        .collect()
+}
+
+/// Runs the pipeline; afterwards writes `state.json`, the per-stage manifests and report files.
+pub fn run(
+    p: &Pipeline,
+    dirs: &Dirs,
+    opts: &RunOptions,
+    observer: &dyn Observer,
+) -> Result<Summary, ExecError> {
+    let start = std::time::Instant::now();
+    let only = stage_indices(p, &opts.only, "only")?;
+    let force = stage_indices(p, &opts.force, "force")?;
+    let wanted = selection(p, &only);
+    let jobs = opts.jobs.max(1);
+    let n = p.instances.len();
+    let mut outcome: Vec<Option<Outcome>> = vec![None; n];
+    let mut running = vec![false; n];
+    let mut budget = jobs;
+    std::thread::scope(|scope| {
+        let (tx, rx) = mpsc::channel::<(usize, Outcome)>();
+        let mut in_flight = 0usize;
+        loop {
+            for i in 0..n {
+                if !wanted[i] || running[i] || outcome[i].is_some() {
+                    continue;
+                }
+                let inputs = &p.instances[i].inputs;
+                if let Some(&bad) = inputs.iter().find(|&&j| {
+                    matches!(
+                        outcome[j],
+                        Some(Outcome::Failed { .. } | Outcome::Skipped { .. })
+                    )
+                }) {
+                    let o = Outcome::Skipped {
+                        because: format!("input {} did not complete", p.instances[bad].id),
+                    };
+                    observer.finished(&p.instances[i].id, &o);
+                    outcome[i] = Some(o);
+                    continue;
+                }
+                if !inputs
+                    .iter()
+                    .all(|&j| matches!(outcome[j], Some(Outcome::Ran { .. } | Outcome::Cached)))
+                {
+                    continue;
+                }
+                let threads = p.stages[p.instances[i].stage].threads.min(jobs);
+                if threads > budget {
+                    continue;
+                }
+                budget -= threads;
+                running[i] = true;
+                in_flight += 1;
+                let tx = tx.clone();
+                let forced = force.contains(&p.instances[i].stage);
+                scope.spawn(move || {
+                    let o = execute(p, dirs, i, forced, observer);
+                    let _ = tx.send((i, o));
+                });
+            }
+            if in_flight == 0 {
+                break;
+            }
+            let Ok((i, o)) = rx.recv() else { break };
+            in_flight -= 1;
+            running[i] = false;
+            budget += p.stages[p.instances[i].stage].threads.min(jobs);
+            observer.finished(&p.instances[i].id, &o);
+            outcome[i] = Some(o);
+        }
+    });
+    let outcomes: Vec<(usize, Outcome)> = outcome
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, o)| o.map(|o| (i, o)))
+        .collect();
+    finish(p, dirs)?;
+    Ok(Summary {
+        outcomes,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Bookkeeping after a run: `state.json`, `data/runs/<pipeline>/<stage>.parquet` manifests and
+/// `reports/<pipeline>/<stage>/` copies of report files.
+pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
+    let store = Store::new(&dirs.store);
+    let mut state = RunState::load(&dirs.runs, &p.name);
+    let io = |path: &Path, e: &dyn std::fmt::Display| ExecError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let run_dir = dirs.runs.join(&p.name);
+    std::fs::create_dir_all(&run_dir).map_err(|e| io(&run_dir, &e))?;
+    for (si, s) in p.stages.iter().enumerate() {
+        let kind = s.kind.kind();
+        let mut ids = Vec::new();
+        let mut keys = Vec::new();
+        let mut dirs_col = Vec::new();
+        let mut axes: Vec<(String, Vec<String>)> = s
+            .foreach
+            .iter()
+            .map(|&a| (p.axes[a].name.clone(), vec![]))
+            .collect();
+        let mut tables: Vec<(String, Vec<String>)> = Vec::new();
+        for (i, inst) in p
+            .instances
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.stage == si)
+        {
+            if !store.exists(kind, &inst.key) {
+                continue;
+            }
+            state.instances.insert(inst.id.clone(), record(p, i));
+            let dir = store.entry_dir(kind, &inst.key);
+            let meta: Meta = std::fs::read_to_string(dir.join("meta.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .ok_or_else(|| io(&dir, &"meta.json is unreadable"))?;
+            let row = ids.len();
+            ids.push(inst.id.clone());
+            keys.push(inst.key.clone());
+            dirs_col.push(dir.display().to_string());
+            for ((_, col), (_, v)) in axes.iter_mut().zip(&inst.cell) {
+                col.push(v.clone());
+            }
+            for t in &meta.tables {
+                let name = format!("{}_path", t.name.trim_end_matches(".parquet"));
+                let idx = match tables.iter().position(|(n, _)| *n == name) {
+                    Some(k) => k,
+                    None => {
+                        tables.push((name, vec![String::new(); row]));
+                        tables.len() - 1
+                    }
+                };
+                tables[idx].1.push(dir.join(&t.name).display().to_string());
+            }
+            for (_, col) in tables.iter_mut() {
+                col.resize(row + 1, String::new());
+            }
+            if kind == "report" {
+                let dest = dirs.reports.join(&p.name).join(&s.name);
+                std::fs::create_dir_all(&dest).map_err(|e| io(&dest, &e))?;
+                for f in &meta.files {
+                    std::fs::copy(dir.join(&f.name), dest.join(&f.name))
+                        .map_err(|e| io(&dest, &e))?;
+                }
+            }
+        }
+        let mut t = Table::new(&s.name)
+            .with("instance", Column::Str(ids))
+            .with("key", Column::Str(keys))
+            .with_meta("pipeline", p.name.clone())
+            .with_meta("kind", kind);
+        for (a, v) in axes {
+            t.columns.push((a, Column::Str(v)));
+        }
+        t.columns.push(("dir".into(), Column::Str(dirs_col)));
+        for (name, v) in tables {
+            t.columns.push((name, Column::Str(v)));
+        }
+        let path = run_dir.join(format!("{}.parquet", s.name));
+        t.write_parquet(&path).map_err(|e| io(&path, &e))?;
+    }
+    state
+        .save(&dirs.runs, &p.name)
+        .map_err(|e| io(&run_dir, &e))
+}

@@ -1,0 +1,75 @@
+//! Content keys: BLAKE3 over a canonical, length-prefixed encoding of the stage kind, its VERSION, the
+//! fully resolved params (sorted) and the keys of its inputs in order. Same key ⇔ same computation.
+
+use super::spec::Pipeline;
+use crate::stages::Canonical;
+
+fn field(h: &mut blake3::Hasher, bytes: &[u8]) {
+    h.update(&(bytes.len() as u64).to_le_bytes());
+    h.update(bytes);
+}
+
+/// The key of one instance (32 hex digits = 128 bits).
+pub fn instance_key(kind: &str, version: u32, params: &Canonical, input_keys: &[&str]) -> String {
+    let mut h = blake3::Hasher::new();
+    field(&mut h, b"mwm-pipe instance key v1");
+    field(&mut h, kind.as_bytes());
+    field(&mut h, &version.to_le_bytes());
+    field(&mut h, &(params.len() as u64).to_le_bytes());
+    for (k, v) in params {
+        field(&mut h, k.as_bytes());
+        field(&mut h, v.as_bytes());
+    }
+    field(&mut h, &(input_keys.len() as u64).to_le_bytes());
+    for k in input_keys {
+        field(&mut h, k.as_bytes());
+    }
+    h.finalize().to_hex()[..32].to_string()
+}
+
+/// Fills every instance's key, inputs first (instances are in dependency order).
+pub fn assign_keys(p: &mut Pipeline) {
+    for i in 0..p.instances.len() {
+        let inst = &p.instances[i];
+        let stage = &p.stages[inst.stage];
+        let inputs: Vec<&str> = inst
+            .inputs
+            .iter()
+            .map(|&j| p.instances[j].key.as_str())
+            .collect();
+        let key = instance_key(
+            stage.kind.kind(),
+            stage.kind.version(),
+            &inst.params,
+            &inputs,
+        );
+        p.instances[i].key = key;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_ingredient_changes_the_key() {
+        let p: Canonical = [("lr".to_string(), "0.0007".to_string())]
+            .into_iter()
+            .collect();
+        let base = instance_key("train", 1, &p, &["abc"]);
+        assert_eq!(base, instance_key("train", 1, &p.clone(), &["abc"]));
+        assert_eq!(base.len(), 32);
+        assert_ne!(base, instance_key("train", 2, &p, &["abc"]));
+        assert_ne!(base, instance_key("report", 1, &p, &["abc"]));
+        assert_ne!(base, instance_key("train", 1, &p, &["abd"]));
+        assert_ne!(base, instance_key("train", 1, &p, &[]));
+        let q: Canonical = [("lr".to_string(), "0.0003".to_string())]
+            .into_iter()
+            .collect();
+        assert_ne!(base, instance_key("train", 1, &q, &["abc"]));
+        // Length prefixes keep ("a", "bc") and ("ab", "c") apart.
+        let a: Canonical = [("a".to_string(), "bc".to_string())].into_iter().collect();
+        let b: Canonical = [("ab".to_string(), "c".to_string())].into_iter().collect();
+        assert_ne!(instance_key("k", 1, &a, &[]), instance_key("k", 1, &b, &[]));
+    }
+}

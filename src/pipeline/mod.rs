@@ -1,0 +1,12 @@
+//! The pipeline engine: YAML pipeline files ([`spec`], over a position-keeping [`yaml`] tree),
+//! content keys ([`key`]), the hash-verified store ([`store`]), plans ([`plan`]) and the local
+//! executor ([`exec`]). See docs/pipeline.md.
+
+pub mod exec;
+pub mod key;
+pub mod plan;
+pub mod spec;
+pub mod store;
+pub mod yaml;
+
+pub use spec::{load_file, Override, Pipeline, SpecError};

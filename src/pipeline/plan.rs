@@ -1,0 +1,166 @@
+//! What a run would do, and why: each instance is cached (its key is in the store), missing (never
+//! computed) or stale (computed before under another key — the reason names what changed).
+//!
+//! The previous keys come from `data/runs/<pipeline>/state.json`, written after every run.
+
+use super::spec::Pipeline;
+use super::store::Store;
+use crate::stages::Canonical;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What the last run recorded about one instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    pub key: String,
+    pub kind: String,
+    pub version: u32,
+    pub params: Canonical,
+    pub inputs: Vec<(String, String)>,
+}
+
+/// `state.json`: instance id → record.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunState {
+    pub instances: BTreeMap<String, Record>,
+}
+
+impl RunState {
+    pub fn path(runs_dir: &Path, pipeline: &str) -> PathBuf {
+        runs_dir.join(pipeline).join("state.json")
+    }
+
+    /// The recorded state, or empty if there is none (an unreadable file is treated as none: it
+    /// only explains staleness, it never decides what is cached).
+    pub fn load(runs_dir: &Path, pipeline: &str) -> RunState {
+        std::fs::read_to_string(Self::path(runs_dir, pipeline))
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default()
+    }
+
+    pub fn save(&self, runs_dir: &Path, pipeline: &str) -> std::io::Result<()> {
+        let path = Self::path(runs_dir, pipeline);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let json = serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?;
+        crate::table::write_atomic(&path, &json)
+    }
+}
+
+/// An instance's status.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(tag = "status", content = "reasons", rename_all = "snake_case")]
+pub enum Status {
+    Cached,
+    Missing,
+    Stale(Vec<String>),
+}
+
+impl Status {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Status::Cached => "cached",
+            Status::Missing => "missing",
+            Status::Stale(_) => "stale",
+        }
+    }
+}
+
+/// Why `now` differs from `before`.
+fn reasons(
+    before: &Record,
+    kind: &str,
+    version: u32,
+    params: &Canonical,
+    inputs: &[(String, String)],
+) -> Vec<String> {
+    let mut r = Vec::new();
+    if before.kind != kind {
+        r.push(format!("kind {} → {kind}", before.kind));
+    }
+    if before.version != version {
+        r.push(format!("stage version {} → {version}", before.version));
+    }
+    for (k, v) in params {
+        match before.params.get(k) {
+            Some(old) if old != v => r.push(format!("params.{k} {old} → {v}")),
+            None => r.push(format!("params.{k} new ({v})")),
+            _ => {}
+        }
+    }
+    for k in before.params.keys() {
+        if !params.contains_key(k) {
+            r.push(format!("params.{k} removed"));
+        }
+    }
+    let old: BTreeMap<&str, &str> = before
+        .inputs
+        .iter()
+        .map(|(i, k)| (i.as_str(), k.as_str()))
+        .collect();
+    for (id, key) in inputs {
+        match old.get(id.as_str()) {
+            Some(k) if *k != key => r.push(format!("input {id} changed")),
+            None => r.push(format!("input {id} added")),
+            _ => {}
+        }
+    }
+    for id in old.keys() {
+        if !inputs.iter().any(|(i, _)| i == id) {
+            r.push(format!("input {id} removed"));
+        }
+    }
+    if r.is_empty() {
+        r.push("not in the store (deleted or collected)".into());
+    }
+    r
+}
+
+/// The inputs of instance `i` as `(id, key)`.
+pub fn input_pairs(p: &Pipeline, i: usize) -> Vec<(String, String)> {
+    p.instances[i]
+        .inputs
+        .iter()
+        .map(|&j| (p.instances[j].id.clone(), p.instances[j].key.clone()))
+        .collect()
+}
+
+/// Status of every instance, in pipeline order.
+pub fn plan(p: &Pipeline, store: &Store, state: &RunState) -> Vec<Status> {
+    p.instances
+        .iter()
+        .enumerate()
+        .map(|(i, inst)| {
+            let kind = p.stages[inst.stage].kind;
+            if store.exists(kind.kind(), &inst.key) {
+                return Status::Cached;
+            }
+            match state.instances.get(&inst.id) {
+                Some(before) => Status::Stale(reasons(
+                    before,
+                    kind.kind(),
+                    kind.version(),
+                    &inst.params,
+                    &input_pairs(p, i),
+                )),
+                None => Status::Missing,
+            }
+        })
+        .collect()
+}
+
+/// The record a run leaves for instance `i`.
+pub fn record(p: &Pipeline, i: usize) -> Record {
+    let inst = &p.instances[i];
+    let kind = p.stages[inst.stage].kind;
+    Record {
+        key: inst.key.clone(),
+        kind: kind.kind().to_string(),
+        version: kind.version(),
+        params: inst.params.clone(),
+        inputs: input_pairs(p, i),
+    }
+}

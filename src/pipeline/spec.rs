@@ -1,0 +1,817 @@
+//! Pipeline files: parsing, validation (every error names file:line:column, the field and a hint) and
+//! expansion of stages over the matrix into instances with resolved params and inputs.
+//!
+//! ```yaml
+//! name: quickstart
+//! matrix:
+//!   seed: {range: [0, 2]}          # integers 0, 1
+//!   aux: [none, faced_wall]
+//! defaults:
+//!   train: {total_steps: 2e5}      # params for every stage of kind `train`
+//! stages:
+//!   train:
+//!     kind: train
+//!     foreach: [seed, aux]
+//!     params: {seed: "${seed}", aux: "${aux}"}
+//!   curves: {kind: report, inputs: [train]}   # fan-in: one report over every train instance
+//! ```
+
+use super::yaml::{self, Node, Pos, Scalar};
+use crate::stages::{self, Canonical, ParamValue, Stage};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// A validation error: where, which field, what is wrong, and what to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecError {
+    pub file: String,
+    pub pos: Pos,
+    pub field: String,
+    pub message: String,
+    pub hint: Option<String>,
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}: ", self.file, self.pos)?;
+        if !self.field.is_empty() {
+            write!(f, "field `{}`: ", self.field)?;
+        }
+        write!(f, "{}", self.message)?;
+        if let Some(h) = &self.hint {
+            write!(f, "\n  hint: {h}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+/// A matrix axis and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    pub name: String,
+    pub values: Vec<Scalar>,
+}
+
+/// A stage as declared.
+#[derive(Clone)]
+pub struct StageDecl {
+    pub name: String,
+    pub pos: Pos,
+    pub kind: &'static dyn Stage,
+    /// Indices into the pipeline's axes.
+    pub foreach: Vec<usize>,
+    /// Indices into the pipeline's stages.
+    pub inputs: Vec<usize>,
+    /// Params as written (defaults of the kind's `defaults:` entry merged in first).
+    pub params: Vec<(String, Pos, Node)>,
+    pub threads: usize,
+}
+
+impl fmt::Debug for StageDecl {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("StageDecl")
+            .field("name", &self.name)
+            .field("kind", &self.kind.kind())
+            .field("foreach", &self.foreach)
+            .field("inputs", &self.inputs)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One stage × one matrix cell.
+#[derive(Debug, Clone)]
+pub struct Instance {
+    pub stage: usize,
+    /// `(axis name, value text)` in matrix order, for the stage's foreach axes.
+    pub cell: Vec<(String, String)>,
+    /// `stage[axis=value,…]`.
+    pub id: String,
+    pub params: Canonical,
+    /// Indices into the pipeline's instances (in matrix order).
+    pub inputs: Vec<usize>,
+    /// Content key (hex BLAKE3), see [`super::key`].
+    pub key: String,
+}
+
+/// A validated, expanded pipeline.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    pub file: String,
+    pub name: String,
+    pub axes: Vec<Axis>,
+    /// In dependency order (inputs before the stages that read them).
+    pub stages: Vec<StageDecl>,
+    /// Grouped by stage in dependency order.
+    pub instances: Vec<Instance>,
+}
+
+/// An override from the command line: `stage.param=value`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    pub stage: String,
+    pub param: String,
+    pub value: String,
+}
+
+impl std::str::FromStr for Override {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (lhs, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("`{s}`: expected STAGE.PARAM=VALUE"))?;
+        let (stage, param) = lhs
+            .split_once('.')
+            .ok_or_else(|| format!("`{s}`: expected STAGE.PARAM=VALUE"))?;
+        Ok(Override {
+            stage: stage.trim().to_string(),
+            param: param.trim().to_string(),
+            value: value.to_string(),
+        })
+    }
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(
+        &self,
+        pos: Pos,
+        field: &str,
+        message: impl Into<String>,
+        hint: Option<String>,
+    ) -> SpecError {
+        SpecError {
+            file: self.file.to_string(),
+            pos,
+            field: field.to_string(),
+            message: message.into(),
+            hint,
+        }
+    }
+
+    fn map<'n>(&self, n: &'n Node, field: &str) -> Result<&'n [(String, Pos, Node)], SpecError> {
+        match n {
+            Node::Map(items, _) => Ok(items),
+            other => Err(self.err(
+                other.pos(),
+                field,
+                format!("expected a mapping, found {}", other.kind_name()),
+                None,
+            )),
+        }
+    }
+
+    fn string(&self, n: &Node, field: &str) -> Result<String, SpecError> {
+        match n {
+            Node::Scalar(Scalar::Str(s), _) => Ok(s.clone()),
+            other => Err(self.err(
+                other.pos(),
+                field,
+                format!("expected a string, found {}", other.kind_name()),
+                None,
+            )),
+        }
+    }
+
+    fn names(&self, n: &Node, field: &str) -> Result<Vec<(String, Pos)>, SpecError> {
+        match n {
+            Node::Seq(items, _) => items
+                .iter()
+                .map(|i| self.string(i, field).map(|s| (s, i.pos())))
+                .collect(),
+            Node::Scalar(Scalar::Str(s), p) => Ok(vec![(s.clone(), *p)]),
+            other => Err(self.err(
+                other.pos(),
+                field,
+                format!("expected a list of names, found {}", other.kind_name()),
+                None,
+            )),
+        }
+    }
+
+    fn check_keys(
+        &self,
+        items: &[(String, Pos, Node)],
+        known: &[&str],
+        field: &str,
+    ) -> Result<(), SpecError> {
+        for (k, p, _) in items {
+            if !known.contains(&k.as_str()) {
+                let path = if field.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{field}.{k}")
+                };
+                return Err(self.err(
+                    *p,
+                    &path,
+                    format!("unknown key `{k}`"),
+                    Some(format!("expected one of: {}", known.join(", "))),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn axis_values(ctx: &Ctx, name: &str, n: &Node) -> Result<Vec<Scalar>, SpecError> {
+    let field = format!("matrix.{name}");
+    let values = match n {
+        Node::Seq(items, _) => items
+            .iter()
+            .map(|i| match i {
+                Node::Scalar(Scalar::Null, p) => {
+                    Err(ctx.err(*p, &field, "matrix values cannot be null", None))
+                }
+                Node::Scalar(s, _) => Ok(s.clone()),
+                other => Err(ctx.err(
+                    other.pos(),
+                    &field,
+                    format!("matrix values must be scalars, found {}", other.kind_name()),
+                    None,
+                )),
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+        Node::Map(items, _) => {
+            ctx.check_keys(items, &["range"], &field)?;
+            let (_, rp, r) = &items[0];
+            let bad = || {
+                ctx.err(
+                    *rp,
+                    &format!("{field}.range"),
+                    "expected [start, end] integers (end excluded)",
+                    Some("e.g. range: [0, 10] for 0…9".into()),
+                )
+            };
+            let Node::Seq(ends, _) = r else {
+                return Err(bad());
+            };
+            let [Node::Scalar(Scalar::Int(a), _), Node::Scalar(Scalar::Int(b), _)] =
+                ends.as_slice()
+            else {
+                return Err(bad());
+            };
+            if b - a > 1_000_000 {
+                return Err(ctx.err(
+                    *rp,
+                    &format!("{field}.range"),
+                    "ranges are limited to 1,000,000 values",
+                    None,
+                ));
+            }
+            (*a..*b).map(Scalar::Int).collect()
+        }
+        other => {
+            return Err(ctx.err(
+                other.pos(),
+                &field,
+                format!(
+                    "expected a list of values or {{range: [start, end]}}, found {}",
+                    other.kind_name()
+                ),
+                None,
+            ))
+        }
+    };
+    if values.is_empty() {
+        return Err(ctx.err(
+            n.pos(),
+            &field,
+            format!("matrix axis `{name}` has no values"),
+            Some("give at least one value; an empty axis would expand to no instances".into()),
+        ));
+    }
+    let mut seen = Vec::new();
+    for v in &values {
+        let t = v.text();
+        if seen.contains(&t) {
+            return Err(ctx.err(n.pos(), &field, format!("value `{t}` appears twice"), None));
+        }
+        seen.push(t);
+    }
+    Ok(values)
+}
+
+/// Replaces `${axis}` in a scalar by the cell's values. A scalar that is exactly `${axis}` takes the
+/// value with its type; otherwise the result is a string.
+fn interpolate(
+    ctx: &Ctx,
+    s: &Scalar,
+    pos: Pos,
+    field: &str,
+    cell: &BTreeMap<&str, &Scalar>,
+    all_axes: &[Axis],
+) -> Result<Scalar, SpecError> {
+    let Scalar::Str(text) = s else {
+        return Ok(s.clone());
+    };
+    if !text.contains("${") {
+        return Ok(s.clone());
+    }
+    let mut out = String::new();
+    let mut rest = text.as_str();
+    let mut whole: Option<Scalar> = None;
+    while let Some(start) = rest.find("${") {
+        out.push_str(&rest[..start]);
+        let after = &rest[start + 2..];
+        let end = after
+            .find('}')
+            .ok_or_else(|| ctx.err(pos, field, format!("unterminated `${{` in `{text}`"), None))?;
+        let name = &after[..end];
+        let v = cell.get(name).ok_or_else(|| {
+            let hint = if all_axes.iter().any(|a| a.name == name) {
+                format!("`{name}` is a matrix axis but this stage does not expand over it: add it to the stage's `foreach`")
+            } else {
+                format!(
+                    "matrix axes: {}",
+                    all_axes.iter().map(|a| a.name.as_str()).collect::<Vec<_>>().join(", ")
+                )
+            };
+            ctx.err(pos, field, format!("undefined `${{{name}}}`"), Some(hint))
+        })?;
+        if start == 0 && end + 3 == rest.len() && out.is_empty() {
+            whole = Some((*v).clone());
+        }
+        out.push_str(&v.text());
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    Ok(whole.unwrap_or(Scalar::Str(out)))
+}
+
+fn param_value(
+    ctx: &Ctx,
+    n: &Node,
+    field: &str,
+    cell: &BTreeMap<&str, &Scalar>,
+    axes: &[Axis],
+) -> Result<ParamValue, SpecError> {
+    match n {
+        Node::Scalar(s, p) => Ok(ParamValue::Scalar(interpolate(
+            ctx, s, *p, field, cell, axes,
+        )?)),
+        Node::Seq(items, _) => items
+            .iter()
+            .map(|i| match i {
+                Node::Scalar(s, p) => interpolate(ctx, s, *p, field, cell, axes),
+                other => Err(ctx.err(
+                    other.pos(),
+                    field,
+                    format!("list params hold scalars, found {}", other.kind_name()),
+                    None,
+                )),
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(ParamValue::List),
+        Node::Map(_, p) => Err(ctx.err(*p, field, "a parameter value cannot be a mapping", None)),
+    }
+}
+
+/// Parses, validates and expands a pipeline file's text.
+pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, SpecError> {
+    let ctx = Ctx { file };
+    let root = yaml::parse(text).map_err(|e| ctx.err(e.pos, "", e.message, None))?;
+    let top = ctx.map(&root, "")?;
+    ctx.check_keys(top, &["name", "matrix", "defaults", "stages"], "")?;
+    let get = |k: &str| top.iter().find(|(n, _, _)| n == k);
+
+    let (name_pos, name) = match get("name") {
+        Some((_, _, n)) => (n.pos(), ctx.string(n, "name")?),
+        None => {
+            return Err(ctx.err(
+                root.pos(),
+                "name",
+                "missing `name`",
+                Some(
+                    "every pipeline has a name, used for data/runs/<name>/ and reports/<name>/"
+                        .into(),
+                ),
+            ))
+        }
+    };
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(ctx.err(
+            name_pos,
+            "name",
+            format!("`{name}` is not a valid pipeline name"),
+            Some("use letters, digits, `_` and `-`".into()),
+        ));
+    }
+
+    let mut axes = Vec::new();
+    if let Some((_, _, m)) = get("matrix") {
+        for (k, _, v) in ctx.map(m, "matrix")? {
+            axes.push(Axis {
+                name: k.clone(),
+                values: axis_values(&ctx, k, v)?,
+            });
+        }
+    }
+
+    let mut defaults: BTreeMap<String, Vec<(String, Pos, Node)>> = BTreeMap::new();
+    if let Some((_, _, d)) = get("defaults") {
+        for (kind, p, v) in ctx.map(d, "defaults")? {
+            if stages::find(kind).is_none() {
+                return Err(ctx.err(
+                    *p,
+                    &format!("defaults.{kind}"),
+                    format!("unknown stage kind `{kind}`"),
+                    Some(kinds_hint()),
+                ));
+            }
+            defaults.insert(
+                kind.clone(),
+                ctx.map(v, &format!("defaults.{kind}"))?.to_vec(),
+            );
+        }
+    }
+
+    let Some((_, stages_pos, stages_node)) = get("stages") else {
+        return Err(ctx.err(
+            root.pos(),
+            "stages",
+            "missing `stages`",
+            Some("declare at least one stage".into()),
+        ));
+    };
+    let stage_items = ctx.map(stages_node, "stages")?;
+    if stage_items.is_empty() {
+        return Err(ctx.err(*stages_pos, "stages", "no stages declared", None));
+    }
+    let mut decls: Vec<(StageDecl, Vec<(String, Pos)>)> = Vec::new();
+    for (sname, spos, snode) in stage_items {
+        let f = format!("stages.{sname}");
+        if !sname
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(ctx.err(
+                *spos,
+                &f,
+                format!("`{sname}` is not a valid stage name"),
+                Some("use letters, digits, `_` and `-`".into()),
+            ));
+        }
+        let items = ctx.map(snode, &f)?;
+        ctx.check_keys(
+            items,
+            &["kind", "params", "inputs", "foreach", "resources"],
+            &f,
+        )?;
+        let field = |k: &str| items.iter().find(|(n, _, _)| n == k);
+        let Some((_, _, kind_node)) = field("kind") else {
+            return Err(ctx.err(
+                *spos,
+                &format!("{f}.kind"),
+                "missing `kind`",
+                Some(kinds_hint()),
+            ));
+        };
+        let kind_name = ctx.string(kind_node, &format!("{f}.kind"))?;
+        let kind = stages::find(&kind_name).ok_or_else(|| {
+            ctx.err(
+                kind_node.pos(),
+                &format!("{f}.kind"),
+                format!("unknown stage kind `{kind_name}`"),
+                Some(kinds_hint()),
+            )
+        })?;
+        let mut foreach = Vec::new();
+        if let Some((_, _, n)) = field("foreach") {
+            for (a, p) in ctx.names(n, &format!("{f}.foreach"))? {
+                let idx = axes.iter().position(|x| x.name == a).ok_or_else(|| {
+                    ctx.err(
+                        p,
+                        &format!("{f}.foreach"),
+                        format!("unknown matrix axis `{a}`"),
+                        Some(format!(
+                            "matrix axes: {}",
+                            axes.iter()
+                                .map(|x| x.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )),
+                    )
+                })?;
+                if foreach.contains(&idx) {
+                    return Err(ctx.err(
+                        p,
+                        &format!("{f}.foreach"),
+                        format!("axis `{a}` listed twice"),
+                        None,
+                    ));
+                }
+                foreach.push(idx);
+            }
+        }
+        foreach.sort_unstable();
+        let inputs = match field("inputs") {
+            Some((_, _, n)) => ctx.names(n, &format!("{f}.inputs"))?,
+            None => vec![],
+        };
+        let mut threads = 1;
+        if let Some((_, _, n)) = field("resources") {
+            let r = ctx.map(n, &format!("{f}.resources"))?;
+            ctx.check_keys(r, &["threads"], &format!("{f}.resources"))?;
+            if let Some((_, _, t)) = r.first() {
+                threads = match t {
+                    Node::Scalar(Scalar::Int(v), _) if (1..=256).contains(v) => *v as usize,
+                    other => {
+                        return Err(ctx.err(
+                            other.pos(),
+                            &format!("{f}.resources.threads"),
+                            "expected an integer from 1 to 256",
+                            None,
+                        ))
+                    }
+                };
+            }
+        }
+        let mut params: Vec<(String, Pos, Node)> =
+            defaults.get(kind.kind()).cloned().unwrap_or_default();
+        if let Some((_, _, n)) = field("params") {
+            for (k, p, v) in ctx.map(n, &format!("{f}.params"))? {
+                params.retain(|(d, _, _)| d != k);
+                params.push((k.clone(), *p, v.clone()));
+            }
+        }
+        decls.push((
+            StageDecl {
+                name: sname.clone(),
+                pos: *spos,
+                kind,
+                foreach,
+                inputs: vec![],
+                params,
+                threads,
+            },
+            inputs,
+        ));
+    }
+
+    for o in overrides {
+        let Some((d, _)) = decls.iter_mut().find(|(d, _)| d.name == o.stage) else {
+            return Err(SpecError {
+                file: "--set".into(),
+                pos: Pos::default(),
+                field: format!("{}.{}", o.stage, o.param),
+                message: format!("no stage `{}` in {file}", o.stage),
+                hint: None,
+            });
+        };
+        d.params.retain(|(k, _, _)| *k != o.param);
+        let node = yaml::parse(&o.value)
+            .unwrap_or(Node::Scalar(Scalar::Str(o.value.clone()), Pos::default()));
+        d.params
+            .push((o.param.clone(), Pos { line: 0, col: 0 }, node));
+    }
+
+    // Inputs by name, then a dependency order (Kahn), reporting cycles.
+    let names: Vec<String> = decls.iter().map(|(d, _)| d.name.clone()).collect();
+    for (d, inputs) in &mut decls {
+        for (i, p) in inputs.iter() {
+            let idx = names.iter().position(|n| n == i).ok_or_else(|| {
+                ctx.err(
+                    *p,
+                    &format!("stages.{}.inputs", d.name),
+                    format!("unknown input stage `{i}`"),
+                    Some(format!("stages: {}", names.join(", "))),
+                )
+            })?;
+            if idx
+                == names
+                    .iter()
+                    .position(|n| *n == d.name)
+                    .unwrap_or(usize::MAX)
+            {
+                return Err(ctx.err(
+                    *p,
+                    &format!("stages.{}.inputs", d.name),
+                    "a stage cannot be its own input",
+                    None,
+                ));
+            }
+            d.inputs.push(idx);
+        }
+    }
+    for (d, inputs) in &decls {
+        let accepted = d.kind.input_kinds();
+        for (&i, (_, p)) in d.inputs.iter().zip(inputs) {
+            let k = decls[i].0.kind.kind();
+            if !accepted.is_empty() && !accepted.contains(&k) {
+                return Err(ctx.err(
+                    *p,
+                    &format!("stages.{}.inputs", d.name),
+                    format!(
+                        "stage kind `{}` cannot read `{}` (a `{k}` stage)",
+                        d.kind.kind(),
+                        names[i]
+                    ),
+                    Some(format!("it reads: {}", accepted.join(", "))),
+                ));
+            }
+        }
+    }
+    let order = topo_order(
+        &decls
+            .iter()
+            .map(|(d, _)| d.inputs.clone())
+            .collect::<Vec<_>>(),
+    )
+    .map_err(|cycle| {
+        let (d, _) = &decls[cycle[0]];
+        let path: Vec<&str> = cycle.iter().map(|&i| names[i].as_str()).collect();
+        ctx.err(
+            d.pos,
+            &format!("stages.{}.inputs", d.name),
+            format!("dependency cycle: {} → {}", path.join(" → "), path[0]),
+            Some("remove one of these inputs".into()),
+        )
+    })?;
+    let mut remap = vec![0; decls.len()];
+    for (new, &old) in order.iter().enumerate() {
+        remap[old] = new;
+    }
+    let mut stages_sorted: Vec<StageDecl> = order.iter().map(|&i| decls[i].0.clone()).collect();
+    for s in &mut stages_sorted {
+        s.inputs = s.inputs.iter().map(|&i| remap[i]).collect();
+    }
+
+    let instances = expand(&ctx, &axes, &stages_sorted)?;
+    let mut p = Pipeline {
+        file: file.to_string(),
+        name,
+        axes,
+        stages: stages_sorted,
+        instances,
+    };
+    super::key::assign_keys(&mut p);
+    Ok(p)
+}
+
+fn kinds_hint() -> String {
+    format!(
+        "stage kinds: {}",
+        stages::registry()
+            .iter()
+            .map(|s| s.kind())
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+}
+
+/// Kahn's algorithm over `inputs[i]` (the stages `i` reads); `Err` holds one cycle.
+fn topo_order(inputs: &[Vec<usize>]) -> Result<Vec<usize>, Vec<usize>> {
+    let n = inputs.len();
+    let mut indegree: Vec<usize> = inputs.iter().map(Vec::len).collect();
+    let mut order = Vec::with_capacity(n);
+    let mut ready: Vec<usize> = (0..n).rev().filter(|&i| indegree[i] == 0).collect();
+    while let Some(i) = ready.pop() {
+        order.push(i);
+        for j in (0..n).rev() {
+            if inputs[j].contains(&i) {
+                indegree[j] -= inputs[j].iter().filter(|&&x| x == i).count();
+                if indegree[j] == 0 {
+                    ready.push(j);
+                }
+            }
+        }
+    }
+    if order.len() == n {
+        return Ok(order);
+    }
+    // Walk back along inputs from an unfinished stage until a stage repeats.
+    let mut path = vec![(0..n).find(|i| !order.contains(i)).unwrap_or(0)];
+    loop {
+        let last = *path.last().unwrap_or(&0);
+        let next = inputs[last]
+            .iter()
+            .copied()
+            .find(|i| !order.contains(i))
+            .unwrap_or(last);
+        if let Some(k) = path.iter().position(|&p| p == next) {
+            let mut cycle: Vec<usize> = path[k..].to_vec();
+            cycle.reverse();
+            return Err(cycle);
+        }
+        path.push(next);
+    }
+}
+
+/// Every cell of the product of `axes_idx` axes, in matrix order (last axis fastest).
+fn cells(axes: &[Axis], axes_idx: &[usize]) -> Vec<Vec<usize>> {
+    let mut out = vec![vec![]];
+    for &a in axes_idx {
+        let mut next = Vec::with_capacity(out.len() * axes[a].values.len());
+        for c in &out {
+            for v in 0..axes[a].values.len() {
+                let mut c2 = c.clone();
+                c2.push(v);
+                next.push(c2);
+            }
+        }
+        out = next;
+    }
+    out
+}
+
+fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance>, SpecError> {
+    let mut instances: Vec<Instance> = Vec::new();
+    // Per stage: (first instance index, the value indices of each of its instances).
+    let mut layout: Vec<(usize, Vec<Vec<usize>>)> = Vec::new();
+    for (si, s) in stages.iter().enumerate() {
+        let first = instances.len();
+        let stage_cells = cells(axes, &s.foreach);
+        for c in &stage_cells {
+            let cell: BTreeMap<&str, &Scalar> = s
+                .foreach
+                .iter()
+                .zip(c)
+                .map(|(&a, &v)| (axes[a].name.as_str(), &axes[a].values[v]))
+                .collect();
+            let mut values = Vec::with_capacity(s.params.len());
+            for (k, _, node) in &s.params {
+                let field = format!("stages.{}.params.{k}", s.name);
+                values.push((k.clone(), param_value(ctx, node, &field, &cell, axes)?));
+            }
+            let cell_text: Vec<(String, String)> = s
+                .foreach
+                .iter()
+                .zip(c)
+                .map(|(&a, &v)| (axes[a].name.clone(), axes[a].values[v].text()))
+                .collect();
+            let id = if cell_text.is_empty() {
+                s.name.clone()
+            } else {
+                let inner: Vec<String> =
+                    cell_text.iter().map(|(a, v)| format!("{a}={v}")).collect();
+                format!("{}[{}]", s.name, inner.join(","))
+            };
+            let params = s.kind.resolve(&values).map_err(|e| {
+                let pos = s
+                    .params
+                    .iter()
+                    .find(|(k, _, _)| *k == e.param)
+                    .map_or(s.pos, |(_, p, _)| *p);
+                let field = if e.param.is_empty() {
+                    format!("stages.{}.params", s.name)
+                } else {
+                    format!("stages.{}.params.{}", s.name, e.param)
+                };
+                let message = if cell_text.is_empty() {
+                    e.message
+                } else {
+                    format!("{} (in instance {id})", e.message)
+                };
+                ctx.err(pos, &field, message, e.hint)
+            })?;
+            // Inputs: upstream instances that agree on the shared axes.
+            let mut inputs = Vec::new();
+            for &u in &s.inputs {
+                let (ufirst, ucells) = &layout[u];
+                for (k, uc) in ucells.iter().enumerate() {
+                    let agrees = stages[u].foreach.iter().zip(uc).all(|(a, v)| {
+                        s.foreach
+                            .iter()
+                            .position(|x| x == a)
+                            .is_none_or(|pos| c[pos] == *v)
+                    });
+                    if agrees {
+                        inputs.push(ufirst + k);
+                    }
+                }
+            }
+            instances.push(Instance {
+                stage: si,
+                cell: cell_text,
+                id,
+                params,
+                inputs,
+                key: String::new(),
+            });
+        }
+        layout.push((first, stage_cells));
+    }
+    Ok(instances)
+}
+
+/// Reads and loads a pipeline file.
+pub fn load_file(path: &std::path::Path, overrides: &[Override]) -> Result<Pipeline, SpecError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SpecError {
+        file: file.clone(),
+        pos: Pos { line: 1, col: 1 },
+        field: String::new(),
+        message: format!("cannot read the pipeline file: {e}"),
+        hint: None,
+    })?;
+    load(&text, &file, overrides)
+}

@@ -1,0 +1,237 @@
+//! The content-addressed store: `data/store/<kind>/<key>/` holds an instance's Parquet tables, other
+//! files and `meta.json` (with every file's BLAKE3). An entry is written under a temporary name and
+//! renamed when complete, so it exists whole or not at all; reads verify the hashes, so a truncated
+//! or edited table is detected. One `flock` per key serialises concurrent runs; the kernel drops it
+//! when a process dies, so a killed run never leaves a lock to clean up by hand.
+
+use crate::stages::{Canonical, StageOutput};
+use serde::{Deserialize, Serialize};
+use std::fs::{File, OpenOptions};
+use std::os::fd::AsRawFd;
+use std::path::{Path, PathBuf};
+
+/// A file recorded in an entry's metadata.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileRecord {
+    pub name: String,
+    pub bytes: u64,
+    pub blake3: String,
+    /// Row count for tables.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows: Option<u64>,
+}
+
+/// `meta.json` of a store entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Meta {
+    pub key: String,
+    pub kind: String,
+    pub version: u32,
+    pub pipeline: String,
+    pub instance: String,
+    pub params: Canonical,
+    /// `(instance id, key)` of each input, in order.
+    pub inputs: Vec<(String, String)>,
+    pub crate_version: String,
+    pub git: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<String>,
+    pub started_unix: f64,
+    pub finished_unix: f64,
+    pub tables: Vec<FileRecord>,
+    pub files: Vec<FileRecord>,
+}
+
+/// Problems with the store.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("{path}: {message}")]
+    Io { path: String, message: String },
+    #[error("store entry {path} is damaged: {message}; it will be moved aside and recomputed by the next run")]
+    Corrupt { path: String, message: String },
+}
+
+fn io(path: &Path, e: impl std::fmt::Display) -> StoreError {
+    StoreError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// The store under a data folder.
+#[derive(Debug, Clone)]
+pub struct Store {
+    pub root: PathBuf,
+}
+
+/// A held per-key lock (released on drop or process death).
+#[derive(Debug)]
+pub struct KeyLock {
+    _file: File,
+}
+
+fn hash_file(path: &Path) -> Result<(u64, String), StoreError> {
+    let bytes = std::fs::read(path).map_err(|e| io(path, e))?;
+    Ok((
+        bytes.len() as u64,
+        blake3::hash(&bytes).to_hex().to_string(),
+    ))
+}
+
+/// Seconds since the Unix epoch.
+pub fn now_unix() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+impl Store {
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        Store { root: root.into() }
+    }
+
+    pub fn entry_dir(&self, kind: &str, key: &str) -> PathBuf {
+        self.root.join(kind).join(key)
+    }
+
+    /// A folder for resumable work of an instance; it survives a killed run.
+    pub fn work_dir(&self, kind: &str, key: &str) -> PathBuf {
+        self.root.join(kind).join(format!(".work-{key}"))
+    }
+
+    /// Whether a complete entry exists (cheap: `meta.json` is present).
+    pub fn exists(&self, kind: &str, key: &str) -> bool {
+        self.entry_dir(kind, key).join("meta.json").is_file()
+    }
+
+    /// Reads an entry's metadata and verifies every file against its recorded hash.
+    pub fn verify(&self, kind: &str, key: &str) -> Result<Meta, StoreError> {
+        let dir = self.entry_dir(kind, key);
+        let corrupt = |message: String| StoreError::Corrupt {
+            path: dir.display().to_string(),
+            message,
+        };
+        let meta_path = dir.join("meta.json");
+        let text =
+            std::fs::read_to_string(&meta_path).map_err(|e| corrupt(format!("meta.json: {e}")))?;
+        let meta: Meta =
+            serde_json::from_str(&text).map_err(|e| corrupt(format!("meta.json: {e}")))?;
+        if meta.key != key {
+            return Err(corrupt(format!("meta.json records key {}", meta.key)));
+        }
+        for f in meta.tables.iter().chain(&meta.files) {
+            let path = dir.join(&f.name);
+            let (bytes, hash) =
+                hash_file(&path).map_err(|_| corrupt(format!("{} is missing", f.name)))?;
+            if bytes != f.bytes || hash != f.blake3 {
+                return Err(corrupt(format!(
+                    "{} does not match its recorded hash",
+                    f.name
+                )));
+            }
+        }
+        Ok(meta)
+    }
+
+    /// Takes the lock of `key`, waiting for another process or thread that holds it.
+    pub fn lock(&self, kind: &str, key: &str) -> Result<KeyLock, StoreError> {
+        let dir = self.root.join(kind);
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        let path = dir.join(format!(".{key}.lock"));
+        let file = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| io(&path, e))?;
+        // SAFETY: flock on a file descriptor this function owns; no memory is shared with the call.
+        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
+        if rc != 0 {
+            return Err(io(&path, std::io::Error::last_os_error()));
+        }
+        Ok(KeyLock { _file: file })
+    }
+
+    /// Moves a damaged or superseded entry out of the way (kept under `.trash/` for inspection).
+    pub fn retire(&self, kind: &str, key: &str) -> Result<(), StoreError> {
+        let dir = self.entry_dir(kind, key);
+        if !dir.exists() {
+            return Ok(());
+        }
+        let trash = self.root.join(".trash");
+        std::fs::create_dir_all(&trash).map_err(|e| io(&trash, e))?;
+        let dest = trash.join(format!("{kind}-{key}-{}", now_unix() as u64));
+        std::fs::rename(&dir, &dest).map_err(|e| io(&dir, e))
+    }
+
+    /// Writes an instance's output as a complete entry (temporary folder, then rename).
+    pub fn commit(&self, mut meta: Meta, output: &StageOutput) -> Result<Meta, StoreError> {
+        let kind_dir = self.root.join(&meta.kind);
+        std::fs::create_dir_all(&kind_dir).map_err(|e| io(&kind_dir, e))?;
+        let tmp = kind_dir.join(format!(".tmp-{}-{}", meta.key, std::process::id()));
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
+        }
+        std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
+        meta.tables.clear();
+        meta.files.clear();
+        for t in &output.tables {
+            let name = format!("{}.parquet", t.name);
+            let path = tmp.join(&name);
+            t.write_parquet(&path).map_err(|e| io(&path, e))?;
+            let (bytes, blake3) = hash_file(&path)?;
+            meta.tables.push(FileRecord {
+                name,
+                bytes,
+                blake3,
+                rows: Some(t.num_rows() as u64),
+            });
+        }
+        for (name, data) in &output.files {
+            let path = tmp.join(name);
+            crate::table::write_atomic(&path, data).map_err(|e| io(&path, e))?;
+            meta.files.push(FileRecord {
+                name: name.clone(),
+                bytes: data.len() as u64,
+                blake3: blake3::hash(data).to_hex().to_string(),
+                rows: None,
+            });
+        }
+        let json = serde_json::to_vec_pretty(&meta).map_err(|e| io(&tmp, e))?;
+        crate::table::write_atomic(&tmp.join("meta.json"), &json).map_err(|e| io(&tmp, e))?;
+        let dest = self.entry_dir(&meta.kind, &meta.key);
+        if dest.exists() {
+            self.retire(&meta.kind, &meta.key)?;
+        }
+        std::fs::rename(&tmp, &dest).map_err(|e| io(&dest, e))?;
+        if let Ok(dir) = File::open(&kind_dir) {
+            let _ = dir.sync_all();
+        }
+        Ok(meta)
+    }
+
+    /// Every complete entry as `(kind, key)`.
+    pub fn entries(&self) -> Result<Vec<(String, String)>, StoreError> {
+        let mut out = Vec::new();
+        let Ok(kinds) = std::fs::read_dir(&self.root) else {
+            return Ok(out);
+        };
+        for k in kinds.flatten() {
+            let kind = k.file_name().to_string_lossy().into_owned();
+            if kind.starts_with('.') || !k.path().is_dir() {
+                continue;
+            }
+            for e in std::fs::read_dir(k.path())
+                .map_err(|e| io(&k.path(), e))?
+                .flatten()
+            {
+                let key = e.file_name().to_string_lossy().into_owned();
+                if !key.starts_with('.') && e.path().is_dir() {
+                    out.push((kind.clone(), key));
+                }
+            }
+        }
+        out.sort();
+        Ok(out)
+    }
+}

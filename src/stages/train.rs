@@ -1,0 +1,67 @@
+//! `train`: one agent, recurrent PPO with the condition's auxiliary tasks (REFERENCE_SPEC §D).
+//! Params are [`PpoConfig`]'s (defaults = the paper's). Tables: curve, episodes, checkpoints, obs_rms.
+
+use super::{Canonical, ParamError, ParamValue, Stage, StageContext, StageError, StageOutput};
+use crate::agent::ppo::PpoConfig;
+
+pub struct Train;
+
+/// Rebuilds the training configuration from resolved params.
+pub fn config_from(params: &Canonical) -> Result<PpoConfig, StageError> {
+    let mut c = PpoConfig::default();
+    for key in PpoConfig::KEYS {
+        if let Some(v) = params.get(key) {
+            c.set(key, v).map_err(|e| StageError(e.to_string()))?;
+        }
+    }
+    Ok(c)
+}
+
+impl Stage for Train {
+    fn kind(&self) -> &'static str {
+        "train"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn about(&self) -> &'static str {
+        "train one PPO agent (params: the paper's hyper-parameters, e.g. variant, aux, seed, batch_size, total_steps)"
+    }
+
+    fn input_kinds(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError> {
+        let mut c = PpoConfig::default();
+        // `envs` first: `batch_size` is interpreted relative to it.
+        let mut ordered: Vec<&(String, ParamValue)> = params.iter().collect();
+        ordered.sort_by_key(|(k, _)| usize::from(k != "envs"));
+        for (k, v) in ordered {
+            c.set(k, &v.text()).map_err(|e| ParamError {
+                param: k.clone(),
+                message: e.message,
+                hint: (e.field == "set")
+                    .then(|| format!("known parameters: {}", PpoConfig::KEYS.join(", "))),
+            })?;
+        }
+        c.validate().map_err(|e| ParamError {
+            param: e.field.to_string(),
+            message: e.message,
+            hint: None,
+        })?;
+        Ok(c.to_pairs().into_iter().collect())
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
+        let config = config_from(ctx.params)?;
+        let run = crate::agent::run::train(&config, ctx.progress)
+            .map_err(|e| StageError(e.to_string()))?;
+        Ok(StageOutput {
+            tables: vec![run.curve, run.episodes, run.checkpoints, run.obs_rms],
+            files: vec![],
+        })
+    }
+}
