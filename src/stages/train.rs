@@ -40,11 +40,18 @@ impl Stage for Train {
         let mut ordered: Vec<&(String, ParamValue)> = params.iter().collect();
         ordered.sort_by_key(|(k, _)| usize::from(k != "envs"));
         for (k, v) in ordered {
-            c.set(k, &v.text()).map_err(|e| ParamError {
-                param: k.clone(),
-                message: e.message,
-                hint: (e.field == "set")
-                    .then(|| format!("known parameters: {}", PpoConfig::KEYS.join(", "))),
+            c.set(k, &v.text()).map_err(|e| {
+                let unknown = e.field == "set";
+                ParamError {
+                    param: k.clone(),
+                    message: if unknown {
+                        "unknown parameter of stage kind `train`".to_string()
+                    } else {
+                        e.message
+                    },
+                    hint: unknown
+                        .then(|| format!("known parameters: {}", PpoConfig::KEYS.join(", "))),
+                }
             })?;
         }
         c.validate().map_err(|e| ParamError {

@@ -1,0 +1,491 @@
+//! The pipeline engine end to end through the CLI: validation errors, incremental reruns, stale
+//! reasons, damaged store entries, concurrent runs, manifests and gc.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn mwm(data: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+        .arg("--data")
+        .arg(data.join("data"))
+        .arg("--reports")
+        .arg(data.join("reports"))
+        .args(args)
+        .output()
+        .expect("run mwm-pipe")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Expected `line:col` and message fragment of every invalid pipeline file.
+const INVALID: &[(&str, &str, &str)] = &[
+    ("01_unknown_top_key", "2:1", "unknown key `stagess`"),
+    ("02_missing_name", "1:1", "missing `name`"),
+    (
+        "03_bad_name",
+        "1:7",
+        "`my pipe` is not a valid pipeline name",
+    ),
+    ("04_unknown_kind", "4:11", "unknown stage kind `trian`"),
+    ("05_missing_kind", "3:3", "missing `kind`"),
+    ("06_unknown_stage_key", "5:5", "unknown key `param`"),
+    (
+        "07_unknown_param",
+        "7:7",
+        "field `stages.t.params.learning_rate`: unknown parameter",
+    ),
+    (
+        "08_wrong_param_type",
+        "6:7",
+        "`lots` is not a non-negative integer",
+    ),
+    (
+        "09_width_zero",
+        "5:14",
+        "field `stages.t.params.width`: must be at least 1",
+    ),
+    (
+        "10_negative_steps",
+        "6:7",
+        "`-5` is not a non-negative integer",
+    ),
+    ("11_unknown_input", "6:14", "unknown input stage `trian`"),
+    ("12_cycle", "6:3", "dependency cycle: b → a → b"),
+    ("13_undefined_var", "9:13", "undefined `${sed}`"),
+    ("14_var_not_in_foreach", "10:12", "does not expand over it"),
+    ("15_empty_axis", "3:8", "matrix axis `aux` has no values"),
+    (
+        "16_duplicate_stage",
+        "4:3",
+        "duplicate key `t` (first defined at line 3)",
+    ),
+    ("17_duplicate_axis_value", "3:9", "value `0` appears twice"),
+    ("18_bad_range", "3:10", "expected [start, end] integers"),
+    (
+        "19_foreach_unknown_axis",
+        "7:15",
+        "unknown matrix axis `seeds`",
+    ),
+    ("20_foreach_twice", "7:21", "axis `seed` listed twice"),
+    ("21_self_input", "5:14", "a stage cannot be its own input"),
+    (
+        "22_input_kind_mismatch",
+        "7:14",
+        "stage kind `checkpoint` cannot read `r`",
+    ),
+    (
+        "23_threads_zero",
+        "5:26",
+        "expected an integer from 1 to 256",
+    ),
+    ("24_unknown_resource", "5:17", "unknown key `gpus`"),
+    ("25_yaml_syntax", "4:1", "did not find expected ',' or '}'"),
+    (
+        "26_defaults_unknown_kind",
+        "3:3",
+        "unknown stage kind `trainer`",
+    ),
+    (
+        "27_bad_aux_value",
+        "9:7",
+        "unknown auxiliary task `faced_wal`",
+    ),
+    (
+        "28_bad_checkpoint_steps",
+        "8:7",
+        "`soon` is not a step count",
+    ),
+    (
+        "29_bad_group_by",
+        "7:14",
+        "`colour` is not a train parameter",
+    ),
+    (
+        "30_params_not_a_map",
+        "5:13",
+        "expected a mapping, found a list",
+    ),
+    ("31_no_stages", "2:1", "no stages declared"),
+    (
+        "32_alias",
+        "3:6",
+        "anchors (`&name`) and tags (`!tag`) are not supported",
+    ),
+    (
+        "33_minibatches",
+        "6:7",
+        "7 must divide the number of envs (100)",
+    ),
+    (
+        "34_batch_not_multiple",
+        "6:7",
+        "150 is not a positive multiple of envs (100)",
+    ),
+    (
+        "35_unknown_variant",
+        "6:7",
+        "unknown maze variant `south_poster`",
+    ),
+    ("36_unterminated_var", "9:13", "unterminated `${`"),
+];
+
+#[test]
+fn every_invalid_pipeline_names_file_line_column_and_leaves_the_store_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let files: Vec<_> = std::fs::read_dir(root().join("tests/pipelines/invalid"))
+        .unwrap()
+        .collect();
+    assert_eq!(
+        files.len(),
+        INVALID.len(),
+        "every corpus file has an expectation"
+    );
+    // An existing store must stay as it is.
+    let store = dir.path().join("data/store/train/keep");
+    std::fs::create_dir_all(&store).unwrap();
+    std::fs::write(store.join("meta.json"), "{}").unwrap();
+    for (name, pos, want) in INVALID {
+        let file = format!("tests/pipelines/invalid/{name}.yaml");
+        let path = root().join(&file);
+        for cmd in ["plan", "run"] {
+            let o = mwm(dir.path(), &[cmd, path.to_str().unwrap()]);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{name} ({cmd}): {err}");
+            assert!(
+                err.contains(&format!("{file}:{pos}: ")),
+                "{name} ({cmd}): want {pos}, got {err}"
+            );
+            assert!(
+                err.contains(want),
+                "{name} ({cmd}): want `{want}`, got {err}"
+            );
+        }
+    }
+    let entries: Vec<_> = walk(&dir.path().join("data"));
+    assert_eq!(
+        entries,
+        vec![store.join("meta.json")],
+        "nothing was written"
+    );
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = vec![];
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            if e.path().is_dir() {
+                out.extend(walk(&e.path()));
+            } else {
+                out.push(e.path());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+const TINY: &str = "name: tiny
+matrix:
+  seed: {range: [0, 2]}
+  aux: [none, faced_wall]
+defaults:
+  train: {envs: 20, minibatches: 4, total_steps: 1280, variant: 4_wall_colors}
+stages:
+  train:
+    kind: train
+    foreach: [seed, aux]
+    params: {seed: '${seed}', aux: '${aux}'}
+  checkpoints:
+    kind: checkpoint
+    foreach: [seed, aux]
+    inputs: [train]
+    params: {updates: [0, 3]}
+  curves:
+    kind: report
+    inputs: [train]
+";
+
+fn write_pipeline(dir: &Path, text: &str) -> String {
+    let p = dir.join("tiny.yaml");
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn summary(o: &Output) -> String {
+    stdout(o).lines().last().unwrap_or_default().to_string()
+}
+
+#[test]
+fn reruns_compute_only_what_changed_and_plan_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    let o = mwm(dir.path(), &["run", &file, "-j", "2", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        summary(&o).starts_with("9 ran, 0 cached, 0 failed in "),
+        "{}",
+        summary(&o)
+    );
+    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
+    assert!(
+        summary(&o).starts_with("0 ran, 9 cached, 0 failed in "),
+        "{}",
+        summary(&o)
+    );
+
+    // One checkpoint param changes: exactly the 4 checkpoint instances rerun.
+    let edited = TINY.replace("updates: [0, 3]", "updates: [3]");
+    write_pipeline(dir.path(), &edited);
+    let plan = stdout(&mwm(dir.path(), &["plan", &file]));
+    assert!(
+        plan.contains("stale    checkpoints[seed=0,aux=none]  (params.values 0,3 → 3)"),
+        "{plan}"
+    );
+    assert!(
+        plan.contains("cached   train[seed=1,aux=faced_wall]"),
+        "{plan}"
+    );
+    assert!(
+        plan.ends_with("9 instances: 5 cached, 0 missing, 4 stale\n"),
+        "{plan}"
+    );
+    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
+    assert!(
+        summary(&o).starts_with("4 ran, 5 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+
+    // A train param set on the command line: its instances and all their dependents rerun.
+    let plan = stdout(&mwm(
+        dir.path(),
+        &["plan", &file, "--set", "train.lr=0.0003"],
+    ));
+    assert!(
+        plan.contains("stale    train[seed=0,aux=none]  (params.lr 0.0007 → 0.0003)"),
+        "{plan}"
+    );
+    assert!(
+        plan.contains(
+            "stale    checkpoints[seed=1,aux=none]  (input train[seed=1,aux=none] changed)"
+        ),
+        "{plan}"
+    );
+    assert!(
+        plan.contains("stale    curves  (input train[seed=0,aux=none] changed;"),
+        "{plan}"
+    );
+    let json: serde_json::Value = serde_json::from_str(&stdout(&mwm(
+        dir.path(),
+        &["plan", &file, "--json", "--set", "train.lr=0.0003"],
+    )))
+    .unwrap();
+    assert_eq!(json["totals"]["stale"], 9);
+    assert_eq!(
+        json["instances"][0]["reasons"][0],
+        "params.lr 0.0007 → 0.0003"
+    );
+
+    // Only one stage, forced: recomputed although cached.
+    let o = mwm(
+        dir.path(),
+        &[
+            "run", &file, "--quiet", "--only", "curves", "--force", "curves",
+        ],
+    );
+    assert!(
+        summary(&o).starts_with("1 ran, 4 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+    let o = mwm(dir.path(), &["run", &file, "--quiet", "--only", "nope"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--only nope: no stage of that name"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_damaged_table_is_detected_moved_aside_and_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    assert!(mwm(dir.path(), &["run", &file, "--quiet"]).status.success());
+    let manifest = dir.path().join("data/runs/tiny/train.parquet");
+    let train_dirs = mwm_pipe::table::Table::read_parquet(&manifest).unwrap();
+    let target = PathBuf::from(&train_dirs.strs("episodes_path").unwrap()[0]);
+    let bytes = std::fs::read(&target).unwrap();
+    std::fs::write(&target, &bytes[..bytes.len() / 2]).unwrap();
+    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        summary(&o).starts_with("1 ran, 8 cached"),
+        "{}",
+        summary(&o)
+    );
+    assert_eq!(
+        std::fs::read(&target).unwrap(),
+        bytes,
+        "recomputed identically"
+    );
+    let trash: Vec<_> = std::fs::read_dir(dir.path().join("data/store/.trash"))
+        .unwrap()
+        .collect();
+    assert_eq!(
+        trash.len(),
+        1,
+        "the damaged entry is kept aside, not deleted"
+    );
+}
+
+#[test]
+fn two_concurrent_runs_compute_every_instance_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+            .arg("--data")
+            .arg(dir.path().join("data"))
+            .arg("--reports")
+            .arg(dir.path().join("reports"))
+            .args(["run", &file, "--quiet"])
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn(), spawn());
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    assert!(a.status.success() && b.status.success());
+    let ran = |o: &Output| -> usize { summary(o).split(' ').next().unwrap().parse().unwrap() };
+    let cached = |o: &Output| -> usize {
+        summary(o)
+            .split(", ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(ran(&a) + ran(&b), 9, "{} / {}", summary(&a), summary(&b));
+    assert_eq!(cached(&a) + cached(&b), 9);
+}
+
+#[test]
+fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    assert!(mwm(dir.path(), &["run", &file, "--quiet"]).status.success());
+    let m = mwm_pipe::table::Table::read_parquet(
+        &dir.path().join("data/runs/tiny/checkpoints.parquet"),
+    )
+    .unwrap();
+    assert_eq!(m.strs("seed").unwrap(), &vec!["0", "0", "1", "1"]);
+    assert_eq!(
+        m.strs("aux").unwrap(),
+        &vec!["none", "faced_wall", "none", "faced_wall"]
+    );
+    for p in m.strs("checkpoints_path").unwrap() {
+        let t = mwm_pipe::table::Table::read_parquet(Path::new(p)).unwrap();
+        let mut u = t.u64s("update").unwrap().clone();
+        u.dedup();
+        assert_eq!(u, vec![0, 3]);
+    }
+    assert!(dir
+        .path()
+        .join("reports/tiny/curves/learning_curves.png")
+        .is_file());
+    assert!(dir.path().join("reports/tiny/curves/index.html").is_file());
+    let show = stdout(&mwm(dir.path(), &["show", &file, "train", "--paths"]));
+    assert!(
+        show.contains("train[seed=1,aux=faced_wall]\tseed=1,aux=faced_wall\t"),
+        "{show}"
+    );
+    assert!(show.contains("curve.parquet"), "{show}");
+
+    // Another pipeline's entries are removed by gc over this file; this one's are kept.
+    let other = dir.path().join("other.yaml");
+    std::fs::write(
+        &other,
+        TINY.replace("name: tiny", "name: other")
+            .replace("total_steps: 1280", "total_steps: 640"),
+    )
+    .unwrap();
+    let o = mwm(
+        dir.path(),
+        &["run", other.to_str().unwrap(), "--quiet", "--only", "train"],
+    );
+    assert!(summary(&o).starts_with("4 ran"), "{}", summary(&o));
+    let dry = stdout(&mwm(dir.path(), &["gc", &file, "--dry-run"]));
+    assert!(
+        dry.ends_with("would remove 4 unreferenced entries; 9 referenced by 1 pipeline files\n"),
+        "{dry}"
+    );
+    let done = stdout(&mwm(dir.path(), &["gc", &file]));
+    assert!(done.contains("removed 4 unreferenced entries"), "{done}");
+    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
+    assert!(
+        summary(&o).starts_with("0 ran, 9 cached"),
+        "{}",
+        summary(&o)
+    );
+}
+
+#[test]
+fn a_failing_instance_stops_its_dependents_not_its_siblings() {
+    let dir = tempfile::tempdir().unwrap();
+    // Update 7 is never saved (4 updates): the checkpoint instances fail, train and the report run.
+    let file = write_pipeline(dir.path(), &TINY.replace("updates: [0, 3]", "updates: [7]"));
+    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        summary(&o).starts_with("5 ran, 0 cached, 4 failed in "),
+        "{}",
+        summary(&o)
+    );
+    assert!(
+        stderr(&o).contains("update 7 has no checkpoint"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("log: "), "{}", stderr(&o));
+}
+
+#[test]
+fn shipped_pipelines_are_valid_and_expand_as_designed() {
+    let q = mwm_pipe::pipeline::load_file(&root().join("pipelines/quickstart.yaml"), &[]).unwrap();
+    assert_eq!(q.instances.len(), 9);
+    let a = mwm_pipe::pipeline::load_file(&root().join("pipelines/aux_tasks.yaml"), &[]).unwrap();
+    let trains = a
+        .instances
+        .iter()
+        .filter(|i| a.stages[i.stage].name == "train")
+        .count();
+    assert_eq!(trains, 10 * 2 * 14);
+    let report = a
+        .instances
+        .iter()
+        .find(|i| i.id == "learning_curves[batch=3200]")
+        .unwrap();
+    assert_eq!(
+        report.inputs.len(),
+        140,
+        "fan-in over seeds and aux within one batch size"
+    );
+    let synthetic =
+        mwm_pipe::pipeline::load_file(&root().join("tests/pipelines/synthetic_10k.yaml"), &[])
+            .unwrap();
+    assert_eq!(synthetic.instances.len(), 10_000);
+}

@@ -1,0 +1,2 @@
+stages:
+  t: {kind: train}

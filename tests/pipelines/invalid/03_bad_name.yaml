@@ -1,0 +1,3 @@
+name: "my pipe"
+stages:
+  t: {kind: train}

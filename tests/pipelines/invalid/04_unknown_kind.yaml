@@ -1,0 +1,4 @@
+name: p
+stages:
+  t:
+    kind: trian

@@ -1,0 +1,8 @@
+name: p
+stages:
+  a:
+    kind: report
+    inputs: [b]
+  b:
+    kind: report
+    inputs: [a]

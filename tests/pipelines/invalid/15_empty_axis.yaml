@@ -1,0 +1,5 @@
+name: p
+matrix:
+  aux: []
+stages:
+  t: {kind: train}

@@ -1,0 +1,5 @@
+name: p
+matrix:
+  seed: [0, 1, 0]
+stages:
+  t: {kind: train}

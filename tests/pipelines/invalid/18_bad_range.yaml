@@ -1,0 +1,5 @@
+name: p
+matrix:
+  seed: {range: [0]}
+stages:
+  t: {kind: train}

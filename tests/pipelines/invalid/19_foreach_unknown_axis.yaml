@@ -1,0 +1,7 @@
+name: p
+matrix:
+  seed: [0]
+stages:
+  t:
+    kind: train
+    foreach: [seeds]

@@ -1,0 +1,5 @@
+name: p
+stages:
+  r:
+    kind: report
+    inputs: [r]

@@ -1,0 +1,5 @@
+name: p
+defaults:
+  trainer: {seed: 1}
+stages:
+  t: {kind: train}

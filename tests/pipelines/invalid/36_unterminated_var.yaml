@@ -1,0 +1,9 @@
+name: p
+matrix:
+  seed: [0]
+stages:
+  t:
+    kind: train
+    foreach: [seed]
+    params:
+      seed: "${seed"
