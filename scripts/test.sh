@@ -1,9 +1,16 @@
 #!/usr/bin/env bash
-# Sets up (libtorch) and runs the whole test suite: formatting, lints, unit and integration tests.
-# This is the README's test command and what CI (.ci/run) calls.
+# Sets up (libtorch, a Python venv with polars/pandas/pyarrow) and runs the whole test suite:
+# formatting, lints, unit and integration tests, and the Python check that outputs load directly
+# in polars and pandas. This is the README's test command and what CI (.ci/run) calls.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup.sh
+venv=${MWM_PIPE_VENV:-.venv}
+if ! "$venv/bin/python" -c "import polars, pandas, pyarrow" 2>/dev/null; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check polars pandas pyarrow
+fi
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings
 cargo test --release --locked
+"$venv/bin/python" tests/python/read_outputs.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"
