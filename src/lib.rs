@@ -9,5 +9,6 @@ pub mod maze;
 pub mod pipeline;
 pub mod progress;
 pub mod report;
+pub mod snapshot;
 pub mod stages;
 pub mod table;

@@ -489,3 +489,85 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
             .unwrap();
     assert_eq!(synthetic.instances.len(), 10_000);
 }
+
+#[test]
+fn kill_9_during_training_then_rerun_resumes_to_the_uninterrupted_tables() {
+    let text = "name: killme\nstages:\n  train:\n    kind: train\n    params: {total_steps: 4e5, variant: 4_wall_colors, seed: 3}\n";
+    let clean = tempfile::tempdir().unwrap();
+    let file_a = write_pipeline(clean.path(), text);
+    assert!(mwm(clean.path(), &["run", &file_a, "--quiet"])
+        .status
+        .success());
+
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), text);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+        .arg("--data")
+        .arg(dir.path().join("data"))
+        .args(["run", &file, "--quiet"])
+        .spawn()
+        .unwrap();
+    let store = dir.path().join("data/store/train");
+    let snapshot = || -> Option<PathBuf> {
+        std::fs::read_dir(&store)
+            .ok()?
+            .flatten()
+            .map(|e| e.path().join("snapshot.bin"))
+            .find(|p| p.is_file())
+    };
+    let started = std::time::Instant::now();
+    while snapshot().is_none() {
+        assert!(started.elapsed().as_secs() < 60, "no snapshot appeared");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run finished before it could be killed"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let entries: Vec<String> = std::fs::read_dir(&store)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    assert!(
+        entries.is_empty(),
+        "no store entry after the kill: {entries:?}"
+    );
+
+    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        summary(&o).starts_with("1 ran, 0 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+    let meta = |root: &Path| -> mwm_pipe::pipeline::store::Meta {
+        let train = root.join("data/store/train");
+        let key = std::fs::read_dir(&train)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .find(|n| !n.starts_with('.'))
+            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(train.join(key).join("meta.json")).unwrap())
+            .unwrap()
+    };
+    let (a, b) = (meta(clean.path()), meta(dir.path()));
+    assert_eq!(a.key, b.key);
+    assert_eq!(
+        a.tables, b.tables,
+        "identical table hashes after kill -9 and resume"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&store)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".work-"))
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "the work folder is removed once the instance is stored"
+    );
+}

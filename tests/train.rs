@@ -113,6 +113,80 @@ fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
     }
 }
 
+/// Stops a run (by unwinding) after a number of updates, as a kill would.
+struct StopAfter(usize);
+
+impl mwm_pipe::progress::Progress for StopAfter {
+    fn advance(&mut self, _done: u64, _total: u64, _note: &str) {
+        self.0 -= 1;
+        if self.0 == 0 {
+            panic!("simulated kill");
+        }
+    }
+}
+
+#[test]
+fn a_run_stopped_midway_resumes_from_its_snapshot_to_identical_tables() {
+    let config = small(5);
+    let whole = train(&config, &mut Silent).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let zero = std::time::Duration::ZERO;
+    let stopped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        mwm_pipe::agent::run::train_resumable(&config, Some(dir.path()), zero, &mut StopAfter(15))
+    }));
+    assert!(stopped.is_err(), "the first attempt was interrupted");
+    assert!(
+        dir.path().join("snapshot.bin").is_file(),
+        "a snapshot was left at update 10"
+    );
+    let mut count = Counting(0);
+    let resumed =
+        mwm_pipe::agent::run::train_resumable(&config, Some(dir.path()), zero, &mut count).unwrap();
+    assert_eq!(
+        count.0,
+        23 - 11,
+        "resumed after the update-10 checkpoint, not from scratch"
+    );
+    assert!(resumed.curve == whole.curve, "curve differs after resuming");
+    assert!(
+        resumed.episodes == whole.episodes,
+        "episodes differ after resuming"
+    );
+    assert!(
+        resumed.checkpoints == whole.checkpoints,
+        "checkpoints differ after resuming"
+    );
+    assert!(
+        resumed.obs_rms == whole.obs_rms,
+        "obs_rms differs after resuming"
+    );
+
+    // A snapshot of another config, or a damaged one, is ignored: the run starts over.
+    let other = PpoConfig {
+        lr: 3e-4,
+        ..config.clone()
+    };
+    let mut count = Counting(0);
+    mwm_pipe::agent::run::train_resumable(&other, Some(dir.path()), zero, &mut count).unwrap();
+    assert_eq!(count.0, 23);
+    let snap = dir.path().join("snapshot.bin");
+    let bytes = std::fs::read(&snap).unwrap();
+    std::fs::write(&snap, &bytes[..bytes.len() - 10]).unwrap();
+    let mut count = Counting(0);
+    let again =
+        mwm_pipe::agent::run::train_resumable(&other, Some(dir.path()), zero, &mut count).unwrap();
+    assert_eq!(count.0, 23);
+    assert!(again.curve.num_rows() == 23);
+}
+
+struct Counting(usize);
+
+impl mwm_pipe::progress::Progress for Counting {
+    fn advance(&mut self, _done: u64, _total: u64, _note: &str) {
+        self.0 += 1;
+    }
+}
+
 fn cli(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
         .args(args)

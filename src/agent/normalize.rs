@@ -75,6 +75,27 @@ impl VecNormalize {
         }
     }
 
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        for rms in [&self.obs_rms, &self.ret_rms] {
+            w.f64s(&rms.mean);
+            w.f64s(&rms.var);
+            w.f64(rms.count);
+        }
+        w.f64s(&self.returns);
+    }
+
+    pub fn load(
+        &mut self,
+        r: &mut crate::snapshot::Reader,
+    ) -> Result<(), crate::snapshot::SnapshotError> {
+        for rms in [&mut self.obs_rms, &mut self.ret_rms] {
+            r.f64s_into(&mut rms.mean)?;
+            r.f64s_into(&mut rms.var)?;
+            rms.count = r.f64()?;
+        }
+        r.f64s_into(&mut self.returns)
+    }
+
     /// At reset: the return accumulators restart and the initial observations update `obs_rms`.
     pub fn reset(&mut self, raw_obs: &[f64], out: &mut [f32]) {
         self.returns.iter_mut().for_each(|r| *r = 0.0);

@@ -25,6 +25,21 @@ impl Adam {
         }
     }
 
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        w.u64(self.step);
+        w.f32s(&self.m);
+        w.f32s(&self.v);
+    }
+
+    pub fn load(
+        &mut self,
+        r: &mut crate::snapshot::Reader,
+    ) -> Result<(), crate::snapshot::SnapshotError> {
+        self.step = r.u64()?;
+        r.f32s_into(&mut self.m)?;
+        r.f32s_into(&mut self.v)
+    }
+
     /// `p ← p − lr/(1−β1ᵗ) · m / (√v/√(1−β2ᵗ) + eps)`.
     pub fn update(&mut self, params: &mut [f32], grad: &[f32]) {
         self.step += 1;

@@ -517,6 +517,49 @@ impl Trainer {
         })
     }
 
+    /// Writes the complete training state at an update boundary: continuing from
+    /// [`Trainer::load`] gives bit-identical results to never stopping.
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        let (n, i, w_) = (
+            self.config.envs,
+            crate::maze::geometry::OBS_DIM,
+            self.config.width,
+        );
+        w.u64(self.update as u64);
+        w.u64(self.env_steps);
+        w.f32s(&self.params);
+        self.adam.save(w);
+        self.rng.save(w);
+        self.norm.save(w);
+        self.env.save(w);
+        w.f32s(&self.roll.obs[..n * i]);
+        w.f32s(&self.roll.hidden[..n * w_]);
+        w.f32s(&self.roll.masks[..n]);
+    }
+
+    /// Restores what [`Trainer::save`] wrote into a trainer built from the same config.
+    pub fn load(
+        &mut self,
+        r: &mut crate::snapshot::Reader,
+    ) -> Result<(), crate::snapshot::SnapshotError> {
+        let (n, i, w_) = (
+            self.config.envs,
+            crate::maze::geometry::OBS_DIM,
+            self.config.width,
+        );
+        self.update = usize::try_from(r.u64()?)
+            .map_err(|_| crate::snapshot::SnapshotError("update count".into()))?;
+        self.env_steps = r.u64()?;
+        r.f32s_into(&mut self.params)?;
+        self.adam.load(r)?;
+        self.rng = FastRng::load(r)?;
+        self.norm.load(r)?;
+        self.env.load(r)?;
+        r.f32s_into(&mut self.roll.obs[..n * i])?;
+        r.f32s_into(&mut self.roll.hidden[..n * w_])?;
+        r.f32s_into(&mut self.roll.masks[..n])
+    }
+
     /// Updates done so far.
     pub fn updates_done(&self) -> usize {
         self.update

@@ -3,6 +3,7 @@
 
 use super::ppo::{ConfigError, PpoConfig, Trainer, UpdateStats};
 use crate::progress::Progress;
+use crate::snapshot::{Reader, SnapshotError, Writer};
 use crate::table::{Column, Table, TableError};
 use std::path::Path;
 use std::time::Instant;
@@ -60,7 +61,116 @@ struct Columns {
     rms_count: Vec<f64>,
 }
 
+const SNAPSHOT_MAGIC: &[u8; 8] = b"MWMTRN01";
+/// How often the train stage snapshots: at a checkpoint update once this long has passed.
+pub const SNAPSHOT_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
+
+fn config_digest(config: &PpoConfig) -> Vec<u8> {
+    let text: String = config
+        .to_pairs()
+        .iter()
+        .map(|(k, v)| format!("{k}={v}\n"))
+        .collect();
+    blake3::hash(text.as_bytes()).as_bytes().to_vec()
+}
+
 impl Columns {
+    fn save(&self, w: &mut Writer) {
+        let c = &self.curve;
+        w.u64(c.len() as u64);
+        for s in c {
+            w.u64(s.update as u64);
+            w.u64(s.env_steps);
+            w.u64(s.episodes as u64);
+            w.f64s(&[
+                s.mean_episode_length,
+                s.success_rate,
+                s.policy_loss,
+                s.value_loss,
+                s.entropy,
+                s.aux_loss,
+                s.approx_kl,
+                s.clip_fraction,
+                s.grad_norm,
+            ]);
+        }
+        w.u64s(&self.ep_step);
+        w.u32s(&self.ep_len);
+        w.f64s(&self.ep_ret);
+        w.u32s(
+            &self
+                .ep_success
+                .iter()
+                .map(|&b| u32::from(b))
+                .collect::<Vec<_>>(),
+        );
+        w.u64s(&self.ck_update);
+        w.u64s(&self.ck_steps);
+        w.u64(self.ck_param.len() as u64);
+        for (p, (shape, values)) in self
+            .ck_param
+            .iter()
+            .zip(self.ck_shape.iter().zip(&self.ck_values))
+        {
+            w.bytes(p.as_bytes());
+            w.u64s(shape);
+            w.f32s(values);
+        }
+        w.u64s(&self.rms_update);
+        w.u64s(&self.rms_steps);
+        w.u64(self.rms_mean.len() as u64);
+        for (m, v) in self.rms_mean.iter().zip(&self.rms_var) {
+            w.f64s(m);
+            w.f64s(v);
+        }
+        w.f64s(&self.rms_count);
+    }
+
+    fn load(r: &mut Reader) -> Result<Columns, SnapshotError> {
+        let mut c = Columns::default();
+        for _ in 0..r.u64()? {
+            let (update, env_steps, episodes) = (r.u64()?, r.u64()?, r.u64()?);
+            let mut f = [0.0; 9];
+            r.f64s_into(&mut f)?;
+            c.curve.push(UpdateStats {
+                update: update as usize,
+                env_steps,
+                episodes: episodes as usize,
+                mean_episode_length: f[0],
+                success_rate: f[1],
+                policy_loss: f[2],
+                value_loss: f[3],
+                entropy: f[4],
+                aux_loss: f[5],
+                approx_kl: f[6],
+                clip_fraction: f[7],
+                grad_norm: f[8],
+            });
+        }
+        c.ep_step = r.u64s()?;
+        c.ep_len = r.u32s()?;
+        c.ep_ret = r.f64s()?;
+        c.ep_success = r.u32s()?.into_iter().map(|b| b != 0).collect();
+        c.ck_update = r.u64s()?;
+        c.ck_steps = r.u64s()?;
+        for _ in 0..r.u64()? {
+            c.ck_param.push(
+                String::from_utf8(r.bytes()?)
+                    .map_err(|_| SnapshotError("parameter name".into()))?,
+            );
+            c.ck_shape.push(r.u64s()?);
+            c.ck_values.push(r.f32s()?);
+        }
+        c.rms_update = r.u64s()?;
+        c.rms_steps = r.u64s()?;
+        for _ in 0..r.u64()? {
+            c.rms_mean.push(r.f64s()?);
+            c.rms_var.push(r.f64s()?);
+        }
+        c.rms_count = r.f64s()?;
+        Ok(c)
+    }
+
     fn checkpoint(&mut self, t: &Trainer, update: usize) {
         let layout = t.config.model_spec().layout();
         for e in &layout.entries {
@@ -83,12 +193,47 @@ impl Columns {
 
 /// Trains one agent from scratch, reporting progress in env steps.
 pub fn train(config: &PpoConfig, progress: &mut dyn Progress) -> Result<TrainRun, ConfigError> {
+    train_resumable(config, None, SNAPSHOT_EVERY, progress)
+}
+
+/// Reads a snapshot written for this exact config, if there is a usable one.
+fn resume(config: &PpoConfig, path: &Path, trainer: &mut Trainer) -> Option<Columns> {
+    let data = std::fs::read(path).ok()?;
+    let mut r = Reader::new(&data, SNAPSHOT_MAGIC).ok()?;
+    if r.bytes().ok()? != config_digest(config) {
+        return None;
+    }
+    trainer.load(&mut r).ok()?;
+    Columns::load(&mut r).ok()
+}
+
+/// Like [`train`], but with `work_dir` it snapshots its whole state at checkpoint updates (at most
+/// every `snapshot_every`) into `work_dir/snapshot.bin` and, if a snapshot for the same config is
+/// there, continues from it. A killed and resumed run gives the same tables as an uninterrupted one.
+pub fn train_resumable(
+    config: &PpoConfig,
+    work_dir: Option<&Path>,
+    snapshot_every: std::time::Duration,
+    progress: &mut dyn Progress,
+) -> Result<TrainRun, ConfigError> {
     let mut trainer = Trainer::new(config.clone())?;
     let updates = config.updates();
     let total = (updates * config.batch()) as u64;
-    let mut cols = Columns::default();
+    let snapshot = work_dir.map(|d| d.join("snapshot.bin"));
+    let mut cols = match &snapshot {
+        Some(path) => match resume(config, path, &mut trainer) {
+            Some(c) => c,
+            None => {
+                trainer = Trainer::new(config.clone())?;
+                Columns::default()
+            }
+        },
+        None => Columns::default(),
+    };
     let start = Instant::now();
-    for j in 0..updates {
+    let first = trainer.updates_done();
+    let mut last_snapshot = Instant::now();
+    for j in first..updates {
         let stats = trainer.train_update();
         for e in trainer.take_finished_episodes() {
             cols.ep_step.push(e.env_step);
@@ -96,18 +241,30 @@ pub fn train(config: &PpoConfig, progress: &mut dyn Progress) -> Result<TrainRun
             cols.ep_ret.push(e.ret);
             cols.ep_success.push(e.success);
         }
-        if trainer.checkpoint_due(j) {
-            cols.checkpoint(&trainer, j);
-        }
         let note = if stats.mean_episode_length.is_nan() {
             String::new()
         } else {
             format!("ep len {:.0}", stats.mean_episode_length)
         };
         cols.curve.push(stats);
+        if trainer.checkpoint_due(j) {
+            cols.checkpoint(&trainer, j);
+            if let Some(path) = &snapshot {
+                if last_snapshot.elapsed() >= snapshot_every && j + 1 < updates {
+                    let mut w = Writer::new(SNAPSHOT_MAGIC);
+                    w.bytes(&config_digest(config));
+                    trainer.save(&mut w);
+                    cols.save(&mut w);
+                    // A failed snapshot only costs the ability to resume; training goes on.
+                    let _ = crate::table::write_atomic(path, &w.finish());
+                    last_snapshot = Instant::now();
+                }
+            }
+        }
         progress.advance(trainer.env_steps(), total, &note);
     }
-    let steps_per_s = total as f64 / start.elapsed().as_secs_f64();
+    let done_now = ((updates - first) * config.batch()) as f64;
+    let steps_per_s = done_now / start.elapsed().as_secs_f64().max(1e-9);
     let meta = provenance(config);
     let with_meta = |mut t: Table| {
         t.metadata = meta.clone();

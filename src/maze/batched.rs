@@ -123,6 +123,46 @@ impl BatchedEnv {
         &self.tasks
     }
 
+    /// Writes the state of every env and the episode accumulators.
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        w.u64(self.envs.len() as u64);
+        for e in &self.envs {
+            e.save(w);
+        }
+        w.f64s(&self.episode_return);
+        w.u32s(
+            &self
+                .recent_lengths
+                .lengths
+                .iter()
+                .copied()
+                .collect::<Vec<_>>(),
+        );
+    }
+
+    /// Restores what [`BatchedEnv::save`] wrote (the env count must match).
+    pub fn load(
+        &mut self,
+        r: &mut crate::snapshot::Reader,
+    ) -> Result<(), crate::snapshot::SnapshotError> {
+        let n = r.u64()?;
+        if n != self.envs.len() as u64 {
+            return Err(crate::snapshot::SnapshotError(format!(
+                "{n} envs in the snapshot, {} configured",
+                self.envs.len()
+            )));
+        }
+        for (k, e) in self.envs.iter_mut().enumerate() {
+            e.load(r)?;
+            self.obs[k * OBS_DIM..(k + 1) * OBS_DIM].copy_from_slice(e.observation());
+        }
+        r.f64s_into(&mut self.episode_return)?;
+        let lengths = r.u32s()?;
+        self.recent_lengths.sum = lengths.iter().map(|&l| u64::from(l)).sum();
+        self.recent_lengths.lengths = lengths.into();
+        Ok(())
+    }
+
     /// Resets every env (draws new starts) and clears the episode accumulators.
     pub fn reset(&mut self) {
         for (r, env) in self.envs.iter_mut().enumerate() {

@@ -394,6 +394,38 @@ impl MazeEnv {
         }
     }
 
+    /// Writes everything that determines future steps (pose, episode counters, RNG).
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        self.rng.save(w);
+        w.f64s(&[
+            self.pose.x,
+            self.pose.y,
+            self.pose.theta,
+            self.start_position[0],
+            self.start_position[1],
+        ]);
+        w.u32(self.steps);
+        w.u32(self.visited);
+    }
+
+    /// Restores what [`MazeEnv::save`] wrote; the observation is recomputed from the pose.
+    pub fn load(
+        &mut self,
+        r: &mut crate::snapshot::Reader,
+    ) -> Result<(), crate::snapshot::SnapshotError> {
+        self.rng = Mt19937::load(r)?;
+        let mut v = [0.0; 5];
+        r.f64s_into(&mut v)?;
+        self.pose.x = v[0];
+        self.pose.y = v[1];
+        self.set_heading(v[2]);
+        self.start_position = [v[3], v[4]];
+        self.steps = r.u32()?;
+        self.visited = r.u32()?;
+        self.cast_rays();
+        Ok(())
+    }
+
     /// The 13 auxiliary targets of the reference env's full task list, in the golden traces' order:
     /// null, distance from start, AD E/N/W/S, GD, FW, LR E/N/W/S, QP.
     pub fn reference_aux_vector(&self) -> [f64; 13] {

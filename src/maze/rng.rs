@@ -72,6 +72,20 @@ impl Mt19937 {
         (f64::from(a) * 67_108_864.0 + f64::from(b)) / 9_007_199_254_740_992.0
     }
 
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        w.u32s(&self.state[..]);
+        w.u64(self.index as u64);
+    }
+
+    pub fn load(r: &mut crate::snapshot::Reader) -> Result<Self, crate::snapshot::SnapshotError> {
+        let words = r.u32s()?;
+        let state: Box<[u32; N]> = words.into_boxed_slice().try_into().map_err(|_| {
+            crate::snapshot::SnapshotError("MT19937 state has the wrong size".into())
+        })?;
+        let index = usize::try_from(r.u64()?).unwrap_or(usize::MAX).min(N);
+        Ok(Mt19937 { state, index })
+    }
+
     /// NumPy's legacy `uniform(low, high)` = `low + (high − low) · random_sample()`.
     pub fn uniform(&mut self, low: f64, high: f64) -> f64 {
         low + (high - low) * self.random_sample()
@@ -111,6 +125,18 @@ impl FastRng {
         s[2] ^= t;
         s[3] = s[3].rotate_left(45);
         result
+    }
+
+    pub fn save(&self, w: &mut crate::snapshot::Writer) {
+        w.u64s(&self.s);
+    }
+
+    pub fn load(r: &mut crate::snapshot::Reader) -> Result<Self, crate::snapshot::SnapshotError> {
+        let v = r.u64s()?;
+        let s: [u64; 4] = v.try_into().map_err(|_| {
+            crate::snapshot::SnapshotError("generator state has the wrong size".into())
+        })?;
+        Ok(FastRng { s })
     }
 
     /// Uniform in `[0, 1)` with 53 bits.

@@ -64,8 +64,14 @@ impl Stage for Train {
 
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
         let config = config_from(ctx.params)?;
-        let run = crate::agent::run::train(&config, ctx.progress)
-            .map_err(|e| StageError(e.to_string()))?;
+        // Snapshots in the work folder let a killed run continue where it stopped.
+        let run = crate::agent::run::train_resumable(
+            &config,
+            Some(&ctx.work_dir),
+            crate::agent::run::SNAPSHOT_EVERY,
+            ctx.progress,
+        )
+        .map_err(|e| StageError(e.to_string()))?;
         Ok(StageOutput {
             tables: vec![run.curve, run.episodes, run.checkpoints, run.obs_rms],
             files: vec![],
