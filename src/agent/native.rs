@@ -1,6 +1,9 @@
 //! The native backend: forward, backward through time and the PPO/aux losses of the GRU actor-critic,
 //! written out in plain Rust over f32 buffers.
 //!
+//! The forward pass runs on a transposed copy of the weights (`axpy`s over outputs); the backward
+//! pass on the stored `(out, in)` layout (`axpy`s over inputs).
+//!
 //! Why hand-written: at width 16 a PyTorch/tch op costs more in dispatch than in arithmetic, so the same
 //! update through libtorch is ≈5–6× slower (TORCH_SETUP.md). The kernels are dot products with eight
 //! independent accumulators and `axpy`s, which the compiler vectorises; the summation order is fixed,
@@ -87,12 +90,14 @@ fn axpy(y: &mut [f32], alpha: f32, x: &[f32]) {
     }
 }
 
-/// `out = W x + b` for a row-major `(out.len(), x.len())` matrix.
+/// `out = W x + b` from `Wᵀ` stored row-major `(x.len(), out.len())`: a sum of `axpy`s, which
+/// vectorises over the outputs without horizontal reductions (≈2× fewer instructions than dots).
 #[inline(always)]
-fn affine(w: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
-    let n = x.len();
-    for (o, (out_o, b_o)) in out.iter_mut().zip(b).enumerate() {
-        *out_o = dot(&w[o * n..(o + 1) * n], x) + b_o;
+fn affine_t(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+    let m = out.len();
+    out.copy_from_slice(b);
+    for (i, &xi) in x.iter().enumerate() {
+        axpy(out, xi, &wt[i * m..(i + 1) * m]);
     }
 }
 
@@ -231,17 +236,6 @@ pub struct Minibatch<'a> {
     pub aux_targets: &'a [f32],
 }
 
-/// What one acting step produces for one env.
-#[derive(Debug, Clone, Default)]
-pub struct StepOutput {
-    pub logits: Vec<f32>,
-    pub value: f32,
-    /// First actor layer (the paper's representation layer).
-    pub actor0: Vec<f32>,
-    /// Concatenated aux head outputs (numeric values; categorical softmax probabilities).
-    pub aux: Vec<f32>,
-}
-
 /// Activations of one minibatch kept for the backward pass.
 #[derive(Debug, Default)]
 struct Cache {
@@ -316,12 +310,13 @@ impl NativeNet {
         &self.layout
     }
 
-    /// GRU cell (§C.1, PyTorch gate order r, z, n) for one sample; writes gates and the new state.
+    /// GRU cell (§C.1, PyTorch gate order r, z, n) for one sample from transposed weights `pt`;
+    /// writes gates and the new state. `scratch` holds `6 · width` values.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn gru(
         &self,
-        p: &[f32],
+        pt: &[f32],
         x: &[f32],
         hp: &[f32],
         r: &mut [f32],
@@ -329,38 +324,58 @@ impl NativeNet {
         n: &mut [f32],
         gh_n: &mut [f32],
         h: &mut [f32],
+        scratch: &mut [f32],
     ) {
         let (i, w) = (self.spec.obs_dim, self.spec.width);
         let o = &self.off;
-        let wih = &p[o.w_ih..o.w_ih + 3 * w * i];
-        let whh = &p[o.w_hh..o.w_hh + 3 * w * w];
-        let bih = &p[o.b_ih..o.b_ih + 3 * w];
-        let bhh = &p[o.b_hh..o.b_hh + 3 * w];
-        // Pre-activations first (dot products), then the gates in vectorisable loops; `h` holds the
-        // input part of the candidate until the last loop.
+        let (gi, gh) = scratch.split_at_mut(3 * w);
+        affine_t(
+            &pt[o.w_ih..o.w_ih + 3 * w * i],
+            &pt[o.b_ih..o.b_ih + 3 * w],
+            x,
+            gi,
+        );
+        affine_t(
+            &pt[o.w_hh..o.w_hh + 3 * w * w],
+            &pt[o.b_hh..o.b_hh + 3 * w],
+            hp,
+            &mut gh[..3 * w],
+        );
         for k in 0..w {
-            let (kr, kz, kn) = (k, w + k, 2 * w + k);
-            r[k] = dot(&wih[kr * i..(kr + 1) * i], x)
-                + bih[kr]
-                + (dot(&whh[kr * w..(kr + 1) * w], hp) + bhh[kr]);
-            z[k] = dot(&wih[kz * i..(kz + 1) * i], x)
-                + bih[kz]
-                + (dot(&whh[kz * w..(kz + 1) * w], hp) + bhh[kz]);
-            gh_n[k] = dot(&whh[kn * w..(kn + 1) * w], hp) + bhh[kn];
-            h[k] = dot(&wih[kn * i..(kn + 1) * i], x) + bih[kn];
-        }
-        for k in 0..w {
-            r[k] = sigmoid(r[k]);
-            z[k] = sigmoid(z[k]);
-            n[k] = tanh(h[k] + r[k] * gh_n[k]);
+            r[k] = sigmoid(gi[k] + gh[k]);
+            z[k] = sigmoid(gi[w + k] + gh[w + k]);
+            gh_n[k] = gh[2 * w + k];
+            n[k] = tanh(gi[2 * w + k] + r[k] * gh_n[k]);
             h[k] = (1.0 - z[k]) * n[k] + z[k] * hp[k];
         }
     }
 
+    /// Every weight matrix transposed (biases as they are): the forward pass's layout.
+    fn transposed(&self, p: &[f32]) -> Vec<f32> {
+        let mut t = p.to_vec();
+        for e in &self.layout.entries {
+            if let [rows, cols] = e.shape[..] {
+                let src = &p[e.offset..e.offset + e.len];
+                let dst = &mut t[e.offset..e.offset + e.len];
+                for r in 0..rows {
+                    for c in 0..cols {
+                        dst[c * rows + r] = src[r * cols + c];
+                    }
+                }
+            }
+        }
+        t
+    }
+
     #[inline(always)]
-    fn tanh_layer(&self, p: &[f32], (w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]) {
+    fn tanh_layer(&self, pt: &[f32], (w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]) {
         let w = self.spec.width;
-        affine(&p[w_off..w_off + w * x.len()], &p[b_off..b_off + w], x, out);
+        affine_t(
+            &pt[w_off..w_off + w * x.len()],
+            &pt[b_off..b_off + w],
+            x,
+            out,
+        );
         for v in out.iter_mut() {
             *v = tanh(*v);
         }
@@ -368,12 +383,12 @@ impl NativeNet {
 
     /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
     #[inline(always)]
-    fn aux_forward(&self, p: &[f32], a1: &[f32], out: &mut [f32]) {
+    fn aux_forward(&self, pt: &[f32], a1: &[f32], out: &mut [f32]) {
         let w = self.spec.width;
         let mut at = 0;
         for &(wo, bo, outs, kind) in &self.off.aux {
             let o = &mut out[at..at + outs];
-            affine(&p[wo..wo + outs * w], &p[bo..bo + outs], a1, o);
+            affine_t(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
             if let HeadKind::Categorical(_) = kind {
                 let mut ls = [0.0f32; 16];
                 log_softmax(o, &mut ls[..outs]);
@@ -426,7 +441,9 @@ impl NativeNet {
         values: &mut [f32],
     ) {
         let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
+        let pt = self.transposed(p);
         let mut scratch = vec![0.0f32; 9 * w];
+        let mut gates = vec![0.0f32; 6 * w];
         for (b, value) in values.iter_mut().enumerate() {
             let (r, rest) = scratch.split_at_mut(w);
             let (z, rest) = rest.split_at_mut(w);
@@ -437,52 +454,32 @@ impl NativeNet {
             let (a1, rest) = rest.split_at_mut(w);
             let (c0, c1) = rest.split_at_mut(w);
             let hb = &mut h[b * w..(b + 1) * w];
-            self.gru(p, &obs[b * i..(b + 1) * i], hb, r, z, n, ghn, hn);
+            self.gru(
+                &pt,
+                &obs[b * i..(b + 1) * i],
+                hb,
+                r,
+                z,
+                n,
+                ghn,
+                hn,
+                &mut gates,
+            );
             hb.copy_from_slice(hn);
-            self.tanh_layer(p, self.off.actor[0], hn, a0);
-            self.tanh_layer(p, self.off.actor[1], a0, a1);
+            self.tanh_layer(&pt, self.off.actor[0], hn, a0);
+            self.tanh_layer(&pt, self.off.actor[1], a0, a1);
             let (pw, pb) = self.off.policy;
-            affine(
-                &p[pw..pw + a * w],
-                &p[pb..pb + a],
+            affine_t(
+                &pt[pw..pw + a * w],
+                &pt[pb..pb + a],
                 a1,
                 &mut logits[b * a..(b + 1) * a],
             );
-            self.tanh_layer(p, self.off.critic[0], hn, c0);
-            self.tanh_layer(p, self.off.critic[1], c0, c1);
+            self.tanh_layer(&pt, self.off.critic[0], hn, c0);
+            self.tanh_layer(&pt, self.off.critic[1], c0, c1);
             let (vw, vb) = self.off.value;
             *value = dot(&p[vw..vw + w], c1) + p[vb];
         }
-    }
-
-    /// One step for one env with every output (analysis: representations, aux predictions).
-    pub fn step_full(&self, p: &[f32], obs: &[f32], h: &mut [f32]) -> StepOutput {
-        let (w, a) = (self.spec.width, self.spec.actions);
-        let mut g = vec![0.0f32; 5 * w];
-        let (r, rest) = g.split_at_mut(w);
-        let (z, rest) = rest.split_at_mut(w);
-        let (n, rest) = rest.split_at_mut(w);
-        let (ghn, hn) = rest.split_at_mut(w);
-        self.gru(p, obs, h, r, z, n, ghn, hn);
-        h.copy_from_slice(hn);
-        let mut out = StepOutput {
-            logits: vec![0.0; a],
-            value: 0.0,
-            actor0: vec![0.0; w],
-            aux: vec![0.0; self.aux_outputs],
-        };
-        let mut a1 = vec![0.0; w];
-        self.tanh_layer(p, self.off.actor[0], hn, &mut out.actor0);
-        self.tanh_layer(p, self.off.actor[1], &out.actor0, &mut a1);
-        let (pw, pb) = self.off.policy;
-        affine(&p[pw..pw + a * w], &p[pb..pb + a], &a1, &mut out.logits);
-        self.aux_forward(p, &a1, &mut out.aux);
-        let (mut c0, mut c1) = (vec![0.0; w], vec![0.0; w]);
-        self.tanh_layer(p, self.off.critic[0], hn, &mut c0);
-        self.tanh_layer(p, self.off.critic[1], &c0, &mut c1);
-        let (vw, vb) = self.off.value;
-        out.value = dot(&p[vw..vw + w], &c1) + p[vb];
-        out
     }
 
     /// Forward over a recurrent minibatch, then the loss and its gradient (accumulated into `grad`,
@@ -501,7 +498,9 @@ impl NativeNet {
         let mut cache = std::mem::take(&mut self.cache);
         cache.resize(m, &spec, self.aux_outputs);
 
-        // Forward through time.
+        // Forward through time (on transposed weights, see `affine_t`).
+        let pt = self.transposed(p);
+        let mut gates = vec![0.0f32; 6 * w];
         for t in 0..mb.steps {
             for b in 0..mb.envs {
                 let s = t * mb.envs + b;
@@ -518,7 +517,7 @@ impl NativeNet {
                 let x = &mb.obs[s * i..(s + 1) * i];
                 let sl = s * w..(s + 1) * w;
                 self.gru(
-                    p,
+                    &pt,
                     x,
                     &cache.h_prev[sl.clone()],
                     &mut cache.r[sl.clone()],
@@ -526,42 +525,43 @@ impl NativeNet {
                     &mut cache.n[sl.clone()],
                     &mut cache.gh_n[sl.clone()],
                     &mut cache.h[sl.clone()],
+                    &mut gates,
                 );
                 self.tanh_layer(
-                    p,
+                    &pt,
                     self.off.actor[0],
                     &cache.h[sl.clone()],
                     &mut cache.a0[sl.clone()],
                 );
                 self.tanh_layer(
-                    p,
+                    &pt,
                     self.off.actor[1],
                     &cache.a0[sl.clone()],
                     &mut cache.a1[sl.clone()],
                 );
                 self.tanh_layer(
-                    p,
+                    &pt,
                     self.off.critic[0],
                     &cache.h[sl.clone()],
                     &mut cache.c0[sl.clone()],
                 );
                 self.tanh_layer(
-                    p,
+                    &pt,
                     self.off.critic[1],
                     &cache.c0[sl.clone()],
                     &mut cache.c1[sl.clone()],
                 );
                 let (pw, pb) = self.off.policy;
-                affine(
-                    &p[pw..pw + a * w],
-                    &p[pb..pb + a],
+                affine_t(
+                    &pt[pw..pw + a * w],
+                    &pt[pb..pb + a],
                     &cache.a1[sl.clone()],
                     &mut cache.logits[s * a..(s + 1) * a],
                 );
                 let (vw, vb) = self.off.value;
                 cache.value[s] = dot(&p[vw..vw + w], &cache.c1[sl.clone()]) + p[vb];
                 let ao = self.aux_outputs;
-                self.aux_forward(p, &cache.a1[sl], &mut cache.aux[s * ao..(s + 1) * ao]);
+                self.aux_forward(&pt, &cache.a1[sl], &mut cache.aux[s * ao..(s + 1) * ao]);
             }
         }
 
