@@ -167,30 +167,24 @@ impl<'a> Reader<'a> {
 
     /// Copies exactly `into.len()` values (a fixed-size buffer).
     pub fn f32s_into(&mut self, into: &mut [f32]) -> Result<(), SnapshotError> {
-        let v = self.f32s()?;
-        if v.len() != into.len() {
-            return Err(SnapshotError(format!(
-                "expected {} values, found {}",
-                into.len(),
-                v.len()
-            )));
-        }
-        into.copy_from_slice(&v);
-        Ok(())
+        fill(self.f32s()?, into)
     }
 
     pub fn f64s_into(&mut self, into: &mut [f64]) -> Result<(), SnapshotError> {
-        let v = self.f64s()?;
-        if v.len() != into.len() {
-            return Err(SnapshotError(format!(
-                "expected {} values, found {}",
-                into.len(),
-                v.len()
-            )));
-        }
-        into.copy_from_slice(&v);
-        Ok(())
+        fill(self.f64s()?, into)
     }
+}
+
+fn fill<T: Copy>(v: Vec<T>, into: &mut [T]) -> Result<(), SnapshotError> {
+    if v.len() != into.len() {
+        return Err(SnapshotError(format!(
+            "expected {} values, found {}",
+            into.len(),
+            v.len()
+        )));
+    }
+    into.copy_from_slice(&v);
+    Ok(())
 }
 
 #[cfg(test)]
