@@ -74,33 +74,50 @@ pub const REFERENCE_TRAIN_STEPS_PER_S: f64 = 3_400.0;
 pub struct TrainBench {
     pub backend: String,
     pub batch: usize,
+    /// Agents trained in lockstep in the one process.
+    pub agents: usize,
     pub updates: usize,
+    /// All agents together.
     pub env_steps_per_s: f64,
-    /// Seconds a 3M-step agent would take at this speed.
+    /// Seconds a 3M-step agent would take at the per-agent share of that speed.
     pub seconds_per_3m_steps: f64,
     pub ratio_to_reference: f64,
 }
 
-/// Times `updates` PPO updates of the paper's configuration (after one untimed warm-up update).
+/// Times `updates` PPO updates of each of `agents` agents (seeds `seed…seed+agents−1`) trained in
+/// lockstep on the calling thread, after one untimed warm-up update each.
 pub fn bench_train(
     config: crate::agent::ppo::PpoConfig,
     updates: usize,
+    agents: usize,
 ) -> Result<TrainBench, crate::agent::ppo::ConfigError> {
     let backend = format!("{:?}", config.backend).to_lowercase();
     let batch = config.batch();
-    let mut trainer = crate::agent::ppo::Trainer::new(config)?;
-    trainer.train_update();
+    let mut trainers = (0..agents)
+        .map(|k| {
+            crate::agent::ppo::Trainer::new(crate::agent::ppo::PpoConfig {
+                seed: config.seed + k as u32,
+                ..config.clone()
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    for t in trainers.iter_mut() {
+        t.train_update();
+    }
     let start = Instant::now();
     for _ in 0..updates {
-        trainer.train_update();
+        for t in trainers.iter_mut() {
+            t.train_update();
+        }
     }
-    let rate = (updates * batch) as f64 / start.elapsed().as_secs_f64();
+    let rate = (agents * updates * batch) as f64 / start.elapsed().as_secs_f64();
     Ok(TrainBench {
         backend,
         batch,
+        agents,
         updates,
         env_steps_per_s: rate,
-        seconds_per_3m_steps: 3e6 / rate,
+        seconds_per_3m_steps: 3e6 * agents as f64 / rate,
         ratio_to_reference: rate / REFERENCE_TRAIN_STEPS_PER_S,
     })
 }

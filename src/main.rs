@@ -107,6 +107,9 @@ enum Command {
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Train these seeds in lockstep in this one process, into `OUT/seed=<s>/`.
+        #[arg(long, value_delimiter = ',')]
+        seeds: Vec<u32>,
     },
     /// Figures from tables.
     #[command(subcommand)]
@@ -192,9 +195,12 @@ enum BenchCommand {
     Train {
         #[arg(long, default_value = "native")]
         backend: BackendKind,
-        /// Timed updates (after one warm-up update).
+        /// Timed updates per agent (after one warm-up update).
         #[arg(long, default_value_t = 20)]
         updates: usize,
+        /// Agents trained in lockstep in this one process (seeds 0…agents−1).
+        #[arg(long, default_value_t = 1)]
+        agents: usize,
         /// Auxiliary tasks of the condition (e.g. faced_wall+quadrant_position).
         #[arg(long, default_value = "none")]
         aux: String,
@@ -256,7 +262,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             print!("{}", to_csv(&set.generate()));
             Ok(ExitCode::SUCCESS)
         }
-        Command::Train { set, out, quiet } => train(&set, &out, quiet),
+        Command::Train {
+            set,
+            out,
+            quiet,
+            seeds,
+        } => train(&set, &out, quiet, &seeds),
         Command::Report(ReportCommand::Curves { series, out, title }) => {
             report_curves(&series, &out, &title)
         }
@@ -269,9 +280,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(BenchCommand::Train {
             backend,
             updates,
+            agents,
             aux,
             json,
-        }) => bench_train(backend, updates, &aux, json),
+        }) => bench_train(backend, updates, agents, &aux, json),
     }
 }
 
@@ -359,9 +371,15 @@ fn bench_env(variant: Variant, envs: usize, seconds: f64, json: bool) -> Result<
     Ok(ExitCode::SUCCESS)
 }
 
-fn bench_train(backend: BackendKind, updates: usize, aux: &str, json: bool) -> Result<ExitCode> {
-    if updates == 0 {
-        bail!("--updates must be at least 1");
+fn bench_train(
+    backend: BackendKind,
+    updates: usize,
+    agents: usize,
+    aux: &str,
+    json: bool,
+) -> Result<ExitCode> {
+    if updates == 0 || agents == 0 {
+        bail!("--updates and --agents must be at least 1");
     }
     let config = PpoConfig {
         backend,
@@ -369,14 +387,15 @@ fn bench_train(backend: BackendKind, updates: usize, aux: &str, json: bool) -> R
         ..PpoConfig::default()
     };
     tch::set_num_threads(1);
-    let b = mwm_pipe::bench::bench_train(config, updates)?;
+    let b = mwm_pipe::bench::bench_train(config, updates, agents)?;
     if json {
         println!("{}", serde_json::to_string(&b)?);
     } else {
         println!(
-            "train {} backend, batch {}, {} updates (one core): {:.0} env steps/s — a 3M-step agent in {:.0} s, {:.1}x the authors' Python trainer (~{:.0} steps/s)",
+            "train {} backend, batch {}, {} agent(s) in lockstep × {} updates (one core): {:.0} env steps/s — a 3M-step agent in {:.0} s, {:.1}x the authors' Python trainer (~{:.0} steps/s)",
             b.backend,
             b.batch,
+            b.agents,
             b.updates,
             b.env_steps_per_s,
             b.seconds_per_3m_steps,
@@ -387,7 +406,7 @@ fn bench_train(backend: BackendKind, updates: usize, aux: &str, json: bool) -> R
     Ok(ExitCode::SUCCESS)
 }
 
-fn train(set: &[String], out: &std::path::Path, quiet: bool) -> Result<ExitCode> {
+fn train(set: &[String], out: &std::path::Path, quiet: bool, seeds: &[u32]) -> Result<ExitCode> {
     let mut config = PpoConfig::default();
     for kv in set {
         let (k, v) = kv
@@ -399,6 +418,28 @@ fn train(set: &[String], out: &std::path::Path, quiet: bool) -> Result<ExitCode>
     }
     config.validate()?;
     tch::set_num_threads(1);
+    if !seeds.is_empty() {
+        let configs: Vec<PpoConfig> = seeds
+            .iter()
+            .map(|&seed| PpoConfig {
+                seed,
+                ..config.clone()
+            })
+            .collect();
+        let mut progress = cli::CliProgress::new(&format!("train {} seeds", seeds.len()), quiet);
+        let runs = mwm_pipe::agent::run::train_lockstep(&configs, &mut progress)?;
+        progress.finish();
+        for (seed, run) in seeds.iter().zip(&runs) {
+            let dir = out.join(format!("seed={seed}"));
+            run.write(&dir)?;
+            let last = mwm_pipe::agent::run::final_mean_length(&run.episodes, 100_000)?;
+            println!(
+                "seed {seed}: mean episode length over the last 100k steps: {last:.1}; tables in {}",
+                dir.display()
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
     let mut progress = cli::CliProgress::new(&format!("train seed {}", config.seed), quiet);
     let run = mwm_pipe::agent::run::train(&config, &mut progress)?;
     progress.finish();

@@ -51,6 +51,31 @@ fn same_seed_same_tables_and_different_seed_different_tables() {
 }
 
 #[test]
+fn agents_in_lockstep_give_exactly_the_tables_of_training_them_alone() {
+    let configs = [
+        small(6),
+        PpoConfig {
+            aux_tasks: vec![],
+            ..small(7)
+        },
+    ];
+    let together = mwm_pipe::agent::run::train_lockstep(&configs, &mut Silent).unwrap();
+    for (c, t) in configs.iter().zip(&together) {
+        let alone = train(c, &mut Silent).unwrap();
+        assert!(
+            t.curve == alone.curve && t.episodes == alone.episodes,
+            "seed {}",
+            c.seed
+        );
+        assert!(
+            t.checkpoints == alone.checkpoints && t.obs_rms == alone.obs_rms,
+            "seed {}",
+            c.seed
+        );
+    }
+}
+
+#[test]
 fn checkpoints_every_ten_updates_and_at_the_end() {
     let run = train(&small(3), &mut Silent).unwrap();
     let mut updates = run.obs_rms.u64s("update").unwrap().clone();

@@ -207,35 +207,70 @@ fn resume(config: &PpoConfig, path: &Path, trainer: &mut Trainer) -> Option<Colu
     Columns::load(&mut r).ok()
 }
 
-/// Like [`train`], but with `work_dir` it snapshots its whole state at checkpoint updates (at most
-/// every `snapshot_every`) into `work_dir/snapshot.bin` and, if a snapshot for the same config is
-/// there, continues from it. A killed and resumed run gives the same tables as an uninterrupted one.
-pub fn train_resumable(
-    config: &PpoConfig,
-    work_dir: Option<&Path>,
+/// One agent's training in progress: the trainer, its accumulated tables and its snapshots.
+pub struct AgentRun {
+    config: PpoConfig,
+    trainer: Trainer,
+    cols: Columns,
+    snapshot: Option<std::path::PathBuf>,
     snapshot_every: std::time::Duration,
-    progress: &mut dyn Progress,
-) -> Result<TrainRun, ConfigError> {
-    let mut trainer = Trainer::new(config.clone())?;
-    let updates = config.updates();
-    let total = (updates * config.batch()) as u64;
-    let snapshot = work_dir.map(|d| d.join("snapshot.bin"));
-    let mut cols = match &snapshot {
-        Some(path) => match resume(config, path, &mut trainer) {
-            Some(c) => c,
-            None => {
-                trainer = Trainer::new(config.clone())?;
-                Columns::default()
-            }
-        },
-        None => Columns::default(),
-    };
-    let start = Instant::now();
-    let first = trainer.updates_done();
-    let mut last_snapshot = Instant::now();
-    for j in first..updates {
-        let stats = trainer.train_update();
-        for e in trainer.take_finished_episodes() {
+    last_snapshot: Instant,
+    first: usize,
+    start: Instant,
+}
+
+impl AgentRun {
+    /// Starts (or, with a usable snapshot in `work_dir`, resumes) one agent. With `work_dir` the
+    /// whole state is snapshotted at checkpoint updates, at most every `snapshot_every`.
+    pub fn new(
+        config: &PpoConfig,
+        work_dir: Option<&Path>,
+        snapshot_every: std::time::Duration,
+    ) -> Result<AgentRun, ConfigError> {
+        let mut trainer = Trainer::new(config.clone())?;
+        let snapshot = work_dir.map(|d| d.join("snapshot.bin"));
+        let cols = match &snapshot {
+            Some(path) => match resume(config, path, &mut trainer) {
+                Some(c) => c,
+                None => {
+                    trainer = Trainer::new(config.clone())?;
+                    Columns::default()
+                }
+            },
+            None => Columns::default(),
+        };
+        let first = trainer.updates_done();
+        Ok(AgentRun {
+            config: config.clone(),
+            trainer,
+            cols,
+            snapshot,
+            snapshot_every,
+            last_snapshot: Instant::now(),
+            first,
+            start: Instant::now(),
+        })
+    }
+
+    pub fn done(&self) -> bool {
+        self.trainer.updates_done() >= self.config.updates()
+    }
+
+    pub fn env_steps(&self) -> u64 {
+        self.trainer.env_steps()
+    }
+
+    pub fn total_steps(&self) -> u64 {
+        (self.config.updates() * self.config.batch()) as u64
+    }
+
+    /// One update with its bookkeeping; returns a short status note.
+    pub fn step(&mut self) -> String {
+        let j = self.trainer.updates_done();
+        let updates = self.config.updates();
+        let stats = self.trainer.train_update();
+        let cols = &mut self.cols;
+        for e in self.trainer.take_finished_episodes() {
             cols.ep_step.push(e.env_step);
             cols.ep_len.push(e.length);
             cols.ep_ret.push(e.ret);
@@ -247,77 +282,120 @@ pub fn train_resumable(
             format!("ep len {:.0}", stats.mean_episode_length)
         };
         cols.curve.push(stats);
-        if trainer.checkpoint_due(j) {
-            cols.checkpoint(&trainer, j);
-            if let Some(path) = &snapshot {
-                if last_snapshot.elapsed() >= snapshot_every && j + 1 < updates {
+        if self.trainer.checkpoint_due(j) {
+            cols.checkpoint(&self.trainer, j);
+            if let Some(path) = &self.snapshot {
+                if self.last_snapshot.elapsed() >= self.snapshot_every && j + 1 < updates {
                     let mut w = Writer::new(SNAPSHOT_MAGIC);
-                    w.bytes(&config_digest(config));
-                    trainer.save(&mut w);
+                    w.bytes(&config_digest(&self.config));
+                    self.trainer.save(&mut w);
                     cols.save(&mut w);
                     // A failed snapshot only costs the ability to resume; training goes on.
                     let _ = crate::table::write_atomic(path, &w.finish());
-                    last_snapshot = Instant::now();
+                    self.last_snapshot = Instant::now();
                 }
             }
         }
-        progress.advance(trainer.env_steps(), total, &note);
+        note
     }
-    let done_now = ((updates - first) * config.batch()) as f64;
-    let steps_per_s = done_now / start.elapsed().as_secs_f64().max(1e-9);
-    let meta = provenance(config);
-    let with_meta = |mut t: Table| {
-        t.metadata = meta.clone();
-        t
-    };
-    let c = &cols.curve;
-    let f = |g: fn(&UpdateStats) -> f64| Column::F64(c.iter().map(g).collect());
-    let curve = Table::new("curve")
-        .with(
-            "update",
-            Column::U64(c.iter().map(|s| s.update as u64).collect()),
-        )
-        .with(
-            "env_steps",
-            Column::U64(c.iter().map(|s| s.env_steps).collect()),
-        )
-        .with(
-            "episodes",
-            Column::U64(c.iter().map(|s| s.episodes as u64).collect()),
-        )
-        .with("mean_episode_length", f(|s| s.mean_episode_length))
-        .with("success_rate", f(|s| s.success_rate))
-        .with("policy_loss", f(|s| s.policy_loss))
-        .with("value_loss", f(|s| s.value_loss))
-        .with("entropy", f(|s| s.entropy))
-        .with("aux_loss", f(|s| s.aux_loss))
-        .with("approx_kl", f(|s| s.approx_kl))
-        .with("clip_fraction", f(|s| s.clip_fraction))
-        .with("grad_norm", f(|s| s.grad_norm));
-    let episodes = Table::new("episodes")
-        .with("env_step", Column::U64(cols.ep_step))
-        .with("length", Column::U32(cols.ep_len))
-        .with("return", Column::F64(cols.ep_ret))
-        .with("success", Column::Bool(cols.ep_success));
-    let checkpoints = Table::new("checkpoints")
-        .with("update", Column::U64(cols.ck_update))
-        .with("env_steps", Column::U64(cols.ck_steps))
-        .with("param", Column::Str(cols.ck_param))
-        .with("shape", Column::ListU64(cols.ck_shape))
-        .with("values", Column::ListF32(cols.ck_values));
-    let obs_rms = Table::new("obs_rms")
-        .with("update", Column::U64(cols.rms_update))
-        .with("env_steps", Column::U64(cols.rms_steps))
-        .with("mean", Column::ListF64(cols.rms_mean))
-        .with("var", Column::ListF64(cols.rms_var))
-        .with("count", Column::F64(cols.rms_count));
-    Ok(TrainRun {
-        curve: with_meta(curve),
-        episodes: with_meta(episodes),
-        checkpoints: with_meta(checkpoints),
-        obs_rms: with_meta(obs_rms),
-        steps_per_s,
-    })
+
+    /// The run's tables.
+    pub fn finish(self) -> TrainRun {
+        let (config, cols) = (&self.config, self.cols);
+        let done_now = ((self.trainer.updates_done() - self.first) * config.batch()) as f64;
+        let steps_per_s = done_now / self.start.elapsed().as_secs_f64().max(1e-9);
+        let meta = provenance(config);
+        let with_meta = |mut t: Table| {
+            t.metadata = meta.clone();
+            t
+        };
+        let c = &cols.curve;
+        let f = |g: fn(&UpdateStats) -> f64| Column::F64(c.iter().map(g).collect());
+        let curve = Table::new("curve")
+            .with(
+                "update",
+                Column::U64(c.iter().map(|s| s.update as u64).collect()),
+            )
+            .with(
+                "env_steps",
+                Column::U64(c.iter().map(|s| s.env_steps).collect()),
+            )
+            .with(
+                "episodes",
+                Column::U64(c.iter().map(|s| s.episodes as u64).collect()),
+            )
+            .with("mean_episode_length", f(|s| s.mean_episode_length))
+            .with("success_rate", f(|s| s.success_rate))
+            .with("policy_loss", f(|s| s.policy_loss))
+            .with("value_loss", f(|s| s.value_loss))
+            .with("entropy", f(|s| s.entropy))
+            .with("aux_loss", f(|s| s.aux_loss))
+            .with("approx_kl", f(|s| s.approx_kl))
+            .with("clip_fraction", f(|s| s.clip_fraction))
+            .with("grad_norm", f(|s| s.grad_norm));
+        let episodes = Table::new("episodes")
+            .with("env_step", Column::U64(cols.ep_step))
+            .with("length", Column::U32(cols.ep_len))
+            .with("return", Column::F64(cols.ep_ret))
+            .with("success", Column::Bool(cols.ep_success));
+        let checkpoints = Table::new("checkpoints")
+            .with("update", Column::U64(cols.ck_update))
+            .with("env_steps", Column::U64(cols.ck_steps))
+            .with("param", Column::Str(cols.ck_param))
+            .with("shape", Column::ListU64(cols.ck_shape))
+            .with("values", Column::ListF32(cols.ck_values));
+        let obs_rms = Table::new("obs_rms")
+            .with("update", Column::U64(cols.rms_update))
+            .with("env_steps", Column::U64(cols.rms_steps))
+            .with("mean", Column::ListF64(cols.rms_mean))
+            .with("var", Column::ListF64(cols.rms_var))
+            .with("count", Column::F64(cols.rms_count));
+        TrainRun {
+            curve: with_meta(curve),
+            episodes: with_meta(episodes),
+            checkpoints: with_meta(checkpoints),
+            obs_rms: with_meta(obs_rms),
+            steps_per_s,
+        }
+    }
+}
+
+/// Like [`train`], but resumable through `work_dir` (see [`AgentRun::new`]): a killed and resumed run
+/// gives the same tables as an uninterrupted one.
+pub fn train_resumable(
+    config: &PpoConfig,
+    work_dir: Option<&Path>,
+    snapshot_every: std::time::Duration,
+    progress: &mut dyn Progress,
+) -> Result<TrainRun, ConfigError> {
+    let mut agent = AgentRun::new(config, work_dir, snapshot_every)?;
+    while !agent.done() {
+        let note = agent.step();
+        progress.advance(agent.env_steps(), agent.total_steps(), &note);
+    }
+    Ok(agent.finish())
+}
+
+/// Several agents trained in lockstep in one process, one update of each in turn: a single core
+/// keeps many small agents going (e.g. one Slurm task per core for a whole seed range). Each agent's
+/// tables are exactly those of training it alone. Progress counts the env steps of all agents.
+pub fn train_lockstep(
+    configs: &[PpoConfig],
+    progress: &mut dyn Progress,
+) -> Result<Vec<TrainRun>, ConfigError> {
+    let mut agents = configs
+        .iter()
+        .map(|c| AgentRun::new(c, None, SNAPSHOT_EVERY))
+        .collect::<Result<Vec<_>, _>>()?;
+    let total: u64 = agents.iter().map(AgentRun::total_steps).sum();
+    while agents.iter().any(|a| !a.done()) {
+        for a in agents.iter_mut().filter(|a| !a.done()) {
+            a.step();
+        }
+        let done: u64 = agents.iter().map(AgentRun::env_steps).sum();
+        progress.advance(done, total, "");
+    }
+    Ok(agents.into_iter().map(AgentRun::finish).collect())
 }
 
 impl TrainRun {
