@@ -4,7 +4,8 @@
 use mwm_pipe::agent::model::ModelSpec;
 use mwm_pipe::agent::ppo::{PpoConfig, Trainer};
 use mwm_pipe::agent::{
-    BackendKind, CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet, TchNet,
+    BackendKind, CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet,
+    NumericLoss, TchNet,
 };
 use mwm_pipe::aux_tasks::AuxTask;
 use mwm_pipe::maze::rng::FastRng;
@@ -120,6 +121,7 @@ const PAPER: LossConfig = LossConfig {
     clip: 0.2,
     clip_value_loss: true,
     categorical: CategoricalLoss::DoubleSoftmax,
+    numeric: NumericLoss::HalfMse,
 };
 
 fn compare(
@@ -251,6 +253,32 @@ fn variants_of_the_loss_match_too() {
     };
     let (ln, lt) = compare(&spec, &standard, &TOTAL, 6, tch::Kind::Double, 1e-5);
     assert_losses_close(&ln, &lt, 1e-6);
+    let mse = LossConfig {
+        numeric: NumericLoss::Mse,
+        ..PAPER
+    };
+    let (ln, lt) = compare(&spec, &mse, &TOTAL, 10, tch::Kind::Double, 1e-5);
+    assert_losses_close(&ln, &lt, 1e-6);
+    let only_aux = LossWeights {
+        policy: 0.0,
+        value: 0.0,
+        entropy: 0.0,
+        aux: 1.0,
+    };
+    let numeric_only = ModelSpec::for_tasks(16, &[AuxTask::GoalDistance]);
+    let (d, p) = (data(&numeric_only, 11), params(&numeric_only, 11));
+    let n = numeric_only.layout().total;
+    let (mut g_half, mut g_full) = (vec![0.0; n], vec![0.0; n]);
+    let mut net = NativeNet::new(numeric_only);
+    let l_half = net.loss_and_grad(&p, &d.minibatch(), &PAPER, &only_aux, &mut g_half);
+    let l_full = net.loss_and_grad(&p, &d.minibatch(), &mse, &only_aux, &mut g_full);
+    assert!(
+        (l_full.aux - 2.0 * l_half.aux).abs() < 1e-6,
+        "plain MSE is twice ½·MSE"
+    );
+    for (a, b) in g_full.iter().zip(&g_half) {
+        assert!((a - 2.0 * b).abs() <= 1e-6 * a.abs().max(1e-3));
+    }
     let unclipped = LossConfig {
         clip_value_loss: false,
         ..PAPER

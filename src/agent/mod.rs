@@ -11,7 +11,9 @@ pub mod run;
 pub mod tch_backend;
 
 pub use model::{AuxHead, HeadKind, ModelSpec, ParamLayout};
-pub use native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet};
+pub use native::{
+    CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet, NumericLoss,
+};
 pub use tch_backend::TchNet;
 
 /// Which implementation computes forward passes and gradients.

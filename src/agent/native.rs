@@ -180,12 +180,33 @@ pub enum CategoricalLoss {
     Standard,
 }
 
-/// Constants of the loss (PPO clip, value clipping, categorical loss path).
+/// How numeric aux heads are regressed (§B.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NumericLoss {
+    /// What the paper's runs optimised: ½·mean squared error over all numeric heads' entries.
+    #[default]
+    HalfMse,
+    /// What the paper's text states: plain mean squared error.
+    Mse,
+}
+
+impl NumericLoss {
+    fn scale(self) -> f32 {
+        match self {
+            NumericLoss::HalfMse => 0.5,
+            NumericLoss::Mse => 1.0,
+        }
+    }
+}
+
+/// Constants of the loss (PPO clip, value clipping, aux loss paths).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LossConfig {
     pub clip: f32,
     pub clip_value_loss: bool,
     pub categorical: CategoricalLoss,
+    pub numeric: NumericLoss,
 }
 
 /// Multipliers of the four loss terms; PPO uses `(1, value_coef, entropy_coef, aux_coef)`.
@@ -649,8 +670,9 @@ impl NativeNet {
                     match kind {
                         HeadKind::Numeric => {
                             let e = out[at] - y;
-                            losses.aux += 0.5 * e * e / (mf * numeric);
-                            daux[at] = e / (mf * numeric) * weights.aux;
+                            let c = cfg.numeric.scale();
+                            losses.aux += c * e * e / (mf * numeric);
+                            daux[at] = 2.0 * c * e / (mf * numeric) * weights.aux;
                         }
                         HeadKind::Categorical(_) => {
                             let probs = &out[at..at + outs];

@@ -6,7 +6,7 @@
 //! clipped-PPO steps over whole env sequences.
 
 use super::model::{HeadKind, ModelSpec};
-use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch};
+use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 use super::normalize::VecNormalize;
 use super::optim::{clip_grad_norm, Adam};
 use super::{Backend, BackendKind};
@@ -44,6 +44,7 @@ pub struct PpoConfig {
     pub max_grad_norm: f32,
     pub clip_value_loss: bool,
     pub categorical_loss: CategoricalLoss,
+    pub numeric_loss: NumericLoss,
     /// Save a checkpoint after update `j` when `j % checkpoint_interval == 0` (and after the last).
     pub checkpoint_interval: usize,
 }
@@ -75,6 +76,7 @@ impl Default for PpoConfig {
             max_grad_norm: 0.5,
             clip_value_loss: true,
             categorical_loss: CategoricalLoss::DoubleSoftmax,
+            numeric_loss: NumericLoss::HalfMse,
             checkpoint_interval: 10,
         }
     }
@@ -178,7 +180,7 @@ impl PpoConfig {
     }
 
     /// Names accepted by [`PpoConfig::set`].
-    pub const KEYS: [&'static str; 26] = [
+    pub const KEYS: [&'static str; 27] = [
         "variant",
         "aux",
         "start",
@@ -204,6 +206,7 @@ impl PpoConfig {
         "max_grad_norm",
         "clip_value_loss",
         "categorical_loss",
+        "numeric_loss",
         "checkpoint_interval",
     ];
 
@@ -309,6 +312,13 @@ impl PpoConfig {
                     _ => return Err(bad("double_softmax or standard")),
                 }
             }
+            "numeric_loss" => {
+                self.numeric_loss = match v {
+                    "half_mse" => NumericLoss::HalfMse,
+                    "mse" => NumericLoss::Mse,
+                    _ => return Err(bad("half_mse or mse")),
+                }
+            }
             "checkpoint_interval" => self.checkpoint_interval = usize_()?,
             _ => unreachable!("every key in KEYS is handled"),
         }
@@ -337,6 +347,10 @@ impl PpoConfig {
         let categorical = match self.categorical_loss {
             CategoricalLoss::DoubleSoftmax => "double_softmax",
             CategoricalLoss::Standard => "standard",
+        };
+        let numeric = match self.numeric_loss {
+            NumericLoss::HalfMse => "half_mse",
+            NumericLoss::Mse => "mse",
         };
         let backend = match self.backend {
             BackendKind::Native => "native",
@@ -368,6 +382,7 @@ impl PpoConfig {
             self.max_grad_norm.to_string(),
             self.clip_value_loss.to_string(),
             categorical.into(),
+            numeric.into(),
             self.checkpoint_interval.to_string(),
         ];
         Self::KEYS
@@ -746,6 +761,7 @@ impl Trainer {
             clip: self.config.clip,
             clip_value_loss: self.config.clip_value_loss,
             categorical: self.config.categorical_loss,
+            numeric: self.config.numeric_loss,
         };
         let weights = LossWeights {
             policy: 1.0,

@@ -5,7 +5,7 @@
 //! checkpoints load in either backend; the optimiser and gradient clipping are shared Rust code.
 
 use super::model::{HeadKind, ModelSpec, ParamLayout};
-use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch};
+use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 use tch::{Kind, Tensor};
 
 /// The actor-critic on libtorch, in `f32` (training) or `f64` (a tighter oracle).
@@ -194,7 +194,11 @@ impl TchNet {
         if !numeric_preds.is_empty() {
             let pred = Tensor::cat(&numeric_preds, 1);
             let tgt = Tensor::cat(&numeric_targets, 1);
-            aux += 0.5 * (pred - tgt).square().mean(self.kind);
+            let scale = match cfg.numeric {
+                NumericLoss::HalfMse => 0.5,
+                NumericLoss::Mse => 1.0,
+            };
+            aux += scale * (pred - tgt).square().mean(self.kind);
         }
 
         let total: Tensor = &value * f64::from(weights.value)
