@@ -1,4 +1,8 @@
-//! Terminal-facing helpers of the binary: progress display.
+//! The binary's command implementations (one module per command family) and its progress display.
+
+pub mod env;
+pub mod pipeline;
+pub mod train;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mwm_pipe::progress::Progress;
