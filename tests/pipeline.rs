@@ -137,6 +137,11 @@ const INVALID: &[(&str, &str, &str)] = &[
         "unknown maze variant `south_poster`",
     ),
     ("36_unterminated_var", "9:13", "unterminated `${`"),
+    (
+        "37_empty_range_map",
+        "3:9",
+        "expected a list of values or {range: [start, end]}",
+    ),
 ];
 
 #[test]

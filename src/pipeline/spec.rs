@@ -238,7 +238,14 @@ fn axis_values(ctx: &Ctx, name: &str, n: &Node) -> Result<Vec<Scalar>, SpecError
             .collect::<Result<Vec<_>, _>>()?,
         Node::Map(items, _) => {
             ctx.check_keys(items, &["range"], &field)?;
-            let (_, rp, r) = &items[0];
+            let Some((_, rp, r)) = items.first() else {
+                return Err(ctx.err(
+                    n.pos(),
+                    &field,
+                    "expected a list of values or {range: [start, end]}",
+                    None,
+                ));
+            };
             let bad = || {
                 ctx.err(
                     *rp,

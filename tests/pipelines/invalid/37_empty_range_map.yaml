@@ -1,0 +1,5 @@
+name: p
+matrix:
+  seed: {}
+stages:
+  t: {kind: train}
