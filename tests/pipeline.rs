@@ -576,3 +576,18 @@ fn kill_9_during_training_then_rerun_resumes_to_the_uninterrupted_tables() {
         "the work folder is removed once the instance is stored"
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(400))]
+
+    /// Any edit of a valid pipeline file gives a pipeline or an error, never a panic.
+    #[test]
+    fn mangled_pipeline_files_never_panic(cut in 0usize..2000, len in 0usize..40, insert in "[a-z{}\\[\\]:,$ \n'-]{0,12}") {
+        let text = std::fs::read_to_string(root().join("pipelines/quickstart.yaml")).unwrap();
+        let bytes: Vec<char> = text.chars().collect();
+        let at = cut.min(bytes.len());
+        let end = (at + len).min(bytes.len());
+        let mangled: String = bytes[..at].iter().chain(insert.chars().collect::<Vec<_>>().iter()).chain(bytes[end..].iter()).collect();
+        let _ = mwm_pipe::pipeline::spec::load(&mangled, "mangled.yaml", &[]);
+    }
+}
