@@ -142,7 +142,46 @@ const INVALID: &[(&str, &str, &str)] = &[
         "3:9",
         "expected a list of values or {range: [start, end]}",
     ),
+    (
+        "38_reserved_axis_name",
+        "3:3",
+        "`key` is not a usable axis name",
+    ),
+    ("39_duplicate_input", "6:17", "input `t` listed twice"),
+    (
+        "40_range_overflow",
+        "3:10",
+        "ranges are limited to 1,000,000 values",
+    ),
+    (
+        "41_too_many_instances",
+        "6:3",
+        "would expand to more than 1000000 instances",
+    ),
+    ("42_empty_stage_name", "3:3", "is not a valid stage name"),
 ];
+
+#[test]
+fn command_line_overrides_are_validated_and_blamed_on_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    for (set, want) in [
+        (
+            "train.lr=abc",
+            "--set: field `stages.train.params.lr`: `abc` is not a number",
+        ),
+        (
+            "train.seed=${foo}",
+            "--set: field `stages.train.params.seed`: undefined `${foo}`",
+        ),
+        ("nope.lr=1", "no stage `nope`"),
+        ("train", "expected STAGE.PARAM=VALUE"),
+    ] {
+        let o = mwm(dir.path(), &["plan", &file, "--set", set]);
+        assert_eq!(o.status.code(), Some(2), "{set}");
+        assert!(stderr(&o).contains(want), "{set}: {}", stderr(&o));
+    }
+}
 
 #[test]
 fn every_invalid_pipeline_names_file_line_column_and_leaves_the_store_alone() {
@@ -413,6 +452,38 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
         .join("reports/tiny/curves/learning_curves.png")
         .is_file());
     assert!(dir.path().join("reports/tiny/curves/index.html").is_file());
+    // A report expanded over an axis publishes one folder per instance.
+    let per_aux = TINY.replace("name: tiny", "name: tiny_aux").replace(
+        "  curves:\n    kind: report\n    inputs: [train]\n",
+        "  curves:\n    kind: report\n    foreach: [aux]\n    inputs: [train]\n",
+    );
+    assert_ne!(per_aux, TINY);
+    let per_aux_file = dir.path().join("per_aux.yaml");
+    std::fs::write(&per_aux_file, per_aux).unwrap();
+    assert!(mwm(
+        dir.path(),
+        &["run", per_aux_file.to_str().unwrap(), "--quiet"]
+    )
+    .status
+    .success());
+    for aux in ["none", "faced_wall"] {
+        let index = dir
+            .path()
+            .join(format!("reports/tiny_aux/curves/aux={aux}/index.html"));
+        let index = std::fs::read_to_string(index).unwrap();
+        assert!(
+            index.contains(&format!("train[seed=1,aux={aux}]")),
+            "{index}"
+        );
+        assert!(
+            !index.contains(if aux == "none" {
+                "aux=faced_wall"
+            } else {
+                "aux=none"
+            }),
+            "{index}"
+        );
+    }
     let show = stdout(&mwm(dir.path(), &["show", &file, "train", "--paths"]));
     assert!(
         show.contains("train[seed=1,aux=faced_wall]\tseed=1,aux=faced_wall\t"),
@@ -433,12 +504,13 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
         &["run", other.to_str().unwrap(), "--quiet", "--only", "train"],
     );
     assert!(summary(&o).starts_with("4 ran"), "{}", summary(&o));
-    let dry = stdout(&mwm(dir.path(), &["gc", &file, "--dry-run"]));
+    let both = [file.as_str(), per_aux_file.to_str().unwrap()];
+    let dry = stdout(&mwm(dir.path(), &["gc", both[0], both[1], "--dry-run"]));
     assert!(
-        dry.ends_with("would remove 4 unreferenced entries; 9 referenced by 1 pipeline files\n"),
+        dry.ends_with("would remove 4 unreferenced entries; 11 referenced by 2 pipeline files\n"),
         "{dry}"
     );
-    let done = stdout(&mwm(dir.path(), &["gc", &file]));
+    let done = stdout(&mwm(dir.path(), &["gc", both[0], both[1]]));
     assert!(done.contains("removed 4 unreferenced entries"), "{done}");
     let o = mwm(dir.path(), &["run", &file, "--quiet"]);
     assert!(

@@ -320,7 +320,12 @@ pub fn run(
                 let tx = tx.clone();
                 let forced = force.contains(&p.instances[i].stage);
                 scope.spawn(move || {
-                    let o = execute(p, dirs, i, forced, observer);
+                    // Whatever happens inside, the scheduler hears back (no hang on a bug).
+                    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, observer)))
+                        .unwrap_or_else(|_| Outcome::Failed {
+                            message: "mwm-pipe panicked while storing this instance (a bug, please report it)".into(),
+                            log: log_path(dirs, p, &p.instances[i].id),
+                        });
                     let _ = tx.send((i, o));
                 });
             }
@@ -406,7 +411,13 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
                 col.resize(row + 1, String::new());
             }
             if kind == "report" {
-                let dest = dirs.reports.join(&p.name).join(&s.name);
+                // One folder per instance when the report stage expands over axes.
+                let mut dest = dirs.reports.join(&p.name).join(&s.name);
+                if !inst.cell.is_empty() {
+                    let cell: Vec<String> =
+                        inst.cell.iter().map(|(a, v)| format!("{a}={v}")).collect();
+                    dest = dest.join(cell.join(","));
+                }
                 std::fs::create_dir_all(&dest).map_err(|e| io(&dest, &e))?;
                 for f in &meta.files {
                     std::fs::copy(dir.join(&f.name), dest.join(&f.name))

@@ -1,5 +1,6 @@
 //! Content keys: BLAKE3 over a canonical, length-prefixed encoding of the stage kind, its VERSION, the
-//! fully resolved params (sorted) and the keys of its inputs in order. Same key ⇔ same computation.
+//! fully resolved params (sorted) and the ids and keys of its inputs in order (ids too, because a
+//! stage may record which instances it read). Same key ⇔ same computation.
 
 use super::spec::Pipeline;
 use crate::stages::Canonical;
@@ -10,7 +11,12 @@ fn field(h: &mut blake3::Hasher, bytes: &[u8]) {
 }
 
 /// The key of one instance (32 hex digits = 128 bits).
-pub fn instance_key(kind: &str, version: u32, params: &Canonical, input_keys: &[&str]) -> String {
+pub fn instance_key(
+    kind: &str,
+    version: u32,
+    params: &Canonical,
+    inputs: &[(&str, &str)],
+) -> String {
     let mut h = blake3::Hasher::new();
     field(&mut h, b"mwm-pipe instance key v1");
     field(&mut h, kind.as_bytes());
@@ -20,8 +26,9 @@ pub fn instance_key(kind: &str, version: u32, params: &Canonical, input_keys: &[
         field(&mut h, k.as_bytes());
         field(&mut h, v.as_bytes());
     }
-    field(&mut h, &(input_keys.len() as u64).to_le_bytes());
-    for k in input_keys {
+    field(&mut h, &(inputs.len() as u64).to_le_bytes());
+    for (id, k) in inputs {
+        field(&mut h, id.as_bytes());
         field(&mut h, k.as_bytes());
     }
     h.finalize().to_hex()[..32].to_string()
@@ -32,10 +39,10 @@ pub fn assign_keys(p: &mut Pipeline) {
     for i in 0..p.instances.len() {
         let inst = &p.instances[i];
         let stage = &p.stages[inst.stage];
-        let inputs: Vec<&str> = inst
+        let inputs: Vec<(&str, &str)> = inst
             .inputs
             .iter()
-            .map(|&j| p.instances[j].key.as_str())
+            .map(|&j| (p.instances[j].id.as_str(), p.instances[j].key.as_str()))
             .collect();
         let key = instance_key(
             stage.kind.kind(),
@@ -56,17 +63,25 @@ mod tests {
         let p: Canonical = [("lr".to_string(), "0.0007".to_string())]
             .into_iter()
             .collect();
-        let base = instance_key("train", 1, &p, &["abc"]);
-        assert_eq!(base, instance_key("train", 1, &p.clone(), &["abc"]));
+        let i = [("train[seed=0]", "abc")];
+        let base = instance_key("train", 1, &p, &i);
+        assert_eq!(base, instance_key("train", 1, &p.clone(), &i));
         assert_eq!(base.len(), 32);
-        assert_ne!(base, instance_key("train", 2, &p, &["abc"]));
-        assert_ne!(base, instance_key("report", 1, &p, &["abc"]));
-        assert_ne!(base, instance_key("train", 1, &p, &["abd"]));
+        assert_ne!(base, instance_key("train", 2, &p, &i));
+        assert_ne!(base, instance_key("report", 1, &p, &i));
+        assert_ne!(
+            base,
+            instance_key("train", 1, &p, &[("train[seed=0]", "abd")])
+        );
+        assert_ne!(
+            base,
+            instance_key("train", 1, &p, &[("train[seed=1]", "abc")])
+        );
         assert_ne!(base, instance_key("train", 1, &p, &[]));
         let q: Canonical = [("lr".to_string(), "0.0003".to_string())]
             .into_iter()
             .collect();
-        assert_ne!(base, instance_key("train", 1, &q, &["abc"]));
+        assert_ne!(base, instance_key("train", 1, &q, &i));
         // Length prefixes keep ("a", "bc") and ("ab", "c") apart.
         let a: Canonical = [("a".to_string(), "bc".to_string())].into_iter().collect();
         let b: Canonical = [("ab".to_string(), "c".to_string())].into_iter().collect();

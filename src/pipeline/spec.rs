@@ -33,7 +33,11 @@ pub struct SpecError {
 
 impl fmt::Display for SpecError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}: ", self.file, self.pos)?;
+        if self.pos.line == 0 {
+            write!(f, "{}: ", self.file)?;
+        } else {
+            write!(f, "{}:{}: ", self.file, self.pos)?;
+        }
         if !self.field.is_empty() {
             write!(f, "field `{}`: ", self.field)?;
         }
@@ -144,8 +148,14 @@ impl Ctx<'_> {
         message: impl Into<String>,
         hint: Option<String>,
     ) -> SpecError {
+        // Line 0 marks values that came from `--set` on the command line.
+        let file = if pos.line == 0 {
+            "--set".to_string()
+        } else {
+            self.file.to_string()
+        };
         SpecError {
-            file: self.file.to_string(),
+            file,
             pos,
             field: field.to_string(),
             message: message.into(),
@@ -262,7 +272,7 @@ fn axis_values(ctx: &Ctx, name: &str, n: &Node) -> Result<Vec<Scalar>, SpecError
             else {
                 return Err(bad());
             };
-            if b - a > 1_000_000 {
+            if b.checked_sub(*a).is_none_or(|n| n > 1_000_000) {
                 return Err(ctx.err(
                     *rp,
                     &format!("{field}.range"),
@@ -292,13 +302,12 @@ fn axis_values(ctx: &Ctx, name: &str, n: &Node) -> Result<Vec<Scalar>, SpecError
             Some("give at least one value; an empty axis would expand to no instances".into()),
         ));
     }
-    let mut seen = Vec::new();
+    let mut seen = std::collections::HashSet::with_capacity(values.len());
     for v in &values {
         let t = v.text();
-        if seen.contains(&t) {
+        if !seen.insert(t.clone()) {
             return Err(ctx.err(n.pos(), &field, format!("value `{t}` appears twice"), None));
         }
-        seen.push(t);
     }
     Ok(values)
 }
@@ -332,6 +341,8 @@ fn interpolate(
         let v = cell.get(name).ok_or_else(|| {
             let hint = if all_axes.iter().any(|a| a.name == name) {
                 format!("`{name}` is a matrix axis but this stage does not expand over it: add it to the stage's `foreach`")
+            } else if all_axes.is_empty() {
+                "the pipeline has no `matrix`; `${…}` names one of its axes".to_string()
             } else {
                 format!(
                     "matrix axes: {}",
@@ -415,7 +426,17 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
 
     let mut axes = Vec::new();
     if let Some((_, _, m)) = get("matrix") {
-        for (k, _, v) in ctx.map(m, "matrix")? {
+        for (k, kp, v) in ctx.map(m, "matrix")? {
+            let reserved = ["instance", "key", "dir"].contains(&k.as_str()) || k.ends_with("_path");
+            if k.is_empty() || reserved || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            {
+                return Err(ctx.err(
+                    *kp,
+                    &format!("matrix.{k}"),
+                    format!("`{k}` is not a usable axis name"),
+                    Some("use letters, digits and `_`; `instance`, `key`, `dir` and `*_path` are manifest columns".into()),
+                ));
+            }
             axes.push(Axis {
                 name: k.clone(),
                 values: axis_values(&ctx, k, v)?,
@@ -456,9 +477,10 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
     let mut decls: Vec<(StageDecl, Vec<(String, Pos)>)> = Vec::new();
     for (sname, spos, snode) in stage_items {
         let f = format!("stages.{sname}");
-        if !sname
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        if sname.is_empty()
+            || !sname
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
         {
             return Err(ctx.err(
                 *spos,
@@ -575,8 +597,10 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
             });
         };
         d.params.retain(|(k, _, _)| *k != o.param);
-        let node = yaml::parse(&o.value)
-            .unwrap_or(Node::Scalar(Scalar::Str(o.value.clone()), Pos::default()));
+        let node = relocate(
+            yaml::parse(&o.value)
+                .unwrap_or(Node::Scalar(Scalar::Str(o.value.clone()), Pos::default())),
+        );
         d.params
             .push((o.param.clone(), Pos { line: 0, col: 0 }, node));
     }
@@ -603,6 +627,14 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
                     *p,
                     &format!("stages.{}.inputs", d.name),
                     "a stage cannot be its own input",
+                    None,
+                ));
+            }
+            if d.inputs.contains(&idx) {
+                return Err(ctx.err(
+                    *p,
+                    &format!("stages.{}.inputs", d.name),
+                    format!("input `{i}` listed twice"),
                     None,
                 ));
             }
@@ -662,6 +694,22 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
     };
     super::key::assign_keys(&mut p);
     Ok(p)
+}
+
+/// Marks every position of an override's value as coming from the command line (line 0).
+fn relocate(n: Node) -> Node {
+    let cli = Pos { line: 0, col: 0 };
+    match n {
+        Node::Scalar(v, _) => Node::Scalar(v, cli),
+        Node::Seq(items, _) => Node::Seq(items.into_iter().map(relocate).collect(), cli),
+        Node::Map(items, _) => Node::Map(
+            items
+                .into_iter()
+                .map(|(k, _, v)| (k, cli, relocate(v)))
+                .collect(),
+            cli,
+        ),
+    }
 }
 
 fn kinds_hint() -> String {
@@ -730,7 +778,26 @@ fn cells(axes: &[Axis], axes_idx: &[usize]) -> Vec<Vec<usize>> {
     out
 }
 
+/// Most instances one pipeline may expand to (a guard against a matrix typo exhausting memory).
+pub const MAX_INSTANCES: usize = 1_000_000;
+
 fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance>, SpecError> {
+    let mut total = 0usize;
+    for s in stages {
+        let n = s
+            .foreach
+            .iter()
+            .try_fold(1usize, |acc, &a| acc.checked_mul(axes[a].values.len()));
+        total = n.and_then(|n| total.checked_add(n)).unwrap_or(usize::MAX);
+        if total > MAX_INSTANCES {
+            return Err(ctx.err(
+                s.pos,
+                &format!("stages.{}.foreach", s.name),
+                format!("the pipeline would expand to more than {MAX_INSTANCES} instances"),
+                Some("check the matrix ranges and foreach lists".into()),
+            ));
+        }
+    }
     let mut instances: Vec<Instance> = Vec::new();
     // Per stage: (first instance index, the value indices of each of its instances).
     let mut layout: Vec<(usize, Vec<Vec<usize>>)> = Vec::new();

@@ -160,7 +160,10 @@ impl Store {
         }
         let trash = self.root.join(".trash");
         std::fs::create_dir_all(&trash).map_err(|e| io(&trash, e))?;
-        let dest = trash.join(format!("{kind}-{key}-{}", now_unix() as u64));
+        static RETIRED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = RETIRED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let stamp = (now_unix() * 1e6) as u64;
+        let dest = trash.join(format!("{kind}-{key}-{stamp}-{}-{n}", std::process::id()));
         std::fs::rename(&dir, &dest).map_err(|e| io(&dir, e))
     }
 

@@ -123,12 +123,11 @@ impl Stage for Report {
             ));
         }
         let html = format!(
-            "<!doctype html>\n<meta charset=\"utf-8\">\n<title>{title} — {pipeline}</title>\n<h1>{pipeline}: {title}</h1>\n\
+            "<!doctype html>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n<h1>{title}</h1>\n\
              <img src=\"learning_curves.svg\" alt=\"learning curves\" width=\"900\">\n\
              <h2>Mean episode length over the last 100k steps</h2>\n<table border=\"1\" cellpadding=\"4\">\n\
              <tr><th>instance</th><th>{group}</th><th>length</th></tr>\n{rows}</table>\n",
             title = escape(&ctx.params["title"]),
-            pipeline = escape(ctx.pipeline),
             group = escape(group_by),
         );
         files.push(("index.html".into(), html.into_bytes()));

@@ -1,0 +1,5 @@
+name: p
+matrix:
+  key: [1, 2]
+stages:
+  t: {kind: train}

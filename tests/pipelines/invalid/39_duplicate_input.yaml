@@ -1,0 +1,6 @@
+name: p
+stages:
+  t: {kind: train}
+  c:
+    kind: checkpoint
+    inputs: [t, t]

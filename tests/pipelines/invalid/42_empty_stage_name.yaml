@@ -1,0 +1,3 @@
+name: p
+stages:
+  "": {kind: train}
