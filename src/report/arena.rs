@@ -1,7 +1,7 @@
 //! The arena figure (the paper's Fig. 1A / Fig. 2): walls in their colours, the poster, the invisible
 //! platform outlined, the agent as a triangle and its 12 sight lines.
 
-use super::{register_fonts, FigureError, Format};
+use super::FigureError;
 use crate::maze::arena::{poster_segment, Colour, Side, POSTER_THICKNESS};
 use crate::maze::geometry::{GOAL_CORNER, GOAL_SIDE, MAX_LEN, NUM_RAYS};
 use crate::maze::{EnvConfig, MazeEnv, Pose, Variant};
@@ -16,25 +16,9 @@ const TITLE: u32 = 36;
 
 /// Draws `variant` with the agent at `pose` into `path` (`.png` or `.svg`).
 pub fn render(variant: Variant, pose: Pose, path: &Path) -> Result<(), FigureError> {
-    let format = Format::from_path(path)?;
-    register_fonts();
-    let size = (300 * SCALE, 300 * SCALE + TITLE);
-    let draw_err = |e: String| FigureError::Draw {
-        path: path.display().to_string(),
-        message: e,
-    };
-    match format {
-        Format::Png => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, variant, pose).map_err(draw_err)?;
-            root.present().map_err(|e| draw_err(e.to_string()))
-        }
-        Format::Svg => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, variant, pose).map_err(draw_err)?;
-            root.present().map_err(|e| draw_err(e.to_string()))
-        }
-    }
+    render_file!(path, (300 * SCALE, 300 * SCALE + TITLE), |root| draw(
+        root, variant, pose
+    ))
 }
 
 fn rgb(c: Colour) -> RGBColor {

@@ -1,7 +1,7 @@
 //! Learning-curve figure (the paper's Figs. 3, 6, 8): mean episode length over env steps per
 //! condition, with a ±1 SD band over agents.
 
-use super::{register_fonts, FigureError, Format};
+use super::FigureError;
 use crate::analysis::curves::SmoothedCurves;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -29,25 +29,7 @@ const PALETTE: [RGBColor; 8] = [
 
 /// Draws the series into `path` (`.png` or `.svg`).
 pub fn render(series: &[Series], title: &str, path: &Path) -> Result<(), FigureError> {
-    let format = Format::from_path(path)?;
-    register_fonts();
-    let err = |e: String| FigureError::Draw {
-        path: path.display().to_string(),
-        message: e,
-    };
-    let size = (900, 560);
-    match format {
-        Format::Png => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, series, title).map_err(err)?;
-            root.present().map_err(|e| err(e.to_string()))
-        }
-        Format::Svg => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, series, title).map_err(err)?;
-            root.present().map_err(|e| err(e.to_string()))
-        }
-    }
+    render_file!(path, (900, 560), |root| draw(root, series, title))
 }
 
 fn draw<DB: DrawingBackend>(

@@ -1,6 +1,33 @@
 //! Figures drawn with plotters. Fonts are embedded (DejaVu Sans), so figures render the same on a
 //! bare machine without fontconfig or system fonts.
 
+/// Draws into `$path` as PNG or SVG (by extension) with `$draw`, a closure over a drawing area
+/// that is instantiated once per backend type.
+macro_rules! render_file {
+    ($path:expr, $size:expr, $draw:expr) => {{
+        use plotters::prelude::{BitMapBackend, IntoDrawingArea, SVGBackend};
+        let path: &std::path::Path = $path;
+        let format = $crate::report::Format::from_path(path)?;
+        $crate::report::register_fonts();
+        let err = |e: String| $crate::report::FigureError::Draw {
+            path: path.display().to_string(),
+            message: e,
+        };
+        match format {
+            $crate::report::Format::Png => {
+                let root = BitMapBackend::new(path, $size).into_drawing_area();
+                ($draw)(&root).map_err(err)?;
+                root.present().map_err(|e| err(e.to_string()))
+            }
+            $crate::report::Format::Svg => {
+                let root = SVGBackend::new(path, $size).into_drawing_area();
+                ($draw)(&root).map_err(err)?;
+                root.present().map_err(|e| err(e.to_string()))
+            }
+        }
+    }};
+}
+
 pub mod arena;
 pub mod curves;
 
