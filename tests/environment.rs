@@ -568,3 +568,34 @@ fn batched_env_terminal_prediction_and_auto_reset() {
     assert_eq!(b.aux[0], (1.0 / (604.0 / 3.0)) as f32);
     assert!(BatchedEnv::new(config, 2, 0, &[AuxTask::ExploreBonus]).is_err());
 }
+
+#[test]
+fn other_wall_colour_and_poster_options_of_section_a3() {
+    use mwm_pipe::maze::{Layout, WallColours};
+    let layout = Layout {
+        walls: WallColours::ThreeAsymmetric,
+        poster: Some(Side::South),
+    };
+    let mut env = MazeEnv::new(EnvConfig::new(layout), 0);
+    env.start_episode(Pose {
+        x: 150.0,
+        y: 150.0,
+        theta: -PI / 2.0,
+    });
+    // wall_colors 3.5 = [red, red, green, blue] for E, N, W, S; the poster hangs on the blue South wall.
+    assert_eq!(colour_codes(&env), vec![3, 3, 3, 3, 4, 4, 4, 4, 4, 3, 3, 3]);
+    assert!((distances_units(&env)[6] - 148.0).abs() < 1e-9);
+    env.start_episode(Pose {
+        x: 150.0,
+        y: 150.0,
+        theta: PI,
+    });
+    assert_eq!(colour_codes(&env), vec![2; 12], "West is green");
+    let mut c = mwm_pipe::agent::ppo::PpoConfig::default();
+    c.set("variant", "1_wall_color").unwrap();
+    c.set("wall_colors", "3").unwrap();
+    assert_eq!(
+        c.env_config().layout.walls.colours()[1],
+        mwm_pipe::maze::Colour::Green
+    );
+}

@@ -12,12 +12,18 @@ use super::optim::{clip_grad_norm, Adam};
 use super::{Backend, BackendKind};
 use crate::aux_tasks::AuxTask;
 use crate::maze::rng::FastRng;
-use crate::maze::{Action, BatchedEnv, EnvConfig, Revision, RewardShaping, StartRule, Variant};
+use crate::maze::{
+    Action, BatchedEnv, EnvConfig, Layout, Revision, RewardShaping, StartRule, Variant, WallColours,
+};
 
 /// Every hyper-parameter of a training run. Defaults are the paper's (§D.1, §E.3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PpoConfig {
+    /// The maze variant (its name labels the run; `layout` is what the env uses).
     pub variant: Variant,
+    /// Wall colours and poster: the variant's, unless `wall_colors` / `poster` override them
+    /// (the other options of §A.3).
+    pub layout: Layout,
     /// Auxiliary tasks of the condition (empty = control).
     pub aux_tasks: Vec<AuxTask>,
     pub start: StartRule,
@@ -53,6 +59,7 @@ impl Default for PpoConfig {
     fn default() -> Self {
         PpoConfig {
             variant: Variant::NorthPoster,
+            layout: Variant::NorthPoster.layout(),
             aux_tasks: Vec::new(),
             start: StartRule::Code,
             revision: Revision::Training,
@@ -180,8 +187,10 @@ impl PpoConfig {
     }
 
     /// Names accepted by [`PpoConfig::set`].
-    pub const KEYS: [&'static str; 27] = [
+    pub const KEYS: [&'static str; 29] = [
         "variant",
+        "wall_colors",
+        "poster",
         "aux",
         "start",
         "revision",
@@ -250,7 +259,23 @@ impl PpoConfig {
                         .map_err(|e: crate::maze::arena::UnknownVariant| ConfigError {
                             field,
                             message: e.to_string(),
-                        })?
+                        })?;
+                self.layout = self.variant.layout();
+            }
+            "wall_colors" => {
+                self.layout.walls = WallColours::ALL
+                    .into_iter()
+                    .find(|w| v.parse::<f64>().is_ok_and(|x| x == w.code()))
+                    .ok_or_else(|| bad("a wall_colors code (1, 2, 2.5, 3, 3.5 or 4)"))?;
+            }
+            "poster" => {
+                self.layout.poster = match v {
+                    "none" => None,
+                    side => Some(
+                        side.parse()
+                            .map_err(|_| bad("none, east, north, west or south"))?,
+                    ),
+                };
             }
             "aux" => {
                 self.aux_tasks = crate::aux_tasks::parse_condition(v).map_err(|e| ConfigError {
@@ -325,6 +350,12 @@ impl PpoConfig {
         Ok(())
     }
 
+    /// Order in which `set` calls must be applied: `envs` first (`batch_size` is relative to it),
+    /// `variant` first (it resets `wall_colors` and `poster`), the rest as given.
+    pub fn set_order(key: &str) -> usize {
+        usize::from(key != "envs" && key != "variant")
+    }
+
     /// Every parameter as text, in [`PpoConfig::KEYS`] order (`batch_size` derived), for metadata.
     pub fn to_pairs(&self) -> Vec<(String, String)> {
         let aux = if self.aux_tasks.is_empty() {
@@ -358,6 +389,8 @@ impl PpoConfig {
         };
         let values = [
             self.variant.name().to_string(),
+            self.layout.walls.code().to_string(),
+            self.layout.poster.map_or("none", |p| p.name()).to_string(),
             aux,
             start.into(),
             revision.into(),
@@ -397,7 +430,7 @@ impl PpoConfig {
     }
 
     pub fn env_config(&self) -> EnvConfig {
-        let mut c = EnvConfig::new(self.variant.layout());
+        let mut c = EnvConfig::new(self.layout);
         c.start = self.start;
         c.revision = self.revision;
         c.reward = RewardShaping::for_condition(&self.aux_tasks);
@@ -966,6 +999,21 @@ mod tests {
             d.set(&k, &v).unwrap();
         }
         assert_eq!(c, d);
+        c.set("wall_colors", "3.5").unwrap();
+        c.set("poster", "south").unwrap();
+        assert_eq!(
+            c.env_config().layout,
+            Layout {
+                walls: WallColours::ThreeAsymmetric,
+                poster: Some(crate::maze::Side::South)
+            }
+        );
+        let mut e2 = PpoConfig::default();
+        for (k, v) in c.to_pairs() {
+            e2.set(&k, &v).unwrap();
+        }
+        assert_eq!(c, e2, "layout overrides survive the round trip");
+        assert_eq!(c.set("wall_colors", "5").unwrap_err().field, "wall_colors");
         let e = c.set("learning_rate", "1").unwrap_err().to_string();
         assert!(
             e.contains("unknown parameter `learning_rate`") && e.contains("lr"),

@@ -12,13 +12,16 @@ pub fn train(
     seeds: &[u32],
 ) -> Result<ExitCode> {
     let mut config = PpoConfig::default();
+    let mut pairs = Vec::new();
     for kv in set {
         let (k, v) = kv
             .split_once('=')
             .with_context(|| format!("--set `{kv}`: expected KEY=VALUE"))?;
-        config
-            .set(k.trim(), v)
-            .with_context(|| format!("--set {kv}"))?;
+        pairs.push((k.trim(), v, kv));
+    }
+    pairs.sort_by_key(|(k, _, _)| PpoConfig::set_order(k));
+    for (k, v, kv) in pairs {
+        config.set(k, v).with_context(|| format!("--set {kv}"))?;
     }
     config.validate()?;
     tch::set_num_threads(1);

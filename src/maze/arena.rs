@@ -95,6 +95,15 @@ pub enum WallColours {
 }
 
 impl WallColours {
+    pub const ALL: [WallColours; 6] = [
+        WallColours::One,
+        WallColours::TwoSymmetric,
+        WallColours::TwoAsymmetric,
+        WallColours::Three,
+        WallColours::ThreeAsymmetric,
+        WallColours::Four,
+    ];
+
     /// Colours in the reference's list order `[East, North, West, South]`.
     pub fn colours(self) -> [Colour; 4] {
         use Colour::*;

@@ -36,9 +36,8 @@ impl Stage for Train {
 
     fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError> {
         let mut c = PpoConfig::default();
-        // `envs` first: `batch_size` is interpreted relative to it.
         let mut ordered: Vec<&(String, ParamValue)> = params.iter().collect();
-        ordered.sort_by_key(|(k, _)| usize::from(k != "envs"));
+        ordered.sort_by_key(|(k, _)| PpoConfig::set_order(k));
         for (k, v) in ordered {
             c.set(k, &v.text()).map_err(|e| {
                 let unknown = e.field == "set";
