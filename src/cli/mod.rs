@@ -23,7 +23,7 @@ impl CliProgress {
         let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
             let b = ProgressBar::new(0);
             let style = ProgressStyle::with_template(
-                "{prefix} [{bar:30}] {human_pos}/{human_len} steps {per_sec} ETA {eta} {msg}",
+                "{prefix} [{bar:30}] {human_pos}/{human_len} steps {per_sec:0} ETA {eta} {msg}",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> ");
@@ -138,7 +138,7 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
                 );
                 bar.set_style(
                     ProgressStyle::with_template(
-                        "{prefix} [{bar:25}] {human_pos}/{human_len} {per_sec} ETA {eta} {msg}",
+                        "{prefix} [{bar:25}] {human_pos}/{human_len} {per_sec:0} ETA {eta} {msg}",
                     )
                     .unwrap_or_else(|_| ProgressStyle::default_bar())
                     .progress_chars("=> "),
