@@ -503,6 +503,8 @@ pub struct Trainer {
     mb: MinibatchBuffers,
     grad: Vec<f32>,
     heads: Vec<HeadKind>,
+    /// Observation size, width and action count (fixed for the run).
+    dims: (usize, usize, usize),
 }
 
 #[derive(Debug, Clone, Default)]
@@ -522,6 +524,7 @@ impl Trainer {
     pub fn new(config: PpoConfig) -> Result<Trainer, ConfigError> {
         config.validate()?;
         let spec = config.model_spec();
+        let dims = (spec.obs_dim, spec.width, spec.actions);
         let tasks = config.supervised_tasks();
         let heads: Vec<HeadKind> = spec.aux_heads.iter().map(|h| h.kind).collect();
         let env = BatchedEnv::new(config.env_config(), config.envs, config.seed, &tasks).map_err(
@@ -562,6 +565,7 @@ impl Trainer {
             mb: MinibatchBuffers::default(),
             grad,
             heads,
+            dims,
         })
     }
 
@@ -635,8 +639,7 @@ impl Trainer {
     /// Step 1 of an update (§D.3): `T` steps of every env with the current policy.
     fn collect_rollout(&mut self) -> (usize, f64, usize) {
         let (n, t_max) = (self.config.envs, self.config.num_steps);
-        let spec = self.config.model_spec();
-        let (i, w, a) = (spec.obs_dim, spec.width, spec.actions);
+        let (i, w, a) = self.dims;
         let k = self.heads.len();
         let mut logits = vec![0.0f32; n * a];
         let mut h = vec![0.0f32; n * w];
@@ -699,8 +702,7 @@ impl Trainer {
     /// Step 2 (§D.3): bootstrapped discounted returns (no GAE by default) and normalised advantages.
     fn compute_returns(&mut self) -> Vec<f32> {
         let (n, t_max) = (self.config.envs, self.config.num_steps);
-        let spec = self.config.model_spec();
-        let (i, w, a) = (spec.obs_dim, spec.width, spec.actions);
+        let (i, w, a) = self.dims;
         let mut h: Vec<f32> = self.roll.hidden[t_max * n * w..].to_vec();
         for (b, hb) in h.chunks_exact_mut(w).enumerate() {
             let m = self.roll.masks[t_max * n + b];
@@ -748,8 +750,7 @@ impl Trainer {
     /// Gathers the whole `T`-step sequences of `envs` into the minibatch buffers.
     fn gather_minibatch(&mut self, envs: &[usize], advantages: &[f32]) {
         let (n, t_max) = (self.config.envs, self.config.num_steps);
-        let spec = self.config.model_spec();
-        let (i, w) = (spec.obs_dim, spec.width);
+        let (i, w, _) = self.dims;
         let k = self.heads.len();
         let b = envs.len();
         let mb = &mut self.mb;
