@@ -136,7 +136,7 @@ enum ReportCommand {
 enum EnvCommand {
     /// Replay golden traces (JSON Lines) and compare every step with the reference.
     Replay {
-        /// Trace files in the shared/golden format.
+        /// Trace files in the reference-trace format (tests/fixtures/golden/README.md).
         #[arg(required = true)]
         files: Vec<PathBuf>,
         /// Largest accepted absolute deviation.

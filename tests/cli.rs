@@ -10,7 +10,7 @@ fn bin() -> Command {
 
 fn golden(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/golden")
+        .join("tests/fixtures/golden")
         .join(name)
 }
 

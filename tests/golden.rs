@@ -1,11 +1,12 @@
-//! Conformance: every reference trace in ../shared/golden replays within 1e-6, under both code revisions.
+//! Conformance: every reference trace in tests/fixtures/golden (recorded from the authors' Python
+//! environment) replays within 1e-6, under both code revisions.
 
 use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
 use mwm_pipe::maze::Revision;
 use std::path::PathBuf;
 
 fn golden_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/golden")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/golden")
 }
 
 #[test]
@@ -14,7 +15,7 @@ fn every_golden_trace_replays_exactly() {
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| {
             panic!(
-                "{}: {e} (the golden traces live in shared/ beside the clone)",
+                "{}: {e} (the golden traces are part of the repository)",
                 dir.display()
             )
         })

@@ -163,7 +163,7 @@ impl Variant {
         Variant::WestPoster,
     ];
 
-    /// Canonical name (file names of `shared/golden`).
+    /// Canonical name (file names of the reference traces in tests/fixtures/golden).
     pub fn name(self) -> &'static str {
         match self {
             Variant::FourWallColours => "4_wall_colors",

@@ -1,4 +1,4 @@
-//! Replays reference traces (shared/golden format) through the environment and measures deviations.
+//! Replays reference traces (format of tests/fixtures/golden/README.md) through the environment and measures deviations.
 //!
 //! A trace file is JSON Lines, one episode per line: the variant, the fixed start, the initial
 //! observation and aux vector, then per step the action and the state after it. Replay sets the start
