@@ -115,6 +115,34 @@ enum Command {
     /// Measure throughput.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Checks against data recorded from the reference implementation.
+    #[command(subcommand)]
+    Tool(ToolCommand),
+}
+
+#[derive(Subcommand)]
+enum ToolCommand {
+    /// Replay PPO updates recorded from the reference training code (tests/fixtures/golden-update
+    /// format): weights, Adam moments, logged losses and returns after each update; exit 0 iff every
+    /// weight lands within 1e-5.
+    ReplayUpdate {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[arg(long, default_value = "native")]
+        backend: BackendKind,
+    },
+    /// Replay rollout collections recorded from the reference: envs seeded as recorded, the recorded
+    /// weights and actions; exit 0 iff observations, rewards, values, log-probs and hidden states
+    /// are within 1e-5 and every mask agrees.
+    ReplayRollout {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Environment code revision of the recording (the fixtures were recorded at ppo_aux HEAD).
+        #[arg(long, default_value = "ppo_aux", value_parser = parse_revision)]
+        revision: Revision,
+        #[arg(long, default_value = "native")]
+        backend: BackendKind,
+    },
 }
 
 #[derive(Subcommand)]
@@ -282,5 +310,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
             aux,
             json,
         }) => cli::train::bench_train(backend, updates, agents, &aux, json),
+        Command::Tool(ToolCommand::ReplayUpdate { files, backend }) => {
+            cli::tool::replay_update(&files, backend)
+        }
+        Command::Tool(ToolCommand::ReplayRollout {
+            files,
+            revision,
+            backend,
+        }) => cli::tool::replay_rollout(&files, revision, backend),
     }
 }

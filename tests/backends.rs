@@ -124,13 +124,59 @@ const PAPER: LossConfig = LossConfig {
     numeric: NumericLoss::HalfMse,
 };
 
+/// Unit roundoff of f32.
+const U32: f64 = f32::EPSILON as f64 / 2.0;
+
+/// λ of the probabilistic rounding-error bound (Higham & Mary 2019): a sum of n float32 terms is off
+/// by more than λ·√n·u·Σ|terms| with probability at most 2·exp(−λ²/2) (1.5e-8 for λ = 6).
+const LAMBDA: f64 = 6.0;
+
+/// Checks every entry of `grad` against the f64 oracle `oracle`: `|grad − oracle| ≤ λ·√n·u·A + u·|oracle|`
+/// (times `sides` when the oracle itself ran in float32), where `A` is the magnitude of the sum forming
+/// the entry (`TchNet::gradient_magnitudes`) and `n` the number of samples summed.
+///
+/// Why this bound: a gradient entry is a sum over the minibatch's samples (and time steps); after
+/// cancellation the sum can be far smaller than its terms (a saturated softmax head's bias: terms of
+/// ±1e-3 summing to 1e-5), and then any float32 implementation — libtorch's own kernels included, and
+/// differently on different CPUs — is off by about u·Σ|terms|, not by u·|sum|. The bound depends only on
+/// the data, so the test passes or fails the same on every machine, and it stays tight where the sum
+/// is well-conditioned: a formula wrong by 1e-3 relative exceeds it (see
+/// `the_gradient_check_catches_a_formula_off_by_1e_3`).
+fn check_gradients(
+    spec: &ModelSpec,
+    mags: &[f32],
+    oracle: &[f32],
+    grad: &[f32],
+    samples: usize,
+    sides: f64,
+) -> Result<f64, String> {
+    let mut worst_ratio = 0.0f64;
+    for e in &spec.layout().entries {
+        for j in e.offset..e.offset + e.len {
+            let (g, o, a) = (f64::from(grad[j]), f64::from(oracle[j]), f64::from(mags[j]));
+            let allowed =
+                sides * (LAMBDA * (samples as f64).sqrt() * U32 * a + U32 * o.abs()) + 1e-30;
+            let dev = (g - o).abs();
+            worst_ratio = worst_ratio.max(dev / allowed);
+            if dev > allowed {
+                return Err(format!(
+                    "{}[{}]: native {g:e} vs oracle {o:e}: |Δ| {dev:e} > allowed {allowed:e} (Σ|terms| {a:e})",
+                    e.name,
+                    j - e.offset
+                ));
+            }
+        }
+    }
+    Ok(worst_ratio)
+}
+
+/// Native losses and gradient vs the oracle of `kind`, gradients checked by [`check_gradients`].
 fn compare(
     spec: &ModelSpec,
     cfg: &LossConfig,
     w: &LossWeights,
     seed: u64,
     kind: tch::Kind,
-    grad_tol: f32,
 ) -> (Losses, Losses) {
     let p = params(spec, seed);
     let d = data(spec, seed);
@@ -140,28 +186,15 @@ fn compare(
     let (mut gn, mut gt) = (vec![0.0f32; n], vec![0.0f32; n]);
     let ln = native.loss_and_grad(&p, &d.minibatch(), cfg, w, &mut gn);
     let lt = oracle.loss_and_grad(&p, &d.minibatch(), cfg, w, &mut gt);
-    // Where a gradient is itself ill-conditioned in f32 (cancellation in a saturated softmax head),
-    // libtorch in f32 misses the f64 value by more than 1e-5 too; there native must be as close as
-    // three times libtorch-f32's own error.
-    let mut g32 = vec![0.0f32; n];
-    TchNet::new(spec.clone(), tch::Kind::Float).loss_and_grad(&p, &d.minibatch(), cfg, w, &mut g32);
-    let max_dev = |a: &[f32], b: &[f32]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0f32, f32::max)
-    };
-    for e in &spec.layout().entries {
-        let r = e.offset..e.offset + e.len;
-        let (a, b) = (&gn[r.clone()], &gt[r.clone()]);
-        let scale = b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
-        let worst = max_dev(a, b);
-        let allowed = (grad_tol * scale.max(1e-6)).max(3.0 * max_dev(&g32[r], b));
-        assert!(
-            worst <= allowed,
-            "{} ({w:?}): max |Δ| {worst:e} vs scale {scale:e}",
-            e.name
-        );
+    let mags = TchNet::new(spec.clone(), tch::Kind::Double).gradient_magnitudes(
+        &p,
+        &d.minibatch(),
+        cfg,
+        w,
+    );
+    let sides = if kind == tch::Kind::Float { 2.0 } else { 1.0 };
+    if let Err(e) = check_gradients(spec, &mags, &gt, &gn, d.steps * d.envs, sides) {
+        panic!("{e} ({w:?})");
     }
     (ln, lt)
 }
@@ -193,7 +226,7 @@ const TOTAL: LossWeights = LossWeights {
 fn losses_and_gradients_match_libtorch_f64() {
     let spec = spec();
     for seed in [1, 2, 3] {
-        let (ln, lt) = compare(&spec, &PAPER, &TOTAL, seed, tch::Kind::Double, 1e-5);
+        let (ln, lt) = compare(&spec, &PAPER, &TOTAL, seed, tch::Kind::Double);
         assert_losses_close(&ln, &lt, 1e-6);
         assert!(
             ln.clip_fraction > 0.05 && ln.clip_fraction < 0.95,
@@ -203,10 +236,44 @@ fn losses_and_gradients_match_libtorch_f64() {
     }
 }
 
+/// The test of the test: the native gradient with one tensor's backward formula scaled by 1 + 1e-3
+/// fails the check, for every tensor of the network (the Left-Right head's bias, whose gradient is
+/// a sum that cancels to 1e-4 of its terms, among them), while the unchanged gradient passes.
+#[test]
+fn the_gradient_check_catches_a_formula_off_by_1e_3() {
+    let spec = spec();
+    let p = params(&spec, 1);
+    let d = data(&spec, 1);
+    let n = p.len();
+    let mut g = vec![0.0f32; n];
+    NativeNet::new(spec.clone()).loss_and_grad(&p, &d.minibatch(), &PAPER, &TOTAL, &mut g);
+    let mut oracle = vec![0.0f32; n];
+    let f64_net = TchNet::new(spec.clone(), tch::Kind::Double);
+    f64_net.loss_and_grad(&p, &d.minibatch(), &PAPER, &TOTAL, &mut oracle);
+    let mags = f64_net.gradient_magnitudes(&p, &d.minibatch(), &PAPER, &TOTAL);
+    let m = d.steps * d.envs;
+    let ratio = check_gradients(&spec, &mags, &oracle, &g, m, 1.0).unwrap();
+    assert!(ratio < 1.0);
+    let layout = spec.layout();
+    assert!(layout.get("aux3.left_right_e.bias").is_some());
+    for e in &layout.entries {
+        let mut wrong = g.clone();
+        for v in &mut wrong[e.offset..e.offset + e.len] {
+            *v *= 1.0 + 1e-3;
+        }
+        let caught = check_gradients(&spec, &mags, &oracle, &wrong, m, 1.0);
+        assert!(
+            caught.is_err(),
+            "{} off by 1e-3 passes (worst ratio {caught:?})",
+            e.name
+        );
+    }
+}
+
 #[test]
 fn losses_and_gradients_match_libtorch_f32() {
     let spec = spec();
-    let (ln, lt) = compare(&spec, &PAPER, &TOTAL, 4, tch::Kind::Float, 1e-5);
+    let (ln, lt) = compare(&spec, &PAPER, &TOTAL, 4, tch::Kind::Float);
     assert_losses_close(&ln, &lt, 1e-6);
 }
 
@@ -240,7 +307,7 @@ fn each_loss_term_gradient_matches_separately() {
         },
     ];
     for w in only {
-        compare(&spec, &PAPER, &w, 5, tch::Kind::Double, 1e-5);
+        compare(&spec, &PAPER, &w, 5, tch::Kind::Double);
     }
 }
 
@@ -251,13 +318,13 @@ fn variants_of_the_loss_match_too() {
         categorical: CategoricalLoss::Standard,
         ..PAPER
     };
-    let (ln, lt) = compare(&spec, &standard, &TOTAL, 6, tch::Kind::Double, 1e-5);
+    let (ln, lt) = compare(&spec, &standard, &TOTAL, 6, tch::Kind::Double);
     assert_losses_close(&ln, &lt, 1e-6);
     let mse = LossConfig {
         numeric: NumericLoss::Mse,
         ..PAPER
     };
-    let (ln, lt) = compare(&spec, &mse, &TOTAL, 10, tch::Kind::Double, 1e-5);
+    let (ln, lt) = compare(&spec, &mse, &TOTAL, 10, tch::Kind::Double);
     assert_losses_close(&ln, &lt, 1e-6);
     let only_aux = LossWeights {
         policy: 0.0,
@@ -283,13 +350,13 @@ fn variants_of_the_loss_match_too() {
         clip_value_loss: false,
         ..PAPER
     };
-    let (ln, lt) = compare(&spec, &unclipped, &TOTAL, 7, tch::Kind::Double, 1e-5);
+    let (ln, lt) = compare(&spec, &unclipped, &TOTAL, 7, tch::Kind::Double);
     assert_losses_close(&ln, &lt, 1e-6);
     let wide = ModelSpec::for_tasks(
         64,
         &[AuxTask::QuadrantPosition, AuxTask::TerminalPrediction],
     );
-    let (ln, lt) = compare(&wide, &PAPER, &TOTAL, 8, tch::Kind::Double, 1e-5);
+    let (ln, lt) = compare(&wide, &PAPER, &TOTAL, 8, tch::Kind::Double);
     assert_losses_close(&ln, &lt, 1e-6);
 }
 

@@ -230,7 +230,7 @@ pub struct Losses {
     pub entropy: f32,
     /// ½·MSE over numeric heads (averaged) plus cross-entropy per categorical head (summed).
     pub aux: f32,
-    /// `mean(logπ_old − logπ)`.
+    /// `mean((ρ − 1) − log ρ)`, the reference's estimator (non-negative, unbiased for KL(old‖new)).
     pub approx_kl: f32,
     /// Fraction of samples whose ratio left `[1 − ε, 1 + ε]`.
     pub clip_fraction: f32,
@@ -616,7 +616,8 @@ impl NativeNet {
                 let surr1 = ratio * adv;
                 let surr2 = ratio.clamp(1.0 - cfg.clip, 1.0 + cfg.clip) * adv;
                 losses.policy -= surr1.min(surr2) / mf;
-                losses.approx_kl += (mb.old_log_probs[s] - logp[act]) / mf;
+                // The reference's estimator: mean((ρ − 1) − log ρ).
+                losses.approx_kl += ((ratio - 1.0) - (logp[act] - mb.old_log_probs[s])) / mf;
                 if (ratio - 1.0).abs() > cfg.clip {
                     losses.clip_fraction += 1.0 / mf;
                 }

@@ -4,8 +4,10 @@
 #[derive(Debug, Clone, PartialEq)]
 pub struct Adam {
     pub lr: f32,
-    pub beta1: f32,
-    pub beta2: f32,
+    /// The betas as PyTorch holds them (Python floats): its coefficients `1 − β` are computed in f64
+    /// and then rounded, which differs from `1 − β` in f32 by up to 1.3e-5 relative for β₂ = 0.999.
+    pub beta1: f64,
+    pub beta2: f64,
     pub eps: f32,
     pub step: u64,
     pub m: Vec<f32>,
@@ -43,19 +45,26 @@ impl Adam {
     /// `p ← p − lr/(1−β1ᵗ) · m / (√v/√(1−β2ᵗ) + eps)`.
     pub fn update(&mut self, params: &mut [f32], grad: &[f32]) {
         self.step += 1;
-        let t = self.step as i32;
-        let bc1 = 1.0 - self.beta1.powi(t);
-        let bc2_sqrt = (1.0 - self.beta2.powi(t)).sqrt();
-        let step_size = self.lr / bc1;
-        let (b1, b2, eps) = (self.beta1, self.beta2, self.eps);
+        // Scalars in f64 as PyTorch computes them (Python floats), rounded to f32 where they meet
+        // the tensors; the tensor arithmetic in f32 in torch.optim.Adam's order.
+        let t = self.step as f64;
+        let bc1 = 1.0 - self.beta1.powf(t);
+        let bc2_sqrt = (1.0 - self.beta2.powf(t)).sqrt() as f32;
+        let step_size = (f64::from(self.lr) / bc1) as f32;
+        let (w1, b2, w2) = (
+            (1.0 - self.beta1) as f32,
+            self.beta2 as f32,
+            (1.0 - self.beta2) as f32,
+        );
+        let eps = self.eps;
         for (((p, g), m), v) in params
             .iter_mut()
             .zip(grad)
             .zip(self.m.iter_mut())
             .zip(self.v.iter_mut())
         {
-            *m += (g - *m) * (1.0 - b1);
-            *v = *v * b2 + (1.0 - b2) * g * g;
+            *m += w1 * (g - *m);
+            *v = *v * b2 + w2 * g * g;
             let denom = v.sqrt() / bc2_sqrt + eps;
             *p -= step_size * *m / denom;
         }

@@ -5,7 +5,7 @@
 //! update `j`: collect `T` steps from every env, bootstrap returns, then `epochs × minibatches`
 //! clipped-PPO steps over whole env sequences.
 
-use super::model::{HeadKind, ModelSpec};
+use super::model::ModelSpec;
 use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 use super::normalize::VecNormalize;
 use super::optim::{clip_grad_norm, Adam};
@@ -473,18 +473,241 @@ pub struct EpisodeRecord {
     pub success: bool,
 }
 
-/// Rollout storage for `T` steps of `N` envs (time-major).
-#[derive(Debug, Clone)]
-struct Rollout {
-    obs: Vec<f32>,
-    hidden: Vec<f32>,
-    masks: Vec<f32>,
-    actions: Vec<u8>,
-    log_probs: Vec<f32>,
-    values: Vec<f32>,
-    rewards: Vec<f32>,
-    returns: Vec<f32>,
-    aux_targets: Vec<f32>,
+/// Rollout storage for `T` steps of `N` envs (time-major, `index = t · N + env`), laid out as the
+/// reference's `RolloutStorage`: rows `0..=T` of observations, hidden states, masks, values and
+/// returns (row `T` is the bootstrap row), rows `0..T` of the rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Storage {
+    pub envs: usize,
+    pub steps: usize,
+    pub obs_dim: usize,
+    pub width: usize,
+    /// Auxiliary targets per sample (one per supervised head).
+    pub heads: usize,
+    /// Normalised observations, `(T + 1) × N × obs_dim`.
+    pub obs: Vec<f32>,
+    /// GRU outputs, unmasked: row `t + 1` is the state after step `t`; row 0 starts the segment.
+    pub hidden: Vec<f32>,
+    /// `(T + 1) × N`; 0 where the previous step ended an episode.
+    pub masks: Vec<f32>,
+    pub actions: Vec<u8>,
+    pub log_probs: Vec<f32>,
+    /// `(T + 1) × N`: row `T` holds the bootstrap value `V(obs[T])`.
+    pub values: Vec<f32>,
+    /// Normalised rewards, `T × N`.
+    pub rewards: Vec<f32>,
+    /// `(T + 1) × N`, filled by [`Storage::compute_returns`].
+    pub returns: Vec<f32>,
+    /// `T × N × heads`.
+    pub aux_targets: Vec<f32>,
+}
+
+impl Storage {
+    pub fn new(envs: usize, steps: usize, obs_dim: usize, width: usize, heads: usize) -> Storage {
+        let (n, t) = (envs, steps);
+        Storage {
+            envs,
+            steps,
+            obs_dim,
+            width,
+            heads,
+            obs: vec![0.0; (t + 1) * n * obs_dim],
+            hidden: vec![0.0; (t + 1) * n * width],
+            masks: vec![1.0; (t + 1) * n],
+            actions: vec![0; t * n],
+            log_probs: vec![0.0; t * n],
+            values: vec![0.0; (t + 1) * n],
+            rewards: vec![0.0; t * n],
+            returns: vec![0.0; (t + 1) * n],
+            aux_targets: vec![0.0; t * n * heads],
+        }
+    }
+
+    /// Step 2 (§D.3), given the bootstrap value in `values[T]`: discounted returns
+    /// `R_t = r̃_t + γ·m_{t+1}·R_{t+1}` from `R_T = V_T` (or GAE(λ) returns when `gae_lambda` is set).
+    pub fn compute_returns(&mut self, gamma: f32, gae_lambda: Option<f32>) {
+        let (n, t_max) = (self.envs, self.steps);
+        if let Some(lambda) = gae_lambda {
+            let mut gae = vec![0.0f32; n];
+            for t in (0..t_max).rev() {
+                for (b, g) in gae.iter_mut().enumerate() {
+                    let s = t * n + b;
+                    let next = (t + 1) * n + b;
+                    let delta = self.rewards[s] + gamma * self.values[next] * self.masks[next]
+                        - self.values[s];
+                    *g = delta + gamma * lambda * self.masks[next] * *g;
+                    self.returns[s] = *g + self.values[s];
+                }
+            }
+        } else {
+            self.returns[t_max * n..].copy_from_slice(&self.values[t_max * n..]);
+            for t in (0..t_max).rev() {
+                for b in 0..n {
+                    let s = t * n + b;
+                    let next = (t + 1) * n + b;
+                    self.returns[s] =
+                        self.returns[next] * gamma * self.masks[next] + self.rewards[s];
+                }
+            }
+        }
+    }
+
+    /// `A = R − V` over the whole batch, normalised by its mean and unbiased std + 1e-5.
+    pub fn normalized_advantages(&self) -> Vec<f32> {
+        let m = self.steps * self.envs;
+        let mut adv: Vec<f32> = (0..m).map(|s| self.returns[s] - self.values[s]).collect();
+        let len = m as f32;
+        let mean = adv.iter().sum::<f32>() / len;
+        let var = adv.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / (len - 1.0).max(1.0);
+        let std = var.sqrt();
+        adv.iter_mut().for_each(|x| *x = (*x - mean) / (std + 1e-5));
+        adv
+    }
+
+    /// After an update the next rollout continues where this one stopped: row `T` becomes row 0.
+    pub fn advance(&mut self) {
+        let (n, t) = (self.envs, self.steps);
+        self.obs.copy_within(t * n * self.obs_dim.., 0);
+        self.hidden.copy_within(t * n * self.width.., 0);
+        self.masks.copy_within(t * n.., 0);
+    }
+
+    /// Gathers the whole `T`-step sequences of `envs` into the minibatch buffers.
+    fn gather(&self, envs: &[usize], advantages: &[f32], mb: &mut MinibatchBuffers) {
+        let (n, t_max, i, w, k) = (self.envs, self.steps, self.obs_dim, self.width, self.heads);
+        let b = envs.len();
+        mb.obs.resize(t_max * b * i, 0.0);
+        mb.h0.resize(b * w, 0.0);
+        for v in [
+            &mut mb.masks,
+            &mut mb.log_probs,
+            &mut mb.values,
+            &mut mb.returns,
+            &mut mb.advantages,
+        ] {
+            v.resize(t_max * b, 0.0);
+        }
+        mb.actions.resize(t_max * b, 0);
+        mb.aux.resize(t_max * b * k.max(1), 0.0);
+        for (j, &e) in envs.iter().enumerate() {
+            mb.h0[j * w..(j + 1) * w].copy_from_slice(&self.hidden[e * w..(e + 1) * w]);
+            for t in 0..t_max {
+                let (s, d) = (t * n + e, t * b + j);
+                mb.obs[d * i..(d + 1) * i].copy_from_slice(&self.obs[s * i..(s + 1) * i]);
+                mb.masks[d] = self.masks[s];
+                mb.actions[d] = self.actions[s];
+                mb.log_probs[d] = self.log_probs[s];
+                mb.values[d] = self.values[s];
+                mb.returns[d] = self.returns[s];
+                mb.advantages[d] = advantages[s];
+                mb.aux[d * k..(d + 1) * k].copy_from_slice(&self.aux_targets[s * k..(s + 1) * k]);
+            }
+        }
+    }
+}
+
+/// The loss and optimiser settings of the PPO phase (§D.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpdateSettings {
+    pub loss: LossConfig,
+    pub weights: LossWeights,
+    pub max_grad_norm: f32,
+}
+
+/// What the PPO phase of one update returned, as the reference's `update()` returns it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PhaseLosses {
+    /// Means over the `epochs × minibatches` steps.
+    pub value: f64,
+    pub policy: f64,
+    pub entropy: f64,
+    /// Sum over the steps (the paper's logged aux loss, §B.4).
+    pub aux_sum: f64,
+    /// Of the last minibatch.
+    pub approx_kl: f64,
+    /// One per minibatch step, in order.
+    pub clip_fractions: Vec<f32>,
+    /// Mean global gradient norm before clipping.
+    pub grad_norm: f64,
+}
+
+/// Reusable buffers of the PPO phase.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    mb: MinibatchBuffers,
+    grad: Vec<f32>,
+}
+
+/// Step 3 (§D.4): for each epoch's permutation of the env indices, one clipped-PPO step per group
+/// of `envs / minibatches` consecutive entries (each env's whole `T`-step sequence), with global
+/// gradient-norm clipping and an Adam step.
+#[allow(clippy::too_many_arguments)]
+pub fn ppo_epochs(
+    backend: &mut Backend,
+    params: &mut [f32],
+    adam: &mut Adam,
+    storage: &Storage,
+    advantages: &[f32],
+    perms: &[Vec<usize>],
+    minibatches: usize,
+    settings: &UpdateSettings,
+    scratch: &mut Scratch,
+) -> PhaseLosses {
+    let per_mb = storage.envs / minibatches;
+    let mut out = PhaseLosses::default();
+    let mut last = Losses::default();
+    scratch.grad.resize(params.len(), 0.0);
+    for perm in perms {
+        for group in perm.chunks(per_mb) {
+            storage.gather(group, advantages, &mut scratch.mb);
+            let mb = &scratch.mb;
+            let minibatch = Minibatch {
+                steps: storage.steps,
+                envs: group.len(),
+                obs: &mb.obs,
+                h0: &mb.h0,
+                masks: &mb.masks,
+                actions: &mb.actions,
+                old_log_probs: &mb.log_probs,
+                old_values: &mb.values,
+                returns: &mb.returns,
+                advantages: &mb.advantages,
+                aux_targets: &mb.aux,
+            };
+            scratch.grad.iter_mut().for_each(|g| *g = 0.0);
+            let l = backend.loss_and_grad(
+                params,
+                &minibatch,
+                &settings.loss,
+                &settings.weights,
+                &mut scratch.grad,
+            );
+            out.grad_norm += f64::from(clip_grad_norm(&mut scratch.grad, settings.max_grad_norm));
+            adam.update(params, &scratch.grad);
+            out.value += f64::from(l.value);
+            out.policy += f64::from(l.policy);
+            out.entropy += f64::from(l.entropy);
+            out.aux_sum += f64::from(l.aux);
+            out.clip_fractions.push(l.clip_fraction);
+            last = l;
+        }
+    }
+    let steps = out.clip_fractions.len().max(1) as f64;
+    out.value /= steps;
+    out.policy /= steps;
+    out.entropy /= steps;
+    out.grad_norm /= steps;
+    out.approx_kl = f64::from(last.approx_kl);
+    out
+}
+
+/// Where the actions of a rollout come from.
+#[derive(Debug, Clone, Copy)]
+pub enum ActionSource<'a> {
+    /// Sampled from the policy (training).
+    Sample,
+    /// Given, `T × N` action indices (replaying a recorded rollout); log-probs are the policy's.
+    Given(&'a [u8]),
 }
 
 /// One training run.
@@ -496,13 +719,11 @@ pub struct Trainer {
     pub params: Vec<f32>,
     adam: Adam,
     rng: FastRng,
-    roll: Rollout,
+    roll: Storage,
     update: usize,
     env_steps: u64,
     finished: Vec<EpisodeRecord>,
-    mb: MinibatchBuffers,
-    grad: Vec<f32>,
-    heads: Vec<HeadKind>,
+    scratch: Scratch,
     /// Observation size, width and action count (fixed for the run).
     dims: (usize, usize, usize),
 }
@@ -526,7 +747,6 @@ impl Trainer {
         let spec = config.model_spec();
         let dims = (spec.obs_dim, spec.width, spec.actions);
         let tasks = config.supervised_tasks();
-        let heads: Vec<HeadKind> = spec.aux_heads.iter().map(|h| h.kind).collect();
         let env = BatchedEnv::new(config.env_config(), config.envs, config.seed, &tasks).map_err(
             |e| ConfigError {
                 field: "aux",
@@ -537,19 +757,8 @@ impl Trainer {
         let params = spec.layout().init(u64::from(config.seed));
         let adam = Adam::new(params.len(), config.lr, config.adam_eps);
         let mut norm = VecNormalize::new(i, n, config.gamma);
-        let mut roll = Rollout {
-            obs: vec![0.0; (t + 1) * n * i],
-            hidden: vec![0.0; (t + 1) * n * w],
-            masks: vec![1.0; (t + 1) * n],
-            actions: vec![0; t * n],
-            log_probs: vec![0.0; t * n],
-            values: vec![0.0; (t + 1) * n],
-            rewards: vec![0.0; t * n],
-            returns: vec![0.0; (t + 1) * n],
-            aux_targets: vec![0.0; t * n * heads.len()],
-        };
+        let mut roll = Storage::new(n, t, i, w, spec.aux_heads.len());
         norm.reset(&env.obs, &mut roll.obs[..n * i]);
-        let grad = vec![0.0; params.len()];
         Ok(Trainer {
             backend: Backend::new(config.backend, spec),
             rng: FastRng::new(u64::from(config.seed) ^ 0x5eed_0fa1_1000),
@@ -562,9 +771,7 @@ impl Trainer {
             update: 0,
             env_steps: 0,
             finished: Vec::new(),
-            mb: MinibatchBuffers::default(),
-            grad,
-            heads,
+            scratch: Scratch::default(),
             dims,
         })
     }
@@ -637,10 +844,10 @@ impl Trainer {
     }
 
     /// Step 1 of an update (§D.3): `T` steps of every env with the current policy.
-    fn collect_rollout(&mut self) -> (usize, f64, usize) {
+    fn collect_rollout(&mut self, source: ActionSource) -> (usize, f64, usize) {
         let (n, t_max) = (self.config.envs, self.config.num_steps);
         let (i, w, a) = self.dims;
-        let k = self.heads.len();
+        let k = self.roll.heads;
         let mut logits = vec![0.0f32; n * a];
         let mut h = vec![0.0f32; n * w];
         let mut actions = vec![Action::Nothing; n];
@@ -658,21 +865,22 @@ impl Trainer {
                 .act(&self.params, obs_t, &mut h, &mut logits, values);
             self.roll.hidden[(t + 1) * n * w..(t + 2) * n * w].copy_from_slice(&h);
             for b in 0..n {
-                let (act, logp) = sample(&logits[b * a..(b + 1) * a], &mut self.rng);
+                let lg = &logits[b * a..(b + 1) * a];
+                let (act, logp) = match source {
+                    ActionSource::Sample => sample(lg, &mut self.rng),
+                    ActionSource::Given(given) => {
+                        let act = usize::from(given[t * n + b]);
+                        (act, log_prob(lg, act))
+                    }
+                };
                 actions[b] = Action::ALL[act];
                 self.roll.actions[t * n + b] = act as u8;
                 self.roll.log_probs[t * n + b] = logp;
             }
             self.env.step(&actions);
             self.env_steps += n as u64;
-            let (obs_next, rewards) = {
-                let (head, tail) = self.roll.obs.split_at_mut((t + 1) * n * i);
-                let _ = head;
-                (
-                    &mut tail[..n * i],
-                    &mut self.roll.rewards[t * n..(t + 1) * n],
-                )
-            };
+            let obs_next = &mut self.roll.obs[(t + 1) * n * i..(t + 2) * n * i];
+            let rewards = &mut self.roll.rewards[t * n..(t + 1) * n];
             self.norm.step(
                 &self.env.obs,
                 &self.env.reward,
@@ -699,7 +907,7 @@ impl Trainer {
         (episodes, length_sum, successes)
     }
 
-    /// Step 2 (§D.3): bootstrapped discounted returns (no GAE by default) and normalised advantages.
+    /// Step 2 (§D.3): the bootstrap value `V(obs[T], h[T]·m[T])`, returns and normalised advantages.
     fn compute_returns(&mut self) -> Vec<f32> {
         let (n, t_max) = (self.config.envs, self.config.num_steps);
         let (i, w, a) = self.dims;
@@ -713,148 +921,58 @@ impl Trainer {
         let next_values = &mut self.roll.values[t_max * n..];
         self.backend
             .act(&self.params, obs_t, &mut h, &mut logits, next_values);
-
-        let gamma = self.config.gamma as f32;
-        let r = &mut self.roll;
-        if self.config.use_gae {
-            let lambda = self.config.gae_lambda as f32;
-            let mut gae = vec![0.0f32; n];
-            for t in (0..t_max).rev() {
-                for (b, g) in gae.iter_mut().enumerate() {
-                    let s = t * n + b;
-                    let next = (t + 1) * n + b;
-                    let delta = r.rewards[s] + gamma * r.values[next] * r.masks[next] - r.values[s];
-                    *g = delta + gamma * lambda * r.masks[next] * *g;
-                    r.returns[s] = *g + r.values[s];
-                }
-            }
-        } else {
-            r.returns[t_max * n..].copy_from_slice(&r.values[t_max * n..]);
-            for t in (0..t_max).rev() {
-                for b in 0..n {
-                    let s = t * n + b;
-                    let next = (t + 1) * n + b;
-                    r.returns[s] = r.returns[next] * gamma * r.masks[next] + r.rewards[s];
-                }
-            }
-        }
-        let mut adv: Vec<f32> = (0..t_max * n).map(|s| r.returns[s] - r.values[s]).collect();
-        let len = adv.len() as f32;
-        let mean = adv.iter().sum::<f32>() / len;
-        let var = adv.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / (len - 1.0).max(1.0);
-        let std = var.sqrt();
-        adv.iter_mut().for_each(|x| *x = (*x - mean) / (std + 1e-5));
-        adv
+        let gae = self.config.use_gae.then_some(self.config.gae_lambda as f32);
+        self.roll.compute_returns(self.config.gamma as f32, gae);
+        self.roll.normalized_advantages()
     }
 
-    /// Gathers the whole `T`-step sequences of `envs` into the minibatch buffers.
-    fn gather_minibatch(&mut self, envs: &[usize], advantages: &[f32]) {
-        let (n, t_max) = (self.config.envs, self.config.num_steps);
-        let (i, w, _) = self.dims;
-        let k = self.heads.len();
-        let b = envs.len();
-        let mb = &mut self.mb;
-        let r = &self.roll;
-        mb.obs.resize(t_max * b * i, 0.0);
-        mb.h0.resize(b * w, 0.0);
-        for v in [
-            &mut mb.masks,
-            &mut mb.log_probs,
-            &mut mb.values,
-            &mut mb.returns,
-            &mut mb.advantages,
-        ] {
-            v.resize(t_max * b, 0.0);
-        }
-        mb.actions.resize(t_max * b, 0);
-        mb.aux.resize(t_max * b * k.max(1), 0.0);
-        for (j, &e) in envs.iter().enumerate() {
-            mb.h0[j * w..(j + 1) * w].copy_from_slice(&r.hidden[e * w..(e + 1) * w]);
-            for t in 0..t_max {
-                let (s, d) = (t * n + e, t * b + j);
-                mb.obs[d * i..(d + 1) * i].copy_from_slice(&r.obs[s * i..(s + 1) * i]);
-                mb.masks[d] = r.masks[s];
-                mb.actions[d] = r.actions[s];
-                mb.log_probs[d] = r.log_probs[s];
-                mb.values[d] = r.values[s];
-                mb.returns[d] = r.returns[s];
-                mb.advantages[d] = advantages[s];
-                mb.aux[d * k..(d + 1) * k].copy_from_slice(&r.aux_targets[s * k..(s + 1) * k]);
-            }
+    /// The loss and optimiser settings of this run's PPO phase.
+    pub fn update_settings(&self) -> UpdateSettings {
+        UpdateSettings {
+            loss: LossConfig {
+                clip: self.config.clip,
+                clip_value_loss: self.config.clip_value_loss,
+                categorical: self.config.categorical_loss,
+                numeric: self.config.numeric_loss,
+            },
+            weights: LossWeights {
+                policy: 1.0,
+                value: self.config.value_coef,
+                entropy: self.config.entropy_coef,
+                aux: if self.roll.heads == 0 {
+                    0.0
+                } else {
+                    self.config.aux_coef
+                },
+            },
+            max_grad_norm: self.config.max_grad_norm,
         }
     }
 
     /// One full update `j`: rollout, returns, `epochs × minibatches` PPO steps (§D.4).
     pub fn train_update(&mut self) -> UpdateStats {
-        let (episodes, length_sum, successes) = self.collect_rollout();
+        let (episodes, length_sum, successes) = self.collect_rollout(ActionSource::Sample);
         let advantages = self.compute_returns();
-
-        let (n, t_max) = (self.config.envs, self.config.num_steps);
-        let per_mb = n / self.config.minibatches;
-        let cfg = LossConfig {
-            clip: self.config.clip,
-            clip_value_loss: self.config.clip_value_loss,
-            categorical: self.config.categorical_loss,
-            numeric: self.config.numeric_loss,
-        };
-        let weights = LossWeights {
-            policy: 1.0,
-            value: self.config.value_coef,
-            entropy: self.config.entropy_coef,
-            aux: if self.heads.is_empty() {
-                0.0
-            } else {
-                self.config.aux_coef
-            },
-        };
-        let mut sums = Losses::default();
-        let mut last = Losses::default();
-        let mut grad_norm_sum = 0.0f64;
-        let mut order: Vec<usize> = (0..n).collect();
-        for _ in 0..self.config.epochs {
-            shuffle(&mut order, &mut self.rng);
-            for group in order.chunks(per_mb) {
-                self.gather_minibatch(group, &advantages);
-                let mb = &self.mb;
-                let minibatch = Minibatch {
-                    steps: t_max,
-                    envs: group.len(),
-                    obs: &mb.obs,
-                    h0: &mb.h0,
-                    masks: &mb.masks,
-                    actions: &mb.actions,
-                    old_log_probs: &mb.log_probs,
-                    old_values: &mb.values,
-                    returns: &mb.returns,
-                    advantages: &mb.advantages,
-                    aux_targets: &mb.aux,
-                };
-                self.grad.iter_mut().for_each(|g| *g = 0.0);
-                let l = self.backend.loss_and_grad(
-                    &self.params,
-                    &minibatch,
-                    &cfg,
-                    &weights,
-                    &mut self.grad,
-                );
-                grad_norm_sum +=
-                    f64::from(clip_grad_norm(&mut self.grad, self.config.max_grad_norm));
-                self.adam.update(&mut self.params, &self.grad);
-                sums.policy += l.policy;
-                sums.value += l.value;
-                sums.entropy += l.entropy;
-                sums.aux += l.aux;
-                last = l;
-            }
-        }
-        let steps = (self.config.epochs * self.config.minibatches) as f64;
-
-        // The next rollout continues from where this one stopped.
-        let (i, w) = (crate::maze::geometry::OBS_DIM, self.config.width);
-        let r = &mut self.roll;
-        r.obs.copy_within(t_max * n * i.., 0);
-        r.hidden.copy_within(t_max * n * w.., 0);
-        r.masks.copy_within(t_max * n.., 0);
+        let mut order: Vec<usize> = (0..self.config.envs).collect();
+        let perms: Vec<Vec<usize>> = (0..self.config.epochs)
+            .map(|_| {
+                shuffle(&mut order, &mut self.rng);
+                order.clone()
+            })
+            .collect();
+        let settings = self.update_settings();
+        let phase = ppo_epochs(
+            &mut self.backend,
+            &mut self.params,
+            &mut self.adam,
+            &self.roll,
+            &advantages,
+            &perms,
+            self.config.minibatches,
+            &settings,
+            &mut self.scratch,
+        );
+        self.roll.advance();
 
         let stats = UpdateStats {
             update: self.update,
@@ -870,17 +988,47 @@ impl Trainer {
             } else {
                 f64::NAN
             },
-            policy_loss: f64::from(sums.policy) / steps,
-            value_loss: f64::from(sums.value) / steps,
-            entropy: f64::from(sums.entropy) / steps,
-            aux_loss: f64::from(sums.aux),
-            approx_kl: f64::from(last.approx_kl),
-            clip_fraction: f64::from(last.clip_fraction),
-            grad_norm: grad_norm_sum / steps,
+            policy_loss: phase.policy,
+            value_loss: phase.value,
+            entropy: phase.entropy,
+            aux_loss: phase.aux_sum,
+            approx_kl: phase.approx_kl,
+            clip_fraction: phase.clip_fractions.last().map_or(0.0, |&c| f64::from(c)),
+            grad_norm: phase.grad_norm,
         };
         self.update += 1;
         stats
     }
+
+    /// Collects one rollout with the current weights but the given `T × N` actions and moves on to
+    /// the next, without a PPO update: replays a rollout recorded by the reference, whose weights the
+    /// caller sets in [`Trainer::params`] before each call.
+    pub fn replay_rollout(&mut self, actions: &[u8]) -> Result<&Storage, ConfigError> {
+        let (n, t) = (self.config.envs, self.config.num_steps);
+        if actions.len() != n * t || actions.iter().any(|&a| usize::from(a) >= self.dims.2) {
+            return Err(ConfigError {
+                field: "actions",
+                message: format!(
+                    "expected {t} × {n} action indices below {}, got {} values",
+                    self.dims.2,
+                    actions.len()
+                ),
+            });
+        }
+        if self.update > 0 {
+            self.roll.advance();
+        }
+        self.collect_rollout(ActionSource::Given(actions));
+        self.update += 1;
+        Ok(&self.roll)
+    }
+}
+
+/// `log softmax(logits)[k]`.
+fn log_prob(logits: &[f32], k: usize) -> f32 {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let sum: f32 = logits.iter().map(|l| (l - max).exp()).sum();
+    logits[k] - max - sum.ln()
 }
 
 /// A non-negative integer written plainly, with `_` separators, or in float notation (`3e6`).

@@ -20,6 +20,22 @@ struct Outputs {
     logits: Tensor,
     values: Tensor,
     aux: Vec<Tensor>,
+    /// Every affine map of the forward pass.
+    uses: Vec<AffineUse>,
+}
+
+/// `y = x·Wᵀ + b` with `W = t[weight]`, `b = t[bias]`.
+struct AffineUse {
+    weight: usize,
+    bias: usize,
+    x: Tensor,
+    y: Tensor,
+}
+
+/// The loss terms as tensors of the autograd graph.
+struct LossTensors {
+    total: Tensor,
+    losses: Losses,
 }
 
 impl TchNet {
@@ -57,13 +73,25 @@ impl TchNet {
         steps: i64,
     ) -> (Outputs, Tensor) {
         let w = self.spec.width as i64;
-        let linear = |x: &Tensor, k: usize| x.matmul(&t[k].tr()) + &t[k + 1];
+        let uses = std::cell::RefCell::new(Vec::new());
+        let affine = |x: &Tensor, weight: usize, bias: usize| {
+            let y = x.matmul(&t[weight].tr()) + &t[bias];
+            uses.borrow_mut().push(AffineUse {
+                weight,
+                bias,
+                x: x.shallow_clone(),
+                y: y.shallow_clone(),
+            });
+            y
+        };
+        let linear = |x: &Tensor, k: usize| affine(x, k, k + 1);
         let mut h = h0.shallow_clone();
         let mut hs = Vec::with_capacity(steps as usize);
         for s in 0..steps {
             let hp = &h * masks.get(s).unsqueeze(1);
-            let gi = obs.get(s).matmul(&t[0].tr()) + &t[2];
-            let gh = hp.matmul(&t[1].tr()) + &t[3];
+            // weight_ih = t[0], bias_ih = t[2]; weight_hh = t[1], bias_hh = t[3].
+            let gi = affine(&obs.get(s), 0, 2);
+            let gh = affine(&hp, 1, 3);
             let gi = gi.split(w, 1);
             let gh = gh.split(w, 1);
             let r = (&gi[0] + &gh[0]).sigmoid();
@@ -93,6 +121,7 @@ impl TchNet {
                 logits,
                 values,
                 aux,
+                uses: uses.into_inner(),
             },
             h,
         )
@@ -133,14 +162,83 @@ impl TchNet {
         weights: &LossWeights,
         grad: &mut [f32],
     ) -> Losses {
+        let t = self.tensors(p, true);
+        let (loss, _) = self.loss(&t, mb, cfg, weights);
+        loss.total.backward();
+        for (e, tensor) in self.layout.entries.iter().zip(&t) {
+            let g = tensor.grad();
+            if g.defined() {
+                let mut buf = vec![0.0f32; e.len];
+                g.to_kind(Kind::Float).view([-1]).copy_data(&mut buf, e.len);
+                for (d, v) in grad[e.offset..e.offset + e.len].iter_mut().zip(&buf) {
+                    *d += v;
+                }
+            }
+        }
+        loss.losses
+    }
+
+    /// For every gradient entry, the magnitude of the sum that forms it: each weight's gradient is
+    /// `Σ δᵀx` over the samples (and time steps) where its affine map is used, each bias's `Σ δ`;
+    /// this returns `Σ |δ|ᵀ|x|` and `Σ |δ|` (flat layout), with `δ = ∂loss/∂y` at every use.
+    ///
+    /// Why: a float32 implementation of the same sums is off by at most about `u·√n·Σ|terms|`
+    /// (u = 2⁻²⁴; Higham & Mary's probabilistic bound for n terms), however small the sum itself is
+    /// after cancellation. Tolerances built on this depend on the data, not on which kernels the CPU
+    /// makes libtorch pick.
+    pub fn gradient_magnitudes(
+        &self,
+        p: &[f32],
+        mb: &Minibatch,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+    ) -> Vec<f32> {
+        let t = self.tensors(p, true);
+        let (loss, uses) = self.loss(&t, mb, cfg, weights);
+        let ys: Vec<&Tensor> = uses.iter().map(|u| &u.y).collect();
+        let deltas = Tensor::run_backward(&[&loss.total], &ys, false, false);
+        let _guard = tch::no_grad_guard();
+        let mut sums: Vec<Option<Tensor>> = (0..t.len()).map(|_| None).collect();
+        let mut add = |k: usize, v: Tensor| {
+            sums[k] = Some(match sums[k].take() {
+                Some(s) => s + v,
+                None => v,
+            });
+        };
+        for (u, d) in uses.iter().zip(&deltas) {
+            if !d.defined() {
+                continue;
+            }
+            let d = d.abs();
+            add(u.weight, d.tr().matmul(&u.x.abs()));
+            add(u.bias, d.sum_dim_intlist(0, false, self.kind));
+        }
+        let mut out = vec![0.0f32; self.layout.total];
+        for (e, s) in self.layout.entries.iter().zip(sums) {
+            if let Some(s) = s {
+                s.to_kind(Kind::Float)
+                    .view([-1])
+                    .copy_data(&mut out[e.offset..e.offset + e.len], e.len);
+            }
+        }
+        out
+    }
+
+    /// The weighted total loss as a graph over `t`, its terms, and the forward pass's affine maps.
+    fn loss(
+        &self,
+        t: &[Tensor],
+        mb: &Minibatch,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+    ) -> (LossTensors, Vec<AffineUse>) {
         let (steps, envs) = (mb.steps as i64, mb.envs as i64);
         let (i, w) = (self.spec.obs_dim as i64, self.spec.width as i64);
         let m = steps * envs;
-        let t = self.tensors(p, true);
         let obs = self.input(mb.obs, &[steps, envs, i]);
         let h0 = self.input(mb.h0, &[envs, w]);
         let masks = self.input(mb.masks, &[steps, envs]);
-        let (out, _) = self.forward(&t, &obs, &h0, &masks, steps);
+        let (out, _) = self.forward(t, &obs, &h0, &masks, steps);
 
         let actions =
             Tensor::from_slice(&mb.actions.iter().map(|&a| i64::from(a)).collect::<Vec<_>>())
@@ -205,30 +303,20 @@ impl TchNet {
             + &policy * f64::from(weights.policy)
             + &aux * f64::from(weights.aux)
             - &entropy * f64::from(weights.entropy);
-        total.backward();
-        for (e, tensor) in self.layout.entries.iter().zip(&t) {
-            let g = tensor.grad();
-            if g.defined() {
-                let mut buf = vec![0.0f32; e.len];
-                g.to_kind(Kind::Float).view([-1]).copy_data(&mut buf, e.len);
-                for (d, v) in grad[e.offset..e.offset + e.len].iter_mut().zip(&buf) {
-                    *d += v;
-                }
-            }
-        }
         let _guard = tch::no_grad_guard();
-        let approx_kl = (&old_logp - &logp).mean(self.kind);
+        let approx_kl = ((&ratio - 1.0) - (&logp - &old_logp)).mean(self.kind);
         let clip_fraction = ((&ratio - 1.0).abs().gt(clip))
             .to_kind(self.kind)
             .mean(self.kind);
         let scalar = |x: &Tensor| x.double_value(&[]) as f32;
-        Losses {
+        let losses = Losses {
             policy: scalar(&policy),
             value: scalar(&value),
             entropy: scalar(&entropy),
             aux: scalar(&aux),
             approx_kl: scalar(&approx_kl),
             clip_fraction: scalar(&clip_fraction),
-        }
+        };
+        (LossTensors { total, losses }, out.uses)
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod env;
 pub mod pipeline;
+pub mod tool;
 pub mod train;
 
 use indicatif::{ProgressBar, ProgressStyle};

@@ -22,8 +22,10 @@ impl Stage for Train {
         "train"
     }
 
+    /// 2: Adam's `1 − β` coefficients as PyTorch rounds them and the reference's approx-KL estimator
+    /// (found by replaying the reference's own updates).
     fn version(&self) -> u32 {
-        1
+        2
     }
 
     fn about(&self) -> &'static str {
