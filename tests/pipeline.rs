@@ -542,9 +542,19 @@ fn a_failing_instance_stops_its_dependents_not_its_siblings() {
 
 #[test]
 fn shipped_pipelines_are_valid_and_expand_as_designed() {
-    let q = mwm_pipe::pipeline::load_file(&root().join("pipelines/quickstart.yaml"), &[]).unwrap();
+    let q = mwm_pipe::pipeline::load_file(
+        &root().join("pipelines/quickstart.yaml"),
+        &[],
+        &mwm_pipe::stages::REGISTRY,
+    )
+    .unwrap();
     assert_eq!(q.instances.len(), 9);
-    let a = mwm_pipe::pipeline::load_file(&root().join("pipelines/aux_tasks.yaml"), &[]).unwrap();
+    let a = mwm_pipe::pipeline::load_file(
+        &root().join("pipelines/aux_tasks.yaml"),
+        &[],
+        &mwm_pipe::stages::REGISTRY,
+    )
+    .unwrap();
     let trains = a
         .instances
         .iter()
@@ -561,9 +571,12 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
         140,
         "fan-in over seeds and aux within one batch size"
     );
-    let synthetic =
-        mwm_pipe::pipeline::load_file(&root().join("tests/pipelines/synthetic_10k.yaml"), &[])
-            .unwrap();
+    let synthetic = mwm_pipe::pipeline::load_file(
+        &root().join("tests/pipelines/synthetic_10k.yaml"),
+        &[],
+        &mwm_pipe::stages::REGISTRY,
+    )
+    .unwrap();
     assert_eq!(synthetic.instances.len(), 10_000);
 }
 
@@ -660,6 +673,6 @@ proptest::proptest! {
         let at = cut.min(bytes.len());
         let end = (at + len).min(bytes.len());
         let mangled: String = bytes[..at].iter().chain(insert.chars().collect::<Vec<_>>().iter()).chain(bytes[end..].iter()).collect();
-        let _ = mwm_pipe::pipeline::spec::load(&mangled, "mangled.yaml", &[]);
+        let _ = mwm_pipe::pipeline::spec::load(&mangled, "mangled.yaml", &[], &mwm_pipe::stages::REGISTRY);
     }
 }

@@ -14,7 +14,11 @@ fn load_pipeline(args: &PipelineArgs) -> Result<mwm_pipe::pipeline::Pipeline> {
                 .map_err(anyhow::Error::msg)
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(mwm_pipe::pipeline::load_file(&args.file, &overrides)?)
+    Ok(mwm_pipe::pipeline::load_file(
+        &args.file,
+        &overrides,
+        &mwm_pipe::stages::REGISTRY,
+    )?)
 }
 
 fn statuses(
@@ -222,7 +226,7 @@ pub fn gc(
     };
     let mut referenced = std::collections::BTreeSet::new();
     for f in &files {
-        let p = mwm_pipe::pipeline::load_file(f, &[])?;
+        let p = mwm_pipe::pipeline::load_file(f, &[], &mwm_pipe::stages::REGISTRY)?;
         for i in &p.instances {
             referenced.insert((p.stages[i.stage].kind.kind().to_string(), i.key.clone()));
         }

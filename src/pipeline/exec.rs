@@ -6,9 +6,9 @@
 
 use super::plan::{record, RunState};
 use super::spec::Pipeline;
+use super::stage::{InputInstance, StageContext};
 use super::store::{now_unix, Meta, Store, StoreError};
 use crate::progress::Progress;
-use crate::stages::{InputInstance, StageContext};
 use crate::table::{Column, Table};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -207,7 +207,7 @@ fn execute(p: &Pipeline, dirs: &Dirs, i: usize, force: bool, observer: &dyn Obse
         inputs: super::plan::input_pairs(p, i),
         crate_version: env!("CARGO_PKG_VERSION").to_string(),
         git: env!("MWM_GIT_REV").to_string(),
-        seed: inst.params.get("seed").cloned(),
+        seed: kind.seed(&inst.params),
         started_unix: started,
         finished_unix: now_unix(),
         tables: vec![],
@@ -266,7 +266,7 @@ fn stage_indices(
         .collect()
 }
 
-/// Runs the pipeline; afterwards writes `state.json`, the per-stage manifests and report files.
+/// Runs the pipeline; afterwards writes `state.json`, the per-stage manifests and published files.
 pub fn run(
     p: &Pipeline,
     dirs: &Dirs,
@@ -353,7 +353,7 @@ pub fn run(
 }
 
 /// Bookkeeping after a run: `state.json`, `data/runs/<pipeline>/<stage>.parquet` manifests and
-/// `reports/<pipeline>/<stage>/` copies of report files.
+/// `reports/<pipeline>/<stage>/` copies of published files.
 pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
     let store = Store::new(&dirs.store);
     let mut state = RunState::load(&dirs.runs, &p.name);
@@ -410,8 +410,8 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
             for (_, col) in tables.iter_mut() {
                 col.resize(row + 1, String::new());
             }
-            if kind == "report" {
-                // One folder per instance when the report stage expands over axes.
+            if s.kind.publishes() {
+                // One folder per instance when a publishing stage expands over axes.
                 let mut dest = dirs.reports.join(&p.name).join(&s.name);
                 if !inst.cell.is_empty() {
                     let cell: Vec<String> =

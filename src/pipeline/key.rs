@@ -3,7 +3,7 @@
 //! stage may record which instances it read). Same key ⇔ same computation.
 
 use super::spec::Pipeline;
-use crate::stages::Canonical;
+use super::stage::Canonical;
 
 fn field(h: &mut blake3::Hasher, bytes: &[u8]) {
     h.update(&(bytes.len() as u64).to_le_bytes());
@@ -63,25 +63,19 @@ mod tests {
         let p: Canonical = [("lr".to_string(), "0.0007".to_string())]
             .into_iter()
             .collect();
-        let i = [("train[seed=0]", "abc")];
-        let base = instance_key("train", 1, &p, &i);
-        assert_eq!(base, instance_key("train", 1, &p.clone(), &i));
+        let i = [("fit[seed=0]", "abc")];
+        let base = instance_key("fit", 1, &p, &i);
+        assert_eq!(base, instance_key("fit", 1, &p.clone(), &i));
         assert_eq!(base.len(), 32);
-        assert_ne!(base, instance_key("train", 2, &p, &i));
-        assert_ne!(base, instance_key("report", 1, &p, &i));
-        assert_ne!(
-            base,
-            instance_key("train", 1, &p, &[("train[seed=0]", "abd")])
-        );
-        assert_ne!(
-            base,
-            instance_key("train", 1, &p, &[("train[seed=1]", "abc")])
-        );
-        assert_ne!(base, instance_key("train", 1, &p, &[]));
+        assert_ne!(base, instance_key("fit", 2, &p, &i));
+        assert_ne!(base, instance_key("draw", 1, &p, &i));
+        assert_ne!(base, instance_key("fit", 1, &p, &[("fit[seed=0]", "abd")]));
+        assert_ne!(base, instance_key("fit", 1, &p, &[("fit[seed=1]", "abc")]));
+        assert_ne!(base, instance_key("fit", 1, &p, &[]));
         let q: Canonical = [("lr".to_string(), "0.0003".to_string())]
             .into_iter()
             .collect();
-        assert_ne!(base, instance_key("train", 1, &q, &i));
+        assert_ne!(base, instance_key("fit", 1, &q, &i));
         // Length prefixes keep ("a", "bc") and ("ab", "c") apart.
         let a: Canonical = [("a".to_string(), "bc".to_string())].into_iter().collect();
         let b: Canonical = [("ab".to_string(), "c".to_string())].into_iter().collect();

@@ -6,6 +6,7 @@ pub mod exec;
 pub mod key;
 pub mod plan;
 pub mod spec;
+pub mod stage;
 pub mod store;
 pub mod yaml;
 

@@ -4,8 +4,8 @@
 //! The previous keys come from `data/runs/<pipeline>/state.json`, written after every run.
 
 use super::spec::Pipeline;
+use super::stage::Canonical;
 use super::store::Store;
-use crate::stages::Canonical;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

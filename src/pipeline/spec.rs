@@ -2,22 +2,22 @@
 //! expansion of stages over the matrix into instances with resolved params and inputs.
 //!
 //! ```yaml
-//! name: quickstart
+//! name: demo
 //! matrix:
 //!   seed: {range: [0, 2]}          # integers 0, 1
-//!   aux: [none, faced_wall]
+//!   lr: [0.001, 0.0003]
 //! defaults:
-//!   train: {total_steps: 2e5}      # params for every stage of kind `train`
+//!   fit: {steps: 2e5}              # params for every stage of kind `fit`
 //! stages:
-//!   train:
-//!     kind: train
-//!     foreach: [seed, aux]
-//!     params: {seed: "${seed}", aux: "${aux}"}
-//!   curves: {kind: report, inputs: [train]}   # fan-in: one report over every train instance
+//!   model:
+//!     kind: fit
+//!     foreach: [seed, lr]
+//!     params: {seed: "${seed}", lr: "${lr}"}
+//!   summary: {kind: summarize, inputs: [model]}   # fan-in: one instance over every model instance
 //! ```
 
+use super::stage::{Canonical, ParamValue, Registry, Stage};
 use super::yaml::{self, Node, Pos, Scalar};
-use crate::stages::{self, Canonical, ParamValue, Stage};
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -390,7 +390,12 @@ fn param_value(
 }
 
 /// Parses, validates and expands a pipeline file's text.
-pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, SpecError> {
+pub fn load(
+    text: &str,
+    file: &str,
+    overrides: &[Override],
+    registry: &Registry,
+) -> Result<Pipeline, SpecError> {
     let ctx = Ctx { file };
     let root = yaml::parse(text).map_err(|e| ctx.err(e.pos, "", e.message, None))?;
     let top = ctx.map(&root, "")?;
@@ -447,12 +452,12 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
     let mut defaults: BTreeMap<String, Vec<(String, Pos, Node)>> = BTreeMap::new();
     if let Some((_, _, d)) = get("defaults") {
         for (kind, p, v) in ctx.map(d, "defaults")? {
-            if stages::find(kind).is_none() {
+            if registry.find(kind).is_none() {
                 return Err(ctx.err(
                     *p,
                     &format!("defaults.{kind}"),
                     format!("unknown stage kind `{kind}`"),
-                    Some(kinds_hint()),
+                    Some(kinds_hint(registry)),
                 ));
             }
             defaults.insert(
@@ -501,16 +506,16 @@ pub fn load(text: &str, file: &str, overrides: &[Override]) -> Result<Pipeline, 
                 *spos,
                 &format!("{f}.kind"),
                 "missing `kind`",
-                Some(kinds_hint()),
+                Some(kinds_hint(registry)),
             ));
         };
         let kind_name = ctx.string(kind_node, &format!("{f}.kind"))?;
-        let kind = stages::find(&kind_name).ok_or_else(|| {
+        let kind = registry.find(&kind_name).ok_or_else(|| {
             ctx.err(
                 kind_node.pos(),
                 &format!("{f}.kind"),
                 format!("unknown stage kind `{kind_name}`"),
-                Some(kinds_hint()),
+                Some(kinds_hint(registry)),
             )
         })?;
         let mut foreach = Vec::new();
@@ -712,10 +717,11 @@ fn relocate(n: Node) -> Node {
     }
 }
 
-fn kinds_hint() -> String {
+fn kinds_hint(registry: &Registry) -> String {
     format!(
         "stage kinds: {}",
-        stages::registry()
+        registry
+            .kinds()
             .iter()
             .map(|s| s.kind())
             .collect::<Vec<_>>()
@@ -878,7 +884,11 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
 }
 
 /// Reads and loads a pipeline file.
-pub fn load_file(path: &std::path::Path, overrides: &[Override]) -> Result<Pipeline, SpecError> {
+pub fn load_file(
+    path: &std::path::Path,
+    overrides: &[Override],
+    registry: &Registry,
+) -> Result<Pipeline, SpecError> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SpecError {
         file: file.clone(),
@@ -887,5 +897,5 @@ pub fn load_file(path: &std::path::Path, overrides: &[Override]) -> Result<Pipel
         message: format!("cannot read the pipeline file: {e}"),
         hint: None,
     })?;
-    load(&text, &file, overrides)
+    load(&text, &file, overrides, registry)
 }

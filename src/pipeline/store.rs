@@ -4,7 +4,7 @@
 //! or edited table is detected. One `flock` per key serialises concurrent runs; the kernel drops it
 //! when a process dies, so a killed run never leaves a lock to clean up by hand.
 
-use crate::stages::{Canonical, StageOutput};
+use super::stage::{Canonical, StageOutput};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::os::fd::AsRawFd;

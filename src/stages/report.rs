@@ -64,6 +64,10 @@ impl Stage for Report {
         .collect())
     }
 
+    fn publishes(&self) -> bool {
+        true
+    }
+
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
         let group_by = &ctx.params["group_by"];
         let mut groups: BTreeMap<String, Vec<EpisodeSeries>> = BTreeMap::new();

@@ -63,6 +63,10 @@ impl Stage for Train {
         Ok(c.to_pairs().into_iter().collect())
     }
 
+    fn seed(&self, params: &Canonical) -> Option<String> {
+        params.get("seed").cloned()
+    }
+
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
         let config = config_from(ctx.params)?;
         // Snapshots in the work folder let a killed run continue where it stopped.
