@@ -76,17 +76,21 @@ pub fn bench_env(variant: Variant, envs: usize, seconds: f64, json: bool) -> Res
     if json {
         println!("{}", serde_json::to_string(&b)?);
     } else {
+        println!("CPU: {}", b.cpu);
         println!("env {} (one core, random actions)", b.variant);
         println!(
             "  1 env:          {:>12.0} steps/s",
             b.single_env_steps_per_s
         );
         println!(
-            "  {} batched envs: {:>12.0} steps/s  ({:.0}x the reference Python env's ~{:.0} steps/s)",
+            "  {} batched envs: {:>12.0} steps/s = {:.0}× the reference Python env's {}",
             b.batched_envs,
             b.batched_steps_per_s,
             b.ratio_to_reference,
-            mwm_pipe::bench::REFERENCE_ENV_STEPS_PER_S
+            mwm_pipe::bench::reference_label(
+                b.reference_steps_per_s,
+                mwm_pipe::bench::REFERENCE_ENV_STEPS_PER_S_AMD_EPYC
+            )
         );
     }
     Ok(ExitCode::SUCCESS)

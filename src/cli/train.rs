@@ -124,8 +124,9 @@ pub fn bench_train(
     if json {
         println!("{}", serde_json::to_string(&b)?);
     } else {
+        println!("CPU: {}", b.cpu);
         println!(
-            "train {} backend, batch {}, {} agent(s) in lockstep × {} updates (one core): {:.0} env steps/s — a 3M-step agent in {:.0} s, {:.1}x the authors' Python trainer (~{:.0} steps/s)",
+            "train {} backend, batch {}, {} agent(s) in lockstep × {} updates (one core): {:.0} env steps/s — a 3M-step agent in {:.0} s; {:.1}× the authors' Python trainer's {}",
             b.backend,
             b.batch,
             b.agents,
@@ -133,7 +134,10 @@ pub fn bench_train(
             b.env_steps_per_s,
             b.seconds_per_3m_steps,
             b.ratio_to_reference,
-            mwm_pipe::bench::REFERENCE_TRAIN_STEPS_PER_S
+            mwm_pipe::bench::reference_label(
+                b.reference_steps_per_s,
+                mwm_pipe::bench::REFERENCE_TRAIN_STEPS_PER_S_AMD_EPYC
+            )
         );
     }
     Ok(ExitCode::SUCCESS)
