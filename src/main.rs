@@ -68,6 +68,15 @@ enum Command {
         /// No progress output.
         #[arg(long)]
         quiet: bool,
+        /// Seconds between the resumable snapshots long instances save (a killed run resumes from
+        /// the last one).
+        #[arg(
+            long,
+            default_value_t = 2.0,
+            env = "MWM_PIPE_SNAPSHOT_EVERY",
+            value_name = "SECONDS"
+        )]
+        snapshot_every: f64,
     },
     /// Per-stage counts of cached, missing and stale instances.
     Status {
@@ -270,7 +279,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
             only,
             force,
             quiet,
-        } => cli::pipeline::run_pipeline(&pipeline, &dirs, jobs, only, force, quiet),
+            snapshot_every,
+        } => {
+            if !(snapshot_every.is_finite() && snapshot_every >= 0.0) {
+                anyhow::bail!(
+                    "--snapshot-every {snapshot_every}: expected a non-negative number of seconds"
+                );
+            }
+            let opts = mwm_pipe::pipeline::exec::RunOptions {
+                jobs,
+                only,
+                force,
+                snapshot_every: std::time::Duration::from_secs_f64(snapshot_every),
+            };
+            cli::pipeline::run_pipeline(&pipeline, &dirs, &opts, quiet)
+        }
         Command::Status { pipeline } => cli::pipeline::status(&pipeline, &dirs),
         Command::Show {
             pipeline,

@@ -594,7 +594,10 @@ fn kill_9_during_training_then_rerun_resumes_to_the_uninterrupted_tables() {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
         .arg("--data")
         .arg(dir.path().join("data"))
-        .args(["run", &file, "--quiet"])
+        .arg("--reports")
+        .arg(dir.path().join("reports"))
+        // A snapshot at every checkpoint update, however fast the machine trains.
+        .args(["run", &file, "--quiet", "--snapshot-every", "0"])
         .spawn()
         .unwrap();
     let store = dir.path().join("data/store/train");

@@ -924,24 +924,25 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
     // Reward shaping by the recording code's keywords (§A.12: at HEAD `explore` gives no bonus).
     let rew = argv.kwarg("rew_structure").unwrap_or("goal");
     let bonus = argv.kwarg("sub_goal_reward");
-    c.aux_tasks =
-        match (rew, revision) {
-            ("goal", _) | ("explore", Revision::PpoAux) => vec![],
-            ("dist", _) if bonus.is_none_or(|b| b.parse::<f64>() == Ok(0.0015)) => {
-                vec![AuxTask::DistanceReward]
-            }
-            ("explore", Revision::Training) | ("explorebonus", _)
-                if bonus.is_none_or(|b| b.parse::<f64>() == Ok(0.01)) =>
-            {
-                vec![AuxTask::ExploreBonus]
-            }
-            _ => return err(
+    c.aux_tasks = match (rew, revision) {
+        ("goal", _) | ("explore", Revision::PpoAux) => vec![],
+        ("dist", _) if bonus.is_none_or(|b| b.parse::<f64>() == Ok(0.0015)) => {
+            vec![AuxTask::DistanceReward]
+        }
+        ("explore", Revision::Training) | ("explorebonus", _)
+            if bonus.is_none_or(|b| b.parse::<f64>() == Ok(0.01)) =>
+        {
+            vec![AuxTask::ExploreBonus]
+        }
+        _ => {
+            return err(
                 "argv rew_structure",
                 format!(
                     "`{rew}` with sub_goal_reward {bonus:?} is not a reward structure of the study"
                 ),
-            ),
-        };
+            )
+        }
+    };
     c.total_steps = (c.envs * c.num_steps) as u64 * 1_000_000;
     c.validate().map_err(|e| ReplayError {
         field: format!("argv ({})", e.field),

@@ -84,16 +84,14 @@ pub fn plan(
 pub fn run_pipeline(
     args: &PipelineArgs,
     dirs: &mwm_pipe::pipeline::exec::Dirs,
-    jobs: usize,
-    only: Vec<String>,
-    force: Vec<String>,
+    opts: &mwm_pipe::pipeline::exec::RunOptions,
     quiet: bool,
 ) -> Result<ExitCode> {
-    use mwm_pipe::pipeline::exec::{self, Outcome, RunOptions};
+    use mwm_pipe::pipeline::exec::{self, Outcome};
     let p = load_pipeline(args)?;
     tch::set_num_threads(1);
     let display = super::RunDisplay::new(p.instances.len() as u64, quiet);
-    let summary = exec::run(&p, dirs, &RunOptions { jobs, only, force }, &display)?;
+    let summary = exec::run(&p, dirs, opts, &display)?;
     display.finish();
     let ran = summary.count(|o| matches!(o, Outcome::Ran { .. }));
     let cached = summary.count(|o| matches!(o, Outcome::Cached));

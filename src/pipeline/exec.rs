@@ -35,13 +35,27 @@ impl Dirs {
 }
 
 /// Command-line choices of a run.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunOptions {
     pub jobs: usize,
     /// Run only these stages (and whatever they need that is not cached).
     pub only: Vec<String>,
     /// Recompute these stages' instances even if cached.
     pub force: Vec<String>,
+    /// How often long instances save resumable state in their work folder (none are saved more
+    /// often than the stage's own natural boundaries, e.g. checkpoint updates).
+    pub snapshot_every: std::time::Duration,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            jobs: 1,
+            only: Vec::new(),
+            force: Vec::new(),
+            snapshot_every: std::time::Duration::from_secs(2),
+        }
+    }
 }
 
 /// How one instance ended.
@@ -130,7 +144,14 @@ fn input_instances(
         .collect()
 }
 
-fn execute(p: &Pipeline, dirs: &Dirs, i: usize, force: bool, observer: &dyn Observer) -> Outcome {
+fn execute(
+    p: &Pipeline,
+    dirs: &Dirs,
+    i: usize,
+    force: bool,
+    snapshot_every: std::time::Duration,
+    observer: &dyn Observer,
+) -> Outcome {
     let store = Store::new(&dirs.store);
     let inst = &p.instances[i];
     let decl = &p.stages[inst.stage];
@@ -178,6 +199,7 @@ fn execute(p: &Pipeline, dirs: &Dirs, i: usize, force: bool, observer: &dyn Obse
             params: &inst.params,
             inputs: &inputs,
             work_dir: work_dir.clone(),
+            snapshot_every,
             threads: decl.threads,
             progress: progress.as_mut(),
         };
@@ -321,7 +343,7 @@ pub fn run(
                 let forced = force.contains(&p.instances[i].stage);
                 scope.spawn(move || {
                     // Whatever happens inside, the scheduler hears back (no hang on a bug).
-                    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, observer)))
+                    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, opts.snapshot_every, observer)))
                         .unwrap_or_else(|_| Outcome::Failed {
                             message: "mwm-pipe panicked while storing this instance (a bug, please report it)".into(),
                             log: log_path(dirs, p, &p.instances[i].id),

@@ -70,6 +70,8 @@ pub struct StageContext<'a> {
     pub inputs: &'a [InputInstance],
     /// A folder that survives a killed run (for resumable progress); removed when the instance is done.
     pub work_dir: PathBuf,
+    /// How often to save resumable state into `work_dir` (`run --snapshot-every`).
+    pub snapshot_every: std::time::Duration,
     pub threads: usize,
     pub progress: &'a mut dyn Progress,
 }

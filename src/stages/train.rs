@@ -73,7 +73,7 @@ impl Stage for Train {
         let run = crate::agent::run::train_resumable(
             &config,
             Some(&ctx.work_dir),
-            crate::agent::run::SNAPSHOT_EVERY,
+            ctx.snapshot_every,
             ctx.progress,
         )
         .map_err(|e| StageError(e.to_string()))?;
