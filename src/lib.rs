@@ -6,6 +6,7 @@ pub mod analysis;
 pub mod aux_tasks;
 pub mod bench;
 pub mod maze;
+pub mod params;
 pub mod pipeline;
 pub mod progress;
 pub mod report;

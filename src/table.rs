@@ -63,6 +63,39 @@ impl PartialEq for Column {
     }
 }
 
+/// A column's element type, as stage kinds declare their tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnType {
+    U32,
+    U64,
+    I64,
+    F32,
+    F64,
+    Bool,
+    Str,
+    ListF32,
+    ListF64,
+    ListU64,
+}
+
+impl ColumnType {
+    /// The Arrow type the Parquet file holds (what polars and pandas report).
+    pub fn arrow_name(self) -> &'static str {
+        match self {
+            ColumnType::U32 => "uint32",
+            ColumnType::U64 => "uint64",
+            ColumnType::I64 => "int64",
+            ColumnType::F32 => "float32",
+            ColumnType::F64 => "float64",
+            ColumnType::Bool => "bool",
+            ColumnType::Str => "string",
+            ColumnType::ListF32 => "list<float32>",
+            ColumnType::ListF64 => "list<float64>",
+            ColumnType::ListU64 => "list<uint64>",
+        }
+    }
+}
+
 impl Column {
     pub fn len(&self) -> usize {
         match self {
@@ -81,6 +114,21 @@ impl Column {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    pub fn column_type(&self) -> ColumnType {
+        match self {
+            Column::U32(_) => ColumnType::U32,
+            Column::U64(_) => ColumnType::U64,
+            Column::I64(_) => ColumnType::I64,
+            Column::F32(_) => ColumnType::F32,
+            Column::F64(_) => ColumnType::F64,
+            Column::Bool(_) => ColumnType::Bool,
+            Column::Str(_) => ColumnType::Str,
+            Column::ListF32(_) => ColumnType::ListF32,
+            Column::ListF64(_) => ColumnType::ListF64,
+            Column::ListU64(_) => ColumnType::ListU64,
+        }
     }
 
     fn type_name(&self) -> &'static str {

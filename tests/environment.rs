@@ -591,9 +591,13 @@ fn other_wall_colour_and_poster_options_of_section_a3() {
         theta: PI,
     });
     assert_eq!(colour_codes(&env), vec![2; 12], "West is green");
-    let mut c = mwm_pipe::agent::ppo::PpoConfig::default();
-    c.set("variant", "1_wall_color").unwrap();
-    c.set("wall_colors", "3").unwrap();
+    let c = mwm_pipe::agent::params::TrainParams {
+        variant: "1_wall_color".into(),
+        wall_colors: Some(3.0),
+        ..Default::default()
+    }
+    .to_config()
+    .unwrap();
     assert_eq!(
         c.env_config().layout.walls.colours()[1],
         mwm_pipe::maze::Colour::Green

@@ -47,18 +47,14 @@ const INVALID: &[(&str, &str, &str)] = &[
     (
         "08_wrong_param_type",
         "6:7",
-        "`lots` is not a non-negative integer",
+        "field `stages.t.params.total_steps`: \"lots\" is not a whole number ≥ 0",
     ),
     (
         "09_width_zero",
         "5:14",
         "field `stages.t.params.width`: must be at least 1",
     ),
-    (
-        "10_negative_steps",
-        "6:7",
-        "`-5` is not a non-negative integer",
-    ),
+    ("10_negative_steps", "6:7", "-5 is not a whole number ≥ 0"),
     ("11_unknown_input", "6:14", "unknown input stage `trian`"),
     ("12_cycle", "6:3", "dependency cycle: b → a → b"),
     ("13_undefined_var", "9:13", "undefined `${sed}`"),
@@ -103,7 +99,7 @@ const INVALID: &[(&str, &str, &str)] = &[
     (
         "28_bad_checkpoint_steps",
         "8:7",
-        "`soon` is not a step count",
+        "\"soon\" is not a whole number ≥ 0",
     ),
     (
         "29_bad_group_by",
@@ -159,6 +155,21 @@ const INVALID: &[(&str, &str, &str)] = &[
         "would expand to more than 1000000 instances",
     ),
     ("42_empty_stage_name", "3:3", "is not a valid stage name"),
+    (
+        "43_list_for_a_number",
+        "6:7",
+        "field `stages.t.params.lr`: invalid type: sequence, expected f64",
+    ),
+    (
+        "44_steps_and_updates",
+        "9:7",
+        "field `stages.c.params.updates`: give either `steps` or `updates`, not both",
+    ),
+    (
+        "45_text_for_a_flag",
+        "6:7",
+        "field `stages.t.params.use_gae`: invalid type: string \"maybe\", expected a boolean",
+    ),
 ];
 
 #[test]
@@ -168,7 +179,7 @@ fn command_line_overrides_are_validated_and_blamed_on_set() {
     for (set, want) in [
         (
             "train.lr=abc",
-            "--set: field `stages.train.params.lr`: `abc` is not a number",
+            "--set: field `stages.train.params.lr`: invalid type: string \"abc\", expected f64",
         ),
         (
             "train.seed=${foo}",
@@ -292,7 +303,7 @@ fn reruns_compute_only_what_changed_and_plan_says_why() {
     write_pipeline(dir.path(), &edited);
     let plan = stdout(&mwm(dir.path(), &["plan", &file]));
     assert!(
-        plan.contains("stale    checkpoints[seed=0,aux=none]  (params.values 0,3 → 3)"),
+        plan.contains("stale    checkpoints[seed=0,aux=none]  (params.updates [0,3] → [3])"),
         "{plan}"
     );
     assert!(
@@ -436,7 +447,11 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
         &dir.path().join("data/runs/tiny/checkpoints.parquet"),
     )
     .unwrap();
-    assert_eq!(m.strs("seed").unwrap(), &vec!["0", "0", "1", "1"]);
+    // Matrix values keep their YAML types: the seed axis is an integer column.
+    assert_eq!(
+        m.column("seed").unwrap(),
+        &mwm_pipe::table::Column::I64(vec![0, 0, 1, 1])
+    );
     assert_eq!(
         m.strs("aux").unwrap(),
         &vec!["none", "faced_wall", "none", "faced_wall"]

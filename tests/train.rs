@@ -225,14 +225,17 @@ fn bad_training_parameters_fail_before_any_work() {
     let out = dir.path().join("never");
     let out = out.to_str().unwrap();
     for (set, want) in [
-        ("total_steps=-5", "`-5` is not a non-negative integer"),
+        (
+            "total_steps=-5",
+            "--set total_steps: -5 is not a whole number ≥ 0",
+        ),
         ("aux=faced_wal", "unknown auxiliary task `faced_wal`"),
         (
             "width=0",
             "invalid training parameter `width`: must be at least 1",
         ),
         ("envs=0", "invalid training parameter `envs`"),
-        ("speed=3", "unknown parameter `speed`"),
+        ("speed=3", "--set speed: unknown parameter"),
         ("total_steps=100", "is less than one batch"),
         ("lr", "expected KEY=VALUE"),
     ] {

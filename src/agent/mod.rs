@@ -6,6 +6,7 @@ pub mod model;
 pub mod native;
 pub mod normalize;
 pub mod optim;
+pub mod params;
 pub mod ppo;
 pub mod replay;
 pub mod run;

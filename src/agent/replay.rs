@@ -15,7 +15,7 @@ use super::optim::Adam;
 use super::ppo::{ppo_epochs, PpoConfig, Scratch, Storage, Trainer, UpdateSettings};
 use super::{Backend, BackendKind};
 use crate::aux_tasks::AuxTask;
-use crate::maze::{Revision, Side};
+use crate::maze::{Revision, Side, WallColours};
 use serde_json::Value;
 
 /// Weights must land within this of the reference's after an update (README: a float64 replay of the
@@ -903,10 +903,14 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
         }
     }
     if let Some(v) = argv.kwarg("wall_colors") {
-        c.set("wall_colors", v).map_err(|e| ReplayError {
-            field: "argv wall_colors".into(),
-            message: e.message,
-        })?;
+        c.layout.walls = v
+            .parse::<f64>()
+            .ok()
+            .and_then(|code| WallColours::ALL.into_iter().find(|w| w.code() == code))
+            .ok_or_else(|| ReplayError {
+                field: "argv wall_colors".into(),
+                message: format!("`{v}` is not a wall_colors code (1, 2, 2.5, 3, 3.5 or 4)"),
+            })?;
     }
     c.layout.poster = match argv.kwarg("poster") {
         None | Some("False") | Some("None") => None,

@@ -34,7 +34,7 @@ pub fn provenance(config: &PpoConfig) -> Vec<(String, String)> {
         ("seed".to_string(), config.seed.to_string()),
     ];
     m.extend(
-        config
+        super::params::TrainParams::from_config(config)
             .to_pairs()
             .into_iter()
             .map(|(k, v)| (format!("param.{k}"), v)),
@@ -66,7 +66,7 @@ const SNAPSHOT_MAGIC: &[u8; 8] = b"MWMTRN01";
 pub const SNAPSHOT_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 
 fn config_digest(config: &PpoConfig) -> Vec<u8> {
-    let text: String = config
+    let text: String = super::params::TrainParams::from_config(config)
         .to_pairs()
         .iter()
         .map(|(k, v)| format!("{k}={v}\n"))

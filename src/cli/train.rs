@@ -1,6 +1,7 @@
 //! `mwm-pipe train`, `mwm-pipe report curves` and `mwm-pipe bench train`.
 
 use anyhow::{bail, Context, Result};
+use mwm_pipe::agent::params::TrainParams;
 use mwm_pipe::agent::ppo::PpoConfig;
 use mwm_pipe::agent::BackendKind;
 use std::process::ExitCode;
@@ -11,19 +12,20 @@ pub fn train(
     quiet: bool,
     seeds: &[u32],
 ) -> Result<ExitCode> {
-    let mut config = PpoConfig::default();
     let mut pairs = Vec::new();
     for kv in set {
         let (k, v) = kv
             .split_once('=')
             .with_context(|| format!("--set `{kv}`: expected KEY=VALUE"))?;
-        pairs.push((k.trim(), v, kv));
+        pairs.push((k.trim().to_string(), v.to_string()));
     }
-    pairs.sort_by_key(|(k, _, _)| PpoConfig::set_order(k));
-    for (k, v, kv) in pairs {
-        config.set(k, v).with_context(|| format!("--set {kv}"))?;
-    }
-    config.validate()?;
+    let params = TrainParams::from_pairs(&pairs).map_err(|e| {
+        let hint = e.hint.map(|h| format!("\n  hint: {h}")).unwrap_or_default();
+        anyhow::anyhow!("--set {}: {}{hint}", e.param, e.message)
+    })?;
+    let config = params
+        .to_config()
+        .map_err(|e| anyhow::anyhow!("--set {}: {e}", e.field))?;
     tch::set_num_threads(1);
     if !seeds.is_empty() {
         let configs: Vec<PpoConfig> = seeds

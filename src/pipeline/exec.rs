@@ -6,8 +6,9 @@
 
 use super::plan::{record, RunState};
 use super::spec::Pipeline;
-use super::stage::{InputInstance, StageContext};
+use super::stage::{check_outputs, InputInstance, StageContext};
 use super::store::{now_unix, Meta, Store, StoreError};
+use super::yaml::Scalar;
 use crate::progress::Progress;
 use crate::table::{Column, Table};
 use std::path::{Path, PathBuf};
@@ -219,6 +220,9 @@ fn execute(
             ));
         }
     };
+    if let Err(bug) = check_outputs(kind.kind(), &kind.outputs(), &output) {
+        return fail(bug);
+    }
     let meta = Meta {
         key: inst.key.clone(),
         kind: kind.kind().to_string(),
@@ -374,6 +378,41 @@ pub fn run(
     })
 }
 
+/// A matrix axis as a manifest column of its YAML type: integers, numbers, booleans, else text.
+fn axis_column(values: Vec<Scalar>) -> Column {
+    if values.iter().all(|v| matches!(v, Scalar::Int(_))) {
+        Column::I64(
+            values
+                .iter()
+                .map(|v| if let Scalar::Int(i) = v { *i } else { 0 })
+                .collect(),
+        )
+    } else if values
+        .iter()
+        .all(|v| matches!(v, Scalar::Int(_) | Scalar::Float(_)))
+    {
+        Column::F64(
+            values
+                .iter()
+                .map(|v| match v {
+                    Scalar::Int(i) => *i as f64,
+                    Scalar::Float(f) => *f,
+                    _ => f64::NAN,
+                })
+                .collect(),
+        )
+    } else if values.iter().all(|v| matches!(v, Scalar::Bool(_))) {
+        Column::Bool(
+            values
+                .iter()
+                .map(|v| matches!(v, Scalar::Bool(true)))
+                .collect(),
+        )
+    } else {
+        Column::Str(values.iter().map(Scalar::text).collect())
+    }
+}
+
 /// Bookkeeping after a run: `state.json`, `data/runs/<pipeline>/<stage>.parquet` manifests and
 /// `reports/<pipeline>/<stage>/` copies of published files.
 pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
@@ -390,7 +429,7 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
         let mut ids = Vec::new();
         let mut keys = Vec::new();
         let mut dirs_col = Vec::new();
-        let mut axes: Vec<(String, Vec<String>)> = s
+        let mut axes: Vec<(String, Vec<Scalar>)> = s
             .foreach
             .iter()
             .map(|&a| (p.axes[a].name.clone(), vec![]))
@@ -415,8 +454,9 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
             ids.push(inst.id.clone());
             keys.push(inst.key.clone());
             dirs_col.push(dir.display().to_string());
-            for ((_, col), (_, v)) in axes.iter_mut().zip(&inst.cell) {
-                col.push(v.clone());
+            for (((_, col), &a), (_, v)) in axes.iter_mut().zip(&s.foreach).zip(&inst.cell) {
+                let value = p.axes[a].values.iter().find(|x| x.text() == *v);
+                col.push(value.cloned().unwrap_or_else(|| Scalar::Str(v.clone())));
             }
             for t in &meta.tables {
                 let name = format!("{}_path", t.name.trim_end_matches(".parquet"));
@@ -453,7 +493,7 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
             .with_meta("pipeline", p.name.clone())
             .with_meta("kind", kind);
         for (a, v) in axes {
-            t.columns.push((a, Column::Str(v)));
+            t.columns.push((a, axis_column(v)));
         }
         t.columns.push(("dir".into(), Column::Str(dirs_col)));
         for (name, v) in tables {

@@ -24,7 +24,8 @@ pub fn instance_key(
     field(&mut h, &(params.len() as u64).to_le_bytes());
     for (k, v) in params {
         field(&mut h, k.as_bytes());
-        field(&mut h, v.as_bytes());
+        // Compact JSON: deterministic (sorted maps, shortest round-trip floats).
+        field(&mut h, v.to_string().as_bytes());
     }
     field(&mut h, &(inputs.len() as u64).to_le_bytes());
     for (id, k) in inputs {
@@ -60,7 +61,7 @@ mod tests {
 
     #[test]
     fn every_ingredient_changes_the_key() {
-        let p: Canonical = [("lr".to_string(), "0.0007".to_string())]
+        let p: Canonical = [("lr".to_string(), serde_json::json!(0.0007))]
             .into_iter()
             .collect();
         let i = [("fit[seed=0]", "abc")];
@@ -72,13 +73,17 @@ mod tests {
         assert_ne!(base, instance_key("fit", 1, &p, &[("fit[seed=0]", "abd")]));
         assert_ne!(base, instance_key("fit", 1, &p, &[("fit[seed=1]", "abc")]));
         assert_ne!(base, instance_key("fit", 1, &p, &[]));
-        let q: Canonical = [("lr".to_string(), "0.0003".to_string())]
+        let q: Canonical = [("lr".to_string(), serde_json::json!(0.0003))]
             .into_iter()
             .collect();
         assert_ne!(base, instance_key("fit", 1, &q, &i));
         // Length prefixes keep ("a", "bc") and ("ab", "c") apart.
-        let a: Canonical = [("a".to_string(), "bc".to_string())].into_iter().collect();
-        let b: Canonical = [("ab".to_string(), "c".to_string())].into_iter().collect();
+        let a: Canonical = [("a".to_string(), serde_json::json!("bc"))]
+            .into_iter()
+            .collect();
+        let b: Canonical = [("ab".to_string(), serde_json::json!("c"))]
+            .into_iter()
+            .collect();
         assert_ne!(instance_key("k", 1, &a, &[]), instance_key("k", 1, &b, &[]));
     }
 }

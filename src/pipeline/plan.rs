@@ -4,7 +4,7 @@
 //! The previous keys come from `data/runs/<pipeline>/state.json`, written after every run.
 
 use super::spec::Pipeline;
-use super::stage::Canonical;
+use super::stage::{value_text, Canonical};
 use super::store::Store;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -86,8 +86,12 @@ fn reasons(
     }
     for (k, v) in params {
         match before.params.get(k) {
-            Some(old) if old != v => r.push(format!("params.{k} {old} → {v}")),
-            None => r.push(format!("params.{k} new ({v})")),
+            Some(old) if old != v => r.push(format!(
+                "params.{k} {} → {}",
+                value_text(old),
+                value_text(v)
+            )),
+            None => r.push(format!("params.{k} new ({})", value_text(v))),
             _ => {}
         }
     }

@@ -2,23 +2,25 @@
 //!
 //! The engine names no kind. The kinds live outside `src/pipeline/` and reach the loader and the
 //! executor through a [`Registry`] (the binary passes the real one; engine tests pass small fakes).
+//! A kind is written against [`Kind`] — typed params, declared tables, a `run` that gets the typed
+//! params — and the blanket impl turns it into the object-safe [`Stage`] the engine calls.
 
+use crate::params::Documented;
+pub use crate::params::{ParamDoc, ParamError};
 use crate::pipeline::yaml::Scalar;
 use crate::progress::Progress;
-use crate::table::Table;
+use crate::table::{ColumnType, Table};
+use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// Fully resolved parameters: every param of the kind, defaults filled in, values normalised to text.
-pub type Canonical = BTreeMap<String, String>;
+/// Fully resolved parameters: every param of the kind, defaults filled in, each value in its
+/// canonical JSON form (equal meanings ⇒ equal values ⇒ equal keys).
+pub type Canonical = BTreeMap<String, Value>;
 
-/// A parameter problem found while resolving.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamError {
-    /// The offending parameter (empty when the problem is not tied to one).
-    pub param: String,
-    pub message: String,
-    pub hint: Option<String>,
+/// A canonical value as text for people (strings without quotes).
+pub fn value_text(v: &Value) -> String {
+    v.as_str().map_or_else(|| v.to_string(), str::to_string)
 }
 
 /// One param as written in the pipeline (after `${axis}` interpolation).
@@ -28,12 +30,22 @@ pub enum ParamValue {
     List(Vec<Scalar>),
 }
 
+fn scalar_json(s: &Scalar) -> Value {
+    match s {
+        Scalar::Null => Value::Null,
+        Scalar::Bool(b) => Value::Bool(*b),
+        Scalar::Int(i) => Value::from(*i),
+        Scalar::Float(f) => Value::from(*f),
+        Scalar::Str(s) => Value::String(s.clone()),
+    }
+}
+
 impl ParamValue {
-    /// Text form for parsers that take text (lists joined by `,`).
-    pub fn text(&self) -> String {
+    /// The value as JSON, as serde reads it into a kind's params struct.
+    pub fn json(&self) -> Value {
         match self {
-            ParamValue::Scalar(s) => s.text(),
-            ParamValue::List(items) => items.iter().map(Scalar::text).collect::<Vec<_>>().join(","),
+            ParamValue::Scalar(s) => scalar_json(s),
+            ParamValue::List(items) => Value::Array(items.iter().map(scalar_json).collect()),
         }
     }
 }
@@ -58,7 +70,18 @@ impl InputInstance {
     /// Reads one of the instance's tables (hash-verified by the store before the stage runs).
     pub fn table(&self, name: &str) -> Result<Table, StageError> {
         Table::read_parquet(&self.dir.join(format!("{name}.parquet")))
-            .map_err(|e| StageError(e.to_string()))
+            .map_err(|e| StageError(format!("{}: {e}", self.id)))
+    }
+
+    /// The instance's params read as its kind's params struct.
+    pub fn params_as<P: serde::de::DeserializeOwned>(&self) -> Result<P, StageError> {
+        let object: serde_json::Map<String, Value> = self.params.clone().into_iter().collect();
+        serde_json::from_value(Value::Object(object)).map_err(|e| {
+            StageError(format!(
+                "{}: its params do not read as a `{}` stage's: {e}",
+                self.id, self.kind
+            ))
+        })
     }
 }
 
@@ -89,27 +112,188 @@ pub struct StageOutput {
 #[error("{0}")]
 pub struct StageError(pub String);
 
-/// A stage kind.
+/// A table a kind promises to return: its name and columns in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableDecl {
+    pub name: &'static str,
+    pub columns: Vec<(&'static str, ColumnType)>,
+}
+
+impl TableDecl {
+    pub fn new(name: &'static str, columns: &[(&'static str, ColumnType)]) -> TableDecl {
+        TableDecl {
+            name,
+            columns: columns.to_vec(),
+        }
+    }
+}
+
+/// Checks a stage's tables against its declaration: the same tables, each with the declared
+/// columns in the declared order and of the declared types.
+pub fn check_outputs(kind: &str, declared: &[TableDecl], out: &StageOutput) -> Result<(), String> {
+    let bug = |m: String| {
+        Err(format!("stage kind `{kind}` returned {m} (a bug in the kind: its declaration and its run disagree)"))
+    };
+    for t in &out.tables {
+        if !declared.iter().any(|d| d.name == t.name) {
+            return bug(format!("an undeclared table `{}`", t.name));
+        }
+    }
+    for d in declared {
+        let Some(t) = out.tables.iter().find(|t| t.name == d.name) else {
+            return bug(format!("no table `{}`", d.name));
+        };
+        let got: Vec<(&str, ColumnType)> = t
+            .columns
+            .iter()
+            .map(|(n, c)| (n.as_str(), c.column_type()))
+            .collect();
+        for (name, ty) in &d.columns {
+            match got.iter().find(|(n, _)| n == name) {
+                None => return bug(format!("table `{}` without its column `{name}`", d.name)),
+                Some((_, g)) if g != ty => {
+                    return bug(format!(
+                        "table `{}` with column `{name}` of type {} (declared {})",
+                        d.name,
+                        g.arrow_name(),
+                        ty.arrow_name()
+                    ))
+                }
+                _ => {}
+            }
+        }
+        if let Some((extra, _)) = got
+            .iter()
+            .find(|(n, _)| !d.columns.iter().any(|(c, _)| c == n))
+        {
+            return bug(format!(
+                "table `{}` with an undeclared column `{extra}`",
+                d.name
+            ));
+        }
+        let order: Vec<&str> = got.iter().map(|(n, _)| *n).collect();
+        let want: Vec<&str> = d.columns.iter().map(|(n, _)| *n).collect();
+        if order != want {
+            return bug(format!(
+                "table `{}` with columns in the order {order:?} (declared {want:?})",
+                d.name
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A stage kind as the engine calls it. Write kinds against [`Kind`]; this trait is its
+/// object-safe face.
 pub trait Stage: Sync {
     /// Name used as `kind:` in pipeline files.
     fn kind(&self) -> &'static str;
-    /// Bumped when the kind's outputs change meaning; part of every cache key.
+    /// Bumped when the kind's outputs change; part of every cache key.
     fn version(&self) -> u32;
     /// One line for `mwm-pipe` help and errors.
     fn about(&self) -> &'static str;
     /// The kinds this stage accepts as inputs (empty = any).
     fn input_kinds(&self) -> &'static [&'static str];
+    /// Every param with its type, default and doc.
+    fn params(&self) -> Vec<ParamDoc>;
     /// Checks and normalises the params; every param of the kind appears in the result.
     fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError>;
+    /// The tables every instance returns.
+    fn outputs(&self) -> Vec<TableDecl>;
+    /// Whether the instance's files are published to `reports/<pipeline>/<stage>/`.
+    fn publishes(&self) -> bool;
+    /// The random seed among the resolved params, recorded in every entry's metadata.
+    fn seed(&self, params: &Canonical) -> Option<u64>;
     /// Computes the instance.
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError>;
-    /// Whether the instance's files are published to `reports/<pipeline>/<stage>/`.
-    fn publishes(&self) -> bool {
-        false
+}
+
+/// A stage kind with typed params: what a file in `src/stages/` implements (docs/stages.md).
+pub trait Kind: Sync {
+    /// The params struct (declared with `params_struct!`; `Default` = the paper's values).
+    type Params: serde::Serialize + serde::de::DeserializeOwned + Default + Documented;
+    const KIND: &'static str;
+    /// Bump when the outputs change for the same params and inputs (the version guard test says so).
+    const VERSION: u32;
+    const ABOUT: &'static str;
+    /// The kinds this kind reads (empty = any).
+    const INPUT_KINDS: &'static [&'static str] = &[];
+    /// Whether instances publish their files to `reports/`.
+    const PUBLISHES: bool = false;
+    /// Checks parsed params and writes equivalent values one way (so they give one key).
+    fn normalize(params: Self::Params) -> Result<Self::Params, ParamError> {
+        Ok(params)
     }
-    /// The random seed among the resolved params, recorded in every entry's metadata.
-    fn seed(&self, _params: &Canonical) -> Option<String> {
+    /// The run's random seed, if it has one.
+    fn seed(_params: &Self::Params) -> Option<u64> {
         None
+    }
+    /// The tables every instance returns.
+    fn outputs() -> Vec<TableDecl>;
+    /// Computes one instance: a pure function of `params` and the input tables.
+    fn run(&self, params: &Self::Params, ctx: &mut StageContext)
+        -> Result<StageOutput, StageError>;
+}
+
+fn typed<K: Kind>(params: &Canonical) -> Result<K::Params, serde_json::Error> {
+    let object: serde_json::Map<String, Value> = params.clone().into_iter().collect();
+    serde_json::from_value(Value::Object(object))
+}
+
+impl<K: Kind> Stage for K {
+    fn kind(&self) -> &'static str {
+        K::KIND
+    }
+
+    fn version(&self) -> u32 {
+        K::VERSION
+    }
+
+    fn about(&self) -> &'static str {
+        K::ABOUT
+    }
+
+    fn input_kinds(&self) -> &'static [&'static str] {
+        K::INPUT_KINDS
+    }
+
+    fn params(&self) -> Vec<ParamDoc> {
+        K::Params::docs()
+    }
+
+    fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError> {
+        let object = params.iter().map(|(k, v)| (k.clone(), v.json())).collect();
+        let parsed: K::Params = crate::params::from_object(object)?;
+        let normal = K::normalize(parsed)?;
+        match serde_json::to_value(&normal) {
+            Ok(Value::Object(m)) => Ok(m.into_iter().collect()),
+            other => Err(ParamError {
+                param: String::new(),
+                message: format!(
+                    "the params of `{}` do not serialise as an object: {other:?}",
+                    K::KIND
+                ),
+                hint: None,
+            }),
+        }
+    }
+
+    fn outputs(&self) -> Vec<TableDecl> {
+        K::outputs()
+    }
+
+    fn publishes(&self) -> bool {
+        K::PUBLISHES
+    }
+
+    fn seed(&self, params: &Canonical) -> Option<u64> {
+        typed::<K>(params).ok().as_ref().and_then(K::seed)
+    }
+
+    fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
+        let params = typed::<K>(ctx.params)
+            .map_err(|e| StageError(format!("resolved params do not parse back: {e}")))?;
+        Kind::run(self, &params, ctx)
     }
 }
 

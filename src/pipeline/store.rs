@@ -35,7 +35,7 @@ pub struct Meta {
     pub crate_version: String,
     pub git: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<String>,
+    pub seed: Option<u64>,
     pub started_unix: f64,
     pub finished_unix: f64,
     pub tables: Vec<FileRecord>,

@@ -5,10 +5,24 @@
 //! indices directly; `steps: [...]` picks, per requested env step `s`, the saved update `j` minimising
 //! `|j · batch − s|` (a checkpoint after update `j` is plotted at `j · batch`, §D.5; earlier on ties).
 
-use super::{
-    reject_unknown, Canonical, ParamError, ParamValue, Stage, StageContext, StageError, StageOutput,
-};
+use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::agent::params::TrainParams;
+use crate::params::opt_counts;
+use crate::table::ColumnType::{ListF32, ListF64, ListU64, Str, F64, U64};
 use crate::table::{Column, Table};
+
+crate::params_struct! {
+    /// Which checkpoints of a train instance to keep; neither given = the paper's eight (§E.1).
+    #[derive(Default)]
+    pub struct CheckpointParams {
+        /// Env steps: for each, the saved update j nearest to it in the j · batch convention.
+        #[serde(deserialize_with = "opt_counts")]
+        pub steps: Option<Vec<u64>>,
+        /// Update indices, each of which must have a checkpoint.
+        #[serde(deserialize_with = "opt_counts")]
+        pub updates: Option<Vec<u64>>,
+    }
+}
 
 pub struct Checkpoint;
 
@@ -26,30 +40,6 @@ pub fn paper_updates(batch: u64) -> Option<[u64; 8]> {
     }
 }
 
-fn parse_steps(v: &ParamValue) -> Result<Vec<u64>, String> {
-    let items: Vec<String> = match v {
-        ParamValue::List(items) => items.iter().map(|s| s.text()).collect(),
-        ParamValue::Scalar(s) => s.text().split(',').map(|x| x.trim().to_string()).collect(),
-    };
-    let mut steps = Vec::new();
-    for t in items {
-        let f: f64 = t
-            .replace('_', "")
-            .parse()
-            .map_err(|_| format!("`{t}` is not a step count"))?;
-        if !(f.is_finite() && f >= 0.0 && f.fract() == 0.0) {
-            return Err(format!(
-                "`{t}` is not a non-negative whole number of env steps"
-            ));
-        }
-        steps.push(f as u64);
-    }
-    if steps.is_empty() {
-        return Err("needs at least one step".into());
-    }
-    Ok(steps)
-}
-
 /// For each requested step, the saved update nearest to it in the `j · batch` convention.
 pub fn select(saved: &[u64], batch: u64, requested: &[u64]) -> Vec<u64> {
     requested
@@ -64,81 +54,82 @@ pub fn select(saved: &[u64], batch: u64, requested: &[u64]) -> Vec<u64> {
         .collect()
 }
 
-impl Stage for Checkpoint {
-    fn kind(&self) -> &'static str {
-        "checkpoint"
-    }
+impl Kind for Checkpoint {
+    type Params = CheckpointParams;
+    const KIND: &'static str = "checkpoint";
+    /// 2: typed params.
+    const VERSION: u32 = 2;
+    const ABOUT: &'static str =
+        "select the train checkpoints nearest to `steps` (default: the paper's 8 analysed checkpoints)";
+    const INPUT_KINDS: &'static [&'static str] = &["train"];
 
-    fn version(&self) -> u32 {
-        1
-    }
-
-    fn about(&self) -> &'static str {
-        "select the train checkpoints nearest to `steps` (default: the paper's 8 analysed checkpoints)"
-    }
-
-    fn input_kinds(&self) -> &'static [&'static str] {
-        &["train"]
-    }
-
-    fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError> {
-        reject_unknown(params, &["steps", "updates"], self.kind())?;
-        if params.len() > 1 {
-            return Err(ParamError {
-                param: "updates".into(),
-                message: "give either `steps` or `updates`, not both".into(),
-                hint: None,
-            });
-        }
-        let (mode, values) = match params.first() {
-            None => ("paper".to_string(), String::new()),
-            Some((k, v)) => {
-                let values = parse_steps(v).map_err(|message| ParamError {
-                    param: k.clone(),
-                    message,
-                    hint: Some(format!("a list of {k}, e.g. [0, 1e5, 2e5]")),
-                })?;
-                (
-                    k.clone(),
-                    values
-                        .iter()
-                        .map(u64::to_string)
-                        .collect::<Vec<_>>()
-                        .join(","),
-                )
-            }
+    fn normalize(p: CheckpointParams) -> Result<CheckpointParams, ParamError> {
+        let err = |param: &str, message: &str| {
+            Err(ParamError {
+                param: param.into(),
+                message: message.into(),
+                hint: Some(format!("a list of {param}, e.g. [0, 1e5, 2e5]")),
+            })
         };
-        Ok(
-            [("select".to_string(), mode), ("values".to_string(), values)]
-                .into_iter()
-                .collect(),
-        )
+        match (&p.steps, &p.updates) {
+            (Some(_), Some(_)) => err("updates", "give either `steps` or `updates`, not both"),
+            (Some(v), None) if v.is_empty() => err("steps", "needs at least one step"),
+            (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
+            _ => Ok(p),
+        }
     }
 
-    fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
+    fn outputs() -> Vec<TableDecl> {
+        vec![
+            TableDecl::new(
+                "checkpoints",
+                &[
+                    ("requested_step", U64),
+                    ("update", U64),
+                    ("env_steps", U64),
+                    ("param", Str),
+                    ("shape", ListU64),
+                    ("values", ListF32),
+                ],
+            ),
+            TableDecl::new(
+                "obs_rms",
+                &[
+                    ("requested_step", U64),
+                    ("update", U64),
+                    ("env_steps", U64),
+                    ("mean", ListF64),
+                    ("var", ListF64),
+                    ("count", F64),
+                ],
+            ),
+        ]
+    }
+
+    fn run(
+        &self,
+        params: &CheckpointParams,
+        ctx: &mut StageContext,
+    ) -> Result<StageOutput, StageError> {
         let [input] = ctx.inputs else {
             return Err(StageError(format!(
                 "a checkpoint instance reads exactly one train instance, got {}; give the checkpoint stage the same `foreach` as its train stage",
                 ctx.inputs.len()
             )));
         };
-        let batch: u64 = input
-            .params
-            .get("batch_size")
-            .and_then(|b| b.parse().ok())
-            .ok_or_else(|| StageError(format!("{}: no batch_size param", input.id)))?;
+        let train: TrainParams = input.params_as()?;
+        let batch = train
+            .to_config()
+            .map_err(|e| StageError(format!("{}: {e}", input.id)))?
+            .batch() as u64;
         let ck = input.table("checkpoints")?;
         let rms = input.table("obs_rms")?;
         let saved = rms
             .u64s("update")
             .map_err(|e| StageError(e.to_string()))?
             .clone();
-        let values: Vec<u64> = ctx.params["values"]
-            .split(',')
-            .filter_map(|s| s.parse().ok())
-            .collect();
-        let (requested, chosen) = match ctx.params["select"].as_str() {
-            "updates" => {
+        let (requested, chosen) = match (&params.updates, &params.steps) {
+            (Some(values), _) => {
                 if let Some(j) = values.iter().find(|j| !saved.contains(j)) {
                     return Err(StageError(format!(
                         "{}: update {j} has no checkpoint (saved every checkpoint_interval updates and at the last)",
@@ -150,8 +141,8 @@ impl Stage for Checkpoint {
                     values.clone(),
                 )
             }
-            "steps" => (values.clone(), select(&saved, batch, &values)),
-            _ => match paper_updates(batch) {
+            (None, Some(values)) => (values.clone(), select(&saved, batch, values)),
+            (None, None) => match paper_updates(batch) {
                 Some(js) if js.iter().all(|j| saved.contains(j)) => {
                     (js.iter().map(|j| j * batch).collect(), js.to_vec())
                 }

@@ -2,17 +2,35 @@
 //! `train` input (§F.1 smoothing), grouped into one series per value of a train parameter
 //! (`group_by`, default `aux`), plus each run's mean episode length over its last 100k steps.
 
-use super::{
-    reject_unknown, Canonical, ParamError, ParamValue, Stage, StageContext, StageError, StageOutput,
-};
+use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::agent::params::TrainParams;
 use crate::analysis::curves::{smooth, EpisodeSeries, PAPER_ALPHA, PAPER_SPACING};
+use crate::params::Documented;
+use crate::pipeline::stage::value_text;
+use crate::table::ColumnType::{Str, F64, U64};
 use crate::table::{Column, Table};
 use std::collections::BTreeMap;
 
 pub struct Report;
 
-const DEFAULT_TITLE: &str = "Learning curves";
-const DEFAULT_GROUP: &str = "aux";
+crate::params_struct! {
+    /// What the report draws.
+    pub struct ReportParams {
+        /// Title of the learning-curve figure and the page.
+        pub title: String,
+        /// The train parameter whose values form one learning-curve series each.
+        pub group_by: String,
+    }
+}
+
+impl Default for ReportParams {
+    fn default() -> Self {
+        ReportParams {
+            title: "Learning curves".into(),
+            group_by: "aux".into(),
+        }
+    }
+}
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -20,64 +38,52 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-impl Stage for Report {
-    fn kind(&self) -> &'static str {
-        "report"
-    }
+impl Kind for Report {
+    type Params = ReportParams;
+    const KIND: &'static str = "report";
+    /// 2: typed params.
+    const VERSION: u32 = 2;
+    const ABOUT: &'static str =
+        "figures and index.html from upstream tables (learning curves of train inputs, grouped by `group_by`)";
+    const PUBLISHES: bool = true;
 
-    fn version(&self) -> u32 {
-        1
-    }
-
-    fn about(&self) -> &'static str {
-        "figures and index.html from upstream tables (learning curves of train inputs, grouped by `group_by`)"
-    }
-
-    fn input_kinds(&self) -> &'static [&'static str] {
-        &[]
-    }
-
-    fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError> {
-        reject_unknown(params, &["title", "group_by"], self.kind())?;
-        let get = |k: &str, d: &str| {
-            params
-                .iter()
-                .find(|(n, _)| n == k)
-                .map_or(d.to_string(), |(_, v)| v.text())
-        };
-        let group = get("group_by", DEFAULT_GROUP);
-        if !crate::agent::ppo::PpoConfig::KEYS.contains(&group.as_str()) {
+    fn normalize(p: ReportParams) -> Result<ReportParams, ParamError> {
+        let names: Vec<&str> = TrainParams::docs().iter().map(|d| d.name).collect();
+        if !names.contains(&p.group_by.as_str()) {
             return Err(ParamError {
                 param: "group_by".into(),
-                message: format!("`{group}` is not a train parameter"),
-                hint: Some(format!(
-                    "one of: {}",
-                    crate::agent::ppo::PpoConfig::KEYS.join(", ")
-                )),
+                message: format!("`{}` is not a train parameter", p.group_by),
+                hint: Some(format!("one of: {}", names.join(", "))),
             });
         }
-        Ok([
-            ("title".to_string(), get("title", DEFAULT_TITLE)),
-            ("group_by".to_string(), group),
-        ]
-        .into_iter()
-        .collect())
+        Ok(p)
     }
 
-    fn publishes(&self) -> bool {
-        true
+    fn outputs() -> Vec<TableDecl> {
+        vec![TableDecl::new(
+            "final_lengths",
+            &[
+                ("instance", Str),
+                ("group", Str),
+                ("final_mean_length_100k", F64),
+                ("env_steps", U64),
+            ],
+        )]
     }
 
-    fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
-        let group_by = &ctx.params["group_by"];
+    fn run(
+        &self,
+        params: &ReportParams,
+        ctx: &mut StageContext,
+    ) -> Result<StageOutput, StageError> {
+        let group_by = &params.group_by;
         let mut groups: BTreeMap<String, Vec<EpisodeSeries>> = BTreeMap::new();
         let (mut ids, mut labels, mut finals, mut steps) = (vec![], vec![], vec![], vec![]);
         for input in ctx.inputs.iter().filter(|i| i.kind == "train") {
             let label = input
                 .params
                 .get(group_by)
-                .cloned()
-                .unwrap_or_else(|| "all".into());
+                .map_or_else(|| "all".into(), value_text);
             let t = input.table("episodes")?;
             let err = |e: crate::table::TableError| StageError(e.to_string());
             let s = t.u64s("env_step").map_err(err)?;
@@ -112,7 +118,7 @@ impl Stage for Report {
         let mut files = Vec::new();
         for ext in ["png", "svg"] {
             let path = ctx.work_dir.join(format!("learning_curves.{ext}"));
-            crate::report::curves::render(&series, &ctx.params["title"], &path)
+            crate::report::curves::render(&series, &params.title, &path)
                 .map_err(|e| StageError(e.to_string()))?;
             let bytes =
                 std::fs::read(&path).map_err(|e| StageError(format!("{}: {e}", path.display())))?;
@@ -131,7 +137,7 @@ impl Stage for Report {
              <img src=\"learning_curves.svg\" alt=\"learning curves\" width=\"900\">\n\
              <h2>Mean episode length over the last 100k steps</h2>\n<table border=\"1\" cellpadding=\"4\">\n\
              <tr><th>instance</th><th>{group}</th><th>length</th></tr>\n{rows}</table>\n",
-            title = escape(&ctx.params["title"]),
+            title = escape(&params.title),
             group = escape(group_by),
         );
         files.push(("index.html".into(), html.into_bytes()));

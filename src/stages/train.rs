@@ -1,74 +1,86 @@
 //! `train`: one agent, recurrent PPO with the condition's auxiliary tasks (REFERENCE_SPEC §D).
-//! Params are [`PpoConfig`]'s (defaults = the paper's). Tables: curve, episodes, checkpoints, obs_rms.
+//! Params are [`TrainParams`] (defaults = the paper's). Tables: curve, episodes, checkpoints, obs_rms.
 
-use super::{Canonical, ParamError, ParamValue, Stage, StageContext, StageError, StageOutput};
-use crate::agent::ppo::PpoConfig;
+use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::agent::params::TrainParams;
+use crate::table::ColumnType::{Bool, ListF32, ListF64, ListU64, Str, F64, U32, U64};
 
 pub struct Train;
 
-/// Rebuilds the training configuration from resolved params.
-pub fn config_from(params: &Canonical) -> Result<PpoConfig, StageError> {
-    let mut c = PpoConfig::default();
-    for key in PpoConfig::KEYS {
-        if let Some(v) = params.get(key) {
-            c.set(key, v).map_err(|e| StageError(e.to_string()))?;
-        }
-    }
-    Ok(c)
-}
-
-impl Stage for Train {
-    fn kind(&self) -> &'static str {
-        "train"
-    }
-
+impl Kind for Train {
+    type Params = TrainParams;
+    const KIND: &'static str = "train";
     /// 2: Adam's `1 − β` coefficients as PyTorch rounds them and the reference's approx-KL estimator
-    /// (found by replaying the reference's own updates).
-    fn version(&self) -> u32 {
-        2
-    }
+    /// (found by replaying the reference's own updates); typed params.
+    const VERSION: u32 = 2;
+    const ABOUT: &'static str =
+        "train one PPO agent (params: the paper's hyper-parameters, e.g. variant, aux, seed, batch_size, total_steps)";
 
-    fn about(&self) -> &'static str {
-        "train one PPO agent (params: the paper's hyper-parameters, e.g. variant, aux, seed, batch_size, total_steps)"
-    }
-
-    fn input_kinds(&self) -> &'static [&'static str] {
-        &[]
-    }
-
-    fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError> {
-        let mut c = PpoConfig::default();
-        let mut ordered: Vec<&(String, ParamValue)> = params.iter().collect();
-        ordered.sort_by_key(|(k, _)| PpoConfig::set_order(k));
-        for (k, v) in ordered {
-            c.set(k, &v.text()).map_err(|e| {
-                let unknown = e.field == "set";
-                ParamError {
-                    param: k.clone(),
-                    message: if unknown {
-                        "unknown parameter of stage kind `train`".to_string()
-                    } else {
-                        e.message
-                    },
-                    hint: unknown
-                        .then(|| format!("known parameters: {}", PpoConfig::KEYS.join(", "))),
-                }
-            })?;
-        }
-        c.validate().map_err(|e| ParamError {
+    fn normalize(params: TrainParams) -> Result<TrainParams, ParamError> {
+        params.canonical().map_err(|e| ParamError {
             param: e.field.to_string(),
             message: e.message,
             hint: None,
-        })?;
-        Ok(c.to_pairs().into_iter().collect())
+        })
     }
 
-    fn seed(&self, params: &Canonical) -> Option<String> {
-        params.get("seed").cloned()
+    fn seed(params: &TrainParams) -> Option<u64> {
+        Some(u64::from(params.seed))
     }
 
-    fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
-        let config = config_from(ctx.params)?;
+    fn outputs() -> Vec<TableDecl> {
+        vec![
+            TableDecl::new(
+                "curve",
+                &[
+                    ("update", U64),
+                    ("env_steps", U64),
+                    ("episodes", U64),
+                    ("mean_episode_length", F64),
+                    ("success_rate", F64),
+                    ("policy_loss", F64),
+                    ("value_loss", F64),
+                    ("entropy", F64),
+                    ("aux_loss", F64),
+                    ("approx_kl", F64),
+                    ("clip_fraction", F64),
+                    ("grad_norm", F64),
+                ],
+            ),
+            TableDecl::new(
+                "episodes",
+                &[
+                    ("env_step", U64),
+                    ("length", U32),
+                    ("return", F64),
+                    ("success", Bool),
+                ],
+            ),
+            TableDecl::new(
+                "checkpoints",
+                &[
+                    ("update", U64),
+                    ("env_steps", U64),
+                    ("param", Str),
+                    ("shape", ListU64),
+                    ("values", ListF32),
+                ],
+            ),
+            TableDecl::new(
+                "obs_rms",
+                &[
+                    ("update", U64),
+                    ("env_steps", U64),
+                    ("mean", ListF64),
+                    ("var", ListF64),
+                    ("count", F64),
+                ],
+            ),
+        ]
+    }
+
+    fn run(&self, params: &TrainParams, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
+        let config = params.to_config().map_err(|e| StageError(e.to_string()))?;
         // Snapshots in the work folder let a killed run continue where it stopped.
         let run = crate::agent::run::train_resumable(
             &config,

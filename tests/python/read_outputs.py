@@ -59,6 +59,7 @@ def main():
         def polars_whole_stage():
             m = pl.read_parquet(runs / "train.parquet")
             assert m.height == 4 and set(m["aux"]) == {"none", "faced_wall"}
+            assert m.schema["seed"] == pl.Int64 and m.schema["aux"] == pl.String, m.schema
             curves = pl.read_parquet(m["curve_path"].to_list(), include_file_paths="curve_path").join(m, on="curve_path")
             assert curves.height == 4 * 10, curves.height
             assert curves.group_by("instance").agg(pl.col("env_steps").max())["env_steps"].to_list() == [3200] * 4
@@ -70,7 +71,7 @@ def main():
 
         def pandas_tables():
             m = pd.read_parquet(runs / "checkpoints.parquet")
-            assert list(m["seed"]) == ["0", "0", "1", "1"]
+            assert list(m["seed"]) == [0, 0, 1, 1] and str(m["seed"].dtype) == "int64", m.dtypes
             ck = pd.read_parquet(m["checkpoints_path"][0])
             assert sorted(ck["update"].unique()) == [0, 9]
             for shape, values in zip(ck["shape"], ck["values"]):

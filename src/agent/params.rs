@@ -1,0 +1,423 @@
+//! The training parameters as a user writes them (pipeline `params:` of a `train` stage,
+//! `mwm-pipe train --set key=value`), checked into a [`PpoConfig`].
+//!
+//! [`TrainParams`] is the one list of the names, types, docs and (through `PpoConfig::default()`)
+//! defaults. [`TrainParams::canonical`] writes every equivalent spelling the same way (`4wall` →
+//! `4_wall_colors`, `batch_size` ↔ `num_steps`, the variant's wall colours and poster made explicit),
+//! so equal runs get equal cache keys.
+
+use super::native::{CategoricalLoss, NumericLoss};
+use super::ppo::{ConfigError, PpoConfig};
+use super::BackendKind;
+use crate::maze::{Revision, Side, StartRule, Variant, WallColours};
+use crate::params::{count, opt_count};
+
+crate::params_struct! {
+    /// Every parameter of a training run; the defaults are the paper's (§D.1, §E.3).
+    pub struct TrainParams {
+        /// Maze variant: 4_wall_colors, 2_asymmetric_wall_colors, 2_symmetric_wall_colors,
+        /// 1_wall_color, north_poster, east_poster or west_poster (or the reference names 4wall,
+        /// pdistal, …).
+        pub variant: String,
+        /// Wall colours code of §A.3 (1, 2, 2.5, 3, 3.5 or 4); null = the variant's.
+        pub wall_colors: Option<f64>,
+        /// Poster: none, east, north, west or south; null = the variant's.
+        pub poster: Option<String>,
+        /// Auxiliary tasks: none, or `+`-joined names (goal_distance, angle_distance_e, faced_wall,
+        /// quadrant_position, explore_bonus, …), or a reference config name (catfacewall, wall01, …).
+        pub aux: String,
+        /// Start rule: code (what the runs did: uniform in [4, 296]², > 30 from the goal centre) or
+        /// paper_text.
+        pub start: String,
+        /// Environment code revision: training (the paper's runs) or ppo_aux (the later HEAD).
+        pub revision: String,
+        /// Trial index: seeds the network (seed) and env r (seed + r).
+        #[serde(deserialize_with = "count")]
+        pub seed: u32,
+        /// Parallel environments.
+        #[serde(deserialize_with = "count")]
+        pub envs: usize,
+        /// Steps per env per update T (batch = envs × T).
+        #[serde(deserialize_with = "count")]
+        pub num_steps: usize,
+        /// Batch per update (sets num_steps = batch_size / envs); null = envs × num_steps.
+        #[serde(deserialize_with = "opt_count")]
+        pub batch_size: Option<usize>,
+        /// Environment steps of the run (updates = total_steps // num_steps // envs).
+        #[serde(deserialize_with = "count")]
+        pub total_steps: u64,
+        /// Hidden width of the GRU and every MLP layer.
+        #[serde(deserialize_with = "count")]
+        pub width: usize,
+        /// Implementation: native (hand-written Rust) or tch (libtorch autograd).
+        pub backend: String,
+        /// Adam learning rate (constant).
+        pub lr: f64,
+        /// Adam epsilon.
+        pub adam_eps: f64,
+        /// Discount γ.
+        pub gamma: f64,
+        /// Generalised advantage estimation instead of n-step returns.
+        pub use_gae: bool,
+        /// GAE λ (used only with use_gae).
+        pub gae_lambda: f64,
+        /// PPO clip ε (policy ratio and value clipping).
+        pub clip: f64,
+        /// PPO epochs per update.
+        #[serde(deserialize_with = "count")]
+        pub epochs: usize,
+        /// Minibatches per epoch (whole env sequences; must divide envs).
+        #[serde(deserialize_with = "count")]
+        pub minibatches: usize,
+        /// Value-loss coefficient.
+        pub value_coef: f64,
+        /// Entropy coefficient.
+        pub entropy_coef: f64,
+        /// Auxiliary-loss coefficient (the paper's "coef1" runs: 1).
+        pub aux_coef: f64,
+        /// Global gradient-norm clip.
+        pub max_grad_norm: f64,
+        /// Clipped value loss.
+        pub clip_value_loss: bool,
+        /// Categorical aux loss: double_softmax (cross-entropy on the softmax probabilities, as the
+        /// code ran) or standard.
+        pub categorical_loss: String,
+        /// Numeric aux loss: half_mse (½·MSE, as the code ran) or mse (the paper's text).
+        pub numeric_loss: String,
+        /// Save a checkpoint after update j when j % checkpoint_interval == 0 (and after the last).
+        #[serde(deserialize_with = "count")]
+        pub checkpoint_interval: usize,
+    }
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        let mut p = TrainParams::from_config(&PpoConfig::default());
+        // Unset: the variant's layout and envs × num_steps.
+        p.wall_colors = None;
+        p.poster = None;
+        p.batch_size = None;
+        p
+    }
+}
+
+/// An f32 as the f64 with the same shortest decimal (7e-4, not 0.000699999975…), so canonical
+/// params read as they were written.
+fn decimal(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
+}
+
+fn bad(field: &'static str, value: &str, what: &str) -> ConfigError {
+    ConfigError {
+        field,
+        message: format!("`{value}` is not {what}"),
+    }
+}
+
+impl TrainParams {
+    /// Every parameter of `c`, written canonically.
+    pub fn from_config(c: &PpoConfig) -> TrainParams {
+        let name = |s: &str| s.to_string();
+        TrainParams {
+            variant: c.variant.name().into(),
+            wall_colors: Some(c.layout.walls.code()),
+            poster: Some(c.layout.poster.map_or("none", Side::name).into()),
+            aux: if c.aux_tasks.is_empty() {
+                "none".into()
+            } else {
+                c.aux_tasks
+                    .iter()
+                    .map(|t| t.name())
+                    .collect::<Vec<_>>()
+                    .join("+")
+            },
+            start: name(match c.start {
+                StartRule::Code => "code",
+                StartRule::PaperText => "paper_text",
+            }),
+            revision: name(match c.revision {
+                Revision::Training => "training",
+                Revision::PpoAux => "ppo_aux",
+            }),
+            seed: c.seed,
+            envs: c.envs,
+            num_steps: c.num_steps,
+            batch_size: Some(c.batch()),
+            total_steps: c.total_steps,
+            width: c.width,
+            backend: name(match c.backend {
+                BackendKind::Native => "native",
+                BackendKind::Tch => "tch",
+            }),
+            lr: decimal(c.lr),
+            adam_eps: decimal(c.adam_eps),
+            gamma: c.gamma,
+            use_gae: c.use_gae,
+            gae_lambda: c.gae_lambda,
+            clip: decimal(c.clip),
+            epochs: c.epochs,
+            minibatches: c.minibatches,
+            value_coef: decimal(c.value_coef),
+            entropy_coef: decimal(c.entropy_coef),
+            aux_coef: decimal(c.aux_coef),
+            max_grad_norm: decimal(c.max_grad_norm),
+            clip_value_loss: c.clip_value_loss,
+            categorical_loss: name(match c.categorical_loss {
+                CategoricalLoss::DoubleSoftmax => "double_softmax",
+                CategoricalLoss::Standard => "standard",
+            }),
+            numeric_loss: name(match c.numeric_loss {
+                NumericLoss::HalfMse => "half_mse",
+                NumericLoss::Mse => "mse",
+            }),
+            checkpoint_interval: c.checkpoint_interval,
+        }
+    }
+
+    /// The run these parameters describe, checked before any work.
+    pub fn to_config(&self) -> Result<PpoConfig, ConfigError> {
+        let TrainParams {
+            variant,
+            wall_colors,
+            poster,
+            aux,
+            start,
+            revision,
+            seed,
+            envs,
+            num_steps,
+            batch_size,
+            total_steps,
+            width,
+            backend,
+            lr,
+            adam_eps,
+            gamma,
+            use_gae,
+            gae_lambda,
+            clip,
+            epochs,
+            minibatches,
+            value_coef,
+            entropy_coef,
+            aux_coef,
+            max_grad_norm,
+            clip_value_loss,
+            categorical_loss,
+            numeric_loss,
+            checkpoint_interval,
+        } = self;
+        let variant: Variant =
+            variant
+                .parse()
+                .map_err(|e: crate::maze::arena::UnknownVariant| ConfigError {
+                    field: "variant",
+                    message: e.to_string(),
+                })?;
+        let mut layout = variant.layout();
+        if let Some(code) = wall_colors {
+            layout.walls = WallColours::ALL
+                .into_iter()
+                .find(|w| w.code() == *code)
+                .ok_or_else(|| {
+                    bad(
+                        "wall_colors",
+                        &code.to_string(),
+                        "a wall_colors code (1, 2, 2.5, 3, 3.5 or 4)",
+                    )
+                })?;
+        }
+        if let Some(p) = poster {
+            layout.poster = match p.as_str() {
+                "none" => None,
+                side => Some(
+                    side.parse()
+                        .map_err(|_| bad("poster", side, "none, east, north, west or south"))?,
+                ),
+            };
+        }
+        let num_steps = match batch_size {
+            None => *num_steps,
+            Some(b) if *envs > 0 && *b > 0 && b % envs == 0 => {
+                let t = b / envs;
+                if t != *num_steps && self.num_steps != TrainParams::default().num_steps {
+                    return Err(ConfigError {
+                        field: "batch_size",
+                        message: format!("{b} disagrees with num_steps {num_steps} × envs {envs}"),
+                    });
+                }
+                t
+            }
+            Some(b) => {
+                return Err(ConfigError {
+                    field: "batch_size",
+                    message: format!("{b} is not a positive multiple of envs ({envs})"),
+                })
+            }
+        };
+        let config = PpoConfig {
+            variant,
+            layout,
+            aux_tasks: crate::aux_tasks::parse_condition(aux).map_err(|e| ConfigError {
+                field: "aux",
+                message: e.to_string(),
+            })?,
+            start: match start.as_str() {
+                "code" => StartRule::Code,
+                "paper_text" => StartRule::PaperText,
+                v => return Err(bad("start", v, "a start rule (code or paper_text)")),
+            },
+            revision: match revision.as_str() {
+                "training" => Revision::Training,
+                "ppo_aux" => Revision::PpoAux,
+                v => return Err(bad("revision", v, "a code revision (training or ppo_aux)")),
+            },
+            seed: *seed,
+            envs: *envs,
+            num_steps,
+            total_steps: *total_steps,
+            width: *width,
+            backend: backend.parse().map_err(|e: String| ConfigError {
+                field: "backend",
+                message: e,
+            })?,
+            lr: *lr as f32,
+            adam_eps: *adam_eps as f32,
+            gamma: *gamma,
+            use_gae: *use_gae,
+            gae_lambda: *gae_lambda,
+            clip: *clip as f32,
+            epochs: *epochs,
+            minibatches: *minibatches,
+            value_coef: *value_coef as f32,
+            entropy_coef: *entropy_coef as f32,
+            aux_coef: *aux_coef as f32,
+            max_grad_norm: *max_grad_norm as f32,
+            clip_value_loss: *clip_value_loss,
+            categorical_loss: match categorical_loss.as_str() {
+                "double_softmax" => CategoricalLoss::DoubleSoftmax,
+                "standard" => CategoricalLoss::Standard,
+                v => return Err(bad("categorical_loss", v, "double_softmax or standard")),
+            },
+            numeric_loss: match numeric_loss.as_str() {
+                "half_mse" => NumericLoss::HalfMse,
+                "mse" => NumericLoss::Mse,
+                v => return Err(bad("numeric_loss", v, "half_mse or mse")),
+            },
+            checkpoint_interval: *checkpoint_interval,
+        };
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Checked and written canonically (equal runs ⇒ equal values).
+    pub fn canonical(&self) -> Result<TrainParams, ConfigError> {
+        Ok(TrainParams::from_config(&self.to_config()?))
+    }
+
+    /// Parses `key=value` pairs (`--set`) over the defaults.
+    pub fn from_pairs(
+        pairs: &[(String, String)],
+    ) -> Result<TrainParams, crate::params::ParamError> {
+        crate::params::from_object(crate::params::object_from_pairs(pairs))
+    }
+
+    /// Every parameter as `(name, JSON text)`, for table metadata.
+    pub fn to_pairs(&self) -> Vec<(String, String)> {
+        let value = serde_json::to_value(self).unwrap_or_default();
+        value
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .map(|(k, v)| {
+                        let text = v.as_str().map_or_else(|| v.to_string(), str::to_string);
+                        (k.clone(), text)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aux_tasks::AuxTask;
+    use crate::params::Documented;
+
+    fn pairs(p: &[(&str, &str)]) -> Vec<(String, String)> {
+        p.iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn defaults_are_the_papers_and_every_field_is_documented() {
+        let c = TrainParams::default().to_config().unwrap();
+        assert_eq!(c, PpoConfig::default());
+        let docs = TrainParams::docs();
+        assert_eq!(docs.len(), 29);
+        assert!(docs.iter().all(|d| !d.doc.is_empty()), "{docs:?}");
+        let lr = docs.iter().find(|d| d.name == "lr").unwrap();
+        assert_eq!((lr.ty.as_str(), lr.default.as_str()), ("number", "0.0007"));
+    }
+
+    #[test]
+    fn equivalent_spellings_are_one_canonical_form() {
+        let a = TrainParams::from_pairs(&pairs(&[
+            ("total_steps", "3e6"),
+            ("variant", "4wall"),
+            ("batch_size", "3200"),
+        ]))
+        .unwrap();
+        let b = TrainParams::from_pairs(&pairs(&[
+            ("total_steps", "3_000_000"),
+            ("variant", "4_wall_colors"),
+            ("num_steps", "32"),
+        ]))
+        .unwrap();
+        assert_ne!(a, b);
+        assert_eq!(a.canonical().unwrap(), b.canonical().unwrap());
+        let c = a.canonical().unwrap();
+        assert_eq!(c.canonical().unwrap(), c, "canonical is a fixed point");
+        assert_eq!(
+            (c.num_steps, c.batch_size, c.wall_colors),
+            (32, Some(3200), Some(4.0))
+        );
+    }
+
+    #[test]
+    fn bad_values_name_their_parameter() {
+        let e = TrainParams::from_pairs(&pairs(&[("learning_rate", "1")])).unwrap_err();
+        assert_eq!(e.param, "learning_rate");
+        assert!(e.hint.unwrap().contains("lr"));
+        let e = TrainParams::from_pairs(&pairs(&[("total_steps", "-5")])).unwrap_err();
+        assert_eq!(e.param, "total_steps");
+        let e = TrainParams::from_pairs(&pairs(&[("lr", "fast")])).unwrap_err();
+        assert_eq!(e.param, "lr");
+        let p = TrainParams::from_pairs(&pairs(&[("aux", "faced_wal")])).unwrap();
+        assert_eq!(p.to_config().unwrap_err().field, "aux");
+        let p = TrainParams::from_pairs(&pairs(&[("batch_size", "150")])).unwrap();
+        assert_eq!(p.to_config().unwrap_err().field, "batch_size");
+        let p = TrainParams::from_pairs(&pairs(&[("wall_colors", "5")])).unwrap();
+        assert_eq!(p.to_config().unwrap_err().field, "wall_colors");
+    }
+
+    #[test]
+    fn layout_overrides_and_conditions_survive_the_canonical_form() {
+        let p = TrainParams::from_pairs(&pairs(&[
+            ("variant", "1_wall_color"),
+            ("wall_colors", "3.5"),
+            ("poster", "south"),
+            ("aux", "catfacequad"),
+        ]))
+        .unwrap();
+        let c = p.canonical().unwrap().to_config().unwrap();
+        assert_eq!(c.layout.walls, WallColours::ThreeAsymmetric);
+        assert_eq!(c.layout.poster, Some(Side::South));
+        assert_eq!(
+            c.aux_tasks,
+            vec![AuxTask::FacedWall, AuxTask::QuadrantPosition]
+        );
+    }
+}

@@ -1,0 +1,281 @@
+//! Typed, documented parameters: one struct per set of parameters (a stage kind's, a training
+//! run's) is the single definition of their names, types, defaults and docs. Pipeline files and
+//! `--set` values reach it through serde (unknown names are errors), the cache key is its canonical
+//! serialisation, and `mwm-pipe params` prints its docs.
+//!
+//! Declare a struct with [`params_struct!`](crate::params_struct) and implement `Default` with the
+//! paper's values.
+
+use serde::de::{self, Deserializer};
+use serde::Deserialize;
+
+/// A parameter problem: which parameter (empty when not tied to one), what, and what to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    pub param: String,
+    pub message: String,
+    pub hint: Option<String>,
+}
+
+/// One parameter as `mwm-pipe params` lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParamDoc {
+    pub name: &'static str,
+    pub ty: String,
+    /// The default as JSON text.
+    pub default: String,
+    pub doc: String,
+}
+
+/// A params struct that can list its parameters.
+pub trait Documented {
+    fn docs() -> Vec<ParamDoc>;
+}
+
+/// How a parameter's type is described to users.
+pub trait ParamType {
+    fn name() -> String;
+}
+
+macro_rules! param_type {
+    ($name:literal: $($t:ty),*) => {
+        $(impl ParamType for $t {
+            fn name() -> String {
+                $name.into()
+            }
+        })*
+    };
+}
+param_type!("integer ≥ 0": u32, u64, usize);
+param_type!("number": f32, f64);
+param_type!("boolean": bool);
+param_type!("text": String);
+
+impl<T: ParamType> ParamType for Option<T> {
+    fn name() -> String {
+        format!("{} or null", T::name())
+    }
+}
+
+impl<T: ParamType> ParamType for Vec<T> {
+    fn name() -> String {
+        format!("list of {}", T::name())
+    }
+}
+
+/// JSON text of a value (defaults in docs).
+pub fn json_text<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_string(v).unwrap_or_else(|_| "?".into())
+}
+
+/// Doc-comment lines joined into one paragraph.
+pub fn join_doc(lines: &[&str]) -> String {
+    lines.iter().map(|l| l.trim()).collect::<Vec<_>>().join(" ")
+}
+
+/// Declares a parameters struct: serde with unknown fields denied and every missing field taken from
+/// `Default`, plus [`Documented`] from the fields' doc comments, types and defaults. Every field
+/// needs a doc comment.
+#[macro_export]
+macro_rules! params_struct {
+    (
+        $(#[$smeta:meta])*
+        pub struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])+
+                $(#[serde($($attr:tt)*)])*
+                pub $field:ident: $ty:ty,
+            )*
+        }
+    ) => {
+        $(#[$smeta])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct $name {
+            $(
+                $(#[doc = $doc])+
+                $(#[serde($($attr)*)])*
+                pub $field: $ty,
+            )*
+        }
+
+        impl $crate::params::Documented for $name {
+            fn docs() -> Vec<$crate::params::ParamDoc> {
+                let d = <Self as Default>::default();
+                vec![$(
+                    $crate::params::ParamDoc {
+                        name: stringify!($field),
+                        ty: <$ty as $crate::params::ParamType>::name(),
+                        default: $crate::params::json_text(&d.$field),
+                        doc: $crate::params::join_doc(&[$($doc),+]),
+                    },
+                )*]
+            }
+        }
+    };
+}
+
+/// A whole number written as an integer, as a float with no fraction (`3e6`), or as text with `_`
+/// separators or float notation (`"3_000_000"`, `"3e6"`), so equal counts give equal keys.
+fn whole(v: &serde_json::Value) -> Option<u64> {
+    match v {
+        serde_json::Value::Number(n) => n.as_u64().or_else(|| {
+            let f = n.as_f64()?;
+            (f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 1.8e19).then_some(f as u64)
+        }),
+        serde_json::Value::String(s) => {
+            let plain = s.trim().replace('_', "");
+            plain.parse::<u64>().ok().or_else(|| {
+                let f: f64 = plain.parse().ok()?;
+                (f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 1.8e19).then_some(f as u64)
+            })
+        }
+        _ => None,
+    }
+}
+
+fn to_count<T: TryFrom<u64>, E: de::Error>(v: &serde_json::Value) -> Result<T, E> {
+    let n = whole(v).ok_or_else(|| E::custom(format!("{v} is not a whole number ≥ 0")))?;
+    T::try_from(n).map_err(|_| E::custom(format!("{n} is too large")))
+}
+
+/// serde `deserialize_with` for counts (see [`whole`]).
+pub fn count<'de, D: Deserializer<'de>, T: TryFrom<u64>>(d: D) -> Result<T, D::Error> {
+    to_count(&serde_json::Value::deserialize(d)?)
+}
+
+/// [`count`] for an optional count.
+pub fn opt_count<'de, D: Deserializer<'de>, T: TryFrom<u64>>(d: D) -> Result<Option<T>, D::Error> {
+    match serde_json::Value::deserialize(d)? {
+        serde_json::Value::Null => Ok(None),
+        v => to_count(&v).map(Some),
+    }
+}
+
+/// [`count`] for an optional list of counts (a single count is a list of one).
+pub fn opt_counts<'de, D: Deserializer<'de>, T: TryFrom<u64>>(
+    d: D,
+) -> Result<Option<Vec<T>>, D::Error> {
+    match serde_json::Value::deserialize(d)? {
+        serde_json::Value::Null => Ok(None),
+        serde_json::Value::Array(items) => items
+            .iter()
+            .map(to_count)
+            .collect::<Result<_, _>>()
+            .map(Some),
+        v => to_count(&v).map(|n| Some(vec![n])),
+    }
+}
+
+/// Parses a JSON object into `T`, naming the offending parameter.
+pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
+    object: serde_json::Map<String, serde_json::Value>,
+) -> Result<T, ParamError> {
+    let known = || {
+        Some(format!(
+            "known parameters: {}",
+            T::docs()
+                .iter()
+                .map(|d| d.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+    };
+    for k in object.keys() {
+        if !T::docs().iter().any(|d| d.name == k) {
+            return Err(ParamError {
+                param: k.clone(),
+                message: "unknown parameter".into(),
+                hint: known(),
+            });
+        }
+    }
+    serde_path_to_error::deserialize(serde_json::Value::Object(object)).map_err(|e| {
+        let param = e
+            .path()
+            .iter()
+            .next()
+            .map(|s| s.to_string())
+            .unwrap_or_default();
+        let doc = T::docs().into_iter().find(|d| d.name == param);
+        ParamError {
+            message: e.into_inner().to_string(),
+            hint: doc.map(|d| format!("expected {}: {}", d.ty, d.doc)),
+            param,
+        }
+    })
+}
+
+/// `key=value` pairs (`--set`) as a JSON object: values read like YAML scalars (`3e6` a number,
+/// `true` a boolean, `null`, anything else text).
+pub fn object_from_pairs(pairs: &[(String, String)]) -> serde_json::Map<String, serde_json::Value> {
+    pairs
+        .iter()
+        .map(|(k, v)| (k.clone(), scalar_json(v)))
+        .collect()
+}
+
+fn scalar_json(text: &str) -> serde_json::Value {
+    let t = text.trim();
+    match t {
+        "null" | "~" | "" => return serde_json::Value::Null,
+        "true" => return serde_json::Value::Bool(true),
+        "false" => return serde_json::Value::Bool(false),
+        _ => {}
+    }
+    let digits = t.replace('_', "");
+    if let Ok(i) = digits.parse::<i64>() {
+        return serde_json::Value::from(i);
+    }
+    let numeric = t
+        .chars()
+        .all(|c| c.is_ascii_digit() || "+-.eE_".contains(c));
+    match digits.parse::<f64>() {
+        Ok(f) if numeric && f.is_finite() => serde_json::Value::from(f),
+        _ => serde_json::Value::String(t.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_written_differently_are_equal() {
+        #[derive(serde::Deserialize)]
+        struct S {
+            #[serde(deserialize_with = "count")]
+            n: u64,
+        }
+        for v in [
+            serde_json::json!(3_000_000),
+            serde_json::json!(3e6),
+            serde_json::json!("3_000_000"),
+            serde_json::json!("3e6"),
+        ] {
+            let s: S = serde_json::from_value(serde_json::json!({ "n": v })).unwrap();
+            assert_eq!(s.n, 3_000_000);
+        }
+        for bad in [
+            serde_json::json!(2.5),
+            serde_json::json!(-1),
+            serde_json::json!("many"),
+        ] {
+            assert!(serde_json::from_value::<S>(serde_json::json!({ "n": bad })).is_err());
+        }
+    }
+
+    #[test]
+    fn set_values_read_like_yaml_scalars() {
+        assert_eq!(scalar_json("3e6"), serde_json::json!(3e6));
+        assert_eq!(scalar_json("3_000_000"), serde_json::json!(3_000_000));
+        assert_eq!(scalar_json("0.0007"), serde_json::json!(0.0007));
+        assert_eq!(scalar_json("true"), serde_json::json!(true));
+        assert_eq!(
+            scalar_json("north_poster"),
+            serde_json::json!("north_poster")
+        );
+        assert_eq!(scalar_json("inf"), serde_json::json!("inf"));
+        assert_eq!(scalar_json("null"), serde_json::Value::Null);
+    }
+}
