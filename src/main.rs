@@ -91,6 +91,14 @@ enum Command {
         /// Also print every table file's path.
         #[arg(long)]
         paths: bool,
+        /// Also print the stage kind's tables with their column types.
+        #[arg(long)]
+        schema: bool,
+    },
+    /// Every parameter of a stage kind (or of all kinds): type, default and what it does.
+    Params {
+        /// A stage kind, e.g. train or checkpoint; none = every kind.
+        kind: Option<String>,
     },
     /// Remove store entries that no pipeline references (files given, or all of pipelines/*.yaml).
     Gc {
@@ -105,7 +113,7 @@ enum Command {
     /// Train one agent and write its tables (curve, episodes, checkpoints, obs_rms) as Parquet.
     Train {
         /// Training parameters, e.g. `--set variant=north_poster --set aux=faced_wall --set seed=3`
-        /// (defaults are the paper's; see `PpoConfig`).
+        /// (defaults are the paper's; `mwm-pipe params train` lists them all).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Output folder.
@@ -299,7 +307,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             pipeline,
             stage,
             paths,
-        } => cli::pipeline::show(&pipeline, &dirs, &stage, paths),
+            schema,
+        } => cli::pipeline::show(&pipeline, &dirs, &stage, paths, schema),
+        Command::Params { kind } => cli::pipeline::params(kind.as_deref()),
         Command::Gc { files, dry_run } => cli::pipeline::gc(&files, &dirs, dry_run),
         Command::Env(EnvCommand::Replay {
             files,

@@ -101,6 +101,7 @@ macro_rules! params_struct {
 
         impl $crate::params::Documented for $name {
             fn docs() -> Vec<$crate::params::ParamDoc> {
+                #[allow(unused_variables)]
                 let d = <Self as Default>::default();
                 vec![$(
                     $crate::params::ParamDoc {

@@ -548,13 +548,17 @@ impl Table {
     }
 }
 
-/// A temporary name beside `path`, unique to this process.
+/// A temporary name beside `path`, unique to this process and call.
 pub fn temp_name(path: &Path) -> std::path::PathBuf {
+    // Process id and a per-process counter: writers in other processes and on other threads of
+    // this one never share a temporary file.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+    path.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()))
 }
 
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename).

@@ -220,3 +220,34 @@ fn starts_command_prints_the_shipped_file() {
     .unwrap();
     assert_eq!(String::from_utf8(o.stdout).unwrap(), shipped);
 }
+
+#[test]
+fn params_lists_every_parameter_of_a_kind_from_its_params_struct() {
+    let o = run(&["params", "train"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines[0].starts_with("train (version "), "{out}");
+    assert_eq!(lines.len(), 1 + 29, "{out}");
+    let lr = lines
+        .iter()
+        .find(|l| l.trim_start().starts_with("lr "))
+        .unwrap();
+    assert!(
+        lr.contains("number") && lr.contains("0.0007") && lr.contains("learning rate"),
+        "{lr}"
+    );
+    let o = run(&["params", "checkpoint"]);
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.contains("steps") && out.contains("list of integer ≥ 0 or null"),
+        "{out}"
+    );
+    let o = run(&["params", "trian"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("unknown stage kind `trian` (kinds: train, checkpoint, report"),
+        "{}",
+        stderr(&o)
+    );
+}

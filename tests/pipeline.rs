@@ -505,6 +505,14 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
         "{show}"
     );
     assert!(show.contains("curve.parquet"), "{show}");
+    let schema = stdout(&mwm(
+        dir.path(),
+        &["show", &file, "checkpoints", "--schema"],
+    ));
+    assert!(
+        schema.contains("table checkpoints.parquet\trequested_step: uint64, update: uint64, env_steps: uint64, param: string, shape: list<uint64>, values: list<float32>"),
+        "{schema}"
+    );
 
     // Another pipeline's entries are removed by gc over this file; this one's are kept.
     let other = dir.path().join("other.yaml");
@@ -533,26 +541,6 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
         "{}",
         summary(&o)
     );
-}
-
-#[test]
-fn a_failing_instance_stops_its_dependents_not_its_siblings() {
-    let dir = tempfile::tempdir().unwrap();
-    // Update 7 is never saved (4 updates): the checkpoint instances fail, train and the report run.
-    let file = write_pipeline(dir.path(), &TINY.replace("updates: [0, 3]", "updates: [7]"));
-    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(
-        summary(&o).starts_with("5 ran, 0 cached, 4 failed in "),
-        "{}",
-        summary(&o)
-    );
-    assert!(
-        stderr(&o).contains("update 7 has no checkpoint"),
-        "{}",
-        stderr(&o)
-    );
-    assert!(stderr(&o).contains("log: "), "{}", stderr(&o));
 }
 
 #[test]

@@ -155,6 +155,7 @@ pub fn show(
     dirs: &mwm_pipe::pipeline::exec::Dirs,
     stage: &str,
     paths: bool,
+    schema: bool,
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::store::Store;
     let p = load_pipeline(args)?;
@@ -175,6 +176,16 @@ pub fn show(
         })?;
     let store = Store::new(&dirs.store);
     let kind = p.stages[si].kind.kind();
+    if schema {
+        for t in p.stages[si].kind.outputs() {
+            let cols: Vec<String> = t
+                .columns
+                .iter()
+                .map(|(n, ty)| format!("{n}: {}", ty.arrow_name()))
+                .collect();
+            println!("table {}.parquet\t{}", t.name, cols.join(", "));
+        }
+    }
     for inst in p.instances.iter().filter(|i| i.stage == si) {
         let dir = store.entry_dir(kind, &inst.key);
         let cell: Vec<String> = inst.cell.iter().map(|(a, v)| format!("{a}={v}")).collect();
@@ -253,5 +264,45 @@ pub fn gc(
         referenced.len(),
         files.len()
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `mwm-pipe params [KIND]`: the kinds' params, from their params structs.
+pub fn params(kind: Option<&str>) -> Result<ExitCode> {
+    let registry = mwm_pipe::stages::REGISTRY;
+    let kinds: Vec<_> = match kind {
+        Some(k) => vec![registry.find(k).with_context(|| {
+            format!(
+                "unknown stage kind `{k}` (kinds: {})",
+                registry
+                    .kinds()
+                    .iter()
+                    .map(|s| s.kind())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?],
+        None => registry.kinds().to_vec(),
+    };
+    for (n, s) in kinds.iter().enumerate() {
+        if n > 0 {
+            println!();
+        }
+        println!("{} (version {}): {}", s.kind(), s.version(), s.about());
+        let docs = s.params();
+        let (wn, wt) = docs.iter().fold((4, 4), |(a, b), d| {
+            (a.max(d.name.len()), b.max(d.ty.chars().count()))
+        });
+        for d in docs {
+            println!(
+                "  {:<wn$}  {:<wt$}  default {:<16}  {}",
+                d.name,
+                d.ty,
+                d.default,
+                d.doc,
+                wt = wt
+            );
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
