@@ -1,11 +1,11 @@
 //! Training runs as tables: determinism, checkpoint schedule, checkpoints loading in both backends,
 //! and parameter errors before any work.
 
-use mwm_pipe::agent::model::ModelSpec;
 use mwm_pipe::agent::ppo::PpoConfig;
 use mwm_pipe::agent::run::train;
-use mwm_pipe::agent::{NativeNet, TchNet};
+use mwm_pipe::agent::{BackendKind, NativeNet};
 use mwm_pipe::aux_tasks::AuxTask;
+use mwm_pipe::maze::rng::FastRng;
 use mwm_pipe::progress::Silent;
 use mwm_pipe::table::Table;
 use std::process::Command;
@@ -97,45 +97,77 @@ fn checkpoints_every_ten_updates_and_at_the_end() {
 
 #[test]
 fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
-    let config = small(4);
+    use mwm_pipe::agent::policy::{ActionMode, Policy, PolicyError};
+    let config = PpoConfig {
+        aux_tasks: vec![AuxTask::FacedWall, AuxTask::GoalDistance],
+        ..small(4)
+    };
     let run = train(&config, &mut Silent).unwrap();
     let dir = tempfile::tempdir().unwrap();
     run.write(dir.path()).unwrap();
     let ck = Table::read_parquet(&dir.path().join("checkpoints.parquet")).unwrap();
+    let rms = Table::read_parquet(&dir.path().join("obs_rms.parquet")).unwrap();
     assert!(ck == run.checkpoints, "checkpoints change through Parquet");
-    let spec: ModelSpec = config.model_spec();
-    let layout = spec.layout();
-    let names = ck.strs("param").unwrap();
-    let values = ck.list_f32s("values").unwrap();
-    let updates = ck.u64s("update").unwrap();
-    let last = *updates.iter().max().unwrap();
-    let mut params = vec![f32::NAN; layout.total];
-    for ((name, v), u) in names.iter().zip(values).zip(updates) {
-        if *u == last {
-            let e = layout.get(name).unwrap();
-            params[e.offset..e.offset + e.len].copy_from_slice(v);
-        }
-    }
-    assert!(
-        params.iter().all(|p| p.is_finite()),
-        "every tensor is in the checkpoint"
+    let last = *ck.u64s("update").unwrap().iter().max().unwrap();
+    let mut native = Policy::load(&ck, &rms, last, BackendKind::Native).unwrap();
+    let mut tch = Policy::load(&ck, &rms, last, BackendKind::Tch).unwrap();
+    assert_eq!(
+        native.spec,
+        config.model_spec(),
+        "the network's shape is read from the tensors"
     );
-    let obs: Vec<f32> = (0..5 * 24)
-        .map(|k| ((k * 7) % 11) as f32 / 5.0 - 1.0)
-        .collect();
+    assert_eq!(native.env_steps, (last + 1) * config.batch() as u64);
+    // Raw observations in the env's range: colours /6 and distances /MAX_LEN in [0, 1].
+    let obs: Vec<f64> = (0..5 * 24).map(|k| ((k * 7) % 11) as f64 / 11.0).collect();
     let (mut h1, mut h2) = (vec![0.1f32; 5 * 16], vec![0.1f32; 5 * 16]);
-    let (mut l1, mut l2) = (vec![0.0; 20], vec![0.0; 20]);
+    let (mut a1, mut a2) = (vec![9; 5], vec![9; 5]);
     let (mut v1, mut v2) = (vec![0.0; 5], vec![0.0; 5]);
-    NativeNet::new(spec.clone()).act(&params, &obs, &mut h1, &mut l1, &mut v1);
-    TchNet::new(spec, tch::Kind::Float).act(&params, &obs, &mut h2, &mut l2, &mut v2);
-    for (a, b) in h1
-        .iter()
-        .chain(&l1)
-        .chain(&v1)
-        .zip(h2.iter().chain(&l2).chain(&v2))
-    {
+    let mut rng = FastRng::new(1);
+    native.act(
+        &obs,
+        &mut h1,
+        ActionMode::Deterministic,
+        &mut rng,
+        &mut a1,
+        &mut v1,
+    );
+    tch.act(
+        &obs,
+        &mut h2,
+        ActionMode::Deterministic,
+        &mut rng,
+        &mut a2,
+        &mut v2,
+    );
+    assert_eq!(a1, a2);
+    assert!(a1.iter().all(|&a| a < 4));
+    for (a, b) in h1.iter().chain(&v1).zip(h2.iter().chain(&v2)) {
         assert!((a - b).abs() < 1e-5, "{a} vs {b}");
     }
+    // The deterministic action is the arg-max of the policy's logits on normalised observations.
+    let mut norm = vec![0.0f32; 5 * 24];
+    mwm_pipe::agent::normalize::normalize_obs(&native.obs_rms, &obs, &mut norm);
+    let (mut h, mut logits, mut v) = (vec![0.1f32; 5 * 16], vec![0.0f32; 20], vec![0.0f32; 5]);
+    NativeNet::new(native.spec.clone()).act(&native.params, &norm, &mut h, &mut logits, &mut v);
+    for (b, &a) in a1.iter().enumerate() {
+        let lg = &logits[b * 4..b * 4 + 4];
+        assert!(lg.iter().all(|&l| l <= lg[a]), "{lg:?} → {a}");
+    }
+    let mut sampled = vec![0; 5];
+    let mut hs = vec![0.0f32; 5 * 16];
+    native.act(
+        &obs,
+        &mut hs,
+        ActionMode::Sample,
+        &mut rng,
+        &mut sampled,
+        &mut v1,
+    );
+    assert!(sampled.iter().all(|&a| a < 4));
+    assert!(matches!(
+        Policy::load(&ck, &rms, last + 1, BackendKind::Native),
+        Err(PolicyError::NoSuchUpdate { .. })
+    ));
 }
 
 /// Stops a run (by unwinding) after a number of updates, as a kill would.

@@ -7,6 +7,7 @@ pub mod native;
 pub mod normalize;
 pub mod optim;
 pub mod params;
+pub mod policy;
 pub mod ppo;
 pub mod replay;
 pub mod run;

@@ -793,7 +793,7 @@ fn log_prob(logits: &[f32], k: usize) -> f32 {
 }
 
 /// Samples an action from `Categorical(logits)`; returns it with its log-probability.
-fn sample(logits: &[f32], rng: &mut FastRng) -> (usize, f32) {
+pub(crate) fn sample(logits: &[f32], rng: &mut FastRng) -> (usize, f32) {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let mut probs = [0.0f32; 8];
     let mut sum = 0.0f32;

@@ -7,6 +7,7 @@
 
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
+use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
 use crate::params::opt_counts;
 use crate::table::ColumnType::{ListF32, ListF64, ListU64, Str, F64, U64};
 use crate::table::{Column, Table};
@@ -25,34 +26,6 @@ crate::params_struct! {
 }
 
 pub struct Checkpoint;
-
-/// The paper's analysed checkpoints in env steps, "approximately" as [P] states them (§E.1).
-pub const PAPER_STEPS: [u64; 8] = [
-    0, 100_000, 200_000, 300_000, 500_000, 1_000_000, 1_500_000, 2_500_000,
-];
-
-/// The update indices the paper analysed, by batch size (§E.1); other batches use [`PAPER_STEPS`].
-pub fn paper_updates(batch: u64) -> Option<[u64; 8]> {
-    match batch {
-        1600 => Some([0, 50, 100, 150, 300, 600, 1000, 1500]),
-        3200 => Some([0, 20, 40, 80, 150, 300, 600, 900]),
-        _ => None,
-    }
-}
-
-/// For each requested step, the saved update nearest to it in the `j · batch` convention.
-pub fn select(saved: &[u64], batch: u64, requested: &[u64]) -> Vec<u64> {
-    requested
-        .iter()
-        .map(|&s| {
-            saved
-                .iter()
-                .copied()
-                .min_by_key(|&j| ((j * batch).abs_diff(s), j))
-                .unwrap_or(0)
-        })
-        .collect()
-}
 
 impl Kind for Checkpoint {
     type Params = CheckpointParams;
@@ -141,13 +114,15 @@ impl Kind for Checkpoint {
                     values.clone(),
                 )
             }
-            (None, Some(values)) => (values.clone(), select(&saved, batch, values)),
-            (None, None) => match paper_updates(batch) {
-                Some(js) if js.iter().all(|j| saved.contains(j)) => {
-                    (js.iter().map(|j| j * batch).collect(), js.to_vec())
-                }
-                _ => (PAPER_STEPS.to_vec(), select(&saved, batch, &PAPER_STEPS)),
-            },
+            (None, Some(values)) => (values.clone(), nearest_updates(&saved, batch, values)),
+            (None, None) => {
+                let js = paper_checkpoints(&saved, batch);
+                let steps = match paper_updates(batch) {
+                    Some(paper) if paper.to_vec() == js => js.iter().map(|j| j * batch).collect(),
+                    _ => PAPER_STEPS.to_vec(),
+                };
+                (steps, js)
+            }
         };
         let mut requested_col = Vec::new();
         let mut rows = Vec::new();
@@ -203,30 +178,5 @@ fn take(c: &Column, rows: &[usize]) -> Column {
         Column::ListF32(v) => Column::ListF32(t(v, rows)),
         Column::ListF64(v) => Column::ListF64(t(v, rows)),
         Column::ListU64(v) => Column::ListU64(t(v, rows)),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nearest_selection_uses_the_j_times_batch_convention() {
-        // Saved every 10 updates and at the last (1874) for batch 1600.
-        let saved: Vec<u64> = (0..1875).filter(|j| j % 10 == 0 || *j == 1874).collect();
-        assert_eq!(
-            select(&saved, 1600, &PAPER_STEPS),
-            vec![0, 60, 120, 190, 310, 620, 940, 1560]
-        );
-        let direct: Vec<u64> = paper_updates(1600)
-            .unwrap()
-            .iter()
-            .map(|j| j * 1600)
-            .collect();
-        assert_eq!(
-            select(&saved, 1600, &direct),
-            paper_updates(1600).unwrap().to_vec()
-        );
-        assert_eq!(select(&saved, 1600, &[3_100_000]), vec![1874]);
     }
 }
