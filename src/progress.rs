@@ -5,6 +5,9 @@
 pub trait Progress {
     /// `done` of `total` units (env steps for training) are complete; `note` is a short status.
     fn advance(&mut self, done: u64, total: u64, note: &str);
+    /// Something the user should know that did not stop the work (e.g. a snapshot that could not be
+    /// used, so training started over).
+    fn warn(&mut self, _message: &str) {}
 }
 
 /// Ignores progress (tests, nested work).

@@ -384,6 +384,13 @@ fn a_damaged_table_is_detected_moved_aside_and_recomputed() {
     std::fs::write(&target, &bytes[..bytes.len() / 2]).unwrap();
     let o = mwm(dir.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: train[seed=0,aux=none]: store entry ")
+            && err.contains("is damaged")
+            && err.contains("moved to "),
+        "the damage is reported even with --quiet: {err}"
+    );
     assert!(
         summary(&o).starts_with("1 ran, 8 cached"),
         "{}",

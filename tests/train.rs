@@ -196,7 +196,7 @@ fn a_run_stopped_midway_resumes_from_its_snapshot_to_identical_tables() {
         dir.path().join("snapshot.bin").is_file(),
         "a snapshot was left at update 10"
     );
-    let mut count = Counting(0);
+    let mut count = Counting::default();
     let resumed =
         mwm_pipe::agent::run::train_resumable(&config, Some(dir.path()), zero, &mut count).unwrap();
     assert_eq!(
@@ -223,24 +223,42 @@ fn a_run_stopped_midway_resumes_from_its_snapshot_to_identical_tables() {
         lr: 3e-4,
         ..config.clone()
     };
-    let mut count = Counting(0);
+    let mut count = Counting::default();
     mwm_pipe::agent::run::train_resumable(&other, Some(dir.path()), zero, &mut count).unwrap();
     assert_eq!(count.0, 23);
     let snap = dir.path().join("snapshot.bin");
     let bytes = std::fs::read(&snap).unwrap();
     std::fs::write(&snap, &bytes[..bytes.len() - 10]).unwrap();
-    let mut count = Counting(0);
+    let mut count = Counting::default();
     let again =
         mwm_pipe::agent::run::train_resumable(&other, Some(dir.path()), zero, &mut count).unwrap();
     assert_eq!(count.0, 23);
     assert!(again.curve.num_rows() == 23);
+    assert_eq!(
+        count.1.len(),
+        1,
+        "the unusable snapshot is reported: {:?}",
+        count.1
+    );
+    assert!(
+        count.1[0].contains("snapshot.bin: unreadable (damaged")
+            && count.1[0].ends_with("training starts over"),
+        "{:?}",
+        count.1
+    );
 }
 
-struct Counting(usize);
+/// Counts updates and keeps warnings.
+#[derive(Default)]
+struct Counting(usize, Vec<String>);
 
 impl mwm_pipe::progress::Progress for Counting {
     fn advance(&mut self, _done: u64, _total: u64, _note: &str) {
         self.0 += 1;
+    }
+
+    fn warn(&mut self, message: &str) {
+        self.1.push(message.to_string());
     }
 }
 

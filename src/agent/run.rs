@@ -196,15 +196,37 @@ pub fn train(config: &PpoConfig, progress: &mut dyn Progress) -> Result<TrainRun
     train_resumable(config, None, SNAPSHOT_EVERY, progress)
 }
 
+/// What a snapshot in the work folder offers.
+enum Resume {
+    /// None there: start from scratch.
+    Fresh,
+    Resumed(Box<Columns>),
+    /// One there that cannot be used (why, for a warning); training starts over.
+    Ignored(String),
+}
+
 /// Reads a snapshot written for this exact config, if there is a usable one.
-fn resume(config: &PpoConfig, path: &Path, trainer: &mut Trainer) -> Option<Columns> {
-    let data = std::fs::read(path).ok()?;
-    let mut r = Reader::new(&data, SNAPSHOT_MAGIC).ok()?;
-    if r.bytes().ok()? != config_digest(config) {
-        return None;
+fn resume(config: &PpoConfig, path: &Path, trainer: &mut Trainer) -> Resume {
+    let Ok(data) = std::fs::read(path) else {
+        return Resume::Fresh;
+    };
+    let ignored =
+        |why: &str| Resume::Ignored(format!("{}: {why}; training starts over", path.display()));
+    let Ok(mut r) = Reader::new(&data, SNAPSHOT_MAGIC) else {
+        return ignored("unreadable (damaged, or not a training snapshot of this version)");
+    };
+    match r.bytes() {
+        Ok(d) if d == config_digest(config) => {}
+        Ok(_) => return ignored("written for other training parameters"),
+        Err(_) => return ignored("damaged"),
     }
-    trainer.load(&mut r).ok()?;
-    Columns::load(&mut r).ok()
+    if trainer.load(&mut r).is_err() {
+        return ignored("damaged");
+    }
+    match Columns::load(&mut r) {
+        Ok(c) => Resume::Resumed(Box::new(c)),
+        Err(_) => ignored("damaged"),
+    }
 }
 
 /// One agent's training in progress: the trainer, its accumulated tables and its snapshots.
@@ -217,6 +239,7 @@ pub struct AgentRun {
     last_snapshot: Instant,
     first: usize,
     start: Instant,
+    ignored_snapshot: Option<String>,
 }
 
 impl AgentRun {
@@ -229,10 +252,13 @@ impl AgentRun {
     ) -> Result<AgentRun, ConfigError> {
         let mut trainer = Trainer::new(config.clone())?;
         let snapshot = work_dir.map(|d| d.join("snapshot.bin"));
+        let mut ignored_snapshot = None;
         let cols = match &snapshot {
             Some(path) => match resume(config, path, &mut trainer) {
-                Some(c) => c,
-                None => {
+                Resume::Resumed(c) => *c,
+                Resume::Fresh => Columns::default(),
+                Resume::Ignored(why) => {
+                    ignored_snapshot = Some(why);
                     trainer = Trainer::new(config.clone())?;
                     Columns::default()
                 }
@@ -249,7 +275,13 @@ impl AgentRun {
             last_snapshot: Instant::now(),
             first,
             start: Instant::now(),
+            ignored_snapshot,
         })
+    }
+
+    /// Why a snapshot found in the work folder could not be used, if one was.
+    pub fn ignored_snapshot(&self) -> Option<&str> {
+        self.ignored_snapshot.as_deref()
     }
 
     pub fn done(&self) -> bool {
@@ -369,6 +401,9 @@ pub fn train_resumable(
     progress: &mut dyn Progress,
 ) -> Result<TrainRun, ConfigError> {
     let mut agent = AgentRun::new(config, work_dir, snapshot_every)?;
+    if let Some(why) = agent.ignored_snapshot() {
+        progress.warn(why);
+    }
     while !agent.done() {
         let note = agent.step();
         progress.advance(agent.env_steps(), agent.total_steps(), &note);

@@ -67,6 +67,13 @@ impl Progress for CliProgress {
             );
         }
     }
+
+    fn warn(&mut self, message: &str) {
+        match &self.bar {
+            Some(b) => b.println(format!("warning: {}: {message}", self.label)),
+            None => eprintln!("warning: {}: {message}", self.label),
+        }
+    }
 }
 
 /// Progress of a pipeline run: one bar per running instance plus an overall bar on a terminal;
@@ -118,6 +125,7 @@ impl RunDisplay {
 }
 
 struct InstanceBar {
+    id: String,
     bar: ProgressBar,
 }
 
@@ -126,6 +134,10 @@ impl Progress for InstanceBar {
         self.bar.set_length(total);
         self.bar.set_position(done);
         self.bar.set_message(note.to_string());
+    }
+
+    fn warn(&mut self, message: &str) {
+        self.bar.println(format!("warning: {}: {message}", self.id));
     }
 }
 
@@ -145,7 +157,10 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
                     .progress_chars("=> "),
                 );
                 bar.set_prefix(id.to_string());
-                Box::new(InstanceBar { bar })
+                Box::new(InstanceBar {
+                    id: id.to_string(),
+                    bar,
+                })
             }
             None => {
                 self.line(format!("start  {id}"));
@@ -166,6 +181,16 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
                 self.line(format!("FAILED {id}: {message} (log: {})", log.display()))
             }
             Outcome::Skipped { because } => self.line(format!("skip   {id}: {because}")),
+        }
+    }
+
+    fn warning(&self, id: &str, message: &str) {
+        // Shown even with --quiet.
+        match &self.multi {
+            Some(m) => {
+                let _ = m.println(format!("warning: {id}: {message}"));
+            }
+            None => eprintln!("warning: {id}: {message}"),
         }
     }
 }

@@ -73,6 +73,9 @@ pub trait Observer: Sync {
     /// An instance starts computing; returns where its progress goes.
     fn started(&self, id: &str) -> Box<dyn Progress + Send>;
     fn finished(&self, id: &str, outcome: &Outcome);
+    /// Something that did not stop the run but that the user should know (a damaged store entry
+    /// moved aside).
+    fn warning(&self, _id: &str, _message: &str) {}
 }
 
 /// The result of a run.
@@ -176,11 +179,19 @@ fn execute(
         match store.verify(kind.kind(), &inst.key) {
             Ok(_) if !force => return Outcome::Cached,
             Ok(_) => {}
-            Err(_) => {
-                if let Err(e) = store.retire(kind.kind(), &inst.key) {
-                    return fail(e.to_string());
-                }
-            }
+            Err(damage) => match store.retire(kind.kind(), &inst.key) {
+                Ok(moved) => observer.warning(
+                    &inst.id,
+                    &format!(
+                        "{damage}; moved to {}",
+                        moved.map_or_else(
+                            || "nowhere (it vanished)".into(),
+                            |p| p.display().to_string()
+                        )
+                    ),
+                ),
+                Err(e) => return fail(e.to_string()),
+            },
         }
     }
     let inputs = match input_instances(p, &store, i) {

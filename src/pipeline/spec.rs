@@ -892,7 +892,8 @@ pub fn load_file(
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| SpecError {
         file: file.clone(),
-        pos: Pos { line: 1, col: 1 },
+        // No position: the file itself could not be read.
+        pos: Pos { line: 0, col: 0 },
         field: String::new(),
         message: format!("cannot read the pipeline file: {e}"),
         hint: None,

@@ -153,10 +153,10 @@ impl Store {
     }
 
     /// Moves a damaged or superseded entry out of the way (kept under `.trash/` for inspection).
-    pub fn retire(&self, kind: &str, key: &str) -> Result<(), StoreError> {
+    pub fn retire(&self, kind: &str, key: &str) -> Result<Option<PathBuf>, StoreError> {
         let dir = self.entry_dir(kind, key);
         if !dir.exists() {
-            return Ok(());
+            return Ok(None);
         }
         let trash = self.root.join(".trash");
         std::fs::create_dir_all(&trash).map_err(|e| io(&trash, e))?;
@@ -164,7 +164,8 @@ impl Store {
         let n = RETIRED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let stamp = (now_unix() * 1e6) as u64;
         let dest = trash.join(format!("{kind}-{key}-{stamp}-{}-{n}", std::process::id()));
-        std::fs::rename(&dir, &dest).map_err(|e| io(&dir, e))
+        std::fs::rename(&dir, &dest).map_err(|e| io(&dir, e))?;
+        Ok(Some(dest))
     }
 
     /// Writes an instance's output as a complete entry (temporary folder, then rename).
