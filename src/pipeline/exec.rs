@@ -43,8 +43,8 @@ pub struct RunOptions {
     pub only: Vec<String>,
     /// Recompute these stages' instances even if cached.
     pub force: Vec<String>,
-    /// How often long instances save resumable state in their work folder (none are saved more
-    /// often than the stage's own natural boundaries, e.g. checkpoint updates).
+    /// How often long instances save resumable state in their work folder (at the stage's own
+    /// natural boundaries, so possibly less often).
     pub snapshot_every: std::time::Duration,
 }
 
