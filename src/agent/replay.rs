@@ -362,6 +362,16 @@ impl Argv {
     }
 }
 
+/// The recording's `updates` list.
+fn updates_of(doc: &Value) -> Result<&Vec<Value>, ReplayError> {
+    field(doc, "updates", "")?
+        .as_array()
+        .ok_or_else(|| ReplayError {
+            field: "updates".into(),
+            message: "not a list".into(),
+        })
+}
+
 fn hyper_f64(h: &Value, key: &str) -> Result<f64, ReplayError> {
     field(h, key, "hyper")?.as_f64().ok_or_else(|| ReplayError {
         field: format!("hyper.{key}"),
@@ -426,12 +436,7 @@ pub fn replay_updates(doc: &Value, backend: BackendKind) -> Result<Vec<UpdateRep
             field: "hyper.use_clipped_value_loss".into(),
             message: "not a boolean".into(),
         })?;
-    let updates = field(doc, "updates", "")?
-        .as_array()
-        .ok_or_else(|| ReplayError {
-            field: "updates".into(),
-            message: "not a list".into(),
-        })?;
+    let updates = updates_of(doc)?;
     let mut out = Vec::new();
     for (k, u) in updates.iter().enumerate() {
         let path = format!("updates[{k}]");
@@ -963,12 +968,7 @@ pub fn replay_rollouts(
     backend: BackendKind,
 ) -> Result<Vec<RolloutReplay>, ReplayError> {
     let argv = Argv::read(doc)?;
-    let updates = field(doc, "updates", "")?
-        .as_array()
-        .ok_or_else(|| ReplayError {
-            field: "updates".into(),
-            message: "not a list".into(),
-        })?;
+    let updates = updates_of(doc)?;
     let mut trainer: Option<Trainer> = None;
     let mut out = Vec::new();
     for (k, u) in updates.iter().enumerate() {

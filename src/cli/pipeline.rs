@@ -271,17 +271,9 @@ pub fn gc(
 pub fn params(kind: Option<&str>) -> Result<ExitCode> {
     let registry = mwm_pipe::stages::REGISTRY;
     let kinds: Vec<_> = match kind {
-        Some(k) => vec![registry.find(k).with_context(|| {
-            format!(
-                "unknown stage kind `{k}` (kinds: {})",
-                registry
-                    .kinds()
-                    .iter()
-                    .map(|s| s.kind())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })?],
+        Some(k) => vec![registry
+            .find(k)
+            .with_context(|| format!("unknown stage kind `{k}` (kinds: {})", registry.names()))?],
         None => registry.kinds().to_vec(),
     };
     for (n, s) in kinds.iter().enumerate() {

@@ -718,15 +718,7 @@ fn relocate(n: Node) -> Node {
 }
 
 fn kinds_hint(registry: &Registry) -> String {
-    format!(
-        "stage kinds: {}",
-        registry
-            .kinds()
-            .iter()
-            .map(|s| s.kind())
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
+    format!("stage kinds: {}", registry.names())
 }
 
 /// Kahn's algorithm over `inputs[i]` (the stages `i` reads); `Err` holds one cycle.

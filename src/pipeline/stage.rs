@@ -316,4 +316,13 @@ impl Registry {
     pub fn kinds(&self) -> &'static [&'static dyn Stage] {
         self.kinds
     }
+
+    /// The kinds' names, comma-separated (for hints).
+    pub fn names(&self) -> String {
+        self.kinds
+            .iter()
+            .map(|s| s.kind())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
