@@ -118,13 +118,18 @@ impl Kind for Liar {
 
 static FAKES: Registry = Registry::new(&[&Count, &Fail, &Liar]);
 
-struct Quiet;
+/// Keeps the warnings a run gives.
+#[derive(Default)]
+struct Quiet(std::sync::Mutex<Vec<String>>);
 
 impl Observer for Quiet {
     fn started(&self, _id: &str) -> Box<dyn Progress + Send> {
         Box::new(Silent)
     }
     fn finished(&self, _id: &str, _outcome: &Outcome) {}
+    fn warning(&self, id: &str, message: &str) {
+        self.0.lock().unwrap().push(format!("{id}: {message}"));
+    }
 }
 
 const TEXT: &str = "name: sums
@@ -147,7 +152,7 @@ fn pipeline(text: &str, overrides: &[Override]) -> Pipeline {
 }
 
 fn run(p: &Pipeline, dirs: &Dirs) -> Summary {
-    exec::run(p, dirs, &RunOptions::default(), &Quiet).unwrap()
+    exec::run(p, dirs, &RunOptions::default(), &Quiet::default()).unwrap()
 }
 
 fn ran(s: &Summary) -> usize {
@@ -303,10 +308,48 @@ fn concurrent_runs_compute_every_instance_once() {
         ..RunOptions::default()
     };
     let (a, b) = std::thread::scope(|s| {
-        let a = s.spawn(|| exec::run(&p, &dirs, &opts, &Quiet).unwrap());
-        let b = s.spawn(|| exec::run(&p, &dirs, &opts, &Quiet).unwrap());
+        let a = s.spawn(|| exec::run(&p, &dirs, &opts, &Quiet::default()).unwrap());
+        let b = s.spawn(|| exec::run(&p, &dirs, &opts, &Quiet::default()).unwrap());
         (a.join().unwrap(), b.join().unwrap())
     });
     assert_eq!(ran(&a) + ran(&b), 7);
     assert_eq!(total(&dirs, &p), 106);
+}
+
+#[test]
+fn a_damaged_table_is_reported_moved_aside_and_recomputed_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dirs = Dirs::under(&tmp.path().join("data"), &tmp.path().join("reports"));
+    let p = pipeline(TEXT, &[]);
+    run(&p, &dirs);
+    let leaf = &p.instances[2];
+    let file = Store::new(&dirs.store)
+        .entry_dir("count", &leaf.key)
+        .join("numbers.parquet");
+    let bytes = std::fs::read(&file).unwrap();
+    std::fs::write(&file, &bytes[..bytes.len() / 2]).unwrap();
+    let observer = Quiet::default();
+    let s = exec::run(&p, &dirs, &RunOptions::default(), &observer).unwrap();
+    assert_eq!(ran(&s), 1, "only the damaged instance");
+    assert_eq!(
+        std::fs::read(&file).unwrap(),
+        bytes,
+        "recomputed identically"
+    );
+    let warnings = observer.0.lock().unwrap().clone();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].starts_with(&format!("{}: store entry ", leaf.id))
+            && warnings[0].contains("is damaged")
+            && warnings[0].contains("moved to "),
+        "{warnings:?}"
+    );
+    let trash: Vec<_> = std::fs::read_dir(dirs.store.join(".trash"))
+        .unwrap()
+        .collect();
+    assert_eq!(
+        trash.len(),
+        1,
+        "the damaged entry is kept aside, not deleted"
+    );
 }

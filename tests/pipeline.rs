@@ -373,45 +373,6 @@ fn reruns_compute_only_what_changed_and_plan_says_why() {
 }
 
 #[test]
-fn a_damaged_table_is_detected_moved_aside_and_recomputed() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
-    assert!(mwm(dir.path(), &["run", &file, "--quiet"]).status.success());
-    let manifest = dir.path().join("data/runs/tiny/train.parquet");
-    let train_dirs = mwm_pipe::table::Table::read_parquet(&manifest).unwrap();
-    let target = PathBuf::from(&train_dirs.strs("episodes_path").unwrap()[0]);
-    let bytes = std::fs::read(&target).unwrap();
-    std::fs::write(&target, &bytes[..bytes.len() / 2]).unwrap();
-    let o = mwm(dir.path(), &["run", &file, "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let err = stderr(&o);
-    assert!(
-        err.contains("warning: train[seed=0,aux=none]: store entry ")
-            && err.contains("is damaged")
-            && err.contains("moved to "),
-        "the damage is reported even with --quiet: {err}"
-    );
-    assert!(
-        summary(&o).starts_with("1 ran, 8 cached"),
-        "{}",
-        summary(&o)
-    );
-    assert_eq!(
-        std::fs::read(&target).unwrap(),
-        bytes,
-        "recomputed identically"
-    );
-    let trash: Vec<_> = std::fs::read_dir(dir.path().join("data/store/.trash"))
-        .unwrap()
-        .collect();
-    assert_eq!(
-        trash.len(),
-        1,
-        "the damaged entry is kept aside, not deleted"
-    );
-}
-
-#[test]
 fn two_concurrent_runs_compute_every_instance_once() {
     let dir = tempfile::tempdir().unwrap();
     let file = write_pipeline(dir.path(), TINY);
