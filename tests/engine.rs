@@ -59,7 +59,7 @@ impl Kind for Count {
             total += input
                 .table("numbers")?
                 .u64s("total")
-                .map_err(|e| StageError(e.to_string()))?[0];
+                .map_err(|e| StageError::caused_by("numbers", e))?[0];
         }
         Ok(StageOutput {
             tables: vec![Table::new("numbers")
@@ -91,7 +91,10 @@ impl Kind for Fail {
     }
 
     fn run(&self, _: &NoParams, _: &mut StageContext) -> Result<StageOutput, StageError> {
-        Err(StageError("deliberate failure".into()))
+        Err(StageError::caused_by(
+            "deliberate failure",
+            std::io::Error::new(std::io::ErrorKind::NotFound, "the cause"),
+        ))
     }
 }
 
@@ -282,7 +285,8 @@ stages:
     assert!(matches!(outcome("ok"), Outcome::Ran { .. }));
     assert!(matches!(outcome("after_ok"), Outcome::Ran { .. }));
     assert!(
-        matches!(outcome("bad"), Outcome::Failed { ref message, .. } if message == "deliberate failure")
+        matches!(outcome("bad"), Outcome::Failed { ref message, .. } if message == "deliberate failure: the cause"),
+        "the failure keeps its cause"
     );
     assert!(
         matches!(outcome("after_bad"), Outcome::Skipped { ref because } if because == "input bad did not complete")

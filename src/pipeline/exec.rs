@@ -219,7 +219,7 @@ fn execute(
     }));
     let output = match result {
         Ok(Ok(o)) => o,
-        Ok(Err(e)) => return fail(e.0),
+        Ok(Err(e)) => return fail(e.chain()),
         Err(panic) => {
             let what = panic
                 .downcast_ref::<String>()

@@ -70,14 +70,14 @@ impl InputInstance {
     /// Reads one of the instance's tables (hash-verified by the store before the stage runs).
     pub fn table(&self, name: &str) -> Result<Table, StageError> {
         Table::read_parquet(&self.dir.join(format!("{name}.parquet")))
-            .map_err(|e| StageError(format!("{}: {e}", self.id)))
+            .map_err(|e| StageError::caused_by(format!("{}: table {name}", self.id), e))
     }
 
     /// The instance's params read as its kind's params struct.
     pub fn params_as<P: serde::de::DeserializeOwned>(&self) -> Result<P, StageError> {
         let object: serde_json::Map<String, Value> = self.params.clone().into_iter().collect();
         serde_json::from_value(Value::Object(object)).map_err(|e| {
-            StageError(format!(
+            StageError::new(format!(
                 "{}: its params do not read as a `{}` stage's: {e}",
                 self.id, self.kind
             ))
@@ -107,10 +107,46 @@ pub struct StageOutput {
     pub files: Vec<(String, Vec<u8>)>,
 }
 
-/// A stage failure (its message goes to the instance's log and the run summary).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct StageError(pub String);
+/// A stage failure: what went wrong, and the error that caused it (kept, so the instance's log and
+/// the run summary show the whole chain: `what: cause: its cause`).
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct StageError {
+    pub message: String,
+    #[source]
+    pub source: Option<Box<dyn std::error::Error + Send + Sync>>,
+}
+
+impl StageError {
+    pub fn new(message: impl Into<String>) -> StageError {
+        StageError {
+            message: message.into(),
+            source: None,
+        }
+    }
+
+    /// `message`, caused by `source`.
+    pub fn caused_by(
+        message: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> StageError {
+        StageError {
+            message: message.into(),
+            source: Some(Box::new(source)),
+        }
+    }
+
+    /// The message and every cause, `: `-separated.
+    pub fn chain(&self) -> String {
+        let mut text = self.message.clone();
+        let mut cause = std::error::Error::source(self);
+        while let Some(c) = cause {
+            text.push_str(&format!(": {c}"));
+            cause = c.source();
+        }
+        text
+    }
+}
 
 /// A table a kind promises to return: its name and columns in order.
 #[derive(Debug, Clone, PartialEq)]
@@ -292,7 +328,7 @@ impl<K: Kind> Stage for K {
 
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
         let params = typed::<K>(ctx.params)
-            .map_err(|e| StageError(format!("resolved params do not parse back: {e}")))?;
+            .map_err(|e| StageError::caused_by("resolved params do not parse back", e))?;
         Kind::run(self, &params, ctx)
     }
 }

@@ -85,7 +85,7 @@ impl Kind for Checkpoint {
         ctx: &mut StageContext,
     ) -> Result<StageOutput, StageError> {
         let [input] = ctx.inputs else {
-            return Err(StageError(format!(
+            return Err(StageError::new(format!(
                 "a checkpoint instance reads exactly one train instance, got {}; give the checkpoint stage the same `foreach` as its train stage",
                 ctx.inputs.len()
             )));
@@ -93,18 +93,18 @@ impl Kind for Checkpoint {
         let train: TrainParams = input.params_as()?;
         let batch = train
             .to_config()
-            .map_err(|e| StageError(format!("{}: {e}", input.id)))?
+            .map_err(|e| StageError::caused_by(format!("{}: its params", input.id), e))?
             .batch() as u64;
         let ck = input.table("checkpoints")?;
         let rms = input.table("obs_rms")?;
         let saved = rms
             .u64s("update")
-            .map_err(|e| StageError(e.to_string()))?
+            .map_err(|e| StageError::caused_by(format!("{}: obs_rms", input.id), e))?
             .clone();
         let (requested, chosen) = match (&params.updates, &params.steps) {
             (Some(values), _) => {
                 if let Some(j) = values.iter().find(|j| !saved.contains(j)) {
-                    return Err(StageError(format!(
+                    return Err(StageError::new(format!(
                         "{}: update {j} has no checkpoint (saved every checkpoint_interval updates and at the last)",
                         input.id
                     )));
@@ -126,7 +126,9 @@ impl Kind for Checkpoint {
         };
         let mut requested_col = Vec::new();
         let mut rows = Vec::new();
-        let updates = ck.u64s("update").map_err(|e| StageError(e.to_string()))?;
+        let updates = ck
+            .u64s("update")
+            .map_err(|e| StageError::caused_by(format!("{}: checkpoints", input.id), e))?;
         for (req, j) in requested.iter().zip(&chosen) {
             for (r, u) in updates.iter().enumerate() {
                 if u == j {

@@ -85,7 +85,9 @@ impl Kind for Report {
                 .get(group_by)
                 .map_or_else(|| "all".into(), value_text);
             let t = input.table("episodes")?;
-            let err = |e: crate::table::TableError| StageError(e.to_string());
+            let err = |e: crate::table::TableError| {
+                StageError::caused_by(format!("{}: episodes", input.id), e)
+            };
             let s = t.u64s("env_step").map_err(err)?;
             let l = t.u32s("length").map_err(err)?;
             ids.push(input.id.clone());
@@ -98,8 +100,8 @@ impl Kind for Report {
             });
         }
         if ids.is_empty() {
-            return Err(StageError(
-                "a report needs at least one train instance among its inputs".into(),
+            return Err(StageError::new(
+                "a report needs at least one train instance among its inputs",
             ));
         }
         let smoothed: Vec<(String, crate::analysis::curves::SmoothedCurves)> = groups
@@ -119,9 +121,9 @@ impl Kind for Report {
         for ext in ["png", "svg"] {
             let path = ctx.work_dir.join(format!("learning_curves.{ext}"));
             crate::report::curves::render(&series, &params.title, &path)
-                .map_err(|e| StageError(e.to_string()))?;
-            let bytes =
-                std::fs::read(&path).map_err(|e| StageError(format!("{}: {e}", path.display())))?;
+                .map_err(|e| StageError::caused_by("drawing the learning curves", e))?;
+            let bytes = std::fs::read(&path)
+                .map_err(|e| StageError::caused_by(path.display().to_string(), e))?;
             files.push((format!("learning_curves.{ext}"), bytes));
         }
         let mut rows = String::new();

@@ -80,7 +80,9 @@ impl Kind for Train {
     }
 
     fn run(&self, params: &TrainParams, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
-        let config = params.to_config().map_err(|e| StageError(e.to_string()))?;
+        let config = params
+            .to_config()
+            .map_err(|e| StageError::caused_by("the training parameters do not form a run", e))?;
         // Snapshots in the work folder let a killed run continue where it stopped.
         let run = crate::agent::run::train_resumable(
             &config,
@@ -88,7 +90,7 @@ impl Kind for Train {
             ctx.snapshot_every,
             ctx.progress,
         )
-        .map_err(|e| StageError(e.to_string()))?;
+        .map_err(|e| StageError::caused_by("training could not start", e))?;
         Ok(StageOutput {
             tables: vec![run.curve, run.episodes, run.checkpoints, run.obs_rms],
             files: vec![],
