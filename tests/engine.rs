@@ -119,6 +119,49 @@ impl Kind for Liar {
     }
 }
 
+#[test]
+fn declared_outputs_are_enforced() {
+    use mwm_pipe::pipeline::stage::check_outputs;
+    let decl = vec![TableDecl::new("t", &[("a", U64)])];
+    let t = || Table::new("t").with("a", Column::U64(vec![1]));
+    let out = |tables: Vec<Table>, files: Vec<&str>| StageOutput {
+        tables,
+        files: files.into_iter().map(|f| (f.to_string(), vec![])).collect(),
+    };
+    assert!(check_outputs("k", &decl, &out(vec![t()], vec!["fig.png"])).is_ok());
+    for (o, want) in [
+        (out(vec![], vec![]), "no table `t`"),
+        (out(vec![t(), t()], vec![]), "table `t` twice"),
+        (
+            out(vec![t(), Table::new("u")], vec![]),
+            "an undeclared table `u`",
+        ),
+        (
+            out(
+                vec![Table::new("t").with("a", Column::U32(vec![1]))],
+                vec![],
+            ),
+            "column `a` of type uint32 (declared uint64)",
+        ),
+        (
+            out(vec![t().with("b", Column::U64(vec![2]))], vec![]),
+            "an undeclared column `b`",
+        ),
+        (
+            out(vec![t()], vec!["t.parquet"]),
+            "a file named `t.parquet`",
+        ),
+        (
+            out(vec![t()], vec!["meta.json"]),
+            "a file named `meta.json`",
+        ),
+        (out(vec![t()], vec!["../x"]), "a file named `../x`"),
+    ] {
+        let e = check_outputs("k", &decl, &o).unwrap_err();
+        assert!(e.contains(want), "{e}");
+    }
+}
+
 static FAKES: Registry = Registry::new(&[&Count, &Fail, &Liar]);
 
 /// Keeps the warnings a run gives.

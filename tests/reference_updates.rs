@@ -74,6 +74,37 @@ fn a_changed_recording_is_reported() {
 }
 
 #[test]
+fn malformed_recordings_are_errors_naming_the_field_not_panics() {
+    let mut doc = load(UPDATES[0]);
+    doc["updates"][0]["rollout"]["obs"] = serde_json::json!({"shape": [1u64 << 40, 1u64 << 40, 24], "dtype": "float32", "values": []});
+    let e = replay_updates(&doc, BackendKind::Native).unwrap_err();
+    assert_eq!(e.field, "updates[0].rollout.obs.shape", "{e}");
+
+    let mut doc = load(UPDATES[0]);
+    doc["updates"][0]["params_before"]["base.gru.weight_hh_l0"] =
+        serde_json::json!({"shape": [0, 0], "dtype": "float32", "values": []});
+    let e = replay_updates(&doc, BackendKind::Native).unwrap_err();
+    assert!(e.to_string().contains("is not [3H, H]"), "{e}");
+
+    let mut doc = load(UPDATES[1]);
+    doc["updates"][0]["adam_before"]["base.gru.bias_ih_l0"]["step"] = serde_json::json!("480");
+    let e = replay_updates(&doc, BackendKind::Native).unwrap_err();
+    assert_eq!(
+        e.field, "updates[0].adam_before.base.gru.bias_ih_l0.step",
+        "{e}"
+    );
+
+    // `--flag=value` is read like `--flag value`: a wrong γ shows in the returns.
+    let mut doc = load(UPDATES[0]);
+    doc["argv"]
+        .as_array_mut()
+        .unwrap()
+        .push(Value::from("--gamma=0.95"));
+    let r = &replay_updates(&doc, BackendKind::Native).unwrap()[0];
+    assert!(r.max_dreturns > 1e-3, "{r:?}");
+}
+
+#[test]
 fn the_recorded_rollout_replays_within_tolerance() {
     let doc = load(ROLLOUT);
     let replays = replay_rollouts(&doc, Revision::PpoAux, BackendKind::Native).unwrap();

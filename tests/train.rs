@@ -7,7 +7,7 @@ use mwm_pipe::agent::{BackendKind, NativeNet};
 use mwm_pipe::aux_tasks::AuxTask;
 use mwm_pipe::maze::rng::FastRng;
 use mwm_pipe::progress::Silent;
-use mwm_pipe::table::Table;
+use mwm_pipe::table::{Column, Table};
 use std::process::Command;
 
 fn small(seed: u32) -> PpoConfig {
@@ -168,6 +168,19 @@ fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
         Policy::load(&ck, &rms, last + 1, BackendKind::Native),
         Err(PolicyError::NoSuchUpdate { .. })
     ));
+    // A checkpoint stage repeats an update's rows when two requested steps select it.
+    let mut doubled = ck.clone();
+    for (_, c) in &mut doubled.columns {
+        match c {
+            Column::U64(v) => v.extend(v.clone()),
+            Column::Str(v) => v.extend(v.clone()),
+            Column::ListU64(v) => v.extend(v.clone()),
+            Column::ListF32(v) => v.extend(v.clone()),
+            other => panic!("unexpected column {other:?}"),
+        }
+    }
+    let again = Policy::load(&doubled, &rms, last, BackendKind::Native).unwrap();
+    assert_eq!((again.spec, again.params), (native.spec, native.params));
 }
 
 /// Stops a run (by unwinding) after a number of updates, as a kill would.

@@ -57,7 +57,7 @@ fn spec_from(
         .position(|n| n.as_str() == "gru.weight_hh")
         .ok_or_else(|| bad("no gru.weight_hh tensor".into()))?;
     let width = match shapes[hh].as_slice() {
-        [r, c] if *r == 3 * c => *c as usize,
+        [r, c] if *c > 0 && *r == 3 * c => *c as usize,
         s => return Err(bad(format!("gru.weight_hh has shape {s:?}"))),
     };
     let mut heads: Vec<(usize, AuxHead)> = Vec::new();
@@ -90,6 +90,12 @@ fn spec_from(
         heads.push((k, AuxHead { task, kind }));
     }
     heads.sort_by_key(|(k, _)| *k);
+    if heads.iter().enumerate().any(|(i, (k, _))| i != *k) {
+        return Err(bad(format!(
+            "auxiliary heads numbered {:?}, expected 0, 1, …",
+            heads.iter().map(|(k, _)| *k).collect::<Vec<_>>()
+        )));
+    }
     let mut spec = ModelSpec::for_tasks(width, &[]);
     spec.aux_heads = heads.into_iter().map(|(_, h)| h).collect();
     Ok(spec)
@@ -104,16 +110,21 @@ impl Policy {
         backend: BackendKind,
     ) -> Result<Policy, PolicyError> {
         let updates = checkpoints.u64s("update")?;
-        let rows: Vec<usize> = (0..updates.len())
-            .filter(|&r| updates[r] == update)
-            .collect();
+        let names = checkpoints.strs("param")?;
+        // One row per tensor: a checkpoint stage's table repeats an update's rows when two requested
+        // steps select the same update.
+        let mut rows: Vec<usize> = Vec::new();
+        for r in (0..updates.len()).filter(|&r| updates[r] == update) {
+            if !rows.iter().any(|&q| names[q] == names[r]) {
+                rows.push(r);
+            }
+        }
         if rows.is_empty() {
             let mut saved = updates.clone();
             saved.dedup();
             return Err(PolicyError::NoSuchUpdate { update, saved });
         }
-        let (names, shapes, values) = (
-            checkpoints.strs("param")?,
+        let (shapes, values) = (
             checkpoints.list_u64s("shape")?,
             checkpoints.list_f32s("values")?,
         );
@@ -121,14 +132,18 @@ impl Policy {
         let row_shapes: Vec<&Vec<u64>> = rows.iter().map(|&r| &shapes[r]).collect();
         let spec = spec_from(&row_names, &row_shapes, update)?;
         let layout = spec.layout();
-        let mut params = vec![f32::NAN; layout.total];
+        let mut params = vec![0.0f32; layout.total];
+        let mut filled = vec![false; layout.entries.len()];
         for &r in &rows {
-            let e = layout
-                .get(&names[r])
+            let k = layout
+                .entries
+                .iter()
+                .position(|e| e.name == names[r])
                 .ok_or_else(|| PolicyError::Malformed {
                     update,
                     message: format!("unexpected tensor {}", names[r]),
                 })?;
+            let e = &layout.entries[k];
             if values[r].len() != e.len {
                 return Err(PolicyError::Malformed {
                     update,
@@ -141,11 +156,12 @@ impl Policy {
                 });
             }
             params[e.offset..e.offset + e.len].copy_from_slice(&values[r]);
+            filled[k] = true;
         }
-        if let Some(e) = layout.entries.iter().find(|e| params[e.offset].is_nan()) {
+        if let Some(k) = filled.iter().position(|f| !f) {
             return Err(PolicyError::Malformed {
                 update,
-                message: format!("tensor {} is missing", e.name),
+                message: format!("tensor {} is missing", layout.entries[k].name),
             });
         }
         let env_steps = checkpoints.u64s("env_steps")?[rows[0]];

@@ -74,7 +74,14 @@ fn tensor(v: &Value, path: &str) -> Result<Tensor, ReplayError> {
             field: format!("{path}.values"),
             message: "not a list of numbers".into(),
         })?;
-    if values.len() != shape.iter().product::<usize>() {
+    let size = shape
+        .iter()
+        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+        .ok_or_else(|| ReplayError {
+            field: format!("{path}.shape"),
+            message: format!("{shape:?} overflows"),
+        })?;
+    if values.len() != size {
         return err(
             format!("{path}.values"),
             format!("{} values for shape {shape:?}", values.len()),
@@ -173,7 +180,7 @@ impl NameMap {
         })?;
         let hh = tensor(field(params, "base.gru.weight_hh_l0", path)?, path)?;
         let width = match hh.shape.as_slice() {
-            [r, c] if *r == 3 * c => *c,
+            [r, c] if *c > 0 && *r == 3 * c => *c,
             s => {
                 return err(
                     format!("{path}.base.gru.weight_hh_l0"),
@@ -310,6 +317,14 @@ impl Argv {
                 field: "argv".into(),
                 message: "not a list of strings".into(),
             })?;
+        // `--flag=value` is `--flag value`.
+        let words: Vec<String> = words
+            .into_iter()
+            .flat_map(|w| match w.split_once('=') {
+                Some((f, v)) if f.starts_with("--") => vec![f.to_string(), v.to_string()],
+                _ => vec![w],
+            })
+            .collect();
         let mut kwargs = Vec::new();
         for w in &words {
             if let Some((k, v)) = w.split_once('=') {
@@ -360,6 +375,16 @@ impl Argv {
         let lambda = self.number("--gae-lambda", 0.95f32)?;
         Ok((gamma, self.has("--use-gae").then_some(lambda)))
     }
+}
+
+/// An update's `update_index`.
+fn update_index(u: &Value, path: &str) -> Result<u64, ReplayError> {
+    field(u, "update_index", path)?
+        .as_u64()
+        .ok_or_else(|| ReplayError {
+            field: format!("{path}.update_index"),
+            message: "not an update count".into(),
+        })
 }
 
 /// The recording's `updates` list.
@@ -675,9 +700,15 @@ fn replay_update(
         let m = names.flatten(obj, &p, Some("exp_avg"))?;
         let v = names.flatten(obj, &p, Some("exp_avg_sq"))?;
         let mut steps = names.pairs.iter().map(|(r, _)| {
+            let sp = format!("{p}.{r}");
             field(obj, r, &p)
-                .and_then(|e| field(e, "step", &format!("{p}.{r}")))
-                .map(|s| s.as_f64().unwrap_or(f64::NAN))
+                .and_then(|e| field(e, "step", &sp))
+                .and_then(|s| {
+                    s.as_f64().ok_or_else(|| ReplayError {
+                        field: format!("{sp}.step"),
+                        message: "not a number".into(),
+                    })
+                })
         });
         let first = steps.next().unwrap_or(Ok(0.0))?;
         for s in steps {
@@ -837,7 +868,7 @@ fn replay_update(
         f64::INFINITY
     };
     Ok(UpdateReplay {
-        update_index: field(u, "update_index", path)?.as_u64().unwrap_or(0),
+        update_index: update_index(u, path)?,
         max_dw: max_abs_diff(
             params.iter().map(|&x| f64::from(x)),
             want_params.iter().map(|&x| f64::from(x)),
@@ -952,7 +983,14 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
             )
         }
     };
-    c.total_steps = (c.envs * c.num_steps) as u64 * 1_000_000;
+    c.total_steps = c
+        .envs
+        .checked_mul(c.num_steps)
+        .and_then(|b| (b as u64).checked_mul(1_000_000))
+        .ok_or_else(|| ReplayError {
+            field: "argv --num-processes".into(),
+            message: format!("{} envs × {} steps is too large", c.envs, c.num_steps),
+        })?;
     c.validate().map_err(|e| ReplayError {
         field: format!("argv ({})", e.field),
         message: e.message,
@@ -984,10 +1022,27 @@ pub fn replay_rollouts(
         };
         let params =
             trunk_names.flatten(field(u, "params", &path)?, &format!("{path}.params"), None)?;
+        let spec = &trunk_names.spec;
+        let roll_path = format!("{path}.rollout");
+        let roll = field(u, "rollout", &path)?;
+        let (want, _) = read_storage(roll, &roll_path, spec)?;
+        let mismatch = |n: usize, t: usize| {
+            err(
+                format!("{roll_path}.obs"),
+                format!(
+                    "{} envs × {} steps, but argv says {n} × {t}",
+                    want.envs, want.steps
+                ),
+            )
+        };
         let tr = match &mut trainer {
             Some(tr) => tr,
             None => {
                 let mut config = rollout_config(&argv, names.spec.width, revision)?;
+                // Checked before the envs are built, so a wrong argv costs no memory.
+                if (want.envs, want.steps) != (config.envs, config.num_steps) {
+                    return mismatch(config.envs, config.num_steps);
+                }
                 config.backend = backend;
                 trainer.insert(Trainer::new(config).map_err(|e| ReplayError {
                     field: format!("argv ({})", e.field),
@@ -1002,19 +1057,9 @@ pub fn replay_rollouts(
             );
         }
         tr.params = params;
-        let spec = &trunk_names.spec;
-        let roll_path = format!("{path}.rollout");
-        let roll = field(u, "rollout", &path)?;
-        let (want, _) = read_storage(roll, &roll_path, spec)?;
         let (n, t) = (tr.config.envs, tr.config.num_steps);
         if (want.envs, want.steps) != (n, t) {
-            return err(
-                format!("{roll_path}.obs"),
-                format!(
-                    "{} envs × {} steps, but argv says {n} × {t}",
-                    want.envs, want.steps
-                ),
-            );
+            return mismatch(n, t);
         }
         let got = tr.replay_rollout(&want.actions).map_err(|e| ReplayError {
             field: format!("{roll_path}.actions"),
@@ -1027,9 +1072,7 @@ pub fn replay_rollouts(
             )
         };
         out.push(RolloutReplay {
-            update_index: field(u, "update_index", &path)?
-                .as_u64()
-                .unwrap_or(k as u64),
+            update_index: update_index(u, &path)?,
             max_dobs: d(&got.obs, &want.obs),
             max_dreward: d(&got.rewards, &want.rewards),
             mask_mismatches: got

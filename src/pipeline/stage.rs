@@ -170,9 +170,23 @@ pub fn check_outputs(kind: &str, declared: &[TableDecl], out: &StageOutput) -> R
     let bug = |m: String| {
         Err(format!("stage kind `{kind}` returned {m} (a bug in the kind: its declaration and its run disagree)"))
     };
-    for t in &out.tables {
+    for (i, t) in out.tables.iter().enumerate() {
         if !declared.iter().any(|d| d.name == t.name) {
             return bug(format!("an undeclared table `{}`", t.name));
+        }
+        if out.tables[..i].iter().any(|u| u.name == t.name) {
+            return bug(format!("table `{}` twice", t.name));
+        }
+    }
+    for (i, (f, _)) in out.files.iter().enumerate() {
+        let clash = f == "meta.json"
+            || out
+                .tables
+                .iter()
+                .any(|t| format!("{}.parquet", t.name) == *f)
+            || out.files[..i].iter().any(|(g, _)| g == f);
+        if clash || f.is_empty() || f.contains(['/', '\\']) || f.starts_with('.') {
+            return bug(format!("a file named `{f}` (files need distinct plain names other than meta.json and the tables')"));
         }
     }
     for d in declared {
