@@ -136,7 +136,19 @@ fn whole(v: &serde_json::Value) -> Option<u64> {
 }
 
 fn to_count<T: TryFrom<u64>, E: de::Error>(v: &serde_json::Value) -> Result<T, E> {
-    let n = whole(v).ok_or_else(|| E::custom(format!("{v} is not a whole number ≥ 0")))?;
+    let n = whole(v).ok_or_else(|| {
+        let huge = match v {
+            serde_json::Value::Number(n) => n.as_f64(),
+            serde_json::Value::String(s) => s.trim().replace('_', "").parse().ok(),
+            _ => None,
+        }
+        .is_some_and(|f: f64| f >= 1.8e19 && f.fract() == 0.0);
+        if huge {
+            E::custom(format!("{v} is too large"))
+        } else {
+            E::custom(format!("{v} is not a whole number ≥ 0"))
+        }
+    })?;
     T::try_from(n).map_err(|_| E::custom(format!("{n} is too large")))
 }
 
@@ -207,34 +219,29 @@ pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
     })
 }
 
-/// `key=value` pairs (`--set`) as a JSON object: values read like YAML scalars (`3e6` a number,
-/// `true` a boolean, `null`, anything else text).
+/// `key=value` pairs (`--set`) as a JSON object, each value read as the YAML scalar (or flow list)
+/// it would be in a pipeline file: `3e6` a number, `True` a boolean, `[0, 1e5]` a list, `null`.
 pub fn object_from_pairs(pairs: &[(String, String)]) -> serde_json::Map<String, serde_json::Value> {
-    pairs
-        .iter()
-        .map(|(k, v)| (k.clone(), scalar_json(v)))
-        .collect()
-}
-
-fn scalar_json(text: &str) -> serde_json::Value {
-    let t = text.trim();
-    match t {
-        "null" | "~" | "" => return serde_json::Value::Null,
-        "true" => return serde_json::Value::Bool(true),
-        "false" => return serde_json::Value::Bool(false),
-        _ => {}
-    }
-    let digits = t.replace('_', "");
-    if let Ok(i) = digits.parse::<i64>() {
-        return serde_json::Value::from(i);
-    }
-    let numeric = t
-        .chars()
-        .all(|c| c.is_ascii_digit() || "+-.eE_".contains(c));
-    match digits.parse::<f64>() {
-        Ok(f) if numeric && f.is_finite() => serde_json::Value::from(f),
-        _ => serde_json::Value::String(t.to_string()),
-    }
+    use crate::pipeline::stage::ParamValue;
+    use crate::pipeline::yaml::{parse, Node};
+    let json = |text: &str| match parse(text) {
+        Ok(Node::Scalar(s, _)) => ParamValue::Scalar(s).json(),
+        Ok(Node::Seq(items, _)) => {
+            let scalars: Option<Vec<_>> = items
+                .into_iter()
+                .map(|n| match n {
+                    Node::Scalar(s, _) => Some(s),
+                    _ => None,
+                })
+                .collect();
+            scalars.map_or_else(
+                || serde_json::Value::String(text.to_string()),
+                |s| ParamValue::List(s).json(),
+            )
+        }
+        _ => serde_json::Value::String(text.to_string()),
+    };
+    pairs.iter().map(|(k, v)| (k.clone(), json(v))).collect()
 }
 
 #[cfg(test)]
@@ -268,15 +275,25 @@ mod tests {
 
     #[test]
     fn set_values_read_like_yaml_scalars() {
-        assert_eq!(scalar_json("3e6"), serde_json::json!(3e6));
-        assert_eq!(scalar_json("3_000_000"), serde_json::json!(3_000_000));
-        assert_eq!(scalar_json("0.0007"), serde_json::json!(0.0007));
-        assert_eq!(scalar_json("true"), serde_json::json!(true));
-        assert_eq!(
-            scalar_json("north_poster"),
-            serde_json::json!("north_poster")
-        );
-        assert_eq!(scalar_json("inf"), serde_json::json!("inf"));
-        assert_eq!(scalar_json("null"), serde_json::Value::Null);
+        let pairs: Vec<(String, String)> = [
+            ("a", "3e6"),
+            ("b", "3_000_000"),
+            ("c", "0.0007"),
+            ("d", "True"),
+            ("e", "north_poster"),
+            ("f", "null"),
+            ("g", "[0, 1e5]"),
+        ]
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+        let o = object_from_pairs(&pairs);
+        assert_eq!(o["a"], serde_json::json!(3e6));
+        assert_eq!(o["b"], serde_json::json!(3_000_000));
+        assert_eq!(o["c"], serde_json::json!(0.0007));
+        assert_eq!(o["d"], serde_json::json!(true));
+        assert_eq!(o["e"], serde_json::json!("north_poster"));
+        assert_eq!(o["f"], serde_json::Value::Null);
+        assert_eq!(o["g"], serde_json::json!([0, 1e5]));
     }
 }

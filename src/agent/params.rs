@@ -6,6 +6,7 @@
 //! `4_wall_colors`, `batch_size` ↔ `num_steps`, the variant's wall colours and poster made explicit),
 //! so equal runs get equal cache keys.
 
+use super::model::HeadKind;
 use super::native::{CategoricalLoss, NumericLoss};
 use super::ppo::{ConfigError, PpoConfig};
 use super::BackendKind;
@@ -37,9 +38,9 @@ crate::params_struct! {
         /// Parallel environments.
         #[serde(deserialize_with = "count")]
         pub envs: usize,
-        /// Steps per env per update T (batch = envs × T).
-        #[serde(deserialize_with = "count")]
-        pub num_steps: usize,
+        /// Steps per env per update T (batch = envs × T); null = 16, or batch_size / envs.
+        #[serde(deserialize_with = "opt_count")]
+        pub num_steps: Option<usize>,
         /// Batch per update (sets num_steps = batch_size / envs); null = envs × num_steps.
         #[serde(deserialize_with = "opt_count")]
         pub batch_size: Option<usize>,
@@ -93,9 +94,10 @@ crate::params_struct! {
 impl Default for TrainParams {
     fn default() -> Self {
         let mut p = TrainParams::from_config(&PpoConfig::default());
-        // Unset: the variant's layout and envs × num_steps.
+        // Unset: the variant's layout, and T and the batch from each other.
         p.wall_colors = None;
         p.poster = None;
+        p.num_steps = None;
         p.batch_size = None;
         p
     }
@@ -141,7 +143,7 @@ impl TrainParams {
             }),
             seed: c.seed,
             envs: c.envs,
-            num_steps: c.num_steps,
+            num_steps: Some(c.num_steps),
             batch_size: Some(c.batch()),
             total_steps: c.total_steps,
             width: c.width,
@@ -236,19 +238,21 @@ impl TrainParams {
                 ),
             };
         }
-        let num_steps = match batch_size {
-            None => *num_steps,
-            Some(b) if *envs > 0 && *b > 0 && b % envs == 0 => {
-                let t = b / envs;
-                if t != *num_steps && self.num_steps != TrainParams::default().num_steps {
+        let default_steps = PpoConfig::default().num_steps;
+        let num_steps = match (*num_steps, *batch_size) {
+            (t, None) => t.unwrap_or(default_steps),
+            // No envs: `validate` says so.
+            (t, Some(_)) if *envs == 0 => t.unwrap_or(default_steps),
+            (t, Some(b)) if b > 0 && b % envs == 0 => match t {
+                Some(t) if t * envs != b => {
                     return Err(ConfigError {
                         field: "batch_size",
-                        message: format!("{b} disagrees with num_steps {num_steps} × envs {envs}"),
-                    });
+                        message: format!("{b} disagrees with num_steps {t} × envs {envs}"),
+                    })
                 }
-                t
-            }
-            Some(b) => {
+                _ => b / envs,
+            },
+            (_, Some(b)) => {
                 return Err(ConfigError {
                     field: "batch_size",
                     message: format!("{b} is not a positive multiple of envs ({envs})"),
@@ -310,9 +314,29 @@ impl TrainParams {
         Ok(config)
     }
 
-    /// Checked and written canonically (equal runs ⇒ equal values).
+    /// Checked and written canonically (equal runs ⇒ equal values): every value explicit, and the
+    /// ones the run does not use (λ without GAE, aux settings without such heads) at their defaults.
     pub fn canonical(&self) -> Result<TrainParams, ConfigError> {
-        Ok(TrainParams::from_config(&self.to_config()?))
+        let config = self.to_config()?;
+        let mut p = TrainParams::from_config(&config);
+        let d = TrainParams::from_config(&PpoConfig::default());
+        let heads = config.model_spec().aux_heads;
+        if !config.use_gae {
+            p.gae_lambda = d.gae_lambda;
+        }
+        if heads.is_empty() {
+            p.aux_coef = d.aux_coef;
+        }
+        if !heads
+            .iter()
+            .any(|h| matches!(h.kind, HeadKind::Categorical(_)))
+        {
+            p.categorical_loss = d.categorical_loss;
+        }
+        if !heads.iter().any(|h| h.kind == HeadKind::Numeric) {
+            p.numeric_loss = d.numeric_loss;
+        }
+        Ok(p)
     }
 
     /// Parses `key=value` pairs (`--set`) over the defaults.
@@ -382,7 +406,36 @@ mod tests {
         assert_eq!(c.canonical().unwrap(), c, "canonical is a fixed point");
         assert_eq!(
             (c.num_steps, c.batch_size, c.wall_colors),
-            (32, Some(3200), Some(4.0))
+            (Some(32), Some(3200), Some(4.0))
+        );
+        let e = TrainParams::from_pairs(&pairs(&[("num_steps", "16"), ("batch_size", "3200")]))
+            .unwrap()
+            .to_config()
+            .unwrap_err();
+        assert_eq!(e.field, "batch_size", "{e}");
+        // Values the run does not use do not split the key.
+        let canon = |p: &[(&str, &str)]| {
+            TrainParams::from_pairs(&pairs(p))
+                .unwrap()
+                .canonical()
+                .unwrap()
+        };
+        assert_eq!(
+            canon(&[("gae_lambda", "0.9")]),
+            canon(&[("gae_lambda", "0.5")])
+        );
+        assert_ne!(
+            canon(&[("gae_lambda", "0.9"), ("use_gae", "true")]),
+            canon(&[("gae_lambda", "0.5"), ("use_gae", "true")])
+        );
+        assert_eq!(
+            canon(&[("numeric_loss", "mse")]),
+            canon(&[]),
+            "control has no numeric head"
+        );
+        assert_ne!(
+            canon(&[("numeric_loss", "mse"), ("aux", "goal_distance")]),
+            canon(&[("aux", "goal_distance")])
         );
     }
 
