@@ -227,7 +227,7 @@ fn execute(
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown panic".into());
             return fail(format!(
-                "the stage panicked (a bug in mwm-pipe, please report it): {what}"
+                "the stage panicked (a bug in mwm-pipe: please file an issue with this message): {what}"
             ));
         }
     };
@@ -360,7 +360,7 @@ pub fn run(
                     // Whatever happens inside, the scheduler hears back (no hang on a bug).
                     let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, opts.snapshot_every, observer)))
                         .unwrap_or_else(|_| Outcome::Failed {
-                            message: "mwm-pipe panicked while storing this instance (a bug, please report it)".into(),
+                            message: "mwm-pipe panicked while storing this instance (a bug: please file an issue with this message)".into(),
                             log: log_path(dirs, p, &p.instances[i].id),
                         });
                     let _ = tx.send((i, o));
