@@ -117,38 +117,36 @@ macro_rules! params_struct {
 }
 
 /// A whole number written as an integer, as a float with no fraction (`3e6`), or as text with `_`
-/// separators or float notation (`"3_000_000"`, `"3e6"`), so equal counts give equal keys.
-fn whole(v: &serde_json::Value) -> Option<u64> {
-    match v {
-        serde_json::Value::Number(n) => n.as_u64().or_else(|| {
-            let f = n.as_f64()?;
-            (f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 1.8e19).then_some(f as u64)
-        }),
+/// separators or float notation (`"3_000_000"`, `"3e6"`), so equal counts give equal keys; else why not.
+fn whole(v: &serde_json::Value) -> Result<u64, String> {
+    let float = match v {
+        serde_json::Value::Number(n) => match n.as_u64() {
+            Some(u) => return Ok(u),
+            None => n.as_f64(),
+        },
         serde_json::Value::String(s) => {
             let plain = s.trim().replace('_', "");
-            plain.parse::<u64>().ok().or_else(|| {
-                let f: f64 = plain.parse().ok()?;
-                (f.is_finite() && f >= 0.0 && f.fract() == 0.0 && f < 1.8e19).then_some(f as u64)
-            })
+            match plain.parse::<u64>() {
+                Ok(u) => return Ok(u),
+                Err(_) => plain.parse::<f64>().ok(),
+            }
         }
         _ => None,
+    };
+    match float {
+        Some(f) if f.is_finite() && f >= 0.0 && f.fract() == 0.0 => {
+            if f < 1.8e19 {
+                Ok(f as u64)
+            } else {
+                Err(format!("{v} is too large"))
+            }
+        }
+        _ => Err(format!("{v} is not a whole number ≥ 0")),
     }
 }
 
 fn to_count<T: TryFrom<u64>, E: de::Error>(v: &serde_json::Value) -> Result<T, E> {
-    let n = whole(v).ok_or_else(|| {
-        let huge = match v {
-            serde_json::Value::Number(n) => n.as_f64(),
-            serde_json::Value::String(s) => s.trim().replace('_', "").parse().ok(),
-            _ => None,
-        }
-        .is_some_and(|f: f64| f >= 1.8e19 && f.fract() == 0.0);
-        if huge {
-            E::custom(format!("{v} is too large"))
-        } else {
-            E::custom(format!("{v} is not a whole number ≥ 0"))
-        }
-    })?;
+    let n = whole(v).map_err(E::custom)?;
     T::try_from(n).map_err(|_| E::custom(format!("{n} is too large")))
 }
 
@@ -269,8 +267,15 @@ mod tests {
             serde_json::json!(-1),
             serde_json::json!("many"),
         ] {
-            assert!(serde_json::from_value::<S>(serde_json::json!({ "n": bad })).is_err());
+            let e = serde_json::from_value::<S>(serde_json::json!({ "n": bad }))
+                .err()
+                .unwrap();
+            assert!(e.to_string().contains("is not a whole number ≥ 0"), "{e}");
         }
+        let e = serde_json::from_value::<S>(serde_json::json!({ "n": 3e21 }))
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("is too large"), "{e}");
     }
 
     #[test]
