@@ -97,7 +97,7 @@ fn checkpoints_every_ten_updates_and_at_the_end() {
 
 #[test]
 fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
-    use mwm_pipe::agent::policy::{ActionMode, Policy, PolicyError};
+    use mwm_pipe::agent::policy::{Acted, ActionMode, Policy, PolicyError};
     let config = PpoConfig {
         aux_tasks: vec![AuxTask::FacedWall, AuxTask::GoalDistance],
         ..small(4)
@@ -120,50 +120,55 @@ fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
     // Raw observations in the env's range: colours /6 and distances /MAX_LEN in [0, 1].
     let obs: Vec<f64> = (0..5 * 24).map(|k| ((k * 7) % 11) as f64 / 11.0).collect();
     let (mut h1, mut h2) = (vec![0.1f32; 5 * 16], vec![0.1f32; 5 * 16]);
-    let (mut a1, mut a2) = (vec![9; 5], vec![9; 5]);
-    let (mut v1, mut v2) = (vec![0.0; 5], vec![0.0; 5]);
+    let (mut o1, mut o2) = (Acted::default(), Acted::default());
     let mut rng = FastRng::new(1);
-    native.act(
-        &obs,
-        &mut h1,
-        ActionMode::Deterministic,
-        &mut rng,
-        &mut a1,
-        &mut v1,
-    );
-    tch.act(
-        &obs,
-        &mut h2,
-        ActionMode::Deterministic,
-        &mut rng,
-        &mut a2,
-        &mut v2,
-    );
-    assert_eq!(a1, a2);
-    assert!(a1.iter().all(|&a| a < 4));
-    for (a, b) in h1.iter().chain(&v1).zip(h2.iter().chain(&v2)) {
+    native.act(&obs, &mut h1, ActionMode::Deterministic, &mut rng, &mut o1);
+    tch.act(&obs, &mut h2, ActionMode::Deterministic, &mut rng, &mut o2);
+    assert_eq!(o1.actions, o2.actions);
+    assert!(o1.actions.iter().all(|&a| a < 4));
+    for (a, b) in h1
+        .iter()
+        .chain(&o1.values)
+        .chain(&o1.actor0)
+        .zip(h2.iter().chain(&o2.values).chain(&o2.actor0))
+    {
         assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+    }
+    // The first actor layer is tanh(W·h' + b) of the new hidden state, computed here in f64.
+    let layout = native.spec.layout();
+    let (w0, b0) = (
+        layout.get("actor0.weight").unwrap(),
+        layout.get("actor0.bias").unwrap(),
+    );
+    for env in 0..5 {
+        for j in 0..16 {
+            let z: f64 = (0..16)
+                .map(|k| {
+                    f64::from(native.params[w0.offset + j * 16 + k]) * f64::from(h1[env * 16 + k])
+                })
+                .sum::<f64>()
+                + f64::from(native.params[b0.offset + j]);
+            let got = f64::from(o1.actor0[env * 16 + j]);
+            assert!(
+                (got - z.tanh()).abs() < 1e-5,
+                "env {env} unit {j}: {got} vs {}",
+                z.tanh()
+            );
+        }
     }
     // The deterministic action is the arg-max of the policy's logits on normalised observations.
     let mut norm = vec![0.0f32; 5 * 24];
     mwm_pipe::agent::normalize::normalize_obs(&native.obs_rms, &obs, &mut norm);
     let (mut h, mut logits, mut v) = (vec![0.1f32; 5 * 16], vec![0.0f32; 20], vec![0.0f32; 5]);
     NativeNet::new(native.spec.clone()).act(&native.params, &norm, &mut h, &mut logits, &mut v);
-    for (b, &a) in a1.iter().enumerate() {
+    for (b, &a) in o1.actions.iter().enumerate() {
         let lg = &logits[b * 4..b * 4 + 4];
         assert!(lg.iter().all(|&l| l <= lg[a]), "{lg:?} → {a}");
     }
-    let mut sampled = vec![0; 5];
     let mut hs = vec![0.0f32; 5 * 16];
-    native.act(
-        &obs,
-        &mut hs,
-        ActionMode::Sample,
-        &mut rng,
-        &mut sampled,
-        &mut v1,
-    );
-    assert!(sampled.iter().all(|&a| a < 4));
+    let mut sampled = Acted::default();
+    native.act(&obs, &mut hs, ActionMode::Sample, &mut rng, &mut sampled);
+    assert!(sampled.actions.len() == 5 && sampled.actions.iter().all(|&a| a < 4));
     assert!(matches!(
         Policy::load(&ck, &rms, last + 1, BackendKind::Native),
         Err(PolicyError::NoSuchUpdate { .. })

@@ -431,12 +431,26 @@ impl NativeNet {
         logits: &mut [f32],
         values: &mut [f32],
     ) {
+        self.act_recording(p, obs, h, logits, values, None)
+    }
+
+    /// [`NativeNet::act`], also writing the first actor layer's activations (`envs × width`) when
+    /// `actor0` is given: the layer the representation analysis reads (§I; Fig. 1B's teal box).
+    pub fn act_recording(
+        &self,
+        p: &[f32],
+        obs: &[f32],
+        h: &mut [f32],
+        logits: &mut [f32],
+        values: &mut [f32],
+        actor0: Option<&mut [f32]>,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the running CPU supports AVX2, checked just above.
-            return unsafe { self.act_avx2(p, obs, h, logits, values) };
+            return unsafe { self.act_avx2(p, obs, h, logits, values, actor0) };
         }
-        self.act_impl(p, obs, h, logits, values)
+        self.act_impl(p, obs, h, logits, values, actor0)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -448,8 +462,9 @@ impl NativeNet {
         h: &mut [f32],
         logits: &mut [f32],
         values: &mut [f32],
+        actor0: Option<&mut [f32]>,
     ) {
-        self.act_impl(p, obs, h, logits, values)
+        self.act_impl(p, obs, h, logits, values, actor0)
     }
 
     #[inline(always)]
@@ -460,6 +475,7 @@ impl NativeNet {
         h: &mut [f32],
         logits: &mut [f32],
         values: &mut [f32],
+        mut actor0: Option<&mut [f32]>,
     ) {
         let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
         let pt = self.transposed(p);
@@ -488,6 +504,9 @@ impl NativeNet {
             );
             hb.copy_from_slice(hn);
             self.tanh_layer(&pt, self.off.actor[0], hn, a0);
+            if let Some(out) = actor0.as_deref_mut() {
+                out[b * w..(b + 1) * w].copy_from_slice(a0);
+            }
             self.tanh_layer(&pt, self.off.actor[1], a0, a1);
             let (pw, pb) = self.off.policy;
             affine_t(

@@ -196,23 +196,32 @@ impl Policy {
     }
 
     /// One step for `n` envs: `raw_obs` is `n × obs_dim` (unnormalised), `h` the `n × width` hidden
-    /// states (zero at an episode start; updated in place). Writes actions and values.
+    /// states (zero at an episode start; updated in place). Fills `out` for the `n` envs.
     pub fn act(
         &mut self,
         raw_obs: &[f64],
         h: &mut [f32],
         mode: ActionMode,
         rng: &mut FastRng,
-        actions: &mut [usize],
-        values: &mut [f32],
+        out: &mut Acted,
     ) {
-        let (n, a) = (actions.len(), self.spec.actions);
+        let (w, a) = (self.spec.width, self.spec.actions);
+        let n = h.len() / w;
         self.norm.resize(n * self.spec.obs_dim, 0.0);
         self.logits.resize(n * a, 0.0);
+        out.actions.resize(n, 0);
+        out.values.resize(n, 0.0);
+        out.actor0.resize(n * w, 0.0);
         normalize_obs(&self.obs_rms, raw_obs, &mut self.norm);
-        self.backend
-            .act(&self.params, &self.norm, h, &mut self.logits, values);
-        for (b, act) in actions.iter_mut().enumerate() {
+        self.backend.act_recording(
+            &self.params,
+            &self.norm,
+            h,
+            &mut self.logits,
+            &mut out.values,
+            Some(&mut out.actor0),
+        );
+        for (b, act) in out.actions.iter_mut().enumerate() {
             let lg = &self.logits[b * a..(b + 1) * a];
             *act = match mode {
                 ActionMode::Deterministic => {
@@ -222,6 +231,15 @@ impl Policy {
             };
         }
     }
+}
+
+/// What one step of a [`Policy`] produced, per env.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Acted {
+    pub actions: Vec<usize>,
+    pub values: Vec<f32>,
+    /// `envs × width`: the first actor layer's activations (the representation analysis reads them).
+    pub actor0: Vec<f32>,
 }
 
 /// The update indices the paper analysed, by batch size (§E.1).

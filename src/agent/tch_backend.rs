@@ -20,6 +20,8 @@ struct Outputs {
     logits: Tensor,
     values: Tensor,
     aux: Vec<Tensor>,
+    /// The first actor layer's activations.
+    actor0: Tensor,
     /// Every affine map of the forward pass.
     uses: Vec<AffineUse>,
 }
@@ -121,6 +123,7 @@ impl TchNet {
                 logits,
                 values,
                 aux,
+                actor0: a0,
                 uses: uses.into_inner(),
             },
             h,
@@ -135,6 +138,19 @@ impl TchNet {
         h: &mut [f32],
         logits: &mut [f32],
         values: &mut [f32],
+    ) {
+        self.act_recording(p, obs, h, logits, values, None)
+    }
+
+    /// [`TchNet::act`], also writing the first actor layer's activations when `actor0` is given.
+    pub fn act_recording(
+        &self,
+        p: &[f32],
+        obs: &[f32],
+        h: &mut [f32],
+        logits: &mut [f32],
+        values: &mut [f32],
+        actor0: Option<&mut [f32]>,
     ) {
         let _guard = tch::no_grad_guard();
         let n = values.len() as i64;
@@ -151,6 +167,9 @@ impl TchNet {
         out.values
             .to_kind(Kind::Float)
             .copy_data(values, values.len());
+        if let Some(a0) = actor0 {
+            out.actor0.to_kind(Kind::Float).copy_data(a0, a0.len());
+        }
     }
 
     /// Loss terms and their weighted gradient (accumulated into `grad`) on libtorch autograd.
