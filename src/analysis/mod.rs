@@ -1,4 +1,5 @@
-//! Pure analysis functions over tables' values (no I/O): learning-curve smoothing so far; behaviour
-//! classification, gradient cosines and representation scores follow in their own modules.
+//! Pure analysis functions (no I/O): learning-curve smoothing, evaluation rollouts of a policy;
+//! behaviour classification, gradient cosines and representation scores follow in their own modules.
 
 pub mod curves;
+pub mod rollouts;
