@@ -408,8 +408,8 @@ fn acting_matches_libtorch() {
     let (mut hn, mut ht) = (d.h0.clone(), d.h0.clone());
     let (mut ln, mut lt) = (vec![0.0; n * 4], vec![0.0; n * 4]);
     let (mut vn, mut vt) = (vec![0.0; n], vec![0.0; n]);
-    native.act(&p, obs, &mut hn, &mut ln, &mut vn);
-    oracle.act(&p, obs, &mut ht, &mut lt, &mut vt);
+    native.act(&p, obs, &mut hn, &mut ln, &mut vn, None);
+    oracle.act(&p, obs, &mut ht, &mut lt, &mut vt, None);
     for (a, b) in hn
         .iter()
         .chain(&ln)

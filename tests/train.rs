@@ -160,7 +160,14 @@ fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
     let mut norm = vec![0.0f32; 5 * 24];
     mwm_pipe::agent::normalize::normalize_obs(&native.obs_rms, &obs, &mut norm);
     let (mut h, mut logits, mut v) = (vec![0.1f32; 5 * 16], vec![0.0f32; 20], vec![0.0f32; 5]);
-    NativeNet::new(native.spec.clone()).act(&native.params, &norm, &mut h, &mut logits, &mut v);
+    NativeNet::new(native.spec.clone()).act(
+        &native.params,
+        &norm,
+        &mut h,
+        &mut logits,
+        &mut v,
+        None,
+    );
     for (b, &a) in o1.actions.iter().enumerate() {
         let lg = &logits[b * 4..b * 4 + 4];
         assert!(lg.iter().all(|&l| l <= lg[a]), "{lg:?} → {a}");

@@ -58,20 +58,9 @@ impl Backend {
         }
     }
 
-    /// One step for a batch of envs: `h` (already masked) is updated in place.
+    /// One step for a batch of envs: `h` (already masked) is updated in place; with `actor0` the
+    /// first actor layer's activations are written too.
     pub fn act(
-        &mut self,
-        p: &[f32],
-        obs: &[f32],
-        h: &mut [f32],
-        logits: &mut [f32],
-        values: &mut [f32],
-    ) {
-        self.act_recording(p, obs, h, logits, values, None)
-    }
-
-    /// [`Backend::act`], also writing the first actor layer's activations when `actor0` is given.
-    pub fn act_recording(
         &mut self,
         p: &[f32],
         obs: &[f32],
@@ -81,8 +70,8 @@ impl Backend {
         actor0: Option<&mut [f32]>,
     ) {
         match self {
-            Backend::Native(n) => n.act_recording(p, obs, h, logits, values, actor0),
-            Backend::Tch(t) => t.act_recording(p, obs, h, logits, values, actor0),
+            Backend::Native(n) => n.act(p, obs, h, logits, values, actor0),
+            Backend::Tch(t) => t.act(p, obs, h, logits, values, actor0),
         }
     }
 

@@ -422,21 +422,10 @@ impl NativeNet {
     }
 
     /// One acting step for a batch of envs: updates `h` in place (`envs × width`, already masked by
-    /// the caller) and writes logits and values (`envs × actions`, `envs`).
+    /// the caller) and writes logits and values (`envs × actions`, `envs`), and with `actor0` the first
+    /// actor layer's activations (`envs × width`): the layer the representation analysis reads (§I;
+    /// Fig. 1B's teal box).
     pub fn act(
-        &self,
-        p: &[f32],
-        obs: &[f32],
-        h: &mut [f32],
-        logits: &mut [f32],
-        values: &mut [f32],
-    ) {
-        self.act_recording(p, obs, h, logits, values, None)
-    }
-
-    /// [`NativeNet::act`], also writing the first actor layer's activations (`envs × width`) when
-    /// `actor0` is given: the layer the representation analysis reads (§I; Fig. 1B's teal box).
-    pub fn act_recording(
         &self,
         p: &[f32],
         obs: &[f32],

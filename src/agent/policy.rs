@@ -213,7 +213,7 @@ impl Policy {
         out.values.resize(n, 0.0);
         out.actor0.resize(n * w, 0.0);
         normalize_obs(&self.obs_rms, raw_obs, &mut self.norm);
-        self.backend.act_recording(
+        self.backend.act(
             &self.params,
             &self.norm,
             h,

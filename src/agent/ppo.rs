@@ -623,7 +623,7 @@ impl Trainer {
             let obs_t = &self.roll.obs[t * n * i..(t + 1) * n * i];
             let values = &mut self.roll.values[t * n..(t + 1) * n];
             self.backend
-                .act(&self.params, obs_t, &mut h, &mut logits, values);
+                .act(&self.params, obs_t, &mut h, &mut logits, values, None);
             self.roll.hidden[(t + 1) * n * w..(t + 2) * n * w].copy_from_slice(&h);
             for b in 0..n {
                 let lg = &logits[b * a..(b + 1) * a];
@@ -681,7 +681,7 @@ impl Trainer {
         let obs_t = &self.roll.obs[t_max * n * i..];
         let next_values = &mut self.roll.values[t_max * n..];
         self.backend
-            .act(&self.params, obs_t, &mut h, &mut logits, next_values);
+            .act(&self.params, obs_t, &mut h, &mut logits, next_values, None);
         let gae = self.config.use_gae.then_some(self.config.gae_lambda as f32);
         self.roll.compute_returns(self.config.gamma as f32, gae);
         self.roll.normalized_advantages()

@@ -650,6 +650,7 @@ fn recompute_forward(
             &mut h,
             &mut logits,
             &mut values,
+            None,
         );
         if t == s.steps {
             return (worst, values);

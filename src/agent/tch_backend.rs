@@ -138,18 +138,6 @@ impl TchNet {
         h: &mut [f32],
         logits: &mut [f32],
         values: &mut [f32],
-    ) {
-        self.act_recording(p, obs, h, logits, values, None)
-    }
-
-    /// [`TchNet::act`], also writing the first actor layer's activations when `actor0` is given.
-    pub fn act_recording(
-        &self,
-        p: &[f32],
-        obs: &[f32],
-        h: &mut [f32],
-        logits: &mut [f32],
-        values: &mut [f32],
         actor0: Option<&mut [f32]>,
     ) {
         let _guard = tch::no_grad_guard();
