@@ -256,6 +256,30 @@ enum ToolCommand {
         #[arg(long, value_parser = parse_floats::<3>, allow_hyphen_values = true)]
         platform: Option<[f64; 3]>,
     },
+    /// Score the units of a long-format activation table (§I): spatial score (§I.3, ÷100 scale),
+    /// direction score (§I.5), Skaggs spatial information and the mean vector length of the
+    /// direction tuning; all rows are one pooled set. One output row per unit (docs/representation.md).
+    Score {
+        /// Columns episode, t (i64), x, y, heading (f64, radians), unit (i64), activation (f64);
+        /// extra columns are ignored.
+        #[arg(long)]
+        activations: PathBuf,
+        /// Scores: unit, spatial_score, direction_score, spatial_info, mvl.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write every unit's maps (unit, kind, cell, value) here.
+        #[arg(long)]
+        maps: Option<PathBuf>,
+        /// weighted (Σzg/Σg: the paper's maps) or literal ((1/N)Σzg: its formula as printed).
+        #[arg(long, default_value = "weighted")]
+        spatial_map: String,
+        /// smoothed (§I.4: angle-sorted Gaussian smoothing, σ = 3 samples) or kernel.
+        #[arg(long, default_value = "smoothed")]
+        direction_map: String,
+        /// σ of the direction kernel, radians (with --direction-map kernel).
+        #[arg(long, default_value_t = 0.2)]
+        direction_sigma: f64,
+    },
 }
 
 #[derive(Subcommand)]
@@ -503,6 +527,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
         ),
         Command::Tool(ToolCommand::Classify { arena, .. }) if arena == "circle" => Err(
             anyhow::anyhow!("--arena circle needs --center X,Y, --radius R and --platform X,Y,R"),
+        ),
+        Command::Tool(ToolCommand::Score {
+            activations,
+            out,
+            maps,
+            spatial_map,
+            direction_map,
+            direction_sigma,
+        }) => cli::tool::score(
+            &activations,
+            &out,
+            maps.as_deref(),
+            &spatial_map,
+            &direction_map,
+            direction_sigma,
         ),
         Command::Tool(ToolCommand::Classify {
             trajectories,

@@ -306,9 +306,7 @@ impl Column {
 pub enum TableError {
     #[error("{path}: {message}")]
     Io { path: String, message: String },
-    #[error(
-        "{path}: not a readable Parquet table ({message}); delete it and rerun to recompute it"
-    )]
+    #[error("{path}: not a readable Parquet table ({message})")]
     Corrupt { path: String, message: String },
     #[error("{table}: column `{column}` {message}")]
     Column {
@@ -715,7 +713,7 @@ mod tests {
         std::fs::write(&path, b"PAR1 not really").unwrap();
         let e = Table::read_parquet(&path).unwrap_err().to_string();
         assert!(
-            e.contains("bad.parquet") && e.contains("delete it and rerun"),
+            e.contains("bad.parquet") && e.contains("not a readable Parquet table"),
             "{e}"
         );
         let t = sample();

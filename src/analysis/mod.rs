@@ -1,6 +1,7 @@
 //! Pure analysis functions (no I/O): learning-curve smoothing, evaluation rollouts of a policy;
 //! behaviour classification, gradient cosines and representation scores follow in their own modules.
 
+pub mod activations;
 pub mod animal;
 pub mod classify;
 pub mod curves;
@@ -8,6 +9,7 @@ pub mod forest;
 pub mod images;
 pub mod labels;
 pub mod model;
+pub mod representation;
 pub mod rollouts;
 pub mod strategy;
 pub mod trajectory;

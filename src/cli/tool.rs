@@ -4,12 +4,16 @@
 use anyhow::{Context, Result};
 use mwm_pipe::agent::replay::{replay_rollouts, replay_updates, TOLERANCE};
 use mwm_pipe::agent::BackendKind;
+use mwm_pipe::analysis::activations::{
+    read_activations, score_table_units, MapColumns, ScoreColumns,
+};
 use mwm_pipe::analysis::animal::{classify_track, Pool};
 use mwm_pipe::analysis::classify::{confusion, LabelledSet};
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::images::{contact_sheet, trajectory_image, Image};
 use mwm_pipe::analysis::labels;
 use mwm_pipe::analysis::model::{evaluate, Method, Model};
+use mwm_pipe::analysis::representation::MapOptions;
 use mwm_pipe::analysis::strategy::{features, Rules, Strategy, FEATURE_NAMES};
 use mwm_pipe::analysis::trajectory::{read_episodes, Schema};
 use mwm_pipe::maze::Revision;
@@ -414,5 +418,49 @@ pub fn classify_animal(
     }
     let summary: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
     println!("{n} tracks: {}", summary.join(", "));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `tool score`: every unit of a long-format activation table, pooled (docs/representation.md).
+/// Nothing is written unless every unit scores.
+pub fn score(
+    activations: &Path,
+    out: &Path,
+    maps: Option<&Path>,
+    spatial_map: &str,
+    direction_map: &str,
+    direction_sigma: f64,
+) -> Result<ExitCode> {
+    let options = MapOptions::parse(spatial_map, direction_map, direction_sigma)
+        .map_err(anyhow::Error::msg)
+        .context("--spatial-map / --direction-map / --direction-sigma")?;
+    let origin = activations.display().to_string();
+    let table = Table::read_parquet(activations)?;
+    let sets = read_activations(&table, &origin)?;
+    let scored = score_table_units(&sets, options);
+    let (mut scores, mut map_cols) = (ScoreColumns::default(), MapColumns::default());
+    for (unit, m, s) in &scored {
+        scores.push(*unit, s);
+        if maps.is_some() {
+            map_cols.push(*unit, m);
+        }
+    }
+    let steps: usize = sets.groups.iter().map(|(_, s)| s.len()).max().unwrap_or(0);
+    let meta = |t: Table| {
+        t.with_meta("mwm_pipe.version", env!("CARGO_PKG_VERSION"))
+            .with_meta("score.source", origin.clone())
+            .with_meta("score.spatial_map", spatial_map)
+            .with_meta("score.direction_map", direction_map)
+    };
+    if let Some(path) = maps {
+        meta(map_cols.append_to(Table::new("maps"))).write_parquet(path)?;
+    }
+    meta(scores.append_to(Table::new("scores"))).write_parquet(out)?;
+    println!(
+        "scored {} units ({} steps) into {}",
+        scored.len(),
+        steps,
+        out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
