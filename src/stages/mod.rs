@@ -7,6 +7,7 @@
 pub mod checkpoint;
 pub mod classify;
 pub mod report;
+pub mod representation_score;
 pub mod rollout_collect;
 pub mod strategy_model;
 pub mod train;
@@ -23,5 +24,6 @@ pub const REGISTRY: Registry = Registry::new(&[
     &rollout_collect::RolloutCollect,
     &strategy_model::StrategyModel,
     &classify::Classify,
+    &representation_score::RepresentationScore,
     &report::Report,
 ]);

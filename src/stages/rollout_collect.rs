@@ -9,9 +9,10 @@
 //! reuses this collector on its own start sets.
 
 use super::checkpoint::{select, CheckpointParams};
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{InputInstance, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::policy::{ActionMode, Policy};
+use crate::agent::ppo::PpoConfig;
 use crate::agent::BackendKind;
 use crate::analysis::rollouts::collect;
 use crate::analysis::trajectory::PoseColumns;
@@ -61,7 +62,7 @@ impl Default for RolloutParams {
 }
 
 impl RolloutParams {
-    fn selection(&self) -> CheckpointParams {
+    pub fn selection(&self) -> CheckpointParams {
         CheckpointParams {
             steps: self.steps.clone(),
             updates: self.updates.clone(),
@@ -99,6 +100,51 @@ pub fn train_params_of(table: &Table) -> Result<TrainParams, String> {
     }
     TrainParams::from_pairs(&pairs)
         .map_err(|e| format!("its `param.*` metadata: `{}`: {}", e.param, e.message))
+}
+
+/// A train or checkpoint input's saved policies, and the updates a stage analyses.
+pub struct Checkpoints {
+    pub table: Table,
+    pub obs_rms: Table,
+    /// The run's training configuration (from the tables' `param.*` metadata).
+    pub config: PpoConfig,
+    pub updates: Vec<u64>,
+}
+
+/// Reads `input`'s checkpoints and picks the updates of `selection`: every checkpoint of a
+/// checkpoint input unless `steps`/`updates` say otherwise, the paper's eight (§E.1) of a train
+/// input.
+pub fn checkpoints_of(
+    input: &InputInstance,
+    selection: &CheckpointParams,
+) -> Result<Checkpoints, StageError> {
+    let ck = input.table("checkpoints")?;
+    let rms = input.table("obs_rms")?;
+    let in_table = |e: crate::table::TableError| {
+        StageError::caused_by(format!("{}: its checkpoint tables", input.id), e)
+    };
+    let train = train_params_of(&ck)
+        .map_err(|e| StageError::new(format!("{}: checkpoints {e}", input.id)))?;
+    let config = train
+        .to_config()
+        .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
+    let saved = rms.u64s("update").map_err(in_table)?.clone();
+    let updates =
+        if input.kind == "checkpoint" && selection.steps.is_none() && selection.updates.is_none() {
+            let mut all = saved.clone();
+            all.dedup();
+            all
+        } else {
+            select(&saved, config.batch() as u64, selection)
+                .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?
+                .1
+        };
+    Ok(Checkpoints {
+        table: ck,
+        obs_rms: rms,
+        config,
+        updates,
+    })
 }
 
 impl Kind for RolloutCollect {
@@ -202,30 +248,12 @@ impl Kind for RolloutCollect {
                 ctx.inputs.len()
             )));
         };
-        let ck = input.table("checkpoints")?;
-        let rms = input.table("obs_rms")?;
-        let in_table = |e: crate::table::TableError| {
-            StageError::caused_by(format!("{}: its checkpoint tables", input.id), e)
-        };
-        let train = train_params_of(&ck)
-            .map_err(|e| StageError::new(format!("{}: checkpoints {e}", input.id)))?;
-        let config = train
-            .to_config()
-            .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
-        let saved = rms.u64s("update").map_err(in_table)?.clone();
-        let selection = params.selection();
-        let updates = if input.kind == "checkpoint"
-            && selection.steps.is_none()
-            && selection.updates.is_none()
-        {
-            let mut all = saved.clone();
-            all.dedup();
-            all
-        } else {
-            select(&saved, config.batch() as u64, &selection)
-                .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?
-                .1
-        };
+        let Checkpoints {
+            table: ck,
+            obs_rms: rms,
+            config,
+            updates,
+        } = checkpoints_of(input, &params.selection())?;
         let starts = params
             .start_poses()
             .map_err(|e| StageError::new(format!("param `starts`: {e}")))?;

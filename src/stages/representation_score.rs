@@ -1,0 +1,385 @@
+//! `representation-score`: how the first actor layer's 16 units represent place and heading (§I),
+//! per checkpoint of a `train` or `checkpoint` input.
+//!
+//! For each selected checkpoint the evaluation collector of `rollout-collect` runs the deterministic
+//! policy from the 116 rim starts and the 100 random starts (Appendix B.2/B.3); each set's
+//! activations give spatial and direction maps, averaged over the two sets as the paper did (or
+//! pooled); each unit is scored (docs/representation.md). An optional `classify` input of the same
+//! agent adds, per checkpoint, the share of evaluation episodes it classified `direct`, which is
+//! what Figs. 13C/14C correlate with the scores.
+
+use super::checkpoint::CheckpointParams;
+use super::rollout_collect::{checkpoints_of, Checkpoints};
+use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::agent::policy::{ActionMode, Policy};
+use crate::agent::BackendKind;
+use crate::analysis::activations::{MapColumns, ScoreColumns};
+use crate::analysis::representation::{score_units, MapOptions, Samples, UnitScores};
+use crate::analysis::rollouts::{collect, Rollouts};
+use crate::maze::starts::StartSet;
+use crate::params::opt_counts;
+use crate::table::ColumnType::{OptF64, Str, F64, I64, U64};
+use crate::table::{Column, Table};
+use std::collections::BTreeMap;
+
+crate::params_struct! {
+    /// Which checkpoints, from which starts, and how maps are made.
+    pub struct RepresentationParams {
+        /// Env steps: for each, the saved update nearest to it. Neither this nor `updates` = every
+        /// checkpoint of a checkpoint input, or the paper's eight (§E.1) of a train input.
+        #[serde(deserialize_with = "opt_counts")]
+        pub steps: Option<Vec<u64>>,
+        /// Update indices, each of which must have a checkpoint.
+        #[serde(deserialize_with = "opt_counts")]
+        pub updates: Option<Vec<u64>>,
+        /// Start sets, each run once per checkpoint: representation_rim (Appendix B.3, 116) and
+        /// representation_random (B.2, 100), or evaluation (B.1).
+        pub sets: Vec<String>,
+        /// average (each set's maps made separately, then averaged: what the paper did, §I.2) or
+        /// pooled (all sets' steps in one map, as the paper's text describes).
+        pub combine: String,
+        /// weighted (Σzg/Σg, the paper's maps) or literal ((1/N)Σzg, the printed formula).
+        pub spatial_map: String,
+        /// smoothed (§I.4: angle-sorted Gaussian smoothing, σ = 3 samples) or kernel.
+        pub direction_map: String,
+        /// σ of the direction kernel in radians (with `direction_map: kernel`).
+        pub direction_sigma: f64,
+        /// clean (each activation with the pose it was computed at) or post_step (with the pose
+        /// after that step's action: the original code's off-by-one, §I.1).
+        pub pairing: String,
+        /// native (hand-written, fast) or tch (libtorch).
+        pub backend: String,
+    }
+}
+
+impl Default for RepresentationParams {
+    fn default() -> Self {
+        RepresentationParams {
+            steps: None,
+            updates: None,
+            sets: vec![
+                StartSet::RepresentationRim.name().into(),
+                StartSet::RepresentationRandom.name().into(),
+            ],
+            combine: "average".into(),
+            spatial_map: "weighted".into(),
+            direction_map: "smoothed".into(),
+            direction_sigma: 0.2,
+            pairing: "clean".into(),
+            backend: "native".into(),
+        }
+    }
+}
+
+impl RepresentationParams {
+    fn options(&self) -> Result<MapOptions, String> {
+        MapOptions::parse(&self.spatial_map, &self.direction_map, self.direction_sigma)
+    }
+}
+
+fn bad(param: &str, message: String, hint: &str) -> ParamError {
+    ParamError {
+        param: param.into(),
+        message,
+        hint: Some(hint.into()),
+    }
+}
+
+/// The samples of one start set's rollouts: the steps at which the agent acted (one per action),
+/// each activation paired with the pose it was computed at (`clean`) or the pose after the action
+/// (`post_step`).
+pub fn samples_of(r: &Rollouts, post_step: bool) -> Samples {
+    let width = r.actor0.first().map_or(0, Vec::len);
+    let mut s = Samples {
+        units: vec![Vec::new(); width],
+        ..Samples::default()
+    };
+    let mut row = 0;
+    for &len in &r.lengths {
+        let len = len as usize;
+        for k in 0..len {
+            let pose = row + k + usize::from(post_step);
+            s.x.push(r.x[pose]);
+            s.y.push(r.y[pose]);
+            s.heading.push(r.heading[pose]);
+            for (u, z) in s.units.iter_mut().enumerate() {
+                z.push(f64::from(r.actor0[row + k][u]));
+            }
+        }
+        row += len + 1;
+    }
+    s
+}
+
+pub struct RepresentationScore;
+
+impl Kind for RepresentationScore {
+    type Params = RepresentationParams;
+    const KIND: &'static str = "representation-score";
+    const VERSION: u32 = 1;
+    const ABOUT: &'static str =
+        "spatial and direction scores of the first actor layer's units (§I), per checkpoint";
+    const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint", "classify"];
+
+    fn normalize(p: RepresentationParams) -> Result<RepresentationParams, ParamError> {
+        <super::checkpoint::Checkpoint as Kind>::normalize(CheckpointParams {
+            steps: p.steps.clone(),
+            updates: p.updates.clone(),
+        })?;
+        if p.sets.is_empty() {
+            return Err(bad(
+                "sets",
+                "no start set".into(),
+                "e.g. [representation_rim, representation_random]",
+            ));
+        }
+        for set in &p.sets {
+            set.parse::<StartSet>().map_err(|_| {
+                bad(
+                    "sets",
+                    format!("`{set}` is not a start set"),
+                    "representation_rim, representation_random or evaluation",
+                )
+            })?;
+        }
+        if !["average", "pooled"].contains(&p.combine.as_str()) {
+            return Err(bad(
+                "combine",
+                format!("`{}` is not a way of combining sets", p.combine),
+                "average or pooled",
+            ));
+        }
+        if !["clean", "post_step"].contains(&p.pairing.as_str()) {
+            return Err(bad(
+                "pairing",
+                format!("`{}` is not a pairing", p.pairing),
+                "clean or post_step",
+            ));
+        }
+        p.options().map_err(|e| {
+            bad(
+                "spatial_map",
+                e,
+                "spatial_map: weighted | literal; direction_map: smoothed | kernel",
+            )
+        })?;
+        if p.backend.parse::<BackendKind>().is_err() {
+            return Err(bad(
+                "backend",
+                format!("unknown backend `{}`", p.backend),
+                "native or tch",
+            ));
+        }
+        let mut p = p;
+        if p.direction_map != "kernel" {
+            p.direction_sigma = 0.2;
+        }
+        Ok(p)
+    }
+
+    fn outputs() -> Vec<TableDecl> {
+        let scores = [
+            ("spatial_score", F64),
+            ("direction_score", F64),
+            ("spatial_info", F64),
+            ("mvl", F64),
+        ];
+        let mut unit_cols = vec![("update", U64), ("env_steps", U64), ("unit", I64)];
+        unit_cols.extend(scores);
+        let mut agent_cols = vec![("update", U64), ("env_steps", U64)];
+        agent_cols.extend(scores);
+        agent_cols.push(("direct_fraction", OptF64));
+        vec![
+            TableDecl::new(
+                "maps",
+                &[
+                    ("update", U64),
+                    ("env_steps", U64),
+                    ("unit", I64),
+                    ("kind", Str),
+                    ("cell", I64),
+                    ("value", F64),
+                ],
+            ),
+            TableDecl::new("scores", &unit_cols),
+            TableDecl::new("agent", &agent_cols),
+        ]
+    }
+
+    fn run(
+        &self,
+        params: &RepresentationParams,
+        ctx: &mut StageContext,
+    ) -> Result<StageOutput, StageError> {
+        let (classified, policies): (Vec<_>, Vec<_>) =
+            ctx.inputs.iter().partition(|i| i.kind == "classify");
+        let ([input], rest @ ([] | [_])) = (policies.as_slice(), classified.as_slice()) else {
+            return Err(StageError::new(format!(
+                "a representation-score instance reads one train or checkpoint instance and at most one classify instance of the same agent, got {} and {}; give it the same `foreach` as its inputs",
+                policies.len(),
+                classified.len()
+            )));
+        };
+        let direct = match rest {
+            [c] => Some(direct_fractions(&c.table("fractions")?, &c.id)?),
+            _ => None,
+        };
+        let options = params
+            .options()
+            .map_err(|e| StageError::new(format!("params: {e}")))?;
+        let backend: BackendKind = params
+            .backend
+            .parse()
+            .map_err(|e: String| StageError::new(format!("param `backend`: {e}")))?;
+        let sets: Vec<StartSet> = params
+            .sets
+            .iter()
+            .map(|s| s.parse())
+            .collect::<Result<_, _>>()
+            .map_err(|e: String| StageError::new(format!("param `sets`: {e}")))?;
+        let starts: Vec<_> = sets.iter().map(|s| s.generate()).collect();
+        let Checkpoints {
+            table: ck,
+            obs_rms: rms,
+            config,
+            updates,
+        } = checkpoints_of(
+            input,
+            &CheckpointParams {
+                steps: params.steps.clone(),
+                updates: params.updates.clone(),
+            },
+        )?;
+        let env = config.env_config();
+        let post_step = params.pairing == "post_step";
+        let (mut maps, mut units) = (MapColumns::default(), ScoreColumns::default());
+        let (mut map_update, mut unit_update) = (Vec::new(), Vec::new());
+        let mut agent = Agent::default();
+        for (i, &update) in updates.iter().enumerate() {
+            ctx.progress.advance(
+                i as u64,
+                updates.len() as u64,
+                &format!("checkpoint at update {update}"),
+            );
+            let mut policy = Policy::load(&ck, &rms, update, backend)
+                .map_err(|e| StageError::caused_by(format!("{}: update {update}", input.id), e))?;
+            let mut samples: Vec<Samples> = starts
+                .iter()
+                .map(|s| {
+                    let r = collect(&mut policy, env, s, ActionMode::Deterministic, 0);
+                    samples_of(&r, post_step)
+                })
+                .collect();
+            if params.combine == "pooled" {
+                samples = vec![pool(samples)];
+            }
+            let scored = score_units(&samples, options);
+            let steps = policy.env_steps;
+            for (u, (m, s)) in scored.iter().enumerate() {
+                let rows = maps.push(u as i64, m);
+                map_update.extend(std::iter::repeat_n((update, steps), rows));
+                units.push(u as i64, s);
+                unit_update.push((update, steps));
+            }
+            let s: Vec<UnitScores> = scored.iter().map(|(_, s)| *s).collect();
+            agent.push(
+                update,
+                steps,
+                &s,
+                direct.as_ref().and_then(|d| d.get(&update).copied()),
+            );
+        }
+        let lead = |name: &str, at: &[(u64, u64)]| {
+            Table::new(name)
+                .with("update", Column::U64(at.iter().map(|a| a.0).collect()))
+                .with("env_steps", Column::U64(at.iter().map(|a| a.1).collect()))
+        };
+        let meta = |t: Table| {
+            let mut t = t;
+            t.metadata = ck.metadata.clone();
+            t.with_meta("representation.sets", params.sets.join(","))
+                .with_meta("representation.combine", params.combine.clone())
+                .with_meta("representation.pairing", params.pairing.clone())
+        };
+        Ok(StageOutput {
+            tables: vec![
+                meta(maps.append_to(lead("maps", &map_update))),
+                meta(units.append_to(lead("scores", &unit_update))),
+                meta(agent.table()),
+            ],
+            files: vec![],
+        })
+    }
+}
+
+/// All sets' steps as one set.
+fn pool(sets: Vec<Samples>) -> Samples {
+    let mut out = Samples::default();
+    for s in sets {
+        out.x.extend(s.x);
+        out.y.extend(s.y);
+        out.heading.extend(s.heading);
+        if out.units.is_empty() {
+            out.units = s.units;
+        } else {
+            for (a, b) in out.units.iter_mut().zip(s.units) {
+                a.extend(b);
+            }
+        }
+    }
+    out
+}
+
+/// Per update, the fraction of episodes a classify instance labelled `direct`.
+fn direct_fractions(fractions: &Table, id: &str) -> Result<BTreeMap<u64, f64>, StageError> {
+    let bad = |e: crate::table::TableError| StageError::caused_by(format!("{id}: fractions"), e);
+    let update = fractions.u64s("update").map_err(bad)?;
+    let class = fractions.strs("class").map_err(bad)?;
+    let fraction = fractions.f64s("fraction").map_err(bad)?;
+    Ok(update
+        .iter()
+        .zip(class)
+        .zip(fraction)
+        .filter(|((_, c), _)| c.as_str() == "direct")
+        .map(|((&u, _), &f)| (u, f))
+        .collect())
+}
+
+/// The `agent` table: unit means per checkpoint.
+#[derive(Default)]
+struct Agent {
+    update: Vec<u64>,
+    env_steps: Vec<u64>,
+    means: [Vec<f64>; 4],
+    direct: Vec<Option<f64>>,
+}
+
+impl Agent {
+    fn push(&mut self, update: u64, env_steps: u64, s: &[UnitScores], direct: Option<f64>) {
+        self.update.push(update);
+        self.env_steps.push(env_steps);
+        let n = s.len().max(1) as f64;
+        let pick: [fn(&UnitScores) -> f64; 4] = [
+            |u| u.spatial_score,
+            |u| u.direction_score,
+            |u| u.spatial_info,
+            |u| u.mvl,
+        ];
+        for (m, f) in self.means.iter_mut().zip(pick) {
+            m.push(s.iter().map(f).sum::<f64>() / n);
+        }
+        self.direct.push(direct);
+    }
+
+    fn table(self) -> Table {
+        let [spatial, direction, info, mvl] = self.means;
+        Table::new("agent")
+            .with("update", Column::U64(self.update))
+            .with("env_steps", Column::U64(self.env_steps))
+            .with("spatial_score", Column::F64(spatial))
+            .with("direction_score", Column::F64(direction))
+            .with("spatial_info", Column::F64(info))
+            .with("mvl", Column::F64(mvl))
+            .with("direct_fraction", Column::OptF64(self.direct))
+    }
+}
