@@ -116,7 +116,7 @@ fn on_held_out_labels_the_forest_beats_the_tuned_rules() {
     let get = |m| evals.iter().find(|e| e.method == m).unwrap();
     let (forest, rules) = (get(Method::Forest), get(Method::Rules));
     assert_eq!(forest.held_out.total(), held);
-    // Measured: 89.4 % and 94.9 % (docs/strategies.md); the targets are 85 % and 95 %.
+    // Measured: 91.2 % and 98.0 % (docs/strategies.md); the targets are 85 % and 95 %.
     assert!(
         forest.held_out.accuracy() >= 0.87,
         "{}",
