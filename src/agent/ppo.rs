@@ -785,6 +785,119 @@ impl Trainer {
     }
 }
 
+/// One gradient wanted from a probe batch (§H.2): the loss weights, and how the batch is altered
+/// first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GradientRequest {
+    pub weights: LossWeights,
+    /// Zero every normalised reward at or above this before the returns are computed (the
+    /// "pure bonus" gradient of reward tasks: goal rewards removed).
+    pub drop_rewards_from: Option<f32>,
+    /// Aux-target columns set to 0 (the original TP gradients had no TP targets attached).
+    pub zero_targets: Vec<usize>,
+}
+
+/// Gradient analysis (§H.2): the trainer's envs, normaliser and network, driven by checkpoint
+/// weights instead of updates. No optimiser step is ever taken.
+impl Trainer {
+    /// A checkpoint's weights and observation statistics into the running envs; the statistics
+    /// keep updating from there (training-mode normalisation), the return statistics carry on.
+    pub fn load_policy(&mut self, params: &[f32], obs_rms: &super::normalize::RunningMeanStd) {
+        self.params.copy_from_slice(params);
+        self.norm.obs_rms = obs_rms.clone();
+    }
+
+    /// New rollout storage of `steps` steps, continuing the envs where they are. `carry` keeps
+    /// the hidden states and masks of the last row; otherwise they start at zero and one (a new
+    /// checkpoint). The first observations are the envs' current ones, normalised now.
+    pub fn restart_rollouts(&mut self, steps: usize, carry: bool) {
+        let (n, i, w, k) = (self.config.envs, self.dims.0, self.dims.1, self.roll.heads);
+        let old = std::mem::replace(&mut self.roll, Storage::new(n, steps, i, w, k));
+        if carry {
+            let t = old.steps;
+            self.roll.hidden[..n * w].copy_from_slice(&old.hidden[t * n * w..]);
+            self.roll.masks[..n].copy_from_slice(&old.masks[t * n..]);
+        }
+        super::normalize::normalize_obs(
+            &self.norm.obs_rms,
+            &self.env.obs,
+            &mut self.roll.obs[..n * i],
+        );
+        self.config.num_steps = steps;
+    }
+
+    /// One stochastic rollout of the storage's length, then per request the gradient of its
+    /// weighted loss over the whole batch as one minibatch (returns without GAE unless the run
+    /// used it, advantages normalised per batch). Returns the gradients and the batch's normalised
+    /// rewards; the next call continues where this rollout stopped.
+    pub fn probe_gradients(&mut self, requests: &[GradientRequest]) -> (Vec<Vec<f32>>, Vec<f32>) {
+        self.collect_rollout(ActionSource::Sample);
+        self.compute_returns();
+        let rewards = self.roll.rewards.clone();
+        let targets = self.roll.aux_targets.clone();
+        let gae = self.config.use_gae.then_some(self.config.gae_lambda as f32);
+        let settings = self.update_settings();
+        let all: Vec<usize> = (0..self.config.envs).collect();
+        let mut grads = Vec::with_capacity(requests.len());
+        for req in requests {
+            if let Some(limit) = req.drop_rewards_from {
+                self.roll
+                    .rewards
+                    .iter_mut()
+                    .filter(|r| **r >= limit)
+                    .for_each(|r| *r = 0.0);
+            }
+            let k = self.roll.heads;
+            for &c in &req.zero_targets {
+                self.roll
+                    .aux_targets
+                    .iter_mut()
+                    .skip(c)
+                    .step_by(k.max(1))
+                    .for_each(|v| *v = 0.0);
+            }
+            self.roll.compute_returns(self.config.gamma as f32, gae);
+            let advantages = self.roll.normalized_advantages();
+            self.roll.gather(&all, &advantages, &mut self.scratch.mb);
+            let mb = &self.scratch.mb;
+            let minibatch = Minibatch {
+                steps: self.roll.steps,
+                envs: self.config.envs,
+                obs: &mb.obs,
+                h0: &mb.h0,
+                masks: &mb.masks,
+                actions: &mb.actions,
+                old_log_probs: &mb.log_probs,
+                old_values: &mb.values,
+                returns: &mb.returns,
+                advantages: &mb.advantages,
+                aux_targets: &mb.aux,
+            };
+            let mut g = vec![0.0f32; self.params.len()];
+            self.backend.loss_and_grad(
+                &self.params,
+                &minibatch,
+                &settings.loss,
+                &req.weights,
+                &mut g,
+            );
+            grads.push(g);
+            self.roll.rewards.copy_from_slice(&rewards);
+            self.roll.aux_targets.copy_from_slice(&targets);
+        }
+        self.roll.advance();
+        self.finished.clear();
+        (grads, rewards)
+    }
+
+    /// One stochastic rollout without gradients (the warm-up that re-estimates the normaliser).
+    pub fn probe_rollout(&mut self) {
+        self.collect_rollout(ActionSource::Sample);
+        self.roll.advance();
+        self.finished.clear();
+    }
+}
+
 /// `log softmax(logits)[k]`.
 fn log_prob(logits: &[f32], k: usize) -> f32 {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);

@@ -6,6 +6,7 @@ pub mod animal;
 pub mod classify;
 pub mod curves;
 pub mod forest;
+pub mod gradients;
 pub mod images;
 pub mod labels;
 pub mod model;

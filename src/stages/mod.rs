@@ -6,6 +6,7 @@
 
 pub mod checkpoint;
 pub mod classify;
+pub mod gradient_cosine;
 pub mod report;
 pub mod representation_score;
 pub mod rollout_collect;
@@ -25,5 +26,6 @@ pub const REGISTRY: Registry = Registry::new(&[
     &strategy_model::StrategyModel,
     &classify::Classify,
     &representation_score::RepresentationScore,
+    &gradient_cosine::GradientCosine,
     &report::Report,
 ]);
