@@ -26,6 +26,9 @@ stages:
   model: {kind: strategy-model, params: {labels: tests/fixtures/labels-small, trees: 10}}
   strategies: {kind: classify, inputs: [rollouts, model]}
   curves: {kind: report, inputs: [train, strategies]}
+  representation: {kind: representation-score, inputs: [checkpoints, strategies]}
+  gradients: {kind: gradient-cosine, inputs: [checkpoints], params: {warmup_batches: 1, warmup_steps: 4, batches: 2, batch_steps: 4, reference_batches: 1, reference_steps: 8}}
+  biology: {kind: compare-to-biology, inputs: [strategies]}
 ";
 
 struct Quiet;

@@ -3,6 +3,7 @@
 
 pub mod activations;
 pub mod animal;
+pub mod biology;
 pub mod classify;
 pub mod curves;
 pub mod forest;

@@ -6,6 +6,7 @@
 
 pub mod checkpoint;
 pub mod classify;
+pub mod compare_to_biology;
 pub mod gradient_cosine;
 pub mod report;
 pub mod representation_score;
@@ -27,5 +28,6 @@ pub const REGISTRY: Registry = Registry::new(&[
     &classify::Classify,
     &representation_score::RepresentationScore,
     &gradient_cosine::GradientCosine,
+    &compare_to_biology::CompareToBiology,
     &report::Report,
 ]);
