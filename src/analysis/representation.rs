@@ -127,34 +127,40 @@ pub fn spatial_maps(s: &Samples, norm: SpatialNorm) -> Vec<Vec<f64>> {
         count[k] += 1.0;
         owner.push(k);
     }
-    let sums: Vec<Vec<f64>> = s
-        .units
-        .iter()
-        .map(|z| {
-            let mut v = vec![0.0; px.len()];
-            for (&k, &zj) in owner.iter().zip(z) {
-                v[k] += zj;
-            }
-            v
-        })
-        .collect();
+    // Position-major sums (`sums[p · units + u]`), so the per-cell loop accumulates all units at
+    // once in independent lanes instead of one long dependent sum per unit.
+    let units = s.units.len();
+    let mut sums = vec![0.0; px.len() * units];
+    for (u, z) in s.units.iter().enumerate() {
+        for (&k, &zj) in owner.iter().zip(z) {
+            sums[k * units + u] += zj;
+        }
+    }
     let n = s.len() as f64;
-    let mut maps = vec![vec![0.0; CELLS]; s.units.len()];
-    let mut g = vec![0.0; px.len()];
+    let mut maps = vec![vec![0.0; CELLS]; units];
+    let mut acc = vec![0.0; units];
     for cell in 0..CELLS {
         let (cx, cy) = cell_point(cell);
         let mut gsum = 0.0;
-        for (((gk, &x), &y), &c) in g.iter_mut().zip(&px).zip(&py).zip(&count) {
-            *gk = (-((x - cx).powi(2) + (y - cy).powi(2)).sqrt() / MAP_SIGMA).exp();
-            gsum += *gk * c;
+        acc.iter_mut().for_each(|a| *a = 0.0);
+        for (((&x, &y), &c), row) in px
+            .iter()
+            .zip(&py)
+            .zip(&count)
+            .zip(sums.chunks_exact(units.max(1)))
+        {
+            let g = (-((x - cx).powi(2) + (y - cy).powi(2)).sqrt() / MAP_SIGMA).exp();
+            gsum += g * c;
+            for (a, &v) in acc.iter_mut().zip(row) {
+                *a += g * v;
+            }
         }
         let denom = match norm {
             SpatialNorm::Weighted => gsum,
             SpatialNorm::Literal => n,
         };
-        for (map, sum) in maps.iter_mut().zip(&sums) {
-            let acc: f64 = g.iter().zip(sum).map(|(a, b)| a * b).sum();
-            map[cell] = acc / denom;
+        for (map, a) in maps.iter_mut().zip(&acc) {
+            map[cell] = a / denom;
         }
     }
     maps
@@ -195,6 +201,35 @@ pub fn gaussian_filter1d(v: &[f64], sigma: f64) -> Vec<f64> {
         .collect()
 }
 
+/// The middle third of `gaussian_filter1d([v, v, v], σ = 3)`. When `v` is longer than the
+/// kernel's radius the middle third never reaches the reflected ends, so it is a circular
+/// convolution of `v` (computed directly, a third of the work); shorter inputs take the full path.
+fn smooth_middle_copy(v: &[f64]) -> Vec<f64> {
+    let n = v.len();
+    let radius = (4.0 * SMOOTH_SIGMA + 0.5) as usize;
+    if n <= radius {
+        let tiled: Vec<f64> = v.iter().chain(v).chain(v).copied().collect();
+        return gaussian_filter1d(&tiled, SMOOTH_SIGMA)[n..2 * n].to_vec();
+    }
+    let mut w: Vec<f64> = (0..=2 * radius)
+        .map(|k| {
+            let x = k as f64 - radius as f64;
+            (-0.5 / (SMOOTH_SIGMA * SMOOTH_SIGMA) * x * x).exp()
+        })
+        .collect();
+    let total: f64 = w.iter().sum();
+    w.iter_mut().for_each(|x| *x /= total);
+    let ext: Vec<f64> = v[n - radius..]
+        .iter()
+        .chain(v)
+        .chain(&v[..radius])
+        .copied()
+        .collect();
+    (0..n)
+        .map(|i| w.iter().zip(&ext[i..]).map(|(a, b)| a * b).sum())
+        .collect()
+}
+
 /// numpy's `interp(x, xp, fp)` for increasing (possibly repeated) `xp`: end values outside.
 fn interp(x: f64, xp: &[f64], fp: &[f64]) -> f64 {
     let last = xp.len() - 1;
@@ -223,11 +258,8 @@ pub fn direction_map(z: &[f64], heading: &[f64], method: DirectionMethod) -> Vec
             order.sort_by(|&a, &b| theta[a].total_cmp(&theta[b]));
             let ts: Vec<f64> = order.iter().map(|&j| theta[j]).collect();
             let ws: Vec<f64> = order.iter().map(|&j| w[j]).collect();
-            let n = ws.len();
-            let tiled: Vec<f64> = ws.iter().chain(&ws).chain(&ws).copied().collect();
-            let smooth = gaussian_filter1d(&tiled, SMOOTH_SIGMA);
-            let mid = &smooth[n..2 * n];
-            (0..ANGLES).map(|k| interp(angle(k), &ts, mid)).collect()
+            let mid = smooth_middle_copy(&ws);
+            (0..ANGLES).map(|k| interp(angle(k), &ts, &mid)).collect()
         }
         DirectionMethod::Kernel { sigma } => (0..ANGLES)
             .map(|k| {
@@ -651,6 +683,18 @@ mod tests {
         assert!(gaussian_filter1d(&[2.0; 5], 3.0)
             .iter()
             .all(|v| (v - 2.0).abs() < 1e-12));
+    }
+
+    #[test]
+    fn the_middle_copy_shortcut_equals_filtering_the_tiled_sequence() {
+        for n in [3, 12, 13, 40] {
+            let v: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+            let tiled: Vec<f64> = v.iter().chain(&v).chain(&v).copied().collect();
+            let full = gaussian_filter1d(&tiled, SMOOTH_SIGMA);
+            for (a, b) in smooth_middle_copy(&v).iter().zip(&full[n..2 * n]) {
+                assert!((a - b).abs() < 1e-12, "n = {n}");
+            }
+        }
     }
 
     #[test]
