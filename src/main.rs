@@ -10,6 +10,7 @@ use mwm_pipe::analysis::strategy::Strategy;
 use mwm_pipe::maze::replay::TOLERANCE;
 use mwm_pipe::maze::starts::{to_csv, StartSet};
 use mwm_pipe::maze::{Revision, Variant};
+use mwm_pipe::pipeline::resources::ExecutorKind;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -53,6 +54,10 @@ enum Command {
         /// One JSON object instead of text.
         #[arg(long)]
         json: bool,
+        /// Plan for this executor (default: the pipeline's `executor`, else local); slurm shows
+        /// the job arrays `run` would submit.
+        #[arg(long)]
+        executor: Option<ExecutorKind>,
     },
     /// Run a pipeline: compute every instance the store does not hold, in dependency order.
     Run {
@@ -72,6 +77,38 @@ enum Command {
         quiet: bool,
         /// Seconds between the resumable snapshots long instances save (a killed run resumes from
         /// the last one).
+        #[arg(
+            long,
+            default_value_t = 2.0,
+            env = "MWM_PIPE_SNAPSHOT_EVERY",
+            value_name = "SECONDS"
+        )]
+        snapshot_every: f64,
+        /// local (threads of this process) or slurm (job arrays; the store must be on a shared
+        /// filesystem, docs/slurm.md); default: the pipeline's `executor`, else local.
+        #[arg(long)]
+        executor: Option<ExecutorKind>,
+    },
+    /// Compute exactly the given instances (what a Slurm job runs), under the same per-key lock as
+    /// `run`; manifests are left to `run`.
+    Exec {
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        /// An instance id as `plan` prints it, e.g. `train[seed=0,aux=none]`.
+        #[arg(long = "instance", value_name = "ID")]
+        instances: Vec<String>,
+        /// A task list written by `run --executor slurm` (one JSON line of [id, key] pairs per task).
+        #[arg(long, requires = "task")]
+        tasks: Option<PathBuf>,
+        /// Which line of --tasks (0-based).
+        #[arg(long, env = "SLURM_ARRAY_TASK_ID")]
+        task: Option<usize>,
+        /// Recompute even if stored.
+        #[arg(long)]
+        force: bool,
+        /// Threads an instance may use.
+        #[arg(short = 'j', long = "jobs", default_value_t = 1)]
+        jobs: usize,
         #[arg(
             long,
             default_value_t = 2.0,
@@ -413,7 +450,11 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<ExitCode> {
     let dirs = mwm_pipe::pipeline::exec::Dirs::under(&cli.data, &cli.reports);
     match cli.command {
-        Command::Plan { pipeline, json } => cli::pipeline::plan(&pipeline, &dirs, json),
+        Command::Plan {
+            pipeline,
+            json,
+            executor,
+        } => cli::pipeline::plan(&pipeline, &dirs, json, executor),
         Command::Run {
             pipeline,
             jobs,
@@ -421,6 +462,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             force,
             quiet,
             snapshot_every,
+            executor,
         } => {
             if !(snapshot_every.is_finite() && snapshot_every >= 0.0) {
                 anyhow::bail!(
@@ -433,7 +475,36 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 force,
                 snapshot_every: std::time::Duration::from_secs_f64(snapshot_every),
             };
-            cli::pipeline::run_pipeline(&pipeline, &dirs, &opts, quiet)
+            cli::pipeline::run_pipeline(&pipeline, &dirs, &opts, quiet, executor)
+        }
+        Command::Exec {
+            pipeline,
+            instances,
+            tasks,
+            task,
+            force,
+            jobs,
+            snapshot_every,
+        } => {
+            if !(snapshot_every.is_finite() && snapshot_every >= 0.0) {
+                anyhow::bail!(
+                    "--snapshot-every {snapshot_every}: expected a non-negative number of seconds"
+                );
+            }
+            let tasks = match (&tasks, task) {
+                (Some(list), Some(n)) => Some((list.as_path(), n)),
+                (Some(_), None) => anyhow::bail!("--tasks needs --task N (or SLURM_ARRAY_TASK_ID)"),
+                (None, _) => None,
+            };
+            cli::pipeline::exec_instances(
+                &pipeline,
+                &dirs,
+                &instances,
+                tasks,
+                force,
+                jobs,
+                std::time::Duration::from_secs_f64(snapshot_every),
+            )
         }
         Command::Status { pipeline } => cli::pipeline::status(&pipeline, &dirs),
         Command::Show {

@@ -184,6 +184,10 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
         }
     }
 
+    fn note(&self, message: &str) {
+        self.line(message.to_string());
+    }
+
     fn warning(&self, id: &str, message: &str) {
         // Shown even with --quiet.
         match &self.multi {

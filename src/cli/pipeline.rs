@@ -1,9 +1,67 @@
-//! `mwm-pipe plan | run | status | show | gc`.
+//! `mwm-pipe plan | run | exec | status | show | gc`.
 
 use crate::PipelineArgs;
 use anyhow::{Context, Result};
-use std::path::PathBuf;
+use mwm_pipe::pipeline::resources::ExecutorKind;
+use mwm_pipe::pipeline::stage::{
+    Kind, Registry, Stage, StageContext, StageError, StageOutput, TableDecl,
+};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+mwm_pipe::params_struct! {
+    /// A number to return.
+    #[derive(Default)]
+    pub struct NoopParams {
+        /// Returned as the one row of the table; instances differ by it.
+        #[serde(deserialize_with = "mwm_pipe::params::count")]
+        pub n: u64,
+    }
+}
+
+/// `bench-noop`: returns its `n`. It measures executor overhead (scripts/bench-slurm.sh submits
+/// 1,000 of them); it exists only when `MWM_PIPE_BENCH_KINDS=1`, so pipelines, `params` and hints
+/// never show it otherwise.
+struct Noop;
+
+impl Kind for Noop {
+    type Params = NoopParams;
+    const KIND: &'static str = "bench-noop";
+    const VERSION: u32 = 1;
+    const ABOUT: &'static str = "benchmark kind: returns its n (only with MWM_PIPE_BENCH_KINDS=1)";
+
+    fn outputs() -> Vec<TableDecl> {
+        vec![TableDecl::new(
+            "n",
+            &[("n", mwm_pipe::table::ColumnType::U64)],
+        )]
+    }
+
+    fn run(&self, p: &NoopParams, _: &mut StageContext) -> Result<StageOutput, StageError> {
+        Ok(StageOutput {
+            tables: vec![
+                mwm_pipe::table::Table::new("n").with("n", mwm_pipe::table::Column::U64(vec![p.n]))
+            ],
+            files: vec![],
+        })
+    }
+}
+
+/// The stage kinds pipelines may use: the real ones, plus `bench-noop` when
+/// `MWM_PIPE_BENCH_KINDS=1` (Slurm jobs inherit the variable from `run`).
+pub fn registry() -> Registry {
+    static WITH_BENCH: std::sync::OnceLock<Vec<&'static dyn Stage>> = std::sync::OnceLock::new();
+    if std::env::var("MWM_PIPE_BENCH_KINDS").is_ok_and(|v| v == "1") {
+        let kinds = WITH_BENCH.get_or_init(|| {
+            let mut v = mwm_pipe::stages::REGISTRY.kinds().to_vec();
+            v.push(&Noop);
+            v
+        });
+        Registry::new(kinds.as_slice())
+    } else {
+        mwm_pipe::stages::REGISTRY
+    }
+}
 
 fn load_pipeline(args: &PipelineArgs) -> Result<mwm_pipe::pipeline::Pipeline> {
     let overrides = args
@@ -17,7 +75,7 @@ fn load_pipeline(args: &PipelineArgs) -> Result<mwm_pipe::pipeline::Pipeline> {
     Ok(mwm_pipe::pipeline::load_file(
         &args.file,
         &overrides,
-        &mwm_pipe::stages::REGISTRY,
+        &registry(),
     )?)
 }
 
@@ -34,10 +92,14 @@ pub fn plan(
     args: &PipelineArgs,
     dirs: &mwm_pipe::pipeline::exec::Dirs,
     json: bool,
+    executor: Option<ExecutorKind>,
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::plan::Status;
     let p = load_pipeline(args)?;
     let st = statuses(&p, dirs);
+    if executor.unwrap_or(p.executor.kind) == ExecutorKind::Slurm {
+        return plan_slurm(&p, dirs, &st, json);
+    }
     let count = |l: &str| st.iter().filter(|s| s.label() == l).count();
     if json {
         let instances: Vec<serde_json::Value> = p
@@ -81,17 +143,112 @@ pub fn plan(
     Ok(ExitCode::SUCCESS)
 }
 
+/// `plan --executor slurm`: the arrays `run` would submit, stage by stage.
+fn plan_slurm(
+    p: &mwm_pipe::pipeline::Pipeline,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    st: &[mwm_pipe::pipeline::plan::Status],
+    json: bool,
+) -> Result<ExitCode> {
+    use mwm_pipe::pipeline::plan::Status;
+    use mwm_pipe::pipeline::slurm;
+    let queued = slurm::queued_instances(p, dirs).unwrap_or_else(|e| {
+        eprintln!("warning: cannot read the queue ({e}); instances an earlier run submitted are counted as to submit");
+        Default::default()
+    });
+    let todo: Vec<bool> = p
+        .instances
+        .iter()
+        .zip(st)
+        .map(|(i, s)| *s != Status::Cached && !queued.contains_key(&i.key))
+        .collect();
+    let arrays = slurm::plan_arrays(p, &todo);
+    let settings = &p.executor.slurm;
+    if json {
+        let v = serde_json::json!({
+            "pipeline": p.name,
+            "arrays": arrays,
+            "queued": p.instances.iter().filter_map(|i| queued.get(&i.key).map(|j| serde_json::json!({"instance": i.id, "job": j}))).collect::<Vec<_>>(),
+            "cached": st.iter().filter(|s| **s == Status::Cached).count(),
+            "max_jobs": settings.max_jobs,
+        });
+        println!("{v}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    for i in &p.instances {
+        if let Some(j) = queued.get(&i.key) {
+            println!("queued   {} (job {j})", i.id);
+        }
+    }
+    for a in &arrays {
+        let after = if a.after.is_empty() {
+            "at once".to_string()
+        } else {
+            format!("once {} are stored", a.after.join(", "))
+        };
+        println!(
+            "{:<16} sbatch --array={} {}  ({} instances, {} tasks; {after})",
+            a.stage,
+            a.array,
+            a.sbatch.join(" "),
+            a.instances,
+            a.tasks
+        );
+    }
+    let cached = st.iter().filter(|s| **s == Status::Cached).count();
+    println!(
+        "slurm: {} arrays, {} tasks, {} instances to submit; {} queued already, {cached} cached; at most {} tasks in the queue at once",
+        arrays.len(),
+        arrays.iter().map(|a| a.tasks).sum::<usize>(),
+        arrays.iter().map(|a| a.instances).sum::<usize>(),
+        queued.len(),
+        settings.max_jobs
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn absolute(path: &Path) -> Result<PathBuf> {
+    std::fs::create_dir_all(path).with_context(|| format!("creating {}", path.display()))?;
+    path.canonicalize()
+        .with_context(|| format!("resolving {}", path.display()))
+}
+
 pub fn run_pipeline(
     args: &PipelineArgs,
     dirs: &mwm_pipe::pipeline::exec::Dirs,
     opts: &mwm_pipe::pipeline::exec::RunOptions,
     quiet: bool,
+    executor: Option<ExecutorKind>,
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Outcome};
     let p = load_pipeline(args)?;
     tch::set_num_threads(1);
     let display = super::RunDisplay::new(p.instances.len() as u64, quiet);
-    let summary = exec::run(&p, dirs, opts, &display)?;
+    let summary = match executor.unwrap_or(p.executor.kind) {
+        ExecutorKind::Local => exec::run(&p, dirs, opts, &display)?,
+        ExecutorKind::Slurm => {
+            use mwm_pipe::pipeline::slurm;
+            // Jobs start elsewhere: every path they get is absolute.
+            let data = absolute(dirs.store.parent().unwrap_or(Path::new("data")))?;
+            let reports = absolute(&dirs.reports)?;
+            let dirs = mwm_pipe::pipeline::exec::Dirs::under(&data, &reports);
+            let job = slurm::JobCommand {
+                binary: std::env::current_exe().context("locating the mwm-pipe binary")?,
+                file: args
+                    .file
+                    .canonicalize()
+                    .with_context(|| format!("resolving {}", args.file.display()))?,
+                data,
+                overrides: args.set.clone(),
+                cwd: std::env::current_dir().context("reading the working folder")?,
+            };
+            let sopts = slurm::SlurmOptions {
+                only: opts.only.clone(),
+                force: opts.force.clone(),
+            };
+            slurm::run(&p, &dirs, &job, &sopts, &display)?
+        }
+    };
     display.finish();
     let ran = summary.count(|o| matches!(o, Outcome::Ran { .. }));
     let cached = summary.count(|o| matches!(o, Outcome::Cached));
@@ -115,6 +272,75 @@ pub fn run_pipeline(
         "{ran} ran, {cached} cached, {failed} failed{skipped_text} in {:.1} s",
         summary.seconds
     );
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `mwm-pipe exec`: computes the given instances (or line `task` of a Slurm task list) one after
+/// the other, as `run` would, without writing manifests (the `run` that submitted them does).
+pub fn exec_instances(
+    args: &PipelineArgs,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    instances: &[String],
+    tasks: Option<(&Path, usize)>,
+    force: bool,
+    jobs: usize,
+    snapshot_every: std::time::Duration,
+) -> Result<ExitCode> {
+    use mwm_pipe::pipeline::exec::{self, Observer, Outcome};
+    let p = load_pipeline(args)?;
+    tch::set_num_threads(jobs.max(1) as i32);
+    let mut wanted: Vec<(String, Option<String>)> =
+        instances.iter().map(|i| (i.clone(), None)).collect();
+    if let Some((list, task)) = tasks {
+        wanted.extend(
+            mwm_pipe::pipeline::slurm::task_line(list, task)?
+                .into_iter()
+                .map(|(i, k)| (i, Some(k))),
+        );
+    }
+    anyhow::ensure!(
+        !wanted.is_empty(),
+        "nothing to compute: give --instance ID or --tasks FILE --task N"
+    );
+    let mut picked = Vec::new();
+    for (id, key) in &wanted {
+        let i = p
+            .instances
+            .iter()
+            .position(|x| x.id == *id)
+            .with_context(|| {
+                format!(
+                    "{}: no instance `{id}` (see `mwm-pipe plan {}`)",
+                    p.file, p.file
+                )
+            })?;
+        if let Some(k) = key {
+            anyhow::ensure!(
+                p.instances[i].key == *k,
+                "{id} has key {} in {} now, but was submitted with key {k}: the pipeline file (or a \
+                 stage version) changed since; run `mwm-pipe run` again",
+                p.instances[i].key,
+                p.file
+            );
+        }
+        picked.push(i);
+    }
+    let display = super::RunDisplay::new(picked.len() as u64, false);
+    let mut failed = 0;
+    for i in picked {
+        let o = exec::execute(&p, dirs, i, force, snapshot_every, &display);
+        display.finished(&p.instances[i].id, &o);
+        match &o {
+            Outcome::Cached => println!("cached {}", p.instances[i].id),
+            Outcome::Failed { .. } => failed += 1,
+            Outcome::Ran { .. } | Outcome::Skipped { .. } => {}
+        }
+    }
+    display.finish();
     Ok(if failed > 0 {
         ExitCode::from(1)
     } else {
@@ -235,7 +461,7 @@ pub fn gc(
     };
     let mut referenced = std::collections::BTreeSet::new();
     for f in &files {
-        let p = mwm_pipe::pipeline::load_file(f, &[], &mwm_pipe::stages::REGISTRY)?;
+        let p = mwm_pipe::pipeline::load_file(f, &[], &registry())?;
         for i in &p.instances {
             referenced.insert((p.stages[i.stage].kind.kind().to_string(), i.key.clone()));
         }

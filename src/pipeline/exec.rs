@@ -76,6 +76,9 @@ pub trait Observer: Sync {
     /// Something that did not stop the run but that the user should know (a damaged store entry
     /// moved aside).
     fn warning(&self, _id: &str, _message: &str) {}
+    /// What an executor is doing that concerns no single instance's computation (jobs submitted,
+    /// jobs of an earlier run adopted).
+    fn note(&self, _message: &str) {}
 }
 
 /// The result of a run.
@@ -105,9 +108,12 @@ pub enum ExecError {
     Store(#[from] StoreError),
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    #[error("`{command}`: {message}")]
+    Scheduler { command: String, message: String },
 }
 
-fn log_path(dirs: &Dirs, p: &Pipeline, id: &str) -> PathBuf {
+/// Where a failed instance's message goes: `data/runs/<pipeline>/logs/<instance>.log`.
+pub fn log_path(dirs: &Dirs, p: &Pipeline, id: &str) -> PathBuf {
     let safe: String = id
         .chars()
         .map(|c| {
@@ -148,7 +154,9 @@ fn input_instances(
         .collect()
 }
 
-fn execute(
+/// Computes instance `i` under its key's lock unless the store holds it (or `force`): what `run`
+/// does per instance, and what `mwm-pipe exec` does inside a Slurm job.
+pub fn execute(
     p: &Pipeline,
     dirs: &Dirs,
     i: usize,
@@ -260,7 +268,7 @@ fn execute(
 }
 
 /// The instances a run touches: everything, or the `only` stages plus their transitive inputs.
-fn selection(p: &Pipeline, only: &[usize]) -> Vec<bool> {
+pub(crate) fn selection(p: &Pipeline, only: &[usize]) -> Vec<bool> {
     let mut wanted = vec![only.is_empty(); p.instances.len()];
     if only.is_empty() {
         return wanted;
@@ -278,7 +286,7 @@ fn selection(p: &Pipeline, only: &[usize]) -> Vec<bool> {
     wanted
 }
 
-fn stage_indices(
+pub(crate) fn stage_indices(
     p: &Pipeline,
     names: &[String],
     flag: &'static str,

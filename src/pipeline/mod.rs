@@ -4,7 +4,10 @@
 
 pub mod exec;
 pub mod key;
+pub mod lock;
 pub mod plan;
+pub mod resources;
+pub mod slurm;
 pub mod spec;
 pub mod stage;
 pub mod store;

@@ -16,6 +16,7 @@
 //!   summary: {kind: summarize, inputs: [model]}   # fan-in: one instance over every model instance
 //! ```
 
+use super::resources::{self, ExecutorKind, ExecutorSpec, SlurmResources};
 use super::stage::{Canonical, ParamValue, Registry, Stage};
 use super::yaml::{self, Node, Pos, Scalar};
 use std::collections::BTreeMap;
@@ -71,6 +72,8 @@ pub struct StageDecl {
     /// Params as written (defaults of the kind's `defaults:` entry merged in first).
     pub params: Vec<(String, Pos, Node)>,
     pub threads: usize,
+    /// Scheduler requests of `resources` (the Slurm executor's).
+    pub slurm: SlurmResources,
 }
 
 impl fmt::Debug for StageDecl {
@@ -109,6 +112,25 @@ pub struct Pipeline {
     pub stages: Vec<StageDecl>,
     /// Grouped by stage in dependency order.
     pub instances: Vec<Instance>,
+    /// The `executor:` section (defaults when absent).
+    pub executor: ExecutorSpec,
+}
+
+impl Pipeline {
+    /// What stage `si` asks of Slurm: its `resources`, over its kind's entry of `executor.kinds`,
+    /// over the executor's defaults; CPUs default to the stage's threads.
+    pub fn slurm_resources(&self, si: usize) -> SlurmResources {
+        let s = &self.stages[si];
+        let settings = &self.executor.slurm;
+        let kind = settings
+            .kinds
+            .get(s.kind.kind())
+            .cloned()
+            .unwrap_or_default();
+        let mut r = s.slurm.over(&kind.over(&settings.defaults));
+        r.cpus = r.cpus.or(Some(s.threads));
+        r
+    }
 }
 
 /// An override from the command line: `stage.param=value`.
@@ -182,6 +204,46 @@ impl Ctx<'_> {
                 other.pos(),
                 field,
                 format!("expected a string, found {}", other.kind_name()),
+                None,
+            )),
+        }
+    }
+
+    fn int(&self, n: &Node, field: &str, min: i64, max: i64) -> Result<usize, SpecError> {
+        match n {
+            Node::Scalar(Scalar::Int(v), _) if (min..=max).contains(v) => {
+                usize::try_from(*v).map_err(|_| self.err(n.pos(), field, "out of range", None))
+            }
+            other => Err(self.err(
+                other.pos(),
+                field,
+                format!("expected an integer from {min} to {max}"),
+                None,
+            )),
+        }
+    }
+
+    /// A scalar as text (`time: 30` and `time: "30"` are one value).
+    fn text(&self, n: &Node, field: &str) -> Result<String, SpecError> {
+        match n {
+            Node::Scalar(Scalar::Str(s), _) => Ok(s.clone()),
+            Node::Scalar(Scalar::Int(i), _) => Ok(i.to_string()),
+            other => Err(self.err(
+                other.pos(),
+                field,
+                format!("expected a string, found {}", other.kind_name()),
+                None,
+            )),
+        }
+    }
+
+    fn strings(&self, n: &Node, field: &str) -> Result<Vec<String>, SpecError> {
+        match n {
+            Node::Seq(items, _) => items.iter().map(|i| self.string(i, field)).collect(),
+            other => Err(self.err(
+                other.pos(),
+                field,
+                format!("expected a list of strings, found {}", other.kind_name()),
                 None,
             )),
         }
@@ -399,7 +461,11 @@ pub fn load(
     let ctx = Ctx { file };
     let root = yaml::parse(text).map_err(|e| ctx.err(e.pos, "", e.message, None))?;
     let top = ctx.map(&root, "")?;
-    ctx.check_keys(top, &["name", "matrix", "defaults", "stages"], "")?;
+    ctx.check_keys(
+        top,
+        &["name", "matrix", "defaults", "stages", "executor"],
+        "",
+    )?;
     let get = |k: &str| top.iter().find(|(n, _, _)| n == k);
 
     let (name_pos, name) = match get("name") {
@@ -552,22 +618,17 @@ pub fn load(
             None => vec![],
         };
         let mut threads = 1;
+        let mut slurm = SlurmResources::default();
         if let Some((_, _, n)) = field("resources") {
-            let r = ctx.map(n, &format!("{f}.resources"))?;
-            ctx.check_keys(r, &["threads"], &format!("{f}.resources"))?;
-            if let Some((_, _, t)) = r.first() {
-                threads = match t {
-                    Node::Scalar(Scalar::Int(v), _) if (1..=256).contains(v) => *v as usize,
-                    other => {
-                        return Err(ctx.err(
-                            other.pos(),
-                            &format!("{f}.resources.threads"),
-                            "expected an integer from 1 to 256",
-                            None,
-                        ))
-                    }
-                };
+            let rf = format!("{f}.resources");
+            let r = ctx.map(n, &rf)?;
+            let mut known = vec!["threads"];
+            known.extend_from_slice(SLURM_FIELDS);
+            ctx.check_keys(r, &known, &rf)?;
+            if let Some((_, _, t)) = r.iter().find(|(k, _, _)| k == "threads") {
+                threads = ctx.int(t, &format!("{rf}.threads"), 1, 256)?;
             }
+            slurm = slurm_fields(&ctx, r, &rf)?;
         }
         let mut params: Vec<(String, Pos, Node)> =
             defaults.get(kind.kind()).cloned().unwrap_or_default();
@@ -586,6 +647,7 @@ pub fn load(
                 inputs: vec![],
                 params,
                 threads,
+                slurm,
             },
             inputs,
         ));
@@ -689,6 +751,10 @@ pub fn load(
         s.inputs = s.inputs.iter().map(|&i| remap[i]).collect();
     }
 
+    let executor = match get("executor") {
+        Some((_, _, n)) => executor_spec(&ctx, n, registry)?,
+        None => ExecutorSpec::default(),
+    };
     let instances = expand(&ctx, &axes, &stages_sorted)?;
     let mut p = Pipeline {
         file: file.to_string(),
@@ -696,9 +762,147 @@ pub fn load(
         axes,
         stages: stages_sorted,
         instances,
+        executor,
     };
     super::key::assign_keys(&mut p);
     Ok(p)
+}
+
+/// The scheduler fields a stage's `resources`, an `executor.kinds` entry and `executor` share.
+const SLURM_FIELDS: &[&str] = &["partition", "account", "time", "memory", "cpus", "pack"];
+
+/// The scheduler fields of a mapping (other keys are checked by the caller).
+fn slurm_fields(
+    ctx: &Ctx,
+    items: &[(String, Pos, Node)],
+    field: &str,
+) -> Result<SlurmResources, SpecError> {
+    let mut r = SlurmResources::default();
+    for (k, _, v) in items {
+        let f = format!("{field}.{k}");
+        let checked = |ok: fn(&str) -> bool, hint: &str| -> Result<Option<String>, SpecError> {
+            let t = ctx.text(v, &f)?;
+            if ok(&t) {
+                Ok(Some(t))
+            } else {
+                Err(ctx.err(
+                    v.pos(),
+                    &f,
+                    format!("`{t}` is not a valid {k}"),
+                    Some(hint.into()),
+                ))
+            }
+        };
+        match k.as_str() {
+            "partition" => {
+                r.partition = checked(
+                    resources::valid_name,
+                    "a partition name, or several separated by commas",
+                )?
+            }
+            "account" => r.account = checked(resources::valid_name, "an account name")?,
+            "time" => {
+                r.time = checked(
+                    resources::valid_time,
+                    "Slurm's --time syntax: minutes, HH:MM:SS or D-HH:MM:SS",
+                )?
+            }
+            "memory" => {
+                r.memory = checked(
+                    resources::valid_memory,
+                    "Slurm's --mem syntax: a number with an optional K, M, G or T suffix (2G)",
+                )?
+            }
+            "cpus" => r.cpus = Some(ctx.int(v, &f, 1, 1024)?),
+            "pack" => r.pack = Some(ctx.int(v, &f, 1, 100_000)?),
+            _ => {}
+        }
+    }
+    Ok(r)
+}
+
+/// `executor: local | slurm`, or a mapping with `type` and the Slurm executor's settings.
+fn executor_spec(ctx: &Ctx, n: &Node, registry: &Registry) -> Result<ExecutorSpec, SpecError> {
+    let parse_kind = |v: &Node, f: &str| -> Result<ExecutorKind, SpecError> {
+        let t = ctx.string(v, f)?;
+        t.parse()
+            .map_err(|m: String| ctx.err(v.pos(), f, m, Some("local or slurm".into())))
+    };
+    let mut spec = ExecutorSpec::default();
+    let items = match n {
+        Node::Scalar(..) => {
+            spec.kind = parse_kind(n, "executor")?;
+            return Ok(spec);
+        }
+        other => ctx.map(other, "executor")?,
+    };
+    let mut known = vec![
+        "type",
+        "array_limit",
+        "max_jobs",
+        "array_size",
+        "poll",
+        "setup",
+        "sbatch",
+        "kinds",
+    ];
+    known.extend_from_slice(SLURM_FIELDS);
+    ctx.check_keys(items, &known, "executor")?;
+    let s = &mut spec.slurm;
+    s.defaults = slurm_fields(ctx, items, "executor")?;
+    for (k, _, v) in items {
+        let f = format!("executor.{k}");
+        match k.as_str() {
+            "type" => spec.kind = parse_kind(v, &f)?,
+            "array_limit" => s.array_limit = ctx.int(v, &f, 1, 1_000_000)?,
+            "max_jobs" => s.max_jobs = ctx.int(v, &f, 1, 10_000_000)?,
+            "array_size" => s.array_size = ctx.int(v, &f, 1, 4_000_000)?,
+            "poll" => {
+                s.poll_seconds = match v {
+                    Node::Scalar(Scalar::Int(i), _) if (1..=3600).contains(i) => *i as f64,
+                    Node::Scalar(Scalar::Float(x), _) if (0.05..=3600.0).contains(x) => *x,
+                    other => {
+                        return Err(ctx.err(
+                            other.pos(),
+                            &f,
+                            "expected seconds from 0.05 to 3600",
+                            None,
+                        ))
+                    }
+                }
+            }
+            "setup" => s.setup = ctx.strings(v, &f)?,
+            "sbatch" => {
+                s.sbatch = ctx.strings(v, &f)?;
+                if let Some(bad) = s.sbatch.iter().find(|a| !a.starts_with("--")) {
+                    return Err(ctx.err(
+                        v.pos(),
+                        &f,
+                        format!("`{bad}` is not a long sbatch option"),
+                        Some("write options as --name=value, e.g. --qos=short".into()),
+                    ));
+                }
+            }
+            "kinds" => {
+                for (kind, kp, kv) in ctx.map(v, &f)? {
+                    let kf = format!("{f}.{kind}");
+                    if registry.find(kind).is_none() {
+                        return Err(ctx.err(
+                            *kp,
+                            &kf,
+                            format!("unknown stage kind `{kind}`"),
+                            Some(kinds_hint(registry)),
+                        ));
+                    }
+                    let r = ctx.map(kv, &kf)?;
+                    ctx.check_keys(r, SLURM_FIELDS, &kf)?;
+                    s.kinds.insert(kind.clone(), slurm_fields(ctx, r, &kf)?);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(spec)
 }
 
 /// Marks every position of an override's value as coming from the command line (line 0).

@@ -1,13 +1,14 @@
 //! The content-addressed store: `data/store/<kind>/<key>/` holds an instance's Parquet tables, other
 //! files and `meta.json` (with every file's BLAKE3). An entry is written under a temporary name and
 //! renamed when complete, so it exists whole or not at all; reads verify the hashes, so a truncated
-//! or edited table is detected. One `flock` per key serialises concurrent runs; the kernel drops it
-//! when a process dies, so a killed run never leaves a lock to clean up by hand.
+//! or edited table is detected. One lock per key ([`super::lock`]: a `flock` plus an owner file
+//! that holds on shared filesystems) serialises concurrent runs and Slurm jobs; a killed run never
+//! leaves a lock to clean up by hand.
 
+pub use super::lock::KeyLock;
 use super::stage::{Canonical, StageOutput};
 use serde::{Deserialize, Serialize};
-use std::fs::{File, OpenOptions};
-use std::os::fd::AsRawFd;
+use std::fs::File;
 use std::path::{Path, PathBuf};
 
 /// A file recorded in an entry's metadata.
@@ -62,12 +63,6 @@ fn io(path: &Path, e: impl std::fmt::Display) -> StoreError {
 #[derive(Debug, Clone)]
 pub struct Store {
     pub root: PathBuf,
-}
-
-/// A held per-key lock (released on drop or process death).
-#[derive(Debug)]
-pub struct KeyLock {
-    _file: File,
 }
 
 fn hash_file(path: &Path) -> Result<(u64, String), StoreError> {
@@ -133,23 +128,18 @@ impl Store {
         Ok(meta)
     }
 
-    /// Takes the lock of `key`, waiting for another process or thread that holds it.
+    /// Takes the lock of `key`, waiting for another process, thread or host that holds it.
     pub fn lock(&self, kind: &str, key: &str) -> Result<KeyLock, StoreError> {
         let dir = self.root.join(kind);
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let path = dir.join(format!(".{key}.lock"));
-        let file = OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(|e| io(&path, e))?;
-        // SAFETY: flock on a file descriptor this function owns; no memory is shared with the call.
-        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
-        if rc != 0 {
-            return Err(io(&path, std::io::Error::last_os_error()));
-        }
-        Ok(KeyLock { _file: file })
+        let timing = super::lock::LockTiming::from_env().map_err(|message| StoreError::Io {
+            path: dir.display().to_string(),
+            message,
+        })?;
+        super::lock::lock(&dir, key, timing).map_err(|message| StoreError::Io {
+            path: dir.display().to_string(),
+            message: format!("cannot take the lock of {key}: {message}"),
+        })
     }
 
     /// Moves a damaged or superseded entry out of the way (kept under `.trash/` for inspection).
