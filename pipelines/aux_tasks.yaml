@@ -3,6 +3,12 @@
 # Later stages (rollout-collect, classify, gradient-cosine, representation-score,
 # compare-to-biology) are added here as their kinds land.
 name: aux_tasks
+# `run --executor slurm` requests (docs/slurm.md); `run` alone computes locally.
+executor:
+  kinds:
+    train: {time: "02:00:00", memory: 2G}
+    checkpoint: {pack: 20, time: "00:30:00", memory: 2G}
+    report: {time: "00:30:00", memory: 4G}
 matrix:
   seed: {range: [0, 10]}
   batch: [1600, 3200]

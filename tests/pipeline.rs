@@ -170,6 +170,31 @@ const INVALID: &[(&str, &str, &str)] = &[
         "6:7",
         "field `stages.t.params.use_gae`: invalid type: string \"maybe\", expected a boolean",
     ),
+    (
+        "46_bad_slurm_time",
+        "5:35",
+        "field `stages.t.resources.time`: `4h` is not a valid time",
+    ),
+    (
+        "47_unknown_executor",
+        "2:11",
+        "field `executor`: unknown executor `pbs`: expected local or slurm",
+    ),
+    (
+        "48_executor_unknown_kind",
+        "5:5",
+        "field `executor.kinds.trian`: unknown stage kind `trian`",
+    ),
+    (
+        "49_executor_bad_memory",
+        "4:11",
+        "field `executor.memory`: `2GB` is not a valid memory",
+    ),
+    (
+        "50_sbatch_not_an_option",
+        "3:11",
+        "field `executor.sbatch`: `qos=short` is not a long sbatch option",
+    ),
 ];
 
 #[test]

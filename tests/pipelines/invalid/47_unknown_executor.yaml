@@ -1,0 +1,4 @@
+name: p
+executor: pbs
+stages:
+  t: {kind: train}

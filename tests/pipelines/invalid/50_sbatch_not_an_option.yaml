@@ -1,0 +1,5 @@
+name: p
+executor:
+  sbatch: [qos=short]
+stages:
+  t: {kind: train}
