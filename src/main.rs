@@ -98,7 +98,7 @@ enum Command {
         #[arg(long = "instance", value_name = "ID")]
         instances: Vec<String>,
         /// A task list written by `run --executor slurm` (one JSON line of [id, key] pairs per task).
-        #[arg(long, requires = "task")]
+        #[arg(long)]
         tasks: Option<PathBuf>,
         /// Which line of --tasks (0-based).
         #[arg(long, env = "SLURM_ARRAY_TASK_ID")]
