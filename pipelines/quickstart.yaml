@@ -1,5 +1,6 @@
 # A small end-to-end run: 2 seeds × 2 conditions on 4 Wall Colors, 1M env steps each, their 8
-# analysed checkpoints run from the 100 evaluation starts and classified into strategies
+# analysed checkpoints run from the 100 evaluation starts and classified into strategies, and their
+# first actor layer scored for spatial and direction representations
 # (≈1 minute on 2 cores with -j 2). `mwm-pipe run pipelines/quickstart.yaml -j 2`
 name: quickstart
 matrix:
@@ -31,6 +32,10 @@ stages:
     kind: classify
     foreach: [seed, aux]
     inputs: [rollouts, strategy_model]
+  representation:
+    kind: representation-score
+    foreach: [seed, aux]
+    inputs: [checkpoints, strategies]
   curves:
     kind: report
     inputs: [train, strategies]

@@ -546,8 +546,8 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
     .unwrap();
     assert_eq!(
         q.instances.len(),
-        4 * 4 + 2,
-        "train, checkpoint, rollouts and classify × 4 cells, one model, one report"
+        5 * 4 + 2,
+        "train, checkpoint, rollouts, classify and representation × 4 cells, one model, one report"
     );
     let s = mwm_pipe::pipeline::load_file(
         &root().join("pipelines/strategies.yaml"),
