@@ -38,7 +38,7 @@ stages:
     inputs: [checkpoints, strategies]
   curves:
     kind: report
-    inputs: [train, strategies]
+    inputs: [train, strategies, representation]
     params:
       title: "Quickstart: 4 Wall Colors, control vs Faced Wall"
       group_by: aux

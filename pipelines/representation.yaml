@@ -38,3 +38,9 @@ stages:
     kind: representation-score
     foreach: [seed, aux]
     inputs: [checkpoints, strategies]
+  report:
+    kind: report
+    inputs: [train, strategies, representation]
+    params:
+      title: "Representations, North Poster, batch 1600 (Figs. 13-14)"
+      group_by: aux

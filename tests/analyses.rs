@@ -115,6 +115,7 @@ stages:
     foreach: [aux]
     inputs: [checkpoints]
     params: {{warmup_batches: 2, batches: 3, reference_batches: 2, reference_steps: 32}}
+  report: {{kind: report, inputs: [representation]}}
   biology:
     kind: compare-to-biology
     params:
@@ -157,6 +158,18 @@ fn analysis_stages_score_tiny_agents_and_compare_synthetic_animals() {
     }
     let maps = tables(dir.path(), "representation-score", "maps");
     assert_eq!(maps[0].num_rows(), 2 * 16 * 1000);
+    // The report summarises them per condition and checkpoint: 2 conditions × 2 checkpoints, one
+    // agent each, means equal to the agents' own unit means.
+    let summary = &tables(dir.path(), "report", "representation_scores")[0];
+    assert_eq!(summary.num_rows(), 4);
+    assert!(summary.u64s("agents").unwrap().iter().all(|&a| a == 1));
+    let agent_means: Vec<f64> = tables(dir.path(), "representation-score", "agent")
+        .iter()
+        .flat_map(|t| t.f64s("spatial_score").unwrap().clone())
+        .collect();
+    for m in summary.f64s("spatial_mean").unwrap() {
+        assert!(agent_means.iter().any(|a| (a - m).abs() < 1e-12), "{m}");
+    }
 
     // Gradients: 3 cosines per checkpoint, in [−1, 1]; the reward task counts goal rewards.
     let cos = tables(dir.path(), "gradient-cosine", "cosines");

@@ -4,13 +4,13 @@
 //! [`probe`] runs the procedure that produced the paper's figures on a [`Trainer`]'s envs: a
 //! warm-up that re-estimates the reward normaliser, then per checkpoint small batches (and, for
 //! supervised tasks, large reference batches), each giving loss-specific gradients flattened over
-//! all parameters. No optimiser step is taken. The statistics ([`cosine`], [`mean_ci`],
-//! [`running_mean`]) are pure functions tested on analytic cases.
+//! all parameters. No optimiser step is taken. The statistics ([`cosine`], [`running_mean`];
+//! [`mean_ci`] from [`stats`](super::stats)) are pure functions tested on analytic cases.
 
+pub use super::stats::mean_ci;
 use crate::agent::native::LossWeights;
 use crate::agent::normalize::RunningMeanStd;
 use crate::agent::ppo::{GradientRequest, Trainer};
-use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// `u·v / (‖u‖‖v‖)`, accumulated in f64; 0 if either vector is zero.
 pub fn cosine(u: &[f32], v: &[f32]) -> f64 {
@@ -26,23 +26,6 @@ pub fn cosine(u: &[f32], v: &[f32]) -> f64 {
     } else {
         dot / (uu.sqrt() * vv.sqrt())
     }
-}
-
-/// Mean and two-sided confidence interval from the Student t distribution (df = n − 1, scale =
-/// the standard error of the mean), as scipy's `t.interval(level, n-1, mean, sem)`. With fewer
-/// than two values the interval is the mean itself.
-pub fn mean_ci(values: &[f64], level: f64) -> (f64, f64, f64) {
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    if values.len() < 2 {
-        return (mean, mean, mean);
-    }
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    let sem = (var / n).sqrt();
-    let t = StudentsT::new(0.0, 1.0, n - 1.0)
-        .map(|d| d.inverse_cdf(0.5 + level / 2.0))
-        .unwrap_or(f64::NAN);
-    (mean, mean - t * sem, mean + t * sem)
 }
 
 /// Fig. 12's running mean: for each distinct goal-reward count in ascending order the mean cosine
@@ -216,22 +199,6 @@ mod tests {
         assert!((cosine(&u, &scaled) - 1.0).abs() < 1e-6);
         assert_eq!(cosine(&[1.0, 0.0], &[0.0, 2.0]), 0.0);
         assert_eq!(cosine(&[0.0, 0.0], &[0.0, 2.0]), 0.0);
-    }
-
-    #[test]
-    fn confidence_interval_matches_scipy() {
-        // scipy 1.17: st.t.interval(0.95, 4, loc=3.0, scale=st.sem([1, 2, 3, 4, 5]))
-        //   = (1.0367568385224428, 4.963243161477557)
-        let (m, lo, hi) = mean_ci(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.95);
-        assert_eq!(m, 3.0);
-        assert!((lo - 1.0367568385224428).abs() < 1e-9, "{lo}");
-        assert!((hi - 4.963243161477557).abs() < 1e-9, "{hi}");
-        // n = 200 (10 agents × 20 batches): st.t.ppf(0.975, 199) = 1.9719565442517533.
-        let v: Vec<f64> = (0..200).map(|k| (k % 7) as f64).collect();
-        let (m, lo, _) = mean_ci(&v, 0.95);
-        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / 199.0).sqrt();
-        assert!(((m - lo) / (sd / 200f64.sqrt()) - 1.9719565442517533).abs() < 1e-9);
-        assert_eq!(mean_ci(&[0.5], 0.95), (0.5, 0.5, 0.5));
     }
 
     #[test]

@@ -13,5 +13,6 @@ pub mod labels;
 pub mod model;
 pub mod representation;
 pub mod rollouts;
+pub mod stats;
 pub mod strategy;
 pub mod trajectory;

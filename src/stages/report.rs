@@ -23,6 +23,9 @@ crate::params_struct! {
         pub title: String,
         /// The train parameter whose values form one learning-curve series each.
         pub group_by: String,
+        /// Representation scores are correlated with direct-strategy use at each agent's
+        /// checkpoint nearest this many env steps (§I.6: update 1500 ≈ 2.4e6 at batch 1600).
+        pub correlate_steps: u64,
     }
 }
 
@@ -31,6 +34,7 @@ impl Default for ReportParams {
         ReportParams {
             title: "Learning curves".into(),
             group_by: "aux".into(),
+            correlate_steps: 2_400_000,
         }
     }
 }
@@ -44,8 +48,9 @@ fn escape(s: &str) -> String {
 impl Kind for Report {
     type Params = ReportParams;
     const KIND: &'static str = "report";
-    /// 2: typed params. 3: strategy figures and table from classify inputs.
-    const VERSION: u32 = 3;
+    /// 2: typed params. 3: strategy figures and table from classify inputs. 4: representation
+    /// score tables from representation-score inputs.
+    const VERSION: u32 = 4;
     const ABOUT: &'static str =
         "figures and index.html from upstream tables (learning curves of train inputs, strategy usage of classify inputs, grouped by `group_by`)";
     const PUBLISHES: bool = true;
@@ -71,6 +76,28 @@ impl Kind for Report {
                     ("group", Str),
                     ("final_mean_length_100k", F64),
                     ("env_steps", U64),
+                ],
+            ),
+            TableDecl::new(
+                "representation_scores",
+                &[
+                    ("group", Str),
+                    ("agents", U64),
+                    ("env_steps", U64),
+                    ("spatial_mean", F64),
+                    ("spatial_sd", F64),
+                    ("direction_mean", F64),
+                    ("direction_sd", F64),
+                ],
+            ),
+            TableDecl::new(
+                "representation_vs_direct",
+                &[
+                    ("score", Str),
+                    ("agents", U64),
+                    ("slope", F64),
+                    ("intercept", F64),
+                    ("r2", F64),
                 ],
             ),
             TableDecl::new(
@@ -116,9 +143,10 @@ impl Kind for Report {
             });
         }
         let strategies = strategy_figures(ctx, group_by)?;
-        if ids.is_empty() && strategies.is_none() {
+        let representation = representation_tables(ctx, group_by, params.correlate_steps)?;
+        if ids.is_empty() && strategies.is_none() && representation.is_none() {
             return Err(StageError::new(
-                "a report needs train or classify instances among its inputs",
+                "a report needs train, classify or representation-score instances among its inputs",
             ));
         }
         let smoothed: Vec<(String, crate::analysis::curves::SmoothedCurves)> = groups
@@ -179,6 +207,13 @@ impl Kind for Report {
             }
             None => usage_rows(&[]),
         };
+        let (scores_table, fit_table) = match representation {
+            Some((scores, fit, section)) => {
+                html.push_str(&section);
+                (scores, fit)
+            }
+            None => representation_rows(&[], &[]),
+        };
         files.push(("index.html".into(), html.into_bytes()));
         let table = Table::new("final_lengths")
             .with("instance", Column::Str(ids))
@@ -186,10 +221,163 @@ impl Kind for Report {
             .with("final_mean_length_100k", Column::F64(finals))
             .with("env_steps", Column::U64(steps));
         Ok(StageOutput {
-            tables: vec![table, usage_table],
+            tables: vec![table, scores_table, fit_table, usage_table],
             files,
         })
     }
+}
+
+/// Per group and checkpoint: agents and their spatial and direction scores.
+struct ScoreRow {
+    group: String,
+    env_steps: u64,
+    spatial: Vec<f64>,
+    direction: Vec<f64>,
+}
+
+/// `(score, agents, slope, intercept, r²)` of direct-strategy use on agent score (Figs. 13C/14C).
+type Fit = (String, u64, f64, f64, f64);
+
+fn representation_rows(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
+    let sd = |v: &[f64]| {
+        let n = v.len() as f64;
+        let m = v.iter().sum::<f64>() / n;
+        if v.len() < 2 {
+            f64::NAN
+        } else {
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        }
+    };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let scores = Table::new("representation_scores")
+        .with(
+            "group",
+            Column::Str(rows.iter().map(|r| r.group.clone()).collect()),
+        )
+        .with(
+            "agents",
+            Column::U64(rows.iter().map(|r| r.spatial.len() as u64).collect()),
+        )
+        .with(
+            "env_steps",
+            Column::U64(rows.iter().map(|r| r.env_steps).collect()),
+        )
+        .with(
+            "spatial_mean",
+            Column::F64(rows.iter().map(|r| mean(&r.spatial)).collect()),
+        )
+        .with(
+            "spatial_sd",
+            Column::F64(rows.iter().map(|r| sd(&r.spatial)).collect()),
+        )
+        .with(
+            "direction_mean",
+            Column::F64(rows.iter().map(|r| mean(&r.direction)).collect()),
+        )
+        .with(
+            "direction_sd",
+            Column::F64(rows.iter().map(|r| sd(&r.direction)).collect()),
+        );
+    let fit = Table::new("representation_vs_direct")
+        .with(
+            "score",
+            Column::Str(fits.iter().map(|f| f.0.clone()).collect()),
+        )
+        .with("agents", Column::U64(fits.iter().map(|f| f.1).collect()))
+        .with("slope", Column::F64(fits.iter().map(|f| f.2).collect()))
+        .with("intercept", Column::F64(fits.iter().map(|f| f.3).collect()))
+        .with("r2", Column::F64(fits.iter().map(|f| f.4).collect()));
+    (scores, fit)
+}
+
+/// Representation tables from representation-score inputs (None without any): agent scores per
+/// group and checkpoint (mean ± SD over agents), and the least-squares fit of each agent's
+/// direct-strategy share on its score at the checkpoint nearest `correlate_steps` (agents
+/// without a classify input are left out of the fit), with an HTML section.
+fn representation_tables(
+    ctx: &StageContext,
+    group_by: &str,
+    correlate_steps: u64,
+) -> Result<Option<(Table, Table, String)>, StageError> {
+    let inputs: Vec<_> = ctx
+        .inputs
+        .iter()
+        .filter(|i| i.kind == "representation-score")
+        .collect();
+    if inputs.is_empty() {
+        return Ok(None);
+    }
+    let mut by: BTreeMap<(String, u64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let (mut xs, mut xd, mut y) = (vec![], vec![], vec![]);
+    for input in inputs {
+        let t = input.table("agent")?;
+        let err =
+            |e: crate::table::TableError| StageError::caused_by(format!("{}: agent", input.id), e);
+        let group = t
+            .meta(&format!("param.{group_by}"))
+            .unwrap_or("all")
+            .to_string();
+        let steps = t.u64s("env_steps").map_err(err)?;
+        let spatial = t.f64s("spatial_score").map_err(err)?;
+        let direction = t.f64s("direction_score").map_err(err)?;
+        let direct = t.opt_f64s("direct_fraction").map_err(err)?;
+        for k in 0..steps.len() {
+            let e = by.entry((group.clone(), steps[k])).or_default();
+            e.0.push(spatial[k]);
+            e.1.push(direction[k]);
+        }
+        if let Some(k) = (0..steps.len()).min_by_key(|&k| steps[k].abs_diff(correlate_steps)) {
+            if let Some(d) = direct[k] {
+                xs.push(spatial[k]);
+                xd.push(direction[k]);
+                y.push(d);
+            }
+        }
+    }
+    let rows: Vec<ScoreRow> = by
+        .into_iter()
+        .map(|((group, env_steps), (spatial, direction))| ScoreRow {
+            group,
+            env_steps,
+            spatial,
+            direction,
+        })
+        .collect();
+    let fits: Vec<Fit> = [("spatial_score", &xs), ("direction_score", &xd)]
+        .into_iter()
+        .filter_map(|(name, x)| {
+            let (slope, intercept, r2) = crate::analysis::stats::linregress(x, &y)?;
+            Some((name.to_string(), y.len() as u64, slope, intercept, r2))
+        })
+        .collect();
+    let mut html = String::from(
+        "<h2>Representation scores (Figs. 13-14; agent means over the 16 first-layer units)</h2>\n\
+         <table border=\"1\" cellpadding=\"4\">\n<tr><th>group</th><th>env steps</th><th>agents</th>\
+         <th>spatial score</th><th>direction score</th></tr>\n",
+    );
+    let (scores, fit) = representation_rows(&rows, &fits);
+    for r in &rows {
+        let n = r.spatial.len() as f64;
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
+            escape(&r.group),
+            r.env_steps,
+            r.spatial.len(),
+            r.spatial.iter().sum::<f64>() / n,
+            r.direction.iter().sum::<f64>() / n
+        ));
+    }
+    html.push_str("</table>\n");
+    for f in &fits {
+        html.push_str(&format!(
+            "<p>Direct-strategy share vs {} ({} agents, checkpoint nearest {correlate_steps} steps): R² = {:.2} (paper: {}).</p>\n",
+            f.0,
+            f.1,
+            f.4,
+            if f.0 == "spatial_score" { "0.14" } else { "0.35" }
+        ));
+    }
+    Ok(Some((scores, fit, html)))
 }
 
 /// The strategy figures and their table, from the report's classify inputs (None without any).

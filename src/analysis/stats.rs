@@ -1,0 +1,83 @@
+//! Small statistics shared by the analyses and reports: Student-t confidence intervals (statrs,
+//! checked against scipy) and ordinary least squares with R² (scipy's `linregress`).
+
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Mean and two-sided confidence interval from the Student t distribution (df = n − 1, scale =
+/// the standard error of the mean), as scipy's `t.interval(level, n-1, mean, sem)`. With fewer
+/// than two values the interval is the mean itself.
+pub fn mean_ci(values: &[f64], level: f64) -> (f64, f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    if values.len() < 2 {
+        return (mean, mean, mean);
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    let sem = (var / n).sqrt();
+    let t = StudentsT::new(0.0, 1.0, n - 1.0)
+        .map(|d| d.inverse_cdf(0.5 + level / 2.0))
+        .unwrap_or(f64::NAN);
+    (mean, mean - t * sem, mean + t * sem)
+}
+
+/// Ordinary least squares of `y` on `x` (scipy `linregress`): `(slope, intercept, r²)`. `None`
+/// with fewer than two points or no spread in `x`.
+pub fn linregress(x: &[f64], y: &[f64]) -> Option<(f64, f64, f64)> {
+    let n = x.len().min(y.len());
+    if n < 2 {
+        return None;
+    }
+    let (mx, my) = (
+        x[..n].iter().sum::<f64>() / n as f64,
+        y[..n].iter().sum::<f64>() / n as f64,
+    );
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for (a, b) in x[..n].iter().zip(&y[..n]) {
+        sxx += (a - mx) * (a - mx);
+        syy += (b - my) * (b - my);
+        sxy += (a - mx) * (b - my);
+    }
+    if sxx == 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let r2 = if syy == 0.0 {
+        0.0
+    } else {
+        sxy * sxy / (sxx * syy)
+    };
+    Some((slope, my - slope * mx, r2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn confidence_interval_matches_scipy() {
+        // scipy 1.17: st.t.interval(0.95, 4, loc=3.0, scale=st.sem([1, 2, 3, 4, 5]))
+        //   = (1.0367568385224428, 4.963243161477557)
+        let (m, lo, hi) = mean_ci(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.95);
+        assert_eq!(m, 3.0);
+        assert!((lo - 1.0367568385224428).abs() < 1e-9, "{lo}");
+        assert!((hi - 4.963243161477557).abs() < 1e-9, "{hi}");
+        // n = 200 (10 agents × 20 batches): st.t.ppf(0.975, 199) = 1.9719565442517533.
+        let v: Vec<f64> = (0..200).map(|k| (k % 7) as f64).collect();
+        let (m, lo, _) = mean_ci(&v, 0.95);
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / 199.0).sqrt();
+        assert!(((m - lo) / (sd / 200f64.sqrt()) - 1.9719565442517533).abs() < 1e-9);
+        assert_eq!(mean_ci(&[0.5], 0.95), (0.5, 0.5, 0.5));
+    }
+
+    #[test]
+    fn linregress_matches_scipy() {
+        // scipy 1.17: linregress([1, 2, 3, 4, 5], [2, 4, 5, 4, 5]) → slope 0.6, intercept 2.2,
+        // rvalue 0.7745966692414835 (r² = 0.6).
+        let (slope, intercept, r2) =
+            linregress(&[1.0, 2.0, 3.0, 4.0, 5.0], &[2.0, 4.0, 5.0, 4.0, 5.0]).unwrap();
+        assert!((slope - 0.6).abs() < 1e-12 && (intercept - 2.2).abs() < 1e-12);
+        assert!((r2 - 0.7745966692414835f64.powi(2)).abs() < 1e-12);
+        assert_eq!(linregress(&[1.0, 1.0], &[0.0, 1.0]), None);
+        assert_eq!(linregress(&[1.0], &[0.0]), None);
+    }
+}
