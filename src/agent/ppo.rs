@@ -421,20 +421,7 @@ pub fn ppo_epochs(
     for perm in perms {
         for group in perm.chunks(per_mb) {
             storage.gather(group, advantages, &mut scratch.mb);
-            let mb = &scratch.mb;
-            let minibatch = Minibatch {
-                steps: storage.steps,
-                envs: group.len(),
-                obs: &mb.obs,
-                h0: &mb.h0,
-                masks: &mb.masks,
-                actions: &mb.actions,
-                old_log_probs: &mb.log_probs,
-                old_values: &mb.values,
-                returns: &mb.returns,
-                advantages: &mb.advantages,
-                aux_targets: &mb.aux,
-            };
+            let minibatch = scratch.mb.view(storage.steps, group.len());
             scratch.grad.iter_mut().for_each(|g| *g = 0.0);
             let l = backend.loss_and_grad(
                 params,
@@ -500,6 +487,25 @@ struct MinibatchBuffers {
     returns: Vec<f32>,
     advantages: Vec<f32>,
     aux: Vec<f32>,
+}
+
+impl MinibatchBuffers {
+    /// The gathered sequences as the backend's minibatch.
+    fn view(&self, steps: usize, envs: usize) -> Minibatch<'_> {
+        Minibatch {
+            steps,
+            envs,
+            obs: &self.obs,
+            h0: &self.h0,
+            masks: &self.masks,
+            actions: &self.actions,
+            old_log_probs: &self.log_probs,
+            old_values: &self.values,
+            returns: &self.returns,
+            advantages: &self.advantages,
+            aux_targets: &self.aux,
+        }
+    }
 }
 
 impl Trainer {
@@ -859,20 +865,7 @@ impl Trainer {
             self.roll.compute_returns(self.config.gamma as f32, gae);
             let advantages = self.roll.normalized_advantages();
             self.roll.gather(&all, &advantages, &mut self.scratch.mb);
-            let mb = &self.scratch.mb;
-            let minibatch = Minibatch {
-                steps: self.roll.steps,
-                envs: self.config.envs,
-                obs: &mb.obs,
-                h0: &mb.h0,
-                masks: &mb.masks,
-                actions: &mb.actions,
-                old_log_probs: &mb.log_probs,
-                old_values: &mb.values,
-                returns: &mb.returns,
-                advantages: &mb.advantages,
-                aux_targets: &mb.aux,
-            };
+            let minibatch = self.scratch.mb.view(self.roll.steps, self.config.envs);
             let mut g = vec![0.0f32; self.params.len()];
             self.backend.loss_and_grad(
                 &self.params,
