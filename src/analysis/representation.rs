@@ -457,6 +457,8 @@ pub fn score_units(sets: &[Samples], options: MapOptions) -> Vec<(UnitMaps, Unit
         })
         .collect();
     let k = sets.len() as f64;
+    let all_x: Vec<f64> = sets.iter().flat_map(|s| s.x.iter().copied()).collect();
+    let all_y: Vec<f64> = sets.iter().flat_map(|s| s.y.iter().copied()).collect();
     (0..units)
         .map(|u| {
             let all_z: Vec<f64> = sets
@@ -482,8 +484,6 @@ pub fn score_units(sets: &[Samples], options: MapOptions) -> Vec<(UnitMaps, Unit
                     .zip(&dir[u])
                     .for_each(|(a, b)| *a += b / k);
             }
-            let all_x: Vec<f64> = sets.iter().flat_map(|s| s.x.iter().copied()).collect();
-            let all_y: Vec<f64> = sets.iter().flat_map(|s| s.y.iter().copied()).collect();
             let scores = UnitScores {
                 spatial_score: spatial_score(&spatial),
                 direction_score: direction_score(&direction),

@@ -181,8 +181,12 @@ impl Kind for CompareToBiology {
         /// Per phase: episodes per class, episodes in all, the checkpoints' env steps.
         type Phase = (BTreeMap<String, u64>, u64, Vec<u64>);
         let mut agents: BTreeMap<&str, Phase> = BTreeMap::new();
+        let mut aux: Option<String> = None;
         for input in ctx.inputs.iter() {
             let labels = input.table("labels")?;
+            if aux.is_none() {
+                aux = labels.meta("param.aux").map(str::to_string);
+            }
             let bad = |e: crate::table::TableError| {
                 StageError::caused_by(format!("{}: labels", input.id), e)
             };
@@ -202,12 +206,7 @@ impl Kind for CompareToBiology {
                 e.2.push(at);
             }
         }
-        let aux = ctx
-            .inputs
-            .first()
-            .and_then(|i| i.table("labels").ok())
-            .and_then(|t| t.meta("param.aux").map(str::to_string))
-            .unwrap_or_else(|| "agents".into());
+        let aux = aux.unwrap_or_else(|| "agents".into());
         for (phase, (counts, total, at)) in &agents {
             let mut at = at.clone();
             at.sort_unstable();
@@ -293,6 +292,18 @@ fn spatial_share(counts: &BTreeMap<String, u64>, total: u64, species: &str, c: C
     spatial as f64 / total.max(1) as f64
 }
 
+/// A nullable column's values, or an error naming the first null row.
+fn non_null<T: Copy>(
+    v: &[Option<T>],
+    name: &str,
+    err: &dyn Fn(String) -> StageError,
+) -> Result<Vec<T>, StageError> {
+    v.iter()
+        .enumerate()
+        .map(|(r, x)| x.ok_or_else(|| err(format!("column `{name}` is null in row {r}"))))
+        .collect()
+}
+
 /// A track file's episodes, grouped by (source, species, phase), classified and counted.
 fn track_fractions(
     file: &str,
@@ -311,35 +322,19 @@ fn track_fractions(
             ))),
         }
     };
-    let ints = |name: &str| -> Result<Vec<i64>, StageError> {
-        match t.column(name) {
-            Ok(Column::I64(v)) => Ok(v.clone()),
-            Ok(Column::OptI64(v)) => v
-                .iter()
-                .enumerate()
-                .map(|(r, x)| {
-                    x.ok_or_else(|| col_err(format!("column `{name}` is null in row {r}")))
-                })
-                .collect(),
-            _ => Err(col_err(format!(
-                "column `{name}` (int64) is missing or not int64"
-            ))),
-        }
+    let ints = |name: &str| match t.column(name) {
+        Ok(Column::I64(v)) => Ok(v.clone()),
+        Ok(Column::OptI64(v)) => non_null(v, name, &col_err),
+        _ => Err(col_err(format!(
+            "column `{name}` (int64) is missing or not int64"
+        ))),
     };
-    let floats = |name: &str| -> Result<Vec<f64>, StageError> {
-        match t.column(name) {
-            Ok(Column::F64(v)) => Ok(v.clone()),
-            Ok(Column::OptF64(v)) => v
-                .iter()
-                .enumerate()
-                .map(|(r, x)| {
-                    x.ok_or_else(|| col_err(format!("column `{name}` is null in row {r}")))
-                })
-                .collect(),
-            _ => Err(col_err(format!(
-                "column `{name}` (float64) is missing or not float64"
-            ))),
-        }
+    let floats = |name: &str| match t.column(name) {
+        Ok(Column::F64(v)) => Ok(v.clone()),
+        Ok(Column::OptF64(v)) => non_null(v, name, &col_err),
+        _ => Err(col_err(format!(
+            "column `{name}` (float64) is missing or not float64"
+        ))),
     };
     let (source, species, phase) = (text("source")?, text("species")?, text("phase")?);
     let (episode, tt, x, y) = (ints("episode")?, ints("t")?, floats("x")?, floats("y")?);
