@@ -57,6 +57,12 @@ impl<T: ParamType> ParamType for Option<T> {
     }
 }
 
+impl<T: ParamType> ParamType for std::collections::BTreeMap<String, T> {
+    fn name() -> String {
+        format!("mapping of names to {}", T::name())
+    }
+}
+
 impl<T: ParamType> ParamType for Vec<T> {
     fn name() -> String {
         format!("list of {}", T::name())

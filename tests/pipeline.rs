@@ -455,10 +455,7 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
         u.dedup();
         assert_eq!(u, vec![0, 3]);
     }
-    assert!(dir
-        .path()
-        .join("reports/tiny/curves/learning_curves.png")
-        .is_file());
+    assert!(dir.path().join("reports/tiny/curves/fig04.png").is_file());
     assert!(dir.path().join("reports/tiny/curves/index.html").is_file());
     // A report expanded over an axis publishes one folder per instance.
     let per_aux = TINY.replace("name: tiny", "name: tiny_aux").replace(

@@ -43,6 +43,7 @@ impl Kind for Noop {
                 mwm_pipe::table::Table::new("n").with("n", mwm_pipe::table::Column::U64(vec![p.n]))
             ],
             files: vec![],
+            ..Default::default()
         })
     }
 }

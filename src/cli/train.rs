@@ -99,9 +99,13 @@ pub fn report_curves(series: &[String], out: &std::path::Path, title: &str) -> R
     }
     let plotted: Vec<mwm_pipe::report::curves::Series> = smoothed
         .iter()
-        .map(|(label, curves)| mwm_pipe::report::curves::Series { label, curves })
+        .map(|(label, curves)| mwm_pipe::report::curves::Series {
+            label,
+            curves,
+            dashed: false,
+        })
         .collect();
-    mwm_pipe::report::curves::render(&plotted, title, out)?;
+    mwm_pipe::report::curves::render(&plotted, title, mwm_pipe::report::curves::SIZE, 14, out)?;
     println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

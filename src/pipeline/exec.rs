@@ -148,6 +148,7 @@ fn input_instances(
                 id: inst.id.clone(),
                 cell: inst.cell.clone(),
                 params: inst.params.clone(),
+                key: inst.key.clone(),
                 dir: store.entry_dir(kind, &inst.key),
             })
         })
@@ -215,10 +216,12 @@ pub fn execute(
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         let mut ctx = StageContext {
             pipeline: &p.name,
+            pipeline_file: &p.file,
             instance: &inst.id,
             params: &inst.params,
             inputs: &inputs,
             work_dir: work_dir.clone(),
+            cache_dir: store.cache_dir(kind.kind()),
             snapshot_every,
             threads: decl.threads,
             progress: progress.as_mut(),
@@ -262,6 +265,9 @@ pub fn execute(
         return fail(e.to_string());
     }
     let _ = std::fs::remove_dir_all(&work_dir);
+    for note in &output.notes {
+        observer.note(&format!("{}: {note}", inst.id));
+    }
     Outcome::Ran {
         seconds: now_unix() - started,
     }

@@ -447,7 +447,13 @@ fn param_value(
             })
             .collect::<Result<Vec<_>, _>>()
             .map(ParamValue::List),
-        Node::Map(_, p) => Err(ctx.err(*p, field, "a parameter value cannot be a mapping", None)),
+        Node::Map(items, _) => items
+            .iter()
+            .map(|(k, _, v)| {
+                param_value(ctx, v, &format!("{field}.{k}"), cell, axes).map(|v| (k.clone(), v))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(ParamValue::Map),
     }
 }
 

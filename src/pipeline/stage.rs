@@ -28,6 +28,8 @@ pub fn value_text(v: &Value) -> String {
 pub enum ParamValue {
     Scalar(Scalar),
     List(Vec<Scalar>),
+    /// A mapping (e.g. the report's per-figure `figures:` styles), keys in file order.
+    Map(Vec<(String, ParamValue)>),
 }
 
 fn scalar_json(s: &Scalar) -> Value {
@@ -46,6 +48,9 @@ impl ParamValue {
         match self {
             ParamValue::Scalar(s) => scalar_json(s),
             ParamValue::List(items) => Value::Array(items.iter().map(scalar_json).collect()),
+            ParamValue::Map(items) => {
+                Value::Object(items.iter().map(|(k, v)| (k.clone(), v.json())).collect())
+            }
         }
     }
 }
@@ -62,6 +67,8 @@ pub struct InputInstance {
     /// Matrix values of the instance, in matrix order.
     pub cell: Vec<(String, String)>,
     pub params: Canonical,
+    /// Its content key (what the report's per-figure cache keys are made of).
+    pub key: String,
     /// Its folder in the store.
     pub dir: PathBuf,
 }
@@ -88,11 +95,16 @@ impl InputInstance {
 /// What a running stage instance gets.
 pub struct StageContext<'a> {
     pub pipeline: &'a str,
+    /// The pipeline file as given on the command line (provenance in reports).
+    pub pipeline_file: &'a str,
     pub instance: &'a str,
     pub params: &'a Canonical,
     pub inputs: &'a [InputInstance],
     /// A folder that survives a killed run (for resumable progress); removed when the instance is done.
     pub work_dir: PathBuf,
+    /// A folder the kind keeps across its instances for caches below the instance level (the
+    /// report's per-figure cache): `<store>/<kind>/.cache`. Stages may only add to it atomically.
+    pub cache_dir: PathBuf,
     /// How often to save resumable state into `work_dir` (`run --snapshot-every`).
     pub snapshot_every: std::time::Duration,
     pub threads: usize,
@@ -105,6 +117,8 @@ pub struct StageOutput {
     pub tables: Vec<Table>,
     /// Other files (figures, HTML), stored beside the tables.
     pub files: Vec<(String, Vec<u8>)>,
+    /// What the user should hear once the instance is stored (the report: which figures it redrew).
+    pub notes: Vec<String>,
 }
 
 /// A stage failure: what went wrong, and the error that caused it (kept, so the instance's log and
@@ -270,6 +284,11 @@ pub trait Kind: Sync {
     const INPUT_KINDS: &'static [&'static str] = &[];
     /// Whether instances publish their files to `reports/`.
     const PUBLISHES: bool = false;
+    /// The version that enters cache keys: `VERSION`, unless the kind's output also depends on
+    /// versioned parts of its own (the report: a digest of `VERSION` and every figure's version).
+    fn code_version() -> u32 {
+        Self::VERSION
+    }
     /// Checks parsed params and writes equivalent values one way (so they give one key).
     fn normalize(params: Self::Params) -> Result<Self::Params, ParamError> {
         Ok(params)
@@ -296,7 +315,7 @@ impl<K: Kind> Stage for K {
     }
 
     fn version(&self) -> u32 {
-        K::VERSION
+        K::code_version()
     }
 
     fn about(&self) -> &'static str {

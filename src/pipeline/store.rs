@@ -94,6 +94,11 @@ impl Store {
         self.root.join(kind).join(format!(".work-{key}"))
     }
 
+    /// Caches a kind keeps below the instance level (see `StageContext::cache_dir`).
+    pub fn cache_dir(&self, kind: &str) -> PathBuf {
+        self.root.join(kind).join(".cache")
+    }
+
     /// Whether a complete entry exists (cheap: `meta.json` is present).
     pub fn exists(&self, kind: &str, key: &str) -> bool {
         self.entry_dir(kind, key).join("meta.json").is_file()

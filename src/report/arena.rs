@@ -13,12 +13,30 @@ use std::path::Path;
 const SCALE: u32 = 2;
 /// Height of the title band, pixels.
 const TITLE: u32 = 36;
+/// Size of one arena panel, pixels.
+pub const PANEL: (u32, u32) = (300 * SCALE, 300 * SCALE + TITLE);
 
 /// Draws `variant` with the agent at `pose` into `path` (`.png` or `.svg`).
 pub fn render(variant: Variant, pose: Pose, path: &Path) -> Result<(), FigureError> {
-    render_file!(path, (300 * SCALE, 300 * SCALE + TITLE), |root| draw(
-        root, variant, pose
-    ))
+    render_file!(path, PANEL, |root| draw(root, variant, pose))
+}
+
+/// Draws the variants side by side, `cols` per row, each with the agent at `pose` (Fig. 2).
+pub fn render_grid(
+    variants: &[Variant],
+    cols: usize,
+    pose: Pose,
+    path: &Path,
+) -> Result<(), FigureError> {
+    let rows = variants.len().div_ceil(cols.max(1)).max(1);
+    let size = (PANEL.0 * cols as u32, PANEL.1 * rows as u32);
+    render_file!(path, size, |root: &DrawingArea<_, Shift>| {
+        root.fill(&BLACK).map_err(|e| e.to_string())?;
+        for (v, area) in variants.iter().zip(root.split_evenly((rows, cols))) {
+            draw(&area, *v, pose)?;
+        }
+        Ok::<(), String>(())
+    })
 }
 
 fn rgb(c: Colour) -> RGBColor {

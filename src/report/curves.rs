@@ -11,31 +11,32 @@ use std::path::Path;
 pub struct Series<'a> {
     pub label: &'a str,
     pub curves: &'a SmoothedCurves,
+    /// Drawn dashed (the paper's control curves).
+    pub dashed: bool,
 }
 
 /// The first grid points the paper does not draw (20,000 steps at a spacing of 200).
 pub const SKIP_POINTS: usize = 100;
 
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
+/// Default size, pixels.
+pub const SIZE: (u32, u32) = (900, 560);
 
-/// Draws the series into `path` (`.png` or `.svg`).
-pub fn render(series: &[Series], title: &str, path: &Path) -> Result<(), FigureError> {
-    render_file!(path, (900, 560), |root| draw(root, series, title))
+/// Draws the series into `path` (`.png` or `.svg`) at `size` with tick labels of `font` pixels.
+pub fn render(
+    series: &[Series],
+    title: &str,
+    size: (u32, u32),
+    font: u32,
+    path: &Path,
+) -> Result<(), FigureError> {
+    render_file!(path, size, |root| draw(root, series, title, font))
 }
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     series: &[Series],
     title: &str,
+    font: u32,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -47,7 +48,7 @@ where
         .filter_map(|s| s.curves.grid.last().copied())
         .fold(1.0f64, f64::max);
     let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 22))
+        .caption(title, ("sans-serif", font * 3 / 2))
         .margin(12)
         .x_label_area_size(44)
         .y_label_area_size(56)
@@ -58,11 +59,12 @@ where
         .x_desc("environment steps")
         .y_desc("episode length")
         .x_label_formatter(&|v| format!("{:.1}M", v / 1e6))
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", font))
+        .axis_desc_style(("sans-serif", font))
         .draw()
         .map_err(e)?;
     for (k, s) in series.iter().enumerate() {
-        let colour = PALETTE[k % PALETTE.len()];
+        let colour = super::tasks::colour(k);
         let c = s.curves;
         let from = SKIP_POINTS.min(c.grid.len());
         let upper: Vec<(f64, f64)> = (from..c.grid.len())
@@ -80,22 +82,31 @@ where
             )))
             .map_err(e)?;
         let label = format!("{} (n = {})", s.label, c.per_agent.len());
-        chart
-            .draw_series(LineSeries::new(
-                (from..c.grid.len()).map(|i| (c.grid[i], c.mean[i])),
-                colour.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-            });
+        let points: Vec<(f64, f64)> = (from..c.grid.len())
+            .map(|i| (c.grid[i], c.mean[i]))
+            .collect();
+        let legend = move |(x, y): (i32, i32)| {
+            PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+        };
+        if s.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))
+                .map_err(e)?
+                .label(label)
+                .legend(legend);
+        } else {
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+                .map_err(e)?
+                .label(label)
+                .legend(legend);
+        }
     }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", font))
         .draw()
         .map_err(e)?;
     Ok(())

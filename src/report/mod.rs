@@ -30,7 +30,11 @@ macro_rules! render_file {
 
 pub mod arena;
 pub mod curves;
+pub mod figs;
+pub mod figure;
+pub mod page;
 pub mod strategies;
+pub mod tasks;
 
 use plotters::style::FontStyle;
 use std::sync::Once;
@@ -42,6 +46,18 @@ pub enum FigureError {
     Format { path: String },
     #[error("{path}: drawing failed: {message}")]
     Draw { path: String, message: String },
+    #[error("{input}: {message}")]
+    Input { input: String, message: String },
+}
+
+impl FigureError {
+    /// An input table that could not be read.
+    pub fn stage(e: crate::pipeline::stage::StageError) -> FigureError {
+        FigureError::Input {
+            input: "an input".into(),
+            message: e.chain(),
+        }
+    }
 }
 
 static FONTS: Once = Once::new();

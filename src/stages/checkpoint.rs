@@ -139,6 +139,7 @@ impl Kind for Checkpoint {
         Ok(StageOutput {
             tables: vec![checkpoints, obs_rms],
             files: vec![],
+            ..Default::default()
         })
     }
 }

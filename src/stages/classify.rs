@@ -160,6 +160,7 @@ impl Kind for Classify {
         Ok(StageOutput {
             tables,
             files: vec![],
+            ..Default::default()
         })
     }
 }

@@ -267,6 +267,7 @@ impl Kind for CompareToBiology {
         Ok(StageOutput {
             tables: out.tables(),
             files: vec![],
+            ..Default::default()
         })
     }
 }

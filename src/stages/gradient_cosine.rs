@@ -277,6 +277,7 @@ impl Kind for GradientCosine {
                 })
                 .collect(),
             files: vec![],
+            ..Default::default()
         })
     }
 }

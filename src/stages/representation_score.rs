@@ -308,6 +308,7 @@ impl Kind for RepresentationScore {
                 meta(agent.table()),
             ],
             files: vec![],
+            ..Default::default()
         })
     }
 }

@@ -296,6 +296,7 @@ impl Kind for RolloutCollect {
         Ok(StageOutput {
             tables: vec![meta(traj.table()), meta(eps.table())],
             files: vec![],
+            ..Default::default()
         })
     }
 }

@@ -205,6 +205,7 @@ impl Kind for StrategyModel {
                 meta(forest.to_table("forest")),
             ],
             files: vec![],
+            ..Default::default()
         })
     }
 }

@@ -94,6 +94,7 @@ impl Kind for Train {
         Ok(StageOutput {
             tables: vec![run.curve, run.episodes, run.checkpoints, run.obs_rms],
             files: vec![],
+            ..Default::default()
         })
     }
 }

@@ -1,0 +1,19 @@
+//! The report's figures, each a [`Figure`](super::figure::Figure) in its own module. Adding one: a
+//! module here and a line in [`FIGURES`] (the page shows them in this order).
+
+pub mod arena;
+pub mod learning;
+pub mod representation;
+pub mod strategy;
+
+use super::figure::Figure;
+
+/// Every figure the report draws, in page order.
+pub const FIGURES: &[&dyn Figure] = &[
+    &arena::Fig01,
+    &arena::Fig02,
+    &strategy::Fig03,
+    &learning::Fig04,
+    &strategy::Fig05,
+    &representation::Fig13,
+];

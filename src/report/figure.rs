@@ -1,0 +1,351 @@
+//! One figure of the report as its own cached unit.
+//!
+//! A figure reads the report's inputs of the kinds it names, draws PNG + SVG files, writes a caption
+//! and its summary tables. Its key hashes its id, its drawing code's version, its style and the
+//! content keys of exactly the inputs it reads, so a report rerun redraws only the figures whose
+//! inputs or style changed, and restyling one figure recomputes nothing upstream (the upstream keys
+//! do not depend on report params). Drawn figures are kept in the report kind's cache folder
+//! (`<store>/report/.cache/figures/<key>/`), written atomically (temp folder + rename).
+
+use super::FigureError;
+use crate::pipeline::stage::{value_text, InputInstance, TableDecl};
+use crate::table::{Column, ColumnType, Table};
+use std::path::{Path, PathBuf};
+
+crate::params_struct! {
+    /// How one figure is drawn: the report's `figures:` param maps a figure id to these.
+    pub struct Style {
+        /// Width in pixels (0: the figure's default).
+        pub width: u32,
+        /// Height in pixels (0: the figure's default).
+        pub height: u32,
+        /// Font size of tick labels and legends in pixels (titles scale with it).
+        pub font: u32,
+    }
+}
+
+impl Default for Style {
+    fn default() -> Self {
+        Style {
+            width: 0,
+            height: 0,
+            font: 15,
+        }
+    }
+}
+
+impl crate::params::ParamType for Style {
+    fn name() -> String {
+        "figure style {width, height, font}".into()
+    }
+}
+
+impl Style {
+    /// The size to draw at: the style's, else the figure's default.
+    pub fn size(&self, default: (u32, u32)) -> (u32, u32) {
+        (
+            if self.width == 0 {
+                default.0
+            } else {
+                self.width
+            },
+            if self.height == 0 {
+                default.1
+            } else {
+                self.height
+            },
+        )
+    }
+
+    /// A font size relative to the style's base (`scale` 1.0 = tick labels).
+    pub fn font(&self, scale: f64) -> u32 {
+        ((f64::from(self.font) * scale).round() as u32).max(6)
+    }
+}
+
+/// What a figure sees: the report inputs of the kinds it reads, and the report's shared params.
+pub struct Sources<'a> {
+    pub inputs: Vec<&'a InputInstance>,
+    /// The train parameter whose values form one series each (`group_by`).
+    pub group_by: &'a str,
+    /// Env steps of the checkpoint the strategy/representation correlation uses.
+    pub correlate_steps: u64,
+}
+
+impl<'a> Sources<'a> {
+    /// The inputs of one kind, in the report's input order.
+    pub fn of<'s>(&'s self, kind: &'s str) -> impl Iterator<Item = &'a InputInstance> + 's {
+        self.inputs.iter().copied().filter(move |i| i.kind == kind)
+    }
+
+    /// A train parameter of the agent behind `input`: from its params when it is a train instance,
+    /// else from `table`'s `param.<name>` metadata (every analysis table carries its agent's).
+    pub fn train_param(input: &InputInstance, table: Option<&Table>, name: &str) -> Option<String> {
+        if input.kind == "train" {
+            return input.params.get(name).map(value_text);
+        }
+        table?.meta(&format!("param.{name}")).map(str::to_string)
+    }
+
+    /// The series an input belongs to: its value of `group_by` ("all" when it has none).
+    pub fn group(&self, input: &InputInstance, table: Option<&Table>) -> String {
+        Self::train_param(input, table, self.group_by).unwrap_or_else(|| "all".into())
+    }
+}
+
+/// What drawing a figure gave.
+pub enum Drawing {
+    /// Files were written; `caption` is an HTML fragment (what it shows, how it compares with the
+    /// paper), `tables` the figure's summary tables (declared by [`Figure::tables`]).
+    Drawn { caption: String, tables: Vec<Table> },
+    /// The pipeline does not produce this figure's data: why, for the report page.
+    Skipped(String),
+}
+
+/// A figure of the paper (or of the study) drawn from stage tables.
+pub trait Figure: Sync {
+    /// `fig08`: file-name prefix, key of the `figures:` param, name in messages.
+    fn id(&self) -> &'static str;
+    /// Heading on the report page.
+    fn title(&self) -> &'static str;
+    /// Version of the drawing code: bump it when a change alters the output.
+    fn version(&self) -> u32;
+    /// The input kinds it reads: only those inputs' keys enter its key.
+    fn reads(&self) -> &'static [&'static str];
+    /// Default size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Summary tables it returns when drawn (names unique over all figures).
+    fn tables(&self) -> Vec<TableDecl> {
+        Vec::new()
+    }
+    /// Draws into `out` (an empty folder). Files it writes must start with its id.
+    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError>;
+}
+
+/// A figure's content key.
+pub fn figure_key(
+    figure: &dyn Figure,
+    style: &Style,
+    shared: &serde_json::Value,
+    inputs: &[&InputInstance],
+) -> String {
+    let reads: Vec<(&str, &str)> = inputs
+        .iter()
+        .filter(|i| figure.reads().contains(&i.kind))
+        .map(|i| (i.id.as_str(), i.key.as_str()))
+        .collect();
+    let doc = serde_json::json!({
+        "figure": figure.id(),
+        "version": figure.version(),
+        "style": style,
+        "shared": shared,
+        "inputs": reads,
+    });
+    blake3::hash(doc.to_string().as_bytes()).to_hex()[..32].to_string()
+}
+
+/// A figure as the cache holds it.
+pub struct Cached {
+    /// `(file name, bytes)` of the drawn files, sorted by name.
+    pub files: Vec<(String, Vec<u8>)>,
+    pub caption: String,
+    pub tables: Vec<Table>,
+    /// Set when the figure was skipped (then `files` and `tables` are empty).
+    pub skipped: Option<String>,
+}
+
+const CAPTION: &str = "caption.html";
+const SKIPPED: &str = "skipped.txt";
+const DONE: &str = "done";
+
+/// The cache folder of one figure key.
+pub fn cache_entry(cache: &Path, key: &str) -> PathBuf {
+    cache.join("figures").join(key)
+}
+
+fn io(path: &Path, e: std::io::Error) -> FigureError {
+    FigureError::Draw {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Reads a cached figure; `None` when the entry is absent or incomplete (it is then redrawn).
+pub fn load(entry: &Path, decls: &[TableDecl]) -> Option<Cached> {
+    if !entry.join(DONE).is_file() {
+        return None;
+    }
+    let skipped = std::fs::read_to_string(entry.join(SKIPPED)).ok();
+    let caption = std::fs::read_to_string(entry.join(CAPTION)).unwrap_or_default();
+    let mut tables = Vec::new();
+    if skipped.is_none() {
+        for d in decls {
+            tables.push(Table::read_parquet(&entry.join(format!("{}.parquet", d.name))).ok()?);
+        }
+    }
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(entry.join("files")).ok()?.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        files.push((name, std::fs::read(e.path()).ok()?));
+    }
+    files.sort();
+    Some(Cached {
+        files,
+        caption,
+        tables,
+        skipped,
+    })
+}
+
+/// Draws a figure into a temporary folder beside `entry` and renames it into place.
+pub fn draw_into(
+    figure: &dyn Figure,
+    src: &Sources,
+    style: &Style,
+    entry: &Path,
+) -> Result<Cached, FigureError> {
+    let parent = entry.parent().unwrap_or(entry);
+    std::fs::create_dir_all(parent).map_err(|e| io(parent, e))?;
+    let name = entry
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = parent.join(format!(".tmp-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    let files_dir = tmp.join("files");
+    std::fs::create_dir_all(&files_dir).map_err(|e| io(&files_dir, e))?;
+    let drawing = figure.draw(src, style, &files_dir)?;
+    let decls = figure.tables();
+    let (caption, tables, skipped) = match drawing {
+        Drawing::Drawn { caption, tables } => (caption, tables, None),
+        Drawing::Skipped(why) => {
+            std::fs::write(tmp.join(SKIPPED), &why).map_err(|e| io(&tmp, e))?;
+            (String::new(), Vec::new(), Some(why))
+        }
+    };
+    if skipped.is_none() {
+        for d in &decls {
+            let t = tables
+                .iter()
+                .find(|t| t.name == d.name)
+                .ok_or_else(|| FigureError::Draw {
+                    path: figure.id().into(),
+                    message: format!(
+                        "the figure returned no table `{}` (a bug in the figure)",
+                        d.name
+                    ),
+                })?;
+            let path = tmp.join(format!("{}.parquet", d.name));
+            t.write_parquet(&path).map_err(|e| FigureError::Draw {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+        }
+    }
+    std::fs::write(tmp.join(CAPTION), &caption).map_err(|e| io(&tmp, e))?;
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(&files_dir)
+        .map_err(|e| io(&files_dir, e))?
+        .flatten()
+    {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(figure.id()) {
+            return Err(FigureError::Draw {
+                path: name,
+                message: format!("figure files must start with `{}`", figure.id()),
+            });
+        }
+        files.push((
+            name,
+            std::fs::read(e.path()).map_err(|err| io(&e.path(), err))?,
+        ));
+    }
+    files.sort();
+    std::fs::write(tmp.join(DONE), b"").map_err(|e| io(&tmp, e))?;
+    if std::fs::rename(&tmp, entry).is_err() {
+        // Another report drew the same key meanwhile: its copy is as good as ours.
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    let tables = decls
+        .iter()
+        .filter_map(|d| tables.iter().find(|t| t.name == d.name).cloned())
+        .collect();
+    Ok(Cached {
+        files,
+        caption,
+        tables,
+        skipped,
+    })
+}
+
+/// An empty table of a declared schema (what a skipped figure's tables are).
+pub fn empty_table(decl: &TableDecl) -> Table {
+    let mut t = Table::new(decl.name);
+    for (name, ty) in &decl.columns {
+        let c = match ty {
+            ColumnType::U32 => Column::U32(vec![]),
+            ColumnType::U64 => Column::U64(vec![]),
+            ColumnType::I64 => Column::I64(vec![]),
+            ColumnType::F32 => Column::F32(vec![]),
+            ColumnType::F64 => Column::F64(vec![]),
+            ColumnType::Bool => Column::Bool(vec![]),
+            ColumnType::Str => Column::Str(vec![]),
+            ColumnType::ListF32 => Column::ListF32(vec![]),
+            ColumnType::ListF64 => Column::ListF64(vec![]),
+            ColumnType::ListU64 => Column::ListU64(vec![]),
+            ColumnType::OptI64 => Column::OptI64(vec![]),
+            ColumnType::OptF64 => Column::OptF64(vec![]),
+        };
+        t = t.with(name, c);
+    }
+    t
+}
+
+/// Draws `figure` as PNG and SVG (`<id>.png`, `<id>.svg`) into `out` with `render(path)`.
+pub fn png_and_svg(
+    out: &Path,
+    id: &str,
+    mut render: impl FnMut(&Path) -> Result<(), FigureError>,
+) -> Result<(), FigureError> {
+    for ext in ["png", "svg"] {
+        render(&out.join(format!("{id}.{ext}")))?;
+    }
+    Ok(())
+}
+
+/// HTML-escapes text.
+pub fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// An HTML table of a summary table's columns (floats with `digits` decimals).
+pub fn html_table(t: &Table, digits: usize) -> String {
+    let mut h = String::from("<table class=\"summary\">\n<tr>");
+    for (name, _) in &t.columns {
+        h.push_str(&format!("<th>{}</th>", escape(name)));
+    }
+    h.push_str("</tr>\n");
+    for r in 0..t.num_rows() {
+        h.push_str("<tr>");
+        for (_, c) in &t.columns {
+            let cell = match c {
+                Column::U32(v) => v[r].to_string(),
+                Column::U64(v) => v[r].to_string(),
+                Column::I64(v) => v[r].to_string(),
+                Column::F32(v) => format!("{:.digits$}", v[r]),
+                Column::F64(v) => format!("{:.digits$}", v[r]),
+                Column::Bool(v) => v[r].to_string(),
+                Column::Str(v) => escape(&v[r]),
+                Column::OptI64(v) => v[r].map_or_else(|| "–".into(), |x| x.to_string()),
+                Column::OptF64(v) => v[r].map_or_else(|| "–".into(), |x| format!("{x:.digits$}")),
+                Column::ListF32(_) | Column::ListF64(_) | Column::ListU64(_) => "…".into(),
+            };
+            h.push_str(&format!("<td>{cell}</td>"));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    h
+}

@@ -1,0 +1,153 @@
+//! `index.html`: one self-contained page (no network: the figures' PNGs are embedded as data URIs,
+//! the PNG and SVG files lie beside it) with every figure, its caption and summary tables, the
+//! figures that were skipped and why, and the report's provenance.
+
+use super::figure::{escape, Cached, Figure};
+use base64::Engine;
+
+/// Where a report came from.
+pub struct Provenance<'a> {
+    pub pipeline: &'a str,
+    pub pipeline_file: &'a str,
+    pub instance: &'a str,
+    /// `(input id, key)` of every input.
+    pub inputs: Vec<(&'a str, &'a str)>,
+    /// `(figure id, key)` of every figure.
+    pub figures: Vec<(&'a str, &'a str)>,
+    /// ISO-8601 UTC time the page was written.
+    pub date: String,
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;\
+color:#222;line-height:1.45}figure{margin:1.5em 0}figure img{max-width:100%;height:auto;\
+border:1px solid #ddd}table.summary{border-collapse:collapse;font-size:0.9em;margin:0.6em 0}\
+table.summary td,table.summary th{border:1px solid #bbb;padding:2px 8px;text-align:right}\
+table.summary th{background:#f0f0f0}code{background:#f4f4f4;padding:0 3px}\
+.skipped{color:#777}nav a{margin-right:0.8em}";
+
+/// The page for the drawn figures (in page order).
+pub fn page(title: &str, figures: &[(&dyn Figure, &Cached)], prov: &Provenance) -> String {
+    let mut h = format!(
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <title>{t}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{t}</h1>\n<nav>",
+        t = escape(title)
+    );
+    for (f, c) in figures {
+        if c.skipped.is_none() {
+            h.push_str(&format!("<a href=\"#{id}\">{id}</a>", id = f.id()));
+        }
+    }
+    h.push_str("</nav>\n");
+    for (f, c) in figures.iter().filter(|(_, c)| c.skipped.is_none()) {
+        h.push_str(&format!(
+            "<section id=\"{id}\">\n<h2>{title}</h2>\n<figure>\n",
+            id = f.id(),
+            title = escape(f.title())
+        ));
+        for (name, bytes) in c.files.iter().filter(|(n, _)| n.ends_with(".png")) {
+            h.push_str(&format!(
+                "<img src=\"data:image/png;base64,{}\" alt=\"{} ({})\">\n",
+                base64::engine::general_purpose::STANDARD.encode(bytes),
+                escape(f.title()),
+                escape(name)
+            ));
+        }
+        let links: Vec<String> = c
+            .files
+            .iter()
+            .map(|(n, _)| format!("<a href=\"{n}\">{n}</a>", n = escape(n)))
+            .collect();
+        h.push_str(&format!(
+            "<figcaption>{}<br><small>files: {}</small></figcaption>\n</figure>\n</section>\n",
+            c.caption,
+            links.join(" · ")
+        ));
+    }
+    let skipped: Vec<_> = figures
+        .iter()
+        .filter_map(|(f, c)| c.skipped.as_ref().map(|why| (f, why)))
+        .collect();
+    if !skipped.is_empty() {
+        h.push_str("<section class=\"skipped\">\n<h2>Not drawn</h2>\n<ul>\n");
+        for (f, why) in skipped {
+            h.push_str(&format!(
+                "<li>{}: {}</li>\n",
+                escape(f.title()),
+                escape(why)
+            ));
+        }
+        h.push_str("</ul>\n</section>\n");
+    }
+    h.push_str(&format!(
+        "<section id=\"provenance\">\n<h2>Provenance</h2>\n<p>Pipeline <code>{}</code> \
+         (file <code>{}</code>), report <code>{}</code>; mwm-pipe {} (git {}); written {}. \
+         Every summary table is also a Parquet file of this report's store entry \
+         (<code>data/runs/{}/</code> lists them).</p>\n<details><summary>{} inputs and {} figure \
+         keys</summary>\n<table class=\"summary\">\n<tr><th>input</th><th>key</th></tr>\n",
+        escape(prov.pipeline),
+        escape(prov.pipeline_file),
+        escape(prov.instance),
+        env!("CARGO_PKG_VERSION"),
+        env!("MWM_GIT_REV"),
+        escape(&prov.date),
+        escape(prov.pipeline),
+        prov.inputs.len(),
+        prov.figures.len(),
+    ));
+    for (id, key) in prov.inputs.iter().chain(&prov.figures) {
+        h.push_str(&format!(
+            "<tr><td style=\"text-align:left\">{}</td><td><code>{}</code></td></tr>\n",
+            escape(id),
+            escape(key)
+        ));
+    }
+    h.push_str("</table>\n</details>\n</section>\n</body>\n</html>\n");
+    h
+}
+
+/// Now as ISO-8601 UTC (`2026-12-16T20:31:05Z`).
+pub fn utc_now() -> String {
+    iso_utc(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs()),
+    )
+}
+
+/// Seconds since the Unix epoch as ISO-8601 UTC.
+fn iso_utc(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn iso_dates_match_known_instants() {
+        // `date -u -d @N +%FT%TZ`.
+        for (secs, want) in [
+            (0, "1970-01-01T00:00:00Z"),
+            (951_782_400, "2000-02-29T00:00:00Z"),
+            (1_700_000_000, "2023-11-14T22:13:20Z"),
+            (1_797_452_399, "2026-12-16T20:19:59Z"),
+        ] {
+            assert_eq!(super::iso_utc(secs), want);
+        }
+    }
+}
