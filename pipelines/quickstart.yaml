@@ -1,7 +1,10 @@
-# A small end-to-end run: 2 seeds × 2 conditions on 4 Wall Colors, 1M env steps each, their 8
-# analysed checkpoints run from the 100 evaluation starts and classified into strategies, and their
-# first actor layer scored for spatial and direction representations
-# (≈1 minute on 2 cores with -j 2). `mwm-pipe run pipelines/quickstart.yaml -j 2`
+# The whole study at a small scale: 2 seeds × 2 conditions (control, Faced Wall) on 4 Wall Colors,
+# 1M env steps each. Every stage kind runs: the analysed checkpoints (§E.1) are run from the 100
+# evaluation starts and classified into strategies, the first actor layer is scored for spatial and
+# direction representations, the Faced Wall agents' RL and auxiliary gradients are compared
+# (gradient-cosine needs an auxiliary task, hence `where`), strategy use is set beside the biology
+# vocabulary, and the report draws every figure whose data exists into reports/quickstart/index.html.
+# `mwm-pipe run pipelines/quickstart.yaml -j 2` (a few minutes on 2 cores).
 name: quickstart
 matrix:
   seed: {range: [0, 2]}
@@ -36,9 +39,17 @@ stages:
     kind: representation-score
     foreach: [seed, aux]
     inputs: [checkpoints, strategies]
-  curves:
+  gradients:
+    kind: gradient-cosine
+    foreach: [seed, aux]
+    where: {aux: faced_wall}
+    inputs: [checkpoints]
+  biology:
+    kind: compare-to-biology
+    inputs: [strategies]
+  report:
     kind: report
-    inputs: [train, strategies, representation]
+    inputs: [train, strategies, representation, gradients, biology]
     params:
       title: "Quickstart: 4 Wall Colors, control vs Faced Wall"
       group_by: aux

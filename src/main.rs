@@ -2,7 +2,7 @@
 
 mod cli;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mwm_pipe::agent::BackendKind;
 use mwm_pipe::analysis::model::Method;
@@ -165,9 +165,9 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         seeds: Vec<u32>,
     },
-    /// Figures from tables.
-    #[command(subcommand)]
-    Report(ReportCommand),
+    /// Redraw a pipeline's report stages from what the store holds, running nothing upstream
+    /// (only figures whose inputs or style changed are drawn again); or `report curves`.
+    Report(ReportArgs),
     /// Measure throughput.
     #[command(subcommand)]
     Bench(BenchCommand),
@@ -317,6 +317,22 @@ enum ToolCommand {
         #[arg(long, default_value_t = 0.2)]
         direction_sigma: f64,
     },
+}
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct ReportArgs {
+    #[command(subcommand)]
+    command: Option<ReportCommand>,
+    /// Pipeline file (YAML) whose report stages to draw.
+    #[arg(required = true)]
+    file: Option<PathBuf>,
+    /// Override a stage parameter, as for `run`: `--set report.title=…`.
+    #[arg(long = "set", value_name = "STAGE.PARAM=VALUE")]
+    set: Vec<String>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -474,6 +490,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 only,
                 force,
                 snapshot_every: std::time::Duration::from_secs_f64(snapshot_every),
+                upstream: true,
             };
             cli::pipeline::run_pipeline(&pipeline, &dirs, &opts, quiet, executor)
         }
@@ -531,8 +548,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
             quiet,
             seeds,
         } => cli::train::train(&set, &out, quiet, &seeds),
-        Command::Report(ReportCommand::Curves { series, out, title }) => {
-            cli::train::report_curves(&series, &out, &title)
+        Command::Report(ReportArgs {
+            command: Some(ReportCommand::Curves { series, out, title }),
+            ..
+        }) => cli::train::report_curves(&series, &out, &title),
+        Command::Report(ReportArgs {
+            command: None,
+            file,
+            set,
+            quiet,
+        }) => {
+            let pipeline = PipelineArgs {
+                file: file.context("a pipeline file is required")?,
+                set,
+            };
+            cli::pipeline::report(&pipeline, &dirs, quiet)
         }
         Command::Bench(BenchCommand::Env {
             variant,

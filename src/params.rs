@@ -224,26 +224,34 @@ pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
 }
 
 /// `key=value` pairs (`--set`) as a JSON object, each value read as the YAML scalar (or flow list)
-/// it would be in a pipeline file: `3e6` a number, `True` a boolean, `[0, 1e5]` a list, `null`.
+/// it would be in a pipeline file: `3e6` a number, `True` a boolean, `[0, 1e5]` a list, `null`,
+/// `{fig04: {width: 1200}}` a mapping.
 pub fn object_from_pairs(pairs: &[(String, String)]) -> serde_json::Map<String, serde_json::Value> {
     use crate::pipeline::stage::ParamValue;
     use crate::pipeline::yaml::{parse, Node};
-    let json = |text: &str| match parse(text) {
-        Ok(Node::Scalar(s, _)) => ParamValue::Scalar(s).json(),
-        Ok(Node::Seq(items, _)) => {
-            let scalars: Option<Vec<_>> = items
+    fn value(n: Node) -> Option<ParamValue> {
+        match n {
+            Node::Scalar(s, _) => Some(ParamValue::Scalar(s)),
+            Node::Seq(items, _) => items
                 .into_iter()
                 .map(|n| match n {
                     Node::Scalar(s, _) => Some(s),
                     _ => None,
                 })
-                .collect();
-            scalars.map_or_else(
-                || serde_json::Value::String(text.to_string()),
-                |s| ParamValue::List(s).json(),
-            )
+                .collect::<Option<Vec<_>>>()
+                .map(ParamValue::List),
+            Node::Map(items, _) => items
+                .into_iter()
+                .map(|(k, _, v)| value(v).map(|v| (k, v)))
+                .collect::<Option<Vec<_>>>()
+                .map(ParamValue::Map),
         }
-        _ => serde_json::Value::String(text.to_string()),
+    }
+    let json = |text: &str| {
+        parse(text)
+            .ok()
+            .and_then(value)
+            .map_or_else(|| serde_json::Value::String(text.to_string()), |v| v.json())
     };
     pairs.iter().map(|(k, v)| (k.clone(), json(v))).collect()
 }

@@ -695,3 +695,92 @@ proptest::proptest! {
         let _ = mwm_pipe::pipeline::spec::load(&mangled, "mangled.yaml", &[], &mwm_pipe::stages::REGISTRY);
     }
 }
+
+/// The report's note for one run (`curves: redrew …`), from stderr.
+fn redraw_note(o: &Output) -> String {
+    stderr(o)
+        .lines()
+        .find(|l| l.starts_with("curves: redrew"))
+        .unwrap_or_default()
+        .to_string()
+}
+
+#[test]
+fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    let o = mwm(dir.path(), &["run", &file, "-j", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        redraw_note(&o),
+        "curves: redrew fig01, fig02, fig04; 0 unchanged; 3 skipped for want of data (fig03, fig05, fig13)"
+    );
+    assert!(dir.path().join("reports/tiny/index.html").is_file());
+    let page = std::fs::read_to_string(dir.path().join("reports/tiny/index.html")).unwrap();
+    assert!(
+        page.contains("<base href=\"curves/\">"),
+        "the top page points its links into the stage folder"
+    );
+    assert!(
+        page.contains("data:image/png;base64,"),
+        "figures are embedded"
+    );
+
+    // Restyling one figure redraws it alone, and `report` runs nothing upstream.
+    let style = "curves.figures={fig04: {width: 700, height: 420}}";
+    let o = mwm(dir.path(), &["report", &file, "--set", style]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        redraw_note(&o),
+        "curves: redrew fig04; 2 unchanged; 3 skipped for want of data (fig03, fig05, fig13)"
+    );
+    assert!(
+        summary(&o).starts_with("1 ran, 0 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+    let png = std::fs::read(dir.path().join("reports/tiny/curves/fig04.png")).unwrap();
+    assert_eq!(
+        &png[16..24],
+        &[0, 0, 2, 188, 0, 0, 1, 164],
+        "IHDR says 700 × 420"
+    );
+
+    // Nothing changed: the report entry itself is cached.
+    let o = mwm(dir.path(), &["report", &file, "--set", style]);
+    assert!(
+        summary(&o).starts_with("0 ran, 1 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+    assert_eq!(redraw_note(&o), "");
+
+    // A training param: the agents retrain and only the figure reading them is redrawn.
+    let o = mwm(
+        dir.path(),
+        &["run", &file, "--set", "train.lr=0.0003", "--set", style],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        redraw_note(&o),
+        "curves: redrew fig04; 2 unchanged; 3 skipped for want of data (fig03, fig05, fig13)"
+    );
+
+    // `report` does not train: with inputs missing, the report is skipped and says so.
+    let o = mwm(dir.path(), &["report", &file, "--set", "train.lr=0.0001"]);
+    assert!(summary(&o).contains("1 skipped"), "{}", summary(&o));
+    assert!(stderr(&o).contains("did not complete"), "{}", stderr(&o));
+
+    // An unknown figure id is an error naming the param.
+    let o = mwm(
+        dir.path(),
+        &[
+            "report",
+            &file,
+            "--set",
+            "curves.figures={fig99: {width: 1}}",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("figures.fig99"), "{}", stderr(&o));
+}

@@ -214,6 +214,34 @@ fn absolute(path: &Path) -> Result<PathBuf> {
         .with_context(|| format!("resolving {}", path.display()))
 }
 
+/// `mwm-pipe report FILE`: the pipeline's report stages from what the store holds; nothing
+/// upstream is computed (a report whose inputs are missing is skipped, saying which).
+pub fn report(
+    args: &PipelineArgs,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    quiet: bool,
+) -> Result<ExitCode> {
+    let p = load_pipeline(args)?;
+    let only: Vec<String> = p
+        .stages
+        .iter()
+        .filter(|s| s.kind.publishes())
+        .map(|s| s.name.clone())
+        .collect();
+    if only.is_empty() {
+        anyhow::bail!(
+            "{}: the pipeline has no report stage (add one of `kind: report`)",
+            args.file.display()
+        );
+    }
+    let opts = mwm_pipe::pipeline::exec::RunOptions {
+        only,
+        upstream: false,
+        ..Default::default()
+    };
+    run_pipeline(args, dirs, &opts, quiet, Some(ExecutorKind::Local))
+}
+
 pub fn run_pipeline(
     args: &PipelineArgs,
     dirs: &mwm_pipe::pipeline::exec::Dirs,

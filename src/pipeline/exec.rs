@@ -46,6 +46,9 @@ pub struct RunOptions {
     /// How often long instances save resumable state in their work folder (at the stage's own
     /// natural boundaries, so possibly less often).
     pub snapshot_every: std::time::Duration,
+    /// Compute what the `only` stages need and the store lacks (`run`); false for `mwm-pipe report`,
+    /// which draws from what exists and skips a report whose inputs are not computed.
+    pub upstream: bool,
 }
 
 impl Default for RunOptions {
@@ -55,6 +58,7 @@ impl Default for RunOptions {
             only: Vec::new(),
             force: Vec::new(),
             snapshot_every: std::time::Duration::from_secs(2),
+            upstream: true,
         }
     }
 }
@@ -332,6 +336,21 @@ pub fn run(
     let n = p.instances.len();
     let mut outcome: Vec<Option<Outcome>> = vec![None; n];
     let mut running = vec![false; n];
+    if !opts.upstream {
+        let store = Store::new(&dirs.store);
+        for (i, inst) in p.instances.iter().enumerate() {
+            if wanted[i] && !only.contains(&inst.stage) {
+                let kind = p.stages[inst.stage].kind.kind();
+                outcome[i] = Some(if store.exists(kind, &inst.key) {
+                    Outcome::Cached
+                } else {
+                    Outcome::Skipped {
+                        because: "not computed (`mwm-pipe run` computes it)".into(),
+                    }
+                });
+            }
+        }
+    }
     let mut budget = jobs;
     std::thread::scope(|scope| {
         let (tx, rx) = mpsc::channel::<(usize, Outcome)>();
@@ -394,6 +413,7 @@ pub fn run(
     let outcomes: Vec<(usize, Outcome)> = outcome
         .into_iter()
         .enumerate()
+        .filter(|(i, _)| opts.upstream || only.contains(&p.instances[*i].stage))
         .filter_map(|(i, o)| o.map(|o| (i, o)))
         .collect();
     finish(p, dirs)?;
@@ -449,6 +469,8 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
     };
     let run_dir = dirs.runs.join(&p.name);
     std::fs::create_dir_all(&run_dir).map_err(|e| io(&run_dir, &e))?;
+    // `(instance, folder under reports/<pipeline>/)` of every published page.
+    let mut published: Vec<(String, String)> = Vec::new();
     for (si, s) in p.stages.iter().enumerate() {
         let kind = s.kind.kind();
         let mut ids = Vec::new();
@@ -506,9 +528,28 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
                     dest = dest.join(cell.join(","));
                 }
                 std::fs::create_dir_all(&dest).map_err(|e| io(&dest, &e))?;
+                // Files an earlier version published and this one does not are removed (folders
+                // of per-cell instances stay).
+                for old in std::fs::read_dir(&dest)
+                    .map_err(|e| io(&dest, &e))?
+                    .flatten()
+                {
+                    let name = old.file_name().to_string_lossy().into_owned();
+                    if old.path().is_file() && !meta.files.iter().any(|f| f.name == name) {
+                        std::fs::remove_file(old.path()).map_err(|e| io(&old.path(), &e))?;
+                    }
+                }
                 for f in &meta.files {
                     std::fs::copy(dir.join(&f.name), dest.join(&f.name))
                         .map_err(|e| io(&dest, &e))?;
+                }
+                if dest.join("index.html").is_file() {
+                    let rel = dest
+                        .strip_prefix(dirs.reports.join(&p.name))
+                        .unwrap_or(&dest)
+                        .to_string_lossy()
+                        .into_owned();
+                    published.push((inst.id.clone(), rel));
                 }
             }
         }
@@ -527,7 +568,33 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
         let path = run_dir.join(format!("{}.parquet", s.name));
         t.write_parquet(&path).map_err(|e| io(&path, &e))?;
     }
+    if !published.is_empty() {
+        let top = dirs.reports.join(&p.name).join("index.html");
+        let page =
+            top_page(p, &dirs.reports.join(&p.name), &published).map_err(|e| io(&top, &e))?;
+        crate::table::write_atomic(&top, page.as_bytes()).map_err(|e| io(&top, &e))?;
+    }
     state
         .save(&dirs.runs, &p.name)
         .map_err(|e| io(&run_dir, &e))
+}
+
+/// `reports/<pipeline>/index.html`: the one published page itself (its figures are embedded; a
+/// `<base>` points its file links into the stage folder), or a list of the pages when there are
+/// several.
+fn top_page(p: &Pipeline, root: &Path, published: &[(String, String)]) -> std::io::Result<String> {
+    if let [(_, rel)] = published {
+        let page = std::fs::read_to_string(root.join(rel).join("index.html"))?;
+        let base = format!("<head>\n<base href=\"{rel}/\">");
+        return Ok(page.replacen("<head>", &base, 1));
+    }
+    let mut h = format!(
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{0}</title>\n</head>\n<body>\n<h1>Reports of pipeline {0}</h1>\n<ul>\n",
+        p.name
+    );
+    for (id, rel) in published {
+        h.push_str(&format!("<li><a href=\"{rel}/index.html\">{id}</a></li>\n"));
+    }
+    h.push_str("</ul>\n</body>\n</html>\n");
+    Ok(h)
 }

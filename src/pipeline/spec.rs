@@ -67,6 +67,8 @@ pub struct StageDecl {
     pub kind: &'static dyn Stage,
     /// Indices into the pipeline's axes.
     pub foreach: Vec<usize>,
+    /// `where:`: per foreach axis, the value indices the stage keeps (other cells have no instance).
+    pub filter: Vec<(usize, Vec<usize>)>,
     /// Indices into the pipeline's stages.
     pub inputs: Vec<usize>,
     /// Params as written (defaults of the kind's `defaults:` entry merged in first).
@@ -569,7 +571,7 @@ pub fn load(
         let items = ctx.map(snode, &f)?;
         ctx.check_keys(
             items,
-            &["kind", "params", "inputs", "foreach", "resources"],
+            &["kind", "params", "inputs", "foreach", "where", "resources"],
             &f,
         )?;
         let field = |k: &str| items.iter().find(|(n, _, _)| n == k);
@@ -619,6 +621,55 @@ pub fn load(
             }
         }
         foreach.sort_unstable();
+        let mut filter = Vec::new();
+        if let Some((_, _, n)) = field("where") {
+            let wf = format!("{f}.where");
+            for (a, p, values) in ctx.map(n, &wf)? {
+                let field = format!("{wf}.{a}");
+                let idx = axes
+                    .iter()
+                    .position(|x| x.name == *a)
+                    .filter(|i| foreach.contains(i))
+                    .ok_or_else(|| {
+                        ctx.err(
+                            *p,
+                            &field,
+                            format!("`{a}` is not an axis this stage expands over"),
+                            Some("`where` keeps some values of a `foreach` axis".into()),
+                        )
+                    })?;
+                let listed = match values {
+                    Node::Seq(items, _) => items.iter().collect(),
+                    other => vec![other],
+                };
+                let mut keep = Vec::new();
+                for v in listed {
+                    let Node::Scalar(sv, vp) = v else {
+                        return Err(ctx.err(v.pos(), &field, "values must be scalars", None));
+                    };
+                    let text = sv.text();
+                    let k = axes[idx].values.iter().position(|x| x.text() == text);
+                    let Some(k) = k else {
+                        return Err(ctx.err(
+                            *vp,
+                            &field,
+                            format!("`{text}` is not a value of axis `{a}`"),
+                            Some(format!(
+                                "its values: {}",
+                                axes[idx]
+                                    .values
+                                    .iter()
+                                    .map(Scalar::text)
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            )),
+                        ));
+                    };
+                    keep.push(k);
+                }
+                filter.push((idx, keep));
+            }
+        }
         let inputs = match field("inputs") {
             Some((_, _, n)) => ctx.names(n, &format!("{f}.inputs"))?,
             None => vec![],
@@ -650,6 +701,7 @@ pub fn load(
                 pos: *spos,
                 kind,
                 foreach,
+                filter,
                 inputs: vec![],
                 params,
                 threads,
@@ -1011,7 +1063,17 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
     let mut layout: Vec<(usize, Vec<Vec<usize>>)> = Vec::new();
     for (si, s) in stages.iter().enumerate() {
         let first = instances.len();
-        let stage_cells = cells(axes, &s.foreach);
+        let stage_cells: Vec<Vec<usize>> = cells(axes, &s.foreach)
+            .into_iter()
+            .filter(|c| {
+                s.filter.iter().all(|(a, keep)| {
+                    s.foreach
+                        .iter()
+                        .position(|x| x == a)
+                        .is_some_and(|pos| keep.contains(&c[pos]))
+                })
+            })
+            .collect();
         for c in &stage_cells {
             let cell: BTreeMap<&str, &Scalar> = s
                 .foreach

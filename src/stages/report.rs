@@ -225,18 +225,32 @@ impl Kind for Report {
             "index.html".into(),
             page(&params.title, &listed, &prov).into_bytes(),
         ));
-        let skipped = drawn.iter().filter(|(_, c, _)| c.skipped.is_some()).count();
-        out.notes.push(format!(
-            "redrew {}; {} unchanged ({} of {} figures skipped for want of data)",
-            if redrawn.is_empty() {
+        let skipped: Vec<&str> = drawn
+            .iter()
+            .filter(|(_, c, _)| c.skipped.is_some())
+            .map(|(f, _, _)| f.id())
+            .collect();
+        let now: Vec<&str> = redrawn
+            .into_iter()
+            .filter(|id| !skipped.contains(id))
+            .collect();
+        let kept = unchanged.iter().filter(|id| !skipped.contains(id)).count();
+        let mut note = format!(
+            "redrew {}; {kept} unchanged",
+            if now.is_empty() {
                 "nothing".to_string()
             } else {
-                redrawn.join(", ")
-            },
-            unchanged.len(),
-            skipped,
-            FIGURES.len()
-        ));
+                now.join(", ")
+            }
+        );
+        if !skipped.is_empty() {
+            note.push_str(&format!(
+                "; {} skipped for want of data ({})",
+                skipped.len(),
+                skipped.join(", ")
+            ));
+        }
+        out.notes.push(note);
         Ok(out)
     }
 }
