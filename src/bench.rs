@@ -389,3 +389,87 @@ mod tests {
         assert!(v["ratio_to_reference"].is_number());
     }
 }
+
+/// Speed of the report: every figure drawn from scratch, and every figure from the figure cache.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ReportBench {
+    /// Train inputs (agents) after replication.
+    pub agents: usize,
+    /// All report inputs after replication.
+    pub inputs: usize,
+    /// Figures drawn (not skipped).
+    pub figures_drawn: usize,
+    /// Seconds for the report with an empty figure cache (every figure read and drawn).
+    pub draw_seconds: f64,
+    /// Seconds for the same report with every figure cached (what a restyle of another figure
+    /// costs for these ones).
+    pub cached_seconds: f64,
+    pub cpu: String,
+}
+
+/// Times the report stage over `base` (report inputs that exist in the store) replicated until at
+/// least `agents` train inputs: each replica gets its own id and key, so every figure reads and
+/// draws all of them. One thread, as the report stage runs.
+pub fn bench_report(
+    base: &[crate::pipeline::stage::InputInstance],
+    params: &crate::pipeline::stage::Canonical,
+    agents: usize,
+) -> Result<ReportBench, String> {
+    let per = base.iter().filter(|i| i.kind == "train").count().max(1);
+    let copies = agents.div_ceil(per).max(1);
+    let mut inputs = Vec::with_capacity(base.len() * copies);
+    for k in 0..copies {
+        for i in base {
+            let mut r = i.clone();
+            r.id = format!("{}#{k}", i.id);
+            r.key = format!("{}{k}", i.key);
+            inputs.push(r);
+        }
+    }
+    let kind = crate::stages::REGISTRY
+        .find("report")
+        .ok_or("no report kind in the registry")?;
+    let tmp = std::env::temp_dir().join(format!("mwm-bench-report-{}", std::process::id()));
+    let run = |inputs: &[crate::pipeline::stage::InputInstance]| {
+        let start = Instant::now();
+        let mut progress = crate::progress::Silent;
+        let mut ctx = crate::pipeline::stage::StageContext {
+            pipeline: "bench",
+            pipeline_file: "bench",
+            instance: "report",
+            params,
+            inputs,
+            work_dir: tmp.join("work"),
+            cache_dir: tmp.join("cache"),
+            snapshot_every: Duration::from_secs(3600),
+            threads: 1,
+            progress: &mut progress,
+        };
+        let out = kind.run(&mut ctx).map_err(|e| e.chain())?;
+        Ok::<_, String>((start.elapsed().as_secs_f64(), out))
+    };
+    let _ = std::fs::remove_dir_all(&tmp);
+    let cold = run(&inputs);
+    let warm = run(&inputs);
+    let _ = std::fs::remove_dir_all(&tmp);
+    let ((draw_seconds, out), (cached_seconds, _)) = (cold?, warm?);
+    let figures = out
+        .tables
+        .iter()
+        .find(|t| t.name == "figures")
+        .ok_or("the report returned no figures table")?;
+    let drawn = figures
+        .strs("status")
+        .map_err(|e| e.to_string())?
+        .iter()
+        .filter(|s| *s == "drawn")
+        .count();
+    Ok(ReportBench {
+        agents: inputs.iter().filter(|i| i.kind == "train").count(),
+        inputs: inputs.len(),
+        figures_drawn: drawn,
+        draw_seconds,
+        cached_seconds,
+        cpu: cpu_description(),
+    })
+}

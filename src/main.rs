@@ -419,6 +419,20 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Report drawing speed (one core): the report stage of a pipeline over its stored inputs,
+    /// replicated to `--agents` agents, with an empty figure cache and with every figure cached.
+    Report {
+        #[command(flatten)]
+        pipeline: PipelineArgs,
+        /// The report stage to time (default: the pipeline's first).
+        #[arg(long)]
+        stage: Option<String>,
+        /// Replicate the stored inputs until this many agents (train inputs).
+        #[arg(long, default_value_t = 280)]
+        agents: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Single-core PPO training throughput with the paper's configuration (batch 1600, 40 minibatch
     /// steps per update, environment included).
     Train {
@@ -577,6 +591,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             aux,
             json,
         }) => cli::train::bench_train(backend, updates, agents, &aux, json),
+        Command::Bench(BenchCommand::Report {
+            pipeline,
+            stage,
+            agents,
+            json,
+        }) => cli::pipeline::bench_report(&pipeline, &dirs, stage.as_deref(), agents, json),
         Command::Bench(BenchCommand::Strategies {
             repeats,
             from,

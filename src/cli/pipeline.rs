@@ -242,6 +242,60 @@ pub fn report(
     run_pipeline(args, dirs, &opts, quiet, Some(ExecutorKind::Local))
 }
 
+/// `mwm-pipe bench report`.
+pub fn bench_report(
+    args: &PipelineArgs,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    stage: Option<&str>,
+    agents: usize,
+    json: bool,
+) -> Result<ExitCode> {
+    use mwm_pipe::pipeline::stage::InputInstance;
+    let p = load_pipeline(args)?;
+    let report = p
+        .instances
+        .iter()
+        .find(|i| {
+            let s = &p.stages[i.stage];
+            s.kind.publishes() && stage.is_none_or(|n| s.name == n)
+        })
+        .with_context(|| format!("{}: no report stage to time", args.file.display()))?;
+    let store = mwm_pipe::pipeline::store::Store::new(&dirs.store);
+    let mut inputs = Vec::new();
+    for &j in &report.inputs {
+        let inst = &p.instances[j];
+        let kind = p.stages[inst.stage].kind.kind();
+        if !store.exists(kind, &inst.key) {
+            anyhow::bail!(
+                "{} is not in the store: `mwm-pipe run {}` first",
+                inst.id,
+                args.file.display()
+            );
+        }
+        inputs.push(InputInstance {
+            stage: p.stages[inst.stage].name.clone(),
+            kind,
+            id: inst.id.clone(),
+            cell: inst.cell.clone(),
+            params: inst.params.clone(),
+            key: inst.key.clone(),
+            dir: store.entry_dir(kind, &inst.key),
+        });
+    }
+    let b = mwm_pipe::bench::bench_report(&inputs, &report.params, agents)
+        .map_err(anyhow::Error::msg)?;
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        println!("CPU: {}", b.cpu);
+        println!(
+            "report of {} agents ({} inputs), {} figures drawn: {:.2} s from scratch, {:.3} s with every figure cached",
+            b.agents, b.inputs, b.figures_drawn, b.draw_seconds, b.cached_seconds
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn run_pipeline(
     args: &PipelineArgs,
     dirs: &mwm_pipe::pipeline::exec::Dirs,

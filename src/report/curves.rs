@@ -58,7 +58,7 @@ where
         .configure_mesh()
         .x_desc("environment steps")
         .y_desc("episode length")
-        .x_label_formatter(&|v| format!("{:.1}M", v / 1e6))
+        .x_label_formatter(&|v| super::strategies::steps_label(v.round() as u64))
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()

@@ -127,7 +127,7 @@ where
 }
 
 /// `1.6M`, `82k`, `1600`: short enough for a tick label, distinct for the paper's checkpoints.
-fn steps_label(s: u64) -> String {
+pub fn steps_label(s: u64) -> String {
     if s >= 1_000_000 {
         format!("{:.1}M", s as f64 / 1e6)
     } else if s >= 10_000 {
