@@ -195,6 +195,21 @@ const INVALID: &[(&str, &str, &str)] = &[
         "3:11",
         "field `executor.sbatch`: `qos=short` is not a long sbatch option",
     ),
+    (
+        "51_where_axis_not_in_foreach",
+        "9:13",
+        "field `stages.t.where.aux`: `aux` is not an axis this stage expands over",
+    ),
+    (
+        "52_where_unknown_value",
+        "9:25",
+        "field `stages.t.where.aux`: `faced_wal` is not a value of axis `aux`",
+    ),
+    (
+        "53_bad_figure_style",
+        "12:7",
+        "field `stages.r.params.figures`: invalid type: string \"wide\", expected u32",
+    ),
 ];
 
 #[test]
@@ -543,9 +558,31 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
     .unwrap();
     assert_eq!(
         q.instances.len(),
-        5 * 4 + 2,
-        "train, checkpoint, rollouts, classify and representation × 4 cells, one model, one report"
+        5 * 4 + 2 + 2 + 1,
+        "train, checkpoint, rollouts, classify and representation × 4 cells, one model, \
+         gradient-cosine on the 2 Faced Wall cells, one biology comparison, one report"
     );
+    let gradients: Vec<&str> = q
+        .instances
+        .iter()
+        .filter(|i| q.stages[i.stage].name == "gradients")
+        .map(|i| i.id.as_str())
+        .collect();
+    assert_eq!(
+        gradients,
+        [
+            "gradients[seed=0,aux=faced_wall]",
+            "gradients[seed=1,aux=faced_wall]"
+        ],
+        "`where` keeps the Faced Wall cells"
+    );
+    let kinds: std::collections::BTreeSet<&str> = q.stages.iter().map(|s| s.kind.kind()).collect();
+    let all: std::collections::BTreeSet<&str> = mwm_pipe::stages::REGISTRY
+        .kinds()
+        .iter()
+        .map(|k| k.kind())
+        .collect();
+    assert_eq!(kinds, all, "quickstart runs every stage kind");
     let s = mwm_pipe::pipeline::load_file(
         &root().join("pipelines/strategies.yaml"),
         &[],
