@@ -1,5 +1,6 @@
 //! Small statistics shared by the analyses and reports: Student-t confidence intervals (statrs,
-//! checked against scipy) and ordinary least squares with R² (scipy's `linregress`).
+//! checked against scipy), ordinary least squares with R² (scipy's `linregress`) and the
+//! two-sample Student t-test (scipy's `ttest_ind`).
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -49,6 +50,29 @@ pub fn linregress(x: &[f64], y: &[f64]) -> Option<(f64, f64, f64)> {
     Some((slope, my - slope * mx, r2))
 }
 
+/// Two-sided two-sample Student t-test with pooled (equal) variances, as scipy's
+/// `ttest_ind(a, b)`: `(t, p)` with df = n_a + n_b − 2 and t > 0 when `a`'s mean is larger. `None`
+/// with fewer than two values in either sample, or when both have no spread (t undefined).
+pub fn ttest_ind(a: &[f64], b: &[f64]) -> Option<(f64, f64)> {
+    if a.len() < 2 || b.len() < 2 {
+        return None;
+    }
+    let (na, nb) = (a.len() as f64, b.len() as f64);
+    let (ma, mb) = (a.iter().sum::<f64>() / na, b.iter().sum::<f64>() / nb);
+    let ss = |v: &[f64], m: f64| v.iter().map(|x| (x - m).powi(2)).sum::<f64>();
+    let df = na + nb - 2.0;
+    let pooled = (ss(a, ma) + ss(b, mb)) / df;
+    let se = (pooled * (1.0 / na + 1.0 / nb)).sqrt();
+    if se == 0.0 || !se.is_finite() {
+        return None;
+    }
+    let t = (ma - mb) / se;
+    let dist = StudentsT::new(0.0, 1.0, df).ok()?;
+    // 2·sf(|t|), computed from the upper tail so small p keep their precision.
+    let p = (2.0 * dist.sf(t.abs())).min(1.0);
+    Some((t, p))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,5 +103,43 @@ mod tests {
         assert!((r2 - 0.7745966692414835f64.powi(2)).abs() < 1e-12);
         assert_eq!(linregress(&[1.0, 1.0], &[0.0, 1.0]), None);
         assert_eq!(linregress(&[1.0], &[0.0]), None);
+    }
+
+    #[test]
+    fn ttest_ind_matches_scipy() {
+        // scipy 1.17.1: r = scipy.stats.ttest_ind(a, b); (r.statistic, r.pvalue) for each (a, b).
+        let cases: [(&[f64], &[f64], f64, f64); 4] = [
+            (
+                &[1.0, 2.0, 3.0, 4.0, 5.0],
+                &[2.0, 4.0, 6.0, 8.0, 10.0],
+                -1.8973665961010275,
+                0.09434977284243762,
+            ),
+            (
+                &[103.5, 97.2, 110.8, 88.1, 101.0, 95.5],
+                &[70.2, 64.9, 81.3, 75.0],
+                5.514995640052902,
+                0.0005636930452959586,
+            ),
+            (
+                &[44.0, 47.5, 41.2],
+                &[70.1, 66.3, 72.8, 69.0, 75.4, 61.9, 68.8],
+                -8.833994774759718,
+                2.124492251755919e-05,
+            ),
+            (
+                &[1.5, 1.5, 1.6],
+                &[1.5, 1.6, 1.4, 1.55],
+                0.3610320047396035,
+                0.7328283474517816,
+            ),
+        ];
+        for (a, b, t, p) in cases {
+            let (tt, pp) = ttest_ind(a, b).unwrap();
+            assert!((tt - t).abs() <= 1e-10, "{a:?} {b:?}: t {tt} vs {t}");
+            assert!((pp - p).abs() <= 1e-10, "{a:?} {b:?}: p {pp} vs {p}");
+        }
+        assert_eq!(ttest_ind(&[1.0], &[1.0, 2.0]), None);
+        assert_eq!(ttest_ind(&[3.0, 3.0], &[3.0, 3.0]), None);
     }
 }
