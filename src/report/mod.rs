@@ -33,6 +33,7 @@ pub mod curves;
 pub mod figs;
 pub mod figure;
 pub mod page;
+pub mod panels;
 pub mod strategies;
 pub mod tasks;
 

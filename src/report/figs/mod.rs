@@ -3,6 +3,7 @@
 
 pub mod arena;
 pub mod learning;
+pub mod performance;
 pub mod representation;
 pub mod strategy;
 
@@ -15,5 +16,6 @@ pub const FIGURES: &[&dyn Figure] = &[
     &strategy::Fig03,
     &learning::Fig04,
     &strategy::Fig05,
+    &performance::Fig08,
     &representation::Fig13,
 ];
