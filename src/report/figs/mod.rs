@@ -2,6 +2,8 @@
 //! module here and a line in [`FIGURES`] (the page shows them in this order).
 
 pub mod arena;
+pub mod aux_losses;
+pub mod fwqp;
 pub mod learning;
 pub mod performance;
 pub mod representation;
@@ -16,6 +18,8 @@ pub const FIGURES: &[&dyn Figure] = &[
     &strategy::Fig03,
     &learning::Fig04,
     &strategy::Fig05,
+    &aux_losses::Fig07,
     &performance::Fig08,
     &representation::Fig13,
+    &fwqp::Fig15,
 ];
