@@ -67,6 +67,7 @@ impl Kind for Count {
                 .with("n", Column::U64(vec![p.n]))
                 .with("total", Column::U64(vec![total]))],
             files: vec![],
+            notes: vec![],
         })
     }
 }
@@ -115,6 +116,7 @@ impl Kind for Liar {
         Ok(StageOutput {
             tables: vec![Table::new("t").with("a", Column::U64(vec![1]))],
             files: vec![],
+            notes: vec![],
         })
     }
 }
@@ -127,6 +129,7 @@ fn declared_outputs_are_enforced() {
     let out = |tables: Vec<Table>, files: Vec<&str>| StageOutput {
         tables,
         files: files.into_iter().map(|f| (f.to_string(), vec![])).collect(),
+        notes: vec![],
     };
     assert!(check_outputs("k", &decl, &out(vec![t()], vec!["fig.png"])).is_ok());
     for (o, want) in [

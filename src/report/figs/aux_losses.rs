@@ -30,9 +30,12 @@ struct Losses {
     sd: Vec<f64>,
 }
 
+/// Per agent: env steps and aux loss of each update.
+type AgentLosses = Vec<(Vec<f64>, Vec<f64>)>;
+
 /// Smooths each agent's per-update losses, puts them on the shortest agent's env steps (from
 /// `SKIP_STEPS` on) and averages them (population SD, as §F.1).
-fn summarise(condition: Condition, agents: &[(Vec<f64>, Vec<f64>)]) -> Option<Losses> {
+fn summarise(condition: Condition, agents: &AgentLosses) -> Option<Losses> {
     let shortest = agents.iter().min_by_key(|a| a.0.len())?;
     let x: Vec<f64> = shortest
         .0
@@ -114,7 +117,7 @@ impl Figure for Fig07 {
     }
 
     fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let mut by: BTreeMap<Condition, Vec<(Vec<f64>, Vec<f64>)>> = BTreeMap::new();
+        let mut by: BTreeMap<Condition, AgentLosses> = BTreeMap::new();
         for input in src.of("train") {
             let aux = Sources::train_param(input, None, "aux").unwrap_or_else(|| "none".into());
             let c = condition(&aux);

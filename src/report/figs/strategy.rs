@@ -118,7 +118,8 @@ impl Figure for Fig03 {
 pub struct Fig05;
 
 /// Per group: agents, and per update (env steps, counts per strategy) summed over agents.
-type UsageByGroup = BTreeMap<String, (usize, BTreeMap<u64, (u64, [u64; 5])>)>;
+type UsageByGroup = BTreeMap<String, GroupUsage>;
+type GroupUsage = (usize, BTreeMap<u64, (u64, [u64; 5])>);
 
 impl Figure for Fig05 {
     fn id(&self) -> &'static str {
@@ -176,8 +177,7 @@ impl Figure for Fig05 {
         if groups.is_empty() {
             return Ok(Drawing::Skipped("the report has no classify inputs".into()));
         }
-        let mut order: Vec<(String, (usize, BTreeMap<u64, (u64, [u64; 5])>))> =
-            groups.into_iter().collect();
+        let mut order: Vec<(String, GroupUsage)> = groups.into_iter().collect();
         if src.group_by == "aux" {
             order.sort_by_key(|(g, _)| condition(g));
         }
