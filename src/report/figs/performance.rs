@@ -261,7 +261,8 @@ const PAPER: [(&str, &str, &str, &str, &str); 13] = [
 /// "** worse" / "n.s." / "—" for a row, as the paper's table words it.
 pub fn significance(r: &TestRow) -> String {
     match r.test {
-        None => "—".into(),
+        None if r.group == "Control" => "—".into(),
+        None => "untested (fewer than 2 agents)".into(),
         Some((_, p, s, c)) if !s.is_empty() => {
             format!(
                 "{s} {} (p = {p:.3})",
@@ -320,7 +321,7 @@ impl Figure for Fig08 {
         "Fig. 8: auxiliary tasks' effect on performance"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["train"]
