@@ -35,3 +35,9 @@ stages:
   biology:
     kind: compare-to-biology
     inputs: [strategies]
+  report:
+    kind: report
+    inputs: [strategies, biology]
+    params:
+      title: "Spatial strategy use early and late, Faced Wall agents (Fig. 16)"
+      group_by: aux

@@ -26,3 +26,9 @@ stages:
     kind: gradient-cosine
     foreach: [seed, aux]
     inputs: [checkpoints]
+  report:
+    kind: report
+    inputs: [gradients]
+    params:
+      title: "Gradient cosine similarities, North Poster, batch 1600 (Figs. 11-12)"
+      group_by: aux

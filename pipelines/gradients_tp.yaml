@@ -28,3 +28,9 @@ stages:
     inputs: [checkpoints]
     params:
       tp_targets: ${tp_targets}
+  report:
+    kind: report
+    inputs: [gradients]
+    params:
+      title: "Terminal Prediction gradient cosines, zero vs true targets (Fig. 11)"
+      group_by: aux

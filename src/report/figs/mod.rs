@@ -2,7 +2,10 @@
 //! module here and a line in [`FIGURES`] (the page shows them in this order).
 
 pub mod arena;
+pub mod biology;
+pub mod gradients;
 pub mod learning;
+pub mod plot;
 pub mod representation;
 pub mod strategy;
 
@@ -15,5 +18,9 @@ pub const FIGURES: &[&dyn Figure] = &[
     &strategy::Fig03,
     &learning::Fig04,
     &strategy::Fig05,
+    &gradients::Fig11,
+    &gradients::Fig12,
     &representation::Fig13,
+    &representation::Fig14,
+    &biology::Fig16,
 ];

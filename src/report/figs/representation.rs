@@ -1,16 +1,23 @@
-//! Figs. 13 and 14: spatial and direction representation scores of the first actor layer, from
-//! representation-score inputs: scores per condition and checkpoint (mean ± SD over agents), and
-//! the fit of late direct-strategy use on agent score (§I.6, R²).
+//! Figs. 13 and 14: spatial and direction representations of the first actor layer, from
+//! representation-score inputs. A: six example maps (the highest-scoring unit of each condition at
+//! an early and a late checkpoint); B: agent scores per condition and checkpoint (mean ± SD over
+//! agents); C: the fit of late direct-strategy use on agent score (§I.6, R²).
 
-use crate::pipeline::stage::TableDecl;
-use crate::report::figure::{escape, Drawing, Figure, Sources, Style};
+use super::plot::{self, colour_bar, diverging, input_err, legend_row, steps_label, Key};
+use crate::pipeline::stage::{InputInstance, TableDecl};
+use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Sources, Style};
+use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
-use crate::table::ColumnType::{Str, F64, U64};
+use crate::table::ColumnType::{Str, F64, I64, U64};
 use crate::table::{Column, Table};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 pub struct Fig13;
+pub struct Fig14;
 
 /// Per group and checkpoint: agents and their spatial and direction scores.
 struct ScoreRow {
@@ -36,7 +43,7 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
 
-fn tables(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
+fn tables_of(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
     let scores = Table::new("representation_scores")
         .with(
             "group",
@@ -78,21 +85,827 @@ fn tables(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
     (scores, fit)
 }
 
+
+/// Early example maps come from the checkpoint nearest this many env steps (the paper's early
+/// examples are at 1e5 and 2e5); late ones from the one nearest the report's `correlate_steps`.
+const EARLY_STEPS: u64 = 100_000;
+
+/// Which representation a figure shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Score {
+    Spatial,
+    Direction,
+}
+
+impl Score {
+    /// The `kind` of its maps and the column of its scores.
+    fn kind(self) -> &'static str {
+        match self {
+            Score::Spatial => "spatial",
+            Score::Direction => "direction",
+        }
+    }
+    fn column(self) -> &'static str {
+        match self {
+            Score::Spatial => "spatial_score",
+            Score::Direction => "direction_score",
+        }
+    }
+    fn symbol(self) -> &'static str {
+        match self {
+            Score::Spatial => "S",
+            Score::Direction => "R",
+        }
+    }
+    /// Map cells: 30 × 30 grid points or 100 angles.
+    fn cells(self) -> usize {
+        match self {
+            Score::Spatial => 900,
+            Score::Direction => 100,
+        }
+    }
+    /// §K.7: the paper's agent score of a condition at ≈2.4e6 steps, and its R² (§I.6).
+    fn paper(self, name: &str) -> Option<f64> {
+        let (s, d) = match name {
+            "Control" => (0.425, 0.39),
+            "AD (E)" => (0.51, 0.53),
+            "AD (N)" => (0.49, 0.48),
+            "AD (N/E)" => (0.50, 0.51),
+            "GD" => (0.49, 0.445),
+            "TP" => (0.47, 0.45),
+            "LR (E)" => (0.515, 0.56),
+            "LR (N)" => (0.51, 0.50),
+            "LR (N/E)" => (0.51, 0.59),
+            "QP" => (0.56, 0.50),
+            "FW" => (0.51, 0.54),
+            "RD" => (0.485, 0.41),
+            "RE" => (0.487, 0.43),
+            "FW+QP" => (0.56, 0.54),
+            _ => return None,
+        };
+        Some(if self == Score::Spatial { s } else { d })
+    }
+    fn paper_r2(self) -> f64 {
+        match self {
+            Score::Spatial => 0.14,
+            Score::Direction => 0.35,
+        }
+    }
+}
+
+/// One unit's score at one checkpoint of one agent (index into [`Collected::agents`]).
+#[derive(Debug, Clone, PartialEq)]
+struct UnitScore {
+    agent: usize,
+    env_steps: u64,
+    unit: i64,
+    score: f64,
+}
+
+/// One representation-score input.
+struct Agent<'a> {
+    input: &'a InputInstance,
+    group: String,
+    seed: String,
+    spatial: Vec<f64>,
+    direction: Vec<f64>,
+    /// Index of the checkpoint nearest `correlate_steps` and its direct-strategy share.
+    correlated: Option<(usize, f64)>,
+    units: Table,
+}
+
+/// What both figures draw from.
+struct Collected<'a> {
+    agents: Vec<Agent<'a>>,
+    /// Groups in page order (the paper's for `aux`), with their labels and colours.
+    groups: Vec<(String, String, RGBColor)>,
+    rows: Vec<ScoreRow>,
+    fits: Vec<Fit>,
+}
+
+fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> {
+    let mut by: BTreeMap<(String, u64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let (mut xs, mut xd, mut y) = (vec![], vec![], vec![]);
+    let mut agents = Vec::new();
+    for input in src.of("representation-score") {
+        let t = input.table("agent").map_err(FigureError::stage)?;
+        let err = input_err(&input.id, "agent");
+        let group = src.group(input, Some(&t));
+        let steps = t.u64s("env_steps").map_err(&err)?.clone();
+        let spatial = t.f64s("spatial_score").map_err(&err)?.clone();
+        let direction = t.f64s("direction_score").map_err(&err)?.clone();
+        let direct = t.opt_f64s("direct_fraction").map_err(&err)?;
+        for k in 0..steps.len() {
+            let e = by.entry((group.clone(), steps[k])).or_default();
+            e.0.push(spatial[k]);
+            e.1.push(direction[k]);
+        }
+        let nearest = (0..steps.len()).min_by_key(|&k| steps[k].abs_diff(src.correlate_steps));
+        let correlated = nearest.and_then(|k| direct[k].map(|d| (k, d)));
+        if let Some((k, d)) = correlated {
+            xs.push(spatial[k]);
+            xd.push(direction[k]);
+            y.push(d);
+        }
+        agents.push(Agent {
+            input,
+            seed: Sources::train_param(input, Some(&t), "seed").unwrap_or_default(),
+            group,
+            spatial,
+            direction,
+            correlated,
+            units: input.table("scores").map_err(FigureError::stage)?,
+        });
+    }
+    if by.is_empty() {
+        return Ok(None);
+    }
+    let rows: Vec<ScoreRow> = by
+        .into_iter()
+        .map(|((group, env_steps), (spatial, direction))| ScoreRow {
+            group,
+            env_steps,
+            spatial,
+            direction,
+        })
+        .collect();
+    let fits: Vec<Fit> = [("spatial_score", &xs), ("direction_score", &xd)]
+        .into_iter()
+        .filter_map(|(name, x)| {
+            let (slope, intercept, r2) = crate::analysis::stats::linregress(x, &y)?;
+            Some((name.to_string(), y.len() as u64, slope, intercept, r2))
+        })
+        .collect();
+    let mut names: Vec<String> = agents.iter().map(|a| a.group.clone()).collect();
+    names.sort();
+    names.dedup();
+    if src.group_by == "aux" {
+        names.sort_by_key(|g| condition(g));
+    }
+    let mut next = 1;
+    let groups = names
+        .into_iter()
+        .map(|g| {
+            let control = src.group_by == "aux" && condition(&g).category == Category::Control;
+            let c = if control {
+                colour(0)
+            } else {
+                next += 1;
+                colour(next - 1)
+            };
+            (g.clone(), series_label(src.group_by, &g), c)
+        })
+        .collect();
+    Ok(Some(Collected {
+        agents,
+        groups,
+        rows,
+        fits,
+    }))
+}
+
+/// Every unit's score of one kind over all agents and checkpoints.
+fn unit_scores(agents: &[Agent], score: Score) -> Result<Vec<UnitScore>, FigureError> {
+    let mut v = Vec::new();
+    for (k, a) in agents.iter().enumerate() {
+        let err = input_err(&a.input.id, "scores");
+        let steps = a.units.u64s("env_steps").map_err(&err)?;
+        let unit = a.units.i64s("unit").map_err(&err)?;
+        let s = a.units.f64s(score.column()).map_err(&err)?;
+        for r in 0..a.units.num_rows() {
+            v.push(UnitScore {
+                agent: k,
+                env_steps: steps[r],
+                unit: unit[r],
+                score: s[r],
+            });
+        }
+    }
+    Ok(v)
+}
+
+/// The example maps: per group (page order) the highest-scoring unit over its agents at the
+/// checkpoint nearest `early` and at the one nearest `late`; with more than three groups only the
+/// late one. At most six.
+fn pick_examples(
+    units: &[UnitScore],
+    group_of: &[String],
+    groups: &[String],
+    early: u64,
+    late: u64,
+) -> Vec<UnitScore> {
+    let phases: &[u64] = if groups.len() <= 3 {
+        &[early, late]
+    } else {
+        &[late]
+    };
+    let mut picked: Vec<UnitScore> = Vec::new();
+    for g in groups {
+        let mine: Vec<&UnitScore> = units
+            .iter()
+            .filter(|u| group_of.get(u.agent) == Some(g))
+            .collect();
+        for &target in phases {
+            let Some(at) = mine
+                .iter()
+                .map(|u| u.env_steps)
+                .min_by_key(|s| s.abs_diff(target))
+            else {
+                continue;
+            };
+            let best = mine
+                .iter()
+                .filter(|u| u.env_steps == at)
+                .max_by(|a, b| a.score.total_cmp(&b.score));
+            if let Some(&b) = best {
+                if !picked.contains(b) {
+                    picked.push(b.clone());
+                }
+            }
+        }
+    }
+    picked.truncate(6);
+    picked
+}
+
+/// One drawn example map.
+struct Example {
+    pick: UnitScore,
+    label: String,
+    seed: String,
+    values: Vec<f64>,
+}
+
+/// Reads the picked units' maps.
+fn examples(c: &Collected, score: Score, late: u64) -> Result<Vec<Example>, FigureError> {
+    let units = unit_scores(&c.agents, score)?;
+    let group_of: Vec<String> = c.agents.iter().map(|a| a.group.clone()).collect();
+    let groups: Vec<String> = c.groups.iter().map(|g| g.0.clone()).collect();
+    let picks = pick_examples(&units, &group_of, &groups, EARLY_STEPS, late);
+    let mut out = Vec::new();
+    for pick in picks {
+        let a = &c.agents[pick.agent];
+        let maps = a.input.table("maps").map_err(FigureError::stage)?;
+        let err = input_err(&a.input.id, "maps");
+        let (steps, unit) = (
+            maps.u64s("env_steps").map_err(&err)?,
+            maps.i64s("unit").map_err(&err)?,
+        );
+        let (kind, cell, value) = (
+            maps.strs("kind").map_err(&err)?,
+            maps.i64s("cell").map_err(&err)?,
+            maps.f64s("value").map_err(&err)?,
+        );
+        let mut values = vec![f64::NAN; score.cells()];
+        for r in 0..maps.num_rows() {
+            if steps[r] == pick.env_steps && unit[r] == pick.unit && kind[r] == score.kind() {
+                if let Some(v) = usize::try_from(cell[r]).ok().and_then(|i| values.get_mut(i)) {
+                    *v = value[r];
+                }
+            }
+        }
+        let label = c
+            .groups
+            .iter()
+            .find(|g| g.0 == a.group)
+            .map_or_else(|| a.group.clone(), |g| g.1.clone());
+        out.push(Example {
+            pick,
+            label,
+            seed: a.seed.clone(),
+            values,
+        });
+    }
+    Ok(out)
+}
+
+fn examples_table(name: &'static str, c: &Collected, ex: &[Example]) -> Table {
+    Table::new(name)
+        .with(
+            "group",
+            Column::Str(ex.iter().map(|e| c.agents[e.pick.agent].group.clone()).collect()),
+        )
+        .with(
+            "agent",
+            Column::Str(
+                ex.iter()
+                    .map(|e| c.agents[e.pick.agent].input.id.clone())
+                    .collect(),
+            ),
+        )
+        .with(
+            "env_steps",
+            Column::U64(ex.iter().map(|e| e.pick.env_steps).collect()),
+        )
+        .with("unit", Column::I64(ex.iter().map(|e| e.pick.unit).collect()))
+        .with("score", Column::F64(ex.iter().map(|e| e.pick.score).collect()))
+}
+
+fn examples_decl(name: &'static str) -> TableDecl {
+    TableDecl::new(
+        name,
+        &[
+            ("group", Str),
+            ("agent", Str),
+            ("env_steps", U64),
+            ("unit", I64),
+            ("score", F64),
+        ],
+    )
+}
+
+/// Resultant of the positive (or negative) values of a direction map: `(length, angle)`, the
+/// angle pointing where those values concentrate (§I.5).
+fn resultant(values: &[f64], positive: bool) -> (f64, f64) {
+    let (mut sx, mut sy, mut sum) = (0.0, 0.0, 0.0);
+    for (k, &v) in values.iter().enumerate() {
+        let w = if positive { v.max(0.0) } else { v.min(0.0) };
+        if !w.is_finite() {
+            continue;
+        }
+        let phi = angle(k, values.len());
+        sx += w * phi.cos();
+        sy += w * phi.sin();
+        sum += w;
+    }
+    if sum == 0.0 {
+        return (0.0, 0.0);
+    }
+    ((sx * sx + sy * sy).sqrt() / sum.abs(), (sy / sum).atan2(sx / sum))
+}
+
+/// φ_k = −π + 2πk/n.
+fn angle(k: usize, n: usize) -> f64 {
+    -std::f64::consts::PI + 2.0 * std::f64::consts::PI * k as f64 / n as f64
+}
+
+/// The page text shared by both figures: the fit and each group's late score beside the paper's.
+fn comparison(c: &Collected, score: Score, src: &Sources) -> String {
+    let mut h = String::from("<ul>\n");
+    for (g, label, _) in &c.groups {
+        let late = c
+            .rows
+            .iter()
+            .filter(|r| &r.group == g)
+            .min_by_key(|r| r.env_steps.abs_diff(src.correlate_steps));
+        if let Some(r) = late {
+            let v = if score == Score::Spatial {
+                &r.spatial
+            } else {
+                &r.direction
+            };
+            h.push_str(&format!(
+                "<li>{}: {} = {:.3} ± {:.3} at {} steps ({} agent{}; paper ≈ {})</li>\n",
+                escape(label),
+                score.symbol(),
+                mean(v),
+                sd(v),
+                r.env_steps,
+                v.len(),
+                if v.len() == 1 { "" } else { "s" },
+                score
+                    .paper(label)
+                    .map_or_else(|| "–".to_string(), |p| format!("{p:.3}"))
+            ));
+        }
+    }
+    h.push_str("</ul>\n");
+    match c.fits.iter().find(|f| f.0 == score.column()) {
+        Some(f) => h.push_str(&format!(
+            "<p>C: direct-strategy share vs {} ({} agents, checkpoint nearest {} steps): \
+             R² = {:.2}, slope {:.2} (paper: R² = {:.2}, 129 agents).</p>\n",
+            score.column(),
+            f.1,
+            src.correlate_steps,
+            f.4,
+            f.2,
+            score.paper_r2()
+        )),
+        None => h.push_str(
+            "<p>C: no fit (fewer than two agents with a classify input at that checkpoint).</p>\n",
+        ),
+    }
+    h
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    ex: &[Example],
+    score: Score,
+    src: &Sources,
+    style: &Style,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let font = style.font(1.0);
+    root.fill(&WHITE).map_err(plot::draw_err)?;
+    let (_, h) = root.dim_in_pixel();
+    let title = match score {
+        Score::Spatial => "Spatial representations of the first actor layer (actor0, 16 units)",
+        Score::Direction => "Direction representations of the first actor layer (actor0, 16 units)",
+    };
+    let (head, body) = root.split_vertically(font * 2 + 12);
+    head.draw(&Text::new(
+        title,
+        (12, 8),
+        ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
+    ))
+    .map_err(plot::draw_err)?;
+    let (maps, rest) = body.split_vertically(h * 36 / 100);
+    draw_maps(&maps, ex, score, font)?;
+    let (legend, charts) = rest.split_vertically(font * 2 + 10);
+    let mut entries: Vec<(String, RGBColor, Key)> = c
+        .groups
+        .iter()
+        .map(|(g, label, col)| {
+            let n = c.agents.iter().filter(|a| &a.group == g).count();
+            (
+                format!("{label} (n = {n})"),
+                *col,
+                Key::Line(label == "Control"),
+            )
+        })
+        .collect();
+    entries.push((
+        "paper at 2.4M steps (§K.7)".to_string(),
+        RGBColor(90, 90, 90),
+        Key::Hollow,
+    ));
+    legend_row(&legend, &entries, font)?;
+    let (w, _) = charts.dim_in_pixel();
+    let (b, cc) = charts.split_horizontally(w / 2);
+    draw_over_steps(&b, c, score, src, font)?;
+    draw_vs_direct(&cc, c, score, src, font)
+}
+
+/// A: the example maps side by side, each titled with its condition, checkpoint and score.
+fn draw_maps<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    ex: &[Example],
+    score: Score,
+    font: u32,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let scale = ex
+        .iter()
+        .flat_map(|e| e.values.iter())
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let (cells, bar) = area.split_vertically(area.dim_in_pixel().1 - (font * 3 + 12));
+    let what = match score {
+        Score::Spatial => "activation (mean-subtracted)",
+        Score::Direction => "smoothed activation weight",
+    };
+    colour_bar(&bar, scale, what, font)?;
+    if ex.is_empty() {
+        return Ok(());
+    }
+    let panels = cells.split_evenly((1, 6));
+    let text = ("sans-serif", font).into_font().color(&BLACK);
+    let bold = ("sans-serif", font)
+        .into_font()
+        .style(FontStyle::Bold)
+        .color(&BLACK);
+    for (k, (e, p)) in ex.iter().zip(&panels).enumerate() {
+        let (w, h) = p.dim_in_pixel();
+        let (w, h) = (w as i32, h as i32);
+        let line = font as i32 + 4;
+        p.draw(&Text::new(
+            format!(
+                "{}{}: {}, {} steps",
+                if k == 0 { "A " } else { "" },
+                ["i", "ii", "iii", "iv", "v", "vi"][k],
+                e.label,
+                steps_label(e.pick.env_steps as f64)
+            ),
+            (w / 2, 2),
+            bold.pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(plot::draw_err)?;
+        p.draw(&Text::new(
+            format!(
+                "{} = {:.3} (seed {}, unit {})",
+                score.symbol(),
+                e.pick.score,
+                e.seed,
+                e.pick.unit
+            ),
+            (w / 2, 2 + line),
+            text.pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(plot::draw_err)?;
+        let top = 2 * line + 8;
+        let side = (w - 24).min(h - top - 4).max(10);
+        let (x0, y0) = ((w - side) / 2, top);
+        match score {
+            Score::Spatial => {
+                for (i, v) in e.values.iter().enumerate() {
+                    let (ix, iy) = ((i % 30) as i32, (i / 30) as i32);
+                    // North (y = 300) up.
+                    let (xa, xb) = (x0 + side * ix / 30, x0 + side * (ix + 1) / 30);
+                    let (ya, yb) = (y0 + side * (29 - iy) / 30, y0 + side * (30 - iy) / 30);
+                    let fill = if v.is_finite() {
+                        diverging(*v, scale)
+                    } else {
+                        RGBColor(200, 200, 200)
+                    };
+                    p.draw(&Rectangle::new([(xa, ya), (xb, yb)], fill.filled()))
+                        .map_err(plot::draw_err)?;
+                }
+                p.draw(&Rectangle::new(
+                    [(x0, y0), (x0 + side, y0 + side)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(plot::draw_err)?;
+            }
+            Score::Direction => {
+                let (cx, cy) = (x0 + side / 2, y0 + side / 2);
+                let r = f64::from(side / 2 - 8);
+                let n = e.values.len();
+                for (i, v) in e.values.iter().enumerate() {
+                    let phi = angle(i, n);
+                    let at = (
+                        cx + (r * phi.cos()).round() as i32,
+                        cy - (r * phi.sin()).round() as i32,
+                    );
+                    let fill = if v.is_finite() {
+                        diverging(*v, scale)
+                    } else {
+                        RGBColor(200, 200, 200)
+                    };
+                    p.draw(&Circle::new(at, 5, fill.filled()))
+                        .map_err(plot::draw_err)?;
+                    p.draw(&Circle::new(at, 5, RGBColor(160, 160, 160).stroke_width(1)))
+                        .map_err(plot::draw_err)?;
+                }
+                for (positive, col) in [
+                    (true, RGBColor(178, 24, 43)),
+                    (false, RGBColor(33, 102, 172)),
+                ] {
+                    let (len, a) = resultant(&e.values, positive);
+                    let l = len * (r - 10.0);
+                    let tip = (
+                        cx + (l * a.cos()).round() as i32,
+                        cy - (l * a.sin()).round() as i32,
+                    );
+                    p.draw(&PathElement::new(vec![(cx, cy), tip], col.stroke_width(3)))
+                        .map_err(plot::draw_err)?;
+                    for d in [2.6f64, -2.6] {
+                        let b = (
+                            tip.0 + (9.0 * (a + d).cos()).round() as i32,
+                            tip.1 - (9.0 * (a + d).sin()).round() as i32,
+                        );
+                        p.draw(&PathElement::new(vec![tip, b], col.stroke_width(3)))
+                            .map_err(plot::draw_err)?;
+                    }
+                }
+                p.draw(&Circle::new((cx, cy), 2, BLACK.filled()))
+                    .map_err(plot::draw_err)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// B: the agent score of each group over env steps, mean ± SD over agents, and the paper's late
+/// values as hollow circles.
+fn draw_over_steps<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    score: Score,
+    src: &Sources,
+    font: u32,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let pick = |r: &ScoreRow| -> (f64, f64) {
+        let v = if score == Score::Spatial {
+            &r.spatial
+        } else {
+            &r.direction
+        };
+        (mean(v), sd(v))
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for r in &c.rows {
+        let (m, s) = pick(r);
+        let s = if s.is_finite() { s } else { 0.0 };
+        lo = lo.min(m - s);
+        hi = hi.max(m + s);
+    }
+    for (_, label, _) in &c.groups {
+        if let Some(p) = score.paper(label) {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(0.01);
+    let x_max = c.rows.iter().map(|r| r.env_steps).max().unwrap_or(1) as f64 * 1.04;
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!(
+                "B: agent {} score over training (mean ± SD)",
+                score.kind()
+            ),
+            ("sans-serif", font * 6 / 5),
+        )
+        .margin(12)
+        .x_label_area_size(font * 3)
+        .y_label_area_size(font * 4)
+        .build_cartesian_2d(0.0..x_max.max(1.0), (lo - pad)..(hi + pad))
+        .map_err(plot::draw_err)?;
+    chart
+        .configure_mesh()
+        .x_labels(7)
+        .x_label_formatter(&|v| steps_label(*v))
+        .x_desc("environment steps")
+        .y_desc(match score {
+            Score::Spatial => "spatial score S",
+            Score::Direction => "direction score (mean resultant length)",
+        })
+        .label_style(("sans-serif", font))
+        .axis_desc_style(("sans-serif", font))
+        .draw()
+        .map_err(plot::draw_err)?;
+    for (g, label, col) in &c.groups {
+        let pts: Vec<(f64, f64, f64)> = c
+            .rows
+            .iter()
+            .filter(|r| &r.group == g)
+            .map(|r| {
+                let (m, s) = pick(r);
+                (r.env_steps as f64, m, if s.is_finite() { s } else { 0.0 })
+            })
+            .collect();
+        let band: Vec<(f64, f64)> = pts
+            .iter()
+            .map(|p| (p.0, p.1 + p.2))
+            .chain(pts.iter().rev().map(|p| (p.0, p.1 - p.2)))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, col.mix(0.15).filled())))
+            .map_err(plot::draw_err)?;
+        let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+        if label == "Control" {
+            chart
+                .draw_series(DashedLineSeries::new(line.clone(), 8, 5, col.stroke_width(2)))
+                .map_err(plot::draw_err)?;
+        } else {
+            chart
+                .draw_series(LineSeries::new(line.clone(), col.stroke_width(2)))
+                .map_err(plot::draw_err)?;
+        }
+        chart
+            .draw_series(line.iter().map(|&p| Circle::new(p, 3, col.filled())))
+            .map_err(plot::draw_err)?;
+        if let Some(p) = score.paper(label) {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (src.correlate_steps as f64, p),
+                    6,
+                    col.stroke_width(2),
+                )))
+                .map_err(plot::draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// C: each agent's direct-strategy share against its score at the correlated checkpoint, and the
+/// least-squares line.
+fn draw_vs_direct<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: &Collected,
+    score: Score,
+    src: &Sources,
+    font: u32,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let pts: Vec<(f64, f64, RGBColor)> = c
+        .agents
+        .iter()
+        .filter_map(|a| {
+            let (k, d) = a.correlated?;
+            let x = if score == Score::Spatial {
+                a.spatial[k]
+            } else {
+                a.direction[k]
+            };
+            let col = c.groups.iter().find(|g| g.0 == a.group)?.2;
+            Some((x, d, col))
+        })
+        .collect();
+    let fit = c.fits.iter().find(|f| f.0 == score.column());
+    let (mut x0, mut x1) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    if !x0.is_finite() {
+        (x0, x1) = (0.0, 1.0);
+    }
+    let pad = ((x1 - x0) * 0.1).max(0.01);
+    let (x0, x1) = (x0 - pad, x1 + pad);
+    let r2 = fit.map_or_else(|| "no fit".to_string(), |f| format!("R² = {:.2}", f.4));
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!(
+                "C: direct use at ≈{} steps ({r2}; paper {:.2})",
+                steps_label(src.correlate_steps as f64),
+                score.paper_r2()
+            ),
+            ("sans-serif", font * 6 / 5),
+        )
+        .margin(12)
+        .x_label_area_size(font * 3)
+        .y_label_area_size(font * 4)
+        .build_cartesian_2d(x0..x1, 0.0..1.02)
+        .map_err(plot::draw_err)?;
+    chart
+        .configure_mesh()
+        .x_desc(match score {
+            Score::Spatial => "agent spatial score S",
+            Score::Direction => "agent direction score",
+        })
+        .y_desc("share of direct episodes")
+        .label_style(("sans-serif", font))
+        .axis_desc_style(("sans-serif", font))
+        .draw()
+        .map_err(plot::draw_err)?;
+    if let Some(f) = fit {
+        chart
+            .draw_series(LineSeries::new(
+                [x0, x1].map(|x| (x, f.2 * x + f.3)),
+                BLACK.stroke_width(2),
+            ))
+            .map_err(plot::draw_err)?;
+    }
+    chart
+        .draw_series(pts.iter().map(|&(x, y, col)| Circle::new((x, y), 6, col.filled())))
+        .map_err(plot::draw_err)?;
+    Ok(())
+}
+
+/// Draws Fig. 13 or 14 and returns the page caption and the examples table.
+fn draw_figure(
+    fig: &dyn Figure,
+    score: Score,
+    examples_name: &'static str,
+    src: &Sources,
+    style: &Style,
+    out: &Path,
+) -> Result<Option<(String, Vec<Table>)>, FigureError> {
+    let Some(c) = collect(src)? else {
+        return Ok(None);
+    };
+    let ex = examples(&c, score, src.correlate_steps)?;
+    let size = style.size(fig.size());
+    png_and_svg(out, fig.id(), |p| {
+        render_file!(p, size, |root| draw(root, &c, &ex, score, src, style))
+    })?;
+    let picked = format!(
+        "A: per condition, the highest-scoring unit ({}) over its agents' 16 units at the \
+         checkpoint nearest {EARLY_STEPS} steps and at the one nearest {} steps (late only when \
+         there are more than three conditions); colour scale shared by the six maps.",
+        score.symbol(),
+        src.correlate_steps
+    );
+    let mut tables = Vec::new();
+    if score == Score::Spatial {
+        let (scores, fit) = tables_of(&c.rows, &c.fits);
+        tables.push(scores);
+        tables.push(fit);
+    }
+    tables.push(examples_table(examples_name, &c, &ex));
+    let text = format!("{picked}</p>\n{}", comparison(&c, score, src));
+    Ok(Some((text, tables)))
+}
+
 impl Figure for Fig13 {
     fn id(&self) -> &'static str {
         "fig13"
     }
     fn title(&self) -> &'static str {
-        "Figs. 13 and 14: representation scores"
+        "Fig. 13: spatial representations"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["representation-score"]
     }
     fn size(&self) -> (u32, u32) {
-        (0, 0)
+        (1560, 1000)
     }
     fn tables(&self) -> Vec<TableDecl> {
         vec![
@@ -118,91 +931,269 @@ impl Figure for Fig13 {
                     ("r2", F64),
                 ],
             ),
+            examples_decl("spatial_examples"),
         ]
     }
 
-    /// Agent scores per group and checkpoint (mean ± SD over agents), and the least-squares fit of
-    /// each agent's direct-strategy share on its score at the checkpoint nearest `correlate_steps`
-    /// (agents without a classify input are left out of the fit).
-    fn draw(&self, src: &Sources, _: &Style, _: &Path) -> Result<Drawing, FigureError> {
-        let mut by: BTreeMap<(String, u64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
-        let (mut xs, mut xd, mut y) = (vec![], vec![], vec![]);
-        for input in src.of("representation-score") {
-            let t = input.table("agent").map_err(FigureError::stage)?;
-            let err = |e: crate::table::TableError| FigureError::Input {
-                input: format!("{}: agent", input.id),
-                message: e.to_string(),
-            };
-            let group = src.group(input, Some(&t));
-            let steps = t.u64s("env_steps").map_err(err)?;
-            let spatial = t.f64s("spatial_score").map_err(err)?;
-            let direction = t.f64s("direction_score").map_err(err)?;
-            let direct = t.opt_f64s("direct_fraction").map_err(err)?;
-            for k in 0..steps.len() {
-                let e = by.entry((group.clone(), steps[k])).or_default();
-                e.0.push(spatial[k]);
-                e.1.push(direction[k]);
-            }
-            let nearest = (0..steps.len()).min_by_key(|&k| steps[k].abs_diff(src.correlate_steps));
-            if let Some(k) = nearest {
-                if let Some(d) = direct[k] {
-                    xs.push(spatial[k]);
-                    xd.push(direction[k]);
-                    y.push(d);
-                }
-            }
-        }
-        if by.is_empty() {
+    /// Example maps, agent scores per group and checkpoint (mean ± SD over agents), and the
+    /// least-squares fit of each agent's direct-strategy share on its score at the checkpoint
+    /// nearest `correlate_steps` (agents without a classify input are left out of the fit).
+    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        let Some((text, tables)) =
+            draw_figure(self, Score::Spatial, "spatial_examples", src, style, out)?
+        else {
             return Ok(Drawing::Skipped(
                 "the report has no representation-score inputs".into(),
             ));
-        }
-        let rows: Vec<ScoreRow> = by
-            .into_iter()
-            .map(|((group, env_steps), (spatial, direction))| ScoreRow {
-                group,
-                env_steps,
-                spatial,
-                direction,
-            })
-            .collect();
-        let fits: Vec<Fit> = [("spatial_score", &xs), ("direction_score", &xd)]
-            .into_iter()
-            .filter_map(|(name, x)| {
-                let (slope, intercept, r2) = crate::analysis::stats::linregress(x, &y)?;
-                Some((name.to_string(), y.len() as u64, slope, intercept, r2))
-            })
-            .collect();
+        };
         let mut html = String::from(
+            "<p>Spatial activation maps of first-actor-layer units (§I.2: exponential kernel \
+             σ = 20 on the 30 × 30 grid, rim and random start sets averaged, mean subtracted; \
+             north up) and the spatial score S (§I.3). The paper's examples (Fig. 13A): 0.525, \
+             0.385, 0.418 early, 0.548, 0.691, 0.466 late. B: agent S (mean over the 16 units) \
+             per condition, mean ± SD over agents, control dashed; hollow circles: the paper's \
+             values at ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after \
+             ≈1e6). ",
+        );
+        html.push_str(&text);
+        html.push_str(
             "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
              <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
              <th>direction score</th></tr>\n",
         );
-        for r in &rows {
+        let scores = &tables[0];
+        let err = input_err("fig13", "representation_scores");
+        let (g, st, n) = (
+            scores.strs("group").map_err(&err)?,
+            scores.u64s("env_steps").map_err(&err)?,
+            scores.u64s("agents").map_err(&err)?,
+        );
+        let (sm, dm) = (
+            scores.f64s("spatial_mean").map_err(&err)?,
+            scores.f64s("direction_mean").map_err(&err)?,
+        );
+        for r in 0..scores.num_rows() {
             html.push_str(&format!(
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
-                escape(&r.group),
-                r.env_steps,
-                r.spatial.len(),
-                mean(&r.spatial),
-                mean(&r.direction)
+                escape(&g[r]),
+                st[r],
+                n[r],
+                sm[r],
+                dm[r]
             ));
         }
         html.push_str("</table>\n");
-        for f in &fits {
-            html.push_str(&format!(
-                "<p>Direct-strategy share vs {} ({} agents, checkpoint nearest {} steps): R² = {:.2} (paper: {}).</p>\n",
-                f.0,
-                f.1,
-                src.correlate_steps,
-                f.4,
-                if f.0 == "spatial_score" { "0.14" } else { "0.35" }
-            ));
-        }
-        let (scores, fit) = tables(&rows, &fits);
         Ok(Drawing::Drawn {
             caption: html,
-            tables: vec![scores, fit],
+            tables,
         })
+    }
+}
+
+impl Figure for Fig14 {
+    fn id(&self) -> &'static str {
+        "fig14"
+    }
+    fn title(&self) -> &'static str {
+        "Fig. 14: direction representations"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn reads(&self) -> &'static [&'static str] {
+        &["representation-score"]
+    }
+    fn size(&self) -> (u32, u32) {
+        (1560, 1000)
+    }
+    fn tables(&self) -> Vec<TableDecl> {
+        vec![examples_decl("direction_examples")]
+    }
+
+    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        let Some((text, tables)) =
+            draw_figure(self, Score::Direction, "direction_examples", src, style, out)?
+        else {
+            return Ok(Drawing::Skipped(
+                "the report has no representation-score inputs".into(),
+            ));
+        };
+        let mut html = String::from(
+            "<p>Direction maps of first-actor-layer units (§I.4: mean-subtracted activations \
+             sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, rim and \
+             random sets averaged): one dot per angle on a circle (east = right, north = up), \
+             coloured by value; red/blue arrows: resultants of the positive/negative values, \
+             pointing where they concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). B: agent \
+             direction score per condition, mean ± SD over agents, control dashed; hollow \
+             circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward task \
+             above control, heading tasks best). ",
+        );
+        html.push_str(&text);
+        Ok(Drawing::Drawn {
+            caption: html,
+            tables,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn u(agent: usize, env_steps: u64, unit: i64, score: f64) -> UnitScore {
+        UnitScore {
+            agent,
+            env_steps,
+            unit,
+            score,
+        }
+    }
+
+    #[test]
+    fn examples_are_the_best_unit_per_group_early_and_late() {
+        let units = vec![
+            u(0, 81_600, 0, 0.40),
+            u(0, 81_600, 1, 0.45),
+            u(1, 81_600, 3, 0.50),
+            u(0, 2_401_600, 0, 0.70),
+            u(1, 2_401_600, 2, 0.60),
+            u(2, 81_600, 0, 0.90),
+            u(2, 2_401_600, 5, 0.30),
+            u(2, 2_401_600, 6, 0.35),
+        ];
+        let group_of: Vec<String> = ["none", "none", "faced_wall"].map(String::from).to_vec();
+        let groups: Vec<String> = ["none", "faced_wall"].map(String::from).to_vec();
+        let picked = pick_examples(&units, &group_of, &groups, 100_000, 2_400_000);
+        assert_eq!(
+            picked,
+            vec![
+                u(1, 81_600, 3, 0.50),
+                u(0, 2_401_600, 0, 0.70),
+                u(2, 81_600, 0, 0.90),
+                u(2, 2_401_600, 6, 0.35),
+            ]
+        );
+        // More than three groups: the late checkpoint only, at most six maps.
+        let many: Vec<String> = (0..8).map(|k| format!("g{k}")).collect();
+        let units: Vec<UnitScore> = (0..8)
+            .flat_map(|k| [u(k, 0, 0, 0.9), u(k, 2_401_600, 1, 0.1)])
+            .collect();
+        let picked = pick_examples(&units, &many, &many, 100_000, 2_400_000);
+        assert_eq!(picked.len(), 6);
+        assert!(picked.iter().all(|p| p.env_steps == 2_401_600));
+    }
+
+    #[test]
+    fn resultants_point_where_the_values_concentrate() {
+        // +1 at φ = 0 (k = 50 of 100), −1 at φ = π/2 (k = 75).
+        let mut v = vec![0.0; 100];
+        v[50] = 1.0;
+        v[75] = -1.0;
+        let (len, a) = resultant(&v, true);
+        assert!((len - 1.0).abs() < 1e-9 && a.abs() < 1e-9);
+        let (len, a) = resultant(&v, false);
+        assert!((len - 1.0).abs() < 1e-9 && (a - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert_eq!(resultant(&[0.0; 100], true), (0.0, 0.0));
+    }
+
+    fn representation_input(dir: &Path, id: &str, aux: &str, scores: [f64; 2]) -> InputInstance {
+        let folder = dir.join(id);
+        std::fs::create_dir_all(&folder).expect("folder");
+        let steps = [81_600u64, 2_401_600];
+        let agent = Table::new("agent")
+            .with("env_steps", Column::U64(steps.to_vec()))
+            .with("spatial_score", Column::F64(scores.to_vec()))
+            .with("direction_score", Column::F64(scores.to_vec()))
+            .with("direct_fraction", Column::OptF64(vec![None, Some(scores[1])]))
+            .with_meta("param.aux", aux)
+            .with_meta("param.seed", "0");
+        agent
+            .write_parquet(&folder.join("agent.parquet"))
+            .expect("agent");
+        let units = Table::new("scores")
+            .with("env_steps", Column::U64(vec![steps[0], steps[0], steps[1], steps[1]]))
+            .with("unit", Column::I64(vec![0, 1, 0, 1]))
+            .with("spatial_score", Column::F64(vec![0.1, 0.2, 0.4, 0.3]))
+            .with("direction_score", Column::F64(vec![0.3, 0.2, 0.1, 0.4]));
+        units
+            .write_parquet(&folder.join("scores.parquet"))
+            .expect("scores");
+        let (mut s, mut un, mut k, mut c, mut v) = (vec![], vec![], vec![], vec![], vec![]);
+        for &st in &steps {
+            for unit in 0..2 {
+                for (kind, n) in [("spatial", 900), ("direction", 100)] {
+                    for cell in 0..n {
+                        s.push(st);
+                        un.push(unit);
+                        k.push(kind.to_string());
+                        c.push(cell);
+                        v.push((cell as f64 / 50.0).sin());
+                    }
+                }
+            }
+        }
+        Table::new("maps")
+            .with("env_steps", Column::U64(s))
+            .with("unit", Column::I64(un))
+            .with("kind", Column::Str(k))
+            .with("cell", Column::I64(c))
+            .with("value", Column::F64(v))
+            .write_parquet(&folder.join("maps.parquet"))
+            .expect("maps");
+        InputInstance {
+            stage: "representation".into(),
+            kind: "representation-score",
+            id: id.into(),
+            cell: vec![],
+            params: Default::default(),
+            key: id.into(),
+            dir: folder,
+        }
+    }
+
+    #[test]
+    fn figures_draw_examples_and_keep_the_score_tables() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let inputs = [
+            representation_input(dir.path(), "a", "none", [0.4, 0.5]),
+            representation_input(dir.path(), "b", "faced_wall", [0.45, 0.6]),
+            representation_input(dir.path(), "c", "faced_wall", [0.5, 0.8]),
+        ];
+        let src = Sources {
+            inputs: inputs.iter().collect(),
+            group_by: "aux",
+            correlate_steps: 2_400_000,
+        };
+        let Drawing::Drawn { tables, .. } = Fig13
+            .draw(&src, &Style::default(), dir.path())
+            .expect("fig13")
+        else {
+            panic!("fig13 skipped")
+        };
+        let names: Vec<&str> = tables.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["representation_scores", "representation_vs_direct", "spatial_examples"]
+        );
+        // Control first (paper order); its best early unit is unit 1, late unit 0.
+        let ex = &tables[2];
+        assert_eq!(ex.strs("group").expect("group")[..2], ["none", "none"]);
+        assert_eq!(ex.i64s("unit").expect("unit")[..2], [1, 0]);
+        assert_eq!(ex.num_rows(), 4);
+        let fit = &tables[1];
+        assert_eq!(fit.u64s("agents").expect("agents"), &vec![3, 3]);
+        assert!(Fig14
+            .draw(&src, &Style::default(), dir.path())
+            .is_ok_and(|d| matches!(d, Drawing::Drawn { .. })));
+        assert!(dir.path().join("fig13.png").is_file() && dir.path().join("fig14.svg").is_file());
+        let none = Sources {
+            inputs: vec![],
+            group_by: "aux",
+            correlate_steps: 0,
+        };
+        assert!(matches!(
+            Fig14.draw(&none, &Style::default(), dir.path()),
+            Ok(Drawing::Skipped(_))
+        ));
     }
 }

@@ -1,0 +1,332 @@
+//! Fig. 16: spatial vs non-spatial strategy use early and late in learning, for mice, humans and
+//! RL agents (§J), from compare-to-biology inputs' `fractions`.
+
+use super::plot::{self, input_err, legend_row, Key};
+use crate::pipeline::stage::TableDecl;
+use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
+use crate::report::tasks::colour;
+use crate::report::FigureError;
+use crate::table::ColumnType::{OptI64, Str, F64};
+use crate::table::{Column, Table};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::Path;
+
+pub struct Fig16;
+
+/// The three panels: heading and the species names that belong to it.
+const PANELS: [(&str, &[&str]); 3] = [
+    ("Mice (Overall et al. 2020)", &["mouse", "mice", "rat", "rodent"]),
+    ("Humans (Schoenfeld et al. 2017)", &["human", "humans"]),
+    ("RL agents", &["agent", "agents", "rl"]),
+];
+
+/// One bar: source, phase, spatial fraction, episodes/trials, env steps.
+#[derive(Debug, Clone)]
+struct Bar {
+    source: String,
+    species: String,
+    phase: String,
+    spatial: f64,
+    n: Option<i64>,
+    env_steps: Option<i64>,
+}
+
+fn panel_of(species: &str) -> Option<usize> {
+    let s = species.trim().to_lowercase();
+    PANELS.iter().position(|(_, names)| names.contains(&s.as_str()))
+}
+
+fn bars(src: &Sources) -> Result<Vec<Bar>, FigureError> {
+    let mut v = Vec::new();
+    for input in src.of("compare-to-biology") {
+        let t = input.table("fractions").map_err(FigureError::stage)?;
+        let e = input_err(&input.id, "fractions");
+        let (source, species, phase) = (
+            t.strs("source").map_err(&e)?,
+            t.strs("species").map_err(&e)?,
+            t.strs("phase").map_err(&e)?,
+        );
+        let (steps, spatial, n) = (
+            t.opt_i64s("env_steps").map_err(&e)?,
+            t.f64s("spatial_fraction").map_err(&e)?,
+            t.opt_i64s("n").map_err(&e)?,
+        );
+        for r in 0..t.num_rows() {
+            v.push(Bar {
+                source: source[r].clone(),
+                species: species[r].clone(),
+                phase: phase[r].clone(),
+                spatial: spatial[r],
+                n: n[r],
+                env_steps: steps[r],
+            });
+        }
+    }
+    // Early before late within a source.
+    v.sort_by(|a, b| {
+        (&a.species, &a.source, a.phase != "early").cmp(&(&b.species, &b.source, b.phase != "early"))
+    });
+    Ok(v)
+}
+
+impl Figure for Fig16 {
+    fn id(&self) -> &'static str {
+        "fig16"
+    }
+    fn title(&self) -> &'static str {
+        "Fig. 16: spatial strategy use early and late — mice, humans, RL agents"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn reads(&self) -> &'static [&'static str] {
+        &["compare-to-biology"]
+    }
+    fn size(&self) -> (u32, u32) {
+        (1260, 520)
+    }
+    fn tables(&self) -> Vec<TableDecl> {
+        vec![TableDecl::new(
+            "biology_fractions",
+            &[
+                ("source", Str),
+                ("species", Str),
+                ("phase", Str),
+                ("env_steps", OptI64),
+                ("spatial_fraction", F64),
+                ("n", OptI64),
+            ],
+        )]
+    }
+
+    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        let bars = bars(src)?;
+        if bars.is_empty() {
+            return Ok(Drawing::Skipped(
+                "the report has no compare-to-biology inputs (or they hold no fractions)".into(),
+            ));
+        }
+        let size = style.size(self.size());
+        png_and_svg(out, self.id(), |p| {
+            render_file!(p, size, |root| draw_fig16(root, &bars, style))
+        })?;
+        let table = Table::new("biology_fractions")
+            .with("source", Column::Str(bars.iter().map(|b| b.source.clone()).collect()))
+            .with("species", Column::Str(bars.iter().map(|b| b.species.clone()).collect()))
+            .with("phase", Column::Str(bars.iter().map(|b| b.phase.clone()).collect()))
+            .with("env_steps", Column::OptI64(bars.iter().map(|b| b.env_steps).collect()))
+            .with("spatial_fraction", Column::F64(bars.iter().map(|b| b.spatial).collect()))
+            .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
+        let missing: Vec<&str> = PANELS
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !bars.iter().any(|b| panel_of(&b.species) == Some(*k)))
+            .map(|(_, p)| p.0)
+            .collect();
+        let mut ours = String::new();
+        for b in bars.iter().filter(|b| panel_of(&b.species) == Some(2)) {
+            ours.push_str(&format!(
+                "{} {}: {:.0} % spatial{}; ",
+                escape(&b.source),
+                escape(&b.phase),
+                100.0 * b.spatial,
+                b.env_steps
+                    .map_or_else(String::new, |s| format!(" at {s} steps"))
+            ));
+        }
+        let caption = format!(
+            "Share of spatial strategies early and late in learning (§J). RL agents: Faced Wall, \
+             North Poster, batch 1600, early = checkpoint nearest 80,000 steps, late = nearest \
+             1,600,000; spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
+             circling, over the agents' 100 evaluation episodes each. Ours: {ours}the paper \
+             (§K.9, 10 agents) states only that spatial use rises early → late in mice, humans \
+             and FW agents. {}\n{}",
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "No values for: {} — the shipped biology reference has none (the paper gives \
+                     no numbers; they would have to be digitised from Overall et al. 2020 Fig. 1d \
+                     and Schoenfeld et al. 2017 Fig. 5, see data/reference/biology/README.md), so \
+                     those panels are empty.",
+                    missing.join("; ")
+                )
+            },
+            html_table(&table, 3)
+        );
+        Ok(Drawing::Drawn {
+            caption,
+            tables: vec![table],
+        })
+    }
+}
+
+fn draw_fig16<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    bars: &[Bar],
+    style: &Style,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let font = style.font(1.0);
+    root.fill(&WHITE).map_err(plot::draw_err)?;
+    let (head, body) = root.split_vertically(font * 2 + 12);
+    head.draw(&Text::new(
+        "Spatial vs non-spatial strategies, early and late in learning",
+        (12, 8),
+        ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
+    ))
+    .map_err(plot::draw_err)?;
+    let (legend, body) = body.split_vertically(font * 2 + 8);
+    let (spatial, other) = (colour(0), RGBColor(190, 190, 190));
+    legend_row(
+        &legend,
+        &[
+            ("spatial".into(), spatial, Key::Line(false)),
+            ("non-spatial".into(), other, Key::Line(false)),
+        ],
+        font,
+    )?;
+    let panels = body.split_evenly((1, PANELS.len()));
+    for (k, (area, (heading, _))) in panels.iter().zip(PANELS.iter()).enumerate() {
+        let mine: Vec<&Bar> = bars.iter().filter(|b| panel_of(&b.species) == Some(k)).collect();
+        let n = mine.len().max(2);
+        let mut chart = ChartBuilder::on(area)
+            .caption(*heading, ("sans-serif", style.font(1.15)))
+            .margin(14)
+            .x_label_area_size(font * 3)
+            .y_label_area_size(font * 4)
+            .build_cartesian_2d(-0.6..(n as f64 - 0.4), 0.0..1.0)
+            .map_err(plot::draw_err)?;
+        let labels: Vec<String> = mine
+            .iter()
+            .map(|b| {
+                let many = mine.iter().any(|o| o.source != b.source);
+                if many {
+                    format!("{} {}", b.source, b.phase)
+                } else {
+                    b.phase.clone()
+                }
+            })
+            .collect();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|v| {
+                let r = v.round();
+                if (v - r).abs() < 1e-6 && r >= 0.0 {
+                    labels.get(r as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc("fraction of episodes / trials")
+            .label_style(("sans-serif", font))
+            .axis_desc_style(("sans-serif", font))
+            .draw()
+            .map_err(plot::draw_err)?;
+        if mine.is_empty() {
+            let (w, h) = area.dim_in_pixel();
+            for (j, line) in ["no values shipped", "(the paper states none)"]
+                .iter()
+                .enumerate()
+            {
+                area.draw(&Text::new(
+                    line.to_string(),
+                    (w as i32 / 2 + 20, h as i32 / 2 - 10 + j as i32 * (font as i32 + 6)),
+                    ("sans-serif", font)
+                        .into_font()
+                        .color(&RGBColor(110, 110, 110))
+                        .pos(Pos::new(HPos::Center, VPos::Center)),
+                ))
+                .map_err(plot::draw_err)?;
+            }
+            continue;
+        }
+        for (j, b) in mine.iter().enumerate() {
+            let x = j as f64;
+            let s = b.spatial.clamp(0.0, 1.0);
+            chart
+                .draw_series([
+                    Rectangle::new([(x - 0.3, 0.0), (x + 0.3, s)], spatial.filled()),
+                    Rectangle::new([(x - 0.3, s), (x + 0.3, 1.0)], other.filled()),
+                ])
+                .map_err(plot::draw_err)?;
+            let at = chart.backend_coord(&(x, s));
+            let inside = s > 0.12;
+            root.draw(&Text::new(
+                format!("{:.0} %", 100.0 * s),
+                (at.0, if inside { at.1 + 6 } else { at.1 - 6 }),
+                ("sans-serif", font)
+                    .into_font()
+                    .color(if inside { &WHITE } else { &BLACK })
+                    .pos(Pos::new(
+                        HPos::Center,
+                        if inside { VPos::Top } else { VPos::Bottom },
+                    )),
+            ))
+            .map_err(plot::draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::stage::InputInstance;
+
+    #[test]
+    fn agent_fractions_are_drawn_and_missing_species_are_named() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let t = Table::new("fractions")
+            .with("source", Column::Str(vec!["agents/faced_wall".into(); 2]))
+            .with("species", Column::Str(vec!["agent".into(); 2]))
+            .with("phase", Column::Str(vec!["late".into(), "early".into()]))
+            .with("env_steps", Column::OptI64(vec![Some(1_601_600), Some(81_600)]))
+            .with("spatial_fraction", Column::F64(vec![0.9, 0.1]))
+            .with("n", Column::OptI64(vec![Some(300), Some(300)]))
+            .with("how", Column::Str(vec![String::new(); 2]));
+        let folder = dir.path().join("bio");
+        std::fs::create_dir_all(&folder).expect("folder");
+        t.write_parquet(&folder.join("fractions.parquet")).expect("write");
+        let input = InputInstance {
+            stage: "biology".into(),
+            kind: "compare-to-biology",
+            id: "biology".into(),
+            cell: vec![],
+            params: Default::default(),
+            key: "k".into(),
+            dir: folder,
+        };
+        let inputs = [input];
+        let src = Sources {
+            inputs: inputs.iter().collect(),
+            group_by: "aux",
+            correlate_steps: 2_400_000,
+        };
+        let Drawing::Drawn { caption, tables } = Fig16
+            .draw(&src, &Style::default(), dir.path())
+            .expect("draw")
+        else {
+            panic!("fig16 skipped")
+        };
+        // Early sorted before late.
+        assert_eq!(tables[0].strs("phase").expect("phase"), &vec!["early", "late"]);
+        assert!(caption.contains("Mice") && caption.contains("Humans"), "{caption}");
+        assert!(dir.path().join("fig16.png").is_file());
+        let none = Sources {
+            inputs: vec![],
+            group_by: "aux",
+            correlate_steps: 0,
+        };
+        assert!(matches!(
+            Fig16.draw(&none, &Style::default(), dir.path()),
+            Ok(Drawing::Skipped(_))
+        ));
+    }
+}

@@ -1,0 +1,786 @@
+//! Figs. 11 and 12: gradient cosine similarities (§H.2) from gradient-cosine inputs. Fig. 11:
+//! cosine(∇aux, ∇RL of the reference batches) of the supervised tasks, mean and 95 % t interval per
+//! checkpoint (A) and pooled over checkpoints (B), pooled over the agents of each task. Fig. 12:
+//! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
+//! with the running exponential mean (α = 0.3 over the per-count means).
+
+use super::plot::{self, input_err, legend_row, marker, steps_label, whisker, Key};
+use crate::analysis::gradients::running_mean;
+use crate::analysis::stats::mean_ci;
+use crate::pipeline::stage::{value_text, TableDecl};
+use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
+use crate::report::tasks::{colour, condition, Category, Condition};
+use crate::report::FigureError;
+use crate::table::ColumnType::{OptF64, OptI64, Str, F64, I64, U64};
+use crate::table::{Column, Table};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// §H.2: the running mean's smoothing over ascending goal-reward counts.
+const RUNNING_ALPHA: f64 = 0.3;
+/// Confidence level of Fig. 11's intervals.
+const LEVEL: f64 = 0.95;
+
+/// One task's cosines pooled over its agents.
+struct Task {
+    aux: String,
+    /// Paper name; Terminal Prediction says which targets it was probed with.
+    name: String,
+    condition: Condition,
+    agents: usize,
+    /// `(env steps, cosine, goal rewards in the batch)`.
+    points: Vec<(u64, f64, Option<i64>)>,
+}
+
+/// The gradient-cosine inputs grouped by task (paper order).
+fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
+    let mut by: BTreeMap<String, Task> = BTreeMap::new();
+    for input in src.of("gradient-cosine") {
+        let t = input.table("cosines").map_err(FigureError::stage)?;
+        let e = input_err(&input.id, "cosines");
+        let (steps, task) = (t.u64s("env_steps").map_err(&e)?, t.strs("task").map_err(&e)?);
+        let (cos, goals) = (
+            t.f64s("cosine").map_err(&e)?,
+            t.opt_i64s("goal_rewards").map_err(&e)?,
+        );
+        let mut seen = Vec::new();
+        for r in 0..t.num_rows() {
+            let c = condition(&task[r]);
+            let mut name = c.name.clone();
+            if task[r] == "terminal_prediction" {
+                if let Some(v) = input.params.get("tp_targets") {
+                    name = format!("{name} ({})", value_text(v));
+                }
+            }
+            let entry = by.entry(name.clone()).or_insert_with(|| Task {
+                aux: task[r].clone(),
+                name: name.clone(),
+                condition: c,
+                agents: 0,
+                points: Vec::new(),
+            });
+            if !seen.contains(&name) {
+                entry.agents += 1;
+                seen.push(name);
+            }
+            entry.points.push((steps[r], cos[r], goals[r]));
+        }
+    }
+    let mut v: Vec<Task> = by.into_values().collect();
+    v.sort_by(|a, b| (&a.condition, &a.name).cmp(&(&b.condition, &b.name)));
+    Ok(v)
+}
+
+/// The paper's pooled cosine of a task (§K.6), by its name here.
+fn paper_pooled(name: &str) -> Option<f64> {
+    Some(match name {
+        "AD (E)" => 0.022,
+        "AD (N)" => 0.037,
+        "AD (N/E)" => 0.033,
+        "GD" => 0.023,
+        // The paper's TP gradients were taken against zero targets (§H.2).
+        "TP" | "TP (zero)" => -0.043,
+        "LR (E)" => 0.039,
+        "LR (N)" => 0.010,
+        "LR (N/E)" => 0.018,
+        "QP" => 0.029,
+        "FW" => 0.020,
+        _ => return None,
+    })
+}
+
+/// One row of Fig. 11's summary: `(env steps or None = pooled, n, mean, lo, hi)`.
+type CiRow = (Option<u64>, usize, f64, f64, f64);
+
+/// Mean and 95 % t interval per checkpoint (ascending), then pooled over all checkpoints.
+fn checkpoint_cis(points: &[(u64, f64, Option<i64>)]) -> Vec<CiRow> {
+    let mut by: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for &(s, c, _) in points {
+        by.entry(s).or_default().push(c);
+    }
+    let mut rows: Vec<CiRow> = by
+        .iter()
+        .map(|(s, v)| {
+            let (m, lo, hi) = mean_ci(v, LEVEL);
+            (Some(*s), v.len(), m, lo, hi)
+        })
+        .collect();
+    let all: Vec<f64> = points.iter().map(|p| p.1).collect();
+    if !all.is_empty() {
+        let (m, lo, hi) = mean_ci(&all, LEVEL);
+        rows.push((None, all.len(), m, lo, hi));
+    }
+    rows
+}
+
+pub struct Fig11;
+
+impl Figure for Fig11 {
+    fn id(&self) -> &'static str {
+        "fig11"
+    }
+    fn title(&self) -> &'static str {
+        "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn reads(&self) -> &'static [&'static str] {
+        &["gradient-cosine"]
+    }
+    fn size(&self) -> (u32, u32) {
+        (1500, 620)
+    }
+    fn tables(&self) -> Vec<TableDecl> {
+        vec![TableDecl::new(
+            "cosine_summary",
+            &[
+                ("task", Str),
+                ("name", Str),
+                ("env_steps", OptI64),
+                ("n", U64),
+                ("mean", F64),
+                ("ci_low", F64),
+                ("ci_high", F64),
+            ],
+        )]
+    }
+
+    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        let supervised: Vec<Task> = tasks(src)?
+            .into_iter()
+            .filter(|t| {
+                !matches!(t.condition.category, Category::Reward | Category::Control)
+                    && !t.points.is_empty()
+            })
+            .collect();
+        if supervised.is_empty() {
+            return Ok(Drawing::Skipped(
+                "the report has no gradient-cosine inputs of supervised auxiliary tasks".into(),
+            ));
+        }
+        let cis: Vec<Vec<CiRow>> = supervised.iter().map(|t| checkpoint_cis(&t.points)).collect();
+        let size = style.size(self.size());
+        png_and_svg(out, self.id(), |p| {
+            render_file!(p, size, |root| draw_fig11(root, &supervised, &cis, style))
+        })?;
+        let mut c = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+        for (t, rows) in supervised.iter().zip(&cis) {
+            for &(s, n, m, lo, hi) in rows {
+                c.0.push(t.aux.clone());
+                c.1.push(t.name.clone());
+                c.2.push(s.map(|s| s as i64));
+                c.3.push(n as u64);
+                c.4.push(m);
+                c.5.push(lo);
+                c.6.push(hi);
+            }
+        }
+        let table = Table::new("cosine_summary")
+            .with("task", Column::Str(c.0))
+            .with("name", Column::Str(c.1))
+            .with("env_steps", Column::OptI64(c.2))
+            .with("n", Column::U64(c.3))
+            .with("mean", Column::F64(c.4))
+            .with("ci_low", Column::F64(c.5))
+            .with("ci_high", Column::F64(c.6));
+        let mut compare = String::new();
+        for (t, rows) in supervised.iter().zip(&cis) {
+            if let Some(&(None, n, m, lo, hi)) = rows.last() {
+                let paper = paper_pooled(&t.name)
+                    .map_or_else(|| "not in the paper".to_string(), |p| format!("paper ≈ {p:+.3}"));
+                compare.push_str(&format!(
+                    "<li>{}: {m:+.3} [{lo:+.3}, {hi:+.3}] ({} agent{}, {n} batches; {paper})</li>\n",
+                    escape(&t.name),
+                    t.agents,
+                    if t.agents == 1 { "" } else { "s" },
+                ));
+            }
+        }
+        let caption = format!(
+            "Cosine similarity between the auxiliary gradient of each 1,600-step batch and the RL \
+             gradient of the three 25,600-step reference batches (averaged over the three), over \
+             all parameters concatenated (§H.2). A: mean and 95 % Student-t interval over the \
+             batches × agents of each checkpoint; B: pooled over the checkpoints (■ numerical, \
+             × categorical; hollow grey circles = the paper's pooled values, §K.6, 10 agents). \
+             Terminal Prediction is shown with the targets it was probed with: <em>zero</em> as \
+             the original script did (the paper's value), <em>true</em> with the real targets. \
+             Pooled, ours vs the paper:\n<ul>\n{compare}</ul>\nThe paper: all small (≈0.01–0.04) \
+             and TP the only negative one (−0.043); little difference between tasks.\n\
+             <details><summary>intervals per checkpoint</summary>\n{}</details>",
+            html_table(&table, 3)
+        );
+        Ok(Drawing::Drawn {
+            caption,
+            tables: vec![table],
+        })
+    }
+}
+
+/// y range covering every interval (and 0), padded.
+fn y_range(cis: &[Vec<CiRow>], extra: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    for r in cis.iter().flatten() {
+        if r.3.is_finite() && r.4.is_finite() {
+            lo = lo.min(r.3);
+            hi = hi.max(r.4);
+        }
+    }
+    for &v in extra {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    let pad = ((hi - lo) * 0.08).max(0.01);
+    (lo - pad, hi + pad)
+}
+
+fn draw_fig11<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    tasks: &[Task],
+    cis: &[Vec<CiRow>],
+    style: &Style,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let font = style.font(1.0);
+    root.fill(&WHITE).map_err(plot::draw_err)?;
+    let (w, _) = root.dim_in_pixel();
+    let (head, body) = root.split_vertically(font * 2 + 12 + font * 2 + 10);
+    head.draw(&Text::new(
+        "Cosine(auxiliary gradient, reference RL gradient), batch 1600",
+        (12, 6),
+        ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
+    ))
+    .map_err(plot::draw_err)?;
+    let (_, legend) = head.split_vertically(font * 2 + 6);
+    let mut entries: Vec<(String, RGBColor, Key)> = tasks
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            (
+                format!("{} (n = {})", t.name, t.agents),
+                colour(k + 1),
+                Key::Marker(t.condition.category),
+            )
+        })
+        .collect();
+    entries.push(("paper (§K.6)".into(), RGBColor(120, 120, 120), Key::Hollow));
+    legend_row(&legend, &entries, font)?;
+    let (a, b) = body.split_horizontally(w * 62 / 100);
+    let paper: Vec<f64> = tasks.iter().filter_map(|t| paper_pooled(&t.name)).collect();
+    let (y0, y1) = y_range(cis, &paper);
+
+    // A: per checkpoint.
+    let mut steps: Vec<u64> = cis.iter().flatten().filter_map(|r| r.0).collect();
+    steps.sort_unstable();
+    steps.dedup();
+    let n = steps.len().max(1);
+    let mut chart = ChartBuilder::on(&a)
+        .caption("A: per checkpoint", ("sans-serif", style.font(1.2)))
+        .margin(10)
+        .x_label_area_size(font * 3 + 6)
+        .y_label_area_size(font * 5)
+        .build_cartesian_2d(-0.5..(n as f64 - 0.5), y0..y1)
+        .map_err(plot::draw_err)?;
+    let labels = steps.clone();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|v| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 {
+                labels
+                    .get(k as usize)
+                    .map_or_else(String::new, |s| steps_label(*s as f64))
+            } else {
+                String::new()
+            }
+        })
+        .x_desc("checkpoint (environment steps)")
+        .y_desc("cosine similarity")
+        .label_style(("sans-serif", font))
+        .axis_desc_style(("sans-serif", font))
+        .draw()
+        .map_err(plot::draw_err)?;
+    zero_line(&mut chart, -0.5, n as f64 - 0.5)?;
+    let m = tasks.len() as f64;
+    let width = 0.7 / m.max(1.0);
+    for (j, (t, rows)) in tasks.iter().zip(cis).enumerate() {
+        let c = colour(j + 1);
+        let off = (j as f64 - (m - 1.0) / 2.0) * width;
+        for &(s, _, mean, lo, hi) in rows {
+            let Some(k) = s.and_then(|s| steps.iter().position(|x| *x == s)) else {
+                continue;
+            };
+            let x = k as f64 + off;
+            let (px, plo) = chart.backend_coord(&(x, lo));
+            let (_, phi) = chart.backend_coord(&(x, hi));
+            let (_, pm) = chart.backend_coord(&(x, mean));
+            whisker(root, px, plo, phi, c)?;
+            marker(root, t.condition.category, (px, pm), 5, c)?;
+        }
+    }
+
+    // B: pooled over checkpoints.
+    let names: Vec<String> = tasks.iter().map(|t| t.name.clone()).collect();
+    let mut chart = ChartBuilder::on(&b)
+        .caption("B: pooled over checkpoints", ("sans-serif", style.font(1.2)))
+        .margin(10)
+        .x_label_area_size(font * 3 + 6)
+        .y_label_area_size(font * 5)
+        .build_cartesian_2d(-0.6..(m - 0.4), y0..y1)
+        .map_err(plot::draw_err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(tasks.len())
+        .x_label_formatter(&|v| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 0.0 {
+                names.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .x_desc("auxiliary task")
+        .y_desc("cosine similarity")
+        .label_style(("sans-serif", font))
+        .axis_desc_style(("sans-serif", font))
+        .draw()
+        .map_err(plot::draw_err)?;
+    zero_line(&mut chart, -0.6, m - 0.4)?;
+    for (j, (t, rows)) in tasks.iter().zip(cis).enumerate() {
+        let c = colour(j + 1);
+        if let Some(&(None, _, mean, lo, hi)) = rows.last() {
+            let (px, plo) = chart.backend_coord(&(j as f64 - 0.1, lo));
+            let (_, phi) = chart.backend_coord(&(j as f64 - 0.1, hi));
+            let (_, pm) = chart.backend_coord(&(j as f64 - 0.1, mean));
+            whisker(root, px, plo, phi, c)?;
+            marker(root, t.condition.category, (px, pm), 6, c)?;
+        }
+        if let Some(p) = paper_pooled(&t.name) {
+            let at = chart.backend_coord(&(j as f64 + 0.15, p));
+            root.draw(&Circle::new(at, 6, RGBColor(120, 120, 120).stroke_width(2)))
+                .map_err(plot::draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// The dotted line at 0.
+fn zero_line<DB: DrawingBackend>(
+    chart: &mut ChartContext<DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    x0: f64,
+    x1: f64,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(x0, 0.0), (x1, 0.0)],
+            3,
+            4,
+            RGBColor(90, 90, 90).stroke_width(1),
+        ))
+        .map_err(plot::draw_err)?;
+    Ok(())
+}
+
+/// Where a running mean first falls to or below 0, interpolated linearly between the counts
+/// either side (`None` if it never does; the first count itself if it starts there).
+fn zero_crossing(rows: &[(u64, usize, f64, f64)]) -> Option<f64> {
+    let k = rows.iter().position(|r| r.3 <= 0.0)?;
+    if k == 0 {
+        return Some(rows[0].0 as f64);
+    }
+    let (c0, r0) = (rows[k - 1].0 as f64, rows[k - 1].3);
+    let (c1, r1) = (rows[k].0 as f64, rows[k].3);
+    Some(c0 + (c1 - c0) * r0 / (r0 - r1))
+}
+
+pub struct Fig12;
+
+/// A reward task's points and running mean.
+struct RewardPanel {
+    task: Task,
+    /// `(goal rewards, cosine)` of every batch.
+    points: Vec<(u64, f64)>,
+    /// `(count, batches, mean cosine, running mean)`.
+    run: Vec<(u64, usize, f64, f64)>,
+    crossing: Option<f64>,
+}
+
+fn reward_panels(src: &Sources) -> Result<Vec<RewardPanel>, FigureError> {
+    Ok(tasks(src)?
+        .into_iter()
+        .filter(|t| t.condition.category == Category::Reward)
+        .filter_map(|task| {
+            let points: Vec<(u64, f64)> = task
+                .points
+                .iter()
+                .filter_map(|&(_, c, g)| g.map(|g| (g.max(0) as u64, c)))
+                .collect();
+            if points.is_empty() {
+                return None;
+            }
+            let run = running_mean(&points, RUNNING_ALPHA);
+            let crossing = zero_crossing(&run);
+            Some(RewardPanel {
+                task,
+                points,
+                run,
+                crossing,
+            })
+        })
+        .collect())
+}
+
+impl Figure for Fig12 {
+    fn id(&self) -> &'static str {
+        "fig12"
+    }
+    fn title(&self) -> &'static str {
+        "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn reads(&self) -> &'static [&'static str] {
+        &["gradient-cosine"]
+    }
+    fn size(&self) -> (u32, u32) {
+        (0, 0)
+    }
+    fn tables(&self) -> Vec<TableDecl> {
+        vec![
+            TableDecl::new(
+                "reward_running_mean",
+                &[
+                    ("task", Str),
+                    ("name", Str),
+                    ("goal_rewards", I64),
+                    ("batches", U64),
+                    ("mean_cosine", F64),
+                    ("running_mean", F64),
+                ],
+            ),
+            TableDecl::new(
+                "reward_crossing",
+                &[
+                    ("task", Str),
+                    ("name", Str),
+                    ("agents", U64),
+                    ("batches", U64),
+                    ("zero_crossing", OptF64),
+                    ("max_goal_rewards", I64),
+                    ("final_running_mean", F64),
+                ],
+            ),
+        ]
+    }
+
+    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        let panels = reward_panels(src)?;
+        if panels.is_empty() {
+            return Ok(Drawing::Skipped(
+                "the report has no gradient-cosine inputs of reward auxiliary tasks".into(),
+            ));
+        }
+        let size = style.size((560 * panels.len() as u32 + 20, 520));
+        png_and_svg(out, self.id(), |p| {
+            render_file!(p, size, |root| draw_fig12(root, &panels, style))
+        })?;
+        let mut r = (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let mut x = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+        let mut lines = String::new();
+        for p in &panels {
+            for &(n, b, m, rm) in &p.run {
+                r.0.push(p.task.aux.clone());
+                r.1.push(p.task.name.clone());
+                r.2.push(n as i64);
+                r.3.push(b as u64);
+                r.4.push(m);
+                r.5.push(rm);
+            }
+            let last = p.run.last().map_or((0, f64::NAN), |l| (l.0, l.3));
+            x.0.push(p.task.aux.clone());
+            x.1.push(p.task.name.clone());
+            x.2.push(p.task.agents as u64);
+            x.3.push(p.points.len() as u64);
+            x.4.push(p.crossing);
+            x.5.push(last.0 as i64);
+            x.6.push(last.1);
+            let paper = match p.task.name.as_str() {
+                "RD" => "≈ −0.7 at ≈32 rewards",
+                "RE" => "≈ −0.9 at ≈40 rewards",
+                _ => "not in the paper",
+            };
+            lines.push_str(&format!(
+                "<li>{} ({} agent{}, {} batches): the running mean {} (paper ≈7–10) and is {:+.2} \
+                 at the largest count, {} goal rewards (paper {paper}).</li>\n",
+                escape(&p.task.name),
+                p.task.agents,
+                if p.task.agents == 1 { "" } else { "s" },
+                p.points.len(),
+                p.crossing.map_or_else(
+                    || "never crosses 0".to_string(),
+                    |c| format!("crosses 0 at ≈{c:.1} goal rewards per batch")
+                ),
+                last.1,
+                last.0
+            ));
+        }
+        let run = Table::new("reward_running_mean")
+            .with("task", Column::Str(r.0))
+            .with("name", Column::Str(r.1))
+            .with("goal_rewards", Column::I64(r.2))
+            .with("batches", Column::U64(r.3))
+            .with("mean_cosine", Column::F64(r.4))
+            .with("running_mean", Column::F64(r.5));
+        let crossing = Table::new("reward_crossing")
+            .with("task", Column::Str(x.0))
+            .with("name", Column::Str(x.1))
+            .with("agents", Column::U64(x.2))
+            .with("batches", Column::U64(x.3))
+            .with("zero_crossing", Column::OptF64(x.4))
+            .with("max_goal_rewards", Column::I64(x.5))
+            .with("final_running_mean", Column::F64(x.6));
+        let caption = format!(
+            "Cosine between the full PPO gradient with the bonus rewards and the pure-bonus \
+             gradient (goal rewards removed) of each 1,600-step batch, against the goal rewards \
+             earned in the batch (§H.2); one dot per batch over all agents and checkpoints. \
+             Orange: running exponential mean (per-count means in ascending count, EWM α = 0.3). \
+             The paper (10 agents): ≈ +1 with no goal rewards, falling with more; the running \
+             mean crosses 0 at ≈7–10 goal rewards per batch; no meaningful RD/RE difference. \
+             Ours:\n<ul>\n{lines}</ul>\n<details><summary>running mean per count</summary>\n{}\
+             </details>",
+            html_table(&run, 3)
+        );
+        Ok(Drawing::Drawn {
+            caption,
+            tables: vec![run, crossing],
+        })
+    }
+}
+
+fn draw_fig12<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[RewardPanel],
+    style: &Style,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let font = style.font(1.0);
+    root.fill(&WHITE).map_err(plot::draw_err)?;
+    let (head, body) = root.split_vertically(font * 2 + 14);
+    head.draw(&Text::new(
+        "Cosine(RL + bonus gradient, pure-bonus gradient) vs goal rewards in the batch",
+        (12, 8),
+        ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
+    ))
+    .map_err(plot::draw_err)?;
+    let areas = body.split_evenly((1, panels.len()));
+    for (p, area) in panels.iter().zip(&areas) {
+        let x_max = p
+            .points
+            .iter()
+            .map(|q| q.0 as f64)
+            .fold(40.0f64, f64::max)
+            + 2.0;
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!(
+                    "{} ({} agent{}, {} batches)",
+                    p.task.name,
+                    p.task.agents,
+                    if p.task.agents == 1 { "" } else { "s" },
+                    p.points.len()
+                ),
+                ("sans-serif", style.font(1.2)),
+            )
+            .margin(12)
+            .x_label_area_size(font * 3)
+            .y_label_area_size(font * 4)
+            .build_cartesian_2d(-1.0..x_max, -1.1..1.1)
+            .map_err(plot::draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("goal rewards in the batch")
+            .y_desc("cosine similarity")
+            .label_style(("sans-serif", font))
+            .axis_desc_style(("sans-serif", font))
+            .draw()
+            .map_err(plot::draw_err)?;
+        zero_line(&mut chart, -1.0, x_max)?;
+        let dot = colour(0);
+        chart
+            .draw_series(
+                p.points
+                    .iter()
+                    .map(|&(n, c)| Circle::new((n as f64, c), 3, dot.mix(0.45).filled())),
+            )
+            .map_err(plot::draw_err)?
+            .label("one batch")
+            .legend(move |(x, y)| Circle::new((x + 9, y), 3, dot.filled()));
+        let orange = colour(1);
+        chart
+            .draw_series(LineSeries::new(
+                p.run.iter().map(|r| (r.0 as f64, r.3)),
+                orange.stroke_width(3),
+            ))
+            .map_err(plot::draw_err)?
+            .label("running mean (EWM α = 0.3)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], orange.stroke_width(3)));
+        if let Some(c) = p.crossing {
+            let grey = RGBColor(90, 90, 90);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(c, -1.1), (c, 1.1)],
+                    6,
+                    4,
+                    grey.stroke_width(1),
+                ))
+                .map_err(plot::draw_err)?
+                .label(format!("crosses 0 at ≈{c:.1}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(1)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", font))
+            .draw()
+            .map_err(plot::draw_err)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::stage::InputInstance;
+
+    fn gradient_input(dir: &Path, id: &str, rows: &[(&str, u64, Option<i64>, f64)]) -> InputInstance {
+        let t = Table::new("cosines")
+            .with("update", Column::U64(rows.iter().map(|r| r.1 / 1600).collect()))
+            .with("env_steps", Column::U64(rows.iter().map(|r| r.1).collect()))
+            .with("task", Column::Str(rows.iter().map(|r| r.0.to_string()).collect()))
+            .with("batch", Column::I64((0..rows.len() as i64).collect()))
+            .with("goal_rewards", Column::OptI64(rows.iter().map(|r| r.2).collect()))
+            .with("cosine", Column::F64(rows.iter().map(|r| r.3).collect()));
+        let folder = dir.join(id);
+        std::fs::create_dir_all(&folder).expect("temp folder");
+        t.write_parquet(&folder.join("cosines.parquet")).expect("write table");
+        InputInstance {
+            stage: "gradients".into(),
+            kind: "gradient-cosine",
+            id: id.into(),
+            cell: vec![],
+            params: Default::default(),
+            key: id.into(),
+            dir: folder,
+        }
+    }
+
+    fn sources(inputs: &[InputInstance]) -> Sources<'_> {
+        Sources {
+            inputs: inputs.iter().collect(),
+            group_by: "aux",
+            correlate_steps: 2_400_000,
+        }
+    }
+
+    #[test]
+    fn intervals_lie_around_the_mean_and_pool_agents() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let a = gradient_input(
+            dir.path(),
+            "a",
+            &[
+                ("goal_distance", 1600, None, 0.1),
+                ("goal_distance", 1600, None, 0.3),
+                ("goal_distance", 81600, None, -0.2),
+                ("goal_distance", 81600, None, 0.0),
+            ],
+        );
+        let b = gradient_input(dir.path(), "b", &[("goal_distance", 1600, None, 0.2)]);
+        let inputs = [a, b];
+        let t = tasks(&sources(&inputs)).expect("tasks");
+        assert_eq!(t.len(), 1);
+        assert_eq!((t[0].name.as_str(), t[0].agents), ("GD", 2));
+        let rows = checkpoint_cis(&t[0].points);
+        assert_eq!(rows.len(), 3);
+        let (s, n, m, lo, hi) = rows[0];
+        assert_eq!((s, n), (Some(1600), 3));
+        assert!((m - 0.2).abs() < 1e-12);
+        assert!(lo < m && m < hi, "{lo} {m} {hi}");
+        // 95 % t interval, df = 2: 0.2 ± 4.303 · 0.1/√3.
+        assert!((hi - m - 4.302_653 * 0.1 / 3f64.sqrt()).abs() < 1e-4);
+        let pooled = rows[2];
+        assert_eq!((pooled.0, pooled.1), (None, 5));
+        let fig = Fig11
+            .draw(&sources(&inputs), &Style::default(), dir.path())
+            .expect("draw");
+        let Drawing::Drawn { tables, .. } = fig else {
+            panic!("fig11 skipped")
+        };
+        assert_eq!(tables[0].num_rows(), 3);
+        assert!(dir.path().join("fig11.png").is_file());
+    }
+
+    #[test]
+    fn zero_crossing_of_a_running_mean_is_interpolated() {
+        let rows = [(0, 1, 1.0, 1.0), (4, 1, 0.0, 0.5), (8, 1, 0.0, -0.5), (9, 1, 0.0, 0.2)];
+        assert_eq!(zero_crossing(&rows), Some(6.0));
+        assert_eq!(zero_crossing(&rows[..2]), None);
+        assert_eq!(zero_crossing(&[(3, 1, -1.0, -1.0)]), Some(3.0));
+        // Synthetic batches: +1 below 8 goal rewards, −1 from 8 on.
+        let points: Vec<(u64, f64)> = (0..20).map(|n| (n, if n < 8 { 1.0 } else { -1.0 })).collect();
+        let c = zero_crossing(&running_mean(&points, RUNNING_ALPHA)).expect("crosses");
+        assert!((8.0..9.0).contains(&c), "{c}");
+    }
+
+    #[test]
+    fn figures_skip_without_their_tasks() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let none: [InputInstance; 0] = [];
+        assert!(matches!(
+            Fig11.draw(&sources(&none), &Style::default(), dir.path()),
+            Ok(Drawing::Skipped(_))
+        ));
+        // Supervised tasks only: Fig. 12 has nothing to draw.
+        let a = gradient_input(dir.path(), "a", &[("faced_wall", 1600, None, 0.1)]);
+        let inputs = [a];
+        assert!(matches!(
+            Fig12.draw(&sources(&inputs), &Style::default(), dir.path()),
+            Ok(Drawing::Skipped(_))
+        ));
+    }
+
+    #[test]
+    fn reward_panel_counts_batches_and_crossing() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let rows: Vec<(&str, u64, Option<i64>, f64)> = (0..30)
+            .map(|n| ("explore_bonus", 1600, Some(n), if n < 10 { 0.9 } else { -0.9 }))
+            .collect();
+        let inputs = [gradient_input(dir.path(), "eb", &rows)];
+        let fig = Fig12
+            .draw(&sources(&inputs), &Style::default(), dir.path())
+            .expect("draw");
+        let Drawing::Drawn { tables, .. } = fig else {
+            panic!("fig12 skipped")
+        };
+        let crossing = &tables[1];
+        assert_eq!(crossing.u64s("batches").expect("batches"), &vec![30]);
+        let c = crossing.opt_f64s("zero_crossing").expect("crossing")[0].expect("crosses");
+        assert!((10.0..11.0).contains(&c), "{c}");
+        assert!(dir.path().join("fig12.svg").is_file());
+    }
+}
