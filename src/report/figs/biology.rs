@@ -17,9 +17,12 @@ pub struct Fig16;
 
 /// The three panels: heading and the species names that belong to it.
 const PANELS: [(&str, &[&str]); 3] = [
-    ("Mice (Overall et al. 2020)", &["mouse", "mice", "rat", "rodent"]),
+    (
+        "Mice (Overall et al. 2020)",
+        &["mouse", "mice", "rat", "rodent"],
+    ),
     ("Humans (Schoenfeld et al. 2017)", &["human", "humans"]),
-    ("RL agents", &["agent", "agents", "rl"]),
+    ("RL agents (Faced Wall)", &["agent", "agents", "rl"]),
 ];
 
 /// One bar: source, phase, spatial fraction, episodes/trials, env steps.
@@ -35,7 +38,9 @@ struct Bar {
 
 fn panel_of(species: &str) -> Option<usize> {
     let s = species.trim().to_lowercase();
-    PANELS.iter().position(|(_, names)| names.contains(&s.as_str()))
+    PANELS
+        .iter()
+        .position(|(_, names)| names.contains(&s.as_str()))
 }
 
 fn bars(src: &Sources) -> Result<Vec<Bar>, FigureError> {
@@ -66,7 +71,11 @@ fn bars(src: &Sources) -> Result<Vec<Bar>, FigureError> {
     }
     // Early before late within a source.
     v.sort_by(|a, b| {
-        (&a.species, &a.source, a.phase != "early").cmp(&(&b.species, &b.source, b.phase != "early"))
+        (&a.species, &a.source, a.phase != "early").cmp(&(
+            &b.species,
+            &b.source,
+            b.phase != "early",
+        ))
     });
     Ok(v)
 }
@@ -79,7 +88,7 @@ impl Figure for Fig16 {
         "Fig. 16: spatial strategy use early and late — mice, humans, RL agents"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["compare-to-biology"]
@@ -113,11 +122,26 @@ impl Figure for Fig16 {
             render_file!(p, size, |root| draw_fig16(root, &bars, style))
         })?;
         let table = Table::new("biology_fractions")
-            .with("source", Column::Str(bars.iter().map(|b| b.source.clone()).collect()))
-            .with("species", Column::Str(bars.iter().map(|b| b.species.clone()).collect()))
-            .with("phase", Column::Str(bars.iter().map(|b| b.phase.clone()).collect()))
-            .with("env_steps", Column::OptI64(bars.iter().map(|b| b.env_steps).collect()))
-            .with("spatial_fraction", Column::F64(bars.iter().map(|b| b.spatial).collect()))
+            .with(
+                "source",
+                Column::Str(bars.iter().map(|b| b.source.clone()).collect()),
+            )
+            .with(
+                "species",
+                Column::Str(bars.iter().map(|b| b.species.clone()).collect()),
+            )
+            .with(
+                "phase",
+                Column::Str(bars.iter().map(|b| b.phase.clone()).collect()),
+            )
+            .with(
+                "env_steps",
+                Column::OptI64(bars.iter().map(|b| b.env_steps).collect()),
+            )
+            .with(
+                "spatial_fraction",
+                Column::F64(bars.iter().map(|b| b.spatial).collect()),
+            )
             .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
         let missing: Vec<&str> = PANELS
             .iter()
@@ -192,7 +216,10 @@ where
     )?;
     let panels = body.split_evenly((1, PANELS.len()));
     for (k, (area, (heading, _))) in panels.iter().zip(PANELS.iter()).enumerate() {
-        let mine: Vec<&Bar> = bars.iter().filter(|b| panel_of(&b.species) == Some(k)).collect();
+        let mine: Vec<&Bar> = bars
+            .iter()
+            .filter(|b| panel_of(&b.species) == Some(k))
+            .collect();
         let n = mine.len().max(2);
         let mut chart = ChartBuilder::on(area)
             .caption(*heading, ("sans-serif", style.font(1.15)))
@@ -205,15 +232,20 @@ where
             .iter()
             .map(|b| {
                 let many = mine.iter().any(|o| o.source != b.source);
+                let phase = match b.env_steps {
+                    Some(s) => format!("{} ({} steps)", b.phase, plot::steps_label(s as f64)),
+                    None => b.phase.clone(),
+                };
                 if many {
-                    format!("{} {}", b.source, b.phase)
+                    format!("{} {phase}", b.source)
                 } else {
-                    b.phase.clone()
+                    phase
                 }
             })
             .collect();
         chart
             .configure_mesh()
+            .light_line_style(WHITE)
             .disable_x_mesh()
             .x_labels(n)
             .x_label_formatter(&|v| {
@@ -224,6 +256,7 @@ where
                     String::new()
                 }
             })
+            .y_label_formatter(&|v| plot::tick(*v, 1))
             .y_desc("fraction of episodes / trials")
             .label_style(("sans-serif", font))
             .axis_desc_style(("sans-serif", font))
@@ -237,7 +270,10 @@ where
             {
                 area.draw(&Text::new(
                     line.to_string(),
-                    (w as i32 / 2 + 20, h as i32 / 2 - 10 + j as i32 * (font as i32 + 6)),
+                    (
+                        w as i32 / 2 + 20,
+                        h as i32 / 2 - 10 + j as i32 * (font as i32 + 6),
+                    ),
                     ("sans-serif", font)
                         .into_font()
                         .color(&RGBColor(110, 110, 110))
@@ -287,13 +323,17 @@ mod tests {
             .with("source", Column::Str(vec!["agents/faced_wall".into(); 2]))
             .with("species", Column::Str(vec!["agent".into(); 2]))
             .with("phase", Column::Str(vec!["late".into(), "early".into()]))
-            .with("env_steps", Column::OptI64(vec![Some(1_601_600), Some(81_600)]))
+            .with(
+                "env_steps",
+                Column::OptI64(vec![Some(1_601_600), Some(81_600)]),
+            )
             .with("spatial_fraction", Column::F64(vec![0.9, 0.1]))
             .with("n", Column::OptI64(vec![Some(300), Some(300)]))
             .with("how", Column::Str(vec![String::new(); 2]));
         let folder = dir.path().join("bio");
         std::fs::create_dir_all(&folder).expect("folder");
-        t.write_parquet(&folder.join("fractions.parquet")).expect("write");
+        t.write_parquet(&folder.join("fractions.parquet"))
+            .expect("write");
         let input = InputInstance {
             stage: "biology".into(),
             kind: "compare-to-biology",
@@ -316,8 +356,14 @@ mod tests {
             panic!("fig16 skipped")
         };
         // Early sorted before late.
-        assert_eq!(tables[0].strs("phase").expect("phase"), &vec!["early", "late"]);
-        assert!(caption.contains("Mice") && caption.contains("Humans"), "{caption}");
+        assert_eq!(
+            tables[0].strs("phase").expect("phase"),
+            &vec!["early", "late"]
+        );
+        assert!(
+            caption.contains("Mice") && caption.contains("Humans"),
+            "{caption}"
+        );
         assert!(dir.path().join("fig16.png").is_file());
         let none = Sources {
             inputs: vec![],

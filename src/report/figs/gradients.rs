@@ -40,7 +40,10 @@ fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
     for input in src.of("gradient-cosine") {
         let t = input.table("cosines").map_err(FigureError::stage)?;
         let e = input_err(&input.id, "cosines");
-        let (steps, task) = (t.u64s("env_steps").map_err(&e)?, t.strs("task").map_err(&e)?);
+        let (steps, task) = (
+            t.u64s("env_steps").map_err(&e)?,
+            t.strs("task").map_err(&e)?,
+        );
         let (cos, goals) = (
             t.f64s("cosine").map_err(&e)?,
             t.opt_i64s("goal_rewards").map_err(&e)?,
@@ -69,7 +72,15 @@ fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
         }
     }
     let mut v: Vec<Task> = by.into_values().collect();
-    v.sort_by(|a, b| (&a.condition, &a.name).cmp(&(&b.condition, &b.name)));
+    // Paper order; Terminal Prediction's zero-target probe (the paper's) before the true one.
+    let key = |t: &Task| {
+        (
+            t.condition.clone(),
+            !t.name.ends_with("(zero)"),
+            t.name.clone(),
+        )
+    };
+    v.sort_by_key(key);
     Ok(v)
 }
 
@@ -125,7 +136,7 @@ impl Figure for Fig11 {
         "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["gradient-cosine"]
@@ -161,7 +172,10 @@ impl Figure for Fig11 {
                 "the report has no gradient-cosine inputs of supervised auxiliary tasks".into(),
             ));
         }
-        let cis: Vec<Vec<CiRow>> = supervised.iter().map(|t| checkpoint_cis(&t.points)).collect();
+        let cis: Vec<Vec<CiRow>> = supervised
+            .iter()
+            .map(|t| checkpoint_cis(&t.points))
+            .collect();
         let size = style.size(self.size());
         png_and_svg(out, self.id(), |p| {
             render_file!(p, size, |root| draw_fig11(root, &supervised, &cis, style))
@@ -189,8 +203,10 @@ impl Figure for Fig11 {
         let mut compare = String::new();
         for (t, rows) in supervised.iter().zip(&cis) {
             if let Some(&(None, n, m, lo, hi)) = rows.last() {
-                let paper = paper_pooled(&t.name)
-                    .map_or_else(|| "not in the paper".to_string(), |p| format!("paper ≈ {p:+.3}"));
+                let paper = paper_pooled(&t.name).map_or_else(
+                    || "not in the paper".to_string(),
+                    |p| format!("paper ≈ {p:+.3}"),
+                );
                 compare.push_str(&format!(
                     "<li>{}: {m:+.3} [{lo:+.3}, {hi:+.3}] ({} agent{}, {n} batches; {paper})</li>\n",
                     escape(&t.name),
@@ -288,6 +304,7 @@ where
     let labels = steps.clone();
     chart
         .configure_mesh()
+        .light_line_style(WHITE)
         .disable_x_mesh()
         .x_labels(n)
         .x_label_formatter(&|v| {
@@ -300,6 +317,7 @@ where
                 String::new()
             }
         })
+        .y_label_formatter(&|v| plot::tick(*v, 2))
         .x_desc("checkpoint (environment steps)")
         .y_desc("cosine similarity")
         .label_style(("sans-serif", font))
@@ -328,7 +346,10 @@ where
     // B: pooled over checkpoints.
     let names: Vec<String> = tasks.iter().map(|t| t.name.clone()).collect();
     let mut chart = ChartBuilder::on(&b)
-        .caption("B: pooled over checkpoints", ("sans-serif", style.font(1.2)))
+        .caption(
+            "B: pooled over checkpoints",
+            ("sans-serif", style.font(1.2)),
+        )
         .margin(10)
         .x_label_area_size(font * 3 + 6)
         .y_label_area_size(font * 5)
@@ -336,6 +357,7 @@ where
         .map_err(plot::draw_err)?;
     chart
         .configure_mesh()
+        .light_line_style(WHITE)
         .disable_x_mesh()
         .x_labels(tasks.len())
         .x_label_formatter(&|v| {
@@ -346,6 +368,7 @@ where
                 String::new()
             }
         })
+        .y_label_formatter(&|v| plot::tick(*v, 2))
         .x_desc("auxiliary task")
         .y_desc("cosine similarity")
         .label_style(("sans-serif", font))
@@ -373,7 +396,10 @@ where
 
 /// The dotted line at 0.
 fn zero_line<DB: DrawingBackend>(
-    chart: &mut ChartContext<DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
     x0: f64,
     x1: f64,
 ) -> Result<(), String>
@@ -448,7 +474,7 @@ impl Figure for Fig12 {
         "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["gradient-cosine"]
@@ -491,7 +517,7 @@ impl Figure for Fig12 {
                 "the report has no gradient-cosine inputs of reward auxiliary tasks".into(),
             ));
         }
-        let size = style.size((560 * panels.len() as u32 + 20, 520));
+        let size = style.size(((560 * panels.len() as u32 + 20).max(960), 540));
         png_and_svg(out, self.id(), |p| {
             render_file!(p, size, |root| draw_fig12(root, &panels, style))
         })?;
@@ -587,12 +613,7 @@ where
     .map_err(plot::draw_err)?;
     let areas = body.split_evenly((1, panels.len()));
     for (p, area) in panels.iter().zip(&areas) {
-        let x_max = p
-            .points
-            .iter()
-            .map(|q| q.0 as f64)
-            .fold(40.0f64, f64::max)
-            + 2.0;
+        let x_max = p.points.iter().map(|q| q.0 as f64).fold(40.0f64, f64::max) + 2.0;
         let mut chart = ChartBuilder::on(area)
             .caption(
                 format!(
@@ -611,6 +632,9 @@ where
             .map_err(plot::draw_err)?;
         chart
             .configure_mesh()
+            .light_line_style(WHITE)
+            .x_label_formatter(&|v| plot::tick(*v, 0))
+            .y_label_formatter(&|v| plot::tick(*v, 1))
             .x_desc("goal rewards in the batch")
             .y_desc("cosine similarity")
             .label_style(("sans-serif", font))
@@ -636,7 +660,9 @@ where
             ))
             .map_err(plot::draw_err)?
             .label("running mean (EWM α = 0.3)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], orange.stroke_width(3)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], orange.stroke_width(3))
+            });
         if let Some(c) = p.crossing {
             let grey = RGBColor(90, 90, 90);
             chart
@@ -648,7 +674,9 @@ where
                 ))
                 .map_err(plot::draw_err)?
                 .label(format!("crosses 0 at ≈{c:.1}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(1)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(1))
+                });
         }
         chart
             .configure_series_labels()
@@ -667,17 +695,31 @@ mod tests {
     use super::*;
     use crate::pipeline::stage::InputInstance;
 
-    fn gradient_input(dir: &Path, id: &str, rows: &[(&str, u64, Option<i64>, f64)]) -> InputInstance {
+    fn gradient_input(
+        dir: &Path,
+        id: &str,
+        rows: &[(&str, u64, Option<i64>, f64)],
+    ) -> InputInstance {
         let t = Table::new("cosines")
-            .with("update", Column::U64(rows.iter().map(|r| r.1 / 1600).collect()))
+            .with(
+                "update",
+                Column::U64(rows.iter().map(|r| r.1 / 1600).collect()),
+            )
             .with("env_steps", Column::U64(rows.iter().map(|r| r.1).collect()))
-            .with("task", Column::Str(rows.iter().map(|r| r.0.to_string()).collect()))
+            .with(
+                "task",
+                Column::Str(rows.iter().map(|r| r.0.to_string()).collect()),
+            )
             .with("batch", Column::I64((0..rows.len() as i64).collect()))
-            .with("goal_rewards", Column::OptI64(rows.iter().map(|r| r.2).collect()))
+            .with(
+                "goal_rewards",
+                Column::OptI64(rows.iter().map(|r| r.2).collect()),
+            )
             .with("cosine", Column::F64(rows.iter().map(|r| r.3).collect()));
         let folder = dir.join(id);
         std::fs::create_dir_all(&folder).expect("temp folder");
-        t.write_parquet(&folder.join("cosines.parquet")).expect("write table");
+        t.write_parquet(&folder.join("cosines.parquet"))
+            .expect("write table");
         InputInstance {
             stage: "gradients".into(),
             kind: "gradient-cosine",
@@ -737,12 +779,19 @@ mod tests {
 
     #[test]
     fn zero_crossing_of_a_running_mean_is_interpolated() {
-        let rows = [(0, 1, 1.0, 1.0), (4, 1, 0.0, 0.5), (8, 1, 0.0, -0.5), (9, 1, 0.0, 0.2)];
+        let rows = [
+            (0, 1, 1.0, 1.0),
+            (4, 1, 0.0, 0.5),
+            (8, 1, 0.0, -0.5),
+            (9, 1, 0.0, 0.2),
+        ];
         assert_eq!(zero_crossing(&rows), Some(6.0));
         assert_eq!(zero_crossing(&rows[..2]), None);
         assert_eq!(zero_crossing(&[(3, 1, -1.0, -1.0)]), Some(3.0));
         // Synthetic batches: +1 below 8 goal rewards, −1 from 8 on.
-        let points: Vec<(u64, f64)> = (0..20).map(|n| (n, if n < 8 { 1.0 } else { -1.0 })).collect();
+        let points: Vec<(u64, f64)> = (0..20)
+            .map(|n| (n, if n < 8 { 1.0 } else { -1.0 }))
+            .collect();
         let c = zero_crossing(&running_mean(&points, RUNNING_ALPHA)).expect("crosses");
         assert!((8.0..9.0).contains(&c), "{c}");
     }
@@ -768,7 +817,14 @@ mod tests {
     fn reward_panel_counts_batches_and_crossing() {
         let dir = tempfile::tempdir().expect("tempdir");
         let rows: Vec<(&str, u64, Option<i64>, f64)> = (0..30)
-            .map(|n| ("explore_bonus", 1600, Some(n), if n < 10 { 0.9 } else { -0.9 }))
+            .map(|n| {
+                (
+                    "explore_bonus",
+                    1600,
+                    Some(n),
+                    if n < 10 { 0.9 } else { -0.9 },
+                )
+            })
             .collect();
         let inputs = [gradient_input(dir.path(), "eb", &rows)];
         let fig = Fig12

@@ -34,6 +34,19 @@ pub fn steps_label(steps: f64) -> String {
     }
 }
 
+/// A tick label with `digits` decimals, without the sign of a negative zero.
+pub fn tick(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
+}
+
 /// The paper's marker of a category at `(x, y)` in backend pixels (■ numerical, × categorical,
 /// ▲ reward, ● control).
 pub fn marker<DB: DrawingBackend>(
@@ -180,12 +193,7 @@ where
     DB::ErrorType: 'static,
 {
     let (w, _) = area.dim_in_pixel();
-    let (x0, x1, y0, y1) = (
-        (w as i32) / 4,
-        (w as i32) * 3 / 4,
-        6,
-        6 + font as i32,
-    );
+    let (x0, x1, y0, y1) = ((w as i32) / 4, (w as i32) * 3 / 4, 6, 6 + font as i32);
     let steps = 100;
     for k in 0..steps {
         let xa = x0 + (x1 - x0) * k / steps;
@@ -230,6 +238,8 @@ mod tests {
         assert_eq!(steps_label(1_601_600.0), "1.6M");
         assert_eq!(steps_label(81_600.0), "82k");
         assert_eq!(steps_label(0.0), "0");
+        assert_eq!(tick(-0.0001, 2), "0.00");
+        assert_eq!(tick(-0.05, 2), "-0.05");
         assert_eq!(diverging(0.0, 1.0), RGBColor(255, 255, 255));
         assert_eq!(diverging(5.0, 1.0), RGBColor(178, 24, 43));
         assert_eq!(diverging(-1.0, 1.0), RGBColor(33, 102, 172));

@@ -85,7 +85,6 @@ fn tables_of(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
     (scores, fit)
 }
 
-
 /// Early example maps come from the checkpoint nearest this many env steps (the paper's early
 /// examples are at 1e5 and 2e5); late ones from the one nearest the report's `correlate_steps`.
 const EARLY_STEPS: u64 = 100_000;
@@ -359,7 +358,10 @@ fn examples(c: &Collected, score: Score, late: u64) -> Result<Vec<Example>, Figu
         let mut values = vec![f64::NAN; score.cells()];
         for r in 0..maps.num_rows() {
             if steps[r] == pick.env_steps && unit[r] == pick.unit && kind[r] == score.kind() {
-                if let Some(v) = usize::try_from(cell[r]).ok().and_then(|i| values.get_mut(i)) {
+                if let Some(v) = usize::try_from(cell[r])
+                    .ok()
+                    .and_then(|i| values.get_mut(i))
+                {
                     *v = value[r];
                 }
             }
@@ -383,7 +385,11 @@ fn examples_table(name: &'static str, c: &Collected, ex: &[Example]) -> Table {
     Table::new(name)
         .with(
             "group",
-            Column::Str(ex.iter().map(|e| c.agents[e.pick.agent].group.clone()).collect()),
+            Column::Str(
+                ex.iter()
+                    .map(|e| c.agents[e.pick.agent].group.clone())
+                    .collect(),
+            ),
         )
         .with(
             "agent",
@@ -397,8 +403,14 @@ fn examples_table(name: &'static str, c: &Collected, ex: &[Example]) -> Table {
             "env_steps",
             Column::U64(ex.iter().map(|e| e.pick.env_steps).collect()),
         )
-        .with("unit", Column::I64(ex.iter().map(|e| e.pick.unit).collect()))
-        .with("score", Column::F64(ex.iter().map(|e| e.pick.score).collect()))
+        .with(
+            "unit",
+            Column::I64(ex.iter().map(|e| e.pick.unit).collect()),
+        )
+        .with(
+            "score",
+            Column::F64(ex.iter().map(|e| e.pick.score).collect()),
+        )
 }
 
 fn examples_decl(name: &'static str) -> TableDecl {
@@ -431,7 +443,10 @@ fn resultant(values: &[f64], positive: bool) -> (f64, f64) {
     if sum == 0.0 {
         return (0.0, 0.0);
     }
-    ((sx * sx + sy * sy).sqrt() / sum.abs(), (sy / sum).atan2(sx / sum))
+    (
+        (sx * sx + sy * sy).sqrt() / sum.abs(),
+        (sy / sum).atan2(sx / sum),
+    )
 }
 
 /// φ_k = −π + 2πk/n.
@@ -711,10 +726,7 @@ where
     let x_max = c.rows.iter().map(|r| r.env_steps).max().unwrap_or(1) as f64 * 1.04;
     let mut chart = ChartBuilder::on(area)
         .caption(
-            format!(
-                "B: agent {} score over training (mean ± SD)",
-                score.kind()
-            ),
+            format!("B: agent {} score over training (mean ± SD)", score.kind()),
             ("sans-serif", font * 6 / 5),
         )
         .margin(12)
@@ -724,6 +736,7 @@ where
         .map_err(plot::draw_err)?;
     chart
         .configure_mesh()
+        .light_line_style(WHITE)
         .x_labels(7)
         .x_label_formatter(&|v| steps_label(*v))
         .x_desc("environment steps")
@@ -756,7 +769,12 @@ where
         let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
         if label == "Control" {
             chart
-                .draw_series(DashedLineSeries::new(line.clone(), 8, 5, col.stroke_width(2)))
+                .draw_series(DashedLineSeries::new(
+                    line.clone(),
+                    8,
+                    5,
+                    col.stroke_width(2),
+                ))
                 .map_err(plot::draw_err)?;
         } else {
             chart
@@ -833,6 +851,7 @@ where
         .map_err(plot::draw_err)?;
     chart
         .configure_mesh()
+        .light_line_style(WHITE)
         .x_desc(match score {
             Score::Spatial => "agent spatial score S",
             Score::Direction => "agent direction score",
@@ -851,7 +870,10 @@ where
             .map_err(plot::draw_err)?;
     }
     chart
-        .draw_series(pts.iter().map(|&(x, y, col)| Circle::new((x, y), 6, col.filled())))
+        .draw_series(
+            pts.iter()
+                .map(|&(x, y, col)| Circle::new((x, y), 6, col.filled())),
+        )
         .map_err(plot::draw_err)?;
     Ok(())
 }
@@ -899,7 +921,7 @@ impl Figure for Fig13 {
         "Fig. 13: spatial representations"
     }
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["representation-score"]
@@ -950,12 +972,16 @@ impl Figure for Fig13 {
             "<p>Spatial activation maps of first-actor-layer units (§I.2: exponential kernel \
              σ = 20 on the 30 × 30 grid, rim and random start sets averaged, mean subtracted; \
              north up) and the spatial score S (§I.3). The paper's examples (Fig. 13A): 0.525, \
-             0.385, 0.418 early, 0.548, 0.691, 0.466 late. B: agent S (mean over the 16 units) \
-             per condition, mean ± SD over agents, control dashed; hollow circles: the paper's \
-             values at ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after \
-             ≈1e6). ",
+             0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
         );
-        html.push_str(&text);
+        html.push_str(&text.replace(
+            "<ul>",
+            "<p>B: agent S (mean over the 16 units) per condition, mean ± SD over agents, \
+             control dashed; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; \
+             categorical > numerical > control, stable after ≈1e6). Our S is higher than the \
+             paper's throughout (see docs/representation.md); the ordering is what compares. \
+             At the late checkpoint:</p>\n<ul>",
+        ));
         html.push_str(
             "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
              <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
@@ -998,7 +1024,7 @@ impl Figure for Fig14 {
         "Fig. 14: direction representations"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["representation-score"]
@@ -1011,8 +1037,14 @@ impl Figure for Fig14 {
     }
 
     fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables)) =
-            draw_figure(self, Score::Direction, "direction_examples", src, style, out)?
+        let Some((text, tables)) = draw_figure(
+            self,
+            Score::Direction,
+            "direction_examples",
+            src,
+            style,
+            out,
+        )?
         else {
             return Ok(Drawing::Skipped(
                 "the report has no representation-score inputs".into(),
@@ -1023,12 +1055,14 @@ impl Figure for Fig14 {
              sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, rim and \
              random sets averaged): one dot per angle on a circle (east = right, north = up), \
              coloured by value; red/blue arrows: resultants of the positive/negative values, \
-             pointing where they concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). B: agent \
-             direction score per condition, mean ± SD over agents, control dashed; hollow \
-             circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward task \
-             above control, heading tasks best). ",
+             pointing where they concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
         );
-        html.push_str(&text);
+        html.push_str(&text.replace(
+            "<ul>",
+            "<p>B: agent direction score per condition, mean ± SD over agents, control dashed; \
+             hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
+             task above control, heading tasks best). At the late checkpoint:</p>\n<ul>",
+        ));
         Ok(Drawing::Drawn {
             caption: html,
             tables,
@@ -1104,14 +1138,20 @@ mod tests {
             .with("env_steps", Column::U64(steps.to_vec()))
             .with("spatial_score", Column::F64(scores.to_vec()))
             .with("direction_score", Column::F64(scores.to_vec()))
-            .with("direct_fraction", Column::OptF64(vec![None, Some(scores[1])]))
+            .with(
+                "direct_fraction",
+                Column::OptF64(vec![None, Some(scores[1])]),
+            )
             .with_meta("param.aux", aux)
             .with_meta("param.seed", "0");
         agent
             .write_parquet(&folder.join("agent.parquet"))
             .expect("agent");
         let units = Table::new("scores")
-            .with("env_steps", Column::U64(vec![steps[0], steps[0], steps[1], steps[1]]))
+            .with(
+                "env_steps",
+                Column::U64(vec![steps[0], steps[0], steps[1], steps[1]]),
+            )
             .with("unit", Column::I64(vec![0, 1, 0, 1]))
             .with("spatial_score", Column::F64(vec![0.1, 0.2, 0.4, 0.3]))
             .with("direction_score", Column::F64(vec![0.3, 0.2, 0.1, 0.4]));
@@ -1173,7 +1213,11 @@ mod tests {
         let names: Vec<&str> = tables.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(
             names,
-            ["representation_scores", "representation_vs_direct", "spatial_examples"]
+            [
+                "representation_scores",
+                "representation_vs_direct",
+                "spatial_examples"
+            ]
         );
         // Control first (paper order); its best early unit is unit 1, late unit 0.
         let ex = &tables[2];
