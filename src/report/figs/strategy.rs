@@ -176,8 +176,7 @@ impl Figure for Fig05 {
         if groups.is_empty() {
             return Ok(Drawing::Skipped("the report has no classify inputs".into()));
         }
-        let mut order: Vec<(String, (usize, BTreeMap<u64, (u64, [u64; 5])>))> =
-            groups.into_iter().collect();
+        let mut order: Vec<_> = groups.into_iter().collect();
         if src.group_by == "aux" {
             order.sort_by_key(|(g, _)| condition(g));
         }
