@@ -136,7 +136,7 @@ impl Figure for Fig11 {
         "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)"
     }
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["gradient-cosine"]
