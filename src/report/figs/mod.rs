@@ -3,9 +3,12 @@
 
 pub mod arena;
 pub mod aux_losses;
+pub mod biology;
 pub mod fwqp;
+pub mod gradients;
 pub mod learning;
 pub mod performance;
+pub mod plot;
 pub mod representation;
 pub mod strategy;
 
@@ -20,6 +23,10 @@ pub const FIGURES: &[&dyn Figure] = &[
     &strategy::Fig05,
     &aux_losses::Fig07,
     &performance::Fig08,
+    &gradients::Fig11,
+    &gradients::Fig12,
     &representation::Fig13,
+    &representation::Fig14,
     &fwqp::Fig15,
+    &biology::Fig16,
 ];
