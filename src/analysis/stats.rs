@@ -4,6 +4,20 @@
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
+/// Arithmetic mean (NaN for no values).
+pub fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Sample standard deviation (ddof = 1, as pandas' `std()`; NaN below two values).
+pub fn sample_sd(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let m = mean(v);
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
 /// Mean and two-sided confidence interval from the Student t distribution (df = n − 1, scale =
 /// the standard error of the mean), as scipy's `t.interval(level, n-1, mean, sem)`. With fewer
 /// than two values the interval is the mean itself.

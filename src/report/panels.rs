@@ -213,6 +213,20 @@ where
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(err)?;
+    if items.iter().all(|b| b.values.is_empty()) {
+        // Runs shorter than the phase (a quickstart's 1M steps has no "late" point at 2.9e6).
+        let (px, py) =
+            chart.backend_coord(&((n as f64 - 1.0) / 2.0, (y_range.0 + y_range.1) / 2.0));
+        let style = ("sans-serif", font).into_font().color(&BLACK.mix(0.6)).pos(
+            plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ),
+        );
+        let (ox, oy) = area.get_base_pixel();
+        area.draw_text("no agent trained this long", &style, (px - ox, py - oy))
+            .map_err(err)?;
+    }
     let half = 0.3;
     for (k, b) in items.iter().enumerate() {
         let Some([lo, q1, med, q3, hi]) = box_stats(&b.values) else {

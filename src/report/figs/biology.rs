@@ -22,7 +22,7 @@ const PANELS: [(&str, &[&str]); 3] = [
         &["mouse", "mice", "rat", "rodent"],
     ),
     ("Humans (Schoenfeld et al. 2017)", &["human", "humans"]),
-    ("RL agents (Faced Wall)", &["agent", "agents", "rl"]),
+    ("RL agents", &["agent", "agents", "rl"]),
 ];
 
 /// One bar: source, phase, spatial fraction, episodes/trials, env steps.
@@ -88,7 +88,7 @@ impl Figure for Fig16 {
         "Fig. 16: spatial strategy use early and late — mice, humans, RL agents"
     }
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["compare-to-biology"]
@@ -161,9 +161,10 @@ impl Figure for Fig16 {
             ));
         }
         let caption = format!(
-            "Share of spatial strategies early and late in learning (§J). RL agents: Faced Wall, \
-             North Poster, batch 1600, early = checkpoint nearest 80,000 steps, late = nearest \
-             1,600,000; spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
+            "Share of spatial strategies early and late in learning (§J). RL agents: those of \
+             the compare-to-biology input (the paper's: Faced Wall, North Poster, batch 1600), \
+             early and late = their checkpoints nearest the stage's early and late steps \
+             (default 80,000 and 1,600,000, §E.1); spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
              circling, over the agents' 100 evaluation episodes each. Ours: {ours}the paper \
              (§K.9, 10 agents) states only that spatial use rises early → late in mice, humans \
              and FW agents. {}\n{}",

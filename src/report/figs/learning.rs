@@ -3,6 +3,7 @@
 //! performance per series.
 
 use crate::analysis::curves::{smooth, EpisodeSeries, PAPER_ALPHA, PAPER_SPACING};
+use crate::analysis::stats::sample_sd as sd;
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::{render, Series, SIZE};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
@@ -17,15 +18,6 @@ use std::path::Path;
 const FINAL_WINDOW: u64 = 100_000;
 
 pub struct Fig04;
-
-fn sd(v: &[f64]) -> f64 {
-    let n = v.len() as f64;
-    if v.len() < 2 {
-        return f64::NAN;
-    }
-    let m = v.iter().sum::<f64>() / n;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-}
 
 fn table_err(id: &str, e: crate::table::TableError) -> FigureError {
     FigureError::Input {

@@ -5,7 +5,7 @@
 //! param `aux` (paper names), whatever the report's `group_by`.
 
 use crate::analysis::curves::{smooth, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING};
-use crate::analysis::stats::ttest_ind;
+use crate::analysis::stats::{mean, sample_sd, ttest_ind};
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::SKIP_POINTS;
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
@@ -97,19 +97,6 @@ pub fn compare(task: &[f64], control: &[f64]) -> Option<(f64, f64, &'static str,
     Some((t, p, stars(p), colour))
 }
 
-pub fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
-/// Sample standard deviation (ddof = 1; NaN below two values).
-pub fn sd(v: &[f64]) -> f64 {
-    if v.len() < 2 {
-        return f64::NAN;
-    }
-    let m = mean(v);
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
-}
-
 pub fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
@@ -192,7 +179,7 @@ pub fn tests_table(name: &str, rows: &[TestRow]) -> Table {
         )
         .with("median", col_f(&|r| median(&r.values)))
         .with("mean", col_f(&|r| mean(&r.values)))
-        .with("sd", col_f(&|r| sd(&r.values)))
+        .with("sd", col_f(&|r| sample_sd(&r.values)))
         .with(
             "t",
             Column::OptF64(rows.iter().map(|r| r.test.map(|t| t.0)).collect()),
@@ -321,7 +308,7 @@ impl Figure for Fig08 {
         "Fig. 8: auxiliary tasks' effect on performance"
     }
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["train"]

@@ -4,6 +4,7 @@
 //! agents); C: the fit of late direct-strategy use on agent score (§I.6, R²).
 
 use super::plot::{self, colour_bar, diverging, input_err, legend_row, steps_label, Key};
+use crate::analysis::stats::{mean, sample_sd as sd};
 use crate::pipeline::stage::{InputInstance, TableDecl};
 use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, series_label, Category};
@@ -29,19 +30,6 @@ struct ScoreRow {
 
 /// `(score, agents, slope, intercept, r²)` of direct-strategy use on agent score (Figs. 13C/14C).
 type Fit = (String, u64, f64, f64, f64);
-
-fn sd(v: &[f64]) -> f64 {
-    let n = v.len() as f64;
-    if v.len() < 2 {
-        return f64::NAN;
-    }
-    let m = v.iter().sum::<f64>() / n;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
-}
-
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
 
 fn tables_of(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
     let scores = Table::new("representation_scores")
