@@ -748,9 +748,12 @@ fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
     let file = write_pipeline(dir.path(), TINY);
     let o = mwm(dir.path(), &["run", &file, "-j", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // The tiny agents train 1,280 steps: too short for aux losses (drawn from 20k steps), and the
+    // pipeline has no classify, gradient, representation or biology stage.
+    let skipped = "9 skipped for want of data (fig03, fig05, fig07, fig11, fig12, fig13, fig14, fig15, fig16)";
     assert_eq!(
         redraw_note(&o),
-        "curves: redrew fig01, fig02, fig04; 0 unchanged; 3 skipped for want of data (fig03, fig05, fig13)"
+        format!("curves: redrew fig01, fig02, fig04, fig08; 0 unchanged; {skipped}")
     );
     assert!(dir.path().join("reports/tiny/index.html").is_file());
     let page = std::fs::read_to_string(dir.path().join("reports/tiny/index.html")).unwrap();
@@ -769,7 +772,7 @@ fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         redraw_note(&o),
-        "curves: redrew fig04; 2 unchanged; 3 skipped for want of data (fig03, fig05, fig13)"
+        format!("curves: redrew fig04; 3 unchanged; {skipped}")
     );
     assert!(
         summary(&o).starts_with("1 ran, 0 cached, 0 failed"),
@@ -792,7 +795,7 @@ fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
     );
     assert_eq!(redraw_note(&o), "");
 
-    // A training param: the agents retrain and only the figure reading them is redrawn.
+    // A training param: the agents retrain and only the figures reading them are redrawn.
     let o = mwm(
         dir.path(),
         &["run", &file, "--set", "train.lr=0.0003", "--set", style],
@@ -800,7 +803,7 @@ fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         redraw_note(&o),
-        "curves: redrew fig04; 2 unchanged; 3 skipped for want of data (fig03, fig05, fig13)"
+        format!("curves: redrew fig04, fig08; 2 unchanged; {skipped}")
     );
 
     // `report` does not train: with inputs missing, the report is skipped and says so.
