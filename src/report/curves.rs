@@ -57,8 +57,8 @@ where
     chart
         .configure_mesh()
         .x_desc("environment steps")
-        .y_desc("episode length")
-        .x_label_formatter(&|v| super::strategies::steps_label(v.round() as u64))
+        .y_desc("episode length (steps)")
+        .x_label_formatter(&|v| super::figs::plot::steps_label(*v))
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()

@@ -29,15 +29,6 @@ fn err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String
     e.to_string()
 }
 
-/// Tick label of an env-step axis: `0`, `0.5M`, `1.0M`, …
-pub fn steps_label(v: &f64) -> String {
-    if *v == 0.0 {
-        "0".into()
-    } else {
-        format!("{:.1}M", v / 1e6)
-    }
-}
-
 /// Tick label of a value axis spanning `span`: no decimals past 20, else one or two.
 pub fn value_label(span: f64) -> impl Fn(&f64) -> String {
     let digits = if span >= 20.0 {
@@ -77,7 +68,7 @@ where
         .x_desc("environment steps")
         .y_desc(axes.y_desc)
         .x_labels(7)
-        .x_label_formatter(&steps_label)
+        .x_label_formatter(&|v| crate::report::figs::plot::steps_label(*v))
         .y_label_formatter(&value_label(axes.y_range.1 - axes.y_range.0))
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))

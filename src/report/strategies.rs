@@ -69,7 +69,9 @@ where
             .x_labels(n)
             .x_label_formatter(&|v| {
                 let k = v.round() as usize;
-                steps.get(k).map_or_else(String::new, |&s| steps_label(s))
+                steps
+                    .get(k)
+                    .map_or_else(String::new, |&s| super::figs::plot::steps_label(s as f64))
             })
             .y_desc("fraction of episodes")
             .x_desc("environment steps")
@@ -124,17 +126,6 @@ where
             .map_err(e)?;
     }
     Ok(())
-}
-
-/// `1.6M`, `82k`, `1600`: short enough for a tick label, distinct for the paper's checkpoints.
-pub fn steps_label(s: u64) -> String {
-    if s >= 1_000_000 {
-        format!("{:.1}M", s as f64 / 1e6)
-    } else if s >= 10_000 {
-        format!("{:.0}k", s as f64 / 1e3)
-    } else {
-        s.to_string()
-    }
 }
 
 /// One §G.2 image per strategy, captioned (Fig. 3).

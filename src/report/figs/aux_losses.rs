@@ -93,7 +93,7 @@ impl Figure for Fig07 {
         "Fig. 7: auxiliary losses"
     }
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["train"]

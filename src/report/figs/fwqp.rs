@@ -105,7 +105,7 @@ impl Figure for Fig15 {
         "Fig. 15: combined Faced Wall + Quadrant Position"
     }
     fn version(&self) -> u32 {
-        3
+        4
     }
     fn reads(&self) -> &'static [&'static str] {
         &["train", "representation-score"]

@@ -34,7 +34,7 @@ impl Figure for Fig04 {
         "Figs. 4 and 6: learning curves"
     }
     fn version(&self) -> u32 {
-        1
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["train"]

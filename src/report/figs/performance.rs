@@ -308,7 +308,7 @@ impl Figure for Fig08 {
         "Fig. 8: auxiliary tasks' effect on performance"
     }
     fn version(&self) -> u32 {
-        3
+        4
     }
     fn reads(&self) -> &'static [&'static str] {
         &["train"]

@@ -129,7 +129,7 @@ impl Figure for Fig05 {
         "Figs. 5, 9, 10: strategy usage over training"
     }
     fn version(&self) -> u32 {
-        1
+        2
     }
     fn reads(&self) -> &'static [&'static str] {
         &["classify"]
