@@ -29,6 +29,7 @@ stages:
   representation: {kind: representation-score, inputs: [checkpoints, strategies]}
   gradients: {kind: gradient-cosine, inputs: [checkpoints], params: {warmup_batches: 1, warmup_steps: 4, batches: 2, batch_steps: 4, reference_batches: 1, reference_steps: 8}}
   biology: {kind: compare-to-biology, inputs: [strategies]}
+  findings: {kind: findings, inputs: [curves]}
 ";
 
 struct Quiet;

@@ -6,6 +6,7 @@ pub mod animal;
 pub mod biology;
 pub mod classify;
 pub mod curves;
+pub mod findings;
 pub mod forest;
 pub mod gradients;
 pub mod images;

@@ -87,6 +87,25 @@ pub fn ttest_ind(a: &[f64], b: &[f64]) -> Option<(f64, f64)> {
     Some((t, p))
 }
 
+/// The same test from each sample's mean, sample SD and size (what a summary table keeps), for
+/// comparisons read from tables that no longer hold the values themselves.
+pub fn ttest_from_summary(a: (f64, f64, usize), b: (f64, f64, usize)) -> Option<(f64, f64)> {
+    let ((ma, sa, na), (mb, sb, nb)) = (a, b);
+    if na < 2 || nb < 2 {
+        return None;
+    }
+    let (na, nb) = (na as f64, nb as f64);
+    let df = na + nb - 2.0;
+    let pooled = (sa * sa * (na - 1.0) + sb * sb * (nb - 1.0)) / df;
+    let se = (pooled * (1.0 / na + 1.0 / nb)).sqrt();
+    if se == 0.0 || !se.is_finite() {
+        return None;
+    }
+    let t = (ma - mb) / se;
+    let dist = StudentsT::new(0.0, 1.0, df).ok()?;
+    Some((t, (2.0 * dist.sf(t.abs())).min(1.0)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -117,6 +136,21 @@ mod tests {
         assert!((r2 - 0.7745966692414835f64.powi(2)).abs() < 1e-12);
         assert_eq!(linregress(&[1.0, 1.0], &[0.0, 1.0]), None);
         assert_eq!(linregress(&[1.0], &[0.0]), None);
+    }
+
+    #[test]
+    fn ttest_from_summary_equals_the_test_on_the_values() {
+        let a = [103.5, 97.2, 110.8, 88.1, 101.0, 95.5];
+        let b = [70.2, 64.9, 81.3, 75.0];
+        let (t, p) = ttest_ind(&a, &b).unwrap();
+        let s = |v: &[f64]| (mean(v), sample_sd(v), v.len());
+        let (t2, p2) = ttest_from_summary(s(&a), s(&b)).unwrap();
+        assert!(
+            (t - t2).abs() < 1e-12 && (p - p2).abs() < 1e-12,
+            "{t} {t2} {p} {p2}"
+        );
+        assert_eq!(ttest_from_summary((1.0, 0.5, 1), s(&b)), None);
+        assert_eq!(ttest_from_summary((1.0, 0.0, 3), (1.0, 0.0, 3)), None);
     }
 
     #[test]

@@ -82,9 +82,53 @@ pub struct RunDisplay {
     multi: Option<indicatif::MultiProgress>,
     overall: Option<ProgressBar>,
     quiet: bool,
+    study: std::sync::Mutex<Study>,
+}
+
+/// Study-level progress: instances finished of all, and the estimated seconds of those left (from
+/// `plan`'s rates; instances of kinds never run on this store add nothing, and say so).
+struct Study {
+    done: u64,
+    total: u64,
+    jobs: usize,
+    left: std::collections::HashMap<String, Option<f64>>,
+}
+
+impl Study {
+    fn finish(&mut self, id: &str) -> String {
+        self.done += 1;
+        self.left.remove(id);
+        let seconds: f64 = self.left.values().flatten().sum();
+        let unknown = self.left.values().filter(|v| v.is_none()).count();
+        let eta = mwm_pipe::pipeline::estimate::duration(seconds / self.jobs.max(1) as f64);
+        let more = if unknown > 0 {
+            format!(" + {unknown} unmeasured")
+        } else {
+            String::new()
+        };
+        format!(
+            "[{}/{} instances, ETA ≈ {eta}{more}]",
+            self.done, self.total
+        )
+    }
 }
 
 impl RunDisplay {
+    /// `expected`: per instance id, its estimated seconds (None: no rate); `jobs`: workers.
+    pub fn with_estimate(
+        total: u64,
+        quiet: bool,
+        expected: Vec<(String, Option<f64>)>,
+        jobs: usize,
+    ) -> Self {
+        let d = RunDisplay::new(total, quiet);
+        if let Ok(mut s) = d.study.lock() {
+            s.jobs = jobs;
+            s.left = expected.into_iter().collect();
+        }
+        d
+    }
+
     pub fn new(total: u64, quiet: bool) -> Self {
         let tty = !quiet && std::io::stderr().is_terminal();
         let multi = tty.then(indicatif::MultiProgress::new);
@@ -92,7 +136,7 @@ impl RunDisplay {
             let b = m.add(ProgressBar::new(total));
             b.set_style(
                 ProgressStyle::with_template(
-                    "{prefix:>12} [{bar:30}] {pos}/{len} instances {elapsed}",
+                    "{prefix:>12} [{bar:30}] {pos}/{len} instances {elapsed} {msg}",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),
@@ -104,6 +148,12 @@ impl RunDisplay {
             multi,
             overall,
             quiet,
+            study: std::sync::Mutex::new(Study {
+                done: 0,
+                total,
+                jobs: 1,
+                left: std::collections::HashMap::new(),
+            }),
         }
     }
 
@@ -171,11 +221,19 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
 
     fn finished(&self, id: &str, outcome: &mwm_pipe::pipeline::exec::Outcome) {
         use mwm_pipe::pipeline::exec::Outcome;
+        let progress = self
+            .study
+            .lock()
+            .map(|mut s| s.finish(id))
+            .unwrap_or_default();
         if let Some(o) = &self.overall {
             o.inc(1);
+            o.set_message(progress.clone());
         }
         match outcome {
-            Outcome::Ran { seconds } => self.line(format!("ran    {id} in {seconds:.1} s")),
+            Outcome::Ran { seconds } => {
+                self.line(format!("ran    {id} in {seconds:.1} s {progress}"))
+            }
             Outcome::Cached => {}
             Outcome::Failed { message, log } => {
                 self.line(format!("FAILED {id}: {message} (log: {})", log.display()))

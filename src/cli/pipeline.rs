@@ -102,6 +102,8 @@ pub fn plan(
         return plan_slurm(&p, dirs, &st, json);
     }
     let count = |l: &str| st.iter().filter(|s| s.label() == l).count();
+    let rates = mwm_pipe::pipeline::estimate::measured(&dirs.store, &registry());
+    let estimate = mwm_pipe::pipeline::estimate::estimate(&p, &st, &rates);
     if json {
         let instances: Vec<serde_json::Value> = p
             .instances
@@ -117,10 +119,17 @@ pub fn plan(
                 })
             })
             .collect();
+        let est: Vec<serde_json::Value> = estimate
+            .iter()
+            .map(|e| {
+                serde_json::json!({"kind": e.kind, "instances": e.instances, "seconds": e.seconds, "unmeasured": e.unmeasured})
+            })
+            .collect();
         let v = serde_json::json!({
             "pipeline": p.name,
             "instances": instances,
             "totals": {"cached": count("cached"), "missing": count("missing"), "stale": count("stale")},
+            "estimate": est,
         });
         println!("{v}");
     } else {
@@ -140,8 +149,41 @@ pub fn plan(
             count("missing"),
             count("stale")
         );
+        print_estimate(&estimate);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The compute estimate under the plan: per kind, then the total and its share per core.
+fn print_estimate(estimate: &[mwm_pipe::pipeline::estimate::KindEstimate]) {
+    use mwm_pipe::pipeline::estimate::duration;
+    if estimate.is_empty() {
+        return;
+    }
+    println!(
+        "compute estimate (rates of this store's earlier instances, as they ran on this machine):"
+    );
+    let width = estimate.iter().map(|e| e.kind.len()).max().unwrap_or(0);
+    for e in estimate {
+        let unmeasured = if e.unmeasured > 0 {
+            format!(" + {} never run here (no rate)", e.unmeasured)
+        } else {
+            String::new()
+        };
+        println!(
+            "  {:<width$}  {:>6} instances  {:>14}{unmeasured}",
+            e.kind,
+            e.instances,
+            duration(e.seconds)
+        );
+    }
+    let total: f64 = estimate.iter().map(|e| e.seconds).sum();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "  total {} of instance time; ≈ {} with -j {cores} if the instances keep every core busy",
+        duration(total),
+        duration(total / cores as f64)
+    );
 }
 
 /// `plan --executor slurm`: the arrays `run` would submit, stage by stage.
@@ -239,7 +281,51 @@ pub fn report(
         upstream: false,
         ..Default::default()
     };
-    run_pipeline(args, dirs, &opts, quiet, Some(ExecutorKind::Local))
+    let mut p = p;
+    for note in draw_what_exists(&mut p, dirs) {
+        if !quiet {
+            eprintln!("{note}");
+        }
+    }
+    run_loaded(p, args, dirs, &opts, quiet, Some(ExecutorKind::Local))
+}
+
+/// While a study runs, a report draws from the inputs that exist: each publishing instance keeps
+/// the inputs the store holds (and other publishing instances, drawn in the same run), and is
+/// keyed anew on them, so a mid-study report is its own store entry and the finished study's
+/// report is still computed in full. Returns a note per report that lacks inputs.
+fn draw_what_exists(
+    p: &mut mwm_pipe::pipeline::Pipeline,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+) -> Vec<String> {
+    let store = mwm_pipe::pipeline::store::Store::new(&dirs.store);
+    let mut notes = Vec::new();
+    for i in 0..p.instances.len() {
+        if !p.stages[p.instances[i].stage].kind.publishes() {
+            continue;
+        }
+        let all = p.instances[i].inputs.len();
+        let kept: Vec<usize> = p.instances[i]
+            .inputs
+            .iter()
+            .copied()
+            .filter(|&j| {
+                let s = &p.stages[p.instances[j].stage];
+                s.kind.publishes() || store.exists(s.kind.kind(), &p.instances[j].key)
+            })
+            .collect();
+        if kept.len() < all && !kept.is_empty() {
+            notes.push(format!(
+                "{}: drawing from the {} of its {all} inputs that are computed (the study is not \
+                 finished)",
+                p.instances[i].id,
+                kept.len()
+            ));
+            p.instances[i].inputs = kept;
+        }
+    }
+    mwm_pipe::pipeline::key::assign_keys(p);
+    notes
 }
 
 /// `mwm-pipe bench report`.
@@ -303,10 +389,31 @@ pub fn run_pipeline(
     quiet: bool,
     executor: Option<ExecutorKind>,
 ) -> Result<ExitCode> {
+    run_loaded(load_pipeline(args)?, args, dirs, opts, quiet, executor)
+}
+
+fn run_loaded(
+    p: mwm_pipe::pipeline::Pipeline,
+    args: &PipelineArgs,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    opts: &mwm_pipe::pipeline::exec::RunOptions,
+    quiet: bool,
+    executor: Option<ExecutorKind>,
+) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Outcome};
-    let p = load_pipeline(args)?;
     tch::set_num_threads(1);
-    let display = super::RunDisplay::new(p.instances.len() as u64, quiet);
+    let expected = {
+        use mwm_pipe::pipeline::estimate;
+        let st = statuses(&p, dirs);
+        let rates = estimate::measured(&dirs.store, &registry());
+        p.instances
+            .iter()
+            .map(|i| i.id.clone())
+            .zip(estimate::instance_seconds(&p, &st, &rates))
+            .collect()
+    };
+    let display =
+        super::RunDisplay::with_estimate(p.instances.len() as u64, quiet, expected, opts.jobs);
     let summary = match executor.unwrap_or(p.executor.kind) {
         ExecutorKind::Local => exec::run(&p, dirs, opts, &display)?,
         ExecutorKind::Slurm => {

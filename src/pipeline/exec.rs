@@ -352,6 +352,16 @@ pub fn run(
         }
     }
     let mut budget = jobs;
+    // Keys being computed: an instance whose key another instance of this run is computing (two
+    // studies' stages naming one agent) waits for it and then finds it stored, instead of holding a
+    // worker while it waits on the lock.
+    let mut busy: std::collections::HashSet<(&str, &str)> = std::collections::HashSet::new();
+    let key_of = |i: usize| {
+        (
+            p.stages[p.instances[i].stage].kind.kind(),
+            p.instances[i].key.as_str(),
+        )
+    };
     std::thread::scope(|scope| {
         let (tx, rx) = mpsc::channel::<(usize, Outcome)>();
         let mut in_flight = 0usize;
@@ -381,10 +391,11 @@ pub fn run(
                     continue;
                 }
                 let threads = p.stages[p.instances[i].stage].threads.min(jobs);
-                if threads > budget {
+                if threads > budget || busy.contains(&key_of(i)) {
                     continue;
                 }
                 budget -= threads;
+                busy.insert(key_of(i));
                 running[i] = true;
                 in_flight += 1;
                 let tx = tx.clone();
@@ -405,6 +416,7 @@ pub fn run(
             let Ok((i, o)) = rx.recv() else { break };
             in_flight -= 1;
             running[i] = false;
+            busy.remove(&key_of(i));
             budget += p.stages[p.instances[i].stage].threads.min(jobs);
             observer.finished(&p.instances[i].id, &o);
             outcome[i] = Some(o);

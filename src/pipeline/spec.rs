@@ -522,6 +522,42 @@ pub fn load(
             });
         }
     }
+    // `--set matrix.AXIS=VALUES` replaces an axis's values before any stage reads them, so a
+    // reduced study (`--set matrix.seed='{range: [0, 3]}'`) expands exactly as if the file said so.
+    let mut overridden: Vec<String> = Vec::new();
+    for o in overrides.iter().filter(|o| o.stage == MATRIX) {
+        overridden.push(o.param.clone());
+        let field = format!("{MATRIX}.{}", o.param);
+        let Some(axis) = axes.iter_mut().find(|a| a.name == o.param) else {
+            return Err(SpecError {
+                file: "--set".into(),
+                pos: Pos::default(),
+                field,
+                message: format!("no matrix axis `{}` in {file}", o.param),
+                hint: Some(if axes.is_empty() {
+                    "the pipeline has no `matrix`".into()
+                } else {
+                    format!(
+                        "matrix axes: {}",
+                        axes.iter()
+                            .map(|a| a.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                }),
+            });
+        };
+        let node = relocate(
+            yaml::parse(&o.value)
+                .unwrap_or(Node::Scalar(Scalar::Str(o.value.clone()), Pos::default())),
+        );
+        // A single value is an axis of one value.
+        let node = match node {
+            Node::Scalar(..) => Node::Seq(vec![node.clone()], node.pos()),
+            other => other,
+        };
+        axis.values = axis_values(&ctx, &o.param, &node)?;
+    }
 
     let mut defaults: BTreeMap<String, Vec<(String, Pos, Node)>> = BTreeMap::new();
     if let Some((_, _, d)) = get("defaults") {
@@ -566,6 +602,14 @@ pub fn load(
                 &f,
                 format!("`{sname}` is not a valid stage name"),
                 Some("use letters, digits, `_` and `-`".into()),
+            ));
+        }
+        if sname == MATRIX {
+            return Err(ctx.err(
+                *spos,
+                &f,
+                format!("`{MATRIX}` cannot name a stage"),
+                Some("`--set matrix.AXIS=…` overrides a matrix axis; rename the stage".into()),
             ));
         }
         let items = ctx.map(snode, &f)?;
@@ -649,6 +693,11 @@ pub fn load(
                     };
                     let text = sv.text();
                     let k = axes[idx].values.iter().position(|x| x.text() == text);
+                    // An axis narrowed by `--set matrix.…` keeps what `where` names of it: a
+                    // reduced study drops the values it no longer has instead of failing.
+                    if k.is_none() && overridden.contains(a) {
+                        continue;
+                    }
                     let Some(k) = k else {
                         return Err(ctx.err(
                             *vp,
@@ -711,7 +760,7 @@ pub fn load(
         ));
     }
 
-    for o in overrides {
+    for o in overrides.iter().filter(|o| o.stage != MATRIX) {
         let Some((d, _)) = decls.iter_mut().find(|(d, _)| d.name == o.stage) else {
             return Err(SpecError {
                 file: "--set".into(),
@@ -827,6 +876,9 @@ pub fn load(
 }
 
 /// The scheduler fields a stage's `resources`, an `executor.kinds` entry and `executor` share.
+/// The `--set` prefix that overrides a matrix axis instead of a stage param.
+const MATRIX: &str = "matrix";
+
 const SLURM_FIELDS: &[&str] = &["partition", "account", "time", "memory", "cpus", "pack"];
 
 /// The scheduler fields of a mapping (other keys are checked by the caller).

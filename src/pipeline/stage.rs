@@ -268,6 +268,9 @@ pub trait Stage: Sync {
     fn publishes(&self) -> bool;
     /// The random seed among the resolved params, recorded in every entry's metadata.
     fn seed(&self, params: &Canonical) -> Option<u64>;
+    /// How much work an instance is, as `(class, units)`: rates measured on stored instances of a
+    /// class estimate the others (`plan`'s compute estimate, src/pipeline/estimate.rs).
+    fn work(&self, params: &Canonical) -> (String, f64);
     /// Computes the instance.
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError>;
 }
@@ -296,6 +299,11 @@ pub trait Kind: Sync {
     /// The run's random seed, if it has one.
     fn seed(_params: &Self::Params) -> Option<u64> {
         None
+    }
+    /// An instance's work as `(class, units)` for compute estimates: by default one unit. A kind
+    /// whose instances differ much in cost says how (train: env steps, per network width).
+    fn work(_params: &Self::Params) -> (String, f64) {
+        (String::new(), 1.0)
     }
     /// The tables every instance returns.
     fn outputs() -> Vec<TableDecl>;
@@ -357,6 +365,13 @@ impl<K: Kind> Stage for K {
 
     fn seed(&self, params: &Canonical) -> Option<u64> {
         typed::<K>(params).ok().as_ref().and_then(K::seed)
+    }
+
+    fn work(&self, params: &Canonical) -> (String, f64) {
+        typed::<K>(params)
+            .ok()
+            .as_ref()
+            .map_or((String::new(), 1.0), K::work)
     }
 
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {

@@ -26,19 +26,21 @@ table.summary th{background:#f0f0f0}code{background:#f4f4f4;padding:0 3px}\
 .skipped{color:#777}nav a{margin-right:0.8em}";
 
 /// The page for the drawn figures (in page order).
-pub fn page(title: &str, figures: &[(&dyn Figure, &Cached)], prov: &Provenance) -> String {
+/// `figures`: each figure, what drawing it gave, and a line saying which inputs it had (how many
+/// agents of each group: a report drawn mid-study says what it is drawn from).
+pub fn page(title: &str, figures: &[(&dyn Figure, &Cached, String)], prov: &Provenance) -> String {
     let mut h = format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <title>{t}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{t}</h1>\n<nav>",
         t = escape(title)
     );
-    for (f, c) in figures {
+    for (f, c, _) in figures {
         if c.skipped.is_none() {
             h.push_str(&format!("<a href=\"#{id}\">{id}</a>", id = f.id()));
         }
     }
     h.push_str("</nav>\n");
-    for (f, c) in figures.iter().filter(|(_, c)| c.skipped.is_none()) {
+    for (f, c, inputs) in figures.iter().filter(|(_, c, _)| c.skipped.is_none()) {
         h.push_str(&format!(
             "<section id=\"{id}\">\n<h2>{title}</h2>\n<figure>\n",
             id = f.id(),
@@ -58,14 +60,15 @@ pub fn page(title: &str, figures: &[(&dyn Figure, &Cached)], prov: &Provenance) 
             .map(|(n, _)| format!("<a href=\"{n}\">{n}</a>", n = escape(n)))
             .collect();
         h.push_str(&format!(
-            "<figcaption>{}<br><small>files: {}</small></figcaption>\n</figure>\n</section>\n",
+            "<figcaption>{}<br><small>drawn from: {}</small><br><small>files: {}</small></figcaption>\n</figure>\n</section>\n",
             c.caption,
+            escape(inputs),
             links.join(" · ")
         ));
     }
     let skipped: Vec<_> = figures
         .iter()
-        .filter_map(|(f, c)| c.skipped.as_ref().map(|why| (f, why)))
+        .filter_map(|(f, c, _)| c.skipped.as_ref().map(|why| (f, why)))
         .collect();
     if !skipped.is_empty() {
         h.push_str("<section class=\"skipped\">\n<h2>Not drawn</h2>\n<ul>\n");

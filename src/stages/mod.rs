@@ -7,6 +7,7 @@
 pub mod checkpoint;
 pub mod classify;
 pub mod compare_to_biology;
+pub mod findings;
 pub mod gradient_cosine;
 pub mod report;
 pub mod representation_score;
@@ -30,4 +31,5 @@ pub const REGISTRY: Registry = Registry::new(&[
     &gradient_cosine::GradientCosine,
     &compare_to_biology::CompareToBiology,
     &report::Report,
+    &findings::Findings,
 ]);

@@ -41,6 +41,50 @@ impl Default for ReportParams {
     }
 }
 
+/// Which inputs a figure had, per kind and per group (`train: Control 3, FW 3; classify: 6`): the
+/// group of a train input is its param, of another input its matrix value of that name if any.
+fn drawn_from(fig: &dyn Figure, inputs: &[crate::stages::InputInstance], group_by: &str) -> String {
+    let mut parts = Vec::new();
+    for kind in fig.reads() {
+        let of: Vec<_> = inputs.iter().filter(|i| i.kind == *kind).collect();
+        if of.is_empty() {
+            continue;
+        }
+        let mut groups: BTreeMap<String, usize> = BTreeMap::new();
+        let mut ungrouped = 0;
+        for i in &of {
+            let g = if i.kind == "train" {
+                i.params
+                    .get(group_by)
+                    .map(crate::pipeline::stage::value_text)
+            } else {
+                i.cell
+                    .iter()
+                    .find(|(a, _)| a == group_by)
+                    .map(|(_, v)| v.clone())
+            };
+            match g {
+                Some(g) => {
+                    *groups
+                        .entry(crate::report::tasks::series_label(group_by, &g))
+                        .or_default() += 1
+                }
+                None => ungrouped += 1,
+            }
+        }
+        let mut text: Vec<String> = groups.iter().map(|(g, n)| format!("{g} {n}")).collect();
+        if ungrouped > 0 {
+            text.push(format!("{ungrouped} instances"));
+        }
+        parts.push(format!("{kind}: {}", text.join(", ")));
+    }
+    if parts.is_empty() {
+        "no inputs".into()
+    } else {
+        parts.join("; ")
+    }
+}
+
 /// The figures' tables are this kind's tables, plus the index of figures.
 fn figure_index_decl() -> TableDecl {
     TableDecl::new(
@@ -61,7 +105,8 @@ impl Kind for Report {
     const KIND: &'static str = "report";
     /// 2: typed params. 3: strategy figures and table from classify inputs. 4: representation
     /// score tables. 5: per-figure cached units, the paper's figures, one self-contained page.
-    const VERSION: u32 = 5;
+    /// 6: each figure on the page says which inputs it was drawn from.
+    const VERSION: u32 = 6;
     const ABOUT: &'static str =
         "the paper's figures and index.html from upstream tables, each figure cached on its own inputs and style";
     const PUBLISHES: bool = true;
@@ -220,7 +265,10 @@ impl Kind for Report {
             figures: drawn.iter().map(|(f, _, k)| (f.id(), k.as_str())).collect(),
             date: utc_now(),
         };
-        let listed: Vec<(&dyn Figure, &Cached)> = drawn.iter().map(|(f, c, _)| (*f, c)).collect();
+        let listed: Vec<(&dyn Figure, &Cached, String)> = drawn
+            .iter()
+            .map(|(f, c, _)| (*f, c, drawn_from(*f, ctx.inputs, &params.group_by)))
+            .collect();
         out.files.push((
             "index.html".into(),
             page(&params.title, &listed, &prov).into_bytes(),

@@ -28,6 +28,11 @@ impl Kind for Train {
         Some(u64::from(params.seed))
     }
 
+    /// Env steps, per network width (a step's cost grows with the width; the env's does not).
+    fn work(params: &TrainParams) -> (String, f64) {
+        (format!("width {}", params.width), params.total_steps as f64)
+    }
+
     fn outputs() -> Vec<TableDecl> {
         vec![
             TableDecl::new(

@@ -128,8 +128,9 @@ impl Figure for Fig05 {
     fn title(&self) -> &'static str {
         "Figs. 5, 9, 10: strategy usage over training"
     }
+    /// 3: `strategy_agents`, each agent's fractions (for spreads over agents).
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["classify"]
@@ -138,25 +139,41 @@ impl Figure for Fig05 {
         (0, 0)
     }
     fn tables(&self) -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "strategy_usage",
-            &[
-                ("group", Str),
-                ("agents", U64),
-                ("env_steps", U64),
-                ("class", Str),
-                ("episodes", U64),
-                ("fraction", F64),
-            ],
-        )]
+        vec![
+            TableDecl::new(
+                "strategy_usage",
+                &[
+                    ("group", Str),
+                    ("agents", U64),
+                    ("env_steps", U64),
+                    ("class", Str),
+                    ("episodes", U64),
+                    ("fraction", F64),
+                ],
+            ),
+            TableDecl::new(
+                "strategy_agents",
+                &[
+                    ("group", Str),
+                    ("agent", Str),
+                    ("env_steps", U64),
+                    ("class", Str),
+                    ("fraction", F64),
+                ],
+            ),
+        ]
     }
     fn draw(&self, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
         let mut groups: UsageByGroup = BTreeMap::new();
+        let mut per_agent = (vec![], vec![], vec![], vec![], vec![]);
         for input in src.of("classify") {
             let fr = input.table("fractions").map_err(FigureError::stage)?;
             let e = err(&input.id, "fractions");
-            let entry = groups.entry(src.group(input, Some(&fr))).or_default();
+            let group = src.group(input, Some(&fr));
+            let label = series_label(src.group_by, &group);
+            let entry = groups.entry(group).or_default();
             entry.0 += 1;
+            let fraction = fr.f64s("fraction").map_err(&e)?;
             let (upd, steps) = (
                 fr.u64s("update").map_err(&e)?,
                 fr.u64s("env_steps").map_err(&e)?,
@@ -172,8 +189,19 @@ impl Figure for Fig05 {
                 })?;
                 let cell = entry.1.entry(upd[r]).or_insert((steps[r], [0; 5]));
                 cell.1[s.index()] += n[r];
+                per_agent.0.push(label.clone());
+                per_agent.1.push(input.id.clone());
+                per_agent.2.push(steps[r]);
+                per_agent.3.push(s.label().to_string());
+                per_agent.4.push(fraction[r]);
             }
         }
+        let agents_table = Table::new("strategy_agents")
+            .with("group", Column::Str(per_agent.0))
+            .with("agent", Column::Str(per_agent.1))
+            .with("env_steps", Column::U64(per_agent.2))
+            .with("class", Column::Str(per_agent.3))
+            .with("fraction", Column::F64(per_agent.4));
         if groups.is_empty() {
             return Ok(Drawing::Skipped("the report has no classify inputs".into()));
         }
@@ -205,7 +233,7 @@ impl Figure for Fig05 {
         );
         Ok(Drawing::Drawn {
             caption,
-            tables: vec![table],
+            tables: vec![table, agents_table],
         })
     }
 }

@@ -1,0 +1,186 @@
+//! `findings`: the paper's claims (§K.1–§K.9), one row each, judged from the summary tables of the
+//! study's report stages (src/analysis/findings.rs has the rules), as a table and as
+//! `findings.md` — the page docs/findings.md is a copy of, so no number in it is typed by hand.
+//!
+//! Which study a report input summarises is read from its `group_by` param: `aux` (the
+//! auxiliary-task study, at the batch of its `batch` matrix value, else 1600), `variant` (the maze
+//! variants), `batch_size` (the batch-size study) or `width` (the width-64 agents).
+
+use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::analysis::findings::{findings, tally, Evidence, Finding, Study};
+use crate::table::ColumnType::Str;
+use crate::table::{Column, Table};
+
+crate::params_struct! {
+    /// What the findings page is called.
+    pub struct FindingsParams {
+        /// Heading of findings.md.
+        pub title: String,
+    }
+}
+
+impl Default for FindingsParams {
+    fn default() -> Self {
+        FindingsParams {
+            title: "Findings: the paper's claims, claim by claim".into(),
+        }
+    }
+}
+
+pub struct Findings;
+
+/// The report tables the claims read.
+const TABLES: [&str; 11] = [
+    "final_lengths",
+    "aux_losses",
+    "performance_tests",
+    "strategy_agents",
+    "cosine_summary",
+    "reward_crossing",
+    "representation_scores",
+    "representation_vs_direct",
+    "fwqp_tests",
+    "biology_fractions",
+    "strategy_usage",
+];
+
+const COLUMNS: [&str; 8] = [
+    "section", "claim", "paper", "ours", "n", "test", "verdict", "note",
+];
+
+impl Kind for Findings {
+    type Params = FindingsParams;
+    const KIND: &'static str = "findings";
+    const VERSION: u32 = 1;
+    const ABOUT: &'static str =
+        "the paper's claims (§K) judged from the report stages' tables: holds / does not hold / not testable";
+    const INPUT_KINDS: &'static [&'static str] = &["report"];
+    const PUBLISHES: bool = true;
+
+    fn normalize(p: FindingsParams) -> Result<FindingsParams, ParamError> {
+        Ok(p)
+    }
+
+    fn outputs() -> Vec<TableDecl> {
+        let cols: Vec<(&str, _)> = COLUMNS.iter().map(|c| (*c, Str)).collect();
+        vec![TableDecl::new("findings", &cols)]
+    }
+
+    fn run(
+        &self,
+        params: &FindingsParams,
+        ctx: &mut StageContext,
+    ) -> Result<StageOutput, StageError> {
+        let mut e = Evidence::default();
+        let mut sources = Vec::new();
+        for input in ctx.inputs {
+            let group_by = input
+                .params
+                .get("group_by")
+                .and_then(|v| v.as_str())
+                .unwrap_or("aux");
+            let batch = input
+                .cell
+                .iter()
+                .find(|(a, _)| a == "batch")
+                .map_or("1600", |(_, v)| v.as_str());
+            let slot = match (group_by, batch) {
+                ("aux", "1600") => &mut e.aux1600,
+                ("aux", "3200") => &mut e.aux3200,
+                ("variant", _) => &mut e.variants,
+                ("batch_size", _) => &mut e.batches,
+                ("width", _) => &mut e.width64,
+                _ => {
+                    return Err(StageError::new(format!(
+                    "{}: a report grouped by `{group_by}` (batch {batch}) is none of the paper's \
+                         studies (aux at batch 1600 or 3200, variant, batch_size, width)",
+                    input.id
+                )))
+                }
+            };
+            if slot.is_some() {
+                return Err(StageError::new(format!(
+                    "{}: a second report of the same study (grouped by `{group_by}`, batch {batch})",
+                    input.id
+                )));
+            }
+            let mut study = Study::default();
+            for name in TABLES {
+                if input.dir.join(format!("{name}.parquet")).exists() {
+                    study.tables.insert(name.to_string(), input.table(name)?);
+                }
+            }
+            *slot = Some(study);
+            sources.push((input.id.clone(), input.key.clone()));
+        }
+        let rows = findings(&e);
+        let markdown = page(&params.title, ctx.pipeline, &rows, &sources);
+        let col = |f: &dyn Fn(&Finding) -> String| Column::Str(rows.iter().map(f).collect());
+        let table = Table::new("findings")
+            .with("section", col(&|r| r.section.to_string()))
+            .with("claim", col(&|r| r.claim.clone()))
+            .with("paper", col(&|r| r.paper.clone()))
+            .with("ours", col(&|r| r.ours.clone()))
+            .with("n", col(&|r| r.n.clone()))
+            .with("test", col(&|r| r.test.clone()))
+            .with("verdict", col(&|r| r.verdict.label().to_string()))
+            .with("note", col(&|r| r.note.clone()));
+        let (h, f, u) = tally(&rows);
+        Ok(StageOutput {
+            tables: vec![table],
+            files: vec![("findings.md".into(), markdown.into_bytes())],
+            notes: vec![format!(
+                "{} claims: {h} hold, {f} do not hold, {u} not testable",
+                rows.len()
+            )],
+        })
+    }
+}
+
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+/// findings.md: the tally, the rules, then one table row per claim, by section.
+fn page(title: &str, pipeline: &str, rows: &[Finding], sources: &[(String, String)]) -> String {
+    let (h, f, u) = tally(rows);
+    let mut md = format!(
+        "# {title}\n\nWritten by the `findings` stage of pipeline `{pipeline}` from its report \
+         tables (mwm-pipe {}); do not edit by hand — rerun the pipeline.\n\n\
+         **{} claims: {h} hold, {f} do not hold, {u} not testable at this n.**\n\n\
+         Rules (src/analysis/findings.rs): a level read off the paper's plots is widened by its \
+         read-out tolerance (±5 steps, ±0.02 for scores, ±0.05 for strategy shares, ±0.01 for \
+         cosines, 10 % for losses) and holds when it meets the 95 % Student-t interval of our mean \
+         over agents; a significant difference (two-sided Student t-test, p < 0.05, as §F.1) holds \
+         when ours is significant in the paper's direction, and is not testable when ours is not \
+         significant; a claimed absence of difference holds when ours is not significant either \
+         (weak evidence at small n). Orders and signs the paper states without a test are judged on \
+         the means, and the row says so. n counts agents (batches for cosines).\n",
+        env!("CARGO_PKG_VERSION"),
+        rows.len(),
+    );
+    let mut section = "";
+    for r in rows {
+        if r.section != section {
+            section = r.section;
+            md.push_str(&format!(
+                "\n## §{section}\n\n| claim | paper | ours | n | test | verdict | note |\n|---|---|---|---|---|---|---|\n"
+            ));
+        }
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | **{}** | {} |\n",
+            cell(&r.claim),
+            cell(&r.paper),
+            cell(&r.ours),
+            cell(&r.n),
+            cell(&r.test),
+            r.verdict.label(),
+            cell(&r.note)
+        ));
+    }
+    md.push_str("\n## Inputs\n\n");
+    for (id, key) in sources {
+        md.push_str(&format!("- `{id}` `{key}`\n"));
+    }
+    md
+}
