@@ -53,3 +53,7 @@ stages:
     params:
       title: "Quickstart: 4 Wall Colors, control vs Faced Wall"
       group_by: aux
+  # The paper's claims (§K) judged from the report's tables: reports/quickstart/findings/findings.md.
+  findings:
+    kind: findings
+    inputs: [report]

@@ -235,6 +235,91 @@ fn command_line_overrides_are_validated_and_blamed_on_set() {
 }
 
 #[test]
+fn two_stages_naming_one_computation_compute_it_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(
+        dir.path(),
+        "name: twice
+matrix:
+  seed: [0]
+defaults:
+  train: {envs: 20, minibatches: 4, total_steps: 1280, variant: 4_wall_colors}
+stages:
+  a:
+    kind: train
+    foreach: [seed]
+    params: {seed: '${seed}'}
+  b:
+    kind: train
+    params: {seed: 0}
+",
+    );
+    let o = mwm(dir.path(), &["run", &file, "-j", "2", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        summary(&o).starts_with("1 ran, 1 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+}
+
+#[test]
+fn matrix_axes_are_overridden_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    let plan = |sets: &[&str]| -> serde_json::Value {
+        let mut args = vec!["plan", file.as_str(), "--json"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = mwm(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(0), "{sets:?}: {}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).unwrap()
+    };
+    let ids = |v: &serde_json::Value| -> Vec<String> {
+        v["instances"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|i| i["instance"].as_str().unwrap().to_string())
+            .collect()
+    };
+    // 2 seeds × 2 conditions: 4 train, 4 checkpoints, 1 report.
+    assert_eq!(ids(&plan(&[])).len(), 9);
+    // One seed by range, one by a single value, three by a list: 2, 2 and 6 per stage, + 1 report.
+    let one = plan(&["matrix.seed={range: [1, 2]}"]);
+    assert_eq!(ids(&one).len(), 5);
+    assert!(ids(&one).contains(&"train[seed=1,aux=faced_wall]".to_string()));
+    assert!(!ids(&one).iter().any(|i| i.contains("seed=0")));
+    assert_eq!(ids(&plan(&["matrix.aux=none"])).len(), 5);
+    assert_eq!(
+        ids(&plan(&["matrix.seed=[0, 5, 7]", "train.lr=0.0003"])).len(),
+        13
+    );
+    // The instance of an overridden matrix is the same computation as the file's: same key.
+    let key_of = |v: &serde_json::Value, id: &str| {
+        v["instances"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|i| i["instance"] == id)
+            .map(|i| i["key"].clone())
+    };
+    let id = "train[seed=1,aux=none]";
+    assert!(key_of(&one, id).is_some());
+    assert_eq!(key_of(&one, id), key_of(&plan(&[]), id));
+    for (set, want) in [
+        ("matrix.trial=[0]", "no matrix axis `trial`"),
+        ("matrix.seed=[]", "matrix axis `seed` has no values"),
+        ("matrix.seed={range: [0]}", "expected [start, end] integers"),
+    ] {
+        let o = mwm(dir.path(), &["plan", &file, "--set", set]);
+        assert_eq!(o.status.code(), Some(2), "{set}");
+        assert!(stderr(&o).contains(want), "{set}: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn every_invalid_pipeline_names_file_line_column_and_leaves_the_store_alone() {
     let dir = tempfile::tempdir().unwrap();
     let files: Vec<_> = std::fs::read_dir(root().join("tests/pipelines/invalid"))
@@ -351,9 +436,22 @@ fn reruns_compute_only_what_changed_and_plan_says_why() {
         "{plan}"
     );
     assert!(
-        plan.ends_with("9 instances: 5 cached, 0 missing, 4 stale\n"),
+        plan.contains("\n9 instances: 5 cached, 0 missing, 4 stale\n"),
         "{plan}"
     );
+    // The estimate names exactly what would run, at this store's own checkpoint rate.
+    let est: Vec<&str> = plan
+        .lines()
+        .skip_while(|l| !l.starts_with("compute estimate"))
+        .skip(1)
+        .collect();
+    assert!(
+        est[0]
+            .trim_start()
+            .starts_with("checkpoint       4 instances"),
+        "{plan}"
+    );
+    assert!(est[1].trim_start().starts_with("total "), "{plan}");
     let o = mwm(dir.path(), &["run", &file, "--quiet"]);
     assert!(
         summary(&o).starts_with("4 ran, 5 cached, 0 failed"),
@@ -548,6 +646,51 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
     );
 }
 
+/// Every instance of each study file is an instance of pipelines/paper.yaml with the same id and
+/// key (so the studies and the paper share every store entry), and paper.yaml adds only its
+/// findings over all of them.
+fn study_files_are_parts_of_the_paper(set: &[mwm_pipe::pipeline::Override]) {
+    let load = |name: &str| {
+        mwm_pipe::pipeline::load_file(
+            &root().join("pipelines").join(name),
+            set,
+            &mwm_pipe::stages::REGISTRY,
+        )
+        .unwrap()
+    };
+    let ids = |p: &mwm_pipe::pipeline::Pipeline| -> std::collections::BTreeSet<(String, String)> {
+        p.instances
+            .iter()
+            .map(|i| (i.id.clone(), i.key.clone()))
+            .collect()
+    };
+    let paper = ids(&load("paper.yaml"));
+    let mut union = std::collections::BTreeSet::new();
+    for study in [
+        "aux_tasks.yaml",
+        "maze_variants.yaml",
+        "batch_size.yaml",
+        "width64.yaml",
+    ] {
+        let s = ids(&load(study));
+        let missing: Vec<_> = s.difference(&paper).take(3).collect();
+        assert!(
+            missing.is_empty(),
+            "{study} {set:?}: not in paper.yaml: {missing:?}"
+        );
+        union.extend(s);
+    }
+    let extra: Vec<_> = paper
+        .difference(&union)
+        .map(|(id, _)| id.as_str())
+        .collect();
+    assert_eq!(
+        extra,
+        ["findings"],
+        "paper.yaml {set:?}: only the findings are its own"
+    );
+}
+
 #[test]
 fn shipped_pipelines_are_valid_and_expand_as_designed() {
     let q = mwm_pipe::pipeline::load_file(
@@ -558,9 +701,9 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
     .unwrap();
     assert_eq!(
         q.instances.len(),
-        5 * 4 + 2 + 2 + 1,
+        5 * 4 + 2 + 2 + 1 + 1,
         "train, checkpoint, rollouts, classify and representation × 4 cells, one model, \
-         gradient-cosine on the 2 Faced Wall cells, one biology comparison, one report"
+         gradient-cosine on the 2 Faced Wall cells, one biology comparison, one report, findings"
     );
     let gradients: Vec<&str> = q
         .instances
@@ -614,16 +757,27 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
         .filter(|i| a.stages[i.stage].name == "train")
         .count();
     assert_eq!(trains, 10 * 2 * 14);
-    let report = a
-        .instances
-        .iter()
-        .find(|i| i.id == "learning_curves[batch=3200]")
-        .unwrap();
+    let inputs_of = |id: &str| {
+        a.instances
+            .iter()
+            .find(|i| i.id == id)
+            .unwrap()
+            .inputs
+            .len()
+    };
     assert_eq!(
-        report.inputs.len(),
-        140,
-        "fan-in over seeds and aux within one batch size"
+        inputs_of("report[batch=3200]"),
+        140 + 140,
+        "train and classify, fanned in over seeds and aux within one batch size"
     );
+    assert_eq!(
+        inputs_of("report[batch=1600]"),
+        140 + 140 + 140 + 12 * 10 + 1,
+        "… plus representations, the 12 single tasks' gradient cosines and the biology comparison"
+    );
+    assert_eq!(inputs_of("biology[batch=1600,aux=faced_wall]"), 10);
+    study_files_are_parts_of_the_paper(&[]);
+    study_files_are_parts_of_the_paper(&["matrix.seed={range: [0, 3]}".parse().unwrap()]);
     let synthetic = mwm_pipe::pipeline::load_file(
         &root().join("tests/pipelines/synthetic_10k.yaml"),
         &[],
@@ -806,7 +960,37 @@ fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
         format!("curves: redrew fig04, fig08; 2 unchanged; {skipped}")
     );
 
-    // `report` does not train: with inputs missing, the report is skipped and says so.
+    // Mid-study (seed 2 not trained yet): `report` draws from what exists and says so, on the
+    // page too, and the finished study's report is a different entry.
+    let o = mwm(
+        dir.path(),
+        &[
+            "report",
+            &file,
+            "--set",
+            "train.lr=0.0003",
+            "--set",
+            "matrix.seed=[0, 1, 2]",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("curves: drawing from the 4 of its 6 inputs that are computed"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        summary(&o).starts_with("1 ran, 0 cached, 0 failed"),
+        "{}",
+        summary(&o)
+    );
+    let page = std::fs::read_to_string(dir.path().join("reports/tiny/curves/index.html")).unwrap();
+    assert!(
+        page.contains("drawn from: train: Control 2, FW 2"),
+        "{page}"
+    );
+
+    // `report` does not train: with every input missing, the report is skipped and says so.
     let o = mwm(dir.path(), &["report", &file, "--set", "train.lr=0.0001"]);
     assert!(summary(&o).contains("1 skipped"), "{}", summary(&o));
     assert!(stderr(&o).contains("did not complete"), "{}", stderr(&o));
