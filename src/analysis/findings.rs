@@ -1134,7 +1134,8 @@ fn biology(r: &mut Rows, s: Option<&Study>) {
         f64s(t, "spatial_fraction"),
         t.opt_i64s("n").map(|v| v.as_slice()).unwrap_or(&[]),
     );
-    let agent = |p: &str| (0..src.len()).find(|&k| src[k] == "agents" && phase[k] == p);
+    // compare-to-biology names its agent rows `agents/<aux>`.
+    let agent = |p: &str| (0..src.len()).find(|&k| src[k].starts_with("agents") && phase[k] == p);
     match (agent("early"), agent("late")) {
         (Some(e), Some(l)) => r.push(
             K,
@@ -1242,6 +1243,68 @@ mod tests {
         let rows = findings(&Evidence::default());
         assert!(!rows.is_empty());
         assert_eq!(tally(&rows), (0, 0, rows.len()));
+    }
+
+    #[test]
+    fn fig8_rows_are_judged_by_the_t_test_from_the_table_summaries() {
+        let rows = |g: &[&str], mean: &[f64]| {
+            Table::new("performance_tests")
+                .with(
+                    "group",
+                    Column::Str(g.iter().map(|x| x.to_string()).collect()),
+                )
+                .with("category", Column::Str(vec!["".into(); g.len()]))
+                .with("phase", Column::Str(vec!["late".into(); g.len()]))
+                .with("env_steps", Column::U64(vec![2_900_000; g.len()]))
+                .with("agents", Column::U64(vec![3; g.len()]))
+                .with("median", Column::F64(mean.to_vec()))
+                .with("mean", Column::F64(mean.to_vec()))
+                .with("sd", Column::F64(vec![3.0; g.len()]))
+        };
+        let judged = |fw: f64| {
+            let s = study(vec![rows(&["Control", "FW", "GD"], &[75.0, fw, 74.0])]);
+            let r = findings(&Evidence {
+                aux1600: Some(s),
+                ..Evidence::default()
+            });
+            let v = |claim: &str| r.iter().find(|x| x.claim == claim).unwrap().verdict;
+            (
+                v("FW vs control, late (2.9e6)"),
+                v("GD vs control, late (2.9e6)"),
+            )
+        };
+        // FW 47 vs 75 ± 3 (n = 3 each): t ≈ −11.4, p < 0.001, better as the paper; GD n.s. as the paper.
+        assert_eq!(judged(47.0), (Verdict::Holds, Verdict::Holds));
+        // FW 74: n.s. where the paper found FW better.
+        assert_eq!(judged(74.0).0, Verdict::NotTestable);
+        // FW 95: significantly worse where the paper found it better.
+        assert_eq!(judged(95.0).0, Verdict::DoesNotHold);
+    }
+
+    #[test]
+    fn the_biology_row_reads_the_agents_rows_of_compare_to_biology() {
+        let t = Table::new("biology_fractions")
+            .with(
+                "source",
+                Column::Str(vec!["agents/faced_wall".into(), "agents/faced_wall".into()]),
+            )
+            .with("species", Column::Str(vec!["agent".into(), "agent".into()]))
+            .with("phase", Column::Str(vec!["early".into(), "late".into()]))
+            .with(
+                "env_steps",
+                Column::OptI64(vec![Some(81_600), Some(1_601_600)]),
+            )
+            .with("spatial_fraction", Column::F64(vec![0.12, 0.97]))
+            .with("n", Column::OptI64(vec![Some(300), Some(300)]));
+        let r = findings(&Evidence {
+            aux1600: Some(study(vec![t])),
+            ..Evidence::default()
+        });
+        let row = r.iter().find(|x| x.section == "K.9").unwrap();
+        assert_eq!(
+            (row.verdict, row.ours.as_str()),
+            (Verdict::Holds, "0.12 → 0.97")
+        );
     }
 
     #[test]
