@@ -9,14 +9,15 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup.sh
 venv=${MWM_PIPE_VENV:-.venv}
-if ! "$venv/bin/python" -c "import polars, pandas, pyarrow" 2>/dev/null; then
+if ! "$venv/bin/python" -c "import polars, pandas, pyarrow, tensorboard" 2>/dev/null; then
   python3 -m venv "$venv"
-  "$venv/bin/pip" install --quiet --disable-pip-version-check polars pandas pyarrow
+  "$venv/bin/pip" install --quiet --disable-pip-version-check polars pandas pyarrow tensorboard
 fi
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings
 cargo test --release --locked
 "$venv/bin/python" tests/python/read_outputs.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"
+"$venv/bin/python" tests/python/read_tensorboard.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"
 bash scripts/test-browser.sh
 if [ "${MWM_PIPE_SKIP_SLURM:-}" = 1 ]; then
   echo "test.sh: SKIPPED the Slurm executor test (MWM_PIPE_SKIP_SLURM=1)" >&2

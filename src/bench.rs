@@ -442,6 +442,7 @@ pub fn bench_report(
             work_dir: tmp.join("work"),
             cache_dir: tmp.join("cache"),
             snapshot_every: Duration::from_secs(3600),
+            tensorboard: None,
             threads: 1,
             progress: &mut progress,
         };

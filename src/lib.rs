@@ -13,3 +13,4 @@ pub mod report;
 pub mod snapshot;
 pub mod stages;
 pub mod table;
+pub mod tensorboard;

@@ -88,6 +88,10 @@ enum Command {
         /// filesystem, docs/slurm.md); default: the pipeline's `executor`, else local.
         #[arg(long)]
         executor: Option<ExecutorKind>,
+        /// Write TensorBoard event files of training instances, live, to DIR/<instance>/
+        /// (`tensorboard --logdir DIR`); they are not part of the store.
+        #[arg(long, value_name = "DIR")]
+        tensorboard: Option<std::path::PathBuf>,
     },
     /// Compute exactly the given instances (what a Slurm job runs), under the same per-key lock as
     /// `run`; manifests are left to `run`.
@@ -493,6 +497,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             quiet,
             snapshot_every,
             executor,
+            tensorboard,
         } => {
             if !(snapshot_every.is_finite() && snapshot_every >= 0.0) {
                 anyhow::bail!(
@@ -505,6 +510,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 force,
                 snapshot_every: std::time::Duration::from_secs_f64(snapshot_every),
                 upstream: true,
+                tensorboard,
             };
             cli::pipeline::run_pipeline(&pipeline, &dirs, &opts, quiet, executor)
         }

@@ -292,6 +292,22 @@ impl AgentRun {
         self.trainer.env_steps()
     }
 
+    /// The statistics of the last update.
+    pub fn last_update(&self) -> Option<&UpdateStats> {
+        self.cols.curve.last()
+    }
+
+    /// Finished episodes from the `from`-th on: `(env step at its end, length, return)`.
+    pub fn episodes_from(&self, from: usize) -> impl Iterator<Item = (u64, u32, f64)> + '_ {
+        let c = &self.cols;
+        (from..c.ep_step.len()).map(|k| (c.ep_step[k], c.ep_len[k], c.ep_ret[k]))
+    }
+
+    /// Episodes finished so far.
+    pub fn episode_count(&self) -> usize {
+        self.cols.ep_step.len()
+    }
+
     pub fn total_steps(&self) -> u64 {
         (self.config.updates() * self.config.batch()) as u64
     }
@@ -400,6 +416,17 @@ pub fn train_resumable(
     snapshot_every: std::time::Duration,
     progress: &mut dyn Progress,
 ) -> Result<TrainRun, ConfigError> {
+    train_watched(config, work_dir, snapshot_every, progress, &mut |_| {})
+}
+
+/// [`train_resumable`], calling `watch` after every update (live logs; it cannot change the run).
+pub fn train_watched(
+    config: &PpoConfig,
+    work_dir: Option<&Path>,
+    snapshot_every: std::time::Duration,
+    progress: &mut dyn Progress,
+    watch: &mut dyn FnMut(&AgentRun),
+) -> Result<TrainRun, ConfigError> {
     let mut agent = AgentRun::new(config, work_dir, snapshot_every)?;
     if let Some(why) = agent.ignored_snapshot() {
         progress.warn(why);
@@ -407,6 +434,7 @@ pub fn train_resumable(
     while !agent.done() {
         let note = agent.step();
         progress.advance(agent.env_steps(), agent.total_steps(), &note);
+        watch(&agent);
     }
     Ok(agent.finish())
 }

@@ -522,7 +522,7 @@ pub fn exec_instances(
     let display = super::RunDisplay::new(picked.len() as u64, false);
     let mut failed = 0;
     for i in picked {
-        let o = exec::execute(&p, dirs, i, force, snapshot_every, &display);
+        let o = exec::execute(&p, dirs, i, force, snapshot_every, None, &display);
         display.finished(&p.instances[i].id, &o);
         match &o {
             Outcome::Cached => println!("cached {}", p.instances[i].id),

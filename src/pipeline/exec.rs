@@ -49,6 +49,8 @@ pub struct RunOptions {
     /// Compute what the `only` stages need and the store lacks (`run`); false for `mwm-pipe report`,
     /// which draws from what exists and skips a report whose inputs are not computed.
     pub upstream: bool,
+    /// TensorBoard event files of training instances go to `<dir>/<instance>/` (`run --tensorboard`).
+    pub tensorboard: Option<PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -59,6 +61,7 @@ impl Default for RunOptions {
             force: Vec::new(),
             snapshot_every: std::time::Duration::from_secs(2),
             upstream: true,
+            tensorboard: None,
         }
     }
 }
@@ -116,10 +119,9 @@ pub enum ExecError {
     Scheduler { command: String, message: String },
 }
 
-/// Where a failed instance's message goes: `data/runs/<pipeline>/logs/<instance>.log`.
-pub fn log_path(dirs: &Dirs, p: &Pipeline, id: &str) -> PathBuf {
-    let safe: String = id
-        .chars()
+/// An instance id as a file name: `train[seed=0,aux=none]` → `train_seed=0,aux=none_`.
+fn log_name(id: &str) -> String {
+    id.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "-_=.,".contains(c) {
                 c
@@ -127,11 +129,15 @@ pub fn log_path(dirs: &Dirs, p: &Pipeline, id: &str) -> PathBuf {
                 '_'
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Where a failed instance's message goes: `data/runs/<pipeline>/logs/<instance>.log`.
+pub fn log_path(dirs: &Dirs, p: &Pipeline, id: &str) -> PathBuf {
     dirs.runs
         .join(&p.name)
         .join("logs")
-        .join(format!("{safe}.log"))
+        .join(format!("{}.log", log_name(id)))
 }
 
 fn input_instances(
@@ -167,6 +173,7 @@ pub fn execute(
     i: usize,
     force: bool,
     snapshot_every: std::time::Duration,
+    tensorboard: Option<&Path>,
     observer: &dyn Observer,
 ) -> Outcome {
     let store = Store::new(&dirs.store);
@@ -227,6 +234,7 @@ pub fn execute(
             work_dir: work_dir.clone(),
             cache_dir: store.cache_dir(kind.kind()),
             snapshot_every,
+            tensorboard: tensorboard.map(|d| d.join(log_name(&inst.id))),
             threads: decl.threads,
             progress: progress.as_mut(),
         };
@@ -402,7 +410,7 @@ pub fn run(
                 let forced = force.contains(&p.instances[i].stage);
                 scope.spawn(move || {
                     // Whatever happens inside, the scheduler hears back (no hang on a bug).
-                    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, opts.snapshot_every, observer)))
+                    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, opts.snapshot_every, opts.tensorboard.as_deref(), observer)))
                         .unwrap_or_else(|_| Outcome::Failed {
                             message: "mwm-pipe panicked while storing this instance (a bug: please file an issue with this message)".into(),
                             log: log_path(dirs, p, &p.instances[i].id),

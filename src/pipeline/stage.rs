@@ -107,6 +107,9 @@ pub struct StageContext<'a> {
     pub cache_dir: PathBuf,
     /// How often to save resumable state into `work_dir` (`run --snapshot-every`).
     pub snapshot_every: std::time::Duration,
+    /// Where a kind that trains may write TensorBoard event files as it goes (`run --tensorboard
+    /// DIR`, a folder per instance): outside the store, not part of any output.
+    pub tensorboard: Option<PathBuf>,
     pub threads: usize,
     pub progress: &'a mut dyn Progress,
 }

@@ -88,18 +88,78 @@ impl Kind for Train {
         let config = params
             .to_config()
             .map_err(|e| StageError::caused_by("the training parameters do not form a run", e))?;
+        let mut board = ctx.tensorboard.as_deref().map(Board::open);
         // Snapshots in the work folder let a killed run continue where it stopped.
-        let run = crate::agent::run::train_resumable(
+        let run = crate::agent::run::train_watched(
             &config,
             Some(&ctx.work_dir),
             ctx.snapshot_every,
             ctx.progress,
+            &mut |agent| {
+                if let Some(b) = &mut board {
+                    b.log(agent);
+                }
+            },
         )
         .map_err(|e| StageError::caused_by("training could not start", e))?;
+        if let Some(Board::Failed(why)) = board {
+            ctx.progress.warn(&why);
+        }
         Ok(StageOutput {
             tables: vec![run.curve, run.episodes, run.checkpoints, run.obs_rms],
             files: vec![],
             ..Default::default()
         })
+    }
+}
+
+/// Live TensorBoard scalars of one training instance, as the original code logged them. Writing
+/// is best effort: a failure stops the logging, is reported once, and never fails the instance.
+enum Board {
+    Open {
+        writer: crate::tensorboard::EventWriter,
+        episodes: usize,
+    },
+    Failed(String),
+}
+
+impl Board {
+    fn open(dir: &std::path::Path) -> Board {
+        match crate::tensorboard::EventWriter::create(dir) {
+            Ok(writer) => Board::Open {
+                writer,
+                episodes: 0,
+            },
+            Err(e) => Board::Failed(format!("TensorBoard files in {}: {e}", dir.display())),
+        }
+    }
+
+    fn log(&mut self, agent: &crate::agent::run::AgentRun) {
+        let Board::Open { writer, episodes } = self else {
+            return;
+        };
+        let mut write = || -> std::io::Result<()> {
+            for (step, length, ret) in agent.episodes_from(*episodes) {
+                writer.scalar("charts/episodic_length", step, f64::from(length))?;
+                writer.scalar("charts/episodic_return", step, ret)?;
+            }
+            if let Some(u) = agent.last_update() {
+                for (tag, v) in [
+                    ("losses/value_loss", u.value_loss),
+                    ("losses/policy_loss", u.policy_loss),
+                    ("losses/auxiliary_loss", u.aux_loss),
+                    ("losses/entropy", u.entropy),
+                    ("losses/approx_kl", u.approx_kl),
+                    ("losses/clipfrac", u.clip_fraction),
+                ] {
+                    writer.scalar(tag, u.env_steps, v)?;
+                }
+            }
+            writer.flush()
+        };
+        match write() {
+            Ok(()) => *episodes = agent.episode_count(),
+            Err(e) => *self = Board::Failed(format!("TensorBoard files: {e}; logging stopped")),
+        }
     }
 }
