@@ -165,17 +165,13 @@ fn print_estimate(estimate: &[mwm_pipe::pipeline::estimate::KindEstimate]) {
     );
     let width = estimate.iter().map(|e| e.kind.len()).max().unwrap_or(0);
     for e in estimate {
-        let unmeasured = if e.unmeasured > 0 {
-            format!(" + {} never run here (no rate)", e.unmeasured)
+        // A kind with any rate estimates all its instances (estimate::rate_for).
+        let time = if e.unmeasured > 0 {
+            "no rate: never run on this store".to_string()
         } else {
-            String::new()
+            format!("{:>14}", duration(e.seconds))
         };
-        println!(
-            "  {:<width$}  {:>6} instances  {:>14}{unmeasured}",
-            e.kind,
-            e.instances,
-            duration(e.seconds)
-        );
+        println!("  {:<width$}  {:>6} instances  {time}", e.kind, e.instances);
     }
     let total: f64 = estimate.iter().map(|e| e.seconds).sum();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -300,8 +296,13 @@ fn draw_what_exists(
 ) -> Vec<String> {
     let store = mwm_pipe::pipeline::store::Store::new(&dirs.store);
     let mut notes = Vec::new();
+    // Instances are in dependency order: a publishing instance is drawable when one of its inputs
+    // is (so a report with nothing computed is left out of the reports that read it).
+    let mut drawable = vec![false; p.instances.len()];
     for i in 0..p.instances.len() {
-        if !p.stages[p.instances[i].stage].kind.publishes() {
+        let s = &p.stages[p.instances[i].stage];
+        if !s.kind.publishes() {
+            drawable[i] = store.exists(s.kind.kind(), &p.instances[i].key);
             continue;
         }
         let all = p.instances[i].inputs.len();
@@ -309,11 +310,9 @@ fn draw_what_exists(
             .inputs
             .iter()
             .copied()
-            .filter(|&j| {
-                let s = &p.stages[p.instances[j].stage];
-                s.kind.publishes() || store.exists(s.kind.kind(), &p.instances[j].key)
-            })
+            .filter(|&j| drawable[j])
             .collect();
+        drawable[i] = !kept.is_empty() || all == 0;
         if kept.len() < all && !kept.is_empty() {
             notes.push(format!(
                 "{}: drawing from the {} of its {all} inputs that are computed (the study is not \
