@@ -720,8 +720,12 @@ fn cosines(r: &mut Rows, s: Option<&Study>) {
         f64s(t, "ci_low"),
         f64s(t, "ci_high"),
     );
-    let pooled =
-        |task: &str| (0..name.len()).find(|&k| name[k] == task && steps.get(k) == Some(&None));
+    // TP is measured with the original's zero targets by default: "TP (zero)" (docs/gradients.md).
+    let pooled = |task: &str| {
+        (0..name.len()).find(|&k| {
+            (name[k] == task || name[k] == format!("{task} (zero)")) && steps.get(k) == Some(&None)
+        })
+    };
     let mut negatives = Vec::new();
     let mut measured = 0;
     for (task, paper) in [
@@ -1043,7 +1047,8 @@ fn fwqp(r: &mut Rows, s: Option<&Study>) {
     let Some(s) = s else {
         return r.missing(K, "FW+QP", "Fig. 15", "no batch-1600 aux report");
     };
-    let row = |g: &str, phase: &str| perf_row(s, "performance_tests", g, phase).map(|x| x.1);
+    // Fig. 15's own table tests FW, QP and FW+QP against control; their summaries give FW+QP vs each.
+    let row = |g: &str, phase: &str| perf_row(s, "fwqp_tests", g, phase).map(|x| x.1);
     for other in ["FW", "QP"] {
         let text = format!("FW+QP slower than {other} early");
         match (row("FW+QP", "early"), row(other, "early")) {
@@ -1061,7 +1066,7 @@ fn fwqp(r: &mut Rows, s: Option<&Study>) {
                 },
                 "",
             ),
-            _ => r.missing(K, &text, "slower", "performance_tests"),
+            _ => r.missing(K, &text, "slower", "fwqp_tests"),
         }
     }
     for (other, p) in [("FW", 0.21), ("QP", 0.12)] {
@@ -1088,7 +1093,7 @@ fn fwqp(r: &mut Rows, s: Option<&Study>) {
                     },
                 );
             }
-            _ => r.missing(K, &text, "better, n.s.", "performance_tests"),
+            _ => r.missing(K, &text, "better, n.s.", "fwqp_tests"),
         }
     }
     if let Some(t) = s.table("representation_scores") {

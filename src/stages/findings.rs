@@ -8,6 +8,7 @@
 
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::findings::{findings, tally, Evidence, Finding, Study};
+use crate::report::tasks::series_label;
 use crate::table::ColumnType::Str;
 use crate::table::{Column, Table};
 
@@ -51,7 +52,9 @@ const COLUMNS: [&str; 8] = [
 impl Kind for Findings {
     type Params = FindingsParams;
     const KIND: &'static str = "findings";
-    const VERSION: u32 = 1;
+    /// 2: series named as the paper names them whatever the report table used; TP's zero-target
+    /// cosine; FW+QP from Fig. 15's table.
+    const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "the paper's claims (§K) judged from the report stages' tables: holds / does not hold / not testable";
     const INPUT_KINDS: &'static [&'static str] = &["report"];
@@ -107,7 +110,9 @@ impl Kind for Findings {
             let mut study = Study::default();
             for name in TABLES {
                 if input.dir.join(format!("{name}.parquet")).exists() {
-                    study.tables.insert(name.to_string(), input.table(name)?);
+                    let mut t = input.table(name)?;
+                    paper_names(&mut t, group_by);
+                    study.tables.insert(name.to_string(), t);
                 }
             }
             *slot = Some(study);
@@ -134,6 +139,21 @@ impl Kind for Findings {
                 rows.len()
             )],
         })
+    }
+}
+
+/// The report's tables name a series by its raw value (`faced_wall`, `1600`) or by the paper's
+/// name (`FW`, `batch_size=1600`); the claims use the paper's, so every `group` becomes that.
+fn paper_names(t: &mut Table, group_by: &str) {
+    let prefix = format!("{group_by}=");
+    for (name, col) in &mut t.columns {
+        if let (true, Column::Str(values)) = (name == "group", col) {
+            for v in values.iter_mut() {
+                if !v.starts_with(&prefix) {
+                    *v = series_label(group_by, v);
+                }
+            }
+        }
     }
 }
 
