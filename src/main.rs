@@ -5,7 +5,7 @@ mod cli;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mwm_pipe::agent::BackendKind;
-use mwm_pipe::analysis::model::Method;
+use mwm_pipe::analysis::model::{Grouping, Method};
 use mwm_pipe::analysis::strategy::Strategy;
 use mwm_pipe::maze::replay::TOLERANCE;
 use mwm_pipe::maze::starts::{to_csv, StartSet};
@@ -247,6 +247,13 @@ enum ToolCommand {
         /// List the held-out episodes each method gets wrong.
         #[arg(long)]
         errors: bool,
+        /// hash (a third held out by a hash of each episode's origin), agent (leave-one-agent-out
+        /// folds: each holds out every episode of one agent) or condition (leave-one-condition-out).
+        #[arg(long, default_value = "hash", value_parser = ["hash", "agent", "condition"])]
+        group: String,
+        /// Print the results as one JSON document.
+        #[arg(long)]
+        json: bool,
     },
     /// Merge labelled samples (folders holding episodes.parquet and a labels CSV) into one labelled
     /// set, episodes renumbered in order; unlabelled episodes are dropped.
@@ -621,8 +628,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }) => cli::tool::label_sheets(
             &files, episodes, seed, per_sheet, candidates, &exclude, &out,
         ),
-        Command::Tool(ToolCommand::StrategyEval { labels, errors }) => {
-            cli::tool::strategy_eval(labels.as_deref(), errors)
+        Command::Tool(ToolCommand::StrategyEval {
+            labels,
+            errors,
+            group,
+            json,
+        }) => {
+            let group = match group.as_str() {
+                "agent" => Some(Grouping::Agent),
+                "condition" => Some(Grouping::Condition),
+                _ => None,
+            };
+            cli::tool::strategy_eval(labels.as_deref(), errors, group, json)
         }
         Command::Tool(ToolCommand::LabelMerge {
             samples,

@@ -39,6 +39,25 @@ impl Confusion {
         right as f64 / self.total() as f64
     }
 
+    /// Share of the episodes labelled `truth` that were predicted `truth` (NaN when none is
+    /// labelled so).
+    pub fn recall(&self, truth: Strategy) -> f64 {
+        let row = &self.counts[truth.index()];
+        row[truth.index()] as f64 / row.iter().sum::<usize>() as f64
+    }
+
+    /// Adds another matrix's counts (pooling folds of a cross-validation).
+    pub fn merge(&mut self, other: &Confusion) {
+        for (a, b) in self
+            .counts
+            .iter_mut()
+            .flatten()
+            .zip(other.counts.iter().flatten())
+        {
+            *a += b;
+        }
+    }
+
     /// The spatial / non-spatial 2×2 matrix: `[truth spatial?][predicted spatial?]`, index 0 = spatial.
     pub fn spatial(&self) -> [[usize; 2]; 2] {
         let mut m = [[0; 2]; 2];

@@ -35,13 +35,15 @@ pub enum LabelsError {
 pub struct LabelRow {
     pub episode: i64,
     pub strategy: Strategy,
-    /// Free text; `ambiguous: X or Y` marks a borderline case.
+    /// Free text; `ambiguous: X or Y` anywhere in it marks a borderline case.
     pub note: String,
 }
 
 impl LabelRow {
+    /// Whether the labeller marked the label borderline. The mark may follow a description
+    /// (`dips toward the S wall; ambiguous: direct or uncertain_direct`), as in batches 5–9.
     pub fn ambiguous(&self) -> bool {
-        self.note.starts_with("ambiguous")
+        self.note.contains("ambiguous:")
     }
 }
 
@@ -290,7 +292,7 @@ mod tests {
 
     #[test]
     fn labels_parse_with_errors_naming_line_and_field() {
-        let ok = parse_labels("episode,class,note\n0,direct,\n# comment\n\n1,Indirect,looks lost\n2,,\n3,corner test\n", "l.csv").unwrap();
+        let ok = parse_labels("episode,class,note\n0,direct,\n# comment\n\n1,Indirect,looks lost\n2,,\n3,corner test\n4,circling,half a lap; ambiguous: circling or stuck\n", "l.csv").unwrap();
         let got: Vec<(i64, Strategy, bool)> = ok
             .iter()
             .map(|r| (r.episode, r.strategy, r.ambiguous()))
@@ -300,7 +302,8 @@ mod tests {
             vec![
                 (0, Strategy::Direct, false),
                 (1, Strategy::Indirect, false),
-                (3, Strategy::CornerTest, false)
+                (3, Strategy::CornerTest, false),
+                (4, Strategy::Circling, true)
             ]
         );
         assert_eq!(ok[1].note, "looks lost");

@@ -192,3 +192,154 @@ pub fn evaluate(set: &LabelledSet, forest: &ForestParams) -> Result<Vec<Evaluati
     }
     Ok(out)
 }
+
+/// How a cross-validation groups the labelled episodes: every fold holds out whole groups, so a
+/// model is scored on agents (or conditions) it never saw while fitting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grouping {
+    /// One group per agent: the whole source name (`variant/aux/seed=N`).
+    Agent,
+    /// One group per condition: the source without its seed (`variant/aux`).
+    Condition,
+}
+
+impl Grouping {
+    pub fn name(self) -> &'static str {
+        match self {
+            Grouping::Agent => "agent",
+            Grouping::Condition => "condition",
+        }
+    }
+
+    /// The group of an episode from its source name. A source without a trailing `seed=…`
+    /// component (a file name) is its own condition.
+    pub fn key(self, source: &str) -> String {
+        match self {
+            Grouping::Agent => source.to_string(),
+            Grouping::Condition => match source.rsplit_once('/') {
+                Some((condition, seed)) if seed.starts_with("seed=") => condition.to_string(),
+                _ => source.to_string(),
+            },
+        }
+    }
+}
+
+/// Leave-one-group-out folds: for each distinct group (in sorted order), the indices of the
+/// episodes it holds out. Every episode is held out by exactly one fold, and a fold's fitting part
+/// (every other index) holds no episode of its group.
+pub fn group_folds(groups: &[String]) -> Vec<(String, Vec<usize>)> {
+    let mut by: std::collections::BTreeMap<&str, Vec<usize>> = std::collections::BTreeMap::new();
+    for (k, g) in groups.iter().enumerate() {
+        by.entry(g.as_str()).or_default().push(k);
+    }
+    by.into_iter().map(|(g, v)| (g.to_string(), v)).collect()
+}
+
+/// One fold of a cross-validation: the group it held out and the predictions on its episodes.
+pub struct Fold {
+    pub group: String,
+    /// (index into the labelled set, predicted class) for every held-out episode.
+    pub predictions: Vec<(usize, Strategy)>,
+}
+
+impl Fold {
+    /// The fold's confusion matrix over the held-out episodes `keep` accepts.
+    pub fn confusion(&self, labels: &[Strategy], keep: impl Fn(usize) -> bool) -> Confusion {
+        let mut c = Confusion::default();
+        for &(k, p) in self.predictions.iter().filter(|(k, _)| keep(*k)) {
+            c.add(labels[k], p);
+        }
+        c
+    }
+}
+
+/// A method's grouped cross-validation: one fold per held-out group.
+pub struct CrossValidation {
+    pub method: Method,
+    pub folds: Vec<Fold>,
+}
+
+impl CrossValidation {
+    /// Every fold's held-out predictions in one matrix (each labelled episode counted once).
+    pub fn pooled(&self, labels: &[Strategy], keep: impl Fn(usize) -> bool) -> Confusion {
+        let mut c = Confusion::default();
+        for f in &self.folds {
+            c.merge(&f.confusion(labels, &keep));
+        }
+        c
+    }
+}
+
+/// Fits each method once per fold of `groups` (one group name per labelled episode) on the episodes
+/// of the other groups and predicts the fold's own. Folds run on up to `threads` threads; the
+/// result does not depend on how many.
+pub fn cross_validate(
+    set: &LabelledSet,
+    groups: &[String],
+    forest: &ForestParams,
+    threads: usize,
+) -> Result<Vec<CrossValidation>, ForestError> {
+    let fs: Vec<Features> = set.episodes.iter().map(features).collect();
+    let folds = group_folds(groups);
+    let fit_fold =
+        |method: Method, held: &[usize]| -> Result<Vec<(usize, Strategy)>, ForestError> {
+            let mut out = vec![false; fs.len()];
+            for &k in held {
+                out[k] = true;
+            }
+            let (train_f, train_l): (Vec<Features>, Vec<Strategy>) = (0..fs.len())
+                .filter(|&k| !out[k])
+                .map(|k| (fs[k], set.labels[k]))
+                .unzip();
+            let model = Model::fit(method, &train_f, &train_l, forest)?;
+            Ok(held
+                .iter()
+                .map(|&k| (k, model.label(&fs[k]).strategy))
+                .collect())
+        };
+    let jobs: Vec<(Method, usize)> = Method::ALL
+        .into_iter()
+        .flat_map(|m| (0..folds.len()).map(move |f| (m, f)))
+        .collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut results: Vec<(usize, Result<Vec<(usize, Strategy)>, ForestError>)> =
+        std::thread::scope(|s| {
+            let workers: Vec<_> = (0..threads.clamp(1, jobs.len().max(1)))
+                .map(|_| {
+                    s.spawn(|| {
+                        let mut mine = Vec::new();
+                        loop {
+                            let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(&(method, f)) = jobs.get(j) else {
+                                break mine;
+                            };
+                            mine.push((j, fit_fold(method, &folds[f].1)));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        });
+    results.sort_by_key(|(j, _)| *j);
+    // Jobs are method-major, so each method takes the next `folds.len()` results in fold order.
+    let mut done = results.into_iter().map(|(_, r)| r);
+    Method::ALL
+        .into_iter()
+        .map(|method| {
+            let folds = folds
+                .iter()
+                .zip(done.by_ref())
+                .map(|((group, _), r)| {
+                    Ok(Fold {
+                        group: group.clone(),
+                        predictions: r?,
+                    })
+                })
+                .collect::<Result<Vec<Fold>, ForestError>>()?;
+            Ok(CrossValidation { method, folds })
+        })
+        .collect()
+}
