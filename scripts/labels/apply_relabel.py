@@ -1,7 +1,8 @@
 # Applies a blind relabel under a revised GUIDE.md rule to the shipped set. The relabelled sample
 # (tool label-sheets output, its labels.csv filled in by looking) maps back to the set through
 # source_episode. Every relabelled episode gets a row in data/reference/labels/RECORD (old and new
-# class and note); a changed label takes the new class, and its note gets "; TAG: new class".
+# class and note); a changed label takes the new class, and its note gets "; TAG: new class" and,
+# when the relabel marked it ambiguous, the relabel's "ambiguous: X or Y".
 # Usage: python apply_relabel.py labelling/SAMPLE RECORD.csv "TAG"
 # One-shot (it appends to the notes): run once per relabel.
 import csv, sys
@@ -23,7 +24,9 @@ for r in rows:
         audit.append([e, k, old_cls, r['note'], new_cls, s['note'].replace(',', ';')])
         if old_cls != new_cls:
             changed += 1
-            r = {'episode': r['episode'], 'class': new_cls, 'note': f"{r['note']}; {tag}: {new_cls}"}
+            mark = s['note'][s['note'].find('ambiguous:'):] if 'ambiguous:' in s['note'] else ''
+            note = f"{r['note']}; {tag}: {new_cls}" + (f" ({mark})" if mark else '')
+            r = {'episode': r['episode'], 'class': new_cls, 'note': note.lstrip('; ')}
     out.append(r)
 assert len(audit) == len(new), 'a relabelled episode is not in the shipped set'
 with open(L + record, 'w', newline='') as f:
