@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Sets up (libtorch, a Python venv with polars/pandas/pyarrow) and runs the whole test suite:
-# formatting, lints, unit and integration tests, and the Python check that outputs load directly
-# in polars and pandas, the report page in headless Chromium (scripts/test-browser.sh), and the
-# Slurm executor against a private single-node Slurm (scripts/test-slurm.sh; needs root;
-# MWM_PIPE_SKIP_SLURM=1 skips it, saying so). This is the
+# formatting, lints, unit and integration tests, the Python checks that outputs load directly in
+# polars and pandas and of scripts/tp_loss_bounds.py, the report page in headless Chromium
+# (scripts/test-browser.sh), and the Slurm executor against a private single-node Slurm
+# (scripts/test-slurm.sh; needs root; MWM_PIPE_SKIP_SLURM=1 skips it, saying so). This is the
 # README's test command and what CI (.ci/run) calls.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -17,6 +17,7 @@ cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings
 cargo test --release --locked
 "$venv/bin/python" tests/python/read_outputs.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"
+"$venv/bin/python" tests/python/tp_loss_bounds_check.py
 bash scripts/test-browser.sh
 if [ "${MWM_PIPE_SKIP_SLURM:-}" = 1 ]; then
   echo "test.sh: SKIPPED the Slurm executor test (MWM_PIPE_SKIP_SLURM=1)" >&2
