@@ -1,10 +1,11 @@
 # Terminal Prediction's gradient cosine (REFERENCE_SPEC §H.2, §K.6: the only negative one in the
 # paper), computed both ways: against zero targets, as the original script did (no TP targets were
-# attached during gradient collection), and against the true targets. One agent (seed 0), North
-# Poster, batch 1600, 3M env steps, at the 8 analysed checkpoints (§E.1).
+# attached during gradient collection), and against the true targets. Three agents (seeds 0-2),
+# North Poster, batch 1600, 3M env steps, at the 8 analysed checkpoints (§E.1); the paper pools 10.
+# scripts/cosine_summary.py summarises the six gradients entries per agent, pooled and across agents.
 name: gradients_tp
 matrix:
-  seed: [0]
+  seed: {range: [0, 3]}
   tp_targets: [zero, "true"]
 defaults:
   train:
