@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Sets up (libtorch, a Python venv with polars/pandas/pyarrow) and runs the whole test suite:
+# Sets up (libtorch, a Python venv with polars/pandas/pyarrow/tensorboard) and runs the whole test suite:
 # formatting, lints, unit and integration tests, the Python checks that outputs load directly in
-# polars and pandas, that TensorBoard reads the event files, and of scripts/tp_loss_bounds.py, the report page in headless Chromium
-# (scripts/test-browser.sh), and the Slurm executor against a private single-node Slurm
+# polars and pandas, that TensorBoard reads the event files, and of scripts/tp_loss_bounds.py, the
+# report page in headless Chromium (scripts/test-browser.sh), and the Slurm executor against a private single-node Slurm
 # (scripts/test-slurm.sh; needs root; MWM_PIPE_SKIP_SLURM=1 skips it, saying so). This is the
 # README's test command and what CI (.ci/run) calls.
 set -euo pipefail
