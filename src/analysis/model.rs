@@ -270,6 +270,9 @@ impl CrossValidation {
     }
 }
 
+/// Held-out episodes' indices and predicted strategies of one fold, or why it could not be fitted.
+type FoldPredictions = Result<Vec<(usize, Strategy)>, ForestError>;
+
 /// Fits each method once per fold of `groups` (one group name per labelled episode) on the episodes
 /// of the other groups and predicts the fold's own. Folds run on up to `threads` threads; the
 /// result does not depend on how many.
@@ -302,27 +305,26 @@ pub fn cross_validate(
         .flat_map(|m| (0..folds.len()).map(move |f| (m, f)))
         .collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut results: Vec<(usize, Result<Vec<(usize, Strategy)>, ForestError>)> =
-        std::thread::scope(|s| {
-            let workers: Vec<_> = (0..threads.clamp(1, jobs.len().max(1)))
-                .map(|_| {
-                    s.spawn(|| {
-                        let mut mine = Vec::new();
-                        loop {
-                            let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            let Some(&(method, f)) = jobs.get(j) else {
-                                break mine;
-                            };
-                            mine.push((j, fit_fold(method, &folds[f].1)));
-                        }
-                    })
+    let mut results: Vec<(usize, FoldPredictions)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads.clamp(1, jobs.len().max(1)))
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(&(method, f)) = jobs.get(j) else {
+                            break mine;
+                        };
+                        mine.push((j, fit_fold(method, &folds[f].1)));
+                    }
                 })
-                .collect();
-            workers
-                .into_iter()
-                .flat_map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                .collect()
-        });
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
     results.sort_by_key(|(j, _)| *j);
     // Jobs are method-major, so each method takes the next `folds.len()` results in fold order.
     let mut done = results.into_iter().map(|(_, r)| r);
