@@ -744,7 +744,12 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
         &mwm_pipe::stages::REGISTRY,
     )
     .unwrap();
-    assert_eq!(l.instances.len(), 3 * 6 * 3);
+    assert_eq!(
+        l.instances.len(),
+        3 * 6 * 3 + 3 * 3 * 3,
+        "train, checkpoints, rollouts × 3 seeds of 6 conditions and of the 3 maze variants \
+         labelled for corner tests"
+    );
     let a = mwm_pipe::pipeline::load_file(
         &root().join("pipelines/aux_tasks.yaml"),
         &[],
