@@ -31,7 +31,8 @@ started=$SECONDS
 slurm_start "$tmp/slurm" || fail "could not start a single-node Slurm on this machine (see above)"
 
 name=$(sed -n 's/^name: *//p' "$pipeline" | head -1)
-n_instances=$("$bin" --data "$tmp/none" plan "$pipeline" | tail -1 | cut -d' ' -f1)
+n_instances=$("$bin" --data "$tmp/none" plan --json "$pipeline" |
+  python3 -c 'import json, sys; print(len(json.load(sys.stdin)["instances"]))')
 echo "test-slurm: $pipeline ($n_instances instances) locally"
 t=$SECONDS
 "$bin" --data "$tmp/local" --reports "$tmp/reports-local" run "$pipeline" -j 2 --quiet
