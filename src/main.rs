@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mwm_pipe::agent::BackendKind;
 use mwm_pipe::analysis::model::Method;
+use mwm_pipe::analysis::representation::MapNames;
 use mwm_pipe::analysis::strategy::Strategy;
 use mwm_pipe::maze::replay::TOLERANCE;
 use mwm_pipe::maze::starts::{to_csv, StartSet};
@@ -310,6 +311,14 @@ enum ToolCommand {
         /// weighted (Σzg/Σg: the paper's maps) or literal ((1/N)Σzg: its formula as printed).
         #[arg(long, default_value = "weighted")]
         spatial_map: String,
+        /// gaussian_truncated (e^(−d²/(2σ²)) over the steps where it exceeds 0.1, 0 where none
+        /// does: the script that computed the paper's heatmaps) or exponential (e^(−d/σ) over
+        /// every step: §I.2's text).
+        #[arg(long, default_value = "gaussian_truncated")]
+        spatial_kernel: String,
+        /// σ of the spatial kernel, arena units [default: 10 gaussian_truncated, 20 exponential].
+        #[arg(long)]
+        spatial_sigma: Option<f64>,
         /// smoothed (§I.4: angle-sorted Gaussian smoothing, σ = 3 samples) or kernel.
         #[arg(long, default_value = "smoothed")]
         direction_map: String,
@@ -654,15 +663,23 @@ fn run(cli: Cli) -> Result<ExitCode> {
             out,
             maps,
             spatial_map,
+            spatial_kernel,
+            spatial_sigma,
             direction_map,
             direction_sigma,
         }) => cli::tool::score(
             &activations,
             &out,
             maps.as_deref(),
-            &spatial_map,
-            &direction_map,
-            direction_sigma,
+            // One pooled set: the ways of combining sets do not apply.
+            &MapNames {
+                spatial_map: &spatial_map,
+                spatial_kernel: &spatial_kernel,
+                spatial_sigma,
+                direction_map: &direction_map,
+                direction_sigma,
+                ..MapNames::default()
+            },
         ),
         Command::Tool(ToolCommand::Classify {
             trajectories,

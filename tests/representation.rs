@@ -1,7 +1,8 @@
 //! `mwm-pipe tool score` against an independent implementation of §I
-//! (tests/python/representation_reference.py, numpy + scipy, written from the spec's text): its
-//! scores of synthetic units (a place cell, a head-direction cell, noise, a constant unit, a mixed
-//! unit) along random-walk trajectories, shipped with the activation table it scored.
+//! (tests/python/representation_reference.py, numpy + scipy, written from the spec's text and, for
+//! the truncated Gaussian map kernel, from the original script's `gaussian_smooth`): its scores of
+//! synthetic units (a place cell, a head-direction cell, noise, a constant unit, a mixed unit) along
+//! random-walk trajectories, shipped with the activation table it scored.
 
 use mwm_pipe::table::{Column, Table};
 use std::path::{Path, PathBuf};
@@ -56,6 +57,8 @@ fn scores_match_the_independent_reference_and_the_constant_unit_scores_zero() {
         path(&out),
         "--maps",
         path(&maps),
+        "--spatial-kernel",
+        "exponential",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let ours = Table::read_parquet(&out).unwrap();
@@ -85,6 +88,114 @@ fn scores_match_the_independent_reference_and_the_constant_unit_scores_zero() {
     assert_eq!(m.num_rows(), 5 * (900 + 100));
     let kinds = m.strs("kind").unwrap();
     assert_eq!(kinds.iter().filter(|k| *k == "spatial").count(), 5 * 900);
+}
+
+#[test]
+fn the_truncated_gaussian_kernel_the_default_matches_the_reference_maps_and_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, maps) = (
+        dir.path().join("scores.parquet"),
+        dir.path().join("maps.parquet"),
+    );
+    let o = score(&[
+        "--activations",
+        path(&fixture("activations.parquet")),
+        "--out",
+        path(&out),
+        "--maps",
+        path(&maps),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ours = Table::read_parquet(&out).unwrap();
+    let expected = Table::read_parquet(&fixture("expected_gaussian.parquet")).unwrap();
+    assert_eq!(ints(&ours, "unit"), ints(&expected, "unit"));
+    for col in ["spatial_score", "direction_score", "spatial_info", "mvl"] {
+        for (k, (a, b)) in floats(&ours, col)
+            .iter()
+            .zip(floats(&expected, col))
+            .enumerate()
+        {
+            assert!(
+                (a - b).abs() < 1e-9,
+                "unit {k} {col}: ours {a}, reference {b}"
+            );
+        }
+    }
+    // The reference scored its maps in the script's layout (rows at reversed y); ours are not
+    // reversed, so equal scores also say the reversal does not matter. The maps themselves,
+    // flipped back by the reference, agree cell by cell.
+    let m = Table::read_parquet(&maps).unwrap();
+    let (unit, kind, cell, value) = (
+        m.i64s("unit").unwrap(),
+        m.strs("kind").unwrap(),
+        m.i64s("cell").unwrap(),
+        m.f64s("value").unwrap(),
+    );
+    let reference = Table::read_parquet(&fixture("expected_gaussian_maps.parquet")).unwrap();
+    let mut want = std::collections::HashMap::new();
+    for ((u, c), v) in ints(&reference, "unit")
+        .into_iter()
+        .zip(ints(&reference, "cell"))
+        .zip(floats(&reference, "value"))
+    {
+        want.insert((u, c), v);
+    }
+    let spatial: Vec<usize> = (0..m.num_rows())
+        .filter(|&r| kind[r] == "spatial")
+        .collect();
+    assert_eq!(spatial.len(), want.len());
+    for &r in &spatial {
+        let w = want[&(unit[r], cell[r])];
+        assert!(
+            (value[r] - w).abs() < 1e-9,
+            "unit {} cell {}: ours {}, reference {w}",
+            unit[r],
+            cell[r],
+            value[r]
+        );
+    }
+    // The walks leave grid points with no step within the kernel's reach (weight > 0.1, d < 21.46):
+    // there every map reads activation 0, i.e. minus the map's mean after mean subtraction, one
+    // value per unit.
+    let act = Table::read_parquet(&fixture("activations.parquet")).unwrap();
+    let (x, y) = (floats(&act, "x"), floats(&act, "y"));
+    let empty: Vec<i64> = (0..900)
+        .filter(|c| {
+            let (cx, cy) = (5.0 + 10.0 * (c % 30) as f64, 5.0 + 10.0 * (c / 30) as f64);
+            x.iter()
+                .zip(&y)
+                .all(|(a, b)| (-((a - cx).powi(2) + (b - cy).powi(2)) / 200.0).exp() <= 0.1)
+        })
+        .collect();
+    assert!(empty.len() > 10, "{} empty grid points", empty.len());
+    for u in [0, 1, 2, 4] {
+        let at: Vec<f64> = empty.iter().map(|&c| want[&(u, c)]).collect();
+        assert!(
+            at.iter().all(|v| (v - at[0]).abs() < 1e-12) && at[0] != 0.0,
+            "unit {u}: {at:?}"
+        );
+    }
+    // The exponential kernel scores the same steps differently.
+    let exponential = Table::read_parquet(&fixture("expected.parquet")).unwrap();
+    let (g, e) = (
+        ours.f64s("spatial_score").unwrap(),
+        floats(&exponential, "spatial_score"),
+    );
+    assert!((g[2] - e[2]).abs() > 0.05, "{g:?} {e:?}");
+    // An unknown kernel or a bad σ is refused naming its flag.
+    for (flag, value) in [("--spatial-kernel", "box"), ("--spatial-sigma", "0")] {
+        let o = score(&[
+            "--activations",
+            path(&fixture("activations.parquet")),
+            "--out",
+            path(&dir.path().join("never.parquet")),
+            flag,
+            value,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(flag), "{flag}: {err}");
+        assert!(!dir.path().join("never.parquet").exists());
+    }
 }
 
 #[test]

@@ -21,8 +21,14 @@ pub const SPACING: f64 = 10.0;
 pub const CELLS: usize = GRID * GRID;
 /// Angles of a direction map (§I.4): `φ_k = −π + 2πk/100`.
 pub const ANGLES: usize = 100;
-/// σ of the exponential map kernel, arena units (§I.2).
+/// σ of the exponential map kernel, arena units (§I.2, the paper's text).
 pub const MAP_SIGMA: f64 = 20.0;
+/// σ of the truncated Gaussian map kernel, arena units (the `gaussian_smooth` default of the script
+/// that computed the paper's heatmaps, training-rl-algo `write_and_test/run_checkpoint_analysis.py`).
+pub const GAUSSIAN_MAP_SIGMA: f64 = 10.0;
+/// The truncated Gaussian kernel keeps only samples with weight above this (that script's `g > 0.1`:
+/// with σ = 10, samples closer than ≈21.5).
+pub const GAUSSIAN_THRESHOLD: f64 = 0.1;
 /// σ of the spatial score's kernel, arena units (§I.3).
 pub const SCORE_SIGMA: f64 = 50.0;
 /// σ of the angle-sorted Gaussian smoothing, in samples (§I.4, scipy `gaussian_filter1d`).
@@ -65,19 +71,77 @@ impl Samples {
 }
 
 /// How a spatial map averages activations (§I.2's ambiguity).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SpatialNorm {
     /// `a_i = Σ_j z_j g_ij / Σ_j g_ij`: a weighted average, what the paper's maps show (±1 scale).
+    #[default]
     Weighted,
     /// `a_i = (1/N) Σ_j z_j g_ij`: the paper's formula taken literally.
     Literal,
 }
 
-/// How a direction map is made (§I.4).
+/// The kernel `g` of a spatial map (§I.2 and its code note).
 #[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpatialKernel {
+    /// `g = e^{−d/σ}` over every sample: the paper's text (σ = [`MAP_SIGMA`]).
+    Exponential { sigma: f64 },
+    /// `g = e^{−d²/(2σ²)}` over only the samples with `g >` [`GAUSSIAN_THRESHOLD`]; a grid point
+    /// with no such sample is 0 before mean subtraction, i.e. it reads as activation 0 (the
+    /// script's `gaussian_smooth`, σ = [`GAUSSIAN_MAP_SIGMA`]).
+    GaussianTruncated { sigma: f64 },
+}
+
+impl SpatialKernel {
+    /// `g` at distance `d`, or `None` for a sample the kernel leaves out.
+    fn weight(self, d: f64) -> Option<f64> {
+        match self {
+            SpatialKernel::Exponential { sigma } => Some((-d / sigma).exp()),
+            SpatialKernel::GaussianTruncated { sigma } => {
+                // Written as the script does (`exp(-dists**2 / (2*sigma**2))` on `dists = sqrt(…)`),
+                // so a sample on the threshold is kept or dropped the same way.
+                let g = (-(d * d) / (2.0 * sigma * sigma)).exp();
+                (g > GAUSSIAN_THRESHOLD).then_some(g)
+            }
+        }
+    }
+
+    /// The kernel's σ when none is given.
+    pub fn own_sigma(self) -> f64 {
+        match self {
+            SpatialKernel::Exponential { .. } => MAP_SIGMA,
+            SpatialKernel::GaussianTruncated { .. } => GAUSSIAN_MAP_SIGMA,
+        }
+    }
+
+    /// Beyond this distance the kernel keeps no sample (a loose bound: [`Self::weight`] decides).
+    fn reach(self) -> f64 {
+        match self {
+            SpatialKernel::Exponential { .. } => f64::INFINITY,
+            SpatialKernel::GaussianTruncated { sigma } => {
+                sigma * (-2.0 * GAUSSIAN_THRESHOLD.ln()).sqrt() * (1.0 + 1e-9)
+            }
+        }
+    }
+}
+
+/// The param's name and σ, e.g. `gaussian_truncated σ=10`.
+impl std::fmt::Display for SpatialKernel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SpatialKernel::Exponential { sigma } => write!(f, "exponential σ={sigma}"),
+            SpatialKernel::GaussianTruncated { sigma } => {
+                write!(f, "gaussian_truncated σ={sigma}")
+            }
+        }
+    }
+}
+
+/// How a direction map is made (§I.4).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum DirectionMethod {
     /// Samples sorted by heading, tiled three times, Gaussian-smoothed (σ = 3 samples, reflect),
     /// middle copy interpolated at the 100 angles: the most probable original.
+    #[default]
     Smoothed,
     /// The spatial kernel's analogue on angles: `Σ w_j e^{−|Δ|/σ} / Σ e^{−|Δ|/σ}`, `|Δ|` the
     /// circular distance, σ in radians.
@@ -109,11 +173,12 @@ fn is_constant(z: &[f64]) -> bool {
     z.windows(2).all(|w| w[0] == w[1])
 }
 
-/// Spatial maps of every unit of `s` (not yet mean-subtracted), sharing the kernel weights.
+/// Spatial maps of every unit of `s` (not yet mean-subtracted), sharing the kernel weights. A grid
+/// point the kernel gives no sample is 0.
 ///
 /// Poses repeat a lot (turning in place, pressing against a wall), so identical positions are
 /// merged first: their activations summed and counted, which gives the same sums in less time.
-pub fn spatial_maps(s: &Samples, norm: SpatialNorm) -> Vec<Vec<f64>> {
+pub fn spatial_maps(s: &Samples, norm: SpatialNorm, kernel: SpatialKernel) -> Vec<Vec<f64>> {
     let mut index: HashMap<(u64, u64), usize> = HashMap::new();
     let (mut px, mut py, mut count) = (Vec::new(), Vec::new(), Vec::<f64>::new());
     let mut owner = Vec::with_capacity(s.len());
@@ -137,6 +202,7 @@ pub fn spatial_maps(s: &Samples, norm: SpatialNorm) -> Vec<Vec<f64>> {
         }
     }
     let n = s.len() as f64;
+    let reach = kernel.reach();
     let mut maps = vec![vec![0.0; CELLS]; units];
     let mut acc = vec![0.0; units];
     for cell in 0..CELLS {
@@ -149,11 +215,19 @@ pub fn spatial_maps(s: &Samples, norm: SpatialNorm) -> Vec<Vec<f64>> {
             .zip(&count)
             .zip(sums.chunks_exact(units.max(1)))
         {
-            let g = (-((x - cx).powi(2) + (y - cy).powi(2)).sqrt() / MAP_SIGMA).exp();
+            if (x - cx).abs() > reach || (y - cy).abs() > reach {
+                continue;
+            }
+            let Some(g) = kernel.weight(((x - cx).powi(2) + (y - cy).powi(2)).sqrt()) else {
+                continue;
+            };
             gsum += g * c;
             for (a, &v) in acc.iter_mut().zip(row) {
                 *a += g * v;
             }
+        }
+        if gsum == 0.0 {
+            continue;
         }
         let denom = match norm {
             SpatialNorm::Weighted => gsum,
@@ -385,109 +459,239 @@ pub fn spatial_information(x: &[f64], y: &[f64], z: &[f64]) -> f64 {
         .sum()
 }
 
+/// How the maps of several start sets (the rim and the random starts) become one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Combine {
+    /// Each set's map made separately, then the maps averaged (the original's spatial maps, §I.2).
+    Average,
+    /// All sets' steps in one map (what the paper's text describes).
+    Pooled,
+}
+
 /// How maps are made and combined.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapOptions {
     pub spatial: SpatialNorm,
+    pub kernel: SpatialKernel,
+    pub spatial_combine: Combine,
     pub direction: DirectionMethod,
+    pub direction_combine: Combine,
 }
 
-impl MapOptions {
-    /// From the names used by params and flags: `spatial` = weighted | literal, `direction` =
-    /// smoothed | kernel (with `sigma` radians).
-    pub fn parse(spatial: &str, direction: &str, sigma: f64) -> Result<MapOptions, String> {
-        let spatial = match spatial {
-            "weighted" => SpatialNorm::Weighted,
-            "literal" => SpatialNorm::Literal,
-            other => {
-                return Err(format!(
-                "spatial map `{other}` is not weighted (Σzg/Σg, the default) or literal ((1/N)Σzg)"
-            ))
-            }
-        };
-        let direction = match direction {
-            "smoothed" => DirectionMethod::Smoothed,
-            "kernel" if sigma.is_finite() && sigma > 0.0 => DirectionMethod::Kernel { sigma },
-            "kernel" => {
-                return Err(format!(
-                    "direction kernel σ must be a positive number of radians, got {sigma}"
-                ))
-            }
-            other => {
-                return Err(format!(
-                    "direction map `{other}` is not smoothed (§I.4, the default) or kernel"
-                ))
-            }
-        };
-        Ok(MapOptions { spatial, direction })
-    }
+/// The names of map options as params and flags spell them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapNames<'a> {
+    /// weighted | literal.
+    pub spatial_map: &'a str,
+    /// exponential | gaussian_truncated.
+    pub spatial_kernel: &'a str,
+    /// Arena units; `None` = the kernel's own σ.
+    pub spatial_sigma: Option<f64>,
+    /// average | pooled, for the spatial maps.
+    pub combine: &'a str,
+    /// smoothed | kernel.
+    pub direction_map: &'a str,
+    /// Radians, with `direction_map: kernel`.
+    pub direction_sigma: f64,
+    /// average | pooled, for the direction maps.
+    pub direction_combine: &'a str,
 }
 
-impl Default for MapOptions {
+/// The defaults, chosen by how close each choice lands on the paper's scores (§K.7) and how far
+/// it sets them from noise (docs/representation.md, "Choosing the kernel and the combining").
+impl Default for MapNames<'static> {
     fn default() -> Self {
-        MapOptions {
-            spatial: SpatialNorm::Weighted,
-            direction: DirectionMethod::Smoothed,
+        MapNames {
+            spatial_map: "weighted",
+            spatial_kernel: "gaussian_truncated",
+            spatial_sigma: None,
+            combine: "average",
+            direction_map: "smoothed",
+            direction_sigma: 0.2,
+            direction_combine: "pooled",
         }
     }
 }
 
-/// Maps and scores of every unit from one or more sample sets. With several sets (the rim and
-/// the random starts), each set's maps are made separately and averaged (§I.2, what the paper
-/// did); pass one set to pool. Skaggs information uses all sets' steps together.
+/// A map option that is not one: which param (a field name of [`MapNames`]) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct MapOptionError {
+    pub param: &'static str,
+    pub message: String,
+}
+
+impl MapOptions {
+    pub fn parse(names: &MapNames) -> Result<MapOptions, MapOptionError> {
+        let fail = |param, message| Err(MapOptionError { param, message });
+        let spatial = match names.spatial_map {
+            "weighted" => SpatialNorm::Weighted,
+            "literal" => SpatialNorm::Literal,
+            other => {
+                return fail(
+                    "spatial_map",
+                    format!("spatial map `{other}` is not weighted (Σzg/Σg, the default) or literal ((1/N)Σzg)"),
+                )
+            }
+        };
+        if let Some(s) = names.spatial_sigma.filter(|s| !(s.is_finite() && *s > 0.0)) {
+            return fail(
+                "spatial_sigma",
+                format!("spatial kernel σ must be a positive number of arena units, got {s}"),
+            );
+        }
+        let kernel = match names.spatial_kernel {
+            "exponential" => SpatialKernel::Exponential {
+                sigma: names.spatial_sigma.unwrap_or(MAP_SIGMA),
+            },
+            "gaussian_truncated" => SpatialKernel::GaussianTruncated {
+                sigma: names.spatial_sigma.unwrap_or(GAUSSIAN_MAP_SIGMA),
+            },
+            other => {
+                return fail(
+                    "spatial_kernel",
+                    format!("spatial kernel `{other}` is not gaussian_truncated (e^(−d²/200) where above 0.1, the original script's) or exponential (e^(−d/20), §I.2's text)"),
+                )
+            }
+        };
+        let combine = |param, name: &str| match name {
+            "average" => Ok(Combine::Average),
+            "pooled" => Ok(Combine::Pooled),
+            other => Err(MapOptionError {
+                param,
+                message: format!(
+                    "`{other}` is not a way of combining start sets: average or pooled"
+                ),
+            }),
+        };
+        let direction = match names.direction_map {
+            "smoothed" => DirectionMethod::Smoothed,
+            "kernel" if names.direction_sigma.is_finite() && names.direction_sigma > 0.0 => {
+                DirectionMethod::Kernel {
+                    sigma: names.direction_sigma,
+                }
+            }
+            "kernel" => {
+                return fail(
+                    "direction_sigma",
+                    format!(
+                        "direction kernel σ must be a positive number of radians, got {}",
+                        names.direction_sigma
+                    ),
+                )
+            }
+            other => {
+                return fail(
+                    "direction_map",
+                    format!(
+                        "direction map `{other}` is not smoothed (§I.4, the default) or kernel"
+                    ),
+                )
+            }
+        };
+        Ok(MapOptions {
+            spatial,
+            kernel,
+            spatial_combine: combine("combine", names.combine)?,
+            direction,
+            direction_combine: combine("direction_combine", names.direction_combine)?,
+        })
+    }
+}
+
+/// The defaults of [`MapNames`].
+impl Default for MapOptions {
+    fn default() -> Self {
+        MapOptions {
+            spatial: SpatialNorm::Weighted,
+            kernel: SpatialKernel::GaussianTruncated {
+                sigma: GAUSSIAN_MAP_SIGMA,
+            },
+            spatial_combine: Combine::Average,
+            direction: DirectionMethod::Smoothed,
+            direction_combine: Combine::Pooled,
+        }
+    }
+}
+
+/// All sets' steps as one set.
+pub fn pool(sets: &[Samples]) -> Samples {
+    let mut out = Samples {
+        units: vec![Vec::new(); sets.first().map_or(0, |s| s.units.len())],
+        ..Samples::default()
+    };
+    for s in sets {
+        out.x.extend(&s.x);
+        out.y.extend(&s.y);
+        out.heading.extend(&s.heading);
+        for (a, b) in out.units.iter_mut().zip(&s.units) {
+            a.extend(b);
+        }
+    }
+    out
+}
+
+/// The mean over `per_set` of each unit's map.
+fn averaged(per_set: &[Vec<Vec<f64>>], unit: usize, len: usize) -> Vec<f64> {
+    let k = per_set.len() as f64;
+    let mut out = vec![0.0; len];
+    for maps in per_set {
+        out.iter_mut()
+            .zip(&maps[unit])
+            .for_each(|(a, b)| *a += b / k);
+    }
+    out
+}
+
+/// Maps and scores of every unit from one or more sample sets (the rim and the random starts).
+/// Spatial maps and direction maps are each combined over the sets as `options` says: made per
+/// set and averaged, or made from all steps pooled. Skaggs information uses all sets' steps
+/// together.
 ///
 /// Every set must hold the same number of units, each with one activation per step.
 pub fn score_units(sets: &[Samples], options: MapOptions) -> Vec<(UnitMaps, UnitScores)> {
     let units = sets.first().map_or(0, |s| s.units.len());
-    /// Per set: every unit's spatial maps and direction maps.
-    type SetMaps = (Vec<Vec<f64>>, Vec<Vec<f64>>);
-    let per_set: Vec<SetMaps> = sets
+    let pooled = pool(sets);
+    let parts = |combine: Combine| -> &[Samples] {
+        match combine {
+            Combine::Average => sets,
+            Combine::Pooled => std::slice::from_ref(&pooled),
+        }
+    };
+    let spatial_sets: Vec<Vec<Vec<f64>>> = parts(options.spatial_combine)
         .iter()
         .map(|s| {
-            let spatial = spatial_maps(s, options.spatial)
+            spatial_maps(s, options.spatial, options.kernel)
                 .iter()
                 .map(|m| mean_subtracted(m))
-                .collect();
-            let direction = s
-                .units
-                .iter()
-                .map(|z| direction_map(z, &s.heading, options.direction))
-                .collect();
-            (spatial, direction)
+                .collect()
         })
         .collect();
-    let k = sets.len() as f64;
-    let all_x: Vec<f64> = sets.iter().flat_map(|s| s.x.iter().copied()).collect();
-    let all_y: Vec<f64> = sets.iter().flat_map(|s| s.y.iter().copied()).collect();
+    let direction_sets: Vec<Vec<Vec<f64>>> = parts(options.direction_combine)
+        .iter()
+        .map(|s| {
+            s.units
+                .iter()
+                .map(|z| direction_map(z, &s.heading, options.direction))
+                .collect()
+        })
+        .collect();
     (0..units)
         .map(|u| {
-            let all_z: Vec<f64> = sets
-                .iter()
-                .flat_map(|s| s.units[u].iter().copied())
-                .collect();
-            if is_constant(&all_z) {
+            let all_z = &pooled.units[u];
+            if is_constant(all_z) {
                 let maps = UnitMaps {
                     spatial: vec![0.0; CELLS],
                     direction: vec![0.0; ANGLES],
                 };
                 return (maps, UnitScores::default());
             }
-            let mut spatial = vec![0.0; CELLS];
-            let mut direction = vec![0.0; ANGLES];
-            for (sp, dir) in &per_set {
-                spatial
-                    .iter_mut()
-                    .zip(&sp[u])
-                    .for_each(|(a, b)| *a += b / k);
-                direction
-                    .iter_mut()
-                    .zip(&dir[u])
-                    .for_each(|(a, b)| *a += b / k);
-            }
+            let spatial = averaged(&spatial_sets, u, CELLS);
+            let direction = averaged(&direction_sets, u, ANGLES);
             let scores = UnitScores {
                 spatial_score: spatial_score(&spatial),
                 direction_score: direction_score(&direction),
-                spatial_info: spatial_information(&all_x, &all_y, &all_z),
+                spatial_info: spatial_information(&pooled.x, &pooled.y, all_z),
                 mvl: mvl(&direction),
             };
             (UnitMaps { spatial, direction }, scores)
@@ -498,6 +702,16 @@ pub fn score_units(sets: &[Samples], options: MapOptions) -> Vec<(UnitMaps, Unit
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const EXPONENTIAL: SpatialKernel = SpatialKernel::Exponential { sigma: MAP_SIGMA };
+
+    #[test]
+    fn the_default_options_are_the_default_names() {
+        assert_eq!(
+            MapOptions::parse(&MapNames::default()),
+            Ok(MapOptions::default())
+        );
+    }
 
     /// Poses on a regular lattice covering the arena, every heading at each: uniform occupancy.
     fn lattice() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -561,29 +775,45 @@ mod tests {
         let hd: Vec<f64> = h.iter().map(|t| (t - 1.0).cos().tanh()).collect();
         let mut units = vec![place, hd];
         units.extend((1..=4).map(|seed| noise(x.len(), seed)));
-        let r = score_units(&[samples(units)], MapOptions::default());
-        let (place, hd) = (r[0].1, r[1].1);
-        // Smoothed noise is a smooth random field, which §I.3's score rates at ≈0.35–0.45 and
-        // §I.5's at ≈0.25–0.6 (docs/representation.md): "far above" is a margin, not a ratio.
-        for (_, n) in &r[2..] {
+        for kernel in [
+            EXPONENTIAL,
+            SpatialKernel::GaussianTruncated {
+                sigma: GAUSSIAN_MAP_SIGMA,
+            },
+        ] {
+            let options = MapOptions {
+                kernel,
+                ..MapOptions::default()
+            };
+            let r = score_units(&[samples(units.clone())], options);
+            let (place, hd) = (r[0].1, r[1].1);
+            // Smoothed noise is a smooth random field, which §I.3's score rates at ≈0.3–0.5
+            // (exponential kernel) or ≈0.2–0.3 (truncated Gaussian), and §I.5's at up to ≈0.6
+            // (docs/representation.md): "far above" is a margin, not a ratio.
+            for (_, n) in &r[2..] {
+                assert!(
+                    place.spatial_score > n.spatial_score + 0.15,
+                    "{kernel}: {place:?} {n:?}"
+                );
+                assert!(
+                    place.spatial_info > 10.0 * n.spatial_info,
+                    "{place:?} {n:?}"
+                );
+                assert!(
+                    hd.direction_score > n.direction_score + 0.15,
+                    "{hd:?} {n:?}"
+                );
+                assert!(hd.mvl > 2.0 * n.mvl, "{hd:?} {n:?}");
+            }
+            // A place cell's map is one blob: most of the kernel mass stays in its sign class.
+            assert!(place.spatial_score > 0.55, "{kernel}: {place:?}");
+            // A head-direction cell carries no place information (uniform occupancy per heading).
             assert!(
-                place.spatial_score > n.spatial_score + 0.15,
-                "{place:?} {n:?}"
+                hd.spatial_score < 0.05 && hd.spatial_info < 0.01,
+                "{kernel}: {hd:?}"
             );
-            assert!(
-                place.spatial_info > 10.0 * n.spatial_info,
-                "{place:?} {n:?}"
-            );
-            assert!(
-                hd.direction_score > n.direction_score + 0.15,
-                "{hd:?} {n:?}"
-            );
-            assert!(hd.mvl > 2.0 * n.mvl, "{hd:?} {n:?}");
         }
-        // A place cell's map is one blob: most of the kernel mass stays in its sign class.
-        assert!(place.spatial_score > 0.6, "{place:?}");
-        // A head-direction cell carries no place information (occupancy is uniform per heading).
-        assert!(hd.spatial_score < 0.05 && hd.spatial_info < 0.01, "{hd:?}");
+        let r = score_units(&[samples(units)], MapOptions::default());
         // Its tuning peaks where it was built to (1 rad), within half the lattice's 30° spacing.
         let dir = &r[1].0.direction;
         let peak = (0..ANGLES)
@@ -635,14 +865,149 @@ mod tests {
             heading: vec![0.0, 1.0],
             units: vec![vec![0.25, 0.75]],
         };
-        let w = spatial_maps(&s, SpatialNorm::Weighted);
+        let w = spatial_maps(&s, SpatialNorm::Weighted, EXPONENTIAL);
         assert!(w[0].iter().all(|v| (v - 0.5).abs() < 1e-15));
-        let l = spatial_maps(&s, SpatialNorm::Literal);
+        let l = spatial_maps(&s, SpatialNorm::Literal, EXPONENTIAL);
         // Literal: (1/N) Σ z g = 0.5 · g(cell, point); at the cell (95, 45) g = exp(−√50/20).
         let cell = 4 * GRID + 9;
         assert_eq!(cell_point(cell), (95.0, 45.0));
         let g = (-(50.0f64).sqrt() / 20.0).exp();
         assert!((l[0][cell] - 0.5 * g).abs() < 1e-15);
+    }
+
+    #[test]
+    fn truncated_gaussian_map_keeps_only_near_samples_and_leaves_empty_points_at_zero() {
+        let s = Samples {
+            x: vec![100.0, 100.0],
+            y: vec![50.0, 71.0],
+            heading: vec![0.0, 1.0],
+            units: vec![vec![0.25, 0.75]],
+        };
+        let kernel = SpatialKernel::GaussianTruncated { sigma: 10.0 };
+        let w = &spatial_maps(&s, SpatialNorm::Weighted, kernel)[0];
+        // (95, 45): the first sample at d² = 50 (g = e^(−0.25)); the second at d² = 701
+        // (g = e^(−3.505) ≈ 0.03, below 0.1): left out, so the map is the first's activation.
+        let near = 4 * GRID + 9;
+        assert_eq!(cell_point(near), (95.0, 45.0));
+        assert_eq!(w[near], 0.25);
+        // (105, 65): d² = 250 and 61, both kept.
+        let both = 6 * GRID + 10;
+        assert_eq!(cell_point(both), (105.0, 65.0));
+        let (g1, g2) = ((-250.0f64 / 200.0).exp(), (-61.0f64 / 200.0).exp());
+        assert!((w[both] - (0.25 * g1 + 0.75 * g2) / (g1 + g2)).abs() < 1e-15);
+        // No sample within reach: 0, whatever the norm.
+        let far = CELLS - 1;
+        assert_eq!(w[far], 0.0);
+        let l = &spatial_maps(&s, SpatialNorm::Literal, kernel)[0];
+        assert_eq!(l[far], 0.0);
+        assert!((l[near] - 0.25 * (-0.25f64).exp() / 2.0).abs() < 1e-15);
+        // The exponential kernel reaches every point.
+        let e = &spatial_maps(&s, SpatialNorm::Weighted, EXPONENTIAL)[0];
+        assert!(e[far] > 0.25 && e[far] < 0.75 && e[near] > 0.25);
+    }
+
+    #[test]
+    fn spatial_score_does_not_see_a_mirrored_y_axis() {
+        // The original script lays its maps out with rows at y = 295 − 10·row and scores them on an
+        // unreversed grid. Mirroring keeps every grid distance, so the score is the same.
+        let (x, y, h) = lattice();
+        let place: Vec<f64> = x
+            .iter()
+            .zip(&y)
+            .map(|(a, b)| (-((a - 60.0).powi(2) + (b - 240.0).powi(2)) / 3000.0).exp())
+            .collect();
+        let units = vec![place, noise(x.len(), 9)];
+        let s = Samples {
+            x,
+            y,
+            heading: h,
+            units,
+        };
+        let kernel = SpatialKernel::GaussianTruncated { sigma: 10.0 };
+        for map in spatial_maps(&s, SpatialNorm::Weighted, kernel) {
+            let mirrored: Vec<f64> = (0..CELLS)
+                .map(|c| map[(GRID - 1 - c / GRID) * GRID + c % GRID])
+                .collect();
+            assert_ne!(mirrored, map);
+            let (a, b) = (spatial_score(&map), spatial_score(&mirrored));
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+    }
+
+    #[test]
+    fn map_options_name_the_param_they_refuse() {
+        let names = MapNames {
+            spatial_kernel: "exponential",
+            spatial_sigma: Some(5.0),
+            ..MapNames::default()
+        };
+        assert_eq!(
+            MapOptions::parse(&names).map(|o| o.kernel),
+            Ok(SpatialKernel::Exponential { sigma: 5.0 })
+        );
+        let d = MapNames::default();
+        for (names, param) in [
+            (
+                MapNames {
+                    spatial_map: "flat",
+                    ..d
+                },
+                "spatial_map",
+            ),
+            (
+                MapNames {
+                    spatial_kernel: "box",
+                    ..d
+                },
+                "spatial_kernel",
+            ),
+            (
+                MapNames {
+                    spatial_sigma: Some(0.0),
+                    ..d
+                },
+                "spatial_sigma",
+            ),
+            (
+                MapNames {
+                    spatial_sigma: Some(f64::NAN),
+                    ..d
+                },
+                "spatial_sigma",
+            ),
+            (
+                MapNames {
+                    combine: "sum",
+                    ..d
+                },
+                "combine",
+            ),
+            (
+                MapNames {
+                    direction_map: "sorted",
+                    ..d
+                },
+                "direction_map",
+            ),
+            (
+                MapNames {
+                    direction_map: "kernel",
+                    direction_sigma: -1.0,
+                    ..d
+                },
+                "direction_sigma",
+            ),
+            (
+                MapNames {
+                    direction_combine: "sum",
+                    ..d
+                },
+                "direction_combine",
+            ),
+        ] {
+            let err = MapOptions::parse(&names).unwrap_err();
+            assert_eq!(err.param, param, "{err}");
+        }
     }
 
     #[test]
@@ -736,12 +1101,93 @@ mod tests {
             heading: h,
             units: vec![noise(n, 6)],
         };
-        let both = score_units(&[a.clone(), b.clone()], MapOptions::default());
-        let ra = score_units(&[a], MapOptions::default());
-        let rb = score_units(&[b], MapOptions::default());
-        for c in 0..CELLS {
-            let mean = (ra[0].0.spatial[c] + rb[0].0.spatial[c]) / 2.0;
-            assert!((both[0].0.spatial[c] - mean).abs() < 1e-12);
+        let sets = [a.clone(), b.clone()];
+        let one = pool(&sets);
+        assert_eq!(one.len(), a.len() + b.len());
+        for options in [
+            MapOptions::default(),
+            MapOptions {
+                kernel: EXPONENTIAL,
+                spatial_combine: Combine::Pooled,
+                direction_combine: Combine::Average,
+                ..MapOptions::default()
+            },
+        ] {
+            let both = &score_units(&sets, options)[0].0;
+            let ra = &score_units(std::slice::from_ref(&a), options)[0].0;
+            let rb = &score_units(std::slice::from_ref(&b), options)[0].0;
+            let rp = &score_units(std::slice::from_ref(&one), options)[0].0;
+            let (spatial, direction): (Vec<f64>, Vec<f64>) = match options.spatial_combine {
+                Combine::Average => (
+                    ra.spatial
+                        .iter()
+                        .zip(&rb.spatial)
+                        .map(|(p, q)| (p + q) / 2.0)
+                        .collect(),
+                    rp.direction.clone(),
+                ),
+                Combine::Pooled => (
+                    rp.spatial.clone(),
+                    ra.direction
+                        .iter()
+                        .zip(&rb.direction)
+                        .map(|(p, q)| (p + q) / 2.0)
+                        .collect(),
+                ),
+            };
+            for (got, want) in both.spatial.iter().zip(&spatial) {
+                assert!((got - want).abs() < 1e-12, "{options:?}");
+            }
+            for (got, want) in both.direction.iter().zip(&direction) {
+                assert!((got - want).abs() < 1e-12, "{options:?}");
+            }
+            // The two ways differ on these sets (they are not a trivial case).
+            let pooled_spatial_diff = rp
+                .spatial
+                .iter()
+                .zip(&ra.spatial)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            assert!(pooled_spatial_diff > 1e-3);
         }
+    }
+
+    #[test]
+    fn an_empty_point_of_one_set_counts_as_activation_zero_in_the_average() {
+        // The original averages the two sets' raw heatmaps (0 where a set has no sample) and the
+        // score subtracts the mean afterwards; averaging mean-subtracted maps is the same (linear).
+        let left = Samples {
+            x: vec![20.0, 20.0],
+            y: vec![150.0, 160.0],
+            heading: vec![0.0, 0.5],
+            units: vec![vec![0.6, 0.8]],
+        };
+        let right = Samples {
+            x: vec![280.0, 280.0],
+            y: vec![150.0, 160.0],
+            heading: vec![0.0, 0.5],
+            units: vec![vec![-0.2, 0.4]],
+        };
+        let kernel = SpatialKernel::GaussianTruncated { sigma: 10.0 };
+        let raw: Vec<Vec<f64>> = [&left, &right]
+            .iter()
+            .map(|s| spatial_maps(s, SpatialNorm::Weighted, kernel).remove(0))
+            .collect();
+        let average: Vec<f64> = raw[0]
+            .iter()
+            .zip(&raw[1])
+            .map(|(p, q)| (p + q) / 2.0)
+            .collect();
+        let want = mean_subtracted(&average);
+        let got = &score_units(&[left, right], MapOptions::default())[0]
+            .0
+            .spatial;
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-15);
+        }
+        // A cell near the left samples holds half their weighted mean (the right set adds 0 there).
+        let cell = 15 * GRID + 1;
+        assert_eq!(cell_point(cell), (15.0, 155.0));
+        assert!((average[cell] - raw[0][cell] / 2.0).abs() < 1e-15 && raw[0][cell] > 0.6);
     }
 }

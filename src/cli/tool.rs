@@ -13,7 +13,7 @@ use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::images::{contact_sheet, trajectory_image, Image};
 use mwm_pipe::analysis::labels;
 use mwm_pipe::analysis::model::{evaluate, Method, Model};
-use mwm_pipe::analysis::representation::MapOptions;
+use mwm_pipe::analysis::representation::{MapNames, MapOptions};
 use mwm_pipe::analysis::strategy::{features, Rules, Strategy, FEATURE_NAMES};
 use mwm_pipe::analysis::trajectory::{read_episodes, Schema};
 use mwm_pipe::maze::Revision;
@@ -427,13 +427,10 @@ pub fn score(
     activations: &Path,
     out: &Path,
     maps: Option<&Path>,
-    spatial_map: &str,
-    direction_map: &str,
-    direction_sigma: f64,
+    names: &MapNames,
 ) -> Result<ExitCode> {
-    let options = MapOptions::parse(spatial_map, direction_map, direction_sigma)
-        .map_err(anyhow::Error::msg)
-        .context("--spatial-map / --direction-map / --direction-sigma")?;
+    let options = MapOptions::parse(names)
+        .map_err(|e| anyhow::anyhow!("--{}: {e}", e.param.replace('_', "-")))?;
     let origin = activations.display().to_string();
     let table = Table::read_parquet(activations)?;
     let sets = read_activations(&table, &origin)?;
@@ -449,8 +446,9 @@ pub fn score(
     let meta = |t: Table| {
         t.with_meta("mwm_pipe.version", env!("CARGO_PKG_VERSION"))
             .with_meta("score.source", origin.clone())
-            .with_meta("score.spatial_map", spatial_map)
-            .with_meta("score.direction_map", direction_map)
+            .with_meta("score.spatial_map", names.spatial_map)
+            .with_meta("score.spatial_kernel", options.kernel.to_string())
+            .with_meta("score.direction_map", names.direction_map)
     };
     if let Some(path) = maps {
         meta(map_cols.append_to(Table::new("maps"))).write_parquet(path)?;

@@ -2,9 +2,9 @@
 //! per checkpoint of a `train` or `checkpoint` input.
 //!
 //! For each selected checkpoint the evaluation collector of `rollout-collect` runs the deterministic
-//! policy from the 116 rim starts and the 100 random starts (Appendix B.2/B.3); each set's
-//! activations give spatial and direction maps, averaged over the two sets as the paper did (or
-//! pooled); each unit is scored (docs/representation.md). An optional `classify` input of the same
+//! policy from the 116 rim starts and the 100 random starts (Appendix B.2/B.3); their activations
+//! give spatial maps (by default made per set and averaged, as the original code did) and
+//! direction maps (by default from all steps pooled); each unit is scored (docs/representation.md). An optional `classify` input of the same
 //! agent adds, per checkpoint, the share of evaluation episodes it classified `direct`, which is
 //! what Figs. 13C/14C correlate with the scores.
 
@@ -14,7 +14,9 @@ use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::policy::{ActionMode, Policy};
 use crate::agent::BackendKind;
 use crate::analysis::activations::{MapColumns, ScoreColumns};
-use crate::analysis::representation::{score_units, MapOptions, Samples, UnitScores};
+use crate::analysis::representation::{
+    score_units, MapNames, MapOptionError, MapOptions, Samples, UnitScores,
+};
 use crate::analysis::rollouts::{collect, Rollouts};
 use crate::maze::starts::StartSet;
 use crate::params::opt_counts;
@@ -35,15 +37,26 @@ crate::params_struct! {
         /// Start sets, each run once per checkpoint: representation_rim (Appendix B.3, 116) and
         /// representation_random (B.2, 100), or evaluation (B.1).
         pub sets: Vec<String>,
-        /// average (each set's maps made separately, then averaged: what the paper did, §I.2) or
-        /// pooled (all sets' steps in one map, as the paper's text describes).
+        /// How the sets' spatial maps become one: average (each set's map made separately, then
+        /// averaged: what the original code did, §I.2) or pooled (all sets' steps in one map, as
+        /// the paper's text describes).
         pub combine: String,
         /// weighted (Σzg/Σg, the paper's maps) or literal ((1/N)Σzg, the printed formula).
         pub spatial_map: String,
+        /// gaussian_truncated (e^(−d²/(2σ²)) over the samples where it exceeds 0.1, 0 where none
+        /// does: the script that computed the paper's heatmaps, σ = 10) or exponential (e^(−d/σ)
+        /// over every sample: §I.2's text, σ = 20).
+        pub spatial_kernel: String,
+        /// σ of the spatial kernel in arena units; null = the kernel's own (10 or 20). A σ equal
+        /// to the kernel's own is written as null (one key per computation).
+        pub spatial_sigma: Option<f64>,
         /// smoothed (§I.4: angle-sorted Gaussian smoothing, σ = 3 samples) or kernel.
         pub direction_map: String,
         /// σ of the direction kernel in radians (with `direction_map: kernel`).
         pub direction_sigma: f64,
+        /// How the sets' direction maps become one: pooled (all steps in one map, as the paper's
+        /// text describes; the original's code for it is not in its repositories) or average.
+        pub direction_combine: String,
         /// clean (each activation with the pose it was computed at) or post_step (with the pose
         /// after that step's action: the original code's off-by-one, §I.1).
         pub pairing: String,
@@ -54,6 +67,7 @@ crate::params_struct! {
 
 impl Default for RepresentationParams {
     fn default() -> Self {
+        let names = MapNames::default();
         RepresentationParams {
             steps: None,
             updates: None,
@@ -61,10 +75,13 @@ impl Default for RepresentationParams {
                 StartSet::RepresentationRim.name().into(),
                 StartSet::RepresentationRandom.name().into(),
             ],
-            combine: "average".into(),
-            spatial_map: "weighted".into(),
-            direction_map: "smoothed".into(),
-            direction_sigma: 0.2,
+            combine: names.combine.into(),
+            spatial_map: names.spatial_map.into(),
+            spatial_kernel: names.spatial_kernel.into(),
+            spatial_sigma: names.spatial_sigma,
+            direction_map: names.direction_map.into(),
+            direction_sigma: names.direction_sigma,
+            direction_combine: names.direction_combine.into(),
             pairing: "clean".into(),
             backend: "native".into(),
         }
@@ -72,8 +89,16 @@ impl Default for RepresentationParams {
 }
 
 impl RepresentationParams {
-    fn options(&self) -> Result<MapOptions, String> {
-        MapOptions::parse(&self.spatial_map, &self.direction_map, self.direction_sigma)
+    fn options(&self) -> Result<MapOptions, MapOptionError> {
+        MapOptions::parse(&MapNames {
+            spatial_map: &self.spatial_map,
+            spatial_kernel: &self.spatial_kernel,
+            spatial_sigma: self.spatial_sigma,
+            combine: &self.combine,
+            direction_map: &self.direction_map,
+            direction_sigma: self.direction_sigma,
+            direction_combine: &self.direction_combine,
+        })
     }
 }
 
@@ -116,7 +141,7 @@ pub struct RepresentationScore;
 impl Kind for RepresentationScore {
     type Params = RepresentationParams;
     const KIND: &'static str = "representation-score";
-    const VERSION: u32 = 1;
+    const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "spatial and direction scores of the first actor layer's units (§I), per checkpoint";
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint", "classify"];
@@ -142,13 +167,6 @@ impl Kind for RepresentationScore {
                 )
             })?;
         }
-        if !["average", "pooled"].contains(&p.combine.as_str()) {
-            return Err(bad(
-                "combine",
-                format!("`{}` is not a way of combining sets", p.combine),
-                "average or pooled",
-            ));
-        }
         if !["clean", "post_step"].contains(&p.pairing.as_str()) {
             return Err(bad(
                 "pairing",
@@ -156,11 +174,11 @@ impl Kind for RepresentationScore {
                 "clean or post_step",
             ));
         }
-        p.options().map_err(|e| {
+        let options = p.options().map_err(|e| {
             bad(
-                "spatial_map",
-                e,
-                "spatial_map: weighted | literal; direction_map: smoothed | kernel",
+                e.param,
+                e.message,
+                "spatial_map: weighted | literal; spatial_kernel: gaussian_truncated | exponential; spatial_sigma: > 0 or null; combine, direction_combine: average | pooled; direction_map: smoothed | kernel",
             )
         })?;
         if p.backend.parse::<BackendKind>().is_err() {
@@ -173,6 +191,9 @@ impl Kind for RepresentationScore {
         let mut p = p;
         if p.direction_map != "kernel" {
             p.direction_sigma = 0.2;
+        }
+        if p.spatial_sigma == Some(options.kernel.own_sigma()) {
+            p.spatial_sigma = None;
         }
         Ok(p)
     }
@@ -226,7 +247,7 @@ impl Kind for RepresentationScore {
         };
         let options = params
             .options()
-            .map_err(|e| StageError::new(format!("params: {e}")))?;
+            .map_err(|e| StageError::new(format!("param `{}`: {e}", e.param)))?;
         let backend: BackendKind = params
             .backend
             .parse()
@@ -263,16 +284,13 @@ impl Kind for RepresentationScore {
             );
             let mut policy = Policy::load(&ck, &rms, update, backend)
                 .map_err(|e| StageError::caused_by(format!("{}: update {update}", input.id), e))?;
-            let mut samples: Vec<Samples> = starts
+            let samples: Vec<Samples> = starts
                 .iter()
                 .map(|s| {
                     let r = collect(&mut policy, env, s, ActionMode::Deterministic, 0);
                     samples_of(&r, post_step)
                 })
                 .collect();
-            if params.combine == "pooled" {
-                samples = vec![pool(samples)];
-            }
             let scored = score_units(&samples, options);
             let steps = policy.env_steps;
             for (u, (m, s)) in scored.iter().enumerate() {
@@ -299,6 +317,11 @@ impl Kind for RepresentationScore {
             t.metadata = ck.metadata.clone();
             t.with_meta("representation.sets", params.sets.join(","))
                 .with_meta("representation.combine", params.combine.clone())
+                .with_meta("representation.spatial_kernel", options.kernel.to_string())
+                .with_meta(
+                    "representation.direction_combine",
+                    params.direction_combine.clone(),
+                )
                 .with_meta("representation.pairing", params.pairing.clone())
         };
         Ok(StageOutput {
@@ -311,24 +334,6 @@ impl Kind for RepresentationScore {
             ..Default::default()
         })
     }
-}
-
-/// All sets' steps as one set.
-fn pool(sets: Vec<Samples>) -> Samples {
-    let mut out = Samples::default();
-    for s in sets {
-        out.x.extend(s.x);
-        out.y.extend(s.y);
-        out.heading.extend(s.heading);
-        if out.units.is_empty() {
-            out.units = s.units;
-        } else {
-            for (a, b) in out.units.iter_mut().zip(s.units) {
-                a.extend(b);
-            }
-        }
-    }
-    out
 }
 
 /// Per update, the fraction of episodes a classify instance labelled `direct`.

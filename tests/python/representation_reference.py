@@ -1,7 +1,10 @@
 """An independent implementation of REFERENCE_SPEC §I (numpy + scipy), written from the spec's
 text, not from the Rust code. It made tests/fixtures/representation/: a long-format activation
-table of synthetic units along random-walk trajectories, and the scores this script gives them.
-tests/representation.rs checks `mwm-pipe tool score` against those scores.
+table of synthetic units along random-walk trajectories, and the scores this script gives them
+(expected.parquet, the exponential map kernel of §I.2's text), and the spatial maps and scores with
+the truncated Gaussian kernel of the script that computed the paper's heatmaps
+(expected_gaussian.parquet, expected_gaussian_maps.parquet; see `gaussian_smooth` below).
+tests/representation.rs checks `mwm-pipe tool score` against all three.
 
     python tests/python/representation_reference.py OUT_DIR   # needs numpy, scipy, polars
 """
@@ -22,6 +25,26 @@ def spatial_map(x, y, z):
     g = np.exp(-d / 20.0)
     a = (g * z[None, :]).sum(axis=1) / g.sum(axis=1)
     return a - a.mean()
+
+
+def gaussian_smooth(x, y, z, sigma=10.0, threshold=0.1):
+    """The heatmap of training-rl-algo `write_and_test/run_checkpoint_analysis.py::gaussian_smooth`
+    (read, not copied; its defaults): a 30 x 30 grid from np.linspace(5, 295, 30) laid out as
+    np.meshgrid, with the y coordinates of the rows reversed (row r is y = 295 - 10 r); at each
+    point the weights exp(-d**2 / (2 sigma**2)) of all samples; only weights above `threshold`
+    count; the value is their weighted mean of z, and 0 where no weight is above it. Not
+    mean-subtracted: the score subtracts the mean over all 900 points, so an empty point reads
+    as activation 0."""
+    line = np.linspace(5, 295, 30)
+    px, py = np.meshgrid(line, line)
+    py = py[::-1]
+    points = np.stack([px.ravel(), py.ravel()], axis=1)
+    d = np.sqrt((points[:, 0:1] - x[None, :]) ** 2 + (points[:, 1:2] - y[None, :]) ** 2)
+    w = np.exp(-(d**2) / (2 * sigma**2))
+    w = np.where(w > threshold, w, 0.0)
+    total = w.sum(axis=1)
+    value = np.divide((w * z[None, :]).sum(axis=1), total, out=np.zeros(len(points)), where=total > 0)
+    return value.reshape(30, 30), int((total == 0).sum())
 
 
 def spatial_score(a):
@@ -125,12 +148,31 @@ def main(out):
         scores.append(
             (u, spatial_score(spatial_map(x, y, z)), direction_score(m), skaggs(x, y, z), mvl(m))
         )
-    pl.DataFrame(
-        scores,
-        schema=["unit", "spatial_score", "direction_score", "spatial_info", "mvl"],
-        orient="row",
-    ).write_parquet(f"{out}/expected.parquet")
+    schema = ["unit", "spatial_score", "direction_score", "spatial_info", "mvl"]
+    pl.DataFrame(scores, schema=schema, orient="row").write_parquet(f"{out}/expected.parquet")
     print(pl.read_parquet(f"{out}/expected.parquet"))
+    # The truncated Gaussian kernel: the heatmap in the script's layout is scored as the script's
+    # score function does (it pairs the flattened map with an unreversed meshgrid, so rows sit at
+    # mirrored y; the score only sees grid distances, which the mirror keeps). The maps are written
+    # in the tool's layout (cell iy*30+ix at y = 5 + 10 iy, rows flipped back), mean-subtracted.
+    gaussian, maps = [], []
+    for (u, z), row in zip(units.items(), scores):
+        heat, empty = gaussian_smooth(x, y, z)
+        if np.all(z == z[0]):
+            gaussian.append(row)
+            flat = np.zeros(900)
+        else:
+            gaussian.append((u, spatial_score(heat.ravel()), *row[2:]))
+            flat = heat[::-1].ravel() - heat.mean()
+        maps.append(pl.DataFrame({"unit": u, "cell": np.arange(900), "value": flat}))
+    print(f"gaussian_truncated: {empty} of 900 grid points have no sample within reach")
+    pl.DataFrame(gaussian, schema=schema, orient="row").write_parquet(
+        f"{out}/expected_gaussian.parquet"
+    )
+    pl.concat(maps).with_columns(pl.col("unit").cast(pl.Int64), pl.col("cell").cast(pl.Int64)).write_parquet(
+        f"{out}/expected_gaussian_maps.parquet"
+    )
+    print(pl.read_parquet(f"{out}/expected_gaussian.parquet"))
 
 
 if __name__ == "__main__":
