@@ -1,9 +1,12 @@
-//! Gives every binary a RUNPATH to libtorch's lib folder, so `mwm-pipe` runs without LD_LIBRARY_PATH,
-//! and records the git revision for output metadata.
+//! Records the git revision for output metadata and, with the `tch` feature, gives every binary a
+//! RUNPATH to libtorch's lib folder, so `mwm-pipe` runs without LD_LIBRARY_PATH. The default build
+//! links no libtorch and needs no RUNPATH.
 fn main() {
-    println!("cargo:rerun-if-env-changed=LIBTORCH");
-    if let Ok(dir) = std::env::var("LIBTORCH") {
-        println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}/lib");
+    if std::env::var_os("CARGO_FEATURE_TCH").is_some() {
+        println!("cargo:rerun-if-env-changed=LIBTORCH");
+        if let Ok(dir) = std::env::var("LIBTORCH") {
+            println!("cargo:rustc-link-arg=-Wl,-rpath,{dir}/lib");
+        }
     }
     println!("cargo:rerun-if-changed=.git/HEAD");
     println!("cargo:rerun-if-changed=.git/refs/heads");

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Installs everything mwm-pipe needs to build on a fresh machine: libtorch 2.13.0 (for tch 0.26), taken from
-# the PyPI `torch==2.13.0` wheel without its multi-GB CUDA packages. Idempotent: a second run is a no-op.
+# Installs libtorch 2.13.0 (for tch 0.26) for a build with the `tch` feature — the libtorch backend
+# (`backend: tch`) and the gradient-oracle tests; scripts/test.sh calls it. The default build
+# (scripts/main-job.sh) needs none of this. Taken from the PyPI `torch==2.13.0` wheel without its
+# multi-GB CUDA packages. Idempotent: a second run is a no-op.
 #
 # Where: $LIBTORCH if set (CI points it at a cache outside the clone), else <repo>/.libtorch (git-ignored).
 # Why not download.pytorch.org: only the package registries are reachable here (see docs/libtorch.md).

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Sets up (libtorch, a Python venv with polars/pandas/pyarrow) and runs the whole test suite:
-# formatting, lints, unit and integration tests, and the Python check that outputs load directly
-# in polars and pandas, the report page in headless Chromium (scripts/test-browser.sh), and the
-# Slurm executor against a private single-node Slurm (scripts/test-slurm.sh; needs root;
-# MWM_PIPE_SKIP_SLURM=1 skips it, saying so). This is the
+# formatting, lints of both feature sets (the default build and `--features tch`), the unit and
+# integration tests with `--features tch` (so the libtorch gradient oracle runs) plus the
+# default build's own tests (tests/without_tch.rs: tch refused with the rebuild hint), the Python
+# check that outputs load directly in polars and pandas, the report page in headless Chromium
+# (scripts/test-browser.sh), and the Slurm executor against a private single-node Slurm
+# (scripts/test-slurm.sh; needs root; MWM_PIPE_SKIP_SLURM=1 skips it, saying so). This is the
 # README's test command and what CI (.ci/run) calls.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -15,7 +17,9 @@ if ! "$venv/bin/python" -c "import polars, pandas, pyarrow" 2>/dev/null; then
 fi
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings
-cargo test --release --locked
+cargo clippy --release --all-targets --locked --features tch -- -D warnings
+cargo test --release --locked --test without_tch
+cargo test --release --locked --features tch
 "$venv/bin/python" tests/python/read_outputs.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"
 bash scripts/test-browser.sh
 if [ "${MWM_PIPE_SKIP_SLURM:-}" = 1 ]; then

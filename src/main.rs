@@ -198,6 +198,7 @@ enum ToolCommand {
     ReplayUpdate {
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// native, or tch (libtorch: needs a build with `--features tch`).
         #[arg(long, default_value = "native")]
         backend: BackendKind,
     },
@@ -210,6 +211,7 @@ enum ToolCommand {
         /// Environment code revision of the recording (the fixtures were recorded at ppo_aux HEAD).
         #[arg(long, default_value = "ppo_aux", value_parser = parse_revision)]
         revision: Revision,
+        /// native, or tch (libtorch: needs a build with `--features tch`).
         #[arg(long, default_value = "native")]
         backend: BackendKind,
     },
@@ -436,6 +438,7 @@ enum BenchCommand {
     /// Single-core PPO training throughput with the paper's configuration (batch 1600, 40 minibatch
     /// steps per update, environment included).
     Train {
+        /// native, or tch (libtorch: needs a build with `--features tch`).
         #[arg(long, default_value = "native")]
         backend: BackendKind,
         /// Timed updates per agent (after one warm-up update).

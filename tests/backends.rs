@@ -1,5 +1,6 @@
 //! The native backend against its libtorch oracle: losses, total and per-term gradients, acting,
-//! and whole PPO updates, from identical weights and data.
+//! and whole PPO updates, from identical weights and data. Needs libtorch: Cargo.toml builds this
+//! file only with the `tch` feature (`cargo test --release --features tch --test backends`).
 
 use mwm_pipe::agent::model::ModelSpec;
 use mwm_pipe::agent::ppo::{PpoConfig, Trainer};

@@ -23,11 +23,18 @@ fn load(name: &str) -> Value {
 const UPDATES: [&str; 2] = ["north_poster_control.json", "north_poster_faced_wall.json"];
 const ROLLOUT: &str = "rollout_north_poster_control_20envs.json";
 
+/// The backends this build can compute with: tch only with the `tch` feature.
+const BACKENDS: &[BackendKind] = if cfg!(feature = "tch") {
+    &[BackendKind::Native, BackendKind::Tch]
+} else {
+    &[BackendKind::Native]
+};
+
 #[test]
-fn recorded_updates_replay_within_tolerance_on_both_backends() {
+fn recorded_updates_replay_within_tolerance_on_every_backend() {
     for name in UPDATES {
         let doc = load(name);
-        for backend in [BackendKind::Native, BackendKind::Tch] {
+        for &backend in BACKENDS {
             let replays = replay_updates(&doc, backend).unwrap();
             assert_eq!(replays.len(), 2, "{name}: updates 12 and 13");
             for r in &replays {

@@ -1,5 +1,5 @@
-//! Training runs as tables: determinism, checkpoint schedule, checkpoints loading in both backends,
-//! and parameter errors before any work.
+//! Training runs as tables: determinism, checkpoint schedule, checkpoints loading in both backends
+//! (tch with the `tch` feature), and parameter errors before any work.
 
 use mwm_pipe::agent::ppo::PpoConfig;
 use mwm_pipe::agent::run::train;
@@ -110,7 +110,6 @@ fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
     assert!(ck == run.checkpoints, "checkpoints change through Parquet");
     let last = *ck.u64s("update").unwrap().iter().max().unwrap();
     let mut native = Policy::load(&ck, &rms, last, BackendKind::Native).unwrap();
-    let mut tch = Policy::load(&ck, &rms, last, BackendKind::Tch).unwrap();
     assert_eq!(
         native.spec,
         config.model_spec(),
@@ -119,20 +118,26 @@ fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
     assert_eq!(native.env_steps, (last + 1) * config.batch() as u64);
     // Raw observations in the env's range: colours /6 and distances /MAX_LEN in [0, 1].
     let obs: Vec<f64> = (0..5 * 24).map(|k| ((k * 7) % 11) as f64 / 11.0).collect();
-    let (mut h1, mut h2) = (vec![0.1f32; 5 * 16], vec![0.1f32; 5 * 16]);
-    let (mut o1, mut o2) = (Acted::default(), Acted::default());
+    let mut h1 = vec![0.1f32; 5 * 16];
+    let mut o1 = Acted::default();
     let mut rng = FastRng::new(1);
     native.act(&obs, &mut h1, ActionMode::Deterministic, &mut rng, &mut o1);
-    tch.act(&obs, &mut h2, ActionMode::Deterministic, &mut rng, &mut o2);
-    assert_eq!(o1.actions, o2.actions);
     assert!(o1.actions.iter().all(|&a| a < 4));
-    for (a, b) in h1
-        .iter()
-        .chain(&o1.values)
-        .chain(&o1.actor0)
-        .zip(h2.iter().chain(&o2.values).chain(&o2.actor0))
+    #[cfg(feature = "tch")]
     {
-        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        let mut tch = Policy::load(&ck, &rms, last, BackendKind::Tch).unwrap();
+        let mut h2 = vec![0.1f32; 5 * 16];
+        let mut o2 = Acted::default();
+        tch.act(&obs, &mut h2, ActionMode::Deterministic, &mut rng, &mut o2);
+        assert_eq!(o1.actions, o2.actions);
+        for (a, b) in h1
+            .iter()
+            .chain(&o1.values)
+            .chain(&o1.actor0)
+            .zip(h2.iter().chain(&o2.values).chain(&o2.actor0))
+        {
+            assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+        }
     }
     // The first actor layer is tanh(W·h' + b) of the new hidden state, computed here in f64.
     let layout = native.spec.layout();

@@ -11,12 +11,14 @@ pub mod policy;
 pub mod ppo;
 pub mod replay;
 pub mod run;
+#[cfg(feature = "tch")]
 pub mod tch_backend;
 
 pub use model::{AuxHead, HeadKind, ModelSpec, ParamLayout};
 pub use native::{
     CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet, NumericLoss,
 };
+#[cfg(feature = "tch")]
 pub use tch_backend::TchNet;
 
 /// Which implementation computes forward passes and gradients.
@@ -41,20 +43,55 @@ impl std::str::FromStr for BackendKind {
     }
 }
 
+impl BackendKind {
+    /// Whether this build can compute with the backend: tch needs the `tch` feature.
+    pub fn available(self) -> Result<(), TchUnavailable> {
+        match self {
+            BackendKind::Native => Ok(()),
+            BackendKind::Tch if cfg!(feature = "tch") => Ok(()),
+            BackendKind::Tch => Err(TchUnavailable),
+        }
+    }
+}
+
+/// Asking for the tch backend from a build without the `tch` feature. The name `tch` is still a
+/// valid parameter value (pipelines and store keys do not depend on how mwm-pipe was built, and a
+/// stored tch result stays readable); only computing with it needs libtorch.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "the tch backend needs libtorch, and this mwm-pipe was built without it: \
+     run `bash scripts/setup.sh`, then rebuild with `cargo build --release --features tch`"
+)]
+pub struct TchUnavailable;
+
+/// Sets libtorch's intra-op thread count. Without the `tch` feature there is no libtorch to
+/// configure, and nothing to do.
+pub fn set_torch_threads(threads: usize) {
+    #[cfg(feature = "tch")]
+    tch::set_num_threads(i32::try_from(threads).unwrap_or(i32::MAX));
+    #[cfg(not(feature = "tch"))]
+    let _ = threads;
+}
+
 /// A model implementation: acting and loss gradients over a flat parameter vector.
 pub enum Backend {
     Native(Box<NativeNet>),
+    #[cfg(feature = "tch")]
     Tch(TchNet),
 }
 
 impl Backend {
-    pub fn new(kind: BackendKind, spec: ModelSpec) -> Backend {
+    /// The implementation `kind`; [`TchUnavailable`] for tch in a build without libtorch.
+    pub fn new(kind: BackendKind, spec: ModelSpec) -> Result<Backend, TchUnavailable> {
         match kind {
-            BackendKind::Native => Backend::Native(Box::new(NativeNet::new(spec))),
+            BackendKind::Native => Ok(Backend::Native(Box::new(NativeNet::new(spec)))),
+            #[cfg(feature = "tch")]
             BackendKind::Tch => {
                 tch::set_num_threads(1);
-                Backend::Tch(TchNet::new(spec, tch::Kind::Float))
+                Ok(Backend::Tch(TchNet::new(spec, tch::Kind::Float)))
             }
+            #[cfg(not(feature = "tch"))]
+            BackendKind::Tch => Err(TchUnavailable),
         }
     }
 
@@ -71,6 +108,7 @@ impl Backend {
     ) {
         match self {
             Backend::Native(n) => n.act(p, obs, h, logits, values, actor0),
+            #[cfg(feature = "tch")]
             Backend::Tch(t) => t.act(p, obs, h, logits, values, actor0),
         }
     }
@@ -86,6 +124,7 @@ impl Backend {
     ) -> Losses {
         match self {
             Backend::Native(n) => n.loss_and_grad(p, mb, cfg, w, grad),
+            #[cfg(feature = "tch")]
             Backend::Tch(t) => t.loss_and_grad(p, mb, cfg, w, grad),
         }
     }

@@ -50,7 +50,8 @@ crate::params_struct! {
         /// Hidden width of the GRU and every MLP layer.
         #[serde(deserialize_with = "count")]
         pub width: usize,
-        /// Implementation: native (hand-written Rust) or tch (libtorch autograd).
+        /// Implementation: native (hand-written Rust) or tch (libtorch autograd; computing with it
+        /// needs a build with the `tch` feature).
         pub backend: String,
         /// Adam learning rate (constant).
         pub lr: f64,

@@ -21,6 +21,8 @@ pub enum PolicyError {
     NoSuchUpdate { update: u64, saved: Vec<u64> },
     #[error("checkpoint at update {update}: {message}")]
     Malformed { update: u64, message: String },
+    #[error(transparent)]
+    Backend(#[from] super::TchUnavailable),
 }
 
 /// How a policy picks actions.
@@ -184,7 +186,7 @@ impl Policy {
             });
         }
         Ok(Policy {
-            backend: Backend::new(backend, spec.clone()),
+            backend: Backend::new(backend, spec.clone())?,
             spec,
             params,
             obs_rms: rms,

@@ -512,6 +512,11 @@ impl Trainer {
     pub fn new(config: PpoConfig) -> Result<Trainer, ConfigError> {
         config.validate()?;
         let spec = config.model_spec();
+        // Before the envs are built: a build without libtorch refuses tch at once.
+        let backend = Backend::new(config.backend, spec.clone()).map_err(|e| ConfigError {
+            field: "backend",
+            message: e.to_string(),
+        })?;
         let dims = (spec.obs_dim, spec.width, spec.actions);
         let tasks = config.supervised_tasks();
         let env = BatchedEnv::new(config.env_config(), config.envs, config.seed, &tasks).map_err(
@@ -527,7 +532,7 @@ impl Trainer {
         let mut roll = Storage::new(n, t, i, w, spec.aux_heads.len());
         norm.reset(&env.obs, &mut roll.obs[..n * i]);
         Ok(Trainer {
-            backend: Backend::new(config.backend, spec),
+            backend,
             rng: FastRng::new(u64::from(config.seed) ^ 0x5eed_0fa1_1000),
             config,
             env,

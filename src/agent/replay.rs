@@ -13,7 +13,7 @@ use super::model::{AuxHead, HeadKind, ModelSpec, ParamLayout};
 use super::native::{CategoricalLoss, LossConfig, LossWeights, NumericLoss};
 use super::optim::Adam;
 use super::ppo::{ppo_epochs, PpoConfig, Scratch, Storage, Trainer, UpdateSettings};
-use super::{Backend, BackendKind};
+use super::{Backend, BackendKind, TchUnavailable};
 use crate::aux_tasks::AuxTask;
 use crate::maze::{Revision, Side, WallColours};
 use serde_json::Value;
@@ -23,7 +23,8 @@ use serde_json::Value;
 /// another summation order is within about 1e-6).
 pub const TOLERANCE: f64 = 1e-5;
 
-/// A recorded file that cannot be replayed, naming the JSON field.
+/// A recorded file that cannot be replayed, naming the JSON field (or `backend`: one this build
+/// cannot compute with).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("field `{field}`: {message}")]
 pub struct ReplayError {
@@ -36,6 +37,13 @@ fn err<T>(field: impl Into<String>, message: impl Into<String>) -> Result<T, Rep
         field: field.into(),
         message: message.into(),
     })
+}
+
+fn unavailable(e: TchUnavailable) -> ReplayError {
+    ReplayError {
+        field: "backend".into(),
+        message: e.to_string(),
+    }
 }
 
 /// `{"shape": [...], "dtype": ..., "values": [...]}`, values row-major.
@@ -443,6 +451,7 @@ impl UpdateReplay {
 
 /// Replays every update of a recorded file (parsed JSON) with `backend`.
 pub fn replay_updates(doc: &Value, backend: BackendKind) -> Result<Vec<UpdateReplay>, ReplayError> {
+    backend.available().map_err(unavailable)?;
     let hyper = field(doc, "hyper", "")?;
     let argv = Argv::read(doc)?;
     let (gamma, gae) = argv.returns()?;
@@ -742,7 +751,7 @@ fn replay_update(
             format!("{minibatches} does not divide {} envs", storage.envs),
         );
     }
-    let mut backend = Backend::new(backend_kind, spec.clone());
+    let mut backend = Backend::new(backend_kind, spec.clone()).map_err(unavailable)?;
     let (max_dforward, bootstrap) = recompute_forward(&mut backend, &params, &storage, spec);
     let n = storage.envs;
     let t = storage.steps;
@@ -1006,6 +1015,7 @@ pub fn replay_rollouts(
     revision: Revision,
     backend: BackendKind,
 ) -> Result<Vec<RolloutReplay>, ReplayError> {
+    backend.available().map_err(unavailable)?;
     let argv = Argv::read(doc)?;
     let updates = updates_of(doc)?;
     let mut trainer: Option<Trainer> = None;

@@ -305,7 +305,7 @@ pub fn run_pipeline(
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Outcome};
     let p = load_pipeline(args)?;
-    tch::set_num_threads(1);
+    mwm_pipe::agent::set_torch_threads(1);
     let display = super::RunDisplay::new(p.instances.len() as u64, quiet);
     let summary = match executor.unwrap_or(p.executor.kind) {
         ExecutorKind::Local => exec::run(&p, dirs, opts, &display)?,
@@ -375,7 +375,7 @@ pub fn exec_instances(
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Observer, Outcome};
     let p = load_pipeline(args)?;
-    tch::set_num_threads(jobs.max(1) as i32);
+    mwm_pipe::agent::set_torch_threads(jobs.max(1));
     let mut wanted: Vec<(String, Option<String>)> =
         instances.iter().map(|i| (i.clone(), None)).collect();
     if let Some((list, task)) = tasks {

@@ -37,6 +37,8 @@ fn exit(ok: bool) -> ExitCode {
 }
 
 pub fn replay_update(files: &[impl AsRef<Path>], backend: BackendKind) -> Result<ExitCode> {
+    // Before any file is read: the build, not a file, is what lacks the backend.
+    backend.available()?;
     let (mut k, mut dw, mut dadam, mut dloss, mut ok) = (0usize, 0.0f64, 0.0f64, 0.0f64, true);
     for file in files {
         let file = file.as_ref();
@@ -72,6 +74,7 @@ pub fn replay_rollout(
     revision: Revision,
     backend: BackendKind,
 ) -> Result<ExitCode> {
+    backend.available()?;
     let mut k = 0usize;
     let mut worst = [0.0f64; 5];
     let mut ok = true;

@@ -26,7 +26,8 @@ pub fn train(
     let config = params
         .to_config()
         .map_err(|e| anyhow::anyhow!("--set {}: {e}", e.field))?;
-    tch::set_num_threads(1);
+    config.backend.available()?;
+    mwm_pipe::agent::set_torch_threads(1);
     if !seeds.is_empty() {
         let configs: Vec<PpoConfig> = seeds
             .iter()
@@ -120,12 +121,13 @@ pub fn bench_train(
     if updates == 0 || agents == 0 {
         bail!("--updates and --agents must be at least 1");
     }
+    backend.available()?;
     let config = PpoConfig {
         backend,
         aux_tasks: mwm_pipe::aux_tasks::parse_condition(aux)?,
         ..PpoConfig::default()
     };
-    tch::set_num_threads(1);
+    mwm_pipe::agent::set_torch_threads(1);
     let b = mwm_pipe::bench::bench_train(config, updates, agents)?;
     if json {
         println!("{}", serde_json::to_string(&b)?);
@@ -154,7 +156,7 @@ pub fn bench_strategies(
     from: Option<&std::path::Path>,
     json: bool,
 ) -> Result<ExitCode> {
-    tch::set_num_threads(1);
+    mwm_pipe::agent::set_torch_threads(1);
     let b = mwm_pipe::bench::bench_strategies(repeats, from).map_err(anyhow::Error::msg)?;
     if json {
         println!("{}", serde_json::to_string(&b)?);

@@ -47,7 +47,7 @@ crate::params_struct! {
         /// clean (each activation with the pose it was computed at) or post_step (with the pose
         /// after that step's action: the original code's off-by-one, §I.1).
         pub pairing: String,
-        /// native (hand-written, fast) or tch (libtorch).
+        /// native (hand-written, fast) or tch (libtorch; needs a build with the `tch` feature).
         pub backend: String,
     }
 }

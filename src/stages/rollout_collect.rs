@@ -42,7 +42,7 @@ crate::params_struct! {
         pub actions: String,
         /// Seed of sampled actions (ignored when deterministic).
         pub seed: u64,
-        /// native (hand-written, fast) or tch (libtorch).
+        /// native (hand-written, fast) or tch (libtorch; needs a build with the `tch` feature).
         pub backend: String,
     }
 }
