@@ -400,7 +400,7 @@ fn run_loaded(
     executor: Option<ExecutorKind>,
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Outcome};
-    tch::set_num_threads(1);
+    mwm_pipe::agent::set_torch_threads(1);
     let expected = {
         use mwm_pipe::pipeline::estimate;
         let st = statuses(&p, dirs);
@@ -481,7 +481,7 @@ pub fn exec_instances(
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Observer, Outcome};
     let p = load_pipeline(args)?;
-    tch::set_num_threads(jobs.max(1) as i32);
+    mwm_pipe::agent::set_torch_threads(jobs.max(1));
     let mut wanted: Vec<(String, Option<String>)> =
         instances.iter().map(|i| (i.clone(), None)).collect();
     if let Some((list, task)) = tasks {
