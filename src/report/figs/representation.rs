@@ -1,7 +1,10 @@
 //! Figs. 13 and 14: spatial and direction representations of the first actor layer, from
 //! representation-score inputs. A: six example maps (the highest-scoring unit of each condition at
 //! an early and a late checkpoint); B: agent scores per condition and checkpoint (mean ± SD over
-//! agents); C: the fit of late direct-strategy use on agent score (§I.6, R²).
+//! agents), one panel per task category (■ numerical, × categorical, ▲ reward, each beside the
+//! control) when the groups are auxiliary-task conditions; C: the fit of late direct-strategy use on
+//! agent score (§I.6, R²). Within a panel no two groups share a colour and a marker: colours count
+//! within a category, markers tell the categories apart.
 
 use super::plot::{self, colour_bar, diverging, input_err, legend_row, steps_label, Key};
 use crate::analysis::stats::{mean, sample_sd as sd};
@@ -11,6 +14,7 @@ use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
 use crate::table::ColumnType::{Str, F64, I64, U64};
 use crate::table::{Column, Table};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -161,21 +165,71 @@ struct Agent<'a> {
     units: Table,
 }
 
+/// One series of the figure.
+struct Group {
+    /// The `group_by` value.
+    key: String,
+    label: String,
+    colour: RGBColor,
+    /// The task category (always control when the groups are not auxiliary-task conditions).
+    category: Category,
+}
+
 /// What both figures draw from.
 struct Collected<'a> {
     agents: Vec<Agent<'a>>,
-    /// Groups in page order (the paper's for `aux`), with their labels and colours.
-    groups: Vec<(String, String, RGBColor)>,
+    /// Groups in page order (the paper's for `aux`).
+    groups: Vec<Group>,
     rows: Vec<ScoreRow>,
     fits: Vec<Fit>,
+    /// How the maps were made, from the inputs' metadata (`representation.*`), for the caption.
+    method: Method,
+}
+
+/// The map options the inputs were scored with (their first table's metadata; a stage version-1
+/// entry, which had no kernel choice, reads as the exponential kernel and one combining).
+struct Method {
+    kernel: String,
+    combine: String,
+    direction_combine: String,
+}
+
+impl Method {
+    fn of(t: &Table) -> Method {
+        let combine = t
+            .meta("representation.combine")
+            .unwrap_or("average")
+            .to_string();
+        Method {
+            kernel: t
+                .meta("representation.spatial_kernel")
+                .unwrap_or("exponential σ=20")
+                .to_string(),
+            direction_combine: t
+                .meta("representation.direction_combine")
+                .unwrap_or(&combine)
+                .to_string(),
+            combine,
+        }
+    }
+
+    fn sets(combine: &str) -> &'static str {
+        if combine == "pooled" {
+            "rim and random start sets pooled"
+        } else {
+            "rim and random start sets averaged"
+        }
+    }
 }
 
 fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> {
     let mut by: BTreeMap<(String, u64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     let (mut xs, mut xd, mut y) = (vec![], vec![], vec![]);
     let mut agents = Vec::new();
+    let mut method = None;
     for input in src.of("representation-score") {
         let t = input.table("agent").map_err(FigureError::stage)?;
+        method.get_or_insert_with(|| Method::of(&t));
         let err = input_err(&input.id, "agent");
         let group = src.group(input, Some(&t));
         let steps = t.u64s("env_steps").map_err(&err)?.clone();
@@ -204,9 +258,9 @@ fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> 
             units: input.table("scores").map_err(FigureError::stage)?,
         });
     }
-    if by.is_empty() {
+    let Some(method) = method.filter(|_| !by.is_empty()) else {
         return Ok(None);
-    }
+    };
     let rows: Vec<ScoreRow> = by
         .into_iter()
         .map(|((group, env_steps), (spatial, direction))| ScoreRow {
@@ -229,26 +283,105 @@ fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> 
     if src.group_by == "aux" {
         names.sort_by_key(|g| condition(g));
     }
-    let mut next = 1;
-    let groups = names
-        .into_iter()
-        .map(|g| {
-            let control = src.group_by == "aux" && condition(&g).category == Category::Control;
-            let c = if control {
-                colour(0)
-            } else {
-                next += 1;
-                colour(next - 1)
-            };
-            (g.clone(), series_label(src.group_by, &g), c)
-        })
-        .collect();
     Ok(Some(Collected {
         agents,
-        groups,
+        groups: assign_groups(names, src.group_by == "aux", src.group_by),
         rows,
         fits,
+        method,
     }))
+}
+
+/// Labels, categories and colours of the groups, in page order. Conditions: the control blue,
+/// each category's tasks the next colours in order, counted within the category (a category has
+/// at most five tasks, so no colour repeats within one). Other groupings: one colour each in order.
+fn assign_groups(names: Vec<String>, conditions: bool, group_by: &str) -> Vec<Group> {
+    let mut next: BTreeMap<Category, usize> = BTreeMap::new();
+    let mut plain = 0;
+    names
+        .into_iter()
+        .map(|key| {
+            let category = if conditions {
+                condition(&key).category
+            } else {
+                Category::Control
+            };
+            let k = if !conditions {
+                plain += 1;
+                plain - 1
+            } else if category == Category::Control {
+                0
+            } else {
+                let n = next.entry(category).or_insert(0);
+                *n += 1;
+                *n
+            };
+            Group {
+                label: series_label(group_by, &key),
+                key,
+                colour: colour(k),
+                category,
+            }
+        })
+        .collect()
+}
+
+/// The groups of each panel B: per task category present, the control and that category's tasks;
+/// a single panel of every group when there is at most one category (or no conditions).
+fn panels(groups: &[Group]) -> Vec<(Option<Category>, Vec<&Group>)> {
+    let mut cats: Vec<Category> = groups
+        .iter()
+        .map(|g| g.category)
+        .filter(|c| *c != Category::Control)
+        .collect();
+    cats.sort();
+    cats.dedup();
+    if cats.len() <= 1 {
+        return vec![(cats.first().copied(), groups.iter().collect())];
+    }
+    cats.into_iter()
+        .map(|cat| {
+            let mine = groups
+                .iter()
+                .filter(|g| g.category == Category::Control || g.category == cat)
+                .collect();
+            (Some(cat), mine)
+        })
+        .collect()
+}
+
+/// The chart type of panels B and C.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A category's marker at each data point: ■ numerical, × categorical, ▲ reward, ● control.
+fn draw_markers<DB: DrawingBackend>(
+    chart: &mut Chart<DB>,
+    points: &[(f64, f64)],
+    category: Category,
+    size: i32,
+    colour: RGBColor,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let at = points.iter().map(|&p| EmptyElement::at(p));
+    match category {
+        Category::Numerical => chart
+            .draw_series(
+                at.map(|e| e + Rectangle::new([(-size, -size), (size, size)], colour.filled())),
+            )
+            .map(|_| ()),
+        Category::Categorical => chart
+            .draw_series(at.map(|e| e + Cross::new((0, 0), size + 1, colour.stroke_width(3))))
+            .map(|_| ()),
+        Category::Reward => chart
+            .draw_series(at.map(|e| e + TriangleMarker::new((0, 0), size + 2, colour.filled())))
+            .map(|_| ()),
+        Category::Control => chart
+            .draw_series(at.map(|e| e + Circle::new((0, 0), size, colour.filled())))
+            .map(|_| ()),
+    }
+    .map_err(plot::draw_err)
 }
 
 /// Every unit's score of one kind over all agents and checkpoints.
@@ -327,7 +460,7 @@ struct Example {
 fn examples(c: &Collected, score: Score, late: u64) -> Result<Vec<Example>, FigureError> {
     let units = unit_scores(&c.agents, score)?;
     let group_of: Vec<String> = c.agents.iter().map(|a| a.group.clone()).collect();
-    let groups: Vec<String> = c.groups.iter().map(|g| g.0.clone()).collect();
+    let groups: Vec<String> = c.groups.iter().map(|g| g.key.clone()).collect();
     let picks = pick_examples(&units, &group_of, &groups, EARLY_STEPS, late);
     let mut out = Vec::new();
     for pick in picks {
@@ -357,8 +490,8 @@ fn examples(c: &Collected, score: Score, late: u64) -> Result<Vec<Example>, Figu
         let label = c
             .groups
             .iter()
-            .find(|g| g.0 == a.group)
-            .map_or_else(|| a.group.clone(), |g| g.1.clone());
+            .find(|g| g.key == a.group)
+            .map_or_else(|| a.group.clone(), |g| g.label.clone());
         out.push(Example {
             pick,
             label,
@@ -445,7 +578,7 @@ fn angle(k: usize, n: usize) -> f64 {
 /// The page text shared by both figures: the fit and each group's late score beside the paper's.
 fn comparison(c: &Collected, score: Score, src: &Sources) -> String {
     let mut h = String::from("<ul>\n");
-    for (g, label, _) in &c.groups {
+    for Group { key: g, label, .. } in &c.groups {
         let late = c
             .rows
             .iter()
@@ -522,13 +655,13 @@ where
     let mut entries: Vec<(String, RGBColor, Key)> = c
         .groups
         .iter()
-        .map(|(g, label, col)| {
-            let n = c.agents.iter().filter(|a| &a.group == g).count();
-            (
-                format!("{label} (n = {n})"),
-                *col,
-                Key::Line(label == "Control"),
-            )
+        .map(|g| {
+            let n = c.agents.iter().filter(|a| a.group == g.key).count();
+            let key = match g.category {
+                Category::Control => Key::Line(g.label == "Control"),
+                cat => Key::Marker(cat),
+            };
+            (format!("{} (n = {n})", g.label), g.colour, key)
         })
         .collect();
     entries.push((
@@ -537,10 +670,15 @@ where
         Key::Hollow,
     ));
     legend_row(&legend, &entries, font)?;
-    let (w, _) = charts.dim_in_pixel();
-    let (b, cc) = charts.split_horizontally(w / 2);
-    draw_over_steps(&b, c, score, src, font)?;
-    draw_vs_direct(&cc, c, score, src, font)
+    let panels = panels(&c.groups);
+    let columns = charts.split_evenly((1, panels.len() + 1));
+    for (area, (category, groups)) in columns.iter().zip(&panels) {
+        draw_over_steps(area, c, groups, *category, score, src, font)?;
+    }
+    match columns.last() {
+        Some(area) => draw_vs_direct(area, c, score, src, font),
+        None => Ok(()),
+    }
 }
 
 /// A: the example maps side by side, each titled with its condition, checkpoint and score.
@@ -679,6 +817,8 @@ where
 fn draw_over_steps<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     c: &Collected,
+    groups: &[&Group],
+    category: Option<Category>,
     score: Score,
     src: &Sources,
     font: u32,
@@ -694,6 +834,7 @@ where
         };
         (mean(v), sd(v))
     };
+    // One y range for every panel, so that panels compare.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for r in &c.rows {
         let (m, s) = pick(r);
@@ -701,7 +842,7 @@ where
         lo = lo.min(m - s);
         hi = hi.max(m + s);
     }
-    for (_, label, _) in &c.groups {
+    for Group { label, .. } in &c.groups {
         if let Some(p) = score.paper(label) {
             lo = lo.min(p);
             hi = hi.max(p);
@@ -714,7 +855,10 @@ where
     let x_max = c.rows.iter().map(|r| r.env_steps).max().unwrap_or(1) as f64 * 1.04;
     let mut chart = ChartBuilder::on(area)
         .caption(
-            format!("B: agent {} score over training (mean ± SD)", score.kind()),
+            match category {
+                Some(cat) => format!("B: {} {} tasks vs control", cat.marker(), cat.label()),
+                None => format!("B: agent {} score over training (mean ± SD)", score.kind()),
+            },
             ("sans-serif", font * 6 / 5),
         )
         .margin(12)
@@ -736,7 +880,13 @@ where
         .axis_desc_style(("sans-serif", font))
         .draw()
         .map_err(plot::draw_err)?;
-    for (g, label, col) in &c.groups {
+    for &&Group {
+        key: ref g,
+        ref label,
+        colour: col,
+        category: cat,
+    } in groups
+    {
         let pts: Vec<(f64, f64, f64)> = c
             .rows
             .iter()
@@ -769,9 +919,7 @@ where
                 .draw_series(LineSeries::new(line.clone(), col.stroke_width(2)))
                 .map_err(plot::draw_err)?;
         }
-        chart
-            .draw_series(line.iter().map(|&p| Circle::new(p, 3, col.filled())))
-            .map_err(plot::draw_err)?;
+        draw_markers(&mut chart, &line, cat, 4, col)?;
         if let Some(p) = score.paper(label) {
             chart
                 .draw_series(std::iter::once(Circle::new(
@@ -797,7 +945,7 @@ fn draw_vs_direct<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let pts: Vec<(f64, f64, RGBColor)> = c
+    let pts: Vec<(f64, f64, &Group)> = c
         .agents
         .iter()
         .filter_map(|a| {
@@ -807,8 +955,8 @@ where
             } else {
                 a.direction[k]
             };
-            let col = c.groups.iter().find(|g| g.0 == a.group)?.2;
-            Some((x, d, col))
+            let group = c.groups.iter().find(|g| g.key == a.group)?;
+            Some((x, d, group))
         })
         .collect();
     let fit = c.fits.iter().find(|f| f.0 == score.column());
@@ -857,16 +1005,18 @@ where
             ))
             .map_err(plot::draw_err)?;
     }
-    chart
-        .draw_series(
-            pts.iter()
-                .map(|&(x, y, col)| Circle::new((x, y), 6, col.filled())),
-        )
-        .map_err(plot::draw_err)?;
+    for g in &c.groups {
+        let mine: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| p.2.key == g.key)
+            .map(|p| (p.0, p.1))
+            .collect();
+        draw_markers(&mut chart, &mine, g.category, 6, g.colour)?;
+    }
     Ok(())
 }
 
-/// Draws Fig. 13 or 14 and returns the page caption and the examples table.
+/// Draws Fig. 13 or 14 and returns the page caption, the tables and how the maps were made.
 fn draw_figure(
     fig: &dyn Figure,
     score: Score,
@@ -874,7 +1024,7 @@ fn draw_figure(
     src: &Sources,
     style: &Style,
     out: &Path,
-) -> Result<Option<(String, Vec<Table>)>, FigureError> {
+) -> Result<Option<(String, Vec<Table>, Method)>, FigureError> {
     let Some(c) = collect(src)? else {
         return Ok(None);
     };
@@ -898,7 +1048,7 @@ fn draw_figure(
     }
     tables.push(examples_table(examples_name, &c, &ex));
     let text = format!("{picked}</p>\n{}", comparison(&c, score, src));
-    Ok(Some((text, tables)))
+    Ok(Some((text, tables, c.method)))
 }
 
 impl Figure for Fig13 {
@@ -909,13 +1059,13 @@ impl Figure for Fig13 {
         "Fig. 13: spatial representations"
     }
     fn version(&self) -> u32 {
-        3
+        4
     }
     fn reads(&self) -> &'static [&'static str] {
         &["representation-score"]
     }
     fn size(&self) -> (u32, u32) {
-        (1560, 1000)
+        (1800, 1000)
     }
     fn tables(&self) -> Vec<TableDecl> {
         vec![
@@ -949,26 +1099,27 @@ impl Figure for Fig13 {
     /// least-squares fit of each agent's direct-strategy share on its score at the checkpoint
     /// nearest `correlate_steps` (agents without a classify input are left out of the fit).
     fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables)) =
+        let Some((text, tables, method)) =
             draw_figure(self, Score::Spatial, "spatial_examples", src, style, out)?
         else {
             return Ok(Drawing::Skipped(
                 "the report has no representation-score inputs".into(),
             ));
         };
-        let mut html = String::from(
-            "<p>Spatial activation maps of first-actor-layer units (§I.2: exponential kernel \
-             σ = 20 on the 30 × 30 grid, rim and random start sets averaged, mean subtracted; \
-             north up) and the spatial score S (§I.3). The paper's examples (Fig. 13A): 0.525, \
-             0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
+        let mut html = format!(
+            "<p>Spatial activation maps of first-actor-layer units (§I.2: {} kernel on the \
+             30 × 30 grid, {}, mean subtracted; north up) and the spatial score S (§I.3). The \
+             paper's examples (Fig. 13A): 0.525, 0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
+            escape(&method.kernel),
+            Method::sets(&method.combine)
         );
         html.push_str(&text.replace(
             "<ul>",
             "<p>B: agent S (mean over the 16 units) per condition, mean ± SD over agents, \
-             control dashed; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; \
-             categorical > numerical > control, stable after ≈1e6). Our S is higher than the \
-             paper's throughout (see docs/representation.md); the ordering is what compares. \
-             At the late checkpoint:</p>\n<ul>",
+             control dashed, one panel per task category; hollow circles: the paper's values at \
+             ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after ≈1e6; \
+             docs/representation.md compares the map kernels against them). At the late \
+             checkpoint:</p>\n<ul>",
         ));
         html.push_str(
             "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
@@ -1012,20 +1163,20 @@ impl Figure for Fig14 {
         "Fig. 14: direction representations"
     }
     fn version(&self) -> u32 {
-        2
+        3
     }
     fn reads(&self) -> &'static [&'static str] {
         &["representation-score"]
     }
     fn size(&self) -> (u32, u32) {
-        (1560, 1000)
+        (1800, 1000)
     }
     fn tables(&self) -> Vec<TableDecl> {
         vec![examples_decl("direction_examples")]
     }
 
     fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables)) = draw_figure(
+        let Some((text, tables, method)) = draw_figure(
             self,
             Score::Direction,
             "direction_examples",
@@ -1038,17 +1189,18 @@ impl Figure for Fig14 {
                 "the report has no representation-score inputs".into(),
             ));
         };
-        let mut html = String::from(
+        let mut html = format!(
             "<p>Direction maps of first-actor-layer units (§I.4: mean-subtracted activations \
-             sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, rim and \
-             random sets averaged): one dot per angle on a circle (east = right, north = up), \
-             coloured by value; red/blue arrows: resultants of the positive/negative values, \
-             pointing where they concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
+             sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, {}): one \
+             dot per angle on a circle (east = right, north = up), coloured by value; red/blue \
+             arrows: resultants of the positive/negative values, pointing where they \
+             concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
+            Method::sets(&method.direction_combine)
         );
         html.push_str(&text.replace(
             "<ul>",
-            "<p>B: agent direction score per condition, mean ± SD over agents, control dashed; \
-             hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
+            "<p>B: agent direction score per condition, mean ± SD over agents, control dashed, \
+             one panel per task category; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
              task above control, heading tasks best). At the late checkpoint:</p>\n<ul>",
         ));
         Ok(Drawing::Drawn {
@@ -1061,6 +1213,67 @@ impl Figure for Fig14 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_condition_gets_a_colour_and_marker_of_its_own_in_every_panel() {
+        let all = [
+            "none",
+            "goal_distance",
+            "angle_distance_e",
+            "angle_distance_n",
+            "angle_distance_e+angle_distance_n",
+            "terminal_prediction",
+            "left_right_e",
+            "left_right_n",
+            "left_right_e+left_right_n",
+            "faced_wall",
+            "quadrant_position",
+            "faced_wall+quadrant_position",
+            "distance_reward",
+            "explore_bonus",
+        ];
+        let mut names: Vec<String> = all.map(String::from).to_vec();
+        names.sort_by_key(|g| condition(g));
+        let groups = assign_groups(names, true, "aux");
+        let looks = |gs: &[&Group]| {
+            let mut v: Vec<(RGBColor, Category)> =
+                gs.iter().map(|g| (g.colour, g.category)).collect();
+            let n = v.len();
+            v.sort_by_key(|(c, k)| (c.0, c.1, c.2, *k));
+            v.dedup();
+            (n, v.len())
+        };
+        // Panel C has every group.
+        let (n, distinct) = looks(&groups.iter().collect::<Vec<_>>());
+        assert_eq!((n, distinct), (14, 14));
+        // Panels B: one per category, each with the control.
+        let p = panels(&groups);
+        let cats: Vec<Option<Category>> = p.iter().map(|(c, _)| *c).collect();
+        assert_eq!(
+            cats,
+            [Category::Numerical, Category::Categorical, Category::Reward].map(Some)
+        );
+        for (cat, gs) in &p {
+            let (n, distinct) = looks(gs);
+            assert_eq!(n, distinct, "{cat:?}");
+            // Colours alone differ within a panel, so lines (no markers) are told apart too.
+            let mut colours: Vec<_> = gs
+                .iter()
+                .map(|g| (g.colour.0, g.colour.1, g.colour.2))
+                .collect();
+            colours.sort_unstable();
+            colours.dedup();
+            assert_eq!(colours.len(), gs.len(), "{cat:?}");
+            assert_eq!(gs[0].label, "Control");
+        }
+        assert_eq!(p.iter().map(|(_, g)| g.len()).sum::<usize>(), 3 + 13);
+        // One category (or none): a single panel of everything.
+        let two = assign_groups(vec!["none".into(), "faced_wall".into()], true, "aux");
+        assert_eq!(panels(&two).len(), 1);
+        let batches = assign_groups(vec!["1600".into(), "3200".into()], false, "batch_size");
+        assert!(batches.iter().all(|g| g.category == Category::Control));
+        assert_ne!(batches[0].colour, batches[1].colour);
+    }
 
     fn u(agent: usize, env_steps: u64, unit: i64, score: f64) -> UnitScore {
         UnitScore {
