@@ -27,7 +27,38 @@ crate::params_struct! {
         /// Per-figure style, by figure id (`fig08: {width: 1400, font: 18}`); changing one
         /// redraws that figure only.
         pub figures: BTreeMap<String, Style>,
+        /// Agents left out of the behaviour and representation figures: each entry is matrix
+        /// values, `AXIS=VALUE,AXIS=VALUE`, and a rollout-collect, classify or
+        /// representation-score input whose matrix cell has all of them is not drawn. The
+        /// default is the paper's (§E.2): control trial 6 is out of those figures (9 control
+        /// agents); `[]` keeps every agent. Learning curves, losses and cosines keep all agents.
+        pub exclude: Vec<String>,
     }
+}
+
+/// The input kinds `exclude` applies to: the behaviour and representation analyses.
+const EXCLUDABLE: &[&str] = &["rollout-collect", "classify", "representation-score"];
+
+/// One `exclude` entry parsed: `aux=none,seed=6` → [("aux", "none"), ("seed", "6")].
+fn exclusion(entry: &str) -> Option<Vec<(&str, &str)>> {
+    entry
+        .split(',')
+        .map(|pair| {
+            let (k, v) = pair.split_once('=')?;
+            let (k, v) = (k.trim(), v.trim());
+            (!k.is_empty() && !v.is_empty()).then_some((k, v))
+        })
+        .collect()
+}
+
+/// Whether `input` is one of the agents `exclude` leaves out.
+fn excluded(input: &crate::stages::InputInstance, exclude: &[String]) -> bool {
+    EXCLUDABLE.contains(&input.kind)
+        && exclude.iter().filter_map(|e| exclusion(e)).any(|pairs| {
+            pairs
+                .iter()
+                .all(|(k, v)| input.cell.iter().any(|(a, b)| a == k && b == v))
+        })
 }
 
 impl Default for ReportParams {
@@ -37,13 +68,18 @@ impl Default for ReportParams {
             group_by: "aux".into(),
             correlate_steps: 2_400_000,
             figures: BTreeMap::new(),
+            exclude: vec!["aux=none,seed=6".into()],
         }
     }
 }
 
 /// Which inputs a figure had, per kind and per group (`train: Control 3, FW 3; classify: 6`): the
 /// group of a train input is its param, of another input its matrix value of that name if any.
-fn drawn_from(fig: &dyn Figure, inputs: &[crate::stages::InputInstance], group_by: &str) -> String {
+fn drawn_from(
+    fig: &dyn Figure,
+    inputs: &[&crate::stages::InputInstance],
+    group_by: &str,
+) -> String {
     let mut parts = Vec::new();
     for kind in fig.reads() {
         let of: Vec<_> = inputs.iter().filter(|i| i.kind == *kind).collect();
@@ -105,8 +141,9 @@ impl Kind for Report {
     const KIND: &'static str = "report";
     /// 2: typed params. 3: strategy figures and table from classify inputs. 4: representation
     /// score tables. 5: per-figure cached units, the paper's figures, one self-contained page.
-    /// 6: each figure on the page says which inputs it was drawn from.
-    const VERSION: u32 = 6;
+    /// 6: each figure on the page says which inputs it was drawn from. 7: `exclude` (control
+    /// trial 6 out of the behaviour and representation figures, as the paper).
+    const VERSION: u32 = 7;
     const ABOUT: &'static str =
         "the paper's figures and index.html from upstream tables, each figure cached on its own inputs and style";
     const PUBLISHES: bool = true;
@@ -136,6 +173,18 @@ impl Kind for Report {
                 param: "group_by".into(),
                 message: format!("`{}` is not a train parameter", p.group_by),
                 hint: Some(format!("one of: {}", names.join(", "))),
+            });
+        }
+        if let Some((k, bad)) = p
+            .exclude
+            .iter()
+            .enumerate()
+            .find(|(_, e)| exclusion(e).is_none())
+        {
+            return Err(ParamError {
+                param: format!("exclude[{k}]"),
+                message: format!("`{bad}` is not a list of matrix values"),
+                hint: Some("AXIS=VALUE pairs joined by commas, e.g. `aux=none,seed=6`".into()),
             });
         }
         let ids: Vec<&str> = FIGURES.iter().map(|f| f.id()).collect();
@@ -178,7 +227,10 @@ impl Kind for Report {
             "group_by": params.group_by,
             "correlate_steps": params.correlate_steps,
         });
-        let inputs: Vec<_> = ctx.inputs.iter().collect();
+        let (left_out, inputs): (Vec<_>, Vec<_>) = ctx
+            .inputs
+            .iter()
+            .partition(|i| excluded(i, &params.exclude));
         let (mut redrawn, mut unchanged) = (Vec::new(), Vec::new());
         let mut drawn: Vec<(&dyn Figure, Cached, String)> = Vec::new();
         for (k, &fig) in FIGURES.iter().enumerate() {
@@ -267,7 +319,22 @@ impl Kind for Report {
         };
         let listed: Vec<(&dyn Figure, &Cached, String)> = drawn
             .iter()
-            .map(|(f, c, _)| (*f, c, drawn_from(*f, ctx.inputs, &params.group_by)))
+            .map(|(f, c, _)| {
+                let mut from = drawn_from(*f, &inputs, &params.group_by);
+                let out: Vec<&str> = left_out
+                    .iter()
+                    .filter(|i| f.reads().contains(&i.kind))
+                    .map(|i| i.id.as_str())
+                    .collect();
+                if !out.is_empty() {
+                    from.push_str(&format!(
+                        "; left out by `exclude` ({}): {}",
+                        params.exclude.join("; "),
+                        out.join(", ")
+                    ));
+                }
+                (*f, c, from)
+            })
             .collect();
         out.files.push((
             "index.html".into(),
@@ -300,5 +367,63 @@ impl Kind for Report {
         }
         out.notes.push(note);
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stages::InputInstance;
+
+    fn input(kind: &'static str, cell: &[(&str, &str)]) -> InputInstance {
+        InputInstance {
+            stage: kind.into(),
+            kind,
+            id: format!("{kind}{cell:?}"),
+            cell: cell
+                .iter()
+                .map(|(a, v)| (a.to_string(), v.to_string()))
+                .collect(),
+            params: Default::default(),
+            key: String::new(),
+            dir: Default::default(),
+        }
+    }
+
+    #[test]
+    fn control_trial_6_is_left_out_of_behaviour_and_representation_only() {
+        let paper = ReportParams::default().exclude;
+        let trial6 = [("seed", "6"), ("batch", "1600"), ("aux", "none")];
+        for kind in EXCLUDABLE {
+            assert!(excluded(&input(kind, &trial6), &paper), "{kind}");
+            // Another seed, another condition, or no aux axis at all (the maze variants) stays.
+            for other in [
+                &[("seed", "5"), ("aux", "none")][..],
+                &[("seed", "6"), ("aux", "faced_wall")],
+                &[("seed", "6"), ("variant", "1_wall_color")],
+            ] {
+                assert!(!excluded(&input(kind, other), &paper), "{kind} {other:?}");
+            }
+        }
+        for kind in ["train", "gradient-cosine", "compare-to-biology"] {
+            assert!(!excluded(&input(kind, &trial6), &paper), "{kind}");
+        }
+        assert!(!excluded(&input("classify", &trial6), &[]));
+    }
+
+    #[test]
+    fn an_exclude_entry_that_is_not_matrix_values_is_refused_naming_it() {
+        for bad in ["seed", "seed=", "=6", "aux=none,,seed=6"] {
+            let p = ReportParams {
+                exclude: vec!["aux=none".into(), bad.into()],
+                ..ReportParams::default()
+            };
+            let e = Report::normalize(p).unwrap_err();
+            assert_eq!(e.param, "exclude[1]", "{bad}");
+        }
+        assert_eq!(
+            exclusion(" aux = none , seed=6"),
+            Some(vec![("aux", "none"), ("seed", "6")])
+        );
     }
 }
