@@ -373,7 +373,73 @@ pub fn findings(e: &Evidence) -> Vec<Finding> {
     representations(&mut r, e.aux1600.as_ref());
     fwqp(&mut r, e.aux1600.as_ref());
     biology(&mut r, e.aux1600.as_ref());
+    for f in r.0.iter_mut().filter(|f| f.verdict == Verdict::DoesNotHold) {
+        if let Some(why) = likely_reason(f) {
+            f.note = if f.note.is_empty() {
+                format!("likely: {why}")
+            } else {
+                format!("{}; likely: {why}", f.note)
+            };
+        }
+    }
     r.0
+}
+
+/// The most likely reason a claim does not hold, from what this project measured about each kind
+/// of claim (the docs named in each text hold the measurement). `None` when nothing specific is
+/// known: the row then stands without one rather than with a guess.
+pub fn likely_reason(f: &Finding) -> Option<String> {
+    let claim = f.claim.as_str();
+    let agents = f.n.split(' ').next().unwrap_or("?");
+    let seeds = || {
+        format!(
+            "seed variation — {agents} seeds here against the paper's 10, and RL levels move by \
+             more than the tolerance between seed sets (North Poster, batch 3200: seeds 0–2 gave \
+             40 ± 0.3 steps, seeds 10–19 53 ± 13)"
+        )
+    };
+    let why = match f.section {
+        "K.1" | "K.2" if claim.contains("final episode length") => seeds(),
+        "K.1" | "K.5" if claim.contains("corner") => "the classifier under-reads corner tests: \
+             it is its weakest class on agents it has not seen (leave-one-agent-out recall in \
+             docs/strategies.md), and a missed corner test reads as Indirect or circling"
+            .into(),
+        "K.1" | "K.5" if claim.contains("share") || claim.contains("circling") => format!(
+            "the classifier's boundaries (circling vs stuck, Indirect vs corner test) are its \
+             least certain on unseen agents (docs/strategies.md), and {agents} agents here \
+             against the paper's 10"
+        ),
+        "K.3" if claim.starts_with("TP:") => "the TP target (the fraction of the episode left) \
+             spreads out as episodes shorten, so the loss floor — its variance — rises over \
+             training; the target, head and loss match the original code (docs/gradients.md, \
+             scripts/tp_loss_bounds.py)"
+            .into(),
+        "K.3" => "the loss is measured on each agent's own trajectories, so its end level follows \
+             the behaviour reached; it falls as the paper says"
+            .into(),
+        "K.4" | "K.8" if claim.contains(" vs ") || claim.contains("than") => format!(
+            "seed variation in the size of the effect: {agents} agents per group here against \
+             the paper's 10, with episode lengths that differ by tens of steps between seeds"
+        ),
+        "K.6" if claim.contains("pooled over checkpoints") => "the interval treats every batch \
+             as independent, but the batches come from a few agents, so it leaves out the \
+             agent-to-agent spread and is too narrow (per-agent cosines: docs/gradients.md)"
+            .into(),
+        "K.6" => "a sign or crossing read from a few agents' running means, which move with \
+             each agent's reward history (docs/gradients.md)"
+            .into(),
+        "K.7" | "K.8" if claim.contains("first checkpoint") => "no map kernel or start-set \
+             combining reproduces the paper's dip at the first checkpoints: untrained agents \
+             score at the noise baseline under every choice (docs/representation.md)"
+            .into(),
+        "K.7" | "K.8" if claim.contains("score") => format!(
+            "{agents} agents per condition here against 10; the paper's condition means differ \
+             by as little as 0.005, and its values are read off plots (docs/representation.md \
+             compares the map kernels against them)"
+        ),
+        _ => return None,
+    };
+    Some(why)
 }
 
 fn variants(r: &mut Rows, s: Option<&Study>) {
@@ -1182,6 +1248,49 @@ pub fn tally(rows: &[Finding]) -> (usize, usize, usize) {
 mod tests {
     use super::*;
     use crate::table::Column;
+
+    fn row(section: &'static str, claim: &str, n: &str) -> Finding {
+        Finding {
+            section,
+            claim: claim.into(),
+            paper: String::new(),
+            ours: String::new(),
+            n: n.into(),
+            test: String::new(),
+            verdict: Verdict::DoesNotHold,
+            note: String::new(),
+        }
+    }
+
+    #[test]
+    fn each_kind_of_failed_claim_gets_its_measured_likely_reason() {
+        let why = |section, claim, n| likely_reason(&row(section, claim, n)).unwrap_or_default();
+        assert!(
+            why("K.3", "TP: auxiliary loss falls over training", "3").contains("tp_loss_bounds")
+        );
+        assert!(why("K.3", "FW: auxiliary loss falls over training", "3")
+            .contains("falls as the paper"));
+        assert!(why("K.1", "1 Wall Color: late share of corner_test", "3").contains("corner tests"));
+        assert!(why("K.1", "1 Wall Color: late share of circling", "3").contains("3 agents"));
+        assert!(
+            why("K.2", "batch 800: final episode length at 3e6 steps", "3").contains("3 seeds")
+        );
+        assert!(why(
+            "K.6",
+            "LR (N): RL/auxiliary gradient cosine, pooled over checkpoints",
+            "480 batches"
+        )
+        .contains("too narrow"));
+        assert!(why(
+            "K.7",
+            "Control: direction score at the first checkpoint (1600 steps)",
+            "3"
+        )
+        .contains("dip"));
+        assert!(why("K.7", "FW: spatial score at 2401600 steps", "3").contains("3 agents"));
+        assert!(why("K.4", "AD (N/E) vs control, late (2.9e6)", "3 vs 3").contains("3 agents"));
+        assert_eq!(likely_reason(&row("K.9", "anything", "3")), None);
+    }
 
     #[test]
     fn levels_compare_the_interval_with_the_widened_paper_value() {

@@ -53,8 +53,8 @@ impl Kind for Findings {
     type Params = FindingsParams;
     const KIND: &'static str = "findings";
     /// 2: series named as the paper names them whatever the report table used; TP's zero-target
-    /// cosine; FW+QP from Fig. 15's table.
-    const VERSION: u32 = 2;
+    /// cosine; FW+QP from Fig. 15's table. 3: a claim that does not hold says its likely reason.
+    const VERSION: u32 = 3;
     const ABOUT: &'static str =
         "the paper's claims (§K) judged from the report stages' tables: holds / does not hold / not testable";
     const INPUT_KINDS: &'static [&'static str] = &["report"];
