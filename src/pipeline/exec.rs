@@ -489,8 +489,10 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
     };
     let run_dir = dirs.runs.join(&p.name);
     std::fs::create_dir_all(&run_dir).map_err(|e| io(&run_dir, &e))?;
-    // `(instance, folder under reports/<pipeline>/)` of every published page.
+    // `(instance, folder under reports/<pipeline>/)` of every published page, and
+    // `(instance, file under reports/<pipeline>/)` of every published file that is not in one.
     let mut published: Vec<(String, String)> = Vec::new();
+    let mut loose: Vec<(String, String)> = Vec::new();
     for (si, s) in p.stages.iter().enumerate() {
         let kind = s.kind.kind();
         let mut ids = Vec::new();
@@ -563,13 +565,19 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
                     std::fs::copy(dir.join(&f.name), dest.join(&f.name))
                         .map_err(|e| io(&dest, &e))?;
                 }
+                let rel = dest
+                    .strip_prefix(dirs.reports.join(&p.name))
+                    .unwrap_or(&dest)
+                    .to_string_lossy()
+                    .into_owned();
                 if dest.join("index.html").is_file() {
-                    let rel = dest
-                        .strip_prefix(dirs.reports.join(&p.name))
-                        .unwrap_or(&dest)
-                        .to_string_lossy()
-                        .into_owned();
                     published.push((inst.id.clone(), rel));
+                } else {
+                    loose.extend(
+                        meta.files
+                            .iter()
+                            .map(|f| (inst.id.clone(), format!("{rel}/{}", f.name))),
+                    );
                 }
             }
         }
@@ -590,8 +598,8 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
     }
     if !published.is_empty() {
         let top = dirs.reports.join(&p.name).join("index.html");
-        let page =
-            top_page(p, &dirs.reports.join(&p.name), &published).map_err(|e| io(&top, &e))?;
+        let page = top_page(p, &dirs.reports.join(&p.name), &published, &loose)
+            .map_err(|e| io(&top, &e))?;
         crate::table::write_atomic(&top, page.as_bytes()).map_err(|e| io(&top, &e))?;
     }
     state
@@ -600,21 +608,116 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
 }
 
 /// `reports/<pipeline>/index.html`: the one published page itself (its figures are embedded; a
-/// `<base>` points its file links into the stage folder), or a list of the pages when there are
-/// several.
-fn top_page(p: &Pipeline, root: &Path, published: &[(String, String)]) -> std::io::Result<String> {
-    if let [(_, rel)] = published {
+/// `<base>` points its file links into the stage folder), or, when several stages publish pages,
+/// one page holding all of them in pipeline order (see [`rebase`]) under a table of contents that
+/// also links every published file outside a page (e.g. `findings/findings.md`).
+fn top_page(
+    p: &Pipeline,
+    root: &Path,
+    published: &[(String, String)],
+    loose: &[(String, String)],
+) -> std::io::Result<String> {
+    if let ([(_, rel)], []) = (published, loose) {
         let page = std::fs::read_to_string(root.join(rel).join("index.html"))?;
         let base = format!("<head>\n<base href=\"{rel}/\">");
         return Ok(page.replacen("<head>", &base, 1));
     }
+    let mut style = String::new();
+    let mut parts = Vec::new();
+    for (id, rel) in published {
+        let page = std::fs::read_to_string(root.join(rel).join("index.html"))?;
+        if style.is_empty() {
+            style = between(&page, "<style>", "</style>")
+                .unwrap_or_default()
+                .to_string();
+        }
+        let title = between(&page, "<title>", "</title>")
+            .unwrap_or(id)
+            .to_string();
+        let anchor: String = rel
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect();
+        let body = between(&page, "<body>", "</body>").unwrap_or(&page);
+        parts.push((title, anchor.clone(), rebase(body, rel, &anchor)));
+    }
     let mut h = format!(
-        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{0}</title>\n</head>\n<body>\n<h1>Reports of pipeline {0}</h1>\n<ul>\n",
+        "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{0}</title>\n<style>{style}</style>\n</head>\n<body>\n<h1>Pipeline {0}</h1>\n<nav id=\"contents\">\n<ul>\n",
         p.name
     );
-    for (id, rel) in published {
-        h.push_str(&format!("<li><a href=\"{rel}/index.html\">{id}</a></li>\n"));
+    for (title, anchor, _) in &parts {
+        h.push_str(&format!("<li><a href=\"#{anchor}\">{title}</a></li>\n"));
     }
-    h.push_str("</ul>\n</body>\n</html>\n");
+    for (id, file) in loose {
+        h.push_str(&format!("<li><a href=\"{file}\">{file}</a> ({id})</li>\n"));
+    }
+    h.push_str("</ul>\n</nav>\n");
+    for (_, anchor, body) in &parts {
+        h.push_str(&format!("<section id=\"{anchor}\">\n{body}\n</section>\n"));
+    }
+    h.push_str("</body>\n</html>\n");
     Ok(h)
+}
+
+/// The text between the first `open` and the next `close`.
+fn between<'a>(page: &'a str, open: &str, close: &str) -> Option<&'a str> {
+    let start = page.find(open)? + open.len();
+    let len = page[start..].find(close)?;
+    Some(&page[start..start + len])
+}
+
+/// One published page's body made to live inside the combined page at `reports/<pipeline>/`:
+/// its element ids and in-page anchors get the prefix `anchor-` (two reports both have a `fig05`),
+/// and its relative links and sources point into its folder `rel`. Absolute and `data:` URLs stay.
+fn rebase(body: &str, rel: &str, anchor: &str) -> String {
+    let mut out = String::with_capacity(body.len() + 1024);
+    let mut rest = body;
+    while let Some((at, attr)) = [" id=\"", " href=\"", " src=\""]
+        .iter()
+        .filter_map(|a| rest.find(a).map(|k| (k, *a)))
+        .min()
+    {
+        let value_at = at + attr.len();
+        out.push_str(&rest[..value_at]);
+        rest = &rest[value_at..];
+        if attr == " id=\"" {
+            out.push_str(anchor);
+            out.push('-');
+        } else if let Some(fragment) = rest.strip_prefix('#') {
+            out.push('#');
+            out.push_str(anchor);
+            out.push('-');
+            rest = fragment;
+        } else {
+            let end = rest.find('"').unwrap_or(rest.len());
+            let url = &rest[..end];
+            if !(url.contains(':') || url.starts_with('/')) {
+                out.push_str(rel);
+                out.push('/');
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_page_rebased_into_the_combined_page_keeps_its_links_and_ids_unique() {
+        let body = r##"<nav><a href="#fig05">fig05</a></nav>
+<section id="fig05"><img src="data:image/png;base64,AAAA" alt="x">
+<a href="fig05.png">fig05.png</a> <a href="https://example.org/a">out</a> <a href="/abs">abs</a></section>"##;
+        let got = rebase(body, "report/batch=1600", "report-batch-1600");
+        assert_eq!(
+            got,
+            r##"<nav><a href="#report-batch-1600-fig05">fig05</a></nav>
+<section id="report-batch-1600-fig05"><img src="data:image/png;base64,AAAA" alt="x">
+<a href="report/batch=1600/fig05.png">fig05.png</a> <a href="https://example.org/a">out</a> <a href="/abs">abs</a></section>"##
+        );
+        assert_eq!(between("<a><b>x</b></a>", "<b>", "</b>"), Some("x"));
+        assert_eq!(between("<a>", "<b>", "</b>"), None);
+    }
 }

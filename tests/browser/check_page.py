@@ -1,8 +1,10 @@
 """Opens a report page in headless Chromium over the DevTools protocol and checks it.
 
 Fails (exit 1, saying why) when the page logs a console error or an uncaught exception, when an
-image is missing or did not decode, when it has no figures, or when it requests anything but
-file: and data: URLs (the page must be self-contained). Saves a full-page PNG screenshot.
+image is missing or did not decode, when it has no figures, when a link to a file or an in-page
+anchor leads nowhere (a combined page of several reports rewrites both), or when it requests
+anything but file: and data: URLs (the page must be self-contained). Saves a full-page PNG
+screenshot.
 
 usage: check_page.py CHROMIUM PAGE.html SCREENSHOT.png [MIN_FIGURES]
 """
@@ -15,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import urllib.parse
 import urllib.request
 
 import websocket  # websocket-client
@@ -85,7 +88,10 @@ def check(proc, page, shot, min_figures) -> int:
         Array.from(document.images).map(i => ({src: i.currentSrc.slice(0, 60), ok: i.complete && i.naturalWidth > 0,
                                               w: i.naturalWidth, h: i.naturalHeight}))""")["result"]["value"]
     figures = call("Runtime.evaluate", returnByValue=True,
-                   expression="document.querySelectorAll('section[id^=fig]').length")["result"]["value"]
+                   expression="document.querySelectorAll('section[id^=fig], section[id*=\"-fig\"]').length")["result"]["value"]
+    links = call("Runtime.evaluate", returnByValue=True, expression="""
+        Array.from(document.querySelectorAll('a[href]')).map(a => ({href: a.href, raw: a.getAttribute('href'),
+            target: a.hash ? !!document.getElementById(decodeURIComponent(a.hash.slice(1))) : null}))""")["result"]["value"]
     height = call("Runtime.evaluate", returnByValue=True,
                   expression="document.documentElement.scrollHeight")["result"]["value"]
     call("Emulation.setDeviceMetricsOverride", width=1280, height=int(height), deviceScaleFactor=1, mobile=False)
@@ -111,9 +117,17 @@ def check(proc, page, shot, min_figures) -> int:
     broken = [i for i in images if not i["ok"]]
     if broken:
         problems.append(f"{len(broken)} of {len(images)} images missing or undecodable: {broken[:3]}")
+    for link in links:
+        if link["raw"].startswith("#"):
+            if not link["target"]:
+                problems.append(f"anchor {link['raw']} has no element")
+        elif link["href"].startswith("file:"):
+            path = urllib.parse.unquote(urllib.parse.urlparse(link["href"]).path)
+            if not os.path.exists(path):
+                problems.append(f"link {link['raw']} leads to no file ({path})")
     if figures < min_figures:
         problems.append(f"{figures} figure sections, expected at least {min_figures}")
-    print(f"check_page: {page}: {figures} figures, {len(images)} images "
+    print(f"check_page: {page}: {figures} figures, {len(links)} links, {len(images)} images "
           f"({', '.join('%dx%d' % (i['w'], i['h']) for i in images)}), page height {height} px; screenshot {shot}")
     for p in problems:
         print(f"check_page: {p}", file=sys.stderr)

@@ -1,5 +1,6 @@
 # The report of a tiny study for the headless-browser check (scripts/test-browser.sh): 2 seeds ×
-# control / Faced Wall on 4 Wall Colors, 32,000 env steps, every analysis kind the report draws.
+# control / Faced Wall on 4 Wall Colors, 32,000 env steps, every analysis kind the report draws, and a
+# second report (learning curves by seed), so the page checked is the combined page of two reports.
 name: browser
 matrix:
   seed: {range: [0, 2]}
@@ -41,3 +42,7 @@ stages:
   report:
     kind: report
     inputs: [train, strategies, representation, gradients, biology]
+  curves:
+    kind: report
+    inputs: [train]
+    params: {title: "Learning curves by seed", group_by: seed}
