@@ -122,7 +122,7 @@ pub fn plan(
         let est: Vec<serde_json::Value> = estimate
             .iter()
             .map(|e| {
-                serde_json::json!({"kind": e.kind, "instances": e.instances, "seconds": e.seconds, "unmeasured": e.unmeasured})
+                serde_json::json!({"kind": e.kind, "instances": e.instances, "seconds": e.seconds, "longest_seconds": e.longest, "unmeasured": e.unmeasured})
             })
             .collect();
         let v = serde_json::json!({
@@ -174,12 +174,22 @@ fn print_estimate(estimate: &[mwm_pipe::pipeline::estimate::KindEstimate]) {
         println!("  {:<width$}  {:>6} instances  {time}", e.kind, e.instances);
     }
     let total: f64 = estimate.iter().map(|e| e.seconds).sum();
+    let longest = estimate.iter().map(|e| e.longest).fold(0.0, f64::max);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
-        "  total {} of instance time; ≈ {} with -j {cores} if the instances keep every core busy",
-        duration(total),
-        duration(total / cores as f64)
-    );
+    let spread = total / cores as f64;
+    if longest > spread {
+        println!(
+            "  total {} of instance time; ≈ {} with -j {cores}: the longest instance alone",
+            duration(total),
+            duration(longest)
+        );
+    } else {
+        println!(
+            "  total {} of instance time; ≈ {} with -j {cores} if the instances keep every core busy",
+            duration(total),
+            duration(spread)
+        );
+    }
 }
 
 /// `plan --executor slurm`: the arrays `run` would submit, stage by stage.

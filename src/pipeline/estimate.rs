@@ -77,6 +77,8 @@ pub struct KindEstimate {
     pub seconds: f64,
     /// Instances whose kind has no measured rate at all.
     pub unmeasured: usize,
+    /// Seconds of the longest of them: no number of cores finishes the plan sooner.
+    pub longest: f64,
 }
 
 fn rate_for(rates: &Rates, kind: &str, class: &str) -> Option<f64> {
@@ -130,6 +132,7 @@ pub fn estimate(p: &Pipeline, statuses: &[Status], rates: &Rates) -> Vec<KindEst
                     instances: 0,
                     seconds: 0.0,
                     unmeasured: 0,
+                    longest: 0.0,
                 });
                 out.len() - 1
             }
@@ -137,7 +140,10 @@ pub fn estimate(p: &Pipeline, statuses: &[Status], rates: &Rates) -> Vec<KindEst
         let (class, units) = kind.work(&inst.params);
         out[k].instances += 1;
         match rate_for(rates, kind.kind(), &class) {
-            Some(r) => out[k].seconds += r * units,
+            Some(r) => {
+                out[k].seconds += r * units;
+                out[k].longest = out[k].longest.max(r * units);
+            }
             None => out[k].unmeasured += 1,
         }
     }
