@@ -306,6 +306,11 @@ enum ToolCommand {
         /// Platform `X,Y,R` (circle).
         #[arg(long, value_parser = parse_floats::<3>, allow_hyphen_values = true)]
         platform: Option<[f64; 3]>,
+        /// Samples without a position, or with a time that is missing or does not rise (circle):
+        /// drop (leave them out, counted in a note), interpolate (fill gaps inside a track on the
+        /// straight line), or error (refuse the file).
+        #[arg(long, default_value = "drop")]
+        missing: mwm_pipe::analysis::trajectory::Missing,
     },
     /// Score the units of a long-format activation table (§I): spatial score (§I.3, ÷100 scale),
     /// direction score (§I.5), Skaggs spatial information and the mean vector length of the
@@ -671,6 +676,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             center: Some(center),
             radius: Some(radius),
             platform: Some(platform),
+            missing,
             ..
         }) if arena == "circle" => cli::tool::classify_animal(
             &trajectories,
@@ -680,6 +686,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 radius,
                 platform,
             },
+            missing,
         ),
         Command::Tool(ToolCommand::Classify { arena, .. }) if arena == "circle" => Err(
             anyhow::anyhow!("--arena circle needs --center X,Y, --radius R and --platform X,Y,R"),

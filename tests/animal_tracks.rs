@@ -657,6 +657,7 @@ fn mapping_to_the_paper_and_to_spatial_is_the_documented_table() {
         ("focal_search", true, "uncertain_direct"),
         ("direct_path", true, "direct"),
         ("immobile", false, "stuck"),
+        ("unknown", false, "unknown"),
     ];
     let got: Vec<_> = AnimalStrategy::ALL
         .iter()
@@ -776,4 +777,104 @@ fn invalid_pools_are_refused() {
         Pool::new([f64::NAN, 0.0], 10.0, [0.0, 0.0], 1.0),
         Err(PoolError::NonFinite { .. })
     ));
+}
+
+#[test]
+fn gaps_are_dropped_or_filled_on_the_line_and_counted() {
+    use mwm_pipe::analysis::trajectory::{read_tracks, Missing, Repairs};
+    use mwm_pipe::table::{Column, Table};
+    // Episode 7: x = 10 t, y = 0, with t = 2 lost and t = 5 not finite; episode 8: its start lost.
+    // Rows out of order.
+    let t = Table::new("tracks")
+        .with("episode", Column::I64(vec![7, 7, 7, 7, 7, 7, 8, 8, 8]))
+        .with("t", Column::I64(vec![3, 0, 1, 2, 4, 5, 0, 1, 2]))
+        .with(
+            "x",
+            Column::OptF64(vec![
+                Some(30.0),
+                Some(0.0),
+                Some(10.0),
+                None,
+                Some(40.0),
+                Some(f64::NAN),
+                None,
+                Some(1.0),
+                Some(2.0),
+            ]),
+        )
+        .with("y", Column::F64(vec![0.0; 9]));
+    let (tracks, r) = read_tracks(&t, "f", Missing::Drop).unwrap();
+    assert_eq!(tracks[0].x, vec![0.0, 10.0, 30.0, 40.0]);
+    assert_eq!(tracks[1].x, vec![1.0, 2.0]);
+    assert_eq!(tracks[0].time, None);
+    assert_eq!(
+        r,
+        Repairs {
+            dropped: 3,
+            interpolated: 0,
+            untimed: 0,
+            tracks: 2
+        }
+    );
+    let (tracks, r) = read_tracks(&t, "f", Missing::Interpolate).unwrap();
+    // t = 2 lies between 10 and 30; t = 5 and episode 8's start have no sample after / before.
+    assert_eq!(tracks[0].x, vec![0.0, 10.0, 20.0, 30.0, 40.0]);
+    assert_eq!((r.dropped, r.interpolated, r.tracks), (2, 1, 2));
+    let e = read_tracks(&t, "f", Missing::Error)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`x` is null in episode 7 at t = 2"), "{e}");
+    // With times, interpolation is linear in time, and a repeated time is left out.
+    let timed = t.clone().with(
+        "time",
+        Column::F64(vec![0.3, 0.0, 0.1, 0.25, 0.4, 0.5, 0.0, 0.1, 0.1]),
+    );
+    let (tracks, r) = read_tracks(&timed, "f", Missing::Interpolate).unwrap();
+    assert!((tracks[0].x[2] - 25.0).abs() < 1e-12, "{:?}", tracks[0].x);
+    assert_eq!(
+        tracks[0].time.as_deref(),
+        Some(&[0.0, 0.1, 0.25, 0.3, 0.4][..])
+    );
+    assert_eq!(
+        tracks[1].x,
+        vec![1.0],
+        "the repeated time 0.1 at t = 2 is left out"
+    );
+    assert_eq!(r.untimed, 1);
+}
+
+#[test]
+fn with_times_stillness_is_a_speed_so_the_sampling_rate_does_not_matter() {
+    use mwm_pipe::analysis::animal::{classify_timed_track, STILL_SPEED};
+    let pool = unit_pool();
+    // Drifting at 0.03 R/s (still by speed) for 4 s, then swimming at 0.5 R/s for 1 s.
+    let at = |s: f64| {
+        if s <= 4.0 {
+            [-0.6 + 0.03 * s, 0.3]
+        } else {
+            [-0.48 + 0.5 * (s - 4.0), 0.3]
+        }
+    };
+    const { assert!(0.03 < STILL_SPEED && 0.5 > STILL_SPEED) };
+    let mut fractions = Vec::new();
+    for hz in [25.0, 10.0, 60.0] {
+        let times: Vec<f64> = (0..=(5.0 * hz) as usize).map(|k| k as f64 / hz).collect();
+        let track: Vec<[f64; 2]> = times.iter().map(|&s| at(s)).collect();
+        let timed = classify_timed_track(&pool, &track, Some(&times)).unwrap();
+        fractions.push(timed.features.stationary_fraction);
+        if hz == 25.0 {
+            // At 25 Hz the speed threshold and the per-sample one agree.
+            let plain = classify_track(&pool, &track).unwrap();
+            assert_eq!(
+                plain.features.stationary_fraction,
+                timed.features.stationary_fraction
+            );
+        }
+    }
+    for f in &fractions {
+        assert!((f - 0.8).abs() < 0.02, "{fractions:?}");
+    }
+    // Times that do not rise are refused.
+    let e = classify_timed_track(&pool, &[[0.0, 0.0], [0.1, 0.0]], Some(&[0.0, 0.0])).unwrap_err();
+    assert!(e.to_string().contains("times must rise"), "{e}");
 }

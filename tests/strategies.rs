@@ -352,3 +352,127 @@ fn tool_classify_calls_animal_tracks_in_a_round_pool() {
     assert_ne!(o.status.code(), Some(0));
     assert!(stderr(&o).contains("--center"), "{}", stderr(&o));
 }
+
+/// Tracks as a tracker exports them, in the pool of `tool_classify_calls_animal_tracks_in_a_round_pool`
+/// (radius 60 at (80, 80), platform of radius 5 at (110, 80)), sampled at 25 Hz with a `time` column:
+/// episode 0 a straight swim to the platform with 13 samples lost mid-swim (x and y null), episode 1
+/// the same swim losing its first 3 samples (the release) and with one timestamp repeated, episode 2
+/// back and forth along a chord far from the platform that fits no rule.
+fn exported_tracks() -> Table {
+    let (mut episode, mut t) = (Vec::<i64>::new(), Vec::<i64>::new());
+    let (mut x, mut y, mut times) = (vec![], vec![], vec![]);
+    let mut push = |e: i64, k: i64, p: Option<(f64, f64)>, time: f64| {
+        episode.push(e);
+        t.push(k);
+        x.push(p.map(|p| p.0));
+        y.push(p.map(|p| p.1));
+        times.push(Some(time));
+    };
+    for k in 0..=40 {
+        let p = (40.0 + 1.75 * k as f64, 80.0 + 0.3 * (k as f64 * 1.7).sin());
+        push(0, k, (!(15..28).contains(&k)).then_some(p), k as f64 / 25.0);
+        // Episode 1 repeats the time of t = 19 at t = 20.
+        let time = if k == 20 {
+            19.0 / 25.0
+        } else {
+            k as f64 / 25.0
+        };
+        push(1, k, (k >= 3).then_some(p), time);
+    }
+    for k in 0..=200 {
+        let u = (k % 100) as f64 / 100.0;
+        let x = if k % 200 < 100 {
+            60.0 + 20.0 * u
+        } else {
+            80.0 - 20.0 * u
+        };
+        push(2, k, Some((x, 38.0)), k as f64 / 25.0);
+    }
+    Table::new("tracks")
+        .with("episode", Column::I64(episode))
+        .with("t", Column::I64(t))
+        .with("x", Column::OptF64(x))
+        .with("y", Column::OptF64(y))
+        .with("time", Column::OptF64(times))
+}
+
+const POOL: [&str; 8] = [
+    "--arena",
+    "circle",
+    "--center",
+    "80,80",
+    "--radius",
+    "60",
+    "--platform",
+    "110,80,5",
+];
+
+#[test]
+fn animal_tracks_with_gaps_are_classified_by_the_missing_policy() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = exported_tracks();
+    for (policy, dropped, interpolated) in [("drop", 16, 0), ("interpolate", 3, 13)] {
+        let mut args = POOL.to_vec();
+        args.extend(["--missing", policy]);
+        let (o, out) = classify(dir.path(), &t, &args);
+        assert!(o.status.success(), "{policy}: {}", stderr(&o));
+        let note = stderr(&o);
+        assert!(
+            note.contains(&format!(
+                "{dropped} samples without a position dropped, {interpolated} interpolated, 1 with a missing or repeated time dropped, in 2 of 3 tracks"
+            )),
+            "{policy}: {note}"
+        );
+        let r = Table::read_parquet(&out).unwrap();
+        assert_eq!(
+            r.strs("animal_strategy").unwrap(),
+            &vec![
+                "direct_path".to_string(),
+                "direct_path".into(),
+                "unknown".into()
+            ],
+            "{policy}"
+        );
+        assert_eq!(r.strs("class").unwrap()[2], "unknown");
+        assert!(!r.bools("spatial").unwrap()[2]);
+        assert_eq!(r.f64s("confidence").unwrap()[2], 0.0);
+        assert_eq!(r.meta("missing.policy"), Some(policy));
+        assert_eq!(
+            r.meta("missing.dropped"),
+            Some(dropped.to_string().as_str())
+        );
+        assert_eq!(
+            r.meta("missing.interpolated"),
+            Some(interpolated.to_string().as_str())
+        );
+        assert_eq!(r.meta("missing.untimed"), Some("1"));
+    }
+    // error: the first gap is named, and nothing is written.
+    let out = dir.path().join("strict.parquet");
+    let input = dir.path().join("in.parquet");
+    let o = bin()
+        .args(["tool", "classify", "--trajectories"])
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .args(POOL)
+        .args(["--missing", "error"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("column `x` is null in episode 0 at t = 15"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let mut args = POOL.to_vec();
+    args.extend(["--missing", "fill"]);
+    let (o, _) = classify(dir.path(), &t, &args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("drop, interpolate or error"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -43,6 +43,10 @@ const CORRIDOR_START_DISC: f64 = 0.1;
 /// 1.5 m pool, below video-tracking noise, and a turn in place of an RL agent moves exactly 0 (our
 /// choice).
 const STILL_STEP: f64 = 0.002;
+/// The same stillness as a speed, in pool radii per second, for tracks with times: [`STILL_STEP`]
+/// per sample at 25 Hz (a common tracking rate, e.g. EthoVision's default), so a 25 Hz track is
+/// judged alike with or without its times.
+pub const STILL_SPEED: f64 = STILL_STEP * 25.0;
 /// Path length and headings are measured on the track thinned to moves of at least this length (pool
 /// radii): a pose is kept once it is this far from the last kept one, and the heading is the direction
 /// of that move; poses in between are stationary and keep the previous heading. Measured on raw samples,
@@ -211,11 +215,14 @@ pub enum AnimalStrategy {
     DirectPath,
     /// Barely moves.
     Immobile,
+    /// Fits no rule (Garthe's scheme leaves such tracks unclassified), or has fewer than 2 poses
+    /// left after missing samples are dropped. Neither spatial nor any of the paper's classes.
+    Unknown,
 }
 
 impl AnimalStrategy {
-    /// All strategies, from the least to the most goal-directed, then immobility.
-    pub const ALL: [AnimalStrategy; 10] = [
+    /// All strategies, from the least to the most goal-directed, then immobility and unknown.
+    pub const ALL: [AnimalStrategy; 11] = [
         AnimalStrategy::Thigmotaxis,
         AnimalStrategy::Circling,
         AnimalStrategy::RandomPath,
@@ -226,6 +233,7 @@ impl AnimalStrategy {
         AnimalStrategy::FocalSearch,
         AnimalStrategy::DirectPath,
         AnimalStrategy::Immobile,
+        AnimalStrategy::Unknown,
     ];
 
     pub fn name(self) -> &'static str {
@@ -240,6 +248,7 @@ impl AnimalStrategy {
             AnimalStrategy::FocalSearch => "focal_search",
             AnimalStrategy::DirectPath => "direct_path",
             AnimalStrategy::Immobile => "immobile",
+            AnimalStrategy::Unknown => "unknown",
         }
     }
 
@@ -264,7 +273,9 @@ impl AnimalStrategy {
     /// scanning move without using the platform's position; the paper's only non-spatial class for an
     /// agent that keeps moving is `circling`, so they go there, although they do not circle (the
     /// alternative, `stuck`, would claim they barely move). Immobility is `stuck`. `corner_test` is never
-    /// produced: it is the square maze's habit of checking corners, and a round pool has none.
+    /// produced: it is the square maze's habit of checking corners, and a round pool has none. A track
+    /// no rule fits is `unknown`, outside the five classes, so that shares over classified tracks are
+    /// not diluted by a guess.
     pub fn paper_class(self) -> &'static str {
         match self {
             AnimalStrategy::DirectPath => "direct",
@@ -277,6 +288,7 @@ impl AnimalStrategy {
             | AnimalStrategy::RandomPath
             | AnimalStrategy::Scanning => "circling",
             AnimalStrategy::Immobile => "stuck",
+            AnimalStrategy::Unknown => "unknown",
         }
     }
 }
@@ -352,8 +364,8 @@ pub struct AnimalLabel {
     /// `strategy.paper_class()`.
     pub paper_class: &'static str,
     /// How clearly the track met the rule that called it: 0.5 when some threshold was only just met,
-    /// 1 when every condition cleared its threshold by its full margin; 0 when no rule matched and the
-    /// track fell through to random path (Rtrack, likewise, reports confidence 0 for calls it cannot
+    /// 1 when every condition cleared its threshold by its full margin; 0 for `unknown` (no rule
+    /// matched: Garthe's scheme says unknown, and Rtrack reports confidence 0 for calls it cannot
     /// make).
     pub confidence: f64,
     pub features: TrackFeatures,
@@ -366,6 +378,8 @@ pub enum TrackError {
     TooShort { poses: usize },
     #[error("pose {index} is not finite: ({x}, {y})")]
     NonFinite { index: usize, x: f64, y: f64 },
+    #[error("times: {message}")]
+    Times { message: String },
 }
 
 /// Why a table of tracks cannot be classified; names the episode (and `t`) at fault.
@@ -395,6 +409,17 @@ pub enum AnimalError {
 
 /// Calls the strategy of one track (positions at equal time steps, the start first).
 pub fn classify_track(pool: &Pool, track: &[[f64; 2]]) -> Result<AnimalLabel, TrackError> {
+    classify_timed_track(pool, track, None)
+}
+
+/// [`classify_track`] with each pose's time in seconds, when the tracker exported it: stillness is
+/// then judged by speed ([`STILL_SPEED`]), so unequal sampling and dropped samples do not make a
+/// swimming animal look still or a still one swim. `times` must rise strictly, one per pose.
+pub fn classify_timed_track(
+    pool: &Pool,
+    track: &[[f64; 2]],
+    times: Option<&[f64]>,
+) -> Result<AnimalLabel, TrackError> {
     if track.len() < 2 {
         return Err(TrackError::TooShort { poses: track.len() });
     }
@@ -409,7 +434,25 @@ pub fn classify_track(pool: &Pool, track: &[[f64; 2]]) -> Result<AnimalLabel, Tr
             y: p[1],
         });
     }
-    Ok(label(pool, track))
+    if let Some(times) = times {
+        if times.len() != track.len() {
+            return Err(TrackError::Times {
+                message: format!("{} times for {} poses", times.len(), track.len()),
+            });
+        }
+        if let Some(k) = (1..times.len())
+            .find(|&k| times[k].partial_cmp(&times[k - 1]) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(TrackError::Times {
+                message: format!(
+                    "time {} at pose {k} does not follow {} (times must rise)",
+                    times[k],
+                    times[k - 1]
+                ),
+            });
+        }
+    }
+    Ok(label_timed(pool, track, times))
 }
 
 /// Calls the strategy of every episode of a long table (one row per pose).
@@ -475,14 +518,19 @@ pub fn classify_tracks(
 
 /// Classifies a validated track (≥ 2 finite poses).
 fn label(pool: &Pool, track: &[[f64; 2]]) -> AnimalLabel {
-    let features = features(pool, track);
+    label_timed(pool, track, None)
+}
+
+/// [`label`] with validated times (rising, one per pose) when given.
+fn label_timed(pool: &Pool, track: &[[f64; 2]], times: Option<&[f64]>) -> AnimalLabel {
+    let features = features(pool, track, times);
     let (strategy, confidence) = RULES
         .iter()
         .find_map(|rule| {
             rule.confidence(&features)
                 .map(|confidence| (rule.strategy, confidence))
         })
-        .unwrap_or((AnimalStrategy::RandomPath, 0.0));
+        .unwrap_or((AnimalStrategy::Unknown, 0.0));
     AnimalLabel {
         strategy,
         spatial: strategy.is_spatial(),
@@ -844,7 +892,7 @@ fn angular_sweep(q: &[[f64; 2]]) -> f64 {
     total.abs() / TAU
 }
 
-fn features(pool: &Pool, track: &[[f64; 2]]) -> TrackFeatures {
+fn features(pool: &Pool, track: &[[f64; 2]], times: Option<&[f64]>) -> TrackFeatures {
     let q: Vec<[f64; 2]> = track.iter().map(|&p| pool.normalise(p)).collect();
     let goal = pool.normalise(pool.platform);
     let rho = pool.platform_radius / pool.radius;
@@ -896,10 +944,11 @@ fn features(pool: &Pool, track: &[[f64; 2]]) -> TrackFeatures {
     } else {
         0.0
     };
-    let stationary_fraction = mean(
-        q.windows(2)
-            .map(|w| f64::from(u8::from(dist(w[0], w[1]) < STILL_STEP))),
-    );
+    let still = |k: usize| match times {
+        Some(t) => dist(q[k], q[k + 1]) / (t[k + 1] - t[k]) < STILL_SPEED,
+        None => dist(q[k], q[k + 1]) < STILL_STEP,
+    };
+    let stationary_fraction = mean((0..n - 1).map(|k| f64::from(u8::from(still(k)))));
 
     TrackFeatures {
         poses: n,
@@ -995,7 +1044,7 @@ mod tests {
                 [-0.3 + 0.2 * a.cos(), 0.3 + 0.2 * a.sin()]
             })
             .collect();
-        let f = features(&unit_pool(), &circle);
+        let f = features(&unit_pool(), &circle, None);
         // Moves are taken every third sample here, so the first and last half-move are not seen.
         assert!((f.heading_turns - 2.0).abs() < 0.06, "{}", f.heading_turns);
         assert!(
@@ -1011,7 +1060,7 @@ mod tests {
         let track: Vec<[f64; 2]> = (0..=40)
             .map(|k| [-0.9 + 1.4 * k as f64 / 40.0, 0.0])
             .collect();
-        let f = features(&unit_pool(), &track);
+        let f = features(&unit_pool(), &track, None);
         assert!(f.success);
         // The first pose on the platform is 0.035 past its edge: 1.33 straight over 1.365 swum.
         assert!((f.path_efficiency - 1.33 / 1.365).abs() < 1e-9, "{f:?}");

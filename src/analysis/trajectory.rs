@@ -298,6 +298,211 @@ pub fn read_episodes(
     Ok(out)
 }
 
+/// What reading an animal track does with a sample whose `x` or `y` is missing (null or not
+/// finite: a tracker that lost the animal), and with a `time` that does not rise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Missing {
+    /// Leave the sample out (the default): the track goes on from the next sample it has.
+    Drop,
+    /// Fill it in on the straight line between the samples before and after it (linear in `time`
+    /// when the table has one, else in `t`); a gap at either end of a track is left out.
+    Interpolate,
+    /// Refuse the file, naming the episode and `t` (every sample must be there).
+    Error,
+}
+
+impl std::str::FromStr for Missing {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "drop" => Ok(Missing::Drop),
+            "interpolate" => Ok(Missing::Interpolate),
+            "error" => Ok(Missing::Error),
+            other => Err(format!(
+                "`{other}` is not a missing-sample policy: drop, interpolate or error"
+            )),
+        }
+    }
+}
+
+/// One animal track as read: its samples in order of `t`, each with its time in seconds when the
+/// table has a `time` column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    pub episode: i64,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub time: Option<Vec<f64>>,
+}
+
+/// What reading the tracks repaired, for the note the tool prints and the output's metadata.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Repairs {
+    /// Samples left out for a missing position.
+    pub dropped: usize,
+    /// Samples filled in.
+    pub interpolated: usize,
+    /// Samples left out because their time was missing or did not rise (a repeated timestamp).
+    pub untimed: usize,
+    /// Tracks with any of the above.
+    pub tracks: usize,
+}
+
+/// Animal tracks (columns episode, t, x, y, optionally time in seconds) with missing samples
+/// handled by `missing`. Rows may come in any order; each episode is sorted by `t`, which must not
+/// repeat. A track starts at its first sample with a position (not necessarily `t = 0`: trackers
+/// often lose the animal at the release); gaps in `t` are allowed (frames the tracker skipped).
+pub fn read_tracks(
+    table: &Table,
+    origin: &str,
+    missing: Missing,
+) -> Result<(Vec<Track>, Repairs), TrajectoryError> {
+    for name in Schema::Positions.needed() {
+        if table.column(name).is_err() {
+            return Err(self::missing(table, origin, name));
+        }
+    }
+    let n = table.num_rows();
+    if n == 0 {
+        return Err(TrajectoryError::Empty {
+            origin: origin.into(),
+        });
+    }
+    let episode = ints(table, "episode", origin)?;
+    let t = ints(table, "t", origin)?;
+    let x = floats(table, "x", origin)?;
+    let y = floats(table, "y", origin)?;
+    let time = match table.column("time") {
+        Ok(_) => Some(floats(table, "time", origin)?),
+        Err(_) => None,
+    };
+    let mut groups: BTreeMap<i64, Vec<(i64, usize)>> = BTreeMap::new();
+    for r in 0..n {
+        let key = |column: &str, v: Option<i64>| {
+            v.ok_or_else(|| TrajectoryError::NullKey {
+                origin: origin.into(),
+                column: column.into(),
+                row: r,
+            })
+        };
+        groups
+            .entry(key("episode", episode[r])?)
+            .or_default()
+            .push((key("t", t[r])?, r));
+    }
+    let mut repairs = Repairs::default();
+    let mut out = Vec::with_capacity(groups.len());
+    for (e, mut steps) in groups {
+        steps.sort_unstable();
+        if let Some(w) = steps.windows(2).find(|w| w[0].0 == w[1].0) {
+            return Err(TrajectoryError::Steps {
+                origin: origin.into(),
+                episode: e,
+                message: format!("two rows at t = {}", w[0].0),
+            });
+        }
+        let before = repairs;
+        let valid = |v: &[Option<f64>], r: usize| v[r].filter(|z| z.is_finite());
+        // Samples whose time is missing or does not rise go first (they cannot be placed).
+        let mut last_time = f64::NEG_INFINITY;
+        let mut kept: Vec<(i64, usize)> = Vec::with_capacity(steps.len());
+        for &(step, r) in &steps {
+            if let Some(time) = &time {
+                match valid(time, r) {
+                    Some(s) if s > last_time => last_time = s,
+                    _ if missing == Missing::Error => {
+                        return Err(TrajectoryError::Steps {
+                            origin: origin.into(),
+                            episode: e,
+                            message: format!(
+                                "time at t = {step} is missing or does not rise (--missing drop \
+                                 leaves such samples out)"
+                            ),
+                        })
+                    }
+                    _ => {
+                        repairs.untimed += 1;
+                        continue;
+                    }
+                }
+            }
+            kept.push((step, r));
+        }
+        let has = |r: usize| valid(&x, r).is_some() && valid(&y, r).is_some();
+        let abscissa = |(step, r): (i64, usize)| {
+            time.as_ref()
+                .and_then(|tv| valid(tv, r))
+                .unwrap_or(step as f64)
+        };
+        let mut track = Track {
+            episode: e,
+            x: Vec::new(),
+            y: Vec::new(),
+            time: time.as_ref().map(|_| Vec::new()),
+        };
+        for (k, &(step, r)) in kept.iter().enumerate() {
+            let (px, py) = if has(r) {
+                (
+                    valid(&x, r).unwrap_or_default(),
+                    valid(&y, r).unwrap_or_default(),
+                )
+            } else {
+                let column = if valid(&x, r).is_none() { "x" } else { "y" };
+                let prev = kept[..k].iter().rev().find(|s| has(s.1));
+                let next = kept[k + 1..].iter().find(|s| has(s.1));
+                match (missing, prev, next) {
+                    (Missing::Error, _, _) => {
+                        let present = if column == "x" { x[r] } else { y[r] };
+                        return Err(if present.is_some() {
+                            TrajectoryError::NotFinite {
+                                origin: origin.into(),
+                                column: column.into(),
+                                episode: e,
+                                t: step,
+                            }
+                        } else {
+                            TrajectoryError::Null {
+                                origin: origin.into(),
+                                column: column.into(),
+                                episode: e,
+                                t: step,
+                                why: " (--missing drop or interpolate handles tracking gaps)",
+                            }
+                        });
+                    }
+                    (Missing::Interpolate, Some(&a), Some(&b)) => {
+                        let (ta, tb, tk) = (abscissa(a), abscissa(b), abscissa((step, r)));
+                        let w = (tk - ta) / (tb - ta);
+                        let lerp = |v: &[Option<f64>]| {
+                            let (va, vb) = (
+                                valid(v, a.1).unwrap_or_default(),
+                                valid(v, b.1).unwrap_or_default(),
+                            );
+                            va + w * (vb - va)
+                        };
+                        repairs.interpolated += 1;
+                        (lerp(&x), lerp(&y))
+                    }
+                    _ => {
+                        repairs.dropped += 1;
+                        continue;
+                    }
+                }
+            };
+            track.x.push(px);
+            track.y.push(py);
+            if let Some(tv) = &mut track.time {
+                tv.push(abscissa((step, r)));
+            }
+        }
+        if repairs != before {
+            repairs.tracks += 1;
+        }
+        out.push(track);
+    }
+    Ok((out, repairs))
+}
+
 /// The seven columns of the trajectory schema, filled row by row (rollout-collect's `trajectories`,
 /// labelling samples), appended to a table in schema order.
 #[derive(Debug, Default)]

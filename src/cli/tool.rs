@@ -7,7 +7,7 @@ use mwm_pipe::agent::BackendKind;
 use mwm_pipe::analysis::activations::{
     read_activations, score_table_units, MapColumns, ScoreColumns,
 };
-use mwm_pipe::analysis::animal::{classify_track, Pool};
+use mwm_pipe::analysis::animal::{classify_timed_track, AnimalStrategy, Pool};
 use mwm_pipe::analysis::classify::{confusion, Confusion, LabelledSet};
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::images::{contact_sheet, trajectory_image, Image};
@@ -15,7 +15,7 @@ use mwm_pipe::analysis::labels;
 use mwm_pipe::analysis::model::{cross_validate, evaluate, group_folds, Grouping, Method, Model};
 use mwm_pipe::analysis::representation::{MapNames, MapOptions};
 use mwm_pipe::analysis::strategy::{features, Rules, Strategy, FEATURE_NAMES};
-use mwm_pipe::analysis::trajectory::{read_episodes, Schema};
+use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Repairs, Schema};
 use mwm_pipe::maze::Revision;
 use mwm_pipe::table::{write_atomic, Column, Table};
 use std::collections::BTreeMap;
@@ -637,35 +637,56 @@ pub struct PoolArgs {
     pub platform: [f64; 3],
 }
 
-/// `tool classify --arena circle`: animal tracks (episode, t, x, y) into the animal-research
-/// vocabulary, mapped onto the paper's classes (docs/animal_tracks.md).
+/// `tool classify --arena circle`: animal tracks (episode, t, x, y, optionally time) into the
+/// animal-research vocabulary, mapped onto the paper's classes (docs/animal_tracks.md). Missing
+/// samples are handled by `missing` and counted in a note and in the output's metadata; a track
+/// left with fewer than 2 samples is `unknown`.
 pub fn classify_animal(
     trajectories: &Path,
     out: Option<&Path>,
     pool: &PoolArgs,
+    missing: Missing,
 ) -> Result<ExitCode> {
     let origin = trajectories.display().to_string();
     let table = Table::read_parquet(trajectories)?;
-    let episodes = read_episodes(&table, None, Schema::Positions, &origin)?;
+    let (tracks, repairs) = read_tracks(&table, &origin, missing)?;
     let [px, py, pr] = pool.platform;
     let pool = Pool::new(pool.center, pool.radius, [px, py], pr)
         .context("--center/--radius/--platform")?;
     let mut cols = (vec![], vec![], vec![], vec![], vec![]);
-    for ep in &episodes {
-        let track: Vec<[f64; 2]> = ep.x.iter().zip(&ep.y).map(|(&x, &y)| [x, y]).collect();
-        let l = classify_track(&pool, &track)
-            .with_context(|| format!("{origin}: episode {}", ep.episode))?;
-        cols.0.push(ep.episode);
-        cols.1.push(l.paper_class.to_string());
-        cols.2.push(l.spatial);
-        cols.3.push(l.confidence);
-        cols.4.push(l.strategy.name().to_string());
+    let mut too_short = Vec::new();
+    for track in &tracks {
+        let poses: Vec<[f64; 2]> = track
+            .x
+            .iter()
+            .zip(&track.y)
+            .map(|(&x, &y)| [x, y])
+            .collect();
+        let (class, spatial, confidence, strategy) = if poses.len() < 2 {
+            too_short.push(track.episode.to_string());
+            let u = AnimalStrategy::Unknown;
+            (u.paper_class(), u.is_spatial(), 0.0, u.name())
+        } else {
+            let l = classify_timed_track(&pool, &poses, track.time.as_deref())
+                .with_context(|| format!("{origin}: episode {}", track.episode))?;
+            (l.paper_class, l.spatial, l.confidence, l.strategy.name())
+        };
+        cols.0.push(track.episode);
+        cols.1.push(class.to_string());
+        cols.2.push(spatial);
+        cols.3.push(confidence);
+        cols.4.push(strategy.to_string());
     }
     let n = cols.0.len();
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     for s in &cols.4 {
         *counts.entry(s.clone()).or_default() += 1;
     }
+    let policy = match missing {
+        Missing::Drop => "drop",
+        Missing::Interpolate => "interpolate",
+        Missing::Error => "error",
+    };
     if let Some(out) = out {
         Table::new("strategies")
             .with("episode", Column::I64(cols.0))
@@ -674,7 +695,25 @@ pub fn classify_animal(
             .with("confidence", Column::F64(cols.3))
             .with("animal_strategy", Column::Str(cols.4))
             .with_meta("arena", "circle")
+            .with_meta("missing.policy", policy)
+            .with_meta("missing.dropped", repairs.dropped.to_string())
+            .with_meta("missing.interpolated", repairs.interpolated.to_string())
+            .with_meta("missing.untimed", repairs.untimed.to_string())
+            .with_meta("missing.tracks", repairs.tracks.to_string())
             .write_parquet(out)?;
+    }
+    if repairs != Repairs::default() {
+        eprintln!(
+            "note: {origin}: --missing {policy}: {} samples without a position dropped, {} \
+             interpolated, {} with a missing or repeated time dropped, in {} of {n} tracks",
+            repairs.dropped, repairs.interpolated, repairs.untimed, repairs.tracks
+        );
+    }
+    if !too_short.is_empty() {
+        eprintln!(
+            "note: {origin}: fewer than 2 samples left in episode(s) {}: called unknown",
+            too_short.join(", ")
+        );
     }
     let summary: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
     println!("{n} tracks: {}", summary.join(", "));
