@@ -184,6 +184,56 @@ pub fn opt_counts<'de, D: Deserializer<'de>, T: TryFrom<u64>>(
     }
 }
 
+/// The candidate nearest to a misspelt `word`, as cargo suggests: within an edit distance of a
+/// third of its length (at least 1), or containing it / contained in it; `None` if nothing is near.
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let limit = (word.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .filter(|c| *c != word)
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|&(d, c)| {
+            d <= limit
+                || (word.len() >= 3 && (c.contains(word) || word.contains(c)) && c.len() >= 3)
+        })
+        .min_by_key(|&(d, c)| (d, c.len()))
+        .map(|(_, c)| c)
+}
+
+/// Edit distance over characters, a swap of neighbours counting one edit (optimal string
+/// alignment): `trian` is one edit from `train`.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = best;
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+/// `did you mean `x`? ` for a hint, or nothing.
+pub fn suggestion<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    did_you_mean(word, candidates).map_or_else(String::new, |c| format!("did you mean `{c}`? "))
+}
+
 /// Parses a JSON object into `T`, naming the offending parameter.
 pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
     object: serde_json::Map<String, serde_json::Value>,
@@ -200,10 +250,11 @@ pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
     };
     for k in object.keys() {
         if !T::docs().iter().any(|d| d.name == k) {
+            let docs = T::docs();
             return Err(ParamError {
                 param: k.clone(),
                 message: "unknown parameter".into(),
-                hint: known(),
+                hint: known().map(|h| format!("{}{h}", suggestion(k, docs.iter().map(|d| d.name)))),
             });
         }
     }
@@ -258,6 +309,28 @@ pub fn object_from_pairs(pairs: &[(String, String)]) -> serde_json::Map<String, 
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_misspelt_name_gets_the_nearest_known_one() {
+        let names = ["total_steps", "batch_size", "lr", "aux", "aux_coef", "seed"];
+        assert_eq!(
+            super::did_you_mean("totl_steps", names),
+            Some("total_steps")
+        );
+        assert_eq!(super::did_you_mean("batchsize", names), Some("batch_size"));
+        assert_eq!(super::did_you_mean("auxcoef", names), Some("aux_coef"));
+        assert_eq!(super::did_you_mean("sed", names), Some("seed"));
+        assert_eq!(super::did_you_mean("learning_rate", names), None);
+        assert_eq!(super::did_you_mean("xyz", names), None);
+        assert_eq!(super::edit_distance("kitten", "sitting"), 3);
+        assert_eq!(super::edit_distance("", "abc"), 3);
+        assert_eq!(super::edit_distance("trian", "train"), 1);
+        assert_eq!(
+            super::suggestion("inptus", ["inputs", "params"]),
+            "did you mean `inputs`? "
+        );
+        assert_eq!(super::suggestion("zzz", ["inputs"]), "");
+    }
+
     use super::*;
 
     #[test]

@@ -29,16 +29,28 @@ fn stderr(o: &Output) -> String {
 
 /// Expected `line:col` and message fragment of every invalid pipeline file.
 const INVALID: &[(&str, &str, &str)] = &[
-    ("01_unknown_top_key", "2:1", "unknown key `stagess`"),
+    (
+        "01_unknown_top_key",
+        "2:1",
+        "unknown key `stagess`\n  hint: did you mean `stages`?",
+    ),
     ("02_missing_name", "1:1", "missing `name`"),
     (
         "03_bad_name",
         "1:7",
         "`my pipe` is not a valid pipeline name",
     ),
-    ("04_unknown_kind", "4:11", "unknown stage kind `trian`"),
+    (
+        "04_unknown_kind",
+        "4:11",
+        "unknown stage kind `trian`\n  hint: did you mean `train`?",
+    ),
     ("05_missing_kind", "3:3", "missing `kind`"),
-    ("06_unknown_stage_key", "5:5", "unknown key `param`"),
+    (
+        "06_unknown_stage_key",
+        "5:5",
+        "unknown key `param`\n  hint: did you mean `params`?",
+    ),
     (
         "07_unknown_param",
         "7:7",
@@ -209,6 +221,11 @@ const INVALID: &[(&str, &str, &str)] = &[
         "53_bad_figure_style",
         "12:7",
         "field `stages.r.params.figures`: invalid type: string \"wide\", expected u32",
+    ),
+    (
+        "54_param_typo",
+        "6:7",
+        "field `stages.t.params.total_step`: unknown parameter\n  hint: did you mean `total_steps`? known parameters:",
     ),
 ];
 

@@ -284,7 +284,11 @@ impl Ctx<'_> {
                     *p,
                     &path,
                     format!("unknown key `{k}`"),
-                    Some(format!("expected one of: {}", known.join(", "))),
+                    Some(format!(
+                        "{}expected one of: {}",
+                        crate::params::suggestion(k, known.iter().copied()),
+                        known.join(", ")
+                    )),
                 ));
             }
         }
@@ -567,7 +571,7 @@ pub fn load(
                     *p,
                     &format!("defaults.{kind}"),
                     format!("unknown stage kind `{kind}`"),
-                    Some(kinds_hint(registry)),
+                    Some(kinds_hint(registry, kind)),
                 ));
             }
             defaults.insert(
@@ -624,7 +628,7 @@ pub fn load(
                 *spos,
                 &format!("{f}.kind"),
                 "missing `kind`",
-                Some(kinds_hint(registry)),
+                Some(kinds_hint(registry, "")),
             ));
         };
         let kind_name = ctx.string(kind_node, &format!("{f}.kind"))?;
@@ -633,7 +637,7 @@ pub fn load(
                 kind_node.pos(),
                 &format!("{f}.kind"),
                 format!("unknown stage kind `{kind_name}`"),
-                Some(kinds_hint(registry)),
+                Some(kinds_hint(registry, &kind_name)),
             )
         })?;
         let mut foreach = Vec::new();
@@ -788,7 +792,11 @@ pub fn load(
                     *p,
                     &format!("stages.{}.inputs", d.name),
                     format!("unknown input stage `{i}`"),
-                    Some(format!("stages: {}", names.join(", "))),
+                    Some(format!(
+                        "{}stages: {}",
+                        crate::params::suggestion(i, names.iter().map(String::as_str)),
+                        names.join(", ")
+                    )),
                 )
             })?;
             if idx
@@ -1001,7 +1009,7 @@ fn executor_spec(ctx: &Ctx, n: &Node, registry: &Registry) -> Result<ExecutorSpe
                             *kp,
                             &kf,
                             format!("unknown stage kind `{kind}`"),
-                            Some(kinds_hint(registry)),
+                            Some(kinds_hint(registry, kind)),
                         ));
                     }
                     let r = ctx.map(kv, &kf)?;
@@ -1031,8 +1039,14 @@ fn relocate(n: Node) -> Node {
     }
 }
 
-fn kinds_hint(registry: &Registry) -> String {
-    format!("stage kinds: {}", registry.names())
+/// The known kinds, after the nearest to a misspelt `asked` if any.
+fn kinds_hint(registry: &Registry, asked: &str) -> String {
+    let names: Vec<&str> = registry.kinds().iter().map(|k| k.kind()).collect();
+    format!(
+        "{}stage kinds: {}",
+        crate::params::suggestion(asked, names),
+        registry.names()
+    )
 }
 
 /// Kahn's algorithm over `inputs[i]` (the stages `i` reads); `Err` holds one cycle.
