@@ -6,8 +6,10 @@
 //!
 //! Why hand-written: at width 16 a PyTorch/tch op costs more in dispatch than in arithmetic, so the same
 //! update through libtorch is ≈5–6× slower (TORCH_SETUP.md). The kernels are dot products with eight
-//! independent accumulators and `axpy`s, which the compiler vectorises; the summation order is fixed,
-//! so results are bit-identical with or without AVX.
+//! independent accumulators and `axpy`s; on CPUs with AVX2, `act` and `loss_and_grad` run the matrix
+//! kernels as hand-written AVX2 ([`Kernels`]) that keep a layer's outputs in registers. The summation
+//! order of every element is fixed and no multiply-add is fused, so results are bit-identical on every
+//! CPU (`avx2_kernels_are_bit_identical_to_scalar`).
 
 use super::model::{HeadKind, ModelSpec, ParamLayout};
 
@@ -123,6 +125,244 @@ fn affine_backward(
             if g != 0.0 {
                 axpy(dx, g, &w[o * n..(o + 1) * n]);
             }
+        }
+    }
+}
+
+/// The matrix kernels both passes are written over. [`Scalar`] is the reference; [`avx2::Avx2`]
+/// performs the same multiplications and additions in the same order for every output element, eight
+/// elements to a register, so the two give bit-identical results (no FMA, no reassociation).
+trait Kernels: Copy {
+    /// See [`affine_t`].
+    fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
+    /// See [`affine_backward`].
+    fn affine_backward(
+        self,
+        w: &[f32],
+        x: &[f32],
+        dy: &[f32],
+        dw: &mut [f32],
+        db: &mut [f32],
+        dx: Option<&mut [f32]>,
+    );
+}
+
+/// The portable kernels: the reference the vectorised ones are tested against, and the fallback.
+#[derive(Debug, Clone, Copy)]
+struct Scalar;
+
+impl Kernels for Scalar {
+    #[inline(always)]
+    fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        affine_t(wt, b, x, out);
+    }
+
+    #[inline(always)]
+    fn affine_backward(
+        self,
+        w: &[f32],
+        x: &[f32],
+        dy: &[f32],
+        dw: &mut [f32],
+        db: &mut [f32],
+        dx: Option<&mut [f32]>,
+    ) {
+        affine_backward(w, x, dy, dw, db, dx);
+    }
+}
+
+/// AVX2 versions of the kernels. At width 16 the compiler's own vectorisation of [`axpy`] loses to
+/// the scalar build (the loops are too short for its unrolled bodies, and every `axpy` reloads and
+/// stores its output); these keep up to six registers of outputs live across a whole layer.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::Kernels;
+    use std::arch::x86_64::{
+        __m256, _mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_set1_ps, _mm256_storeu_ps,
+    };
+
+    /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
+    const MAX_REGS: usize = 6;
+
+    /// Proof that the running CPU has AVX2: only [`Avx2::detect`] makes one.
+    #[derive(Debug, Clone, Copy)]
+    pub(super) struct Avx2(());
+
+    impl Avx2 {
+        pub(super) fn detect() -> Option<Avx2> {
+            std::is_x86_feature_detected!("avx2").then_some(Avx2(()))
+        }
+    }
+
+    impl Kernels for Avx2 {
+        #[inline(always)]
+        fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+            // SAFETY: an `Avx2` exists only on a CPU with AVX2.
+            unsafe { affine_t(wt, b, x, out) }
+        }
+
+        #[inline(always)]
+        fn affine_backward(
+            self,
+            w: &[f32],
+            x: &[f32],
+            dy: &[f32],
+            dw: &mut [f32],
+            db: &mut [f32],
+            dx: Option<&mut [f32]>,
+        ) {
+            // SAFETY: as above.
+            unsafe { affine_backward(w, x, dy, dw, db, dx) }
+        }
+    }
+
+    /// How many registers the next block of `left` elements takes (0: fewer than 8 left).
+    #[inline(always)]
+    fn regs(left: usize) -> usize {
+        (left / 8).min(MAX_REGS)
+    }
+
+    /// [`super::affine_t`]: outputs `o..o + 8R` start from the bias and add `x_i · Wᵀ[i]` for
+    /// `i = 0, 1, …` in registers; the last `m mod 8` outputs as the scalar code does.
+    #[target_feature(enable = "avx2")]
+    unsafe fn affine_t(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        let m = out.len();
+        let (wt, b) = (&wt[..x.len() * m], &b[..m]);
+        let mut o = 0;
+        while regs(m - o) > 0 {
+            match regs(m - o) {
+                1 => affine_t_block::<1>(wt, b, x, out, o),
+                2 => affine_t_block::<2>(wt, b, x, out, o),
+                3 => affine_t_block::<3>(wt, b, x, out, o),
+                4 => affine_t_block::<4>(wt, b, x, out, o),
+                5 => affine_t_block::<5>(wt, b, x, out, o),
+                _ => affine_t_block::<MAX_REGS>(wt, b, x, out, o),
+            }
+            o += 8 * regs(m - o);
+        }
+        for k in o..m {
+            let mut v = b[k];
+            for (i, &xi) in x.iter().enumerate() {
+                v += xi * wt[i * m + k];
+            }
+            out[k] = v;
+        }
+    }
+
+    /// Outputs `o..o + 8R` of [`affine_t`]; the caller checked `o + 8R ≤ out.len()` and the
+    /// lengths of `wt` and `b`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn affine_t_block<const R: usize>(
+        wt: &[f32],
+        b: &[f32],
+        x: &[f32],
+        out: &mut [f32],
+        o: usize,
+    ) {
+        let m = out.len();
+        let mut acc: [__m256; R] = [_mm256_set1_ps(0.0); R];
+        for (r, a) in acc.iter_mut().enumerate() {
+            *a = _mm256_loadu_ps(b[o + 8 * r..o + 8 * r + 8].as_ptr());
+        }
+        for (i, &xi) in x.iter().enumerate() {
+            let xv = _mm256_set1_ps(xi);
+            let row = &wt[i * m + o..i * m + o + 8 * R];
+            for (r, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_add_ps(
+                    *a,
+                    _mm256_mul_ps(xv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
+                );
+            }
+        }
+        for (r, a) in acc.iter().enumerate() {
+            _mm256_storeu_ps(out[o + 8 * r..o + 8 * r + 8].as_mut_ptr(), *a);
+        }
+    }
+
+    /// [`super::affine_backward`]: every `dW` element still receives its one product (skipped where
+    /// `dy` is zero), `db` its `dy`, and each `dx` element `dy_o · W[o]` in order `o = 0, 1, …`
+    /// (again skipping zeros), with blocks of `dx` held in registers across `o`.
+    #[target_feature(enable = "avx2")]
+    unsafe fn affine_backward(
+        w: &[f32],
+        x: &[f32],
+        dy: &[f32],
+        dw: &mut [f32],
+        db: &mut [f32],
+        dx: Option<&mut [f32]>,
+    ) {
+        let n = x.len();
+        let (w, dw, db) = (
+            &w[..dy.len() * n],
+            &mut dw[..dy.len() * n],
+            &mut db[..dy.len()],
+        );
+        let full = n - n % 8;
+        for (o, &g) in dy.iter().enumerate() {
+            if g != 0.0 {
+                let gv = _mm256_set1_ps(g);
+                let row = &mut dw[o * n..(o + 1) * n];
+                for j in (0..full).step_by(8) {
+                    let d = _mm256_add_ps(
+                        _mm256_loadu_ps(row[j..j + 8].as_ptr()),
+                        _mm256_mul_ps(gv, _mm256_loadu_ps(x[j..j + 8].as_ptr())),
+                    );
+                    _mm256_storeu_ps(row[j..j + 8].as_mut_ptr(), d);
+                }
+                for j in full..n {
+                    row[j] += g * x[j];
+                }
+            }
+            db[o] += g;
+        }
+        let Some(dx) = dx else { return };
+        let dx = &mut dx[..n];
+        let mut j = 0;
+        while regs(n - j) > 0 {
+            match regs(n - j) {
+                1 => dx_block::<1>(w, dy, dx, j),
+                2 => dx_block::<2>(w, dy, dx, j),
+                3 => dx_block::<3>(w, dy, dx, j),
+                4 => dx_block::<4>(w, dy, dx, j),
+                5 => dx_block::<5>(w, dy, dx, j),
+                _ => dx_block::<MAX_REGS>(w, dy, dx, j),
+            }
+            j += 8 * regs(n - j);
+        }
+        for k in j..n {
+            for (o, &g) in dy.iter().enumerate() {
+                if g != 0.0 {
+                    dx[k] += g * w[o * n + k];
+                }
+            }
+        }
+    }
+
+    /// `dx[j..j + 8R] += Σ_o dy_o · W[o, j..j + 8R]`, added in order `o = 0, 1, …`, zeros skipped;
+    /// the caller checked `j + 8R ≤ dx.len()` and `w`'s length.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn dx_block<const R: usize>(w: &[f32], dy: &[f32], dx: &mut [f32], j: usize) {
+        let n = dx.len();
+        let mut acc: [__m256; R] = [_mm256_set1_ps(0.0); R];
+        for (r, a) in acc.iter_mut().enumerate() {
+            *a = _mm256_loadu_ps(dx[j + 8 * r..j + 8 * r + 8].as_ptr());
+        }
+        for (o, &g) in dy.iter().enumerate() {
+            if g != 0.0 {
+                let gv = _mm256_set1_ps(g);
+                let row = &w[o * n + j..o * n + j + 8 * R];
+                for (r, a) in acc.iter_mut().enumerate() {
+                    *a = _mm256_add_ps(
+                        *a,
+                        _mm256_mul_ps(gv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
+                    );
+                }
+            }
+        }
+        for (r, a) in acc.iter().enumerate() {
+            _mm256_storeu_ps(dx[j + 8 * r..j + 8 * r + 8].as_mut_ptr(), *a);
         }
     }
 }
@@ -335,8 +575,9 @@ impl NativeNet {
     /// writes gates and the new state. `scratch` holds `6 · width` values.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn gru(
+    fn gru<K: Kernels>(
         &self,
+        kern: K,
         pt: &[f32],
         x: &[f32],
         hp: &[f32],
@@ -350,24 +591,24 @@ impl NativeNet {
         let (i, w) = (self.spec.obs_dim, self.spec.width);
         let o = &self.off;
         let (gi, gh) = scratch.split_at_mut(3 * w);
-        affine_t(
+        kern.affine_t(
             &pt[o.w_ih..o.w_ih + 3 * w * i],
             &pt[o.b_ih..o.b_ih + 3 * w],
             x,
             gi,
         );
-        affine_t(
+        kern.affine_t(
             &pt[o.w_hh..o.w_hh + 3 * w * w],
             &pt[o.b_hh..o.b_hh + 3 * w],
             hp,
             &mut gh[..3 * w],
         );
-        for k in 0..w {
-            r[k] = sigmoid(gi[k] + gh[k]);
-            z[k] = sigmoid(gi[w + k] + gh[w + k]);
-            gh_n[k] = gh[2 * w + k];
-            n[k] = tanh(gi[2 * w + k] + r[k] * gh_n[k]);
-            h[k] = (1.0 - z[k]) * n[k] + z[k] * hp[k];
+        for j in 0..w {
+            r[j] = sigmoid(gi[j] + gh[j]);
+            z[j] = sigmoid(gi[w + j] + gh[w + j]);
+            gh_n[j] = gh[2 * w + j];
+            n[j] = tanh(gi[2 * w + j] + r[j] * gh_n[j]);
+            h[j] = (1.0 - z[j]) * n[j] + z[j] * hp[j];
         }
     }
 
@@ -389,9 +630,16 @@ impl NativeNet {
     }
 
     #[inline(always)]
-    fn tanh_layer(&self, pt: &[f32], (w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]) {
+    fn tanh_layer<K: Kernels>(
+        &self,
+        kern: K,
+        pt: &[f32],
+        (w_off, b_off): (usize, usize),
+        x: &[f32],
+        out: &mut [f32],
+    ) {
         let w = self.spec.width;
-        affine_t(
+        kern.affine_t(
             &pt[w_off..w_off + w * x.len()],
             &pt[b_off..b_off + w],
             x,
@@ -404,12 +652,12 @@ impl NativeNet {
 
     /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
     #[inline(always)]
-    fn aux_forward(&self, pt: &[f32], a1: &[f32], out: &mut [f32]) {
+    fn aux_forward<K: Kernels>(&self, kern: K, pt: &[f32], a1: &[f32], out: &mut [f32]) {
         let w = self.spec.width;
         let mut at = 0;
         for &(wo, bo, outs, kind) in &self.off.aux {
             let o = &mut out[at..at + outs];
-            affine_t(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
+            kern.affine_t(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
             if let HeadKind::Categorical(_) = kind {
                 let mut ls = [0.0f32; 16];
                 log_softmax(o, &mut ls[..outs]);
@@ -435,17 +683,19 @@ impl NativeNet {
         actor0: Option<&mut [f32]>,
     ) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the running CPU supports AVX2, checked just above.
-            return unsafe { self.act_avx2(p, obs, h, logits, values, actor0) };
+        if let Some(kern) = avx2::Avx2::detect() {
+            // SAFETY: `detect` found AVX2 on the running CPU.
+            return unsafe { self.act_avx2(kern, p, obs, h, logits, values, actor0) };
         }
-        self.act_impl(p, obs, h, logits, values, actor0)
+        self.act_impl(Scalar, p, obs, h, logits, values, actor0)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
     unsafe fn act_avx2(
         &self,
+        kern: avx2::Avx2,
         p: &[f32],
         obs: &[f32],
         h: &mut [f32],
@@ -453,12 +703,14 @@ impl NativeNet {
         values: &mut [f32],
         actor0: Option<&mut [f32]>,
     ) {
-        self.act_impl(p, obs, h, logits, values, actor0)
+        self.act_impl(kern, p, obs, h, logits, values, actor0)
     }
 
     #[inline(always)]
-    fn act_impl(
+    #[allow(clippy::too_many_arguments)]
+    fn act_impl<K: Kernels>(
         &self,
+        kern: K,
         p: &[f32],
         obs: &[f32],
         h: &mut [f32],
@@ -481,6 +733,7 @@ impl NativeNet {
             let (c0, c1) = rest.split_at_mut(w);
             let hb = &mut h[b * w..(b + 1) * w];
             self.gru(
+                kern,
                 &pt,
                 &obs[b * i..(b + 1) * i],
                 hb,
@@ -492,29 +745,62 @@ impl NativeNet {
                 &mut gates,
             );
             hb.copy_from_slice(hn);
-            self.tanh_layer(&pt, self.off.actor[0], hn, a0);
+            self.tanh_layer(kern, &pt, self.off.actor[0], hn, a0);
             if let Some(out) = actor0.as_deref_mut() {
                 out[b * w..(b + 1) * w].copy_from_slice(a0);
             }
-            self.tanh_layer(&pt, self.off.actor[1], a0, a1);
+            self.tanh_layer(kern, &pt, self.off.actor[1], a0, a1);
             let (pw, pb) = self.off.policy;
-            affine_t(
+            kern.affine_t(
                 &pt[pw..pw + a * w],
                 &pt[pb..pb + a],
                 a1,
                 &mut logits[b * a..(b + 1) * a],
             );
-            self.tanh_layer(&pt, self.off.critic[0], hn, c0);
-            self.tanh_layer(&pt, self.off.critic[1], c0, c1);
+            self.tanh_layer(kern, &pt, self.off.critic[0], hn, c0);
+            self.tanh_layer(kern, &pt, self.off.critic[1], c0, c1);
             let (vw, vb) = self.off.value;
             *value = dot(&p[vw..vw + w], c1) + p[vb];
         }
     }
 
     /// Forward over a recurrent minibatch, then the loss and its gradient (accumulated into `grad`,
-    /// which the caller zeroes). Returns the unweighted loss terms.
+    /// which the caller zeroes). Returns the unweighted loss terms. Uses the AVX2 kernels where the
+    /// CPU has them: bit-identical to the scalar ones, and most of a PPO update's time.
     pub fn loss_and_grad(
         &mut self,
+        p: &[f32],
+        mb: &Minibatch,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+        grad: &mut [f32],
+    ) -> Losses {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(kern) = avx2::Avx2::detect() {
+            // SAFETY: `detect` found AVX2 on the running CPU.
+            return unsafe { self.loss_and_grad_avx2(kern, p, mb, cfg, weights, grad) };
+        }
+        self.loss_and_grad_impl(Scalar, p, mb, cfg, weights, grad)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn loss_and_grad_avx2(
+        &mut self,
+        kern: avx2::Avx2,
+        p: &[f32],
+        mb: &Minibatch,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+        grad: &mut [f32],
+    ) -> Losses {
+        self.loss_and_grad_impl(kern, p, mb, cfg, weights, grad)
+    }
+
+    #[inline(always)]
+    fn loss_and_grad_impl<K: Kernels>(
+        &mut self,
+        kern: K,
         p: &[f32],
         mb: &Minibatch,
         cfg: &LossConfig,
@@ -546,6 +832,7 @@ impl NativeNet {
                 let x = &mb.obs[s * i..(s + 1) * i];
                 let sl = s * w..(s + 1) * w;
                 self.gru(
+                    kern,
                     &pt,
                     x,
                     &cache.h_prev[sl.clone()],
@@ -557,31 +844,35 @@ impl NativeNet {
                     &mut gates,
                 );
                 self.tanh_layer(
+                    kern,
                     &pt,
                     self.off.actor[0],
                     &cache.h[sl.clone()],
                     &mut cache.a0[sl.clone()],
                 );
                 self.tanh_layer(
+                    kern,
                     &pt,
                     self.off.actor[1],
                     &cache.a0[sl.clone()],
                     &mut cache.a1[sl.clone()],
                 );
                 self.tanh_layer(
+                    kern,
                     &pt,
                     self.off.critic[0],
                     &cache.h[sl.clone()],
                     &mut cache.c0[sl.clone()],
                 );
                 self.tanh_layer(
+                    kern,
                     &pt,
                     self.off.critic[1],
                     &cache.c0[sl.clone()],
                     &mut cache.c1[sl.clone()],
                 );
                 let (pw, pb) = self.off.policy;
-                affine_t(
+                kern.affine_t(
                     &pt[pw..pw + a * w],
                     &pt[pb..pb + a],
                     &cache.a1[sl.clone()],
@@ -590,7 +881,12 @@ impl NativeNet {
                 let (vw, vb) = self.off.value;
                 cache.value[s] = dot(&p[vw..vw + w], &cache.c1[sl.clone()]) + p[vb];
                 let ao = self.aux_outputs;
-                self.aux_forward(&pt, &cache.a1[sl], &mut cache.aux[s * ao..(s + 1) * ao]);
+                self.aux_forward(
+                    kern,
+                    &pt,
+                    &cache.a1[sl],
+                    &mut cache.aux[s * ao..(s + 1) * ao],
+                );
             }
         }
 
@@ -606,9 +902,12 @@ impl NativeNet {
         let mut d_c0 = vec![0.0f32; w];
         let mut dlogits = vec![0.0f32; a];
         let mut logp = vec![0.0f32; a];
+        // `exp(logp)`, computed once for the entropy and its gradient.
+        let mut probs = vec![0.0f32; a];
         let mut dgi = vec![0.0f32; 3 * w];
         let mut dgh = vec![0.0f32; 3 * w];
         let mut daux = vec![0.0f32; self.aux_outputs];
+        let mut dhp = vec![0.0f32; w];
         let o = self.off.clone();
         for t in (0..mb.steps).rev() {
             for b in 0..mb.envs {
@@ -629,7 +928,10 @@ impl NativeNet {
                 if (ratio - 1.0).abs() > cfg.clip {
                     losses.clip_fraction += 1.0 / mf;
                 }
-                let entropy: f32 = -logp.iter().map(|l| l.exp() * l).sum::<f32>();
+                for (e, l) in probs.iter_mut().zip(&logp) {
+                    *e = l.exp();
+                }
+                let entropy: f32 = -probs.iter().zip(&logp).map(|(e, l)| e * l).sum::<f32>();
                 losses.entropy += entropy / mf;
                 let g_logp = if surr1 <= surr2 {
                     -adv * ratio / mf * weights.policy
@@ -637,7 +939,7 @@ impl NativeNet {
                     0.0
                 };
                 for k in 0..a {
-                    let pk = logp[k].exp();
+                    let pk = probs[k];
                     let onehot = if k == act { 1.0 } else { 0.0 };
                     dlogits[k] =
                         g_logp * (onehot - pk) + weights.entropy / mf * pk * (logp[k] + entropy);
@@ -720,12 +1022,12 @@ impl NativeNet {
                 {
                     let (pw, pb) = o.policy;
                     let (gw, gb) = split_two(grad, pw, a * w, pb, a);
-                    affine_backward(&p[pw..pw + a * w], a1, &dlogits, gw, gb, Some(&mut d_a1));
+                    kern.affine_backward(&p[pw..pw + a * w], a1, &dlogits, gw, gb, Some(&mut d_a1));
                 }
                 let mut at = 0;
                 for &(wo, bo, outs, _) in &o.aux {
                     let (gw, gb) = split_two(grad, wo, outs * w, bo, outs);
-                    affine_backward(
+                    kern.affine_backward(
                         &p[wo..wo + outs * w],
                         a1,
                         &daux[at..at + outs],
@@ -740,9 +1042,9 @@ impl NativeNet {
                 let h_new = &cache.h[sl.clone()];
                 tanh_backward(&mut d_a1, a1);
                 d_a0.iter_mut().for_each(|v| *v = 0.0);
-                layer_backward(p, grad, o.actor[1], w, a0, &d_a1, &mut d_a0);
+                layer_backward(kern, p, grad, o.actor[1], w, a0, &d_a1, &mut d_a0);
                 tanh_backward(&mut d_a0, a0);
-                layer_backward(p, grad, o.actor[0], w, h_new, &d_a0, &mut dh);
+                layer_backward(kern, p, grad, o.actor[0], w, h_new, &d_a0, &mut dh);
 
                 // Critic branch.
                 let c1 = &cache.c1[sl.clone()];
@@ -757,9 +1059,9 @@ impl NativeNet {
                 }
                 tanh_backward(&mut d_c1, c1);
                 d_c0.iter_mut().for_each(|v| *v = 0.0);
-                layer_backward(p, grad, o.critic[1], w, c0, &d_c1, &mut d_c0);
+                layer_backward(kern, p, grad, o.critic[1], w, c0, &d_c1, &mut d_c0);
                 tanh_backward(&mut d_c0, c0);
-                layer_backward(p, grad, o.critic[0], w, h_new, &d_c0, &mut dh);
+                layer_backward(kern, p, grad, o.critic[0], w, h_new, &d_c0, &mut dh);
 
                 // GRU, with the gradient arriving from step t + 1.
                 let dn_from_next = &mut dh_next[b * w..(b + 1) * w];
@@ -773,7 +1075,6 @@ impl NativeNet {
                     &cache.gh_n[sl.clone()],
                     &cache.h_prev[sl.clone()],
                 );
-                let mut dhp = vec![0.0f32; w];
                 for k in 0..w {
                     let g = dh[k];
                     let dn = g * (1.0 - z[k]);
@@ -793,11 +1094,11 @@ impl NativeNet {
                 let x = &mb.obs[s * i..(s + 1) * i];
                 {
                     let (gw, gb) = split_two(grad, o.w_ih, 3 * w * i, o.b_ih, 3 * w);
-                    affine_backward(&p[o.w_ih..o.w_ih + 3 * w * i], x, &dgi, gw, gb, None);
+                    kern.affine_backward(&p[o.w_ih..o.w_ih + 3 * w * i], x, &dgi, gw, gb, None);
                 }
                 {
                     let (gw, gb) = split_two(grad, o.w_hh, 3 * w * w, o.b_hh, 3 * w);
-                    affine_backward(
+                    kern.affine_backward(
                         &p[o.w_hh..o.w_hh + 3 * w * w],
                         hp,
                         &dgh,
@@ -827,7 +1128,9 @@ fn tanh_backward(d: &mut [f32], y: &[f32]) {
 
 /// Backward of a `width × x.len()` linear layer at `(w_off, b_off)`.
 #[inline(always)]
-fn layer_backward(
+#[allow(clippy::too_many_arguments)]
+fn layer_backward<K: Kernels>(
+    kern: K,
     p: &[f32],
     grad: &mut [f32],
     (w_off, b_off): (usize, usize),
@@ -838,7 +1141,7 @@ fn layer_backward(
 ) {
     let n = x.len();
     let (gw, gb) = split_two(grad, w_off, width * n, b_off, width);
-    affine_backward(&p[w_off..w_off + width * n], x, dy, gw, gb, Some(dx));
+    kern.affine_backward(&p[w_off..w_off + width * n], x, dy, gw, gb, Some(dx));
 }
 
 /// Two disjoint mutable windows of `v` (a weight and its bias, `a` before `b`).
@@ -882,6 +1185,162 @@ mod tests {
         }
         assert_eq!(tanh(100.0), tanh(7.905_311));
         assert!((tanh(100.0) - 1.0).abs() < 6e-7);
+    }
+
+    /// Uniform in `[-scale, scale)`.
+    fn uniform(rng: &mut crate::maze::rng::FastRng, scale: f32) -> f32 {
+        ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0) * scale
+    }
+
+    /// The AVX2 kernels against the scalar reference on random weights and minibatches: every loss
+    /// term, every gradient element and every acting output must have the same bits.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_kernels_are_bit_identical_to_scalar() {
+        use crate::aux_tasks::AuxTask;
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut rng = crate::maze::rng::FastRng::new(7);
+        let conditions: [&[AuxTask]; 3] = [
+            &[],
+            &[AuxTask::FacedWall],
+            &[
+                AuxTask::GoalDistance,
+                AuxTask::QuadrantPosition,
+                AuxTask::TerminalPrediction,
+            ],
+        ];
+        let configs = [
+            (true, CategoricalLoss::DoubleSoftmax, NumericLoss::HalfMse),
+            (false, CategoricalLoss::Standard, NumericLoss::Mse),
+        ];
+        for width in [16, 64] {
+            for tasks in conditions {
+                for (clip_value_loss, categorical, numeric) in configs {
+                    let spec = ModelSpec::for_tasks(width, tasks);
+                    let heads = spec.aux_heads.clone();
+                    let mut net = NativeNet::new(spec);
+                    let p: Vec<f32> = (0..net.layout().total)
+                        .map(|_| uniform(&mut rng, 0.6))
+                        .collect();
+                    let (steps, envs) = (5, 7);
+                    let m = steps * envs;
+                    let mut draw = |n: usize, scale: f32| -> Vec<f32> {
+                        (0..n).map(|_| uniform(&mut rng, scale)).collect()
+                    };
+                    let obs = draw(m * net.spec().obs_dim, 2.0);
+                    let h0 = draw(envs * width, 0.9);
+                    let masks: Vec<f32> = draw(m, 1.0)
+                        .iter()
+                        .map(|v| if *v > 0.7 { 0.0 } else { 1.0 })
+                        .collect();
+                    let actions: Vec<u8> = draw(m, 1.0)
+                        .iter()
+                        .map(|v| ((v + 1.0) * 2.0).min(3.0) as u8)
+                        .collect();
+                    let old_log_probs: Vec<f32> = draw(m, 0.5).iter().map(|v| v - 1.4).collect();
+                    let (old_values, returns, advantages) =
+                        (draw(m, 1.0), draw(m, 1.0), draw(m, 1.0));
+                    let mut aux_targets = vec![0.0f32; m * heads.len()];
+                    for (k, t) in aux_targets.iter_mut().enumerate() {
+                        let u = uniform(&mut rng, 1.0);
+                        *t = match heads[k % heads.len()].kind {
+                            HeadKind::Numeric => u,
+                            HeadKind::Categorical(c) => {
+                                ((u + 1.0) / 2.0 * c as f32).min(c as f32 - 1.0).floor()
+                            }
+                        };
+                    }
+                    let mb = Minibatch {
+                        steps,
+                        envs,
+                        obs: &obs,
+                        h0: &h0,
+                        masks: &masks,
+                        actions: &actions,
+                        old_log_probs: &old_log_probs,
+                        old_values: &old_values,
+                        returns: &returns,
+                        advantages: &advantages,
+                        aux_targets: &aux_targets,
+                    };
+                    let cfg = LossConfig {
+                        clip: 0.2,
+                        clip_value_loss,
+                        categorical,
+                        numeric,
+                    };
+                    let weights = LossWeights {
+                        policy: 1.0,
+                        value: 0.5,
+                        entropy: 0.01,
+                        aux: 1.0,
+                    };
+                    let mut g_scalar = vec![0.0f32; p.len()];
+                    let mut g_avx2 = vec![0.0f32; p.len()];
+                    let l_scalar =
+                        net.loss_and_grad_impl(Scalar, &p, &mb, &cfg, &weights, &mut g_scalar);
+                    // SAFETY: `detect` found AVX2.
+                    let l_avx2 = unsafe {
+                        net.loss_and_grad_avx2(kern, &p, &mb, &cfg, &weights, &mut g_avx2)
+                    };
+                    let bits = |l: &Losses| {
+                        [
+                            l.policy,
+                            l.value,
+                            l.entropy,
+                            l.aux,
+                            l.approx_kl,
+                            l.clip_fraction,
+                        ]
+                        .map(f32::to_bits)
+                    };
+                    let case =
+                        format!("width {width}, {tasks:?}, clip_value_loss {clip_value_loss}");
+                    assert_eq!(bits(&l_scalar), bits(&l_avx2), "losses, {case}");
+                    assert!(g_scalar.iter().any(|g| *g != 0.0), "{case}");
+                    for (k, (a, b)) in g_scalar.iter().zip(&g_avx2).enumerate() {
+                        assert_eq!(a.to_bits(), b.to_bits(), "grad[{k}], {case}");
+                    }
+
+                    let a = net.spec().actions;
+                    let obs0 = &obs[..envs * net.spec().obs_dim];
+                    let (mut h_s, mut h_v) = (h0.clone(), h0.clone());
+                    let (mut lg_s, mut lg_v) = (vec![0.0f32; envs * a], vec![0.0f32; envs * a]);
+                    let (mut v_s, mut v_v) = (vec![0.0f32; envs], vec![0.0f32; envs]);
+                    let (mut a0_s, mut a0_v) =
+                        (vec![0.0f32; envs * width], vec![0.0f32; envs * width]);
+                    net.act_impl(
+                        Scalar,
+                        &p,
+                        obs0,
+                        &mut h_s,
+                        &mut lg_s,
+                        &mut v_s,
+                        Some(&mut a0_s),
+                    );
+                    // SAFETY: as above.
+                    unsafe {
+                        net.act_avx2(
+                            kern,
+                            &p,
+                            obs0,
+                            &mut h_v,
+                            &mut lg_v,
+                            &mut v_v,
+                            Some(&mut a0_v),
+                        )
+                    };
+                    for (s, v) in [(&h_s, &h_v), (&lg_s, &lg_v), (&v_s, &v_v), (&a0_s, &a0_v)] {
+                        let to_bits =
+                            |x: &Vec<f32>| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(to_bits(s), to_bits(v), "act, {case}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
