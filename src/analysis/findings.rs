@@ -428,9 +428,10 @@ pub fn likely_reason(f: &Finding) -> Option<String> {
         "K.6" => "a sign or crossing read from a few agents' running means, which move with \
              each agent's reward history (docs/gradients.md)"
             .into(),
-        "K.7" | "K.8" if claim.contains("first checkpoint") => "no map kernel or start-set \
-             combining reproduces the paper's dip at the first checkpoints: untrained agents \
-             score at the noise baseline under every choice (docs/representation.md)"
+        "K.7" | "K.8" if claim.contains("first checkpoint") => "at the first checkpoint the \
+             untrained agents score at the noise baseline under every map choice; the control's \
+             dip comes at the next checkpoints here, shallower than the paper's (Fig. 14B, \
+             docs/representation.md)"
             .into(),
         "K.7" | "K.8" if claim.contains("score") => format!(
             "{agents} agents per condition here against 10; the paper's condition means differ \

@@ -53,8 +53,9 @@ impl Kind for Findings {
     type Params = FindingsParams;
     const KIND: &'static str = "findings";
     /// 2: series named as the paper names them whatever the report table used; TP's zero-target
-    /// cosine; FW+QP from Fig. 15's table. 3: a claim that does not hold says its likely reason.
-    const VERSION: u32 = 3;
+    /// cosine; FW+QP from Fig. 15's table. 3: a claim that does not hold says its likely reason. 4: the first-checkpoint dip's reason
+    /// says where the dip is.
+    const VERSION: u32 = 4;
     const ABOUT: &'static str =
         "the paper's claims (§K) judged from the report stages' tables: holds / does not hold / not testable";
     const INPUT_KINDS: &'static [&'static str] = &["report"];
