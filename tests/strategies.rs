@@ -325,17 +325,7 @@ fn tool_classify_calls_animal_tracks_in_a_round_pool() {
         .with("t", Column::I64(cols.1))
         .with("x", Column::F64(cols.2))
         .with("y", Column::F64(cols.3));
-    let pool = [
-        "--arena",
-        "circle",
-        "--center",
-        "80,80",
-        "--radius",
-        "60",
-        "--platform",
-        "110,80,5",
-    ];
-    let (o, out) = classify(dir.path(), &t, &pool);
+    let (o, out) = classify(dir.path(), &t, &POOL);
     assert!(o.status.success(), "{}", stderr(&o));
     let r = Table::read_parquet(&out).unwrap();
     assert_eq!(

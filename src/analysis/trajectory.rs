@@ -144,6 +144,33 @@ fn missing(t: &Table, origin: &str, name: &str) -> TrajectoryError {
     }
 }
 
+/// `(t, row)` of each of `rows`, by episode number, each episode in order of `t`.
+fn by_episode(
+    rows: impl Iterator<Item = usize>,
+    episode: &[Option<i64>],
+    t: &[Option<i64>],
+    origin: &str,
+) -> Result<BTreeMap<i64, Vec<(i64, usize)>>, TrajectoryError> {
+    let mut groups: BTreeMap<i64, Vec<(i64, usize)>> = BTreeMap::new();
+    for r in rows {
+        let key = |column: &str, v: Option<i64>| {
+            v.ok_or_else(|| TrajectoryError::NullKey {
+                origin: origin.into(),
+                column: column.into(),
+                row: r,
+            })
+        };
+        groups
+            .entry(key("episode", episode[r])?)
+            .or_default()
+            .push((key("t", t[r])?, r));
+    }
+    for steps in groups.values_mut() {
+        steps.sort_unstable();
+    }
+    Ok(groups)
+}
+
 /// The episodes of `rows` of `table` (all rows when `rows` is `None`), sorted by episode number.
 /// With [`Schema::Positions`], `heading` comes from the motion (the direction of the last move;
 /// the first move's for the start) and `action`/`reward` are absent (`success` = false).
@@ -186,22 +213,9 @@ pub fn read_episodes(
     } else {
         (Vec::new(), Vec::new(), Vec::new())
     };
-    let mut groups: BTreeMap<i64, Vec<(i64, usize)>> = BTreeMap::new();
-    for &r in rows {
-        let key = |column: &str, v: Option<i64>| {
-            v.ok_or_else(|| TrajectoryError::NullKey {
-                origin: origin.into(),
-                column: column.into(),
-                row: r,
-            })
-        };
-        let e = key("episode", episode[r])?;
-        let step = key("t", t[r])?;
-        groups.entry(e).or_default().push((step, r));
-    }
+    let groups = by_episode(rows.iter().copied(), &episode, &t, origin)?;
     let mut out = Vec::with_capacity(groups.len());
-    for (e, mut steps) in groups {
-        steps.sort_unstable();
+    for (e, steps) in groups {
         let first = steps[0].0;
         if first != 0 {
             return Err(TrajectoryError::NoStart {
@@ -376,24 +390,10 @@ pub fn read_tracks(
         Ok(_) => Some(floats(table, "time", origin)?),
         Err(_) => None,
     };
-    let mut groups: BTreeMap<i64, Vec<(i64, usize)>> = BTreeMap::new();
-    for r in 0..n {
-        let key = |column: &str, v: Option<i64>| {
-            v.ok_or_else(|| TrajectoryError::NullKey {
-                origin: origin.into(),
-                column: column.into(),
-                row: r,
-            })
-        };
-        groups
-            .entry(key("episode", episode[r])?)
-            .or_default()
-            .push((key("t", t[r])?, r));
-    }
+    let groups = by_episode(0..n, &episode, &t, origin)?;
     let mut repairs = Repairs::default();
     let mut out = Vec::with_capacity(groups.len());
-    for (e, mut steps) in groups {
-        steps.sort_unstable();
+    for (e, steps) in groups {
         if let Some(w) = steps.windows(2).find(|w| w[0].0 == w[1].0) {
             return Err(TrajectoryError::Steps {
                 origin: origin.into(),
