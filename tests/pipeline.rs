@@ -1,6 +1,7 @@
 //! The pipeline engine end to end through the CLI: validation errors, incremental reruns, stale
 //! reasons, damaged store entries, concurrent runs, manifests and gc.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -1029,4 +1030,57 @@ fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("figures.fig99"), "{}", stderr(&o));
+}
+
+/// Every stored table's BLAKE3 by (kind, key), from the entries' meta.json.
+fn table_hashes(data: &Path) -> BTreeMap<(String, String), Vec<(String, String)>> {
+    let mut out = BTreeMap::new();
+    for kind in std::fs::read_dir(data.join("store")).unwrap().flatten() {
+        for entry in std::fs::read_dir(kind.path()).unwrap().flatten() {
+            let Ok(text) = std::fs::read_to_string(entry.path().join("meta.json")) else {
+                continue;
+            };
+            let meta: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let tables = meta["tables"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| {
+                    (
+                        t["name"].as_str().unwrap().to_string(),
+                        t["blake3"].as_str().unwrap().to_string(),
+                    )
+                })
+                .collect();
+            out.insert(
+                (
+                    kind.file_name().to_string_lossy().into_owned(),
+                    entry.file_name().to_string_lossy().into_owned(),
+                ),
+                tables,
+            );
+        }
+    }
+    out
+}
+
+#[test]
+fn one_worker_and_two_in_other_folders_store_identical_tables() {
+    // Every stage kind the report draws (tests/browser/pipeline.yaml), run with -j 1 in one folder
+    // and -j 2 in another: the same keys, and every table byte-identical.
+    let file = root().join("tests/browser/pipeline.yaml");
+    let file = file.to_str().unwrap();
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (dir, jobs) in [(&a, "1"), (&b, "2")] {
+        let o = mwm(dir.path(), &["run", file, "-j", jobs, "--quiet"]);
+        assert!(o.status.success(), "-j {jobs}: {}", stderr(&o));
+    }
+    let (ha, hb) = (
+        table_hashes(&a.path().join("data")),
+        table_hashes(&b.path().join("data")),
+    );
+    let kinds: std::collections::BTreeSet<&str> = ha.keys().map(|(k, _)| k.as_str()).collect();
+    assert!(kinds.len() >= 9, "{kinds:?}");
+    assert!(ha.values().all(|t| !t.is_empty()));
+    assert_eq!(ha, hb);
 }
