@@ -36,6 +36,63 @@ fn exit(ok: bool) -> ExitCode {
     }
 }
 
+/// How a path resolves for comparison: canonical if it exists, else its canonical folder plus its
+/// name (an output usually does not exist yet), else as given.
+fn resolved(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match (parent.canonicalize(), path.file_name()) {
+        (Ok(dir), Some(name)) => dir.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Whether `a` and `b` are one existing file: same device and inode, so a symlink, a `..` detour
+/// or a hard link to the input all count.
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+/// Refuses, before anything is read or written, an output (`(flag, path)`) that is one of the
+/// inputs or another output. The tools write by renaming a finished file over the target, so
+/// `--out` naming the input would replace the data being analysed with its analysis and exit 0.
+fn refuse_overwrites(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
+    for (k, &(flag, out)) in outputs.iter().enumerate() {
+        if let Some((in_flag, input)) = inputs.iter().find(|(_, i)| same_file(out, i)) {
+            anyhow::bail!(
+                "{flag} {} is the input {in_flag} {} (both are {}): refusing to overwrite an \
+                 input; nothing was written",
+                out.display(),
+                input.display(),
+                resolved(input).display()
+            );
+        }
+        let out_at = resolved(out);
+        if let Some((other_flag, other)) = outputs[..k]
+            .iter()
+            .find(|(_, o)| same_file(out, o) || resolved(o) == out_at)
+        {
+            anyhow::bail!(
+                "{flag} {} and {other_flag} {} are the same file ({}): one would overwrite the \
+                 other; nothing was written",
+                out.display(),
+                other.display(),
+                out_at.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 pub fn replay_update(files: &[impl AsRef<Path>], backend: BackendKind) -> Result<ExitCode> {
     // Before any file is read: the build, not a file, is what lacks the backend.
     backend.available()?;
@@ -137,6 +194,15 @@ pub fn label_sheets(
     exclude: &[PathBuf],
     out: &Path,
 ) -> Result<ExitCode> {
+    // The one file of the sample that could replace an input: the contact sheets are PNG (no
+    // Parquet input can be one) and an existing labels.csv is kept.
+    let sample_path = out.join("episodes.parquet");
+    let inputs: Vec<(&str, &Path)> = files
+        .iter()
+        .map(|f| ("--trajectories", f.as_path()))
+        .chain(exclude.iter().map(|f| ("--exclude", f.as_path())))
+        .collect();
+    refuse_overwrites(&inputs, &[("--out", &sample_path)])?;
     let mut tables = Vec::new();
     for f in files {
         let t = Table::read_parquet(f)?;
@@ -181,7 +247,7 @@ pub fn label_sheets(
         write_atomic(&path, &sheet.png())
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    sample.write_parquet(&out.join("episodes.parquet"))?;
+    sample.write_parquet(&sample_path)?;
     let labels_path = out.join("labels.csv");
     if labels_path.exists() {
         println!("kept the existing {}", labels_path.display());
@@ -208,6 +274,15 @@ pub fn classify(
     labels_csv: Option<&Path>,
     features_out: Option<&Path>,
 ) -> Result<ExitCode> {
+    let inputs: Vec<(&str, &Path)> = std::iter::once(("--trajectories", trajectories))
+        .chain(labels_csv.map(|l| ("--labels", l)))
+        .collect();
+    let outputs: Vec<(&str, &Path)> = out
+        .map(|o| ("--out", o))
+        .into_iter()
+        .chain(features_out.map(|f| ("--features", f)))
+        .collect();
+    refuse_overwrites(&inputs, &outputs)?;
     let origin = trajectories.display().to_string();
     let table = Table::read_parquet(trajectories)?;
     let episodes = read_episodes(&table, None, Schema::Agent, &origin)?;
@@ -599,6 +674,16 @@ fn grouped_eval(set: &LabelledSet, errors: bool, g: Grouping, json: bool) -> Res
 
 /// `tool label-merge`: labelled samples (folders with episodes.parquet and a labels CSV) into one.
 pub fn label_merge(samples: &[PathBuf], labels_name: &str, out: &Path) -> Result<ExitCode> {
+    let inputs: Vec<(PathBuf, PathBuf)> = samples
+        .iter()
+        .map(|d| (d.join("episodes.parquet"), d.join(labels_name)))
+        .collect();
+    let named: Vec<(&str, &Path)> = inputs
+        .iter()
+        .flat_map(|(e, l)| [("sample", e.as_path()), ("sample", l.as_path())])
+        .collect();
+    let (episodes_out, labels_out) = (out.join("episodes.parquet"), out.join("labels.csv"));
+    refuse_overwrites(&named, &[("--out", &episodes_out), ("--out", &labels_out)])?;
     let mut parts = Vec::new();
     for dir in samples {
         let t = Table::read_parquet(&dir.join("episodes.parquet"))?;
@@ -607,11 +692,8 @@ pub fn label_merge(samples: &[PathBuf], labels_name: &str, out: &Path) -> Result
     }
     let (table, rows) = labels::merge(&parts)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    table.write_parquet(&out.join("episodes.parquet"))?;
-    write_atomic(
-        &out.join("labels.csv"),
-        labels::labels_csv(&rows).as_bytes(),
-    )?;
+    table.write_parquet(&episodes_out)?;
+    write_atomic(&labels_out, labels::labels_csv(&rows).as_bytes())?;
     let mut counts = [0usize; 5];
     for r in &rows {
         counts[r.strategy.index()] += 1;
@@ -644,6 +726,10 @@ pub fn classify_animal(
     out: Option<&Path>,
     pool: &PoolArgs,
 ) -> Result<ExitCode> {
+    refuse_overwrites(
+        &[("--trajectories", trajectories)],
+        &out.map(|o| ("--out", o)).into_iter().collect::<Vec<_>>(),
+    )?;
     let origin = trajectories.display().to_string();
     let table = Table::read_parquet(trajectories)?;
     let episodes = read_episodes(&table, None, Schema::Positions, &origin)?;
@@ -689,6 +775,10 @@ pub fn score(
     maps: Option<&Path>,
     names: &MapNames,
 ) -> Result<ExitCode> {
+    let outputs: Vec<(&str, &Path)> = std::iter::once(("--out", out))
+        .chain(maps.map(|m| ("--maps", m)))
+        .collect();
+    refuse_overwrites(&[("--activations", activations)], &outputs)?;
     let options = MapOptions::parse(names)
         .map_err(|e| anyhow::anyhow!("--{}: {e}", e.param.replace('_', "-")))?;
     let origin = activations.display().to_string();

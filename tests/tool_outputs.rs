@@ -1,0 +1,231 @@
+//! `mwm-pipe tool …` never writes an output over one of its inputs (issue 21): an output path that
+//! resolves to an input — the same spelling, a `..` detour, a symlink or a hard link — is refused
+//! with exit 2, an error naming both paths, and the input left as it was (same bytes, same inode).
+
+use std::os::unix::fs::MetadataExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fixture(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(rel)
+}
+
+fn tool(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+        .arg("tool")
+        .args(args)
+        .output()
+        .expect("run mwm-pipe")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A file's bytes and inode: a tool that renames a new file over it changes the inode even when
+/// the bytes happen to agree.
+fn fingerprint(path: &Path) -> (Vec<u8>, u64) {
+    (
+        std::fs::read(path).unwrap(),
+        std::fs::metadata(path).unwrap().ino(),
+    )
+}
+
+/// Runs `args`, expects the refusal naming `out` and `input`, and checks that `input` is untouched.
+fn refused(args: &[&str], out: &str, input: &Path, why: &str) {
+    let before = fingerprint(input);
+    let o = tool(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{why}: {err}");
+    assert!(
+        err.contains(out) && err.contains(&input.display().to_string()),
+        "{why}: the error names both paths: {err}"
+    );
+    assert!(err.contains("nothing was written"), "{why}: {err}");
+    assert!(!err.contains("panicked"), "{why}: {err}");
+    assert_eq!(fingerprint(input), before, "{why}: the input is untouched");
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let traj = d.join("traj.parquet");
+    std::fs::copy(fixture("labels-small/episodes.parquet"), &traj).unwrap();
+    let t = traj.to_str().unwrap();
+    let detour = format!(
+        "{}/../{}/traj.parquet",
+        d.display(),
+        d.file_name().unwrap().to_string_lossy()
+    );
+    let link = d.join("link.parquet");
+    std::os::unix::fs::symlink(&traj, &link).unwrap();
+    let hard = d.join("hard.parquet");
+    std::fs::hard_link(&traj, &hard).unwrap();
+    let (l, h) = (link.to_str().unwrap(), hard.to_str().unwrap());
+
+    refused(
+        &["classify", "--trajectories", t, "--out", t],
+        t,
+        &traj,
+        "classify --out = input",
+    );
+    refused(
+        &["classify", "--trajectories", t, "--out", &detour],
+        &detour,
+        &traj,
+        "classify --out through ..",
+    );
+    refused(
+        &["classify", "--trajectories", t, "--features", l],
+        l,
+        &traj,
+        "classify --features through a symlink",
+    );
+    refused(
+        &["classify", "--trajectories", t, "--out", h],
+        h,
+        &traj,
+        "classify --out as a hard link",
+    );
+    let labels = d.join("labels.csv");
+    std::fs::copy(fixture("labels-small/labels.csv"), &labels).unwrap();
+    refused(
+        &[
+            "classify",
+            "--trajectories",
+            t,
+            "--labels",
+            labels.to_str().unwrap(),
+            "--features",
+            labels.to_str().unwrap(),
+        ],
+        labels.to_str().unwrap(),
+        &labels,
+        "classify --features = --labels",
+    );
+    refused(
+        &[
+            "classify",
+            "--arena",
+            "circle",
+            "--center",
+            "0,0",
+            "--radius",
+            "1",
+            "--platform",
+            "0.5,0,0.1",
+            "--trajectories",
+            t,
+            "--out",
+            t,
+        ],
+        t,
+        &traj,
+        "classify --arena circle --out = input",
+    );
+
+    let act = d.join("act.parquet");
+    std::fs::copy(fixture("representation/activations.parquet"), &act).unwrap();
+    let a = act.to_str().unwrap();
+    let scores = d.join("scores.parquet");
+    refused(
+        &["score", "--activations", a, "--out", a],
+        a,
+        &act,
+        "score --out = input",
+    );
+    refused(
+        &[
+            "score",
+            "--activations",
+            a,
+            "--out",
+            scores.to_str().unwrap(),
+            "--maps",
+            a,
+        ],
+        a,
+        &act,
+        "score --maps = input",
+    );
+    assert!(!scores.exists(), "a refused score writes no other output");
+
+    // Folder outputs: the folder's files that the tool writes are compared.
+    let sample = d.join("sample");
+    std::fs::create_dir(&sample).unwrap();
+    let sample_episodes = sample.join("episodes.parquet");
+    std::fs::copy(&traj, &sample_episodes).unwrap();
+    std::fs::copy(&labels, sample.join("labels.csv")).unwrap();
+    let s = sample.to_str().unwrap();
+    refused(
+        &["label-merge", s, "--out", s],
+        &sample_episodes.display().to_string(),
+        &sample_episodes,
+        "label-merge --out = a sample folder",
+    );
+    refused(
+        &[
+            "label-sheets",
+            "--trajectories",
+            t,
+            "--exclude",
+            sample_episodes.to_str().unwrap(),
+            "--out",
+            s,
+        ],
+        &sample_episodes.display().to_string(),
+        &sample_episodes,
+        "label-sheets --out = the folder of an --exclude sample",
+    );
+}
+
+#[test]
+fn two_outputs_naming_one_file_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = dir.path().join("traj.parquet");
+    std::fs::copy(fixture("labels-small/episodes.parquet"), &traj).unwrap();
+    let both = dir.path().join("both.parquet");
+    let spelled = dir.path().join(".").join("both.parquet");
+    let o = tool(&[
+        "classify",
+        "--trajectories",
+        traj.to_str().unwrap(),
+        "--out",
+        both.to_str().unwrap(),
+        "--features",
+        spelled.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("are the same file"), "{err}");
+    assert!(!both.exists(), "nothing written: {err}");
+}
+
+#[test]
+fn distinct_outputs_are_written_as_before() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = dir.path().join("traj.parquet");
+    std::fs::copy(fixture("labels-small/episodes.parquet"), &traj).unwrap();
+    let before = fingerprint(&traj);
+    let (out, features) = (
+        dir.path().join("strategies.parquet"),
+        dir.path().join("features.parquet"),
+    );
+    let o = tool(&[
+        "classify",
+        "--trajectories",
+        traj.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--features",
+        features.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = mwm_pipe::table::Table::read_parquet(&out).unwrap();
+    assert!(t.num_rows() > 0);
+    assert!(features.is_file());
+    assert_eq!(fingerprint(&traj), before);
+}
