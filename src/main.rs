@@ -176,7 +176,9 @@ enum Command {
     /// Measure throughput.
     #[command(subcommand)]
     Bench(BenchCommand),
-    /// Checks against data recorded from the reference implementation.
+    /// Analyses of single tables (classify trajectories or animal tracks, score activations,
+    /// evaluate the strategy classifier, labelling sheets) and replays of data recorded from the
+    /// reference implementation.
     #[command(subcommand)]
     Tool(ToolCommand),
 }
