@@ -3,6 +3,11 @@
 //!
 //! Writes are atomic (a temporary file in the same folder, fsynced, then renamed), so a killed
 //! process never leaves a half-written table under the final name.
+//!
+//! Reads verify the CRC-32 of every page that carries one (parquet's `crc` feature; pyarrow writes
+//! them with `write_page_checksum`, parquet-rs 57 writes none, so the store's own tables rely on
+//! the BLAKE3 hashes of `meta.json`), and a damaged file is an error naming it, never a panic: the
+//! decoder indexes by lengths read from the file, and some damage makes it panic.
 
 use arrow_array::builder::{Float32Builder, Float64Builder, ListBuilder, UInt64Builder};
 use arrow_array::{
@@ -573,6 +578,20 @@ impl Table {
         source: R,
         p: String,
     ) -> Result<Table, TableError> {
+        match catch_quietly(|| Table::decode(source, &p)) {
+            Ok(read) => read,
+            Err(panic) => Err(TableError::Corrupt {
+                path: p,
+                message: format!("the Parquet decoder failed on damaged data: {panic}"),
+            }),
+        }
+    }
+
+    fn decode<R: parquet::file::reader::ChunkReader + 'static>(
+        source: R,
+        p: &str,
+    ) -> Result<Table, TableError> {
+        let p = p.to_string();
         let corrupt = |e: &dyn std::fmt::Display| TableError::Corrupt {
             path: p.clone(),
             message: e.to_string(),
@@ -632,6 +651,37 @@ impl Table {
             metadata,
         })
     }
+}
+
+thread_local! {
+    /// Whether a panic on this thread is one [`catch_quietly`] turns into an error.
+    static CATCHING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, returning its panic's message instead of unwinding further. The panic hook (installed
+/// once, forwarding every other panic to the hook it replaced) stays silent for it, so a damaged
+/// file reads as one error line, not a panic report followed by the error.
+fn catch_quietly<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !CATCHING.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    let outer = CATCHING.with(|c| c.replace(true));
+    // The decoder's state is dropped with the panic; nothing half-updated outlives it.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    CATCHING.with(|c| c.set(outer));
+    result.map_err(|payload| {
+        payload
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "a panic without a message".into())
+    })
 }
 
 /// A temporary name beside `path`, unique to this process and call.
