@@ -59,6 +59,10 @@ enum Command {
         /// the job arrays `run` would submit.
         #[arg(long)]
         executor: Option<ExecutorKind>,
+        /// Check stored entries by every file's BLAKE3 (reads the whole store entry) instead of by
+        /// their sizes, so an entry edited in place shows as damaged.
+        #[arg(long)]
+        verify: bool,
     },
     /// Run a pipeline: compute every instance the store does not hold, in dependency order.
     Run {
@@ -122,10 +126,13 @@ enum Command {
         )]
         snapshot_every: f64,
     },
-    /// Per-stage counts of cached, missing and stale instances.
+    /// Per-stage counts of cached, missing, stale and damaged instances.
     Status {
         #[command(flatten)]
         pipeline: PipelineArgs,
+        /// Check stored entries by every file's BLAKE3 instead of by their sizes.
+        #[arg(long)]
+        verify: bool,
     },
     /// A stage's instances with their matrix values and store folders.
     Show {
@@ -150,6 +157,13 @@ enum Command {
         /// Only list what would be removed.
         #[arg(long)]
         dry_run: bool,
+    },
+    /// Check every store entry (or those the pipeline files reference) against the sizes and
+    /// BLAKE3 hashes its meta.json records, and list what in the store is no entry; changes
+    /// nothing; exit 1 naming each damaged entry or stray item and why.
+    Verify {
+        /// Pipeline files whose entries to check; none: the whole store.
+        files: Vec<PathBuf>,
     },
     /// The maze environment: replay reference traces, draw the arena, print start sets.
     #[command(subcommand)]
@@ -507,7 +521,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             pipeline,
             json,
             executor,
-        } => cli::pipeline::plan(&pipeline, &dirs, json, executor),
+            verify,
+        } => cli::pipeline::plan(
+            &pipeline,
+            &dirs,
+            json,
+            executor,
+            cli::pipeline::check_of(verify),
+        ),
         Command::Run {
             pipeline,
             jobs,
@@ -562,7 +583,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 std::time::Duration::from_secs_f64(snapshot_every),
             )
         }
-        Command::Status { pipeline } => cli::pipeline::status(&pipeline, &dirs),
+        Command::Status { pipeline, verify } => {
+            cli::pipeline::status(&pipeline, &dirs, cli::pipeline::check_of(verify))
+        }
+        Command::Verify { files } => cli::pipeline::verify(&files, &dirs),
         Command::Show {
             pipeline,
             stage,

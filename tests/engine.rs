@@ -9,7 +9,7 @@ use mwm_pipe::pipeline::spec::{load, Override, Pipeline};
 use mwm_pipe::pipeline::stage::{
     Kind, ParamError, Registry, StageContext, StageError, StageOutput, TableDecl,
 };
-use mwm_pipe::pipeline::store::Store;
+use mwm_pipe::pipeline::store::{Check, Store};
 use mwm_pipe::progress::{Progress, Silent};
 use mwm_pipe::table::ColumnType::{Str, U64};
 use mwm_pipe::table::{Column, Table};
@@ -239,7 +239,7 @@ fn fan_in_caching_and_stale_reasons() {
 
     let q = pipeline(TEXT, &["total.n=7".parse().unwrap()]);
     let state = RunState::load(&dirs.runs, "sums");
-    let statuses = plan(&q, &Store::new(&dirs.store), &state);
+    let statuses = plan(&q, &Store::new(&dirs.store), &state, Check::Sizes);
     assert!(statuses[..6].iter().all(|s| *s == Status::Cached));
     assert_eq!(statuses[6], Status::Stale(vec!["params.n 100 → 7".into()]));
     assert_eq!(ran(&run(&q, &dirs)), 1);
@@ -250,6 +250,7 @@ fn fan_in_caching_and_stale_reasons() {
         &wider,
         &Store::new(&dirs.store),
         &RunState::load(&dirs.runs, "sums"),
+        Check::Sizes,
     );
     assert_eq!(
         statuses.iter().filter(|s| **s == Status::Missing).count(),

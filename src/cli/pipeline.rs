@@ -1,4 +1,4 @@
-//! `mwm-pipe plan | run | exec | status | show | gc`.
+//! `mwm-pipe plan | run | exec | status | show | gc | verify`.
 
 use crate::PipelineArgs;
 use anyhow::{Context, Result};
@@ -6,6 +6,7 @@ use mwm_pipe::pipeline::resources::ExecutorKind;
 use mwm_pipe::pipeline::stage::{
     Kind, Registry, Stage, StageContext, StageError, StageOutput, TableDecl,
 };
+use mwm_pipe::pipeline::store::Check;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -83,10 +84,20 @@ fn load_pipeline(args: &PipelineArgs) -> Result<mwm_pipe::pipeline::Pipeline> {
 fn statuses(
     p: &mwm_pipe::pipeline::Pipeline,
     dirs: &mwm_pipe::pipeline::exec::Dirs,
+    check: Check,
 ) -> Vec<mwm_pipe::pipeline::plan::Status> {
     use mwm_pipe::pipeline::{plan, store::Store};
     let state = plan::RunState::load(&dirs.runs, &p.name);
-    plan::plan(p, &Store::new(&dirs.store), &state)
+    plan::plan(p, &Store::new(&dirs.store), &state, check)
+}
+
+/// `--verify` of `plan` and `status`: full hashes instead of sizes.
+pub fn check_of(verify: bool) -> Check {
+    if verify {
+        Check::Hashes
+    } else {
+        Check::Sizes
+    }
 }
 
 pub fn plan(
@@ -94,10 +105,11 @@ pub fn plan(
     dirs: &mwm_pipe::pipeline::exec::Dirs,
     json: bool,
     executor: Option<ExecutorKind>,
+    check: Check,
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::plan::Status;
     let p = load_pipeline(args)?;
-    let st = statuses(&p, dirs);
+    let st = statuses(&p, dirs, check);
     if executor.unwrap_or(p.executor.kind) == ExecutorKind::Slurm {
         return plan_slurm(&p, dirs, &st, json);
     }
@@ -115,7 +127,11 @@ pub fn plan(
                     "stage": p.stages[i.stage].name,
                     "key": i.key,
                     "status": s.label(),
-                    "reasons": match s { Status::Stale(r) => r.clone(), _ => vec![] },
+                    "reasons": match s {
+                        Status::Stale(r) => r.clone(),
+                        Status::Damaged(why) => vec![why.clone()],
+                        _ => vec![],
+                    },
                 })
             })
             .collect();
@@ -128,7 +144,7 @@ pub fn plan(
         let v = serde_json::json!({
             "pipeline": p.name,
             "instances": instances,
-            "totals": {"cached": count("cached"), "missing": count("missing"), "stale": count("stale")},
+            "totals": {"cached": count("cached"), "missing": count("missing"), "stale": count("stale"), "damaged": count("damaged")},
             "estimate": est,
         });
         println!("{v}");
@@ -137,13 +153,19 @@ pub fn plan(
         for (i, s) in p.instances.iter().zip(&st) {
             let why = match s {
                 Status::Stale(r) => format!("  ({})", r.join("; ")),
+                Status::Damaged(why) => format!("  ({why})"),
                 _ => String::new(),
             };
             out.push_str(&format!("{:<8} {}{why}\n", s.label(), i.id));
         }
         print!("{out}");
+        // The damaged count only when there is one: the line reads as before on a sound store.
+        let damaged = match count("damaged") {
+            0 => String::new(),
+            n => format!(", {n} damaged (`mwm-pipe verify` lists them; `run` recomputes them)"),
+        };
         println!(
-            "{} instances: {} cached, {} missing, {} stale",
+            "{} instances: {} cached, {} missing, {} stale{damaged}",
             st.len(),
             count("cached"),
             count("missing"),
@@ -403,7 +425,7 @@ fn run_loaded(
     mwm_pipe::agent::set_torch_threads(1);
     let expected = {
         use mwm_pipe::pipeline::estimate;
-        let st = statuses(&p, dirs);
+        let st = statuses(&p, dirs, Check::Sizes);
         let rates = estimate::measured(&dirs.store, &registry());
         p.instances
             .iter()
@@ -537,12 +559,16 @@ pub fn exec_instances(
     })
 }
 
-pub fn status(args: &PipelineArgs, dirs: &mwm_pipe::pipeline::exec::Dirs) -> Result<ExitCode> {
+pub fn status(
+    args: &PipelineArgs,
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    check: Check,
+) -> Result<ExitCode> {
     let p = load_pipeline(args)?;
-    let st = statuses(&p, dirs);
+    let st = statuses(&p, dirs, check);
     println!(
-        "{:<20} {:>8} {:>8} {:>8} {:>8}",
-        "stage", "kind", "cached", "missing", "stale"
+        "{:<20} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "stage", "kind", "cached", "missing", "stale", "damaged"
     );
     for (si, s) in p.stages.iter().enumerate() {
         let mine: Vec<&mwm_pipe::pipeline::plan::Status> = p
@@ -554,12 +580,13 @@ pub fn status(args: &PipelineArgs, dirs: &mwm_pipe::pipeline::exec::Dirs) -> Res
             .collect();
         let c = |l: &str| mine.iter().filter(|s| s.label() == l).count();
         println!(
-            "{:<20} {:>8} {:>8} {:>8} {:>8}",
+            "{:<20} {:>8} {:>8} {:>8} {:>8} {:>8}",
             s.name,
             s.kind.kind(),
             c("cached"),
             c("missing"),
-            c("stale")
+            c("stale"),
+            c("damaged")
         );
     }
     Ok(ExitCode::SUCCESS)
@@ -680,6 +707,64 @@ pub fn gc(
         files.len()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// `mwm-pipe verify [FILE…]`: every store entry (or those the files reference) against its
+/// `meta.json` hashes, plus, over the whole store, whatever is no entry. Read-only; exit 1 if
+/// anything is wrong, naming each item and why.
+pub fn verify(files: &[PathBuf], dirs: &mwm_pipe::pipeline::exec::Dirs) -> Result<ExitCode> {
+    use mwm_pipe::pipeline::store::{Audit, Store};
+    let store = Store::new(&dirs.store);
+    let audit = if files.is_empty() {
+        let registry = registry();
+        let kinds: Vec<&str> = registry.kinds().iter().map(|k| k.kind()).collect();
+        store.audit(&kinds, Check::Hashes)?
+    } else {
+        let mut referenced = std::collections::BTreeSet::new();
+        for f in files {
+            let p = mwm_pipe::pipeline::load_file(f, &[], &registry())?;
+            for i in &p.instances {
+                referenced.insert((p.stages[i.stage].kind.kind(), i.key.clone()));
+            }
+        }
+        let mut audit = Audit::default();
+        for (kind, key) in referenced {
+            // Not computed yet is not damage.
+            if store.entry_dir(kind, &key).exists() {
+                audit.entries += 1;
+                audit
+                    .findings
+                    .extend(store.inspect(kind, &key, Check::Hashes));
+            }
+        }
+        audit
+    };
+    for f in &audit.findings {
+        println!("{f}");
+    }
+    let damaged: std::collections::BTreeSet<&Path> = audit
+        .findings
+        .iter()
+        .filter(|f| matches!(f, mwm_pipe::pipeline::store::Finding::Damaged { .. }))
+        .map(|f| f.path())
+        .collect();
+    let stray = audit.findings.len() - damaged.len();
+    let scope = if files.is_empty() {
+        format!("store {}", dirs.store.display())
+    } else {
+        format!("entries referenced by {} pipeline files", files.len())
+    };
+    println!(
+        "{scope}: {} entries checked (every file's BLAKE3): {} intact, {} damaged; {stray} stray items",
+        audit.entries,
+        audit.entries - damaged.len(),
+        damaged.len()
+    );
+    Ok(if audit.findings.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 /// `mwm-pipe params [KIND]`: the kinds' params, from their params structs.

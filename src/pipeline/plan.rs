@@ -1,11 +1,13 @@
-//! What a run would do, and why: each instance is cached (its key is in the store), missing (never
-//! computed) or stale (computed before under another key — the reason names what changed).
+//! What a run would do, and why: each instance is cached (its key is in the store, intact),
+//! damaged (its entry does not match its `meta.json`: `run` moves it aside and recomputes it),
+//! missing (never computed) or stale (computed before under another key — the reason names what
+//! changed).
 //!
 //! The previous keys come from `data/runs/<pipeline>/state.json`, written after every run.
 
 use super::spec::Pipeline;
 use super::stage::{value_text, Canonical};
-use super::store::Store;
+use super::store::{Check, Store, StoreError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -55,6 +57,8 @@ impl RunState {
 #[serde(tag = "status", content = "reasons", rename_all = "snake_case")]
 pub enum Status {
     Cached,
+    /// The entry exists but fails the check; the reason says what is wrong.
+    Damaged(String),
     Missing,
     Stale(Vec<String>),
 }
@@ -63,6 +67,7 @@ impl Status {
     pub fn label(&self) -> &'static str {
         match self {
             Status::Cached => "cached",
+            Status::Damaged(_) => "damaged",
             Status::Missing => "missing",
             Status::Stale(_) => "stale",
         }
@@ -132,15 +137,21 @@ pub fn input_pairs(p: &Pipeline, i: usize) -> Vec<(String, String)> {
         .collect()
 }
 
-/// Status of every instance, in pipeline order.
-pub fn plan(p: &Pipeline, store: &Store, state: &RunState) -> Vec<Status> {
+/// Status of every instance, in pipeline order; a stored entry is cached only if it passes
+/// `check` (a damaged one would be recomputed, so calling it cached would misstate the run).
+pub fn plan(p: &Pipeline, store: &Store, state: &RunState, check: Check) -> Vec<Status> {
     p.instances
         .iter()
         .enumerate()
         .map(|(i, inst)| {
             let kind = p.stages[inst.stage].kind;
-            if store.exists(kind.kind(), &inst.key) {
-                return Status::Cached;
+            if store.entry_dir(kind.kind(), &inst.key).exists() {
+                return match store.check(kind.kind(), &inst.key, check) {
+                    Ok(_) => Status::Cached,
+                    Err(StoreError::Corrupt { message, .. } | StoreError::Io { message, .. }) => {
+                        Status::Damaged(message)
+                    }
+                };
             }
             match state.instances.get(&inst.id) {
                 Some(before) => Status::Stale(reasons(

@@ -59,6 +59,57 @@ fn io(path: &Path, e: impl std::fmt::Display) -> StoreError {
     }
 }
 
+/// How thoroughly an entry is compared with its `meta.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Check {
+    /// `meta.json` reads and names this entry, and every file it records exists with its recorded
+    /// size: one `stat` per file, cheap enough for every `plan`. A same-size edit passes.
+    Sizes,
+    /// Also every file's BLAKE3, reading every byte: what `run` does before using an entry.
+    Hashes,
+}
+
+/// Something in the store that is not part of an intact entry.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Finding {
+    /// An entry (`<kind>/<key>/`) whose files do not match its `meta.json`, or whose `meta.json`
+    /// is missing or unreadable: `run` moves it to `.trash/` and recomputes it.
+    Damaged { path: PathBuf, why: String },
+    /// A file or folder that belongs to no entry (nor to the engine's own `.`-named bookkeeping):
+    /// nothing reads it, and nothing but a person removes it.
+    Stray { path: PathBuf, why: String },
+}
+
+impl Finding {
+    pub fn path(&self) -> &Path {
+        match self {
+            Finding::Damaged { path, .. } | Finding::Stray { path, .. } => path,
+        }
+    }
+}
+
+impl std::fmt::Display for Finding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Finding::Damaged { path, why } => write!(f, "damaged {}: {why}", path.display()),
+            Finding::Stray { path, why } => write!(f, "stray   {}: {why}", path.display()),
+        }
+    }
+}
+
+/// What [`Store::audit`] found.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Audit {
+    /// Entry folders examined (intact or damaged).
+    pub entries: usize,
+    pub findings: Vec<Finding>,
+}
+
+/// Whether `name` has the shape of a key (32 lowercase hex digits, [`super::key::instance_key`]).
+fn is_key(name: &str) -> bool {
+    name.len() == 32 && name.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f'))
+}
+
 /// The store under a data folder.
 #[derive(Debug, Clone)]
 pub struct Store {
@@ -71,6 +122,50 @@ fn hash_file(path: &Path) -> Result<(u64, String), StoreError> {
         bytes.len() as u64,
         blake3::hash(&bytes).to_hex().to_string(),
     ))
+}
+
+/// What is wrong with one recorded file, if anything.
+fn file_problem(path: &Path, f: &FileRecord, check: Check) -> Option<String> {
+    let bytes = match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => m.len(),
+        Ok(_) => return Some("is not a file".into()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Some("is missing".into()),
+        Err(e) => return Some(format!("is unreadable: {e}")),
+    };
+    if bytes != f.bytes {
+        return Some(format!("has {bytes} bytes, meta.json records {}", f.bytes));
+    }
+    if check == Check::Hashes {
+        match hash_file(path) {
+            Ok((_, hash)) if hash != f.blake3 => {
+                return Some("does not match its recorded BLAKE3 hash".into())
+            }
+            Ok(_) => {}
+            Err(e) => return Some(format!("is unreadable: {e}")),
+        }
+    }
+    None
+}
+
+/// A folder's children as `(name, path, is a folder)`, sorted, without the engine's `.`-named
+/// ones; an unreadable folder lists nothing (its entry's own check reports it).
+fn listing(dir: &Path) -> Vec<(String, PathBuf, bool)> {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<(String, PathBuf, bool)> = rd
+        .flatten()
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                e.path(),
+                e.path().is_dir(),
+            )
+        })
+        .filter(|(name, _, _)| !name.starts_with('.'))
+        .collect();
+    out.sort();
+    out
 }
 
 /// Seconds since the Unix epoch.
@@ -106,31 +201,124 @@ impl Store {
 
     /// Reads an entry's metadata and verifies every file against its recorded hash.
     pub fn verify(&self, kind: &str, key: &str) -> Result<Meta, StoreError> {
+        self.check(kind, key, Check::Hashes)
+    }
+
+    /// Reads an entry's metadata and compares every recorded file with it as `check` says; the
+    /// error names every file that differs, not only the first.
+    pub fn check(&self, kind: &str, key: &str, check: Check) -> Result<Meta, StoreError> {
         let dir = self.entry_dir(kind, key);
         let corrupt = |message: String| StoreError::Corrupt {
             path: dir.display().to_string(),
             message,
         };
+        if dir.exists() && !dir.is_dir() {
+            return Err(corrupt("a file where the entry's folder should be".into()));
+        }
         let meta_path = dir.join("meta.json");
-        let text =
-            std::fs::read_to_string(&meta_path).map_err(|e| corrupt(format!("meta.json: {e}")))?;
-        let meta: Meta =
-            serde_json::from_str(&text).map_err(|e| corrupt(format!("meta.json: {e}")))?;
+        let text = std::fs::read(&meta_path).map_err(|e| {
+            corrupt(if e.kind() == std::io::ErrorKind::NotFound {
+                "meta.json is missing (not a complete entry)".into()
+            } else {
+                format!("meta.json is unreadable: {e}")
+            })
+        })?;
+        let meta: Meta = serde_json::from_slice(&text)
+            .map_err(|e| corrupt(format!("meta.json is not an entry's metadata: {e}")))?;
         if meta.key != key {
             return Err(corrupt(format!("meta.json records key {}", meta.key)));
         }
+        if meta.kind != kind {
+            return Err(corrupt(format!("meta.json records kind {}", meta.kind)));
+        }
+        let mut wrong = Vec::new();
         for f in meta.tables.iter().chain(&meta.files) {
-            let path = dir.join(&f.name);
-            let (bytes, hash) =
-                hash_file(&path).map_err(|_| corrupt(format!("{} is missing", f.name)))?;
-            if bytes != f.bytes || hash != f.blake3 {
-                return Err(corrupt(format!(
-                    "{} does not match its recorded hash",
-                    f.name
-                )));
+            if let Some(why) = file_problem(&dir.join(&f.name), f, check) {
+                wrong.push(format!("{} {why}", f.name));
             }
         }
-        Ok(meta)
+        if wrong.is_empty() {
+            Ok(meta)
+        } else {
+            Err(corrupt(wrong.join("; ")))
+        }
+    }
+
+    /// Everything wrong with one entry: damage as [`Store::check`] finds it, plus files and
+    /// folders in it that its `meta.json` does not record (stray: `run` ignores them).
+    pub fn inspect(&self, kind: &str, key: &str, check: Check) -> Vec<Finding> {
+        let dir = self.entry_dir(kind, key);
+        let meta = match self.check(kind, key, check) {
+            Ok(meta) => meta,
+            Err(StoreError::Corrupt { message, .. } | StoreError::Io { message, .. }) => {
+                return vec![Finding::Damaged {
+                    path: dir,
+                    why: message,
+                }]
+            }
+        };
+        let recorded: std::collections::BTreeSet<&str> = meta
+            .tables
+            .iter()
+            .chain(&meta.files)
+            .map(|f| f.name.as_str())
+            .chain(std::iter::once("meta.json"))
+            .collect();
+        let mut out = Vec::new();
+        for (name, path, is_dir) in listing(&dir) {
+            if !recorded.contains(name.as_str()) {
+                out.push(Finding::Stray {
+                    path,
+                    why: format!(
+                        "a {} in the entry that its meta.json does not record",
+                        if is_dir { "folder" } else { "file" }
+                    ),
+                });
+            }
+        }
+        out
+    }
+
+    /// Every entry checked as `check` says, and everything in the store that is no entry. Names
+    /// starting with `.` are the engine's (`.trash/`, locks, `.work-*`, `.tmp-*`, `.cache`) and
+    /// are left out; a folder of a kind not in `kinds` is stray as a whole. Changes nothing.
+    pub fn audit(&self, kinds: &[&str], check: Check) -> Result<Audit, StoreError> {
+        let mut audit = Audit::default();
+        if !self.root.exists() {
+            return Ok(audit);
+        }
+        if !self.root.is_dir() {
+            return Err(io(&self.root, "not a folder"));
+        }
+        for (kind, kind_path, is_dir) in listing(&self.root) {
+            if !is_dir {
+                audit.findings.push(Finding::Stray {
+                    path: kind_path,
+                    why: "a file where the store keeps one folder per stage kind".into(),
+                });
+                continue;
+            }
+            if !kinds.contains(&kind.as_str()) {
+                audit.findings.push(Finding::Stray {
+                    path: kind_path,
+                    why: format!("`{kind}` is not a stage kind of this build"),
+                });
+                continue;
+            }
+            for (key, path, _) in listing(&kind_path) {
+                if is_key(&key) {
+                    audit.findings.extend(self.inspect(&kind, &key, check));
+                    audit.entries += 1;
+                } else {
+                    audit.findings.push(Finding::Stray {
+                        path,
+                        why: "not an entry (an entry's folder is named by its 32-hex-digit key)"
+                            .into(),
+                    });
+                }
+            }
+        }
+        Ok(audit)
     }
 
     /// Takes the lock of `key`, waiting for another process, thread or host that holds it.
