@@ -228,6 +228,21 @@ const INVALID: &[(&str, &str, &str)] = &[
         "6:7",
         "field `stages.t.params.total_step`: unknown parameter\n  hint: did you mean `total_steps`? known parameters:",
     ),
+    (
+        "55_yaml_nan",
+        "6:11",
+        "`.nan` is a YAML float that is not a finite number",
+    ),
+    (
+        "56_float_overflow",
+        "6:11",
+        "`1e999` is beyond the range of a float",
+    ),
+    (
+        "57_float_underflow",
+        "6:11",
+        "`1e-400` is too small for a float: it would read as 0",
+    ),
 ];
 
 #[test]

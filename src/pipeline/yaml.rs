@@ -84,14 +84,24 @@ pub struct YamlError {
     pub message: String,
 }
 
-fn resolve(text: &str, style: ScalarStyle) -> Scalar {
+/// A plain scalar typed by the YAML 1.2 core schema. Its floats that no parameter can hold are
+/// errors rather than text: `.inf`/`.nan` (parameters are finite numbers, and JSON, which keys are
+/// made of, has neither), a literal beyond ±1.8e308, and a nonzero literal that underflows to 0.
+fn resolve(text: &str, style: ScalarStyle) -> Result<Scalar, String> {
     if style != ScalarStyle::Plain {
-        return Scalar::Str(text.to_string());
+        return Ok(Scalar::Str(text.to_string()));
     }
     match text {
-        "" | "~" | "null" | "Null" | "NULL" => return Scalar::Null,
-        "true" | "True" | "TRUE" => return Scalar::Bool(true),
-        "false" | "False" | "FALSE" => return Scalar::Bool(false),
+        "" | "~" | "null" | "Null" | "NULL" => return Ok(Scalar::Null),
+        "true" | "True" | "TRUE" => return Ok(Scalar::Bool(true)),
+        "false" | "False" | "FALSE" => return Ok(Scalar::Bool(false)),
+        ".inf" | ".Inf" | ".INF" | "+.inf" | "+.Inf" | "+.INF" | "-.inf" | "-.Inf" | "-.INF"
+        | ".nan" | ".NaN" | ".NAN" => {
+            return Err(format!(
+                "`{text}` is a YAML float that is not a finite number; parameters take finite \
+                 numbers only (quote it to mean the text)"
+            ))
+        }
         _ => {}
     }
     let digits = text.replace('_', "");
@@ -101,15 +111,24 @@ fn resolve(text: &str, style: ScalarStyle) -> Scalar {
         .starts_with(|c: char| c.is_ascii_digit() || c == '.');
     if looks_numeric {
         if let Ok(i) = digits.parse::<i64>() {
-            return Scalar::Int(i);
+            return Ok(Scalar::Int(i));
         }
         if let Ok(f) = digits.parse::<f64>() {
-            if f.is_finite() {
-                return Scalar::Float(f);
+            let mantissa = digits.split(['e', 'E']).next().unwrap_or_default();
+            if !f.is_finite() {
+                return Err(format!(
+                    "`{text}` is beyond the range of a float (±1.8e308)"
+                ));
             }
+            if f == 0.0 && mantissa.contains(|c: char| ('1'..='9').contains(&c)) {
+                return Err(format!(
+                    "`{text}` is too small for a float: it would read as 0 (the smallest is ≈4.9e-324)"
+                ));
+            }
+            return Ok(Scalar::Float(f));
         }
     }
-    Scalar::Str(text.to_string())
+    Ok(Scalar::Str(text.to_string()))
 }
 
 enum Frame {
@@ -160,7 +179,10 @@ pub fn parse(text: &str) -> Result<Node, YamlError> {
                         message: "YAML anchors (`&name`) and tags (`!tag`) are not supported in pipeline files".into(),
                     });
                 }
-                Node::Scalar(resolve(&value, style), pos)
+                Node::Scalar(
+                    resolve(&value, style).map_err(|message| YamlError { pos, message })?,
+                    pos,
+                )
             }
             Event::SequenceStart(anchor, tag) | Event::MappingStart(anchor, tag) if anchor != 0 || tag.is_some() => {
                 return Err(YamlError {

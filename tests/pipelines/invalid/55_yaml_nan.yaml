@@ -1,0 +1,6 @@
+name: p
+stages:
+  t:
+    kind: train
+    params:
+      lr: .nan
