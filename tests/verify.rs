@@ -144,6 +144,14 @@ struct Case {
     damaged: bool,
 }
 
+/// Rewrites the entry folder `d`'s meta.json after `edit` changed its JSON.
+fn edit_meta(d: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let f = d.join("meta.json");
+    let mut m: serde_json::Value = serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
+    edit(&mut m);
+    std::fs::write(&f, m.to_string()).unwrap();
+}
+
 fn at(root: &Path, e: &Entry) -> PathBuf {
     root.join(
         e.dir
@@ -355,11 +363,9 @@ const CASES: &[Case] = &[
         why: "meta.json records key",
         damage: |r, e| {
             let d = at(r, e);
-            let f = d.join("meta.json");
-            let mut m: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
-            m["key"] = "0123456789abcdef0123456789abcdef".into();
-            std::fs::write(&f, m.to_string()).unwrap();
+            edit_meta(&d, |m| {
+                m["key"] = "0123456789abcdef0123456789abcdef".into();
+            });
             d
         },
     },
@@ -371,11 +377,9 @@ const CASES: &[Case] = &[
         why: "meta.json records kind train",
         damage: |r, e| {
             let d = at(r, e);
-            let f = d.join("meta.json");
-            let mut m: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
-            m["kind"] = "train".into();
-            std::fs::write(&f, m.to_string()).unwrap();
+            edit_meta(&d, |m| {
+                m["kind"] = "train".into();
+            });
             d
         },
     },
@@ -387,12 +391,10 @@ const CASES: &[Case] = &[
         why: "bytes, meta.json records",
         damage: |r, e| {
             let d = at(r, e);
-            let f = d.join("meta.json");
-            let mut m: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
-            let b = m["tables"][0]["bytes"].as_u64().unwrap();
-            m["tables"][0]["bytes"] = (b + 1).into();
-            std::fs::write(&f, m.to_string()).unwrap();
+            edit_meta(&d, |m| {
+                let b = m["tables"][0]["bytes"].as_u64().unwrap();
+                m["tables"][0]["bytes"] = (b + 1).into();
+            });
             d
         },
     },
@@ -404,11 +406,9 @@ const CASES: &[Case] = &[
         why: "does not match its recorded BLAKE3 hash",
         damage: |r, e| {
             let d = at(r, e);
-            let f = d.join("meta.json");
-            let mut m: serde_json::Value =
-                serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
-            m["files"][0]["blake3"] = "00".repeat(32).into();
-            std::fs::write(&f, m.to_string()).unwrap();
+            edit_meta(&d, |m| {
+                m["files"][0]["blake3"] = "00".repeat(32).into();
+            });
             d
         },
     },

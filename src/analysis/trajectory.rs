@@ -325,17 +325,28 @@ pub enum Missing {
     Error,
 }
 
+impl Missing {
+    const ALL: [Missing; 3] = [Missing::Drop, Missing::Interpolate, Missing::Error];
+
+    /// The name `--missing` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Missing::Drop => "drop",
+            Missing::Interpolate => "interpolate",
+            Missing::Error => "error",
+        }
+    }
+}
+
 impl std::str::FromStr for Missing {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "drop" => Ok(Missing::Drop),
-            "interpolate" => Ok(Missing::Interpolate),
-            "error" => Ok(Missing::Error),
-            other => Err(format!(
-                "`{other}` is not a missing-sample policy: drop, interpolate or error"
-            )),
-        }
+        Missing::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!("`{s}` is not a missing-sample policy: drop, interpolate or error")
+            })
     }
 }
 

@@ -768,11 +768,7 @@ pub fn classify_animal(
     for s in &cols.4 {
         *counts.entry(s.clone()).or_default() += 1;
     }
-    let policy = match missing {
-        Missing::Drop => "drop",
-        Missing::Interpolate => "interpolate",
-        Missing::Error => "error",
-    };
+    let policy = missing.name();
     if let Some(out) = out {
         Table::new("strategies")
             .with("episode", Column::I64(cols.0))

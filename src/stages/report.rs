@@ -409,6 +409,10 @@ mod tests {
             assert!(!excluded(&input(kind, &trial6), &paper), "{kind}");
         }
         assert!(!excluded(&input("classify", &trial6), &[]));
+        // The names are real kinds (a misspelt one would silently exclude nothing).
+        for kind in EXCLUDABLE {
+            assert!(crate::stages::REGISTRY.find(kind).is_some(), "{kind}");
+        }
     }
 
     #[test]
