@@ -223,7 +223,7 @@ pub struct StrategyBench {
     pub cpu: String,
 }
 
-/// Times [`crate::analysis::rollouts::collect`] over 8 checkpoints × the 100 evaluation starts —
+/// Times [`crate::agent::evaluate::collect`] over 8 checkpoints × the 100 evaluation starts —
 /// the first 8 of the store entry `from` (a train or checkpoint instance), else a barely trained
 /// agent's (most episodes run all 202 steps: the slow case) — and the default classifier on 10,000
 /// of those episodes; each the best of `repeats`.
@@ -274,7 +274,7 @@ pub fn bench_strategies(
         let t = Instant::now();
         let mut all = Vec::new();
         for (k, policy) in policies.iter_mut().enumerate() {
-            all.push(crate::analysis::rollouts::collect(
+            all.push(crate::agent::evaluate::collect(
                 policy,
                 env,
                 &starts,

@@ -9,6 +9,7 @@ pub mod maze;
 pub mod params;
 pub mod pipeline;
 pub mod progress;
+pub mod readers;
 pub mod report;
 pub mod snapshot;
 pub mod stages;

@@ -2,11 +2,11 @@
 //! replaying the recorded actions through a fresh env reproduces every row, and collection is
 //! deterministic.
 
+use mwm_pipe::agent::evaluate::collect;
 use mwm_pipe::agent::policy::{ActionMode, Policy};
 use mwm_pipe::agent::ppo::PpoConfig;
 use mwm_pipe::agent::run::train;
 use mwm_pipe::agent::BackendKind;
-use mwm_pipe::analysis::rollouts::collect;
 use mwm_pipe::maze::starts::read_csv;
 use mwm_pipe::maze::{Action, MazeEnv, Variant};
 use mwm_pipe::progress::Silent;
@@ -108,15 +108,15 @@ fn rollouts_from_the_evaluation_starts_replay_exactly_and_are_deterministic() {
 }
 
 mod stage {
+    use mwm_pipe::agent::evaluate::collect;
     use mwm_pipe::agent::policy::{ActionMode, Policy};
     use mwm_pipe::agent::BackendKind;
-    use mwm_pipe::analysis::rollouts::collect;
     use mwm_pipe::maze::starts::{read_csv, to_csv, StartSet};
     use mwm_pipe::pipeline::exec::{self, Dirs, Observer, Outcome, RunOptions};
     use mwm_pipe::pipeline::spec::{load, Pipeline};
     use mwm_pipe::pipeline::store::Store;
     use mwm_pipe::progress::{Progress, Silent};
-    use mwm_pipe::stages::rollout_collect::train_params_of;
+    use mwm_pipe::stages::common::train_params_of;
     use mwm_pipe::stages::REGISTRY;
     use mwm_pipe::table::Table;
     use std::path::{Path, PathBuf};

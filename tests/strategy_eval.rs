@@ -47,7 +47,7 @@ fn condition_keys_drop_only_a_trailing_seed() {
 
 #[test]
 fn folds_hold_out_whole_groups_and_every_episode_once() {
-    let set = LabelledSet::read(&small()).unwrap();
+    let set = mwm_pipe::readers::read_labelled_set(&small()).unwrap();
     for g in [Grouping::Agent, Grouping::Condition] {
         let groups: Vec<String> = set.sources.iter().map(|s| g.key(s)).collect();
         // Independent count of the distinct groups and their sizes.
@@ -103,7 +103,7 @@ fn folds_hold_out_whole_groups_and_every_episode_once() {
 
 #[test]
 fn folds_do_not_depend_on_the_number_of_threads() {
-    let set = LabelledSet::read(&small()).unwrap();
+    let set = mwm_pipe::readers::read_labelled_set(&small()).unwrap();
     let params = ForestParams {
         trees: 10,
         ..ForestParams::default()

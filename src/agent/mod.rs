@@ -1,7 +1,9 @@
 //! The agent: a GRU actor-critic (§C), two interchangeable backends over one flat parameter layout,
 //! Adam with global gradient-norm clipping, observation/reward normalisation (§D.2) and recurrent PPO
-//! with auxiliary tasks (§D, in [`ppo`]).
+//! with auxiliary tasks (§D, in [`ppo`]); and what runs a trained agent for the analyses:
+//! evaluation rollouts from fixed starts ([`evaluate`], §E.1) and the gradient probe ([`probe`], §H.2).
 
+pub mod evaluate;
 pub mod model;
 pub mod native;
 pub mod normalize;
@@ -9,6 +11,7 @@ pub mod optim;
 pub mod params;
 pub mod policy;
 pub mod ppo;
+pub mod probe;
 pub mod replay;
 pub mod run;
 #[cfg(feature = "tch")]

@@ -176,13 +176,6 @@ impl LabelledSet {
         Ok(set)
     }
 
-    /// The set under `dir` (episodes.parquet and labels.csv).
-    pub fn read(dir: &std::path::Path) -> Result<LabelledSet, super::labels::LabelsError> {
-        let table = crate::table::Table::read_parquet(&dir.join("episodes.parquet"))?;
-        let labels = super::labels::read_labels(&dir.join("labels.csv"))?;
-        LabelledSet::from_parts(&table, &labels, &dir.display().to_string())
-    }
-
     /// The shipped set.
     pub fn shipped() -> Result<LabelledSet, super::labels::LabelsError> {
         let table =

@@ -10,7 +10,6 @@ use super::trajectory::{read_episodes, PoseColumns, Schema, TrajectoryError};
 use crate::maze::rng::FastRng;
 use crate::table::{Column, Table, TableError};
 use std::collections::BTreeMap;
-use std::path::Path;
 
 /// A problem with a labels file or a labelling sample.
 #[derive(Debug, thiserror::Error)]
@@ -98,19 +97,10 @@ pub fn merge(samples: &[(Table, Vec<LabelRow>)]) -> Result<(Table, Vec<LabelRow>
 /// Header of a labels file.
 pub const LABELS_HEADER: &str = "episode,class,note";
 
-/// Reads `episode,class[,note]` rows (a header first; blank lines and `#` comments skipped). Every
-/// class must be one of the five (`direct`, `uncertain_direct` or `indirect`, `corner_test`,
-/// `circling`, `stuck`); an empty class means "not labelled yet" and the row is skipped.
-pub fn read_labels(path: &Path) -> Result<Vec<LabelRow>, LabelsError> {
-    let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| LabelsError::Io {
-        path: p.clone(),
-        message: e.to_string(),
-    })?;
-    parse_labels(&text, &p)
-}
-
-/// Parses labels CSV text; `origin` names it in errors.
+/// Parses labels CSV text, `episode,class[,note]` rows (a header first; blank lines and `#`
+/// comments skipped); `origin` names it in errors. Every class must be one of the five (`direct`,
+/// `uncertain_direct` or `indirect`, `corner_test`, `circling`, `stuck`); an empty class means "not
+/// labelled yet" and the row is skipped.
 pub fn parse_labels(text: &str, origin: &str) -> Result<Vec<LabelRow>, LabelsError> {
     let field = |line: usize, field: &'static str, message: String| LabelsError::Field {
         path: origin.into(),

@@ -1,5 +1,9 @@
-//! Pure analysis functions (no I/O): learning-curve smoothing, evaluation rollouts of a policy;
-//! behaviour classification, gradient cosines and representation scores follow in their own modules.
+//! Pure analysis functions over in-memory tables and arrays (no file I/O, no simulation):
+//! learning-curve smoothing, trajectory checks and features, strategy classification (rules and
+//! forest) and its scoring against hand labels, animal-track classes, gradient-cosine statistics,
+//! representation scores, the comparison with biology and the findings. What runs the agent to
+//! produce their inputs (evaluation rollouts, the gradient probe) is in [`crate::agent`]; reading
+//! label files is in [`crate::readers`].
 
 pub mod activations;
 pub mod animal;
@@ -13,7 +17,6 @@ pub mod images;
 pub mod labels;
 pub mod model;
 pub mod representation;
-pub mod rollouts;
 pub mod stats;
 pub mod strategy;
 pub mod trajectory;

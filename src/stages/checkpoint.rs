@@ -5,25 +5,11 @@
 //! indices directly; `steps: [...]` picks, per requested env step `s`, the saved update `j` minimising
 //! `|j · batch − s|` (a checkpoint after update `j` is plotted at `j · batch`, §D.5; earlier on ties).
 
+use super::common::{check_selection, select, CheckpointParams};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
-use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
-use crate::params::opt_counts;
 use crate::table::ColumnType::{ListF32, ListF64, ListU64, Str, F64, U64};
 use crate::table::{Column, Table};
-
-crate::params_struct! {
-    /// Which checkpoints of a train instance to keep; neither given = the paper's eight (§E.1).
-    #[derive(Default)]
-    pub struct CheckpointParams {
-        /// Env steps: for each, the saved update j nearest to it in the j · batch convention.
-        #[serde(deserialize_with = "opt_counts")]
-        pub steps: Option<Vec<u64>>,
-        /// Update indices, each of which must have a checkpoint.
-        #[serde(deserialize_with = "opt_counts")]
-        pub updates: Option<Vec<u64>>,
-    }
-}
 
 pub struct Checkpoint;
 
@@ -37,19 +23,8 @@ impl Kind for Checkpoint {
     const INPUT_KINDS: &'static [&'static str] = &["train"];
 
     fn normalize(p: CheckpointParams) -> Result<CheckpointParams, ParamError> {
-        let err = |param: &str, message: &str| {
-            Err(ParamError {
-                param: param.into(),
-                message: message.into(),
-                hint: Some(format!("a list of {param}, e.g. [0, 1e5, 2e5]")),
-            })
-        };
-        match (&p.steps, &p.updates) {
-            (Some(_), Some(_)) => err("updates", "give either `steps` or `updates`, not both"),
-            (Some(v), None) if v.is_empty() => err("steps", "needs at least one step"),
-            (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
-            _ => Ok(p),
-        }
+        check_selection(&p)?;
+        Ok(p)
     }
 
     fn outputs() -> Vec<TableDecl> {
@@ -142,34 +117,6 @@ impl Kind for Checkpoint {
             ..Default::default()
         })
     }
-}
-
-/// The saved updates that `params` choose (default: the paper's eight), each with the env step it
-/// stands for (the requested one, or `update · batch`).
-pub fn select(
-    saved: &[u64],
-    batch: u64,
-    params: &CheckpointParams,
-) -> Result<(Vec<u64>, Vec<u64>), String> {
-    Ok(match (&params.updates, &params.steps) {
-        (Some(values), _) => {
-            if let Some(j) = values.iter().find(|j| !saved.contains(j)) {
-                return Err(format!(
-                    "update {j} has no checkpoint (saved every checkpoint_interval updates and at the last)"
-                ));
-            }
-            (values.iter().map(|j| j * batch).collect(), values.clone())
-        }
-        (None, Some(values)) => (values.clone(), nearest_updates(saved, batch, values)),
-        (None, None) => {
-            let js = paper_checkpoints(saved, batch);
-            let steps = match paper_updates(batch) {
-                Some(paper) if paper.to_vec() == js => js.iter().map(|j| j * batch).collect(),
-                _ => PAPER_STEPS.to_vec(),
-            };
-            (steps, js)
-        }
-    })
 }
 
 /// Rows `rows` of a column, in that order.

@@ -6,7 +6,7 @@
 //! (per checkpoint, the share of episodes of each class: the paper's stacked plots), and `examples`
 //! (per class, the poses of its most confident episode: the paper's Fig. 3).
 
-use super::strategy_model::load;
+use super::common::load_model;
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::model::Method;
 use crate::analysis::strategy::{Strategy, FEATURE_NAMES, N_FEATURES};
@@ -114,7 +114,7 @@ impl Kind for Classify {
                 models.len()
             )));
         };
-        let model = load(
+        let model = load_model(
             method,
             &model_input.table("rules")?,
             &model_input.table("forest")?,

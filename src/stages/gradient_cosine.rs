@@ -8,16 +8,14 @@
 //! 1 in numerical tasks' RL gradient, TP gradients against zero targets); each quirk is one param
 //! away from the corrected behaviour.
 
-use super::checkpoint::CheckpointParams;
-use super::rollout_collect::{checkpoints_of, Checkpoints};
+use super::common::{check_selection, checkpoints_of, CheckpointParams, Checkpoints};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::model::HeadKind;
 use crate::agent::policy::Policy;
 use crate::agent::ppo::Trainer;
+use crate::agent::probe::{probe, ProbeCheckpoint, ProbeOptions, TaskKind};
 use crate::agent::BackendKind;
-use crate::analysis::gradients::{
-    mean_ci, probe, running_mean, ProbeCheckpoint, ProbeOptions, TaskKind,
-};
+use crate::analysis::gradients::{mean_ci, running_mean};
 use crate::aux_tasks::{AuxKind, AuxTask};
 use crate::params::{count, opt_count, opt_counts};
 use crate::table::ColumnType::{OptI64, Str, F64, I64, U64};
@@ -106,7 +104,7 @@ impl Kind for GradientCosine {
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint"];
 
     fn normalize(p: GradientParams) -> Result<GradientParams, ParamError> {
-        <super::checkpoint::Checkpoint as Kind>::normalize(CheckpointParams {
+        check_selection(&CheckpointParams {
             steps: p.steps.clone(),
             updates: p.updates.clone(),
         })?;
@@ -294,7 +292,7 @@ fn task_kind(tasks: &[AuxTask]) -> Option<TaskKind> {
 }
 
 fn tables(
-    rows: &[crate::analysis::gradients::BatchCosine],
+    rows: &[crate::agent::probe::BatchCosine],
     policies: &[Policy],
     task: &str,
 ) -> Vec<Table> {

@@ -6,6 +6,7 @@
 
 pub mod checkpoint;
 pub mod classify;
+pub mod common;
 pub mod compare_to_biology;
 pub mod findings;
 pub mod gradient_cosine;

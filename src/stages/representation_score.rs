@@ -8,16 +8,15 @@
 //! agent adds, per checkpoint, the share of evaluation episodes it classified `direct`, which is
 //! what Figs. 13C/14C correlate with the scores.
 
-use super::checkpoint::CheckpointParams;
-use super::rollout_collect::{checkpoints_of, Checkpoints};
+use super::common::{check_selection, checkpoints_of, CheckpointParams, Checkpoints};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::agent::evaluate::{collect, Rollouts};
 use crate::agent::policy::{ActionMode, Policy};
 use crate::agent::BackendKind;
 use crate::analysis::activations::{MapColumns, ScoreColumns};
 use crate::analysis::representation::{
     score_units, MapNames, MapOptionError, MapOptions, Samples, UnitScores,
 };
-use crate::analysis::rollouts::{collect, Rollouts};
 use crate::maze::starts::StartSet;
 use crate::params::opt_counts;
 use crate::table::ColumnType::{OptF64, Str, F64, I64, U64};
@@ -147,7 +146,7 @@ impl Kind for RepresentationScore {
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint", "classify"];
 
     fn normalize(p: RepresentationParams) -> Result<RepresentationParams, ParamError> {
-        <super::checkpoint::Checkpoint as Kind>::normalize(CheckpointParams {
+        check_selection(&CheckpointParams {
             steps: p.steps.clone(),
             updates: p.updates.clone(),
         })?;

@@ -8,13 +8,11 @@
 //! included. Every row carries the first actor layer's 16 activations, so the representation stage
 //! reuses this collector on its own start sets.
 
-use super::checkpoint::{select, CheckpointParams};
-use super::{InputInstance, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
-use crate::agent::params::TrainParams;
+use super::common::{check_selection, checkpoints_of, CheckpointParams, Checkpoints};
+use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use crate::agent::evaluate::collect;
 use crate::agent::policy::{ActionMode, Policy};
-use crate::agent::ppo::PpoConfig;
 use crate::agent::BackendKind;
-use crate::analysis::rollouts::collect;
 use crate::analysis::trajectory::PoseColumns;
 use crate::maze::starts::{read_csv, StartSet};
 use crate::maze::Pose;
@@ -88,65 +86,6 @@ impl RolloutParams {
 
 pub struct RolloutCollect;
 
-/// The train params a checkpoint table was made with (its `param.*` metadata).
-pub fn train_params_of(table: &Table) -> Result<TrainParams, String> {
-    let pairs: Vec<(String, String)> = table
-        .metadata
-        .iter()
-        .filter_map(|(k, v)| Some((k.strip_prefix("param.")?.to_string(), v.clone())))
-        .collect();
-    if pairs.is_empty() {
-        return Err("has no `param.*` metadata (not written by a train stage)".into());
-    }
-    TrainParams::from_pairs(&pairs)
-        .map_err(|e| format!("its `param.*` metadata: `{}`: {}", e.param, e.message))
-}
-
-/// A train or checkpoint input's saved policies, and the updates a stage analyses.
-pub struct Checkpoints {
-    pub table: Table,
-    pub obs_rms: Table,
-    /// The run's training configuration (from the tables' `param.*` metadata).
-    pub config: PpoConfig,
-    pub updates: Vec<u64>,
-}
-
-/// Reads `input`'s checkpoints and picks the updates of `selection`: every checkpoint of a
-/// checkpoint input unless `steps`/`updates` say otherwise, the paper's eight (§E.1) of a train
-/// input.
-pub fn checkpoints_of(
-    input: &InputInstance,
-    selection: &CheckpointParams,
-) -> Result<Checkpoints, StageError> {
-    let ck = input.table("checkpoints")?;
-    let rms = input.table("obs_rms")?;
-    let in_table = |e: crate::table::TableError| {
-        StageError::caused_by(format!("{}: its checkpoint tables", input.id), e)
-    };
-    let train = train_params_of(&ck)
-        .map_err(|e| StageError::new(format!("{}: checkpoints {e}", input.id)))?;
-    let config = train
-        .to_config()
-        .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
-    let saved = rms.u64s("update").map_err(in_table)?.clone();
-    let updates =
-        if input.kind == "checkpoint" && selection.steps.is_none() && selection.updates.is_none() {
-            let mut all = saved.clone();
-            all.dedup();
-            all
-        } else {
-            select(&saved, config.batch() as u64, selection)
-                .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?
-                .1
-        };
-    Ok(Checkpoints {
-        table: ck,
-        obs_rms: rms,
-        config,
-        updates,
-    })
-}
-
 impl Kind for RolloutCollect {
     type Params = RolloutParams;
     const KIND: &'static str = "rollout-collect";
@@ -156,7 +95,7 @@ impl Kind for RolloutCollect {
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint"];
 
     fn normalize(mut p: RolloutParams) -> Result<RolloutParams, ParamError> {
-        <super::checkpoint::Checkpoint as Kind>::normalize(p.selection())?;
+        check_selection(&p.selection())?;
         if !["deterministic", "sample"].contains(&p.actions.as_str()) {
             return Err(ParamError {
                 param: "actions".into(),
@@ -310,7 +249,7 @@ struct Trajectories {
 }
 
 impl Trajectories {
-    fn push(&mut self, policy: &Policy, r: &crate::analysis::rollouts::Rollouts) {
+    fn push(&mut self, policy: &Policy, r: &crate::agent::evaluate::Rollouts) {
         let n = r.t.len();
         self.update.extend(std::iter::repeat_n(policy.update, n));
         self.env_steps

@@ -8,7 +8,7 @@
 
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::classify::{LabelledSet, SHIPPED_EPISODES, SHIPPED_LABELS};
-use crate::analysis::forest::{Forest, ForestParams};
+use crate::analysis::forest::ForestParams;
 use crate::analysis::model::{evaluate, Method, Model};
 use crate::analysis::strategy::{features, Rules, Strategy};
 use crate::params::count;
@@ -63,7 +63,7 @@ impl ModelParams {
         if self.labels == "shipped" {
             LabelledSet::shipped()
         } else {
-            LabelledSet::read(std::path::Path::new(&self.labels))
+            crate::readers::read_labelled_set(std::path::Path::new(&self.labels))
         }
         .map_err(|e| e.to_string())
     }
@@ -220,24 +220,4 @@ pub fn rules_table(r: &Rules) -> Table {
     Table::new("rules")
         .with("threshold", Column::Str(names))
         .with("value", Column::F64(values))
-}
-
-/// Thresholds from a `rules` table (names must all be known; missing ones keep §G.4's values).
-pub fn rules_from_table(t: &Table) -> Result<Rules, String> {
-    let names = t.strs("threshold").map_err(|e| e.to_string())?;
-    let values = t.f64s("value").map_err(|e| e.to_string())?;
-    let pairs: Vec<(&str, f64)> = names
-        .iter()
-        .map(String::as_str)
-        .zip(values.iter().copied())
-        .collect();
-    Rules::from_named(&pairs)
-}
-
-/// The deployed model of `method` from a strategy-model instance's tables.
-pub fn load(method: Method, rules: &Table, forest: &Table) -> Result<Model, String> {
-    Ok(match method {
-        Method::Rules => Model::Rules(rules_from_table(rules)?),
-        Method::Forest => Model::Forest(Forest::from_table(forest).map_err(|e| e.to_string())?),
-    })
 }

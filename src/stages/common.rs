@@ -1,0 +1,150 @@
+//! What several stage kinds share, so that no kind imports another: the checkpoint selection
+//! (`steps` / `updates`, §E.1) and reading a train or checkpoint input's saved policies, and
+//! loading a `strategy-model` instance's classifier.
+
+use super::{InputInstance, ParamError, StageError};
+use crate::agent::params::TrainParams;
+use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
+use crate::agent::ppo::PpoConfig;
+use crate::analysis::forest::Forest;
+use crate::analysis::model::{Method, Model};
+use crate::analysis::strategy::Rules;
+use crate::params::opt_counts;
+use crate::table::Table;
+
+crate::params_struct! {
+    /// Which checkpoints of a train instance to keep; neither given = the paper's eight (§E.1).
+    #[derive(Default)]
+    pub struct CheckpointParams {
+        /// Env steps: for each, the saved update j nearest to it in the j · batch convention.
+        #[serde(deserialize_with = "opt_counts")]
+        pub steps: Option<Vec<u64>>,
+        /// Update indices, each of which must have a checkpoint.
+        #[serde(deserialize_with = "opt_counts")]
+        pub updates: Option<Vec<u64>>,
+    }
+}
+
+/// Checks a selection on its own: `steps` or `updates`, not both, and not an empty list.
+pub fn check_selection(p: &CheckpointParams) -> Result<(), ParamError> {
+    let err = |param: &str, message: &str| {
+        Err(ParamError {
+            param: param.into(),
+            message: message.into(),
+            hint: Some(format!("a list of {param}, e.g. [0, 1e5, 2e5]")),
+        })
+    };
+    match (&p.steps, &p.updates) {
+        (Some(_), Some(_)) => err("updates", "give either `steps` or `updates`, not both"),
+        (Some(v), None) if v.is_empty() => err("steps", "needs at least one step"),
+        (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
+        _ => Ok(()),
+    }
+}
+
+/// The saved updates that `params` choose (default: the paper's eight), each with the env step it
+/// stands for (the requested one, or `update · batch`).
+pub fn select(
+    saved: &[u64],
+    batch: u64,
+    params: &CheckpointParams,
+) -> Result<(Vec<u64>, Vec<u64>), String> {
+    Ok(match (&params.updates, &params.steps) {
+        (Some(values), _) => {
+            if let Some(j) = values.iter().find(|j| !saved.contains(j)) {
+                return Err(format!(
+                    "update {j} has no checkpoint (saved every checkpoint_interval updates and at the last)"
+                ));
+            }
+            (values.iter().map(|j| j * batch).collect(), values.clone())
+        }
+        (None, Some(values)) => (values.clone(), nearest_updates(saved, batch, values)),
+        (None, None) => {
+            let js = paper_checkpoints(saved, batch);
+            let steps = match paper_updates(batch) {
+                Some(paper) if paper.to_vec() == js => js.iter().map(|j| j * batch).collect(),
+                _ => PAPER_STEPS.to_vec(),
+            };
+            (steps, js)
+        }
+    })
+}
+
+/// The train params a checkpoint table was made with (its `param.*` metadata).
+pub fn train_params_of(table: &Table) -> Result<TrainParams, String> {
+    let pairs: Vec<(String, String)> = table
+        .metadata
+        .iter()
+        .filter_map(|(k, v)| Some((k.strip_prefix("param.")?.to_string(), v.clone())))
+        .collect();
+    if pairs.is_empty() {
+        return Err("has no `param.*` metadata (not written by a train stage)".into());
+    }
+    TrainParams::from_pairs(&pairs)
+        .map_err(|e| format!("its `param.*` metadata: `{}`: {}", e.param, e.message))
+}
+
+/// A train or checkpoint input's saved policies, and the updates a stage analyses.
+pub struct Checkpoints {
+    pub table: Table,
+    pub obs_rms: Table,
+    /// The run's training configuration (from the tables' `param.*` metadata).
+    pub config: PpoConfig,
+    pub updates: Vec<u64>,
+}
+
+/// Reads `input`'s checkpoints and picks the updates of `selection`: every checkpoint of a
+/// checkpoint input unless `steps`/`updates` say otherwise, the paper's eight (§E.1) of a train
+/// input.
+pub fn checkpoints_of(
+    input: &InputInstance,
+    selection: &CheckpointParams,
+) -> Result<Checkpoints, StageError> {
+    let ck = input.table("checkpoints")?;
+    let rms = input.table("obs_rms")?;
+    let in_table = |e: crate::table::TableError| {
+        StageError::caused_by(format!("{}: its checkpoint tables", input.id), e)
+    };
+    let train = train_params_of(&ck)
+        .map_err(|e| StageError::new(format!("{}: checkpoints {e}", input.id)))?;
+    let config = train
+        .to_config()
+        .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
+    let saved = rms.u64s("update").map_err(in_table)?.clone();
+    let updates =
+        if input.kind == "checkpoint" && selection.steps.is_none() && selection.updates.is_none() {
+            let mut all = saved.clone();
+            all.dedup();
+            all
+        } else {
+            select(&saved, config.batch() as u64, selection)
+                .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?
+                .1
+        };
+    Ok(Checkpoints {
+        table: ck,
+        obs_rms: rms,
+        config,
+        updates,
+    })
+}
+
+/// Thresholds from a `rules` table (names must all be known; missing ones keep §G.4's values).
+pub fn rules_from_table(t: &Table) -> Result<Rules, String> {
+    let names = t.strs("threshold").map_err(|e| e.to_string())?;
+    let values = t.f64s("value").map_err(|e| e.to_string())?;
+    let pairs: Vec<(&str, f64)> = names
+        .iter()
+        .map(String::as_str)
+        .zip(values.iter().copied())
+        .collect();
+    Rules::from_named(&pairs)
+}
+
+/// The deployed model of `method` from a strategy-model instance's tables.
+pub fn load_model(method: Method, rules: &Table, forest: &Table) -> Result<Model, String> {
+    Ok(match method {
+        Method::Rules => Model::Rules(rules_from_table(rules)?),
+        Method::Forest => Model::Forest(Forest::from_table(forest).map_err(|e| e.to_string())?),
+    })
+}
