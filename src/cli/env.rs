@@ -1,16 +1,65 @@
-//! `mwm-pipe env …` and `mwm-pipe bench env`.
+//! `mwm-pipe env …`.
 
-use crate::RenderArgs;
 use anyhow::{bail, Context, Result};
-use mwm_pipe::maze::replay::{read_trace_file, replay_episode};
-use mwm_pipe::maze::{EnvConfig, Pose, Revision, Variant};
+use clap::Subcommand;
+use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
+use mwm_pipe::maze::starts::{to_csv, StartSet};
+use mwm_pipe::maze::{Pose, Revision, Variant};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Duration;
 
-pub fn replay(files: &[PathBuf], revision: Revision, tolerance: f64) -> Result<ExitCode> {
+/// The maze environment: replay reference traces, draw the arena, print start sets.
+#[derive(Subcommand)]
+pub enum Command {
+    Replay(ReplayArgs),
+    Render(RenderArgs),
+    Starts(StartsArgs),
+}
+
+pub fn run(command: Command) -> Result<ExitCode> {
+    match command {
+        Command::Replay(args) => replay(args),
+        Command::Render(args) => render(args),
+        Command::Starts(args) => {
+            print!("{}", to_csv(&args.set.generate()));
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// `--revision`: the reference code revision a trace or recording follows.
+pub fn parse_revision(s: &str) -> Result<Revision, String> {
+    match s {
+        "training" => Ok(Revision::Training),
+        "ppo_aux" => Ok(Revision::PpoAux),
+        _ => Err(format!(
+            "unknown revision `{s}`: expected training or ppo_aux"
+        )),
+    }
+}
+
+/// Replay golden traces (JSON Lines) and compare every step with the reference.
+#[derive(clap::Args)]
+pub struct ReplayArgs {
+    /// Trace files in the reference-trace format (tests/fixtures/golden/README.md).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Largest accepted absolute deviation.
+    #[arg(long, default_value_t = TOLERANCE)]
+    tolerance: f64,
+    /// Reference code revision to follow: training (the paper's runs) or ppo_aux (later HEAD).
+    #[arg(long, default_value = "training", value_parser = parse_revision)]
+    revision: Revision,
+}
+
+fn replay(args: ReplayArgs) -> Result<ExitCode> {
+    let ReplayArgs {
+        files,
+        tolerance,
+        revision,
+    } = args;
     let (mut episodes, mut steps, mut mismatches, mut max_abs) = (0usize, 0usize, 0usize, 0.0f64);
-    for file in files {
+    for file in &files {
         for ep in read_trace_file(file)? {
             let r = replay_episode(&ep, revision, tolerance);
             println!(
@@ -40,7 +89,25 @@ pub fn replay(files: &[PathBuf], revision: Revision, tolerance: f64) -> Result<E
     })
 }
 
-pub fn render(args: &RenderArgs) -> Result<ExitCode> {
+/// Draw the arena with the agent and its sight lines (the paper's Fig. 1A / Fig. 2).
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Variant name (e.g. north_poster, 4_wall_colors).
+    #[arg(long)]
+    variant: Variant,
+    /// Output file, .png or .svg.
+    #[arg(long)]
+    out: PathBuf,
+    /// Agent position and heading (radians).
+    #[arg(long, default_value_t = 150.0)]
+    x: f64,
+    #[arg(long, default_value_t = 150.0)]
+    y: f64,
+    #[arg(long, default_value_t = std::f64::consts::FRAC_PI_2, allow_negative_numbers = true)]
+    theta: f64,
+}
+
+fn render(args: RenderArgs) -> Result<ExitCode> {
     for (v, name) in [(args.x, "--x"), (args.y, "--y")] {
         if !(2.0..=298.0).contains(&v) {
             bail!("{name} {v} is outside the reachable arena [2, 298]");
@@ -60,38 +127,10 @@ pub fn render(args: &RenderArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn bench_env(variant: Variant, envs: usize, seconds: f64, json: bool) -> Result<ExitCode> {
-    if envs == 0 {
-        bail!("--envs must be at least 1");
-    }
-    if !(seconds.is_finite() && seconds > 0.0) {
-        bail!("--seconds must be a positive number");
-    }
-    let b = mwm_pipe::bench::bench_env(
-        EnvConfig::new(variant.layout()),
-        variant.name(),
-        envs,
-        Duration::from_secs_f64(seconds),
-    );
-    if json {
-        println!("{}", serde_json::to_string(&b)?);
-    } else {
-        println!("CPU: {}", b.cpu);
-        println!("env {} (one core, random actions)", b.variant);
-        println!(
-            "  1 env:          {:>12.0} steps/s",
-            b.single_env_steps_per_s
-        );
-        println!(
-            "  {} batched envs: {:>12.0} steps/s = {:.0}× the reference Python env's {}",
-            b.batched_envs,
-            b.batched_steps_per_s,
-            b.ratio_to_reference,
-            mwm_pipe::bench::reference_label(
-                b.reference_steps_per_s,
-                mwm_pipe::bench::REFERENCE_ENV_STEPS_PER_S_AMD_EPYC
-            )
-        );
-    }
-    Ok(ExitCode::SUCCESS)
+/// Print a fixed start set of Appendix B as CSV (index,x,y,theta).
+#[derive(clap::Args)]
+pub struct StartsArgs {
+    /// evaluation, representation_random or representation_rim.
+    #[arg(long = "set")]
+    set: StartSet,
 }

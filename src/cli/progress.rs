@@ -1,9 +1,5 @@
-//! The binary's command implementations (one module per command family) and its progress display.
-
-pub mod env;
-pub mod pipeline;
-pub mod tool;
-pub mod train;
+//! The progress display of `run`, `exec`, `report` and `train`: bars on a terminal, periodic
+//! lines otherwise.
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mwm_pipe::progress::Progress;
