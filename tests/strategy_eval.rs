@@ -2,7 +2,7 @@
 //! every episode held out once), confusion-matrix arithmetic on a hand-checked case, and the printed
 //! accuracies against those recomputed from the printed pooled confusion matrix.
 
-use mwm_pipe::analysis::classify::{Confusion, LabelledSet};
+use mwm_pipe::analysis::classify::Confusion;
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::model::{cross_validate, group_folds, Grouping};
 use mwm_pipe::analysis::strategy::Strategy;
