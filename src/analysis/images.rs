@@ -9,11 +9,10 @@
 //! triangle (matplotlib antialiases the edges; the shapes are the same).
 
 use super::trajectory::Episode;
+use crate::maze::geometry::{ARENA_SIZE, GOAL_CORNER, GOAL_FAR_CORNER};
 
 /// Side of a §G.2 image, pixels.
 pub const IMAGE_SIZE: usize = 224;
-/// Arena side, units.
-const ARENA: f64 = 300.0;
 
 /// An RGB image, rows top to bottom.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -39,9 +38,9 @@ impl Image {
 
     /// The pixel showing arena point (x, y) of a §G.2 image.
     pub fn arena_pixel(&self, x: f64, y: f64) -> [u8; 3] {
-        let s = self.width as f64 / ARENA;
+        let s = self.width as f64 / ARENA_SIZE;
         let col = ((x * s) as usize).min(self.width - 1);
-        let row = (((ARENA - y) * s) as usize).min(self.height - 1);
+        let row = (((ARENA_SIZE - y) * s) as usize).min(self.height - 1);
         self.pixel(col, row)
     }
 
@@ -105,8 +104,8 @@ impl Image {
 
 /// The triangle of a pose, `size` units long, in the pixel coordinates of an `n`-pixel image.
 fn triangle(x: f64, y: f64, theta: f64, size: f64, n: usize) -> [[f64; 2]; 3] {
-    let s = n as f64 / ARENA;
-    let px = |ax: f64, ay: f64| [ax * s, (ARENA - ay) * s];
+    let s = n as f64 / ARENA_SIZE;
+    let px = |ax: f64, ay: f64| [ax * s, (ARENA_SIZE - ay) * s];
     let base = |d: f64| {
         let a = theta + d;
         px(x - size * a.cos(), y - size * a.sin())
@@ -173,9 +172,13 @@ pub fn contact_sheet(tiles: &[(String, Image)], columns: usize) -> Image {
 
 /// Outlines the goal square [240,260]×[60,80] in grey.
 fn outline_goal(img: &mut Image) {
-    let s = img.width as f64 / ARENA;
-    let (c0, c1) = ((240.0 * s) as usize, (260.0 * s) as usize);
-    let (r0, r1) = (((ARENA - 80.0) * s) as usize, ((ARENA - 60.0) * s) as usize);
+    let s = img.width as f64 / ARENA_SIZE;
+    let ([x0, y0], [x1, y1]) = (GOAL_CORNER, GOAL_FAR_CORNER);
+    let (c0, c1) = ((x0 * s) as usize, (x1 * s) as usize);
+    let (r0, r1) = (
+        ((ARENA_SIZE - y1) * s) as usize,
+        ((ARENA_SIZE - y0) * s) as usize,
+    );
     let grey = [110, 110, 110];
     for c in c0..=c1.min(img.width - 1) {
         for r in [r0, r1.min(img.height - 1)] {

@@ -5,6 +5,9 @@
 //! Corner Test, Circling, Stuck. Spatial = {Direct, Indirect, Corner Test}.
 
 use super::trajectory::Episode;
+use crate::maze::geometry::{
+    ARENA_CENTRE, ARENA_SIZE, GOAL_CENTRE, GOAL_CORNER, GOAL_FAR_CORNER, TURN,
+};
 use std::f64::consts::{PI, TAU};
 
 /// A navigation strategy of §G.1.
@@ -90,15 +93,6 @@ impl std::str::FromStr for Strategy {
         }
     }
 }
-
-/// The goal square and the arena (§A.1).
-const GOAL_LO: [f64; 2] = [240.0, 60.0];
-const GOAL_HI: [f64; 2] = [260.0, 80.0];
-const GOAL_CENTRE: [f64; 2] = [250.0, 70.0];
-const CENTRE: [f64; 2] = [150.0, 150.0];
-const ARENA: f64 = 300.0;
-/// A turn action's rotation (§A.7).
-const TURN: f64 = 0.2;
 
 /// How many features an episode has.
 pub const N_FEATURES: usize = 33;
@@ -260,8 +254,12 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// Distance from `p` to the goal square (0 inside).
 fn goal_distance(p: [f64; 2]) -> f64 {
-    let dx = (GOAL_LO[0] - p[0]).max(p[0] - GOAL_HI[0]).max(0.0);
-    let dy = (GOAL_LO[1] - p[1]).max(p[1] - GOAL_HI[1]).max(0.0);
+    let dx = (GOAL_CORNER[0] - p[0])
+        .max(p[0] - GOAL_FAR_CORNER[0])
+        .max(0.0);
+    let dy = (GOAL_CORNER[1] - p[1])
+        .max(p[1] - GOAL_FAR_CORNER[1])
+        .max(0.0);
     dx.hypot(dy)
 }
 
@@ -276,7 +274,7 @@ fn wrap(a: f64) -> f64 {
 }
 
 /// The corners other than the goal's (south-east).
-const CORNERS: [[f64; 2]; 3] = [[0.0, 0.0], [0.0, ARENA], [ARENA, ARENA]];
+const CORNERS: [[f64; 2]; 3] = [[0.0, 0.0], [0.0, ARENA_SIZE], [ARENA_SIZE, ARENA_SIZE]];
 
 /// The non-SE corner whose 45-unit square `p` lies in.
 fn corner_of(p: [f64; 2]) -> Option<usize> {
@@ -379,7 +377,7 @@ pub fn features(ep: &Episode) -> Features {
     let mut sweep = 0.0;
     let mut abs_sweep = 0.0;
     let mut arc = 0.0f64;
-    let mut angle_prev = (start[1] - CENTRE[1]).atan2(start[0] - CENTRE[0]);
+    let mut angle_prev = (start[1] - ARENA_CENTRE[1]).atan2(start[0] - ARENA_CENTRE[0]);
     let (mut near_wall, mut in_corner) = (0usize, 0usize);
     let mut cells: Vec<(i64, i64)> = Vec::new();
     let mut revisits = 0usize;
@@ -391,14 +389,14 @@ pub fn features(ep: &Episode) -> Features {
         y0 = y0.min(q[1]);
         y1 = y1.max(q[1]);
         f.max_distance_from_start = f.max_distance_from_start.max(dist(q, start));
-        let a = (q[1] - CENTRE[1]).atan2(q[0] - CENTRE[0]);
+        let a = (q[1] - ARENA_CENTRE[1]).atan2(q[0] - ARENA_CENTRE[0]);
         if k > 0 {
             let d = wrap(a - angle_prev);
             sweep += d;
             abs_sweep += d.abs();
             // The current one-way arc on the ring: grows while on the ring and turning the same
             // way, restarts otherwise.
-            if dist(q, CENTRE) >= 80.0 && dist(p(k - 1), CENTRE) >= 80.0 {
+            if dist(q, ARENA_CENTRE) >= 80.0 && dist(p(k - 1), ARENA_CENTRE) >= 80.0 {
                 arc = if arc * d >= 0.0 { arc + d } else { d };
             } else {
                 arc = 0.0;
@@ -406,7 +404,7 @@ pub fn features(ep: &Episode) -> Features {
             f.ring_arc = f.ring_arc.max(arc.abs());
         }
         angle_prev = a;
-        if q[0].min(q[1]).min(ARENA - q[0]).min(ARENA - q[1]) < 30.0 {
+        if q[0].min(q[1]).min(ARENA_SIZE - q[0]).min(ARENA_SIZE - q[1]) < 30.0 {
             near_wall += 1;
         }
         if near_corner(q) {
@@ -436,7 +434,7 @@ pub fn features(ep: &Episode) -> Features {
     // Ring statistics over forward-moving steps.
     let radii: Vec<f64> = (1..n)
         .filter(|&k| moved[k])
-        .map(|k| dist(p(k), CENTRE))
+        .map(|k| dist(p(k), ARENA_CENTRE))
         .collect();
     if !radii.is_empty() {
         let m = radii.iter().sum::<f64>() / radii.len() as f64;
@@ -459,11 +457,11 @@ pub fn features(ep: &Episode) -> Features {
         if initial.len() < 5 {
             initial.push(wrap(dir - to_goal).abs());
         }
-        let radial = (a[1] - CENTRE[1]).atan2(a[0] - CENTRE[0]);
-        if dist(a, CENTRE) > 1.0 {
+        let radial = (a[1] - ARENA_CENTRE[1]).atan2(a[0] - ARENA_CENTRE[0]);
+        if dist(a, ARENA_CENTRE) > 1.0 {
             tangential += (dir - radial).sin().abs();
         }
-        if dist(b, CENTRE) >= 90.0 {
+        if dist(b, ARENA_CENTRE) >= 90.0 {
             outer += 1;
         }
     }
@@ -477,7 +475,7 @@ pub fn features(ep: &Episode) -> Features {
     f.wall_distance = (0..n)
         .map(|k| {
             let q = p(k);
-            q[0].min(q[1]).min(ARENA - q[0]).min(ARENA - q[1])
+            q[0].min(q[1]).min(ARENA_SIZE - q[0]).min(ARENA_SIZE - q[1])
         })
         .sum::<f64>()
         / n as f64;

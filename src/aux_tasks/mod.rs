@@ -4,7 +4,7 @@
 //! every step. Terminal prediction needs the running mean episode length of all envs, so its target is
 //! produced by the batched environment ([`crate::maze::BatchedEnv`]).
 
-use crate::maze::geometry::{heading_0_2pi, GOAL_CENTRE, MAX_LEN};
+use crate::maze::geometry::{heading_0_2pi, ARENA_CENTRE, GOAL_CENTRE, MAX_LEN};
 use crate::maze::{Pose, Side};
 use std::f64::consts::PI;
 use std::fmt;
@@ -231,7 +231,8 @@ pub fn faced_wall(theta: f64) -> u8 {
 
 /// QP label: `[x > 150] + 2·[y > 150]` (0 = SW, 1 = SE, 2 = NW, 3 = NE).
 pub fn quadrant_position(x: f64, y: f64) -> u8 {
-    u8::from(x > 150.0) + 2 * u8::from(y > 150.0)
+    let [cx, cy] = ARENA_CENTRE;
+    u8::from(x > cx) + 2 * u8::from(y > cy)
 }
 
 #[cfg(test)]

@@ -8,6 +8,8 @@ use std::f64::consts::PI;
 
 /// Side length of the square arena `[0, 300]²`.
 pub const ARENA_SIZE: f64 = 300.0;
+/// Centre of the arena (rim and centre starts face it; strategy features measure from it).
+pub const ARENA_CENTRE: [f64; 2] = [ARENA_SIZE / 2.0, ARENA_SIZE / 2.0];
 /// `‖(300, 300)‖`, the distance normaliser of the observation and of goal distance.
 pub const MAX_LEN: f64 = 424.264_068_711_928_53;
 /// Centre of the invisible platform (`[240, 260] × [60, 80]`).
@@ -16,6 +18,8 @@ pub const GOAL_CENTRE: [f64; 2] = [250.0, 70.0];
 pub const GOAL_CORNER: [f64; 2] = [240.0, 60.0];
 /// Side of the square platform.
 pub const GOAL_SIDE: f64 = 20.0;
+/// Upper-right corner of the platform.
+pub const GOAL_FAR_CORNER: [f64; 2] = [GOAL_CORNER[0] + GOAL_SIDE, GOAL_CORNER[1] + GOAL_SIDE];
 /// Largest possible distance from the goal centre to an arena point, `‖(250, 230)‖` (RD normaliser).
 pub const MAX_GOAL_DIST: f64 = 339.705_755_029_260_56;
 /// Forward step length.

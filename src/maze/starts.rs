@@ -5,6 +5,7 @@
 //! the specification, so any of the three drifting is caught.
 
 use super::env::{sample_start, Pose, StartRule};
+use super::geometry::ARENA_CENTRE;
 use super::rng::Mt19937;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -76,7 +77,7 @@ pub fn rim_starts() -> Vec<Pose> {
     let face = |x: f64, y: f64| Pose {
         x,
         y,
-        theta: (150.0 - y).atan2(150.0 - x),
+        theta: (ARENA_CENTRE[1] - y).atan2(ARENA_CENTRE[0] - x),
     };
     let mut out = Vec::with_capacity(116);
     for k in 1..30 {
