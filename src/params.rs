@@ -17,6 +17,15 @@ pub struct ParamError {
     pub hint: Option<String>,
 }
 
+/// A problem with `param`, and what to give instead.
+pub fn bad(param: &str, message: String, hint: &str) -> ParamError {
+    ParamError {
+        param: param.into(),
+        message,
+        hint: Some(hint.into()),
+    }
+}
+
 /// One parameter as `mwm-pipe params` lists it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ParamDoc {
@@ -81,12 +90,18 @@ pub fn join_doc(lines: &[&str]) -> String {
 
 /// Declares a parameters struct: serde with unknown fields denied and every missing field taken from
 /// `Default`, plus [`Documented`] from the fields' doc comments, types and defaults. Every field
-/// needs a doc comment.
+/// needs a doc comment. Fields marked `#[flatten]` (first) are shared fragments, themselves
+/// declared with this macro: their params appear at this level, listed first with their own docs
+/// and defaults (e.g. [`CheckpointSelection`]).
 #[macro_export]
 macro_rules! params_struct {
     (
         $(#[$smeta:meta])*
         pub struct $name:ident {
+            $(
+                #[flatten]
+                pub $ffield:ident: $fty:ty,
+            )*
             $(
                 $(#[doc = $doc:literal])+
                 $(#[serde($($attr:tt)*)])*
@@ -99,6 +114,10 @@ macro_rules! params_struct {
         #[serde(deny_unknown_fields, default)]
         pub struct $name {
             $(
+                #[serde(flatten)]
+                pub $ffield: $fty,
+            )*
+            $(
                 $(#[doc = $doc])+
                 $(#[serde($($attr)*)])*
                 pub $field: $ty,
@@ -109,17 +128,56 @@ macro_rules! params_struct {
             fn docs() -> Vec<$crate::params::ParamDoc> {
                 #[allow(unused_variables)]
                 let d = <Self as Default>::default();
-                vec![$(
+                #[allow(unused_mut)]
+                let mut docs: Vec<$crate::params::ParamDoc> = Vec::new();
+                $(docs.extend(<$fty as $crate::params::Documented>::docs());)*
+                docs.extend([$(
                     $crate::params::ParamDoc {
                         name: stringify!($field),
                         ty: <$ty as $crate::params::ParamType>::name(),
                         default: $crate::params::json_text(&d.$field),
                         doc: $crate::params::join_doc(&[$($doc),+]),
                     },
-                )*]
+                )*]);
+                docs
             }
         }
     };
+}
+
+params_struct! {
+    /// Which checkpoints of a `train` or `checkpoint` input a stage analyses: a fragment of the
+    /// params of every kind that selects checkpoints. Neither given = every checkpoint of a
+    /// checkpoint input, or the paper's eight (§E.1) of a train input.
+    #[derive(Default)]
+    pub struct CheckpointSelection {
+        /// Env steps: for each, the saved update nearest to it. Neither this nor `updates` = every
+        /// checkpoint of a checkpoint input, or the paper's eight (§E.1) of a train input.
+        #[serde(deserialize_with = "opt_counts")]
+        pub steps: Option<Vec<u64>>,
+        /// Update indices, each of which must have a checkpoint.
+        #[serde(deserialize_with = "opt_counts")]
+        pub updates: Option<Vec<u64>>,
+    }
+}
+
+impl CheckpointSelection {
+    /// At most one of `steps` and `updates`, and not an empty list.
+    pub fn check(&self) -> Result<(), ParamError> {
+        let err = |param: &str, message: &str| {
+            Err(ParamError {
+                param: param.into(),
+                message: message.into(),
+                hint: Some(format!("a list of {param}, e.g. [0, 1e5, 2e5]")),
+            })
+        };
+        match (&self.steps, &self.updates) {
+            (Some(_), Some(_)) => err("updates", "give either `steps` or `updates`, not both"),
+            (Some(v), None) if v.is_empty() => err("steps", "needs at least one step"),
+            (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
+            _ => Ok(()),
+        }
+    }
 }
 
 /// A whole number written as an integer, as a float with no fraction (`3e6`), or as text with `_`
@@ -258,13 +316,26 @@ pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
             });
         }
     }
-    serde_path_to_error::deserialize(serde_json::Value::Object(object)).map_err(|e| {
+    let culprit = |object: &serde_json::Map<String, serde_json::Value>| {
+        // serde reads a flattened fragment's params after the others, outside the path it
+        // tracks; the culprit is the one param that does not parse on its own (all have defaults).
+        object
+            .iter()
+            .find(|(k, v)| {
+                let alone = std::iter::once(((*k).clone(), (*v).clone())).collect();
+                serde_json::from_value::<T>(serde_json::Value::Object(alone)).is_err()
+            })
+            .map(|(k, _)| k.clone())
+            .unwrap_or_default()
+    };
+    serde_path_to_error::deserialize(serde_json::Value::Object(object.clone())).map_err(|e| {
         let param = e
             .path()
             .iter()
             .next()
             .map(|s| s.to_string())
-            .unwrap_or_default();
+            .filter(|s| s != "?")
+            .unwrap_or_else(|| culprit(&object));
         let doc = T::docs().into_iter().find(|d| d.name == param);
         ParamError {
             message: e.into_inner().to_string(),

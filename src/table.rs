@@ -114,6 +114,24 @@ impl ColumnType {
             ColumnType::OptF64 => "float64 (nullable)",
         }
     }
+
+    /// The type as errors about a table's columns name it.
+    fn type_name(self) -> &'static str {
+        match self {
+            ColumnType::U32 => "u32",
+            ColumnType::U64 => "u64",
+            ColumnType::I64 => "i64",
+            ColumnType::F32 => "f32",
+            ColumnType::F64 => "f64",
+            ColumnType::Bool => "bool",
+            ColumnType::Str => "string",
+            ColumnType::ListF32 => "list<f32>",
+            ColumnType::ListF64 => "list<f64>",
+            ColumnType::ListU64 => "list<u64>",
+            ColumnType::OptI64 => "nullable i64",
+            ColumnType::OptF64 => "nullable f64",
+        }
+    }
 }
 
 impl Column {
@@ -156,20 +174,7 @@ impl Column {
     }
 
     fn type_name(&self) -> &'static str {
-        match self {
-            Column::U32(_) => "u32",
-            Column::U64(_) => "u64",
-            Column::I64(_) => "i64",
-            Column::F32(_) => "f32",
-            Column::F64(_) => "f64",
-            Column::Bool(_) => "bool",
-            Column::Str(_) => "string",
-            Column::ListF32(_) => "list<f32>",
-            Column::ListF64(_) => "list<f64>",
-            Column::ListU64(_) => "list<u64>",
-            Column::OptI64(_) => "nullable i64",
-            Column::OptF64(_) => "nullable f64",
-        }
+        self.column_type().type_name()
     }
 
     fn to_arrow(&self) -> ArrayRef {
@@ -306,6 +311,150 @@ impl Column {
     }
 }
 
+/// A Rust type one table column holds: what a [`table_schema!`](crate::table_schema) field is a
+/// `Vec` of, so a schema names each column's type once and gets its [`ColumnType`], its writer and
+/// its reader from it.
+pub trait Element: Sized + Clone {
+    const TYPE: ColumnType;
+    fn column(values: Vec<Self>) -> Column;
+    fn values(column: &Column) -> Option<&Vec<Self>>;
+}
+
+macro_rules! element {
+    ($($t:ty => $v:ident),* $(,)?) => {
+        $(impl Element for $t {
+            const TYPE: ColumnType = ColumnType::$v;
+            fn column(values: Vec<Self>) -> Column {
+                Column::$v(values)
+            }
+            fn values(column: &Column) -> Option<&Vec<Self>> {
+                match column {
+                    Column::$v(v) => Some(v),
+                    _ => None,
+                }
+            }
+        })*
+    };
+}
+element!(
+    u32 => U32,
+    u64 => U64,
+    i64 => I64,
+    f32 => F32,
+    f64 => F64,
+    bool => Bool,
+    String => Str,
+    Vec<f32> => ListF32,
+    Vec<f64> => ListF64,
+    Vec<u64> => ListU64,
+    Option<i64> => OptI64,
+    Option<f64> => OptF64,
+);
+
+/// A table a stage kind promises to return: its name and columns in order (made by
+/// [`table_schema!`](crate::table_schema), checked against every instance's output).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableDecl {
+    pub name: &'static str,
+    pub columns: Vec<(&'static str, ColumnType)>,
+}
+
+impl TableDecl {
+    /// A declaration from a column list built at run time; a fixed schema is a
+    /// [`table_schema!`](crate::table_schema).
+    pub fn new(name: &'static str, columns: &[(&'static str, ColumnType)]) -> TableDecl {
+        TableDecl {
+            name,
+            columns: columns.to_vec(),
+        }
+    }
+}
+
+/// Declares a table's schema once — its name and its columns in order, each a field with a Rust
+/// element type — and derives from that one list the struct of column vectors that fills the
+/// table, its [`TableDecl`] (`decl()`), its writer (`into_table()`) and its reader
+/// (`from_table()`), so a declaration and the code that writes or reads it cannot disagree.
+///
+/// A field is named as its column unless `as "name"` says otherwise (a column `return`). A tail
+/// `; ..field: T = NAMES` after the fixed columns adds one `T` column per name of the constant
+/// list `NAMES`, filled from `field: Vec<Vec<T>>` in that order (one column per trajectory feature).
+#[macro_export]
+macro_rules! table_schema {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident = $table:literal {
+            $(
+                $(#[doc = $doc:literal])*
+                $field:ident $(as $col:literal)?: $ty:ty
+            ),* $(,)?
+            $(; .. $(#[doc = $rdoc:literal])* $rest:ident: $rty:ty = $names:expr $(,)?)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Default)]
+        $vis struct $name {
+            $($(#[doc = $doc])* pub $field: Vec<$ty>,)*
+            $($(#[doc = $rdoc])* pub $rest: Vec<Vec<$rty>>,)?
+        }
+
+        #[allow(dead_code)]
+        impl $name {
+            pub const NAME: &'static str = $table;
+            /// The fixed columns (all of them unless the schema ends in `..`).
+            pub const COLUMNS: &'static [(&'static str, $crate::table::ColumnType)] = &[$((
+                $crate::table_schema!(@col $field $($col)?),
+                <$ty as $crate::table::Element>::TYPE,
+            ),)*];
+
+            pub fn decl() -> $crate::table::TableDecl {
+                #[allow(unused_mut)]
+                let mut columns = Self::COLUMNS.to_vec();
+                $(columns.extend(
+                    $names.iter().map(|n| (*n, <$rty as $crate::table::Element>::TYPE)),
+                );)?
+                $crate::table::TableDecl { name: Self::NAME, columns }
+            }
+
+            /// The table, columns in declared order, without metadata.
+            pub fn into_table(self) -> $crate::table::Table {
+                #[allow(unused_mut)]
+                let mut columns = vec![$((
+                    $crate::table_schema!(@col $field $($col)?).to_string(),
+                    <$ty as $crate::table::Element>::column(self.$field),
+                ),)*];
+                $(columns.extend($names.iter().zip(self.$rest).map(|(n, v)| {
+                    (n.to_string(), <$rty as $crate::table::Element>::column(v))
+                }));)?
+                $crate::table::Table {
+                    name: Self::NAME.to_string(),
+                    columns,
+                    metadata: Vec::new(),
+                }
+            }
+
+            /// The declared columns of `t` (a copy; other columns are ignored), or an error naming
+            /// the table and the first column that is missing or of another type.
+            pub fn from_table(t: &$crate::table::Table) -> Result<Self, $crate::table::TableError> {
+                Ok($name {
+                    $($field: t
+                        .values::<$ty>($crate::table_schema!(@col $field $($col)?))?
+                        .clone(),)*
+                    $($rest: $names
+                        .iter()
+                        .map(|n| t.values::<$rty>(n).cloned())
+                        .collect::<Result<_, _>>()?,)?
+                })
+            }
+        }
+    };
+    (@col $field:ident) => {
+        stringify!($field)
+    };
+    (@col $field:ident $col:literal) => {
+        $col
+    };
+}
+
 /// Error reading, writing or using a table; always names the file (or table) and the column.
 #[derive(Debug, thiserror::Error)]
 pub enum TableError {
@@ -375,136 +524,67 @@ impl Table {
         }
     }
 
-    fn typed<'a, T>(
-        &'a self,
-        name: &str,
-        want: &str,
-        pick: impl Fn(&'a Column) -> Option<&'a T>,
-    ) -> Result<&'a T, TableError> {
+    /// Column `name` as values of `T` (any [`Element`] type).
+    pub fn values<T: Element>(&self, name: &str) -> Result<&Vec<T>, TableError> {
         let c = self.column(name)?;
-        pick(c).ok_or_else(|| {
-            self.col_err(name, format!("has type {}, expected {want}", c.type_name()))
+        T::values(c).ok_or_else(|| {
+            self.col_err(
+                name,
+                format!(
+                    "has type {}, expected {}",
+                    c.type_name(),
+                    T::TYPE.type_name()
+                ),
+            )
         })
     }
 
     pub fn f64s(&self, name: &str) -> Result<&Vec<f64>, TableError> {
-        self.typed(name, "f64", |c| {
-            if let Column::F64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn f32s(&self, name: &str) -> Result<&Vec<f32>, TableError> {
-        self.typed(name, "f32", |c| {
-            if let Column::F32(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn u64s(&self, name: &str) -> Result<&Vec<u64>, TableError> {
-        self.typed(name, "u64", |c| {
-            if let Column::U64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn u32s(&self, name: &str) -> Result<&Vec<u32>, TableError> {
-        self.typed(name, "u32", |c| {
-            if let Column::U32(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn bools(&self, name: &str) -> Result<&Vec<bool>, TableError> {
-        self.typed(name, "bool", |c| {
-            if let Column::Bool(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn strs(&self, name: &str) -> Result<&Vec<String>, TableError> {
-        self.typed(name, "string", |c| {
-            if let Column::Str(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn list_f32s(&self, name: &str) -> Result<&Vec<Vec<f32>>, TableError> {
-        self.typed(name, "list<f32>", |c| {
-            if let Column::ListF32(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn list_f64s(&self, name: &str) -> Result<&Vec<Vec<f64>>, TableError> {
-        self.typed(name, "list<f64>", |c| {
-            if let Column::ListF64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn list_u64s(&self, name: &str) -> Result<&Vec<Vec<u64>>, TableError> {
-        self.typed(name, "list<u64>", |c| {
-            if let Column::ListU64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn i64s(&self, name: &str) -> Result<&Vec<i64>, TableError> {
-        self.typed(name, "i64", |c| {
-            if let Column::I64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn opt_i64s(&self, name: &str) -> Result<&Vec<Option<i64>>, TableError> {
-        self.typed(name, "nullable i64", |c| {
-            if let Column::OptI64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     pub fn opt_f64s(&self, name: &str) -> Result<&Vec<Option<f64>>, TableError> {
-        self.typed(name, "nullable f64", |c| {
-            if let Column::OptF64(v) = c {
-                Some(v)
-            } else {
-                None
-            }
-        })
+        self.values(name)
     }
 
     fn check(&self) -> Result<(), TableError> {

@@ -4,7 +4,7 @@
 use super::ppo::{ConfigError, PpoConfig, Trainer, UpdateStats};
 use crate::progress::Progress;
 use crate::snapshot::{Reader, SnapshotError, Writer};
-use crate::table::{Column, Table, TableError};
+use crate::table::{Table, TableError};
 use std::path::Path;
 use std::time::Instant;
 
@@ -21,6 +21,58 @@ pub struct TrainRun {
     pub obs_rms: Table,
     /// Wall-clock throughput (not part of any table, so tables stay deterministic).
     pub steps_per_s: f64,
+}
+
+crate::table_schema! {
+    /// The `curve` table: one row per update (§D.4 logging).
+    pub struct Curve = "curve" {
+        update: u64,
+        env_steps: u64,
+        episodes: u64,
+        mean_episode_length: f64,
+        success_rate: f64,
+        policy_loss: f64,
+        value_loss: f64,
+        entropy: f64,
+        aux_loss: f64,
+        approx_kl: f64,
+        clip_fraction: f64,
+        grad_norm: f64,
+    }
+}
+
+crate::table_schema! {
+    /// The `episodes` table: one row per finished training episode.
+    pub struct Episodes = "episodes" {
+        /// The global env step the episode ended at.
+        env_step: u64,
+        length: u32,
+        ret as "return": f64,
+        success: bool,
+    }
+}
+
+crate::table_schema! {
+    /// The `checkpoints` table: one row per (checkpoint, parameter tensor), weights in the shared
+    /// flat layout's order.
+    pub struct Checkpoints = "checkpoints" {
+        update: u64,
+        env_steps: u64,
+        param: String,
+        shape: Vec<u64>,
+        values: Vec<f32>,
+    }
+}
+
+crate::table_schema! {
+    /// The `obs_rms` table: one row per checkpoint, the observation normaliser's running statistics.
+    pub struct ObsRms = "obs_rms" {
+        update: u64,
+        env_steps: u64,
+        mean: Vec<f64>,
+        var: Vec<f64>,
+        count: f64,
+    }
 }
 
 /// Version and provenance written into every table's metadata.
@@ -358,46 +410,45 @@ impl AgentRun {
             t
         };
         let c = &cols.curve;
-        let f = |g: fn(&UpdateStats) -> f64| Column::F64(c.iter().map(g).collect());
-        let curve = Table::new("curve")
-            .with(
-                "update",
-                Column::U64(c.iter().map(|s| s.update as u64).collect()),
-            )
-            .with(
-                "env_steps",
-                Column::U64(c.iter().map(|s| s.env_steps).collect()),
-            )
-            .with(
-                "episodes",
-                Column::U64(c.iter().map(|s| s.episodes as u64).collect()),
-            )
-            .with("mean_episode_length", f(|s| s.mean_episode_length))
-            .with("success_rate", f(|s| s.success_rate))
-            .with("policy_loss", f(|s| s.policy_loss))
-            .with("value_loss", f(|s| s.value_loss))
-            .with("entropy", f(|s| s.entropy))
-            .with("aux_loss", f(|s| s.aux_loss))
-            .with("approx_kl", f(|s| s.approx_kl))
-            .with("clip_fraction", f(|s| s.clip_fraction))
-            .with("grad_norm", f(|s| s.grad_norm));
-        let episodes = Table::new("episodes")
-            .with("env_step", Column::U64(cols.ep_step))
-            .with("length", Column::U32(cols.ep_len))
-            .with("return", Column::F64(cols.ep_ret))
-            .with("success", Column::Bool(cols.ep_success));
-        let checkpoints = Table::new("checkpoints")
-            .with("update", Column::U64(cols.ck_update))
-            .with("env_steps", Column::U64(cols.ck_steps))
-            .with("param", Column::Str(cols.ck_param))
-            .with("shape", Column::ListU64(cols.ck_shape))
-            .with("values", Column::ListF32(cols.ck_values));
-        let obs_rms = Table::new("obs_rms")
-            .with("update", Column::U64(cols.rms_update))
-            .with("env_steps", Column::U64(cols.rms_steps))
-            .with("mean", Column::ListF64(cols.rms_mean))
-            .with("var", Column::ListF64(cols.rms_var))
-            .with("count", Column::F64(cols.rms_count));
+        let f = |g: fn(&UpdateStats) -> f64| c.iter().map(g).collect();
+        let curve = Curve {
+            update: c.iter().map(|s| s.update as u64).collect(),
+            env_steps: c.iter().map(|s| s.env_steps).collect(),
+            episodes: c.iter().map(|s| s.episodes as u64).collect(),
+            mean_episode_length: f(|s| s.mean_episode_length),
+            success_rate: f(|s| s.success_rate),
+            policy_loss: f(|s| s.policy_loss),
+            value_loss: f(|s| s.value_loss),
+            entropy: f(|s| s.entropy),
+            aux_loss: f(|s| s.aux_loss),
+            approx_kl: f(|s| s.approx_kl),
+            clip_fraction: f(|s| s.clip_fraction),
+            grad_norm: f(|s| s.grad_norm),
+        }
+        .into_table();
+        let episodes = Episodes {
+            env_step: cols.ep_step,
+            length: cols.ep_len,
+            ret: cols.ep_ret,
+            success: cols.ep_success,
+        }
+        .into_table();
+        let checkpoints = Checkpoints {
+            update: cols.ck_update,
+            env_steps: cols.ck_steps,
+            param: cols.ck_param,
+            shape: cols.ck_shape,
+            values: cols.ck_values,
+        }
+        .into_table();
+        let obs_rms = ObsRms {
+            update: cols.rms_update,
+            env_steps: cols.rms_steps,
+            mean: cols.rms_mean,
+            var: cols.rms_var,
+            count: cols.rms_count,
+        }
+        .into_table();
         TrainRun {
             curve: with_meta(curve),
             episodes: with_meta(episodes),

@@ -210,14 +210,15 @@ pub fn score_table_units(sets: &UnitSets, options: MapOptions) -> Vec<(i64, Unit
     out
 }
 
-/// Columns of a `scores` table.
-#[derive(Debug, Default)]
-pub struct ScoreColumns {
-    pub unit: Vec<i64>,
-    pub spatial_score: Vec<f64>,
-    pub direction_score: Vec<f64>,
-    pub spatial_info: Vec<f64>,
-    pub mvl: Vec<f64>,
+crate::table_schema! {
+    /// A `scores` table of `mwm-pipe tool score`: per unit, its four scores.
+    pub struct ScoreColumns = "scores" {
+        unit: i64,
+        spatial_score: f64,
+        direction_score: f64,
+        spatial_info: f64,
+        mvl: f64,
+    }
 }
 
 impl ScoreColumns {
@@ -228,25 +229,17 @@ impl ScoreColumns {
         self.spatial_info.push(s.spatial_info);
         self.mvl.push(s.mvl);
     }
-
-    /// The columns after whatever leads them (e.g. `update`).
-    pub fn append_to(self, t: Table) -> Table {
-        t.with("unit", Column::I64(self.unit))
-            .with("spatial_score", Column::F64(self.spatial_score))
-            .with("direction_score", Column::F64(self.direction_score))
-            .with("spatial_info", Column::F64(self.spatial_info))
-            .with("mvl", Column::F64(self.mvl))
-    }
 }
 
-/// Columns of a `maps` table: `kind` is `spatial` (cell `iy·30 + ix`, mean-subtracted) or
-/// `direction` (cell `k`, angle `−π + 2πk/100`).
-#[derive(Debug, Default)]
-pub struct MapColumns {
-    pub unit: Vec<i64>,
-    pub kind: Vec<String>,
-    pub cell: Vec<i64>,
-    pub value: Vec<f64>,
+crate::table_schema! {
+    /// A `maps` table of `mwm-pipe tool score`: `kind` is `spatial` (cell `iy·30 + ix`,
+    /// mean-subtracted) or `direction` (cell `k`, angle `−π + 2πk/100`).
+    pub struct MapColumns = "maps" {
+        unit: i64,
+        kind: String,
+        cell: i64,
+        value: f64,
+    }
 }
 
 impl MapColumns {
@@ -261,13 +254,6 @@ impl MapColumns {
             }
         }
         m.spatial.len() + m.direction.len()
-    }
-
-    pub fn append_to(self, t: Table) -> Table {
-        t.with("unit", Column::I64(self.unit))
-            .with("kind", Column::Str(self.kind))
-            .with("cell", Column::I64(self.cell))
-            .with("value", Column::F64(self.value))
     }
 }
 

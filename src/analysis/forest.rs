@@ -10,7 +10,7 @@
 //! been edited or truncated by anything.
 
 use crate::maze::rng::FastRng;
-use crate::table::{Column, Table, TableError};
+use crate::table::{Table, TableError};
 use std::fmt::Display;
 use std::str::FromStr;
 
@@ -773,18 +773,20 @@ impl Forest {
     /// importances, floats in Rust's shortest round-trip notation so reading them back is exact.
     pub fn to_table(&self, name: &str) -> Table {
         let rows: usize = self.trees.iter().map(|t| t.nodes.len()).sum();
-        let mut tree_col = Vec::with_capacity(rows);
-        let mut node_col = Vec::with_capacity(rows);
-        let mut feature = Vec::with_capacity(rows);
-        let mut threshold = Vec::with_capacity(rows);
-        let mut left = Vec::with_capacity(rows);
-        let mut right = Vec::with_capacity(rows);
-        let mut proba = Vec::with_capacity(rows);
+        let mut nodes = ForestNodes {
+            tree: Vec::with_capacity(rows),
+            node: Vec::with_capacity(rows),
+            feature: Vec::with_capacity(rows),
+            threshold: Vec::with_capacity(rows),
+            left: Vec::with_capacity(rows),
+            right: Vec::with_capacity(rows),
+            proba: Vec::with_capacity(rows),
+        };
         let k = self.n_classes;
         for (t, tree) in self.trees.iter().enumerate() {
             for (i, node) in tree.nodes.iter().enumerate() {
-                tree_col.push(t as u32);
-                node_col.push(i as u32);
+                nodes.tree.push(t as u32);
+                nodes.node.push(i as u32);
                 match *node {
                     Node::Split {
                         feature: f,
@@ -792,32 +794,27 @@ impl Forest {
                         left: l,
                         right: r,
                     } => {
-                        feature.push(i64::from(f));
-                        threshold.push(th);
-                        left.push(i64::from(l));
-                        right.push(i64::from(r));
-                        proba.push(Vec::new());
+                        nodes.feature.push(i64::from(f));
+                        nodes.threshold.push(th);
+                        nodes.left.push(i64::from(l));
+                        nodes.right.push(i64::from(r));
+                        nodes.proba.push(Vec::new());
                     }
                     Node::Leaf { leaf } => {
-                        feature.push(-1);
-                        threshold.push(f64::NAN);
-                        left.push(-1);
-                        right.push(-1);
-                        proba.push(tree.distribution(leaf, k).to_vec());
+                        nodes.feature.push(-1);
+                        nodes.threshold.push(f64::NAN);
+                        nodes.left.push(-1);
+                        nodes.right.push(-1);
+                        nodes.proba.push(tree.distribution(leaf, k).to_vec());
                     }
                 }
             }
         }
         let p = &self.params;
         let importances: Vec<String> = self.importances.iter().map(|v| format!("{v:?}")).collect();
-        let mut table = Table::new(name)
-            .with("tree", Column::U32(tree_col))
-            .with("node", Column::U32(node_col))
-            .with("feature", Column::I64(feature))
-            .with("threshold", Column::F64(threshold))
-            .with("left", Column::I64(left))
-            .with("right", Column::I64(right))
-            .with("proba", Column::ListF64(proba))
+        let mut table = nodes.into_table();
+        table.name = name.to_string();
+        table = table
             .with_meta(META_N_CLASSES, k.to_string())
             .with_meta(META_N_FEATURES, self.n_features.to_string())
             .with_meta(META_TREES, p.trees.to_string())
@@ -884,13 +881,15 @@ impl Forest {
         };
         let importances = parse_importances(table, n_features)?;
 
-        let tree_col = table.u32s("tree")?;
-        let node_col = table.u32s("node")?;
-        let feature = table.i64s("feature")?;
-        let threshold = table.f64s("threshold")?;
-        let left = table.i64s("left")?;
-        let right = table.i64s("right")?;
-        let proba = table.list_f64s("proba")?;
+        let ForestNodes {
+            tree: tree_col,
+            node: node_col,
+            feature,
+            threshold,
+            left,
+            right,
+            proba,
+        } = ForestNodes::from_table(table)?;
         let rows = tree_col.len();
         for (column, len) in [
             ("node", node_col.len()),
@@ -1058,6 +1057,21 @@ impl Forest {
 }
 
 const META_N_CLASSES: &str = "forest.n_classes";
+crate::table_schema! {
+    /// A forest as a table (named by its writer; the strategy-model stage's is `forest`): one row
+    /// per node, by tree then node. A split's feature, threshold and children; a leaf's class
+    /// distribution (feature, left and right −1, threshold NaN).
+    pub struct ForestNodes = "forest" {
+        tree: u32,
+        node: u32,
+        feature: i64,
+        threshold: f64,
+        left: i64,
+        right: i64,
+        proba: Vec<f64>,
+    }
+}
+
 const META_N_FEATURES: &str = "forest.n_features";
 const META_TREES: &str = "forest.trees";
 const META_MAX_DEPTH: &str = "forest.max_depth";

@@ -32,20 +32,22 @@ impl Kind for Noop {
     const ABOUT: &'static str = "benchmark kind: returns its n (only with MWM_PIPE_BENCH_KINDS=1)";
 
     fn outputs() -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "n",
-            &[("n", mwm_pipe::table::ColumnType::U64)],
-        )]
+        vec![NoopTable::decl()]
     }
 
     fn run(&self, p: &NoopParams, _: &mut StageContext) -> Result<StageOutput, StageError> {
         Ok(StageOutput {
-            tables: vec![
-                mwm_pipe::table::Table::new("n").with("n", mwm_pipe::table::Column::U64(vec![p.n]))
-            ],
+            tables: vec![NoopTable { n: vec![p.n] }.into_table()],
             files: vec![],
             ..Default::default()
         })
+    }
+}
+
+mwm_pipe::table_schema! {
+    /// `bench-noop`'s one row: its `n`.
+    struct NoopTable = "n" {
+        n: u64,
     }
 }
 

@@ -836,9 +836,9 @@ pub fn score(
             .with_meta("score.direction_map", names.direction_map)
     };
     if let Some(path) = maps {
-        meta(map_cols.append_to(Table::new("maps"))).write_parquet(path)?;
+        meta(map_cols.into_table()).write_parquet(path)?;
     }
-    meta(scores.append_to(Table::new("scores"))).write_parquet(out)?;
+    meta(scores.into_table()).write_parquet(out)?;
     println!(
         "scored {} units ({} steps) into {}",
         scored.len(),

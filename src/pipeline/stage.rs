@@ -9,6 +9,7 @@ use crate::params::Documented;
 pub use crate::params::{ParamDoc, ParamError};
 use crate::pipeline::yaml::Scalar;
 use crate::progress::Progress;
+pub use crate::table::TableDecl;
 use crate::table::{ColumnType, Table};
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -162,22 +163,6 @@ impl StageError {
             cause = c.source();
         }
         text
-    }
-}
-
-/// A table a kind promises to return: its name and columns in order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TableDecl {
-    pub name: &'static str,
-    pub columns: Vec<(&'static str, ColumnType)>,
-}
-
-impl TableDecl {
-    pub fn new(name: &'static str, columns: &[(&'static str, ColumnType)]) -> TableDecl {
-        TableDecl {
-            name,
-            columns: columns.to_vec(),
-        }
     }
 }
 

@@ -8,27 +8,13 @@
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
-use crate::params::opt_counts;
-use crate::table::ColumnType::{ListF32, ListF64, ListU64, Str, F64, U64};
-use crate::table::{Column, Table};
-
-crate::params_struct! {
-    /// Which checkpoints of a train instance to keep; neither given = the paper's eight (§E.1).
-    #[derive(Default)]
-    pub struct CheckpointParams {
-        /// Env steps: for each, the saved update j nearest to it in the j · batch convention.
-        #[serde(deserialize_with = "opt_counts")]
-        pub steps: Option<Vec<u64>>,
-        /// Update indices, each of which must have a checkpoint.
-        #[serde(deserialize_with = "opt_counts")]
-        pub updates: Option<Vec<u64>>,
-    }
-}
+use crate::agent::run::{Checkpoints, ObsRms};
+use crate::params::CheckpointSelection;
 
 pub struct Checkpoint;
 
 impl Kind for Checkpoint {
-    type Params = CheckpointParams;
+    type Params = CheckpointSelection;
     const KIND: &'static str = "checkpoint";
     /// 2: typed params.
     const VERSION: u32 = 2;
@@ -36,52 +22,18 @@ impl Kind for Checkpoint {
         "select the train checkpoints nearest to `steps` (default: the paper's 8 analysed checkpoints)";
     const INPUT_KINDS: &'static [&'static str] = &["train"];
 
-    fn normalize(p: CheckpointParams) -> Result<CheckpointParams, ParamError> {
-        let err = |param: &str, message: &str| {
-            Err(ParamError {
-                param: param.into(),
-                message: message.into(),
-                hint: Some(format!("a list of {param}, e.g. [0, 1e5, 2e5]")),
-            })
-        };
-        match (&p.steps, &p.updates) {
-            (Some(_), Some(_)) => err("updates", "give either `steps` or `updates`, not both"),
-            (Some(v), None) if v.is_empty() => err("steps", "needs at least one step"),
-            (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
-            _ => Ok(p),
-        }
+    fn normalize(p: CheckpointSelection) -> Result<CheckpointSelection, ParamError> {
+        p.check()?;
+        Ok(p)
     }
 
     fn outputs() -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "checkpoints",
-                &[
-                    ("requested_step", U64),
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("param", Str),
-                    ("shape", ListU64),
-                    ("values", ListF32),
-                ],
-            ),
-            TableDecl::new(
-                "obs_rms",
-                &[
-                    ("requested_step", U64),
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("mean", ListF64),
-                    ("var", ListF64),
-                    ("count", F64),
-                ],
-            ),
-        ]
+        vec![Selected::decl(), SelectedObsRms::decl()]
     }
 
     fn run(
         &self,
-        params: &CheckpointParams,
+        params: &CheckpointSelection,
         ctx: &mut StageContext,
     ) -> Result<StageOutput, StageError> {
         let [input] = ctx.inputs else {
@@ -95,47 +47,44 @@ impl Kind for Checkpoint {
             .to_config()
             .map_err(|e| StageError::caused_by(format!("{}: its params", input.id), e))?
             .batch() as u64;
-        let ck = input.table("checkpoints")?;
-        let rms = input.table("obs_rms")?;
-        let saved = rms
-            .u64s("update")
-            .map_err(|e| StageError::caused_by(format!("{}: obs_rms", input.id), e))?
-            .clone();
-        let (requested, chosen) = select(&saved, batch, params)
+        let in_table = |name: &'static str| {
+            let id = &input.id;
+            move |e| StageError::caused_by(format!("{id}: {name}"), e)
+        };
+        let ck_table = input.table(Checkpoints::NAME)?;
+        let rms_table = input.table(ObsRms::NAME)?;
+        let ck = Checkpoints::from_table(&ck_table).map_err(in_table(Checkpoints::NAME))?;
+        let rms = ObsRms::from_table(&rms_table).map_err(in_table(ObsRms::NAME))?;
+        let (requested, chosen) = select(&rms.update, batch, params)
             .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?;
-        let mut requested_col = Vec::new();
-        let mut rows = Vec::new();
-        let updates = ck
-            .u64s("update")
-            .map_err(|e| StageError::caused_by(format!("{}: checkpoints", input.id), e))?;
+        let mut out = Selected::default();
         for (req, j) in requested.iter().zip(&chosen) {
-            for (r, u) in updates.iter().enumerate() {
+            for (r, u) in ck.update.iter().enumerate() {
                 if u == j {
-                    rows.push(r);
-                    requested_col.push(*req);
+                    out.requested_step.push(*req);
+                    out.update.push(ck.update[r]);
+                    out.env_steps.push(ck.env_steps[r]);
+                    out.param.push(ck.param[r].clone());
+                    out.shape.push(ck.shape[r].clone());
+                    out.values.push(ck.values[r].clone());
                 }
             }
         }
-        let pick = |t: &Table, rows: &[usize], name: &str| -> Result<Table, StageError> {
-            let mut out = Table::new(name);
-            out.metadata = t.metadata.clone();
-            for (col_name, col) in &t.columns {
-                out.columns.push((col_name.clone(), take(col, rows)));
+        let mut out_rms = SelectedObsRms::default();
+        for (req, j) in requested.iter().zip(&chosen) {
+            if let Some(r) = rms.update.iter().position(|u| u == j) {
+                out_rms.requested_step.push(*req);
+                out_rms.update.push(rms.update[r]);
+                out_rms.env_steps.push(rms.env_steps[r]);
+                out_rms.mean.push(rms.mean[r].clone());
+                out_rms.var.push(rms.var[r].clone());
+                out_rms.count.push(rms.count[r]);
             }
-            Ok(out)
-        };
-        let mut checkpoints = pick(&ck, &rows, "checkpoints")?;
-        checkpoints
-            .columns
-            .insert(0, ("requested_step".into(), Column::U64(requested_col)));
-        let rms_rows: Vec<usize> = chosen
-            .iter()
-            .filter_map(|j| saved.iter().position(|u| u == j))
-            .collect();
-        let mut obs_rms = pick(&rms, &rms_rows, "obs_rms")?;
-        obs_rms
-            .columns
-            .insert(0, ("requested_step".into(), Column::U64(requested.clone())));
+        }
+        let mut checkpoints = out.into_table();
+        checkpoints.metadata = ck_table.metadata;
+        let mut obs_rms = out_rms.into_table();
+        obs_rms.metadata = rms_table.metadata;
         Ok(StageOutput {
             tables: vec![checkpoints, obs_rms],
             files: vec![],
@@ -144,12 +93,38 @@ impl Kind for Checkpoint {
     }
 }
 
+crate::table_schema! {
+    /// The selected rows of the train instance's `checkpoints`, each with the env step it was
+    /// selected for.
+    pub struct Selected = "checkpoints" {
+        requested_step: u64,
+        update: u64,
+        env_steps: u64,
+        param: String,
+        shape: Vec<u64>,
+        values: Vec<f32>,
+    }
+}
+
+crate::table_schema! {
+    /// The selected rows of the train instance's `obs_rms`, each with the env step it was selected
+    /// for.
+    pub struct SelectedObsRms = "obs_rms" {
+        requested_step: u64,
+        update: u64,
+        env_steps: u64,
+        mean: Vec<f64>,
+        var: Vec<f64>,
+        count: f64,
+    }
+}
+
 /// The saved updates that `params` choose (default: the paper's eight), each with the env step it
 /// stands for (the requested one, or `update · batch`).
 pub fn select(
     saved: &[u64],
     batch: u64,
-    params: &CheckpointParams,
+    params: &CheckpointSelection,
 ) -> Result<(Vec<u64>, Vec<u64>), String> {
     Ok(match (&params.updates, &params.steps) {
         (Some(values), _) => {
@@ -170,25 +145,4 @@ pub fn select(
             (steps, js)
         }
     })
-}
-
-/// Rows `rows` of a column, in that order.
-fn take(c: &Column, rows: &[usize]) -> Column {
-    fn t<T: Clone>(v: &[T], rows: &[usize]) -> Vec<T> {
-        rows.iter().map(|&r| v[r].clone()).collect()
-    }
-    match c {
-        Column::U32(v) => Column::U32(t(v, rows)),
-        Column::U64(v) => Column::U64(t(v, rows)),
-        Column::I64(v) => Column::I64(t(v, rows)),
-        Column::F32(v) => Column::F32(t(v, rows)),
-        Column::F64(v) => Column::F64(t(v, rows)),
-        Column::Bool(v) => Column::Bool(t(v, rows)),
-        Column::Str(v) => Column::Str(t(v, rows)),
-        Column::ListF32(v) => Column::ListF32(t(v, rows)),
-        Column::ListF64(v) => Column::ListF64(t(v, rows)),
-        Column::ListU64(v) => Column::ListU64(t(v, rows)),
-        Column::OptI64(v) => Column::OptI64(t(v, rows)),
-        Column::OptF64(v) => Column::OptF64(t(v, rows)),
-    }
 }

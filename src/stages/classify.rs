@@ -11,8 +11,7 @@ use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::model::Method;
 use crate::analysis::strategy::{Strategy, FEATURE_NAMES, N_FEATURES};
 use crate::analysis::trajectory::{read_episodes, Schema};
-use crate::table::ColumnType::{Bool, ListF64, Str, F64, I64, U64};
-use crate::table::{Column, ColumnType, Table};
+use crate::table::Table;
 use std::collections::BTreeMap;
 
 crate::params_struct! {
@@ -52,48 +51,11 @@ impl Kind for Classify {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        let mut feature_cols: Vec<(&'static str, ColumnType)> =
-            vec![("update", U64), ("episode", I64)];
-        feature_cols.extend(FEATURE_NAMES.iter().map(|n| (*n, F64)));
         vec![
-            TableDecl::new(
-                "labels",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("episode", I64),
-                    ("class", Str),
-                    ("spatial", Bool),
-                    ("confidence", F64),
-                    ("scores", ListF64),
-                    ("features", Str),
-                ],
-            ),
-            TableDecl::new("features", &feature_cols),
-            TableDecl::new(
-                "fractions",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("class", Str),
-                    ("episodes", U64),
-                    ("fraction", F64),
-                ],
-            ),
-            TableDecl::new(
-                "examples",
-                &[
-                    ("class", Str),
-                    ("update", U64),
-                    ("episode", I64),
-                    ("confidence", F64),
-                    ("t", I64),
-                    ("x", F64),
-                    ("y", F64),
-                    ("heading", F64),
-                    ("success", Bool),
-                ],
-            ),
+            Labels::decl(),
+            FeatureTable::decl(),
+            Fractions::decl(),
+            Examples::decl(),
         ]
     }
 
@@ -211,54 +173,43 @@ impl Columns {
     }
 
     fn tables(self, method: Method) -> Vec<Table> {
-        let labels = Table::new("labels")
-            .with("update", Column::U64(self.update.clone()))
-            .with("env_steps", Column::U64(self.env_steps.clone()))
-            .with("episode", Column::I64(self.episode.clone()))
-            .with(
-                "class",
-                Column::Str(self.class.iter().map(|s| s.label().to_string()).collect()),
-            )
-            .with(
-                "spatial",
-                Column::Bool(self.class.iter().map(|s| s.is_spatial()).collect()),
-            )
-            .with("confidence", Column::F64(self.confidence))
-            .with("scores", Column::ListF64(self.scores))
-            .with("features", Column::Str(self.because))
-            .with_meta("method", method.name());
-        let mut features = Table::new("features")
-            .with("update", Column::U64(self.update.clone()))
-            .with("episode", Column::I64(self.episode));
-        for (k, name) in FEATURE_NAMES.iter().enumerate() {
-            features = features.with(
-                name,
-                Column::F64(self.features.iter().map(|v| v[k]).collect()),
-            );
+        let labels = Labels {
+            update: self.update.clone(),
+            env_steps: self.env_steps.clone(),
+            episode: self.episode.clone(),
+            class: self.class.iter().map(|s| s.label().to_string()).collect(),
+            spatial: self.class.iter().map(|s| s.is_spatial()).collect(),
+            confidence: self.confidence,
+            scores: self.scores,
+            features: self.because,
         }
+        .into_table()
+        .with_meta("method", method.name());
+        let features = FeatureTable {
+            update: self.update.clone(),
+            episode: self.episode,
+            values: (0..N_FEATURES)
+                .map(|k| self.features.iter().map(|v| v[k]).collect())
+                .collect(),
+        }
+        .into_table();
         // Fractions per checkpoint, every class listed (zero included) in stack order.
         let mut per: BTreeMap<u64, (u64, [u64; 5])> = BTreeMap::new();
         for ((&u, &s), &c) in self.update.iter().zip(&self.env_steps).zip(&self.class) {
             let e = per.entry(u).or_insert((s, [0; 5]));
             e.1[c.index()] += 1;
         }
-        let mut fr = (vec![], vec![], vec![], vec![], vec![]);
+        let mut fractions = Fractions::default();
         for (u, (s, counts)) in per {
             let n: u64 = counts.iter().sum();
             for (k, strategy) in Strategy::ALL.iter().enumerate() {
-                fr.0.push(u);
-                fr.1.push(s);
-                fr.2.push(strategy.label().to_string());
-                fr.3.push(counts[k]);
-                fr.4.push(counts[k] as f64 / n as f64);
+                fractions.update.push(u);
+                fractions.env_steps.push(s);
+                fractions.class.push(strategy.label().to_string());
+                fractions.episodes.push(counts[k]);
+                fractions.fraction.push(counts[k] as f64 / n as f64);
             }
         }
-        let fractions = Table::new("fractions")
-            .with("update", Column::U64(fr.0))
-            .with("env_steps", Column::U64(fr.1))
-            .with("class", Column::Str(fr.2))
-            .with("episodes", Column::U64(fr.3))
-            .with("fraction", Column::F64(fr.4));
         let mut ex = Examples::default();
         for (strategy, (conf, update, ep)) in &self.best {
             for k in 0..ep.x.len() {
@@ -273,34 +224,58 @@ impl Columns {
                 ex.success.push(ep.success);
             }
         }
-        vec![labels, features, fractions, ex.table()]
+        vec![labels, features, fractions.into_table(), ex.into_table()]
     }
 }
 
-#[derive(Default)]
-struct Examples {
-    class: Vec<String>,
-    update: Vec<u64>,
-    episode: Vec<i64>,
-    confidence: Vec<f64>,
-    t: Vec<i64>,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    heading: Vec<f64>,
-    success: Vec<bool>,
+crate::table_schema! {
+    /// One row per checkpoint and episode: its class and what decided it.
+    pub struct Labels = "labels" {
+        update: u64,
+        env_steps: u64,
+        episode: i64,
+        class: String,
+        spatial: bool,
+        confidence: f64,
+        /// Per class, in stack order.
+        scores: Vec<f64>,
+        /// The features that decided the class.
+        features: String,
+    }
 }
 
-impl Examples {
-    fn table(self) -> Table {
-        Table::new("examples")
-            .with("class", Column::Str(self.class))
-            .with("update", Column::U64(self.update))
-            .with("episode", Column::I64(self.episode))
-            .with("confidence", Column::F64(self.confidence))
-            .with("t", Column::I64(self.t))
-            .with("x", Column::F64(self.x))
-            .with("y", Column::F64(self.y))
-            .with("heading", Column::F64(self.heading))
-            .with("success", Column::Bool(self.success))
+crate::table_schema! {
+    /// Every trajectory feature of every episode.
+    pub struct FeatureTable = "features" {
+        update: u64,
+        episode: i64;
+        ..values: f64 = FEATURE_NAMES
+    }
+}
+
+crate::table_schema! {
+    /// Per checkpoint, the share of episodes of each class (every class, zero included, in stack
+    /// order): the paper's stacked plots.
+    pub struct Fractions = "fractions" {
+        update: u64,
+        env_steps: u64,
+        class: String,
+        episodes: u64,
+        fraction: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Per class, the poses of its most confident episode (the paper's Fig. 3).
+    pub struct Examples = "examples" {
+        class: String,
+        update: u64,
+        episode: i64,
+        confidence: f64,
+        t: i64,
+        x: f64,
+        y: f64,
+        heading: f64,
+        success: bool,
     }
 }

@@ -13,7 +13,7 @@ use crate::analysis::animal::{classify_tracks, Pool};
 use crate::analysis::biology::{
     is_spatial, read_reference, spatial_fractions, Chaining, ReferenceRow,
 };
-use crate::table::ColumnType::{OptI64, Str, F64};
+use crate::params::bad;
 use crate::table::{Column, Table};
 use std::collections::BTreeMap;
 
@@ -99,14 +99,6 @@ impl BiologyParams {
     }
 }
 
-fn bad(param: &str, message: String, hint: &str) -> ParamError {
-    ParamError {
-        param: param.into(),
-        message,
-        hint: Some(hint.into()),
-    }
-}
-
 pub struct CompareToBiology;
 
 impl Kind for CompareToBiology {
@@ -147,31 +139,7 @@ impl Kind for CompareToBiology {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "fractions",
-                &[
-                    ("source", Str),
-                    ("species", Str),
-                    ("phase", Str),
-                    ("env_steps", OptI64),
-                    ("spatial_fraction", F64),
-                    ("n", OptI64),
-                    ("how", Str),
-                ],
-            ),
-            TableDecl::new(
-                "strategies",
-                &[
-                    ("source", Str),
-                    ("species", Str),
-                    ("phase", Str),
-                    ("strategy", Str),
-                    ("fraction", F64),
-                    ("spatial", Str),
-                ],
-            ),
-        ]
+        vec![Fractions::decl(), Strategies::decl()]
     }
 
     fn run(&self, p: &BiologyParams, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
@@ -377,29 +345,40 @@ fn track_fractions(
     Ok(())
 }
 
-struct FractionRow {
-    source: String,
-    species: String,
-    phase: String,
-    env_steps: Option<i64>,
-    spatial: f64,
-    n: Option<i64>,
-    how: String,
+crate::table_schema! {
+    /// Per source, species and phase: the fraction of spatial strategy use.
+    pub struct Fractions = "fractions" {
+        source: String,
+        species: String,
+        /// early or late.
+        phase: String,
+        /// The agents' checkpoint (none for animals).
+        env_steps: Option<i64>,
+        spatial_fraction: f64,
+        /// Episodes or animals behind the fraction, where known.
+        n: Option<i64>,
+        /// How the fraction was obtained.
+        how: String,
+    }
 }
 
-struct StrategyRow {
-    source: String,
-    species: String,
-    phase: String,
-    strategy: String,
-    fraction: f64,
-    spatial: bool,
+crate::table_schema! {
+    /// Per source, species and phase: the share of each strategy, and whether it counts as spatial.
+    pub struct Strategies = "strategies" {
+        source: String,
+        species: String,
+        phase: String,
+        strategy: String,
+        fraction: f64,
+        /// spatial or non_spatial.
+        spatial: String,
+    }
 }
 
 #[derive(Default)]
 struct Out {
-    fractions: Vec<FractionRow>,
-    strategies: Vec<StrategyRow>,
+    fractions: Fractions,
+    strategies: Strategies,
 }
 
 impl Out {
@@ -414,15 +393,14 @@ impl Out {
         n: Option<i64>,
         how: String,
     ) {
-        self.fractions.push(FractionRow {
-            source: source.into(),
-            species: species.into(),
-            phase: phase.into(),
-            env_steps,
-            spatial,
-            n,
-            how,
-        });
+        let f = &mut self.fractions;
+        f.source.push(source.into());
+        f.species.push(species.into());
+        f.phase.push(phase.into());
+        f.env_steps.push(env_steps);
+        f.spatial_fraction.push(spatial);
+        f.n.push(n);
+        f.how.push(how);
     }
 
     fn strategy(
@@ -434,14 +412,14 @@ impl Out {
         fraction: f64,
         spatial: bool,
     ) {
-        self.strategies.push(StrategyRow {
-            source: source.into(),
-            species: species.into(),
-            phase: phase.into(),
-            strategy: strategy.into(),
-            fraction,
-            spatial,
-        });
+        let s = &mut self.strategies;
+        s.source.push(source.into());
+        s.species.push(species.into());
+        s.phase.push(phase.into());
+        s.strategy.push(strategy.into());
+        s.fraction.push(fraction);
+        s.spatial
+            .push(if spatial { "spatial" } else { "non_spatial" }.to_string());
     }
 
     fn add_counts(
@@ -461,43 +439,6 @@ impl Out {
     }
 
     fn tables(self) -> Vec<Table> {
-        let f = &self.fractions;
-        let text =
-            |g: fn(&FractionRow) -> &String| Column::Str(f.iter().map(|r| g(r).clone()).collect());
-        let fractions = Table::new("fractions")
-            .with("source", text(|r| &r.source))
-            .with("species", text(|r| &r.species))
-            .with("phase", text(|r| &r.phase))
-            .with(
-                "env_steps",
-                Column::OptI64(f.iter().map(|r| r.env_steps).collect()),
-            )
-            .with(
-                "spatial_fraction",
-                Column::F64(f.iter().map(|r| r.spatial).collect()),
-            )
-            .with("n", Column::OptI64(f.iter().map(|r| r.n).collect()))
-            .with("how", text(|r| &r.how));
-        let s = &self.strategies;
-        let text =
-            |g: fn(&StrategyRow) -> &String| Column::Str(s.iter().map(|r| g(r).clone()).collect());
-        let strategies = Table::new("strategies")
-            .with("source", text(|r| &r.source))
-            .with("species", text(|r| &r.species))
-            .with("phase", text(|r| &r.phase))
-            .with("strategy", text(|r| &r.strategy))
-            .with(
-                "fraction",
-                Column::F64(s.iter().map(|r| r.fraction).collect()),
-            )
-            .with(
-                "spatial",
-                Column::Str(
-                    s.iter()
-                        .map(|r| if r.spatial { "spatial" } else { "non_spatial" }.to_string())
-                        .collect(),
-                ),
-            );
-        vec![fractions, strategies]
+        vec![self.fractions.into_table(), self.strategies.into_table()]
     }
 }

@@ -9,7 +9,6 @@
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::findings::{findings, tally, Evidence, Finding, Study};
 use crate::report::tasks::series_label;
-use crate::table::ColumnType::Str;
 use crate::table::{Column, Table};
 
 crate::params_struct! {
@@ -45,9 +44,20 @@ const TABLES: [&str; 11] = [
     "strategy_usage",
 ];
 
-const COLUMNS: [&str; 8] = [
-    "section", "claim", "paper", "ours", "n", "test", "verdict", "note",
-];
+crate::table_schema! {
+    /// One row per claim of the paper, as findings.md lists them.
+    pub struct FindingsTable = "findings" {
+        section: String,
+        claim: String,
+        paper: String,
+        ours: String,
+        n: String,
+        test: String,
+        /// holds, does not hold, or not testable at this n.
+        verdict: String,
+        note: String,
+    }
+}
 
 impl Kind for Findings {
     type Params = FindingsParams;
@@ -66,8 +76,7 @@ impl Kind for Findings {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        let cols: Vec<(&str, _)> = COLUMNS.iter().map(|c| (*c, Str)).collect();
-        vec![TableDecl::new("findings", &cols)]
+        vec![FindingsTable::decl()]
     }
 
     fn run(
@@ -121,16 +130,18 @@ impl Kind for Findings {
         }
         let rows = findings(&e);
         let markdown = page(&params.title, ctx.pipeline, &rows, &sources);
-        let col = |f: &dyn Fn(&Finding) -> String| Column::Str(rows.iter().map(f).collect());
-        let table = Table::new("findings")
-            .with("section", col(&|r| r.section.to_string()))
-            .with("claim", col(&|r| r.claim.clone()))
-            .with("paper", col(&|r| r.paper.clone()))
-            .with("ours", col(&|r| r.ours.clone()))
-            .with("n", col(&|r| r.n.clone()))
-            .with("test", col(&|r| r.test.clone()))
-            .with("verdict", col(&|r| r.verdict.label().to_string()))
-            .with("note", col(&|r| r.note.clone()));
+        let col = |f: &dyn Fn(&Finding) -> String| rows.iter().map(f).collect();
+        let table = FindingsTable {
+            section: col(&|r| r.section.to_string()),
+            claim: col(&|r| r.claim.clone()),
+            paper: col(&|r| r.paper.clone()),
+            ours: col(&|r| r.ours.clone()),
+            n: col(&|r| r.n.clone()),
+            test: col(&|r| r.test.clone()),
+            verdict: col(&|r| r.verdict.label().to_string()),
+            note: col(&|r| r.note.clone()),
+        }
+        .into_table();
         let (h, f, u) = tally(&rows);
         Ok(StageOutput {
             tables: vec![table],

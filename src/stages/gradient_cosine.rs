@@ -8,7 +8,6 @@
 //! 1 in numerical tasks' RL gradient, TP gradients against zero targets); each quirk is one param
 //! away from the corrected behaviour.
 
-use super::checkpoint::CheckpointParams;
 use super::rollout_collect::{checkpoints_of, Checkpoints};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::model::HeadKind;
@@ -19,20 +18,14 @@ use crate::analysis::gradients::{
     mean_ci, probe, running_mean, ProbeCheckpoint, ProbeOptions, TaskKind,
 };
 use crate::aux_tasks::{AuxKind, AuxTask};
-use crate::params::{count, opt_count, opt_counts};
-use crate::table::ColumnType::{OptI64, Str, F64, I64, U64};
-use crate::table::{Column, Table};
+use crate::params::{bad, count, opt_count, CheckpointSelection};
+use crate::table::Table;
 
 crate::params_struct! {
     /// Which checkpoints, and the procedure's sizes and quirks (§H.2).
     pub struct GradientParams {
-        /// Env steps: for each, the saved update nearest to it. Neither this nor `updates` = every
-        /// checkpoint of a checkpoint input, or the paper's eight (§E.1) of a train input.
-        #[serde(deserialize_with = "opt_counts")]
-        pub steps: Option<Vec<u64>>,
-        /// Update indices, each of which must have a checkpoint.
-        #[serde(deserialize_with = "opt_counts")]
-        pub updates: Option<Vec<u64>>,
+        #[flatten]
+        pub selection: CheckpointSelection,
         /// Warm-up batches (default: 20 for supervised tasks, 50 for reward tasks; the paper's
         /// text says 5,000 steps in all).
         #[serde(deserialize_with = "opt_count")]
@@ -70,8 +63,7 @@ crate::params_struct! {
 impl Default for GradientParams {
     fn default() -> Self {
         GradientParams {
-            steps: None,
-            updates: None,
+            selection: CheckpointSelection::default(),
             warmup_batches: None,
             warmup_steps: None,
             batches: 20,
@@ -87,14 +79,6 @@ impl Default for GradientParams {
     }
 }
 
-fn bad(param: &str, message: String, hint: &str) -> ParamError {
-    ParamError {
-        param: param.into(),
-        message,
-        hint: Some(hint.into()),
-    }
-}
-
 pub struct GradientCosine;
 
 impl Kind for GradientCosine {
@@ -106,10 +90,7 @@ impl Kind for GradientCosine {
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint"];
 
     fn normalize(p: GradientParams) -> Result<GradientParams, ParamError> {
-        <super::checkpoint::Checkpoint as Kind>::normalize(CheckpointParams {
-            steps: p.steps.clone(),
-            updates: p.updates.clone(),
-        })?;
+        p.selection.check()?;
         if !["zero", "true"].contains(&p.tp_targets.as_str()) {
             return Err(bad(
                 "tp_targets",
@@ -148,41 +129,7 @@ impl Kind for GradientCosine {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "cosines",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("task", Str),
-                    ("batch", I64),
-                    ("goal_rewards", OptI64),
-                    ("cosine", F64),
-                ],
-            ),
-            TableDecl::new(
-                "summary",
-                &[
-                    ("task", Str),
-                    ("update", OptI64),
-                    ("env_steps", OptI64),
-                    ("n", U64),
-                    ("mean", F64),
-                    ("ci_low", F64),
-                    ("ci_high", F64),
-                ],
-            ),
-            TableDecl::new(
-                "running_mean",
-                &[
-                    ("task", Str),
-                    ("goal_rewards", I64),
-                    ("batches", U64),
-                    ("mean_cosine", F64),
-                    ("running_mean", F64),
-                ],
-            ),
-        ]
+        vec![Cosines::decl(), Summary::decl(), RunningMean::decl()]
     }
 
     fn run(&self, p: &GradientParams, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
@@ -197,13 +144,7 @@ impl Kind for GradientCosine {
             obs_rms: rms,
             mut config,
             updates,
-        } = checkpoints_of(
-            input,
-            &CheckpointParams {
-                steps: p.steps.clone(),
-                updates: p.updates.clone(),
-            },
-        )?;
+        } = checkpoints_of(input, &p.selection)?;
         let task = ck.meta("param.aux").unwrap_or("none").to_string();
         let kind = task_kind(&config.aux_tasks).ok_or_else(|| {
             StageError::new(format!(
@@ -293,48 +234,70 @@ fn task_kind(tasks: &[AuxTask]) -> Option<TaskKind> {
     }
 }
 
+crate::table_schema! {
+    /// One row per small batch: its cosine (and, for reward tasks, the goal rewards it earned).
+    pub struct Cosines = "cosines" {
+        update: u64,
+        env_steps: u64,
+        task: String,
+        batch: i64,
+        goal_rewards: Option<i64>,
+        cosine: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Per checkpoint, then pooled over all (update and env_steps null): mean cosine and its
+    /// Student-t 95 % interval.
+    pub struct Summary = "summary" {
+        task: String,
+        update: Option<i64>,
+        env_steps: Option<i64>,
+        n: u64,
+        mean: f64,
+        ci_low: f64,
+        ci_high: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Reward tasks: the cosine against the goal rewards a batch earned, with its running mean.
+    pub struct RunningMean = "running_mean" {
+        task: String,
+        goal_rewards: i64,
+        batches: u64,
+        mean_cosine: f64,
+        running_mean: f64,
+    }
+}
+
 fn tables(
     rows: &[crate::analysis::gradients::BatchCosine],
     policies: &[Policy],
     task: &str,
 ) -> Vec<Table> {
     let at = |c: usize| (policies[c].update, policies[c].env_steps);
-    let cosines = Table::new("cosines")
-        .with(
-            "update",
-            Column::U64(rows.iter().map(|r| at(r.checkpoint).0).collect()),
-        )
-        .with(
-            "env_steps",
-            Column::U64(rows.iter().map(|r| at(r.checkpoint).1).collect()),
-        )
-        .with("task", Column::Str(vec![task.to_string(); rows.len()]))
-        .with(
-            "batch",
-            Column::I64(rows.iter().map(|r| r.batch as i64).collect()),
-        )
-        .with(
-            "goal_rewards",
-            Column::OptI64(
-                rows.iter()
-                    .map(|r| r.goal_rewards.map(|g| g as i64))
-                    .collect(),
-            ),
-        )
-        .with(
-            "cosine",
-            Column::F64(rows.iter().map(|r| r.cosine).collect()),
-        );
-    // Per checkpoint, then pooled over all (update null): mean and Student-t 95 % CI.
-    let mut s = (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let cosines = Cosines {
+        update: rows.iter().map(|r| at(r.checkpoint).0).collect(),
+        env_steps: rows.iter().map(|r| at(r.checkpoint).1).collect(),
+        task: vec![task.to_string(); rows.len()],
+        batch: rows.iter().map(|r| r.batch as i64).collect(),
+        goal_rewards: rows
+            .iter()
+            .map(|r| r.goal_rewards.map(|g| g as i64))
+            .collect(),
+        cosine: rows.iter().map(|r| r.cosine).collect(),
+    };
+    let mut summary = Summary::default();
     let mut add = |at: Option<(u64, u64)>, v: Vec<f64>| {
         let (m, lo, hi) = mean_ci(&v, 0.95);
-        s.0.push(at.map(|a| a.0 as i64));
-        s.1.push(at.map(|a| a.1 as i64));
-        s.2.push(v.len() as u64);
-        s.3.push(m);
-        s.4.push(lo);
-        s.5.push(hi);
+        summary.task.push(task.to_string());
+        summary.update.push(at.map(|a| a.0 as i64));
+        summary.env_steps.push(at.map(|a| a.1 as i64));
+        summary.n.push(v.len() as u64);
+        summary.mean.push(m);
+        summary.ci_low.push(lo);
+        summary.ci_high.push(hi);
     };
     for c in 0..policies.len() {
         let v: Vec<f64> = rows
@@ -345,37 +308,21 @@ fn tables(
         add(Some(at(c)), v);
     }
     add(None, rows.iter().map(|r| r.cosine).collect());
-    let n = s.0.len();
-    let summary = Table::new("summary")
-        .with("task", Column::Str(vec![task.to_string(); n]))
-        .with("update", Column::OptI64(s.0))
-        .with("env_steps", Column::OptI64(s.1))
-        .with("n", Column::U64(s.2))
-        .with("mean", Column::F64(s.3))
-        .with("ci_low", Column::F64(s.4))
-        .with("ci_high", Column::F64(s.5));
     let points: Vec<(u64, f64)> = rows
         .iter()
         .filter_map(|r| Some((r.goal_rewards?, r.cosine)))
         .collect();
     let run = running_mean(&points, 0.3);
-    let running = Table::new("running_mean")
-        .with("task", Column::Str(vec![task.to_string(); run.len()]))
-        .with(
-            "goal_rewards",
-            Column::I64(run.iter().map(|r| r.0 as i64).collect()),
-        )
-        .with(
-            "batches",
-            Column::U64(run.iter().map(|r| r.1 as u64).collect()),
-        )
-        .with(
-            "mean_cosine",
-            Column::F64(run.iter().map(|r| r.2).collect()),
-        )
-        .with(
-            "running_mean",
-            Column::F64(run.iter().map(|r| r.3).collect()),
-        );
-    vec![cosines, summary, running]
+    let running = RunningMean {
+        task: vec![task.to_string(); run.len()],
+        goal_rewards: run.iter().map(|r| r.0 as i64).collect(),
+        batches: run.iter().map(|r| r.1 as u64).collect(),
+        mean_cosine: run.iter().map(|r| r.2).collect(),
+        running_mean: run.iter().map(|r| r.3).collect(),
+    };
+    vec![
+        cosines.into_table(),
+        summary.into_table(),
+        running.into_table(),
+    ]
 }

@@ -8,8 +8,6 @@ use crate::params::Documented;
 use crate::report::figs::FIGURES;
 use crate::report::figure::{self, Cached, Figure, Sources, Style};
 use crate::report::page::{page, utc_now, Provenance};
-use crate::table::Column;
-use crate::table::ColumnType::Str;
 use std::collections::BTreeMap;
 
 pub struct Report;
@@ -121,19 +119,20 @@ fn drawn_from(
     }
 }
 
-/// The figures' tables are this kind's tables, plus the index of figures.
-fn figure_index_decl() -> TableDecl {
-    TableDecl::new(
-        "figures",
-        &[
-            ("figure", Str),
-            ("title", Str),
-            ("status", Str),
-            ("note", Str),
-            ("key", Str),
-            ("files", Str),
-        ],
-    )
+crate::table_schema! {
+    /// The index of figures, one row each (the figures' own tables follow it).
+    pub struct FigureIndex = "figures" {
+        figure: String,
+        title: String,
+        /// drawn or skipped.
+        status: String,
+        /// Why a figure was skipped (empty when drawn).
+        note: String,
+        /// The figure's cache key.
+        key: String,
+        /// Its files, comma-separated.
+        files: String,
+    }
 }
 
 impl Kind for Report {
@@ -199,7 +198,7 @@ impl Kind for Report {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        let mut v = vec![figure_index_decl()];
+        let mut v = vec![FigureIndex::decl()];
         v.extend(FIGURES.iter().flat_map(|f| f.tables()));
         v
     }
@@ -263,11 +262,11 @@ impl Kind for Report {
             drawn.push((fig, cached, key));
         }
         let mut out = StageOutput::default();
-        let mut index = (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let mut index = FigureIndex::default();
         for (fig, c, key) in &drawn {
-            index.0.push(fig.id().to_string());
-            index.1.push(fig.title().to_string());
-            index.2.push(
+            index.figure.push(fig.id().to_string());
+            index.title.push(fig.title().to_string());
+            index.status.push(
                 if c.skipped.is_some() {
                     "skipped"
                 } else {
@@ -275,9 +274,9 @@ impl Kind for Report {
                 }
                 .to_string(),
             );
-            index.3.push(c.skipped.clone().unwrap_or_default());
-            index.4.push(key.clone());
-            index.5.push(
+            index.note.push(c.skipped.clone().unwrap_or_default());
+            index.key.push(key.clone());
+            index.files.push(
                 c.files
                     .iter()
                     .map(|(n, _)| n.as_str())
@@ -295,16 +294,7 @@ impl Kind for Report {
             }
             out.files.extend(c.files.iter().cloned());
         }
-        out.tables.insert(
-            0,
-            crate::table::Table::new("figures")
-                .with("figure", Column::Str(index.0))
-                .with("title", Column::Str(index.1))
-                .with("status", Column::Str(index.2))
-                .with("note", Column::Str(index.3))
-                .with("key", Column::Str(index.4))
-                .with("files", Column::Str(index.5)),
-        );
+        out.tables.insert(0, index.into_table());
         let prov = Provenance {
             pipeline: ctx.pipeline,
             pipeline_file: ctx.pipeline_file,

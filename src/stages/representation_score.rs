@@ -8,7 +8,6 @@
 //! agent adds, per checkpoint, the share of evaluation episodes it classified `direct`, which is
 //! what Figs. 13C/14C correlate with the scores.
 
-use super::checkpoint::CheckpointParams;
 use super::rollout_collect::{checkpoints_of, Checkpoints};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::policy::{ActionMode, Policy};
@@ -19,21 +18,15 @@ use crate::analysis::representation::{
 };
 use crate::analysis::rollouts::{collect, Rollouts};
 use crate::maze::starts::StartSet;
-use crate::params::opt_counts;
-use crate::table::ColumnType::{OptF64, Str, F64, I64, U64};
-use crate::table::{Column, Table};
+use crate::params::{bad, CheckpointSelection};
+use crate::table::Table;
 use std::collections::BTreeMap;
 
 crate::params_struct! {
     /// Which checkpoints, from which starts, and how maps are made.
     pub struct RepresentationParams {
-        /// Env steps: for each, the saved update nearest to it. Neither this nor `updates` = every
-        /// checkpoint of a checkpoint input, or the paper's eight (§E.1) of a train input.
-        #[serde(deserialize_with = "opt_counts")]
-        pub steps: Option<Vec<u64>>,
-        /// Update indices, each of which must have a checkpoint.
-        #[serde(deserialize_with = "opt_counts")]
-        pub updates: Option<Vec<u64>>,
+        #[flatten]
+        pub selection: CheckpointSelection,
         /// Start sets, each run once per checkpoint: representation_rim (Appendix B.3, 116) and
         /// representation_random (B.2, 100), or evaluation (B.1).
         pub sets: Vec<String>,
@@ -69,8 +62,7 @@ impl Default for RepresentationParams {
     fn default() -> Self {
         let names = MapNames::default();
         RepresentationParams {
-            steps: None,
-            updates: None,
+            selection: CheckpointSelection::default(),
             sets: vec![
                 StartSet::RepresentationRim.name().into(),
                 StartSet::RepresentationRandom.name().into(),
@@ -99,14 +91,6 @@ impl RepresentationParams {
             direction_sigma: self.direction_sigma,
             direction_combine: &self.direction_combine,
         })
-    }
-}
-
-fn bad(param: &str, message: String, hint: &str) -> ParamError {
-    ParamError {
-        param: param.into(),
-        message,
-        hint: Some(hint.into()),
     }
 }
 
@@ -147,10 +131,7 @@ impl Kind for RepresentationScore {
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint", "classify"];
 
     fn normalize(p: RepresentationParams) -> Result<RepresentationParams, ParamError> {
-        <super::checkpoint::Checkpoint as Kind>::normalize(CheckpointParams {
-            steps: p.steps.clone(),
-            updates: p.updates.clone(),
-        })?;
+        p.selection.check()?;
         if p.sets.is_empty() {
             return Err(bad(
                 "sets",
@@ -199,32 +180,7 @@ impl Kind for RepresentationScore {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        let scores = [
-            ("spatial_score", F64),
-            ("direction_score", F64),
-            ("spatial_info", F64),
-            ("mvl", F64),
-        ];
-        let mut unit_cols = vec![("update", U64), ("env_steps", U64), ("unit", I64)];
-        unit_cols.extend(scores);
-        let mut agent_cols = vec![("update", U64), ("env_steps", U64)];
-        agent_cols.extend(scores);
-        agent_cols.push(("direct_fraction", OptF64));
-        vec![
-            TableDecl::new(
-                "maps",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("unit", I64),
-                    ("kind", Str),
-                    ("cell", I64),
-                    ("value", F64),
-                ],
-            ),
-            TableDecl::new("scores", &unit_cols),
-            TableDecl::new("agent", &agent_cols),
-        ]
+        vec![Maps::decl(), Scores::decl(), AgentScores::decl()]
     }
 
     fn run(
@@ -264,18 +220,12 @@ impl Kind for RepresentationScore {
             obs_rms: rms,
             config,
             updates,
-        } = checkpoints_of(
-            input,
-            &CheckpointParams {
-                steps: params.steps.clone(),
-                updates: params.updates.clone(),
-            },
-        )?;
+        } = checkpoints_of(input, &params.selection)?;
         let env = config.env_config();
         let post_step = params.pairing == "post_step";
         let (mut maps, mut units) = (MapColumns::default(), ScoreColumns::default());
         let (mut map_update, mut unit_update) = (Vec::new(), Vec::new());
-        let mut agent = Agent::default();
+        let mut agent = AgentScores::default();
         for (i, &update) in updates.iter().enumerate() {
             ctx.progress.advance(
                 i as u64,
@@ -307,10 +257,24 @@ impl Kind for RepresentationScore {
                 direct.as_ref().and_then(|d| d.get(&update).copied()),
             );
         }
-        let lead = |name: &str, at: &[(u64, u64)]| {
-            Table::new(name)
-                .with("update", Column::U64(at.iter().map(|a| a.0).collect()))
-                .with("env_steps", Column::U64(at.iter().map(|a| a.1).collect()))
+        let (update, env_steps) = map_update.into_iter().unzip();
+        let maps = Maps {
+            update,
+            env_steps,
+            unit: maps.unit,
+            kind: maps.kind,
+            cell: maps.cell,
+            value: maps.value,
+        };
+        let (update, env_steps) = unit_update.into_iter().unzip();
+        let units = Scores {
+            update,
+            env_steps,
+            unit: units.unit,
+            spatial_score: units.spatial_score,
+            direction_score: units.direction_score,
+            spatial_info: units.spatial_info,
+            mvl: units.mvl,
         };
         let meta = |t: Table| {
             let mut t = t;
@@ -326,9 +290,9 @@ impl Kind for RepresentationScore {
         };
         Ok(StageOutput {
             tables: vec![
-                meta(maps.append_to(lead("maps", &map_update))),
-                meta(units.append_to(lead("scores", &unit_update))),
-                meta(agent.table()),
+                meta(maps.into_table()),
+                meta(units.into_table()),
+                meta(agent.into_table()),
             ],
             files: vec![],
             ..Default::default()
@@ -351,41 +315,56 @@ fn direct_fractions(fractions: &Table, id: &str) -> Result<BTreeMap<u64, f64>, S
         .collect())
 }
 
-/// The `agent` table: unit means per checkpoint.
-#[derive(Default)]
-struct Agent {
-    update: Vec<u64>,
-    env_steps: Vec<u64>,
-    means: [Vec<f64>; 4],
-    direct: Vec<Option<f64>>,
+crate::table_schema! {
+    /// Per checkpoint and unit, its spatial and direction maps (cells as in `tool score`'s `maps`).
+    pub struct Maps = "maps" {
+        update: u64,
+        env_steps: u64,
+        unit: i64,
+        /// spatial or direction.
+        kind: String,
+        cell: i64,
+        value: f64,
+    }
 }
 
-impl Agent {
+crate::table_schema! {
+    /// Per checkpoint and unit, its four scores.
+    pub struct Scores = "scores" {
+        update: u64,
+        env_steps: u64,
+        unit: i64,
+        spatial_score: f64,
+        direction_score: f64,
+        spatial_info: f64,
+        mvl: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Per checkpoint, the scores' means over units, and the share of episodes a classify input
+    /// labelled `direct` (none without one).
+    pub struct AgentScores = "agent" {
+        update: u64,
+        env_steps: u64,
+        spatial_score: f64,
+        direction_score: f64,
+        spatial_info: f64,
+        mvl: f64,
+        direct_fraction: Option<f64>,
+    }
+}
+
+impl AgentScores {
     fn push(&mut self, update: u64, env_steps: u64, s: &[UnitScores], direct: Option<f64>) {
         self.update.push(update);
         self.env_steps.push(env_steps);
         let n = s.len().max(1) as f64;
-        let pick: [fn(&UnitScores) -> f64; 4] = [
-            |u| u.spatial_score,
-            |u| u.direction_score,
-            |u| u.spatial_info,
-            |u| u.mvl,
-        ];
-        for (m, f) in self.means.iter_mut().zip(pick) {
-            m.push(s.iter().map(f).sum::<f64>() / n);
-        }
-        self.direct.push(direct);
-    }
-
-    fn table(self) -> Table {
-        let [spatial, direction, info, mvl] = self.means;
-        Table::new("agent")
-            .with("update", Column::U64(self.update))
-            .with("env_steps", Column::U64(self.env_steps))
-            .with("spatial_score", Column::F64(spatial))
-            .with("direction_score", Column::F64(direction))
-            .with("spatial_info", Column::F64(info))
-            .with("mvl", Column::F64(mvl))
-            .with("direct_fraction", Column::OptF64(self.direct))
+        let mean = |f: fn(&UnitScores) -> f64| s.iter().map(f).sum::<f64>() / n;
+        self.spatial_score.push(mean(|u| u.spatial_score));
+        self.direction_score.push(mean(|u| u.direction_score));
+        self.spatial_info.push(mean(|u| u.spatial_info));
+        self.mvl.push(mean(|u| u.mvl));
+        self.direct_fraction.push(direct);
     }
 }

@@ -8,30 +8,23 @@
 //! included. Every row carries the first actor layer's 16 activations, so the representation stage
 //! reuses this collector on its own start sets.
 
-use super::checkpoint::{select, CheckpointParams};
+use super::checkpoint::select;
 use super::{InputInstance, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::policy::{ActionMode, Policy};
 use crate::agent::ppo::PpoConfig;
 use crate::agent::BackendKind;
 use crate::analysis::rollouts::collect;
-use crate::analysis::trajectory::PoseColumns;
 use crate::maze::starts::{read_csv, StartSet};
 use crate::maze::Pose;
-use crate::params::opt_counts;
-use crate::table::ColumnType::{Bool, ListF32, OptF64, OptI64, F64, I64, U64};
-use crate::table::{Column, Table};
+use crate::params::CheckpointSelection;
+use crate::table::Table;
 
 crate::params_struct! {
     /// Which checkpoints, from which starts, acting how.
     pub struct RolloutParams {
-        /// Env steps: for each, the saved update nearest to it. Neither this nor `updates` = every
-        /// checkpoint of a checkpoint input, or the paper's eight (§E.1) of a train input.
-        #[serde(deserialize_with = "opt_counts")]
-        pub steps: Option<Vec<u64>>,
-        /// Update indices, each of which must have a checkpoint.
-        #[serde(deserialize_with = "opt_counts")]
-        pub updates: Option<Vec<u64>>,
+        #[flatten]
+        pub selection: CheckpointSelection,
         /// Start set: evaluation (Appendix B.1), representation_random (B.2), representation_rim
         /// (B.3), or the path of a CSV file `index,x,y,theta`.
         pub starts: String,
@@ -50,8 +43,7 @@ crate::params_struct! {
 impl Default for RolloutParams {
     fn default() -> Self {
         RolloutParams {
-            steps: None,
-            updates: None,
+            selection: CheckpointSelection::default(),
             starts: StartSet::Evaluation.name().into(),
             starts_digest: None,
             actions: "deterministic".into(),
@@ -62,13 +54,6 @@ impl Default for RolloutParams {
 }
 
 impl RolloutParams {
-    pub fn selection(&self) -> CheckpointParams {
-        CheckpointParams {
-            steps: self.steps.clone(),
-            updates: self.updates.clone(),
-        }
-    }
-
     fn mode(&self) -> ActionMode {
         if self.actions == "sample" {
             ActionMode::Sample
@@ -116,7 +101,7 @@ pub struct Checkpoints {
 /// input.
 pub fn checkpoints_of(
     input: &InputInstance,
-    selection: &CheckpointParams,
+    selection: &CheckpointSelection,
 ) -> Result<Checkpoints, StageError> {
     let ck = input.table("checkpoints")?;
     let rms = input.table("obs_rms")?;
@@ -156,7 +141,7 @@ impl Kind for RolloutCollect {
     const INPUT_KINDS: &'static [&'static str] = &["train", "checkpoint"];
 
     fn normalize(mut p: RolloutParams) -> Result<RolloutParams, ParamError> {
-        <super::checkpoint::Checkpoint as Kind>::normalize(p.selection())?;
+        p.selection.check()?;
         if !["deterministic", "sample"].contains(&p.actions.as_str()) {
             return Err(ParamError {
                 param: "actions".into(),
@@ -205,36 +190,7 @@ impl Kind for RolloutCollect {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "trajectories",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("episode", I64),
-                    ("t", I64),
-                    ("x", F64),
-                    ("y", F64),
-                    ("heading", F64),
-                    ("action", OptI64),
-                    ("reward", OptF64),
-                    ("actor0", ListF32),
-                ],
-            ),
-            TableDecl::new(
-                "episodes",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("episode", I64),
-                    ("start_x", F64),
-                    ("start_y", F64),
-                    ("start_heading", F64),
-                    ("length", I64),
-                    ("success", Bool),
-                ],
-            ),
-        ]
+        vec![Trajectories::decl(), Episodes::decl()]
     }
 
     fn run(
@@ -253,7 +209,7 @@ impl Kind for RolloutCollect {
             obs_rms: rms,
             config,
             updates,
-        } = checkpoints_of(input, &params.selection())?;
+        } = checkpoints_of(input, &params.selection)?;
         let starts = params
             .start_poses()
             .map_err(|e| StageError::new(format!("param `starts`: {e}")))?;
@@ -275,7 +231,7 @@ impl Kind for RolloutCollect {
             // Sampling differs per checkpoint but is reproducible from (seed, update).
             let seed = params.seed ^ update.wrapping_mul(0x9E37_79B9_7F4A_7C15);
             let r = collect(&mut policy, env, &starts, params.mode(), seed);
-            traj.push(&policy, &r);
+            push_rollouts(&mut traj, &policy, &r);
             for (k, start) in starts.iter().enumerate() {
                 eps.update.push(update);
                 eps.env_steps.push(policy.env_steps);
@@ -294,70 +250,63 @@ impl Kind for RolloutCollect {
                 .with_meta("rollout.actions", params.actions.clone())
         };
         Ok(StageOutput {
-            tables: vec![meta(traj.table()), meta(eps.table())],
+            tables: vec![meta(traj.into_table()), meta(eps.into_table())],
             files: vec![],
             ..Default::default()
         })
     }
 }
 
-#[derive(Default)]
-struct Trajectories {
-    update: Vec<u64>,
-    env_steps: Vec<u64>,
-    poses: PoseColumns,
-    actor0: Vec<Vec<f32>>,
-}
-
-impl Trajectories {
-    fn push(&mut self, policy: &Policy, r: &crate::analysis::rollouts::Rollouts) {
-        let n = r.t.len();
-        self.update.extend(std::iter::repeat_n(policy.update, n));
-        self.env_steps
-            .extend(std::iter::repeat_n(policy.env_steps, n));
-        let p = &mut self.poses;
-        p.episode.extend(r.episode.iter().map(|&e| i64::from(e)));
-        p.t.extend(r.t.iter().map(|&t| i64::from(t)));
-        p.x.extend(&r.x);
-        p.y.extend(&r.y);
-        p.heading.extend(&r.heading);
-        p.action.extend(r.action.iter().map(|a| a.map(i64::from)));
-        p.reward.extend(&r.reward);
-        self.actor0.extend(r.actor0.iter().cloned());
-    }
-
-    fn table(self) -> Table {
-        let head = Table::new("trajectories")
-            .with("update", Column::U64(self.update))
-            .with("env_steps", Column::U64(self.env_steps));
-        self.poses
-            .append_to(head)
-            .with("actor0", Column::ListF32(self.actor0))
+crate::table_schema! {
+    /// One row per pose of every evaluation episode.
+    pub struct Trajectories = "trajectories" {
+        update: u64,
+        env_steps: u64,
+        episode: i64,
+        /// 0 at the start pose, `t` after `t` actions.
+        t: i64,
+        x: f64,
+        y: f64,
+        heading: f64,
+        /// The action into this pose (none at the start).
+        action: Option<i64>,
+        /// The reward of that action (none at the start).
+        reward: Option<f64>,
+        /// The first actor layer's activations at this pose.
+        actor0: Vec<f32>,
     }
 }
 
-#[derive(Default)]
-struct Episodes {
-    update: Vec<u64>,
-    env_steps: Vec<u64>,
-    episode: Vec<i64>,
-    start_x: Vec<f64>,
-    start_y: Vec<f64>,
-    start_heading: Vec<f64>,
-    length: Vec<i64>,
-    success: Vec<bool>,
+fn push_rollouts(
+    traj: &mut Trajectories,
+    policy: &Policy,
+    r: &crate::analysis::rollouts::Rollouts,
+) {
+    let n = r.t.len();
+    traj.update.extend(std::iter::repeat_n(policy.update, n));
+    traj.env_steps
+        .extend(std::iter::repeat_n(policy.env_steps, n));
+    traj.episode.extend(r.episode.iter().map(|&e| i64::from(e)));
+    traj.t.extend(r.t.iter().map(|&t| i64::from(t)));
+    traj.x.extend(&r.x);
+    traj.y.extend(&r.y);
+    traj.heading.extend(&r.heading);
+    traj.action
+        .extend(r.action.iter().map(|a| a.map(i64::from)));
+    traj.reward.extend(&r.reward);
+    traj.actor0.extend(r.actor0.iter().cloned());
 }
 
-impl Episodes {
-    fn table(self) -> Table {
-        Table::new("episodes")
-            .with("update", Column::U64(self.update))
-            .with("env_steps", Column::U64(self.env_steps))
-            .with("episode", Column::I64(self.episode))
-            .with("start_x", Column::F64(self.start_x))
-            .with("start_y", Column::F64(self.start_y))
-            .with("start_heading", Column::F64(self.start_heading))
-            .with("length", Column::I64(self.length))
-            .with("success", Column::Bool(self.success))
+crate::table_schema! {
+    /// One row per evaluation episode: its start pose, length and outcome.
+    pub struct Episodes = "episodes" {
+        update: u64,
+        env_steps: u64,
+        episode: i64,
+        start_x: f64,
+        start_y: f64,
+        start_heading: f64,
+        length: i64,
+        success: bool,
     }
 }

@@ -8,12 +8,11 @@
 
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::classify::{LabelledSet, SHIPPED_EPISODES, SHIPPED_LABELS};
-use crate::analysis::forest::{Forest, ForestParams};
+use crate::analysis::forest::{Forest, ForestNodes, ForestParams};
 use crate::analysis::model::{evaluate, Method, Model};
 use crate::analysis::strategy::{features, Rules, Strategy};
 use crate::params::count;
-use crate::table::ColumnType::{ListF64, ListU64, Str, F64, I64, U32, U64};
-use crate::table::{Column, Table};
+use crate::table::Table;
 
 crate::params_struct! {
     /// Which labelled set, and how to fit.
@@ -121,32 +120,7 @@ impl Kind for StrategyModel {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "evaluation",
-                &[
-                    ("method", Str),
-                    ("split", Str),
-                    ("episodes", U64),
-                    ("accuracy", F64),
-                    ("spatial_accuracy", F64),
-                    ("confusion", ListU64),
-                ],
-            ),
-            TableDecl::new("rules", &[("threshold", Str), ("value", F64)]),
-            TableDecl::new(
-                "forest",
-                &[
-                    ("tree", U32),
-                    ("node", U32),
-                    ("feature", I64),
-                    ("threshold", F64),
-                    ("left", I64),
-                    ("right", I64),
-                    ("proba", ListF64),
-                ],
-            ),
-        ]
+        vec![Evaluation::decl(), RulesTable::decl(), ForestNodes::decl()]
     }
 
     fn run(&self, params: &ModelParams, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
@@ -157,26 +131,17 @@ impl Kind for StrategyModel {
         let forest_params = params.forest();
         let evals = evaluate(&set, &forest_params)
             .map_err(|e| StageError::caused_by("fitting on the labelled set", e))?;
-        let mut ev = Table::new("evaluation");
-        let (mut method, mut split, mut n, mut acc, mut sacc, mut conf) =
-            (vec![], vec![], vec![], vec![], vec![], vec![]);
+        let mut ev = Evaluation::default();
         for e in &evals {
             for (name, c) in [("held_out", &e.held_out), ("training", &e.training)] {
-                method.push(e.method.name().to_string());
-                split.push(name.to_string());
-                n.push(c.total() as u64);
-                acc.push(c.accuracy());
-                sacc.push(c.spatial_accuracy());
-                conf.push(cells(c));
+                ev.method.push(e.method.name().to_string());
+                ev.split.push(name.to_string());
+                ev.episodes.push(c.total() as u64);
+                ev.accuracy.push(c.accuracy());
+                ev.spatial_accuracy.push(c.spatial_accuracy());
+                ev.confusion.push(cells(c));
             }
         }
-        ev = ev
-            .with("method", Column::Str(method))
-            .with("split", Column::Str(split))
-            .with("episodes", Column::U64(n))
-            .with("accuracy", Column::F64(acc))
-            .with("spatial_accuracy", Column::F64(sacc))
-            .with("confusion", Column::ListU64(conf));
         ctx.progress.advance(1, 2, "fitting the deployed models");
         let keep: Vec<usize> = (0..set.episodes.len())
             .filter(|&k| params.fit_on == "all" || !set.held_out[k])
@@ -200,7 +165,7 @@ impl Kind for StrategyModel {
         };
         Ok(StageOutput {
             tables: vec![
-                meta(ev),
+                meta(ev.into_table()),
                 meta(rules_table(&rules)),
                 meta(forest.to_table("forest")),
             ],
@@ -210,26 +175,45 @@ impl Kind for StrategyModel {
     }
 }
 
+crate::table_schema! {
+    /// Per method and split (held_out, training): the classifier's accuracy on the labelled set.
+    pub struct Evaluation = "evaluation" {
+        method: String,
+        split: String,
+        episodes: u64,
+        accuracy: f64,
+        spatial_accuracy: f64,
+        /// The confusion-matrix cells in row order (truth-major).
+        confusion: Vec<u64>,
+    }
+}
+
+crate::table_schema! {
+    /// The tuned thresholds of the rules model, one row each.
+    pub struct RulesTable = "rules" {
+        threshold: String,
+        value: f64,
+    }
+}
+
 /// The tuned thresholds, one row each.
 pub fn rules_table(r: &Rules) -> Table {
-    let (names, values): (Vec<String>, Vec<f64>) = r
+    let (threshold, value) = r
         .named()
         .into_iter()
         .map(|(n, v)| (n.to_string(), v))
         .unzip();
-    Table::new("rules")
-        .with("threshold", Column::Str(names))
-        .with("value", Column::F64(values))
+    RulesTable { threshold, value }.into_table()
 }
 
 /// Thresholds from a `rules` table (names must all be known; missing ones keep §G.4's values).
 pub fn rules_from_table(t: &Table) -> Result<Rules, String> {
-    let names = t.strs("threshold").map_err(|e| e.to_string())?;
-    let values = t.f64s("value").map_err(|e| e.to_string())?;
-    let pairs: Vec<(&str, f64)> = names
+    let rules = RulesTable::from_table(t).map_err(|e| e.to_string())?;
+    let pairs: Vec<(&str, f64)> = rules
+        .threshold
         .iter()
         .map(String::as_str)
-        .zip(values.iter().copied())
+        .zip(rules.value.iter().copied())
         .collect();
     Rules::from_named(&pairs)
 }

@@ -3,7 +3,7 @@
 
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
-use crate::table::ColumnType::{Bool, ListF32, ListF64, ListU64, Str, F64, U32, U64};
+use crate::agent::run::{Checkpoints, Curve, Episodes, ObsRms};
 
 pub struct Train;
 
@@ -35,52 +35,10 @@ impl Kind for Train {
 
     fn outputs() -> Vec<TableDecl> {
         vec![
-            TableDecl::new(
-                "curve",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("episodes", U64),
-                    ("mean_episode_length", F64),
-                    ("success_rate", F64),
-                    ("policy_loss", F64),
-                    ("value_loss", F64),
-                    ("entropy", F64),
-                    ("aux_loss", F64),
-                    ("approx_kl", F64),
-                    ("clip_fraction", F64),
-                    ("grad_norm", F64),
-                ],
-            ),
-            TableDecl::new(
-                "episodes",
-                &[
-                    ("env_step", U64),
-                    ("length", U32),
-                    ("return", F64),
-                    ("success", Bool),
-                ],
-            ),
-            TableDecl::new(
-                "checkpoints",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("param", Str),
-                    ("shape", ListU64),
-                    ("values", ListF32),
-                ],
-            ),
-            TableDecl::new(
-                "obs_rms",
-                &[
-                    ("update", U64),
-                    ("env_steps", U64),
-                    ("mean", ListF64),
-                    ("var", ListF64),
-                    ("count", F64),
-                ],
-            ),
+            Curve::decl(),
+            Episodes::decl(),
+            Checkpoints::decl(),
+            ObsRms::decl(),
         ]
     }
 
