@@ -2,52 +2,22 @@
 //! (`steps` / `updates`, §E.1) and reading a train or checkpoint input's saved policies, and
 //! loading a `strategy-model` instance's classifier.
 
-use super::{InputInstance, ParamError, StageError};
+use super::{InputInstance, StageError};
 use crate::agent::params::TrainParams;
 use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
 use crate::agent::ppo::PpoConfig;
 use crate::analysis::forest::Forest;
 use crate::analysis::model::{Method, Model};
 use crate::analysis::strategy::Rules;
-use crate::params::opt_counts;
+use crate::params::CheckpointSelection;
 use crate::table::Table;
-
-crate::params_struct! {
-    /// Which checkpoints of a train instance to keep; neither given = the paper's eight (§E.1).
-    #[derive(Default)]
-    pub struct CheckpointParams {
-        /// Env steps: for each, the saved update j nearest to it in the j · batch convention.
-        #[serde(deserialize_with = "opt_counts")]
-        pub steps: Option<Vec<u64>>,
-        /// Update indices, each of which must have a checkpoint.
-        #[serde(deserialize_with = "opt_counts")]
-        pub updates: Option<Vec<u64>>,
-    }
-}
-
-/// Checks a selection on its own: `steps` or `updates`, not both, and not an empty list.
-pub fn check_selection(p: &CheckpointParams) -> Result<(), ParamError> {
-    let err = |param: &str, message: &str| {
-        Err(ParamError {
-            param: param.into(),
-            message: message.into(),
-            hint: Some(format!("a list of {param}, e.g. [0, 1e5, 2e5]")),
-        })
-    };
-    match (&p.steps, &p.updates) {
-        (Some(_), Some(_)) => err("updates", "give either `steps` or `updates`, not both"),
-        (Some(v), None) if v.is_empty() => err("steps", "needs at least one step"),
-        (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
-        _ => Ok(()),
-    }
-}
 
 /// The saved updates that `params` choose (default: the paper's eight), each with the env step it
 /// stands for (the requested one, or `update · batch`).
 pub fn select(
     saved: &[u64],
     batch: u64,
-    params: &CheckpointParams,
+    params: &CheckpointSelection,
 ) -> Result<(Vec<u64>, Vec<u64>), String> {
     Ok(match (&params.updates, &params.steps) {
         (Some(values), _) => {
@@ -98,7 +68,7 @@ pub struct Checkpoints {
 /// input.
 pub fn checkpoints_of(
     input: &InputInstance,
-    selection: &CheckpointParams,
+    selection: &CheckpointSelection,
 ) -> Result<Checkpoints, StageError> {
     let ck = input.table("checkpoints")?;
     let rms = input.table("obs_rms")?;
@@ -129,14 +99,22 @@ pub fn checkpoints_of(
     })
 }
 
+crate::table_schema! {
+    /// The tuned thresholds of the rules model, one row each.
+    pub struct RulesTable = "rules" {
+        threshold: String,
+        value: f64,
+    }
+}
+
 /// Thresholds from a `rules` table (names must all be known; missing ones keep §G.4's values).
 pub fn rules_from_table(t: &Table) -> Result<Rules, String> {
-    let names = t.strs("threshold").map_err(|e| e.to_string())?;
-    let values = t.f64s("value").map_err(|e| e.to_string())?;
-    let pairs: Vec<(&str, f64)> = names
+    let rules = RulesTable::from_table(t).map_err(|e| e.to_string())?;
+    let pairs: Vec<(&str, f64)> = rules
+        .threshold
         .iter()
         .map(String::as_str)
-        .zip(values.iter().copied())
+        .zip(rules.value.iter().copied())
         .collect();
     Rules::from_named(&pairs)
 }
