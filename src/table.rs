@@ -568,10 +568,13 @@ impl Table {
         Table::read_from(file, p)
     }
 
-    /// Reads a Parquet file held in memory (e.g. one built into the binary); `origin` names it in
-    /// errors.
-    pub fn parquet_from_bytes(bytes: &'static [u8], origin: &str) -> Result<Table, TableError> {
-        Table::read_from(bytes::Bytes::from_static(bytes), origin.to_string())
+    /// Reads a Parquet file held in memory (one built into the binary, or bytes a fuzzer made);
+    /// `origin` names it in errors.
+    pub fn parquet_from_bytes(
+        bytes: impl Into<bytes::Bytes>,
+        origin: &str,
+    ) -> Result<Table, TableError> {
+        Table::read_from(bytes.into(), origin.to_string())
     }
 
     fn read_from<R: parquet::file::reader::ChunkReader + 'static>(

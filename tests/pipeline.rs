@@ -243,6 +243,89 @@ const INVALID: &[(&str, &str, &str)] = &[
         "6:11",
         "`1e-400` is too small for a float: it would read as 0",
     ),
+    (
+        "58_not_utf8",
+        "3:15",
+        "the file is not UTF-8 text: byte 0xFF at offset 30 does not decode",
+    ),
+    ("59_empty_file", "1:1", "the file is empty"),
+    ("60_comments_only", "1:1", "the file is empty"),
+    (
+        "61_deep_nesting",
+        "6:71",
+        "mappings and lists nest deeper than 64 levels here",
+    ),
+    (
+        "62_bom_then_unknown_key",
+        "2:1",
+        "unknown key `stagess`\n  hint: did you mean `stages`?",
+    ),
+    ("63_tab_indentation", "3:2", "tabs disallowed"),
+    (
+        "64_duplicate_param",
+        "7:7",
+        "duplicate key `seed` (first defined at line 6)",
+    ),
+    ("65_alias_bomb", "2:4", "YAML anchors (`&name`) and tags"),
+    (
+        "66_defaults_bad_value",
+        "5:5",
+        "field `defaults.train.total_steps`: \"lots\" is not a whole number ≥ 0",
+    ),
+    (
+        "67_defaults_param_typo",
+        "3:11",
+        "field `defaults.train.total_step`: unknown parameter\n  hint: did you mean `total_steps`?",
+    ),
+    (
+        "68_checkpoint_update_beyond_run",
+        "10:7",
+        "field `stages.c.params.updates`: update 25 is beyond the run, which has 20 updates (0 to 19)\n  hint: the run saves updates 0, 10, 19",
+    ),
+    (
+        "69_checkpoint_step_beyond_run",
+        "9:14",
+        "field `stages.c.params.steps`: step 1000000 is beyond the run, which ends at 32000 env steps (20 updates of 1600)",
+    ),
+    (
+        "70_checkpoint_update_not_saved",
+        "10:7",
+        "field `stages.c.params.updates`: update 7 has no checkpoint: the run saves every 10 updates and its last, 19",
+    ),
+    (
+        "71_stage_name_too_long",
+        "3:3",
+        "…[302 bytes] is not a valid stage name\n  hint: use letters, digits, `_` and `-`, at most 100",
+    ),
+    (
+        "72_parquet_file",
+        "2:6",
+        "the file is not UTF-8 text: byte 0xB5 at offset 18",
+    ),
+    ("73_top_level_list", "1:1", "expected a mapping, found a list"),
+    (
+        "74_two_documents",
+        "4:1",
+        "a pipeline file holds one YAML document",
+    ),
+    ("75_mapping_as_key", "2:3", "mapping keys must be plain scalars"),
+    ("76_scalar_file", "1:1", "expected a mapping, found a string"),
+    (
+        "77_latin1_comment",
+        "2:6",
+        "the file is not UTF-8 text: byte 0xE9 at offset 13",
+    ),
+    (
+        "78_huge_value",
+        "6:7",
+        "unknown maze variant `xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx…[5003 bytes]",
+    ),
+    (
+        "79_rollout_update_beyond_run",
+        "9:14",
+        "field `stages.r.params.updates`: update 20 is beyond the run, which has 20 updates",
+    ),
+    ("80_nul_bytes", "3:13", "found unprintable character"),
 ];
 
 #[test]
@@ -390,6 +473,140 @@ fn every_invalid_pipeline_names_file_line_column_and_leaves_the_store_alone() {
         vec![store.join("meta.json")],
         "nothing was written"
     );
+}
+
+#[test]
+fn invalid_pipeline_messages_stay_short() {
+    // Every corpus message is a few lines, whatever the file holds (a 5000-byte value, a
+    // 300-character stage name, a Parquet file).
+    let dir = tempfile::tempdir().unwrap();
+    for (name, _, _) in INVALID {
+        let path = root().join(format!("tests/pipelines/invalid/{name}.yaml"));
+        let err = stderr(&mwm(dir.path(), &["plan", path.to_str().unwrap()]));
+        assert!(err.len() < 2000, "{name}: {} bytes: {err}", err.len());
+    }
+    // A 1 MB stage name (YAML refuses implicit keys beyond 1024 characters) and a 1 MB value:
+    // short messages, the value shown by its start, an ellipsis and its length.
+    let mb = 1 << 20;
+    for (text, want) in [
+        (
+            format!("name: p\nstages:\n  {}: {{kind: train}}\n", "s".repeat(mb)),
+            format!("tiny.yaml:3:{}: ", mb + 3),
+        ),
+        (
+            format!(
+                "name: p\nstages:\n  t: {{kind: train, params: {{variant: {}}}}}\n",
+                "v".repeat(mb)
+            ),
+            format!(
+                "unknown maze variant `{}…[{} bytes]",
+                "v".repeat(39),
+                mb + 3
+            ),
+        ),
+    ] {
+        let file = write_pipeline(dir.path(), &text);
+        let o = mwm(dir.path(), &["plan", &file]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = stderr(&o);
+        assert!(err.len() < 1000, "{} bytes: {err}", err.len());
+        assert!(err.contains(&want), "want {want}: {err}");
+    }
+}
+
+#[test]
+fn pipeline_files_beyond_16_mib_are_refused_unread() {
+    let dir = tempfile::tempdir().unwrap();
+    // Sparse: 17 MiB long, no disk used; the size alone refuses it.
+    let sparse = dir.path().join("big.yaml");
+    std::fs::File::create(&sparse)
+        .unwrap()
+        .set_len(17 << 20)
+        .unwrap();
+    let mut files = vec![sparse.display().to_string()];
+    // A device of endless zeros reports no size: reading stops at the cap.
+    if Path::new("/dev/zero").exists() {
+        files.push("/dev/zero".into());
+    }
+    for f in files {
+        let o = mwm(dir.path(), &["plan", &f]);
+        assert_eq!(o.status.code(), Some(2), "{f}");
+        assert!(
+            stderr(&o).contains(&format!(
+                "{f}: the file is larger than 16 MiB, too large for a pipeline file"
+            )),
+            "{f}: {}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
+fn an_axis_no_stage_expands_over_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(
+        dir.path(),
+        "name: p
+matrix:
+  seed: [0, 1]
+  trial: {range: [0, 1000000]}
+stages:
+  t:
+    kind: train
+    foreach: [seed]
+    params: {seed: '${seed}'}
+",
+    );
+    let o = mwm(dir.path(), &["plan", &file]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!(
+            "warning: {file}:4:3: field `matrix.trial`: no stage expands over axis `trial` (1000000 values): it has no effect"
+        )),
+        "{err}"
+    );
+    assert!(!err.contains("axis `seed`"), "{err}");
+    assert_eq!(err.matches("warning:").count(), 1, "{err}");
+}
+
+#[test]
+fn status_columns_line_up_for_long_kind_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(
+        dir.path(),
+        "name: p
+stages:
+  t: {kind: train}
+  a_rather_long_stage_name: {kind: rollout-collect, inputs: [t]}
+  rep: {kind: representation-score, inputs: [t]}
+",
+    );
+    let o = mwm(dir.path(), &["status", &file]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 4, "{out}");
+    // Each column starts where its header does.
+    let starts = |l: &str| -> Vec<usize> {
+        let chars: Vec<char> = l.chars().collect();
+        (0..chars.len())
+            .filter(|&i| chars[i] != ' ' && (i == 0 || chars[i - 1] == ' '))
+            .collect()
+    };
+    let ends = |l: &str| -> Vec<usize> {
+        let chars: Vec<char> = l.chars().collect();
+        (0..chars.len())
+            .filter(|&i| chars[i] != ' ' && (i + 1 == chars.len() || chars[i + 1] == ' '))
+            .collect()
+    };
+    let (hs, he) = (starts(lines[0]), ends(lines[0]));
+    for l in &lines[1..] {
+        // stage and kind are left-aligned, the four counts right-aligned.
+        assert_eq!(starts(l)[..2], hs[..2], "{out}");
+        assert_eq!(ends(l)[2..], he[2..], "{out}");
+    }
+    assert!(lines[3].contains("representation-score"), "{out}");
 }
 
 fn walk(dir: &Path) -> Vec<PathBuf> {

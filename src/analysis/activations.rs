@@ -3,12 +3,20 @@
 //!
 //! Input schema (what `mwm-pipe tool score` accepts, from any tool): `episode`, `t` (int64), `x`,
 //! `y`, `heading` (float64, radians), `unit` (int64), `activation` (float64); nullable columns are
-//! accepted where no value is null, float32 is widened, extra columns are ignored. Every problem
-//! names the column and the row, episode, `t` and unit where it lies.
+//! accepted where no value is null, float32 is widened, extra columns are ignored. Positions and
+//! headings must be poses in the arena ([`pose_out_of_range`]) and activations at most
+//! [`MAX_ACTIVATION`] in magnitude. Every problem names the column and the row, episode, `t` and
+//! unit where it lies.
 
 use super::representation::{score_units, MapOptions, Samples, UnitMaps, UnitScores};
+use super::trajectory::pose_out_of_range;
 use crate::table::{Column, Table};
 use std::collections::BTreeMap;
+
+/// Largest activation magnitude scored. Scores sum squares of activations over every step; below
+/// 1e100 those sums stay far inside the f64 range (1e308), so a finite input always gives finite
+/// scores, while a larger one (1e308 overflows to inf and then NaN) is refused naming its row.
+pub const MAX_ACTIVATION: f64 = 1e100;
 
 /// The columns an activation table needs.
 pub const COLUMNS: [&str; 7] = ["episode", "t", "x", "y", "heading", "unit", "activation"];
@@ -42,6 +50,17 @@ pub enum ActivationError {
         episode: i64,
         t: i64,
         unit: i64,
+    },
+    #[error("{origin}: column `{column}` is {value:e} in row {row} (episode {episode}, t = {t}, unit {unit}), outside {allowed}")]
+    OutOfRange {
+        origin: String,
+        column: String,
+        value: f64,
+        row: usize,
+        episode: i64,
+        t: i64,
+        unit: i64,
+        allowed: String,
     },
     #[error("{origin}: unit {unit} has two rows for episode {episode}, t = {t} (rows {first} and {second})")]
     Duplicate {
@@ -148,6 +167,33 @@ pub fn read_activations(table: &Table, origin: &str) -> Result<UnitSets, Activat
                 episode: episode[row],
                 t: t[row],
                 unit: unit[row],
+            });
+        }
+    }
+    for (name, col) in [
+        ("x", &x),
+        ("y", &y),
+        ("heading", &heading),
+        ("activation", &activation),
+    ] {
+        let range = |v: f64| match name {
+            "activation" => (v.abs() > MAX_ACTIVATION).then(|| format!("±{MAX_ACTIVATION:e}")),
+            _ => pose_out_of_range(name, v),
+        };
+        if let Some((row, allowed)) = col
+            .iter()
+            .enumerate()
+            .find_map(|(r, &v)| range(v).map(|a| (r, a)))
+        {
+            return Err(ActivationError::OutOfRange {
+                origin: origin.into(),
+                column: name.into(),
+                value: col[row],
+                row,
+                episode: episode[row],
+                t: t[row],
+                unit: unit[row],
+                allowed,
             });
         }
     }
@@ -344,5 +390,65 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("`activation` is null in row 1"), "{e}");
+    }
+
+    #[test]
+    fn activations_and_poses_no_score_can_use_are_refused_by_row() {
+        let ok = |a: f64| {
+            table(&[
+                (0, 0, 10.0, 20.0, 0.0, 3, 0.5),
+                (2, 5, 30.0, 40.0, 1.0, 3, a),
+            ])
+        };
+        for (t, want) in [
+            (
+                ok(1e308),
+                "column `activation` is 1e308 in row 1 (episode 2, t = 5, unit 3), outside ±1e100",
+            ),
+            (
+                ok(-2e100),
+                "column `activation` is -2e100 in row 1 (episode 2, t = 5, unit 3)",
+            ),
+            (
+                table(&[(0, 0, 1e6, 20.0, 0.0, 3, 0.5)]),
+                "column `x` is 1e6 in row 0 (episode 0, t = 0, unit 3), outside [-300, 600]",
+            ),
+            (
+                table(&[(0, 0, 1.0, -301.0, 0.0, 3, 0.5)]),
+                "column `y` is -3.01e2 in row 0",
+            ),
+            (
+                table(&[(0, 0, 1.0, 2.0, 1e300, 3, 0.5)]),
+                "column `heading` is 1e300 in row 0 (episode 0, t = 0, unit 3), outside ±1e4 rad",
+            ),
+        ] {
+            let e = read_activations(&t, "a.parquet").unwrap_err().to_string();
+            assert!(e.contains(want), "want {want}, got {e}");
+        }
+    }
+
+    #[test]
+    fn the_largest_accepted_activations_give_finite_scores() {
+        // Units at ±MAX_ACTIVATION along a walk over the arena: every score is a number.
+        let mut rows = Vec::new();
+        for k in 0..400i64 {
+            let (x, y) = ((k % 20) as f64 * 15.0, (k / 20) as f64 * 15.0);
+            let h = (k as f64 * 0.7).rem_euclid(std::f64::consts::TAU);
+            let a = if k % 3 == 0 {
+                MAX_ACTIVATION
+            } else {
+                -MAX_ACTIVATION * 0.5
+            };
+            rows.push((0, k, x, y, h, 0, a));
+            rows.push((0, k, x, y, h, 1, MAX_ACTIVATION * (k as f64 / 400.0)));
+        }
+        let sets = read_activations(&table(&rows), "a.parquet").unwrap();
+        let scored = score_table_units(&sets, MapOptions::default());
+        assert_eq!(scored.len(), 2);
+        for (unit, _, s) in scored {
+            for v in [s.spatial_score, s.direction_score, s.spatial_info, s.mvl] {
+                assert!(v.is_finite(), "unit {unit}: {s:?}");
+            }
+        }
     }
 }

@@ -3,11 +3,37 @@
 //! The schema is the one `rollout-collect` writes and `mwm-pipe tool classify` accepts: `episode`
 //! (i64), `t` (i64, 0 = the start pose), `x`, `y`, `heading` (f64), `action` (i64, null at t = 0),
 //! `reward` (f64, 1.0 on the goal step, null at t = 0). Rows may come in any order; extra columns are
-//! ignored. Every problem names the column, and the episode and `t` where it lies, because these
+//! ignored; poses must lie in the arena ([`pose_out_of_range`]). Every problem names the column, and the episode and `t` where it lies, because these
 //! tables also come from other tools (pandas, polars, animal trackers).
 
+use crate::maze::geometry::ARENA_SIZE;
 use crate::table::{Column, Table};
 use std::collections::BTreeMap;
+
+/// Largest heading magnitude (radians) a pose may have: unwrapped headings of long episodes stay in
+/// the hundreds, and beyond ~1e15 an f64 angle no longer has a meaningful direction.
+pub const MAX_HEADING: f64 = 1e4;
+
+/// The range a pose column must lie in, as text for the error, if `value` is outside it: positions
+/// within one arena width of the arena ([0, 300]² in the simulator's units, so [−300, 600]) and
+/// headings within ±[`MAX_HEADING`]. A value beyond is not a pose in this maze (wrong units, a
+/// tracker glitch); the readers refuse the table naming where it lies rather than score or
+/// classify it.
+pub fn pose_out_of_range(column: &str, value: f64) -> Option<String> {
+    let ok = match column {
+        "heading" => value.abs() <= MAX_HEADING,
+        _ => (-ARENA_SIZE..=2.0 * ARENA_SIZE).contains(&value),
+    };
+    let allowed = match column {
+        "heading" => format!("±{MAX_HEADING:e} rad"),
+        _ => format!(
+            "[{}, {}] (the arena is [0, {ARENA_SIZE}], give or take its width)",
+            -ARENA_SIZE,
+            2.0 * ARENA_SIZE
+        ),
+    };
+    (!ok).then_some(allowed)
+}
 
 /// One episode: its poses in order of `t` (the start first), and the action and reward into each.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +87,15 @@ pub enum TrajectoryError {
         column: String,
         episode: i64,
         t: i64,
+    },
+    #[error("{origin}: column `{column}` is {value:e} in episode {episode} at t = {t}, outside {allowed}")]
+    OutOfRange {
+        origin: String,
+        column: String,
+        value: f64,
+        episode: i64,
+        t: i64,
+        allowed: String,
     },
     #[error("{origin}: episode {episode} has no start pose (no row with t = 0; its first is t = {first})")]
     NoStart {
@@ -239,24 +274,36 @@ pub fn read_episodes(
                 });
             }
         }
-        let finite =
-            |column: &str, v: &[Option<f64>], r: usize, step: i64, nullable: bool| match v[r] {
-                Some(z) if z.is_finite() => Ok(Some(z)),
-                Some(_) => Err(TrajectoryError::NotFinite {
+        let finite = |column: &str, v: &[Option<f64>], r: usize, step: i64, nullable: bool| match v
+            [r]
+        {
+            Some(z) if z.is_finite() && column != "reward" => match pose_out_of_range(column, z) {
+                None => Ok(Some(z)),
+                Some(allowed) => Err(TrajectoryError::OutOfRange {
                     origin: origin.into(),
                     column: column.into(),
+                    value: z,
                     episode: e,
                     t: step,
+                    allowed,
                 }),
-                None if nullable => Ok(None),
-                None => Err(TrajectoryError::Null {
-                    origin: origin.into(),
-                    column: column.into(),
-                    episode: e,
-                    t: step,
-                    why: "",
-                }),
-            };
+            },
+            Some(z) if z.is_finite() => Ok(Some(z)),
+            Some(_) => Err(TrajectoryError::NotFinite {
+                origin: origin.into(),
+                column: column.into(),
+                episode: e,
+                t: step,
+            }),
+            None if nullable => Ok(None),
+            None => Err(TrajectoryError::Null {
+                origin: origin.into(),
+                column: column.into(),
+                episode: e,
+                t: step,
+                why: "",
+            }),
+        };
         let len = steps.len();
         let mut ep = Episode {
             episode: e,
@@ -603,5 +650,42 @@ mod tests {
         let h = motion_headings(&[0.0, 0.0, 1.0, 1.0, 1.0], &[0.0, 0.0, 0.0, 0.0, 1.0]);
         let q = std::f64::consts::FRAC_PI_2;
         assert_eq!(h, vec![0.0, 0.0, 0.0, 0.0, q]);
+    }
+
+    #[test]
+    fn poses_far_outside_the_arena_are_refused_naming_episode_and_t() {
+        let with = |column: &str, value: f64| {
+            let mut t = table();
+            let Ok(Column::F64(v)) = t.column(column).cloned() else {
+                panic!("{column}")
+            };
+            let mut v = v;
+            v[0] = value; // episode 1, t = 1
+            t.columns.retain(|(n, _)| n != column);
+            t.with(column, Column::F64(v))
+        };
+        for (column, value, want) in [
+            (
+                "x",
+                1e6,
+                "column `x` is 1e6 in episode 1 at t = 1, outside [-300, 600]",
+            ),
+            ("y", -1e3, "column `y` is -1e3 in episode 1 at t = 1"),
+            (
+                "heading",
+                1e300,
+                "column `heading` is 1e300 in episode 1 at t = 1, outside ±1e4 rad",
+            ),
+        ] {
+            let e = read_episodes(&with(column, value), None, Schema::Agent, "f")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "want {want}, got {e}");
+        }
+        // At the edges of the allowed range a pose is read as it is.
+        let eps = read_episodes(&with("x", 600.0), None, Schema::Agent, "f").unwrap();
+        assert_eq!(eps[1].x[1], 600.0);
+        let eps = read_episodes(&with("heading", -MAX_HEADING), None, Schema::Agent, "f").unwrap();
+        assert_eq!(eps[1].heading[1], -MAX_HEADING);
     }
 }

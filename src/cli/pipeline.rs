@@ -74,11 +74,11 @@ fn load_pipeline(args: &PipelineArgs) -> Result<mwm_pipe::pipeline::Pipeline> {
                 .map_err(anyhow::Error::msg)
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(mwm_pipe::pipeline::load_file(
-        &args.file,
-        &overrides,
-        &registry(),
-    )?)
+    let p = mwm_pipe::pipeline::load_file(&args.file, &overrides, &registry())?;
+    for w in &p.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(p)
 }
 
 fn statuses(
@@ -576,8 +576,23 @@ pub fn status(
 ) -> Result<ExitCode> {
     let p = load_pipeline(args)?;
     let st = statuses(&p, dirs, check);
+    // Columns as wide as their longest entry: kind names run to 20 characters.
+    let wn = p
+        .stages
+        .iter()
+        .map(|s| s.name.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(5);
+    let wk = p
+        .stages
+        .iter()
+        .map(|s| s.kind.kind().len())
+        .max()
+        .unwrap_or(0)
+        .max(4);
     println!(
-        "{:<20} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "{:<wn$}  {:<wk$} {:>8} {:>8} {:>8} {:>8}",
         "stage", "kind", "cached", "missing", "stale", "damaged"
     );
     for (si, s) in p.stages.iter().enumerate() {
@@ -590,7 +605,7 @@ pub fn status(
             .collect();
         let c = |l: &str| mine.iter().filter(|s| s.label() == l).count();
         println!(
-            "{:<20} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "{:<wn$}  {:<wk$} {:>8} {:>8} {:>8} {:>8}",
             s.name,
             s.kind.kind(),
             c("cached"),

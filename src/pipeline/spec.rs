@@ -116,6 +116,9 @@ pub struct Pipeline {
     pub instances: Vec<Instance>,
     /// The `executor:` section (defaults when absent).
     pub executor: ExecutorSpec,
+    /// What is valid but likely a mistake (a matrix axis no stage expands over), each with its
+    /// file:line:column, for the command to print.
+    pub warnings: Vec<String>,
 }
 
 impl Pipeline {
@@ -160,6 +163,47 @@ impl std::str::FromStr for Override {
     }
 }
 
+/// Longest pipeline, stage or axis name: names become folder names and instance ids, and a
+/// file system takes at most 255 bytes per name.
+pub const MAX_NAME: usize = 100;
+
+/// Whether `name` may name a pipeline or a stage: letters, digits, `_` and `-`, at most
+/// [`MAX_NAME`] of them.
+fn valid_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= MAX_NAME
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+}
+
+/// Longest word (a run without spaces) an error message repeats in full.
+const MAX_WORD: usize = 80;
+
+/// `text` with every word longer than [`MAX_WORD`] characters cut to its start, an ellipsis and its
+/// length, so that a 1 MB key or value yields a message of a line, not a megabyte.
+pub fn clip(text: &str) -> String {
+    if text.len() <= MAX_WORD {
+        return text.to_string();
+    }
+    let mut out = String::with_capacity(text.len().min(4 * MAX_WORD));
+    let mut rest = text;
+    while !rest.is_empty() {
+        let end = rest.find(char::is_whitespace).unwrap_or(rest.len());
+        let (word, tail) = rest.split_at(end);
+        if word.chars().count() > MAX_WORD {
+            let head: String = word.chars().take(MAX_WORD / 2).collect();
+            out.push_str(&format!("{head}…[{} bytes]", word.len()));
+        } else {
+            out.push_str(word);
+        }
+        let space = tail.len() - tail.trim_start().len();
+        out.extend(tail[..space].chars().take(MAX_WORD));
+        rest = &tail[space..];
+    }
+    out
+}
+
 struct Ctx<'a> {
     file: &'a str,
 }
@@ -181,9 +225,9 @@ impl Ctx<'_> {
         SpecError {
             file,
             pos,
-            field: field.to_string(),
-            message: message.into(),
-            hint,
+            field: clip(field),
+            message: clip(&message.into()),
+            hint: hint.as_deref().map(clip),
         }
     }
 
@@ -494,30 +538,33 @@ pub fn load(
             ))
         }
     };
-    if name.is_empty()
-        || !name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
+    if !valid_name(&name) {
         return Err(ctx.err(
             name_pos,
             "name",
             format!("`{name}` is not a valid pipeline name"),
-            Some("use letters, digits, `_` and `-`".into()),
+            Some(format!(
+                "use letters, digits, `_` and `-`, at most {MAX_NAME}"
+            )),
         ));
     }
 
     let mut axes = Vec::new();
+    let mut axis_pos = Vec::new();
     if let Some((_, _, m)) = get("matrix") {
         for (k, kp, v) in ctx.map(m, "matrix")? {
+            axis_pos.push(*kp);
             let reserved = ["instance", "key", "dir"].contains(&k.as_str()) || k.ends_with("_path");
-            if k.is_empty() || reserved || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            if k.is_empty()
+                || k.len() > MAX_NAME
+                || reserved
+                || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
             {
                 return Err(ctx.err(
                     *kp,
                     &format!("matrix.{k}"),
                     format!("`{k}` is not a usable axis name"),
-                    Some("use letters, digits and `_`; `instance`, `key`, `dir` and `*_path` are manifest columns".into()),
+                    Some(format!("use letters, digits and `_`, at most {MAX_NAME}; `instance`, `key`, `dir` and `*_path` are manifest columns")),
                 ));
             }
             axes.push(Axis {
@@ -563,7 +610,7 @@ pub fn load(
         axis.values = axis_values(&ctx, &o.param, &node)?;
     }
 
-    let mut defaults: BTreeMap<String, Vec<(String, Pos, Node)>> = BTreeMap::new();
+    let mut defaults = Defaults::new();
     if let Some((_, _, d)) = get("defaults") {
         for (kind, p, v) in ctx.map(d, "defaults")? {
             if registry.find(kind).is_none() {
@@ -596,16 +643,14 @@ pub fn load(
     let mut decls: Vec<(StageDecl, Vec<(String, Pos)>)> = Vec::new();
     for (sname, spos, snode) in stage_items {
         let f = format!("stages.{sname}");
-        if sname.is_empty()
-            || !sname
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
+        if !valid_name(sname) {
             return Err(ctx.err(
                 *spos,
                 &f,
                 format!("`{sname}` is not a valid stage name"),
-                Some("use letters, digits, `_` and `-`".into()),
+                Some(format!(
+                    "use letters, digits, `_` and `-`, at most {MAX_NAME}"
+                )),
             ));
         }
         if sname == MATRIX {
@@ -870,7 +915,27 @@ pub fn load(
         Some((_, _, n)) => executor_spec(&ctx, n, registry)?,
         None => ExecutorSpec::default(),
     };
-    let instances = expand(&ctx, &axes, &stages_sorted)?;
+    let instances = expand(&ctx, &axes, &stages_sorted, &defaults)?;
+    let warnings = axes
+        .iter()
+        .zip(&axis_pos)
+        .enumerate()
+        .filter(|(a, _)| !stages_sorted.iter().any(|s| s.foreach.contains(a)))
+        .map(|(_, (axis, pos))| {
+            let n = axis.values.len();
+            ctx.err(
+                *pos,
+                &format!("matrix.{}", axis.name),
+                format!(
+                    "no stage expands over axis `{}` ({n} value{}): it has no effect",
+                    axis.name,
+                    if n == 1 { "" } else { "s" }
+                ),
+                Some("add it to a stage's `foreach`, or remove it".into()),
+            )
+            .to_string()
+        })
+        .collect();
     let mut p = Pipeline {
         file: file.to_string(),
         name,
@@ -878,6 +943,7 @@ pub fn load(
         stages: stages_sorted,
         instances,
         executor,
+        warnings,
     };
     super::key::assign_keys(&mut p);
     Ok(p)
@@ -1107,7 +1173,28 @@ fn cells(axes: &[Axis], axes_idx: &[usize]) -> Vec<Vec<usize>> {
 /// Most instances one pipeline may expand to (a guard against a matrix typo exhausting memory).
 pub const MAX_INSTANCES: usize = 1_000_000;
 
-fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance>, SpecError> {
+/// Params a stage took from `defaults:`, by kind: their errors name `defaults.<kind>.<param>`.
+type Defaults = BTreeMap<String, Vec<(String, Pos, Node)>>;
+
+/// The path an error about param `k` (written at `pos`) of stage `s` names: where it was written.
+fn param_field(s: &StageDecl, defaults: &Defaults, k: &str, pos: Pos) -> String {
+    let kind = s.kind.kind();
+    let from_defaults = defaults
+        .get(kind)
+        .is_some_and(|d| d.iter().any(|(dk, dp, _)| dk == k && *dp == pos));
+    if from_defaults {
+        format!("defaults.{kind}.{k}")
+    } else {
+        format!("stages.{}.params.{k}", s.name)
+    }
+}
+
+fn expand(
+    ctx: &Ctx,
+    axes: &[Axis],
+    stages: &[StageDecl],
+    defaults: &Defaults,
+) -> Result<Vec<Instance>, SpecError> {
     let mut total = 0usize;
     for s in stages {
         let n = s
@@ -1148,8 +1235,8 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
                 .map(|(&a, &v)| (axes[a].name.as_str(), &axes[a].values[v]))
                 .collect();
             let mut values = Vec::with_capacity(s.params.len());
-            for (k, _, node) in &s.params {
-                let field = format!("stages.{}.params.{k}", s.name);
+            for (k, p, node) in &s.params {
+                let field = param_field(s, defaults, k, *p);
                 values.push((k.clone(), param_value(ctx, node, &field, &cell, axes)?));
             }
             let cell_text: Vec<(String, String)> = s
@@ -1165,16 +1252,13 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
                     cell_text.iter().map(|(a, v)| format!("{a}={v}")).collect();
                 format!("{}[{}]", s.name, inner.join(","))
             };
-            let params = s.kind.resolve(&values).map_err(|e| {
-                let pos = s
-                    .params
-                    .iter()
-                    .find(|(k, _, _)| *k == e.param)
-                    .map_or(s.pos, |(_, p, _)| *p);
-                let field = if e.param.is_empty() {
-                    format!("stages.{}.params", s.name)
-                } else {
-                    format!("stages.{}.params.{}", s.name, e.param)
+            let blame = |e: super::stage::ParamError| {
+                let written = s.params.iter().find(|(k, _, _)| *k == e.param);
+                let pos = written.map_or(s.pos, |(_, p, _)| *p);
+                let field = match written {
+                    Some((k, p, _)) => param_field(s, defaults, k, *p),
+                    None if e.param.is_empty() => format!("stages.{}.params", s.name),
+                    None => format!("stages.{}.params.{}", s.name, e.param),
                 };
                 let message = if cell_text.is_empty() {
                     e.message
@@ -1182,7 +1266,8 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
                     format!("{} (in instance {id})", e.message)
                 };
                 ctx.err(pos, &field, message, e.hint)
-            })?;
+            };
+            let params = s.kind.resolve(&values).map_err(blame)?;
             // Inputs: upstream instances that agree on the shared axes.
             let mut inputs = Vec::new();
             for &u in &s.inputs {
@@ -1199,6 +1284,14 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
                     }
                 }
             }
+            let upstream: Vec<(&str, &Canonical)> = inputs
+                .iter()
+                .map(|&i| {
+                    let u: &Instance = &instances[i];
+                    (stages[u.stage].kind.kind(), &u.params)
+                })
+                .collect();
+            s.kind.check_inputs(&params, &upstream).map_err(blame)?;
             instances.push(Instance {
                 stage: si,
                 cell: cell_text,
@@ -1213,6 +1306,10 @@ fn expand(ctx: &Ctx, axes: &[Axis], stages: &[StageDecl]) -> Result<Vec<Instance
     Ok(instances)
 }
 
+/// Largest pipeline file read (16 MiB). The biggest shipped pipeline is a few kilobytes; the cap
+/// stops a wrong path (`/dev/zero`, a data file) from being read into memory whole.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
 /// Reads and loads a pipeline file.
 pub fn load_file(
     path: &std::path::Path,
@@ -1220,13 +1317,63 @@ pub fn load_file(
     registry: &Registry,
 ) -> Result<Pipeline, SpecError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| SpecError {
-        file: file.clone(),
-        // No position: the file itself could not be read.
-        pos: Pos { line: 0, col: 0 },
-        field: String::new(),
-        message: format!("cannot read the pipeline file: {e}"),
-        hint: None,
-    })?;
+    let text = read_text(path, &file)?;
     load(&text, &file, overrides, registry)
+}
+
+/// A pipeline file's text: at most [`MAX_FILE_BYTES`], UTF-8 (the error names the first bad byte's
+/// line, column and offset).
+fn read_text(path: &std::path::Path, file: &str) -> Result<String, SpecError> {
+    use std::io::Read;
+    let fail = |pos: Pos, message: String, hint: Option<String>| SpecError {
+        file: file.to_string(),
+        pos,
+        field: String::new(),
+        message,
+        hint,
+    };
+    // No position: the file itself could not be read.
+    let unread = |e: std::io::Error| {
+        fail(
+            Pos::default(),
+            format!("cannot read the pipeline file: {e}"),
+            None,
+        )
+    };
+    let too_big = || {
+        fail(
+            Pos::default(),
+            format!(
+                "the file is larger than {} MiB, too large for a pipeline file",
+                MAX_FILE_BYTES >> 20
+            ),
+            Some("is this the pipeline file? pipeline files are a few kilobytes of YAML".into()),
+        )
+    };
+    let f = std::fs::File::open(path).map_err(unread)?;
+    if f.metadata().map_err(unread)?.len() > MAX_FILE_BYTES {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(unread)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big());
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let before = String::from_utf8_lossy(&bytes[..good]);
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        fail(
+            Pos { line, col },
+            format!(
+                "the file is not UTF-8 text: byte 0x{:02X} at offset {good} does not decode",
+                bytes[good]
+            ),
+            Some("save the pipeline file as UTF-8".into()),
+        )
+    })
 }

@@ -265,6 +265,14 @@ pub trait Stage: Sync {
     fn params(&self) -> Vec<ParamDoc>;
     /// Checks and normalises the params; every param of the kind appears in the result.
     fn resolve(&self, params: &[(String, ParamValue)]) -> Result<Canonical, ParamError>;
+    /// Checks resolved params against the resolved params of the instance's inputs, as
+    /// `(kind, params)`, when the pipeline is loaded: what can be known before running (a
+    /// checkpoint a train run will not save) fails at its YAML location, not hours into a run.
+    fn check_inputs(
+        &self,
+        params: &Canonical,
+        inputs: &[(&str, &Canonical)],
+    ) -> Result<(), ParamError>;
     /// The tables every instance returns.
     fn outputs(&self) -> Vec<TableDecl>;
     /// Whether the instance's files are published to `reports/<pipeline>/<stage>/`.
@@ -307,6 +315,14 @@ pub trait Kind: Sync {
     /// whose instances differ much in cost says how (train: env steps, per network width).
     fn work(_params: &Self::Params) -> (String, f64) {
         (String::new(), 1.0)
+    }
+    /// Checks params against the inputs' resolved params (see [`Stage::check_inputs`]); by default
+    /// nothing to check.
+    fn check_inputs(
+        _params: &Self::Params,
+        _inputs: &[(&str, &Canonical)],
+    ) -> Result<(), ParamError> {
+        Ok(())
     }
     /// The tables every instance returns.
     fn outputs() -> Vec<TableDecl>;
@@ -356,6 +372,17 @@ impl<K: Kind> Stage for K {
                 hint: None,
             }),
         }
+    }
+
+    fn check_inputs(
+        &self,
+        params: &Canonical,
+        inputs: &[(&str, &Canonical)],
+    ) -> Result<(), ParamError> {
+        // Params that do not parse back were refused by `resolve` already.
+        typed::<K>(params)
+            .ok()
+            .map_or(Ok(()), |p| K::check_inputs(&p, inputs))
     }
 
     fn outputs(&self) -> Vec<TableDecl> {

@@ -136,6 +136,10 @@ enum Frame {
     Seq(Vec<Node>, Pos),
 }
 
+/// Deepest nesting of mappings and lists a pipeline file may have. Real files nest 4 levels; the cap
+/// keeps a hostile `[[[[…` from growing a tree whose recursive drop or walk would overflow the stack.
+pub const MAX_DEPTH: usize = 64;
+
 /// Parses one YAML document into a [`Node`] tree.
 pub fn parse(text: &str) -> Result<Node, YamlError> {
     let mut parser = Parser::new_from_str(text);
@@ -188,6 +192,14 @@ pub fn parse(text: &str) -> Result<Node, YamlError> {
                 return Err(YamlError {
                     pos,
                     message: "YAML anchors (`&name`) and tags (`!tag`) are not supported in pipeline files".into(),
+                })
+            }
+            Event::SequenceStart(..) | Event::MappingStart(..) if stack.len() >= MAX_DEPTH => {
+                return Err(YamlError {
+                    pos,
+                    message: format!(
+                        "mappings and lists nest deeper than {MAX_DEPTH} levels here"
+                    ),
                 })
             }
             Event::SequenceStart(..) => {

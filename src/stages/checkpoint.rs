@@ -9,6 +9,7 @@ use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
 use crate::params::opt_counts;
+use crate::pipeline::stage::Canonical;
 use crate::table::ColumnType::{ListF32, ListF64, ListU64, Str, F64, U64};
 use crate::table::{Column, Table};
 
@@ -50,6 +51,10 @@ impl Kind for Checkpoint {
             (None, Some(v)) if v.is_empty() => err("updates", "needs at least one update"),
             _ => Ok(p),
         }
+    }
+
+    fn check_inputs(p: &CheckpointParams, inputs: &[(&str, &Canonical)]) -> Result<(), ParamError> {
+        check_selection(p, inputs)
     }
 
     fn outputs() -> Vec<TableDecl> {
@@ -144,6 +149,72 @@ impl Kind for Checkpoint {
     }
 }
 
+/// Refuses, for every `train` input, `updates` its run will not save and `steps` beyond its end
+/// (its updates × batch env steps): the run's params say both before it runs. Inputs of other kinds
+/// (a checkpoint instance's selection) are checked when the stage runs.
+pub fn check_selection(
+    selection: &CheckpointParams,
+    inputs: &[(&str, &Canonical)],
+) -> Result<(), ParamError> {
+    for (kind, params) in inputs {
+        if *kind != <super::train::Train as Kind>::KIND {
+            continue;
+        }
+        let object = (*params).clone().into_iter().collect();
+        let Ok(config) = serde_json::from_value::<TrainParams>(serde_json::Value::Object(object))
+            .map_err(|_| ())
+            .and_then(|t| t.to_config().map_err(|_| ()))
+        else {
+            // A train instance whose params do not make a run fails on its own.
+            continue;
+        };
+        let (n, batch) = (config.updates() as u64, config.batch() as u64);
+        let interval = config.checkpoint_interval as u64;
+        let saved = |j: u64| j < n && (j % interval == 0 || j + 1 == n);
+        let end = n * batch;
+        if let Some(j) = selection.updates.iter().flatten().find(|j| !saved(**j)) {
+            let why = if *j >= n {
+                format!(
+                    "update {j} is beyond the run, which has {n} updates (0 to {})",
+                    n.saturating_sub(1)
+                )
+            } else {
+                format!("update {j} has no checkpoint: the run saves every {interval} updates and its last, {}", n - 1)
+            };
+            return Err(ParamError {
+                param: "updates".into(),
+                message: why,
+                hint: Some(format!("the run saves updates {}", saved_list(n, interval))),
+            });
+        }
+        if let Some(s) = selection.steps.iter().flatten().find(|s| **s > end) {
+            return Err(ParamError {
+                param: "steps".into(),
+                message: format!(
+                    "step {s} is beyond the run, which ends at {end} env steps ({n} updates of {batch})"
+                ),
+                hint: Some(format!("give steps from 0 to {end}, or raise the train stage's total_steps")),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The updates a run of `n` updates saves every `interval` (and its last), as text: in full up to
+/// eight, else the first three, an ellipsis and the last.
+fn saved_list(n: u64, interval: u64) -> String {
+    let saved: Vec<u64> = (0..n)
+        .step_by(interval as usize)
+        .chain((n > 0 && (n - 1) % interval != 0).then(|| n - 1))
+        .collect();
+    let text = |v: &[u64]| v.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+    if saved.len() <= 8 {
+        text(&saved)
+    } else {
+        format!("{}, …, {}", text(&saved[..3]), saved[saved.len() - 1])
+    }
+}
+
 /// The saved updates that `params` choose (default: the paper's eight), each with the env step it
 /// stands for (the requested one, or `update · batch`).
 pub fn select(
@@ -190,5 +261,18 @@ fn take(c: &Column, rows: &[usize]) -> Column {
         Column::ListU64(v) => Column::ListU64(t(v, rows)),
         Column::OptI64(v) => Column::OptI64(t(v, rows)),
         Column::OptF64(v) => Column::OptF64(t(v, rows)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::saved_list;
+
+    #[test]
+    fn saved_updates_are_listed_as_the_run_saves_them() {
+        assert_eq!(saved_list(20, 10), "0, 10, 19");
+        assert_eq!(saved_list(21, 10), "0, 10, 20");
+        assert_eq!(saved_list(1, 10), "0");
+        assert_eq!(saved_list(100, 10), "0, 10, 20, …, 99");
     }
 }

@@ -147,6 +147,19 @@ impl Kind for GradientCosine {
         Some(p.seed)
     }
 
+    fn check_inputs(
+        p: &GradientParams,
+        inputs: &[(&str, &crate::pipeline::stage::Canonical)],
+    ) -> Result<(), ParamError> {
+        super::checkpoint::check_selection(
+            &CheckpointParams {
+                steps: p.steps.clone(),
+                updates: p.updates.clone(),
+            },
+            inputs,
+        )
+    }
+
     fn outputs() -> Vec<TableDecl> {
         vec![
             TableDecl::new(

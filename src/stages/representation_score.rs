@@ -198,6 +198,19 @@ impl Kind for RepresentationScore {
         Ok(p)
     }
 
+    fn check_inputs(
+        p: &RepresentationParams,
+        inputs: &[(&str, &crate::pipeline::stage::Canonical)],
+    ) -> Result<(), ParamError> {
+        super::checkpoint::check_selection(
+            &CheckpointParams {
+                steps: p.steps.clone(),
+                updates: p.updates.clone(),
+            },
+            inputs,
+        )
+    }
+
     fn outputs() -> Vec<TableDecl> {
         let scores = [
             ("spatial_score", F64),

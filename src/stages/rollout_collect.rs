@@ -204,6 +204,13 @@ impl Kind for RolloutCollect {
         (p.actions == "sample").then_some(p.seed)
     }
 
+    fn check_inputs(
+        p: &RolloutParams,
+        inputs: &[(&str, &crate::pipeline::stage::Canonical)],
+    ) -> Result<(), ParamError> {
+        super::checkpoint::check_selection(&p.selection(), inputs)
+    }
+
     fn outputs() -> Vec<TableDecl> {
         vec![
             TableDecl::new(

@@ -1,0 +1,3 @@
+name: p
+stages:
+  t: {kind: trÿain}

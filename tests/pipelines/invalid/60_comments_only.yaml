@@ -1,0 +1,3 @@
+# a pipeline file with nothing but comments
+
+# and blank lines

@@ -1,0 +1,3 @@
+﻿name: p
+stagess:
+  t: {kind: train}

@@ -1,0 +1,7 @@
+name: p
+stages:
+  t:
+    kind: train
+    params:
+      seed: 1
+      seed: 2

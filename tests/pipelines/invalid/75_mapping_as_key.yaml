@@ -1,0 +1,5 @@
+name: p
+? {a: 1}
+: 2
+stages:
+  t: {kind: train}

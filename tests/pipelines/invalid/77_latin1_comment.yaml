@@ -1,0 +1,4 @@
+name: p
+# café au lait
+stages:
+  t: {kind: train}
