@@ -85,11 +85,11 @@ pub fn load_pipeline(args: &PipelineArgs) -> Result<mwm_pipe::pipeline::Pipeline
                 .map_err(anyhow::Error::msg)
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(mwm_pipe::pipeline::load_file(
-        &args.file,
-        &overrides,
-        &registry(),
-    )?)
+    let p = mwm_pipe::pipeline::load_file(&args.file, &overrides, &registry())?;
+    for w in &p.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(p)
 }
 
 pub fn statuses(

@@ -18,8 +18,23 @@ pub struct Args {
 pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
     let p = load_pipeline(&args.pipeline)?;
     let st = statuses(&p, dirs, check_of(args.verify));
+    // Columns as wide as their longest entry: kind names run to 20 characters.
+    let wn = p
+        .stages
+        .iter()
+        .map(|s| s.name.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(5);
+    let wk = p
+        .stages
+        .iter()
+        .map(|s| s.kind.kind().len())
+        .max()
+        .unwrap_or(0)
+        .max(4);
     println!(
-        "{:<20} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "{:<wn$}  {:<wk$} {:>8} {:>8} {:>8} {:>8}",
         "stage", "kind", "cached", "missing", "stale", "damaged"
     );
     for (si, s) in p.stages.iter().enumerate() {
@@ -32,7 +47,7 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
             .collect();
         let c = |l: &str| mine.iter().filter(|s| s.label() == l).count();
         println!(
-            "{:<20} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            "{:<wn$}  {:<wk$} {:>8} {:>8} {:>8} {:>8}",
             s.name,
             s.kind.kind(),
             c("cached"),

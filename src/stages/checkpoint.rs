@@ -5,11 +5,12 @@
 //! indices directly; `steps: [...]` picks, per requested env step `s`, the saved update `j` minimising
 //! `|j · batch − s|` (a checkpoint after update `j` is plotted at `j · batch`, §D.5; earlier on ties).
 
-use super::common::select;
+use super::common::{check_against_inputs, select};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::run::{Checkpoints, ObsRms};
 use crate::params::CheckpointSelection;
+use crate::pipeline::stage::Canonical;
 
 pub struct Checkpoint;
 
@@ -25,6 +26,13 @@ impl Kind for Checkpoint {
     fn normalize(p: CheckpointSelection) -> Result<CheckpointSelection, ParamError> {
         p.check()?;
         Ok(p)
+    }
+
+    fn check_inputs(
+        p: &CheckpointSelection,
+        inputs: &[(&str, &Canonical)],
+    ) -> Result<(), ParamError> {
+        check_against_inputs(p, inputs)
     }
 
     fn outputs() -> Vec<TableDecl> {

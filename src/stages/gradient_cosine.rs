@@ -127,6 +127,13 @@ impl Kind for GradientCosine {
         Some(p.seed)
     }
 
+    fn check_inputs(
+        p: &GradientParams,
+        inputs: &[(&str, &crate::pipeline::stage::Canonical)],
+    ) -> Result<(), ParamError> {
+        super::common::check_against_inputs(&p.selection, inputs)
+    }
+
     fn outputs() -> Vec<TableDecl> {
         vec![Cosines::decl(), Summary::decl(), RunningMean::decl()]
     }

@@ -179,6 +179,13 @@ impl Kind for RepresentationScore {
         Ok(p)
     }
 
+    fn check_inputs(
+        p: &RepresentationParams,
+        inputs: &[(&str, &crate::pipeline::stage::Canonical)],
+    ) -> Result<(), ParamError> {
+        super::common::check_against_inputs(&p.selection, inputs)
+    }
+
     fn outputs() -> Vec<TableDecl> {
         vec![Maps::decl(), Scores::decl(), AgentScores::decl()]
     }

@@ -128,6 +128,13 @@ impl Kind for RolloutCollect {
         (p.actions == "sample").then_some(p.seed)
     }
 
+    fn check_inputs(
+        p: &RolloutParams,
+        inputs: &[(&str, &crate::pipeline::stage::Canonical)],
+    ) -> Result<(), ParamError> {
+        super::common::check_against_inputs(&p.selection, inputs)
+    }
+
     fn outputs() -> Vec<TableDecl> {
         vec![Trajectories::decl(), Episodes::decl()]
     }
