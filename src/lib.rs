@@ -5,6 +5,7 @@ pub mod agent;
 pub mod analysis;
 pub mod aux_tasks;
 pub mod bench;
+pub mod interrupt;
 pub mod maze;
 pub mod params;
 pub mod pipeline;

@@ -512,6 +512,10 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // SIGINT / SIGTERM: remove this process's temporaries and exit 130 / 143 (before any thread).
+    if let Err(e) = mwm_pipe::interrupt::install() {
+        eprintln!("warning: cannot install the SIGINT/SIGTERM handlers: {e}");
+    }
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {

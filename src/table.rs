@@ -549,12 +549,23 @@ impl Table {
             .set_key_value_metadata(Some(kv))
             .build();
         let tmp = temp_name(path);
-        let file = std::fs::File::create(&tmp).map_err(|e| io(&e))?;
-        let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| io(&e))?;
-        writer.write(&batch).map_err(|e| io(&e))?;
-        let file = writer.into_inner().map_err(|e| io(&e))?;
-        file.sync_all().map_err(|e| io(&e))?;
-        std::fs::rename(&tmp, path).map_err(|e| io(&e))
+        let guard = crate::interrupt::register(tmp.clone());
+        let written = (|| {
+            let file = std::fs::File::create(&tmp)?;
+            let mut writer = ArrowWriter::try_new(file, schema, Some(props))?;
+            writer.write(&batch)?;
+            writer.into_inner()?.sync_all()?;
+            Ok::<(), Box<dyn std::error::Error>>(())
+        })();
+        let done = match written {
+            Ok(()) => guard.finish(|| std::fs::rename(&tmp, path).map_err(|e| io(&e))),
+            Err(e) => Err(io(&e)),
+        };
+        if done.is_err() {
+            // A full disk must not stay full of our own temporaries.
+            let _ = std::fs::remove_file(&tmp);
+        }
+        done
     }
 
     /// Reads a Parquet table written by [`Table::write_parquet`] (or any flat Parquet file of the
@@ -694,16 +705,27 @@ pub fn temp_name(path: &Path) -> std::path::PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()))
+    // The host too: on a shared filesystem a leftover is only judged by a process of its host
+    // (`Store::sweep`).
+    let host = crate::pipeline::lock::hostname();
+    path.with_file_name(format!(".{name}.{host}.{}.{n}.tmp", std::process::id()))
 }
 
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
+/// On failure (a full disk) the temporary is removed, and a signal removes it too
+/// ([`crate::interrupt`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = temp_name(path);
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    std::fs::rename(&tmp, path)
+    let guard = crate::interrupt::register(tmp.clone());
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        f.write_all(bytes)?;
+        f.sync_all()
+    });
+    let done = written.and_then(|()| guard.finish(|| std::fs::rename(&tmp, path)));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done
 }
 
 #[cfg(test)]

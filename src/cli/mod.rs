@@ -246,6 +246,16 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
         self.line(message.to_string());
     }
 
+    fn notice(&self, message: &str) {
+        // Shown even with --quiet.
+        match &self.multi {
+            Some(m) => {
+                let _ = m.println(message);
+            }
+            None => eprintln!("{message}"),
+        }
+    }
+
     fn warning(&self, id: &str, message: &str) {
         // Shown even with --quiet.
         match &self.multi {

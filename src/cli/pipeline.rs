@@ -87,7 +87,14 @@ fn statuses(
     check: Check,
 ) -> Vec<mwm_pipe::pipeline::plan::Status> {
     use mwm_pipe::pipeline::{plan, store::Store};
-    let state = plan::RunState::load(&dirs.runs, &p.name);
+    let state = plan::RunState::read(&dirs.runs, &p.name).unwrap_or_else(|why| {
+        eprintln!(
+            "warning: {why}: the reasons instances are stale are unknown (they show as missing); \
+             the next run keeps it as {} and writes a new one",
+            plan::RunState::unreadable_path(&dirs.runs, &p.name).display()
+        );
+        plan::RunState::default()
+    });
     plan::plan(p, &Store::new(&dirs.store), &state, check)
 }
 
@@ -493,7 +500,13 @@ fn run_loaded(
         "{ran} ran, {cached} cached, {failed} failed{skipped_text} in {:.1} s",
         summary.seconds
     );
-    Ok(if failed > 0 {
+    if let Some(why) = &summary.bookkeeping {
+        eprintln!(
+            "error: the run's records (state.json, manifests, published files) were not all \
+             written: {why}"
+        );
+    }
+    Ok(if failed > 0 || summary.bookkeeping.is_some() {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
@@ -693,6 +706,14 @@ pub fn gc(
         }
     }
     let store = Store::new(&dirs.store);
+    if !dry_run {
+        for t in store.sweep() {
+            println!(
+                "removed {} (a temporary of a process that no longer runs)",
+                t.display()
+            );
+        }
+    }
     let mut removed = 0;
     for (kind, key) in store.entries()? {
         if referenced.contains(&(kind.clone(), key.clone())) {

@@ -86,6 +86,9 @@ pub trait Observer: Sync {
     /// What an executor is doing that concerns no single instance's computation (jobs submitted,
     /// jobs of an earlier run adopted).
     fn note(&self, _message: &str) {}
+    /// What the user should see even when progress is off (`--quiet`): that a run resumes an
+    /// interrupted one.
+    fn notice(&self, _message: &str) {}
 }
 
 /// The result of a run.
@@ -94,6 +97,9 @@ pub struct Summary {
     /// `(instance index, outcome)` for every selected instance.
     pub outcomes: Vec<(usize, Outcome)>,
     pub seconds: f64,
+    /// Why the run's own records (`state.json`, manifests, published files) could not be written
+    /// (a full disk): the outcomes above still hold, and the store is as they say.
+    pub bookkeeping: Option<String>,
 }
 
 impl Summary {
@@ -191,6 +197,15 @@ pub fn execute(
             log: log.clone(),
         }
     };
+    // A complete entry is used without its lock (it exists whole or not at all), so a complete
+    // store on a read-only mount runs to "all cached"; what is not complete is locked and
+    // re-checked, as another process may be computing it.
+    if !force
+        && store.exists(kind.kind(), &inst.key)
+        && store.verify(kind.kind(), &inst.key).is_ok()
+    {
+        return Outcome::Cached;
+    }
     let _lock = match store.lock(kind.kind(), &inst.key) {
         Ok(l) => l,
         Err(e) => return fail(e.to_string()),
@@ -329,6 +344,71 @@ pub(crate) fn stage_indices(
         .collect()
 }
 
+/// Prepares a run: removes the temporaries dead processes of this host left in the store and in
+/// `data/runs/<pipeline>/`, says so when an earlier run of this pipeline on this host ended without
+/// finishing (a signal, a SIGKILL: its marker is still there) — this run then resumes it — and
+/// marks this run as in progress with `data/runs/<pipeline>/.running-<host>-<pid>`, which it
+/// removes when it ends. Returns the marker; none where the folder is read-only (such a run can
+/// only find its instances cached).
+fn mark_running(
+    p: &Pipeline,
+    dirs: &Dirs,
+    wanted: &[bool],
+    observer: &dyn Observer,
+) -> Option<PathBuf> {
+    let store = Store::new(&dirs.store);
+    let run_dir = dirs.runs.join(&p.name);
+    let mut swept = store.sweep();
+    swept.extend(super::store::sweep_dir(&run_dir));
+    if let Some(first) = swept.first() {
+        observer.notice(&format!(
+            "removed {} temporaries that processes which no longer run left behind (e.g. {})",
+            swept.len(),
+            first.display()
+        ));
+    }
+    let prefix = format!(".running-{}-", super::lock::hostname());
+    let mut interrupted = 0;
+    for e in std::fs::read_dir(&run_dir).into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let pid = name.strip_prefix(&prefix).and_then(|p| p.parse().ok());
+        if pid.is_some_and(|pid| !super::lock::pid_alive(pid)) {
+            interrupted += 1;
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    if interrupted > 0 {
+        let mine: Vec<usize> = (0..p.instances.len()).filter(|&i| wanted[i]).collect();
+        let kind = |i: usize| p.stages[p.instances[i].stage].kind.kind();
+        let stored = mine
+            .iter()
+            .filter(|&&i| store.exists(kind(i), &p.instances[i].key))
+            .count();
+        let partial = mine
+            .iter()
+            .filter(|&&i| {
+                !store.exists(kind(i), &p.instances[i].key)
+                    && store.work_dir(kind(i), &p.instances[i].key).is_dir()
+            })
+            .count();
+        let from_work = if partial > 0 {
+            format!(", {partial} continue from the work they saved")
+        } else {
+            String::new()
+        };
+        observer.notice(&format!(
+            "resuming: an earlier run of {} was interrupted; {stored} of {} instances already \
+             stored{from_work}",
+            p.name,
+            mine.len()
+        ));
+    }
+    std::fs::create_dir_all(&run_dir).ok()?;
+    let marker = run_dir.join(format!("{prefix}{}", std::process::id()));
+    std::fs::write(&marker, format!("{}\n", now_unix())).ok()?;
+    Some(marker)
+}
+
 /// Runs the pipeline; afterwards writes `state.json`, the per-stage manifests and published files.
 pub fn run(
     p: &Pipeline,
@@ -359,6 +439,7 @@ pub fn run(
             }
         }
     }
+    let marker = mark_running(p, dirs, &wanted, observer);
     let mut budget = jobs;
     // Keys being computed: an instance whose key another instance of this run is computing (two
     // studies' stages naming one agent) waits for it and then finds it stored, instead of holding a
@@ -436,10 +517,27 @@ pub fn run(
         .filter(|(i, _)| opts.upstream || only.contains(&p.instances[*i].stage))
         .filter_map(|(i, o)| o.map(|o| (i, o)))
         .collect();
-    finish(p, dirs)?;
+    let mut bookkeeping = finish(p, dirs, observer).err().map(|e| e.to_string());
+    let run_dir = dirs.runs.join(&p.name);
+    if bookkeeping.is_some()
+        && outcomes.iter().all(|(_, o)| *o == Outcome::Cached)
+        && !writable(&run_dir)
+    {
+        // Nothing was computed and the records cannot be written here: a complete store on a
+        // read-only folder, which is fine to read results from.
+        observer.notice(&format!(
+            "{} is read-only: its manifests were not updated (nothing was computed)",
+            run_dir.display()
+        ));
+        bookkeeping = None;
+    }
+    if let Some(m) = marker {
+        let _ = std::fs::remove_file(m);
+    }
     Ok(Summary {
         outcomes,
         seconds: start.elapsed().as_secs_f64(),
+        bookkeeping,
     })
 }
 
@@ -480,12 +578,32 @@ fn axis_column(values: Vec<Scalar>) -> Column {
 
 /// Bookkeeping after a run: `state.json`, `data/runs/<pipeline>/<stage>.parquet` manifests and
 /// `reports/<pipeline>/<stage>/` copies of published files.
-pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
+///
+/// Nothing is written that already holds what it would hold, so a run that changed nothing
+/// writes nothing (a complete store on a read-only folder). An unreadable `state.json` is not
+/// silently replaced: it is kept as `state.json.unreadable` and the observer is warned.
+pub fn finish(p: &Pipeline, dirs: &Dirs, observer: &dyn Observer) -> Result<(), ExecError> {
     let store = Store::new(&dirs.store);
-    let mut state = RunState::load(&dirs.runs, &p.name);
     let io = |path: &Path, e: &dyn std::fmt::Display| ExecError::Io {
         path: path.display().to_string(),
         message: e.to_string(),
+    };
+    let mut state = match RunState::read(&dirs.runs, &p.name) {
+        Ok(s) => s,
+        Err(why) => {
+            let aside = super::plan::RunState::unreadable_path(&dirs.runs, &p.name);
+            let from = RunState::path(&dirs.runs, &p.name);
+            std::fs::rename(&from, &aside).map_err(|e| io(&from, &e))?;
+            observer.warning(
+                &p.name,
+                &format!(
+                    "{why}; the reasons `plan` gave for stale instances are lost (they show as \
+                     missing); kept as {} and replaced by a state rebuilt from the store",
+                    aside.display()
+                ),
+            );
+            RunState::default()
+        }
     };
     let run_dir = dirs.runs.join(&p.name);
     std::fs::create_dir_all(&run_dir).map_err(|e| io(&run_dir, &e))?;
@@ -562,8 +680,10 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
                     }
                 }
                 for f in &meta.files {
-                    std::fs::copy(dir.join(&f.name), dest.join(&f.name))
-                        .map_err(|e| io(&dest, &e))?;
+                    let (from, to) = (dir.join(&f.name), dest.join(&f.name));
+                    if !same_bytes(&from, &to) {
+                        std::fs::copy(&from, &to).map_err(|e| io(&to, &e))?;
+                    }
                 }
                 let rel = dest
                     .strip_prefix(dirs.reports.join(&p.name))
@@ -594,17 +714,43 @@ pub fn finish(p: &Pipeline, dirs: &Dirs) -> Result<(), ExecError> {
             t.columns.push((name, Column::Str(v)));
         }
         let path = run_dir.join(format!("{}.parquet", s.name));
-        t.write_parquet(&path).map_err(|e| io(&path, &e))?;
+        if Table::read_parquet(&path).ok().as_ref() != Some(&t) {
+            t.write_parquet(&path).map_err(|e| match e {
+                // Its message names the path already.
+                crate::table::TableError::Io { path, message } => ExecError::Io { path, message },
+                e => io(&path, &e),
+            })?;
+        }
     }
     if !published.is_empty() {
         let top = dirs.reports.join(&p.name).join("index.html");
         let page = top_page(p, &dirs.reports.join(&p.name), &published, &loose)
             .map_err(|e| io(&top, &e))?;
-        crate::table::write_atomic(&top, page.as_bytes()).map_err(|e| io(&top, &e))?;
+        if std::fs::read(&top).ok().as_deref() != Some(page.as_bytes()) {
+            crate::table::write_atomic(&top, page.as_bytes()).map_err(|e| io(&top, &e))?;
+        }
     }
     state
         .save(&dirs.runs, &p.name)
         .map_err(|e| io(&run_dir, &e))
+}
+
+/// Whether this process may write into `dir` (false on a read-only mount or without permission).
+fn writable(dir: &Path) -> bool {
+    use std::os::unix::ffi::OsStrExt;
+    let Ok(c) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
+        return false;
+    };
+    // SAFETY: access(2) reads the NUL-terminated path this function owns.
+    unsafe { libc::access(c.as_ptr(), libc::W_OK) == 0 }
+}
+
+/// Whether two files hold the same bytes (false if either is unreadable).
+fn same_bytes(a: &Path, b: &Path) -> bool {
+    match (std::fs::read(a), std::fs::read(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }
 
 /// `reports/<pipeline>/index.html`: the one published page itself (its figures are embedded; a

@@ -70,7 +70,8 @@ pub fn hostname() -> String {
     String::from_utf8_lossy(&buf[..end]).into_owned()
 }
 
-fn pid_alive(pid: u32) -> bool {
+/// Whether process `pid` of this host exists.
+pub fn pid_alive(pid: u32) -> bool {
     let Ok(pid) = libc::pid_t::try_from(pid) else {
         return false;
     };
@@ -107,6 +108,8 @@ pub struct KeyLock {
     line: String,
     stop: Option<mpsc::Sender<()>>,
     heart: Option<std::thread::JoinHandle<()>>,
+    /// A signal removes the owner file too (the kernel releases the flock).
+    _registered: crate::interrupt::Registered,
 }
 
 impl Drop for KeyLock {
@@ -159,10 +162,14 @@ pub fn lock(dir: &Path, key: &str, timing: LockTiming) -> Result<KeyLock, String
     let nonce = (u64::from(std::process::id()) << 32) ^ (n << 30) ^ u64::from(clock);
     let line = owner_line(&host, nonce);
     let tmp = dir.join(format!(".{key}.owner.{host}.{}.{n}", std::process::id()));
-    std::fs::write(&tmp, &line).map_err(|e| io(&tmp, e))?;
-    let taken = acquire(&tmp, &owner, &host, timing);
+    let registered_tmp = crate::interrupt::register(tmp.clone());
+    let taken = std::fs::write(&tmp, &line)
+        .map_err(|e| io(&tmp, e))
+        .and_then(|()| acquire(&tmp, &owner, &host, timing));
     let _ = std::fs::remove_file(&tmp);
+    drop(registered_tmp);
     taken?;
+    let registered = crate::interrupt::register_owner(owner.clone(), line.clone());
     let (stop, rx) = mpsc::channel::<()>();
     let beat_path = owner.clone();
     let beat_line = line.clone();
@@ -176,6 +183,7 @@ pub fn lock(dir: &Path, key: &str, timing: LockTiming) -> Result<KeyLock, String
         line,
         stop: Some(stop),
         heart: Some(heart),
+        _registered: registered,
     })
 }
 
@@ -232,6 +240,20 @@ fn acquire(tmp: &Path, owner: &Path, host: &str, timing: LockTiming) -> Result<(
         }
         std::thread::sleep(timing.poll);
     }
+}
+
+/// Removes the owner file `owner` if its holder is a process of this host that no longer exists
+/// (as a waiter would break it; `Store::sweep` uses it for keys nobody waits on). Returns whether
+/// it did.
+pub fn clear_dead_owner(owner: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(owner) else {
+        return false;
+    };
+    let dead = parse_owner(&text).is_some_and(|(h, pid)| h == hostname() && !pid_alive(pid));
+    if dead {
+        break_stale(owner, &text);
+    }
+    dead && !owner.exists()
 }
 
 /// Moves a stale owner file aside (rename is atomic: of several breakers one moves it), and puts it

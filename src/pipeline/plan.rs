@@ -33,21 +33,41 @@ impl RunState {
         runs_dir.join(pipeline).join("state.json")
     }
 
-    /// The recorded state, or empty if there is none (an unreadable file is treated as none: it
-    /// only explains staleness, it never decides what is cached).
+    /// The recorded state, or empty if there is none or it is unreadable (it only explains
+    /// staleness, it never decides what is cached; [`RunState::read`] says why it is unreadable).
     pub fn load(runs_dir: &Path, pipeline: &str) -> RunState {
-        std::fs::read_to_string(Self::path(runs_dir, pipeline))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or_default()
+        Self::read(runs_dir, pipeline).unwrap_or_default()
     }
 
+    /// The recorded state (empty if there is none), or why the file that is there is none: the
+    /// text names the file.
+    pub fn read(runs_dir: &Path, pipeline: &str) -> Result<RunState, String> {
+        let path = Self::path(runs_dir, pipeline);
+        let text = match std::fs::read(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(RunState::default()),
+            Err(e) => return Err(format!("{}: unreadable: {e}", path.display())),
+        };
+        serde_json::from_slice(&text)
+            .map_err(|e| format!("{}: not a run state ({e})", path.display()))
+    }
+
+    /// Where [`super::exec::finish`] keeps an unreadable `state.json` before writing a new one.
+    pub fn unreadable_path(runs_dir: &Path, pipeline: &str) -> PathBuf {
+        runs_dir.join(pipeline).join("state.json.unreadable")
+    }
+
+    /// Writes the state (atomically; not at all when the file already holds it, so a run over a
+    /// read-only folder that changed nothing writes nothing).
     pub fn save(&self, runs_dir: &Path, pipeline: &str) -> std::io::Result<()> {
         let path = Self::path(runs_dir, pipeline);
+        let json = serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?;
+        if std::fs::read(&path).is_ok_and(|old| old == json) {
+            return Ok(());
+        }
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)?;
         }
-        let json = serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?;
         crate::table::write_atomic(&path, &json)
     }
 }

@@ -665,10 +665,11 @@ pub fn run(
             _ => None,
         })
         .collect();
-    exec::finish(p, dirs)?;
+    let bookkeeping = exec::finish(p, dirs, observer).err().map(|e| e.to_string());
     Ok(Summary {
         outcomes,
         seconds: start.elapsed().as_secs_f64(),
+        bookkeeping,
     })
 }
 

@@ -168,6 +168,80 @@ fn listing(dir: &Path) -> Vec<(String, PathBuf, bool)> {
     out
 }
 
+/// The pid of the process of `host` that made the temporary `name`, if `name` is one:
+/// `.tmp-<key>-<host>-<pid>` (an entry being written; `.tmp-<key>-<pid>` from versions before the
+/// host was recorded counts as this host's), `.<key>.owner[.stale].<host>.<pid>.<n>` (a lock
+/// owner file being linked or broken) and `.<file>.<host>.<pid>.<n>.tmp`
+/// ([`crate::table::temp_name`]).
+fn temp_owner(name: &str, host: &str) -> Option<u32> {
+    let body = name.strip_prefix('.')?;
+    if let Some(rest) = body.strip_prefix("tmp-") {
+        let (key, rest) = rest.split_at_checked(32)?;
+        let rest = rest.strip_prefix('-').filter(|_| is_key(key))?;
+        return match rest.rsplit_once('-') {
+            Some((h, pid)) if h == host => pid.parse().ok(),
+            Some(_) => None,
+            None => rest.parse().ok(),
+        };
+    }
+    let (rest, tmp_file) = match body.strip_suffix(".tmp") {
+        Some(r) => (r, true),
+        None => (body, false),
+    };
+    let mut it = rest.rsplitn(3, '.');
+    let (_n, pid, before) = (
+        it.next()?.parse::<u64>().ok()?,
+        it.next()?.parse::<u32>().ok()?,
+        it.next()?,
+    );
+    let made_here = before.strip_suffix(host)?.strip_suffix('.')?;
+    let is_owner_temp = made_here
+        .strip_suffix(".owner")
+        .or_else(|| made_here.strip_suffix(".owner.stale"))
+        .is_some_and(is_key);
+    (tmp_file || is_owner_temp).then_some(pid)
+}
+
+/// [`Store::sweep`] of one folder (also used on `data/runs/<pipeline>/`, whose manifests are
+/// written atomically).
+pub fn sweep_dir(dir: &Path) -> Vec<PathBuf> {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let host = super::lock::hostname();
+    let mut removed = Vec::new();
+    for e in rd.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let owner_of = name
+            .strip_prefix('.')
+            .and_then(|n| n.strip_suffix(".owner"))
+            .is_some_and(is_key);
+        if owner_of {
+            if super::lock::clear_dead_owner(&e.path()) {
+                removed.push(e.path());
+            }
+            continue;
+        }
+        let Some(pid) = temp_owner(&name, &host) else {
+            continue;
+        };
+        if super::lock::pid_alive(pid) {
+            continue;
+        }
+        let path = e.path();
+        let gone = if path.is_dir() {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        if gone.is_ok() {
+            removed.push(path);
+        }
+    }
+    removed.sort();
+    removed
+}
+
 /// Seconds since the Unix epoch.
 pub fn now_unix() -> f64 {
     std::time::SystemTime::now()
@@ -351,21 +425,47 @@ impl Store {
         Ok(Some(dest))
     }
 
-    /// Writes an instance's output as a complete entry (temporary folder, then rename).
-    pub fn commit(&self, mut meta: Meta, output: &StageOutput) -> Result<Meta, StoreError> {
+    /// Writes an instance's output as a complete entry (temporary folder, then rename). On
+    /// failure (a full disk) the temporary folder is removed again, and so it is when a signal
+    /// ends the process ([`crate::interrupt`]); one a SIGKILL leaves, [`Store::sweep`] removes.
+    pub fn commit(&self, meta: Meta, output: &StageOutput) -> Result<Meta, StoreError> {
         let kind_dir = self.root.join(&meta.kind);
         std::fs::create_dir_all(&kind_dir).map_err(|e| io(&kind_dir, e))?;
-        let tmp = kind_dir.join(format!(".tmp-{}-{}", meta.key, std::process::id()));
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
+        let tmp = kind_dir.join(format!(
+            ".tmp-{}-{}-{}",
+            meta.key,
+            super::lock::hostname(),
+            std::process::id()
+        ));
+        let guard = crate::interrupt::register(tmp.clone());
+        let done = self.commit_via(&tmp, meta, output, guard);
+        if done.is_err() && tmp.exists() {
+            let _ = std::fs::remove_dir_all(&tmp);
         }
-        std::fs::create_dir_all(&tmp).map_err(|e| io(&tmp, e))?;
+        done
+    }
+
+    fn commit_via(
+        &self,
+        tmp: &Path,
+        mut meta: Meta,
+        output: &StageOutput,
+        guard: crate::interrupt::Registered,
+    ) -> Result<Meta, StoreError> {
+        if tmp.exists() {
+            std::fs::remove_dir_all(tmp).map_err(|e| io(tmp, e))?;
+        }
+        std::fs::create_dir_all(tmp).map_err(|e| io(tmp, e))?;
         meta.tables.clear();
         meta.files.clear();
         for t in &output.tables {
             let name = format!("{}.parquet", t.name);
             let path = tmp.join(&name);
-            t.write_parquet(&path).map_err(|e| io(&path, e))?;
+            t.write_parquet(&path).map_err(|e| match e {
+                // Its message names the path already.
+                crate::table::TableError::Io { path, message } => StoreError::Io { path, message },
+                e => io(&path, e),
+            })?;
             let (bytes, blake3) = hash_file(&path)?;
             meta.tables.push(FileRecord {
                 name,
@@ -384,17 +484,42 @@ impl Store {
                 rows: None,
             });
         }
-        let json = serde_json::to_vec_pretty(&meta).map_err(|e| io(&tmp, e))?;
-        crate::table::write_atomic(&tmp.join("meta.json"), &json).map_err(|e| io(&tmp, e))?;
+        let json = serde_json::to_vec_pretty(&meta).map_err(|e| io(tmp, e))?;
+        let meta_path = tmp.join("meta.json");
+        crate::table::write_atomic(&meta_path, &json).map_err(|e| io(&meta_path, e))?;
         let dest = self.entry_dir(&meta.kind, &meta.key);
         if dest.exists() {
             self.retire(&meta.kind, &meta.key)?;
         }
-        std::fs::rename(&tmp, &dest).map_err(|e| io(&dest, e))?;
-        if let Ok(dir) = File::open(&kind_dir) {
+        guard.finish(|| std::fs::rename(tmp, &dest).map_err(|e| io(&dest, e)))?;
+        if let Ok(dir) = File::open(self.root.join(&meta.kind)) {
             let _ = dir.sync_all();
         }
         Ok(meta)
+    }
+
+    /// Removes the temporaries that processes of this host which no longer exist left in the
+    /// store (a SIGKILL, a power cut): `.tmp-*` entry folders, lock owner files and their
+    /// temporaries, and `.tmp` files of atomic writes, in every kind's folder, its `.cache` and the folders in that. A live process's own are
+    /// never touched, nor another host's (its pids mean nothing here), nor `.work-*` folders
+    /// (resumable work). Returns what it removed; what it cannot remove (a read-only store) it
+    /// leaves.
+    pub fn sweep(&self) -> Vec<PathBuf> {
+        let mut removed = Vec::new();
+        for (_, kind_dir, is_dir) in listing(&self.root) {
+            if is_dir {
+                removed.extend(sweep_dir(&kind_dir));
+                let cache = kind_dir.join(".cache");
+                removed.extend(sweep_dir(&cache));
+                // Caches keep their own folders (the report's `figures/`).
+                for (_, sub, is_dir) in listing(&cache) {
+                    if is_dir {
+                        removed.extend(sweep_dir(&sub));
+                    }
+                }
+            }
+        }
+        removed
     }
 
     /// Every complete entry as `(kind, key)`.
@@ -420,5 +545,34 @@ impl Store {
         }
         out.sort();
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::temp_owner;
+
+    const KEY: &str = "0123456789abcdef0123456789abcdef";
+
+    #[test]
+    fn temporaries_are_told_by_name_with_their_host_and_pid() {
+        let h = "node-1.example.org";
+        for (name, pid) in [
+            (format!(".tmp-{KEY}-{h}-42"), Some(42)),
+            (format!(".tmp-{KEY}-42"), Some(42)),
+            (format!(".tmp-{KEY}-other-7"), None),
+            (format!(".{KEY}.owner.{h}.42.0"), Some(42)),
+            (format!(".{KEY}.owner.stale.{h}.42.3"), Some(42)),
+            (format!(".{KEY}.owner.other.42.0"), None),
+            (format!(".train.parquet.{h}.42.9.tmp"), Some(42)),
+            (format!(".train.parquet.other.42.9.tmp"), None),
+            (format!(".work-{KEY}"), None),
+            (format!(".{KEY}.lock"), None),
+            (format!(".{KEY}.owner"), None),
+            (format!(".tmp-nothex-{h}-42"), None),
+            (KEY.to_string(), None),
+        ] {
+            assert_eq!(temp_owner(&name, h), pid, "{name}");
+        }
     }
 }

@@ -197,7 +197,9 @@ pub fn load(entry: &Path, decls: &[TableDecl]) -> Option<Cached> {
     })
 }
 
-/// Draws a figure into a temporary folder beside `entry` and renames it into place.
+/// Draws a figure into a temporary folder beside `entry` and renames it into place. On failure
+/// (a full disk) the temporary folder is removed, as it is when a signal ends the process; one a
+/// SIGKILL leaves, `Store::sweep` removes (its name carries host and pid).
 pub fn draw_into(
     figure: &dyn Figure,
     src: &Sources,
@@ -210,8 +212,28 @@ pub fn draw_into(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = parent.join(format!(".tmp-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let tmp = parent.join(format!(
+        ".tmp-{name}-{}-{}",
+        crate::pipeline::lock::hostname(),
+        std::process::id()
+    ));
+    let guard = crate::interrupt::register(tmp.clone());
+    let drawn = draw_via(figure, src, style, entry, &tmp, guard);
+    if drawn.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    drawn
+}
+
+fn draw_via(
+    figure: &dyn Figure,
+    src: &Sources,
+    style: &Style,
+    entry: &Path,
+    tmp: &Path,
+    guard: crate::interrupt::Registered,
+) -> Result<Cached, FigureError> {
+    let _ = std::fs::remove_dir_all(tmp);
     let files_dir = tmp.join("files");
     std::fs::create_dir_all(&files_dir).map_err(|e| io(&files_dir, e))?;
     let drawing = figure.draw(src, style, &files_dir)?;
@@ -219,7 +241,7 @@ pub fn draw_into(
     let (caption, tables, skipped) = match drawing {
         Drawing::Drawn { caption, tables } => (caption, tables, None),
         Drawing::Skipped(why) => {
-            std::fs::write(tmp.join(SKIPPED), &why).map_err(|e| io(&tmp, e))?;
+            std::fs::write(tmp.join(SKIPPED), &why).map_err(|e| io(tmp, e))?;
             (String::new(), Vec::new(), Some(why))
         }
     };
@@ -242,7 +264,7 @@ pub fn draw_into(
             })?;
         }
     }
-    std::fs::write(tmp.join(CAPTION), &caption).map_err(|e| io(&tmp, e))?;
+    std::fs::write(tmp.join(CAPTION), &caption).map_err(|e| io(tmp, e))?;
     let mut files = Vec::new();
     for e in std::fs::read_dir(&files_dir)
         .map_err(|e| io(&files_dir, e))?
@@ -261,10 +283,10 @@ pub fn draw_into(
         ));
     }
     files.sort();
-    std::fs::write(tmp.join(DONE), b"").map_err(|e| io(&tmp, e))?;
-    if std::fs::rename(&tmp, entry).is_err() {
+    std::fs::write(tmp.join(DONE), b"").map_err(|e| io(tmp, e))?;
+    if guard.finish(|| std::fs::rename(tmp, entry)).is_err() {
         // Another report drew the same key meanwhile: its copy is as good as ours.
-        let _ = std::fs::remove_dir_all(&tmp);
+        let _ = std::fs::remove_dir_all(tmp);
     }
     let tables = decls
         .iter()
