@@ -565,7 +565,7 @@ mod tests {
             (format!(".{KEY}.owner.stale.{h}.42.3"), Some(42)),
             (format!(".{KEY}.owner.other.42.0"), None),
             (format!(".train.parquet.{h}.42.9.tmp"), Some(42)),
-            (format!(".train.parquet.other.42.9.tmp"), None),
+            (".train.parquet.other.42.9.tmp".to_string(), None),
             (format!(".work-{KEY}"), None),
             (format!(".{KEY}.lock"), None),
             (format!(".{KEY}.owner"), None),
