@@ -40,6 +40,14 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
         }
     }
     let store = Store::new(&dirs.store);
+    if !dry_run {
+        for t in store.sweep() {
+            println!(
+                "removed {} (a temporary of a process that no longer runs)",
+                t.display()
+            );
+        }
+    }
     let mut removed = 0;
     for (kind, key) in store.entries()? {
         if referenced.contains(&(kind.clone(), key.clone())) {

@@ -98,7 +98,14 @@ pub fn statuses(
     check: Check,
 ) -> Vec<mwm_pipe::pipeline::plan::Status> {
     use mwm_pipe::pipeline::{plan, store::Store};
-    let state = plan::RunState::load(&dirs.runs, &p.name);
+    let state = plan::RunState::read(&dirs.runs, &p.name).unwrap_or_else(|why| {
+        eprintln!(
+            "warning: {why}: the reasons instances are stale are unknown (they show as missing); \
+             the next run keeps it as {} and writes a new one",
+            plan::RunState::unreadable_path(&dirs.runs, &p.name).display()
+        );
+        plan::RunState::default()
+    });
     plan::plan(p, &Store::new(&dirs.store), &state, check)
 }
 

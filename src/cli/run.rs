@@ -140,7 +140,13 @@ pub fn run_loaded(
         "{ran} ran, {cached} cached, {failed} failed{skipped_text} in {:.1} s",
         summary.seconds
     );
-    Ok(if failed > 0 {
+    if let Some(why) = &summary.bookkeeping {
+        eprintln!(
+            "error: the run's records (state.json, manifests, published files) were not all \
+             written: {why}"
+        );
+    }
+    Ok(if failed > 0 || summary.bookkeeping.is_some() {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
