@@ -1,0 +1,165 @@
+//! The figure guard: a tiny study that makes every figure of the report draw, each figure's PNG
+//! pinned per (figure id, version) in tests/fixtures/figure_guard.json. A figure whose PNG changes
+//! while its `version` stays fails here, naming the figure to bump; a bumped figure needs new pins
+//! (`MWM_PIPE_UPDATE_PINS=1 cargo test --release --test figure_guard`). Drawing code shared by
+//! several figures (src/report/) is covered too: a change there fails every figure it alters.
+//!
+//! As in tests/version_guard.rs, exact digests are compared on machines with the CPU features the
+//! pins were made with (glibc picks libm variants by CPU feature, which may move a pixel); elsewhere
+//! each figure must still be drawn, with its PNG's width and height as pinned.
+
+use mwm_pipe::pipeline::exec::{self, Dirs, Observer, Outcome, RunOptions};
+use mwm_pipe::pipeline::spec::load;
+use mwm_pipe::pipeline::store::{Meta, Store};
+use mwm_pipe::progress::{Progress, Silent};
+use mwm_pipe::report::figs::FIGURES;
+use mwm_pipe::stages::REGISTRY;
+use mwm_pipe::table::Table;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Control, a numerical task, a categorical one, FW+QP and a reward task, two seeds each (Fig. 8's
+/// box plots and t-tests need two agents a condition), trained past the 20,000 env steps the loss
+/// and learning-curve figures skip.
+const PIPELINE: &str = "name: figures
+matrix:
+  seed: [1, 2]
+  aux: [none, goal_distance, faced_wall, faced_wall+quadrant_position, explore_bonus]
+defaults:
+  train: {envs: 20, minibatches: 4, total_steps: 25600, variant: 4_wall_colors}
+stages:
+  train: {kind: train, foreach: [seed, aux], params: {seed: '${seed}', aux: '${aux}'}}
+  checkpoints: {kind: checkpoint, foreach: [seed, aux], inputs: [train], params: {updates: [0, 79]}}
+  rollouts: {kind: rollout-collect, foreach: [seed, aux], where: {seed: [1]}, inputs: [checkpoints], params: {starts: representation_rim}}
+  model: {kind: strategy-model, params: {labels: tests/fixtures/labels-small, trees: 10}}
+  strategies: {kind: classify, foreach: [seed, aux], where: {seed: [1]}, inputs: [rollouts, model]}
+  representation: {kind: representation-score, foreach: [seed, aux], where: {seed: [1]}, inputs: [checkpoints, strategies]}
+  gradients:
+    kind: gradient-cosine
+    foreach: [seed, aux]
+    where: {seed: [1], aux: [goal_distance, explore_bonus]}
+    inputs: [checkpoints]
+    params: {warmup_batches: 1, warmup_steps: 4, batches: 2, batch_steps: 4, reference_batches: 1, reference_steps: 8}
+  biology: {kind: compare-to-biology, inputs: [strategies]}
+  report: {kind: report, inputs: [train, strategies, representation, gradients, biology]}
+";
+
+struct Quiet;
+
+impl Observer for Quiet {
+    fn started(&self, _id: &str) -> Box<dyn Progress + Send> {
+        Box::new(Silent)
+    }
+    fn finished(&self, _id: &str, _outcome: &Outcome) {}
+}
+
+fn pins_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/figure_guard.json")
+}
+
+/// The CPU features that select libm variants (as tests/version_guard.rs).
+fn features() -> String {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let mut f = vec!["x86_64"];
+        if std::arch::is_x86_feature_detected!("avx2") {
+            f.push("avx2");
+        }
+        if std::arch::is_x86_feature_detected!("fma") {
+            f.push("fma");
+        }
+        f.join("+")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::env::consts::ARCH.to_string()
+    }
+}
+
+/// Width and height from a PNG's IHDR chunk.
+fn png_size(png: &[u8]) -> (u32, u32) {
+    assert!(png.len() >= 24 && &png[..8] == b"\x89PNG\r\n\x1a\n", "not a PNG");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    (be(&png[16..20]), be(&png[20..24]))
+}
+
+/// `figure@version` → {blake3, width, height} of its PNG, from the report entry; every figure
+/// must have been drawn.
+fn figures() -> BTreeMap<String, Value> {
+    let tmp = tempfile::tempdir().unwrap();
+    let dirs = Dirs::under(&tmp.path().join("data"), &tmp.path().join("reports"));
+    let p = load(PIPELINE, "figures.yaml", &[], &REGISTRY).unwrap();
+    let summary = exec::run(&p, &dirs, &RunOptions::default(), &Quiet).unwrap();
+    assert_eq!(
+        summary.count(|o| matches!(o, Outcome::Ran { .. })),
+        p.instances.len(),
+        "{:?}",
+        summary.outcomes
+    );
+    let store = Store::new(&dirs.store);
+    let report = p
+        .instances
+        .iter()
+        .find(|i| p.stages[i.stage].kind.kind() == "report")
+        .unwrap();
+    let dir = store.entry_dir("report", &report.key);
+    let meta: Meta =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("meta.json")).unwrap()).unwrap();
+    assert!(meta.tables.iter().any(|t| t.name == "figures.parquet"));
+    let index = Table::read_parquet(&dir.join("figures.parquet")).unwrap();
+    let ids = index.strs("figure").unwrap();
+    let status = index.strs("status").unwrap();
+    let notes = index.strs("note").unwrap();
+    let mut out = BTreeMap::new();
+    for fig in FIGURES {
+        let k = ids.iter().position(|i| i == fig.id()).unwrap();
+        assert_eq!(
+            status[k],
+            "drawn",
+            "the figure guard's study must make every figure draw; {} was skipped: {}",
+            fig.id(),
+            notes[k]
+        );
+        let png = std::fs::read(dir.join(format!("{}.png", fig.id()))).unwrap();
+        let (width, height) = png_size(&png);
+        out.insert(
+            format!("{}@{}", fig.id(), fig.version()),
+            json!({"blake3": blake3::hash(&png).to_hex().to_string(), "width": width, "height": height}),
+        );
+    }
+    out
+}
+
+#[test]
+fn every_figure_s_png_matches_the_pins_for_its_version() {
+    let got = figures();
+    if std::env::var_os("MWM_PIPE_UPDATE_PINS").is_some() {
+        let pins = json!({"cpu_features": features(), "figures": got});
+        std::fs::write(
+            pins_path(),
+            serde_json::to_string_pretty(&pins).unwrap() + "\n",
+        )
+        .unwrap();
+        return;
+    }
+    let pins: Value = serde_json::from_str(&std::fs::read_to_string(pins_path()).unwrap()).unwrap();
+    let exact = pins["cpu_features"] == features();
+    for (fv, png) in &got {
+        let id = fv.split('@').next().unwrap();
+        let Some(pinned) = pins["figures"].get(fv) else {
+            panic!(
+                "no pins for {fv}: a new figure or a bumped version; check its drawing and pin it with \
+                 MWM_PIPE_UPDATE_PINS=1 cargo test --release --test figure_guard"
+            );
+        };
+        let same = pinned["width"] == png["width"]
+            && pinned["height"] == png["height"]
+            && (!exact || pinned["blake3"] == png["blake3"]);
+        assert!(
+            same,
+            "the PNG of figure `{id}` changed (pinned {pinned}, now {png}) but its version did not: \
+             bump the version of `{id}` (src/report/figs/), then re-pin with MWM_PIPE_UPDATE_PINS=1"
+        );
+    }
+}
