@@ -1,6 +1,7 @@
 //! Small statistics shared by the analyses and reports: Student-t confidence intervals (statrs,
 //! checked against scipy), ordinary least squares with R² (scipy's `linregress`) and the
-//! two-sample Student t-test (scipy's `ttest_ind`).
+//! two-sample Student t-test (scipy's `ttest_ind`), and the percentiles and box-plot statistics
+//! the figures draw (NumPy's `percentile`, matplotlib's `boxplot`).
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -106,9 +107,94 @@ pub fn ttest_from_summary(a: (f64, f64, usize), b: (f64, f64, usize)) -> Option<
     Some((t, (2.0 * dist.sf(t.abs())).min(1.0)))
 }
 
+/// NumPy's `percentile(v, q)` with the default linear method (`sorted` ascending, non-empty).
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q / 100.0 * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// NumPy's `median` of unsorted values (NaN for none).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    percentile(&s, 50.0)
+}
+
+/// `[whisker low, q1, median, q3, whisker high]` of the finite values, as matplotlib's `boxplot`
+/// (whis = 1.5: whiskers at the furthest values within 1.5 IQR of the box); `None` without a
+/// finite value.
+pub fn box_stats(values: &[f64]) -> Option<[f64; 5]> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let (q1, med, q3) = (
+        percentile(&v, 25.0),
+        percentile(&v, 50.0),
+        percentile(&v, 75.0),
+    );
+    let iqr = q3 - q1;
+    let lo = v
+        .iter()
+        .copied()
+        .find(|x| *x >= q1 - 1.5 * iqr)
+        .unwrap_or(q1);
+    let hi = v
+        .iter()
+        .rev()
+        .copied()
+        .find(|x| *x <= q3 + 1.5 * iqr)
+        .unwrap_or(q3);
+    Some([lo, q1, med, q3, hi])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn percentiles_interpolate_linearly_between_ranks() {
+        // Rank position q/100 · (n − 1): for [10, 20, 30, 40], 25 % sits at 0.75 → 10 + 0.75 · 10.
+        let v = [10.0, 20.0, 30.0, 40.0];
+        assert_eq!(percentile(&v, 25.0), 17.5);
+        assert_eq!(percentile(&v, 0.0), 10.0);
+        assert_eq!(percentile(&v, 100.0), 40.0);
+        // 90 % at 2.7 → 30 + 0.7 · 10.
+        assert!((percentile(&v, 90.0) - 37.0).abs() < 1e-12);
+        assert_eq!(percentile(&[5.0], 75.0), 5.0);
+        // Even count: the mean of the middle two; odd: the middle one; unsorted input is sorted.
+        assert_eq!(median(&[40.0, 10.0, 30.0, 20.0]), 25.0);
+        assert_eq!(median(&[3.5, -1.0, 7.0, 2.0, 2.0, 9.0, 0.25]), 2.0);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn box_stats_follow_numpy_percentiles_and_matplotlib_whiskers() {
+        // Quartiles of [1, 2, 3, 4, 100] at ranks 1, 2, 3 = [2, 3, 4]; IQR 2, so the upper whisker
+        // stops at 4 (the last value ≤ 4 + 3) and 100 is an outlier, not drawn.
+        assert_eq!(
+            box_stats(&[100.0, 3.0, 1.0, 4.0, 2.0]),
+            Some([1.0, 2.0, 3.0, 4.0, 4.0])
+        );
+        // [-50, 0, 1, 2, 3]: q1 0, q3 2, IQR 2; -50 < 0 − 3 is an outlier, the whisker stops at 0.
+        assert_eq!(
+            box_stats(&[3.0, 2.0, 1.0, 0.0, -50.0]),
+            Some([0.0, 0.0, 1.0, 2.0, 3.0])
+        );
+        // Non-finite values are dropped before the quartiles.
+        assert_eq!(
+            box_stats(&[f64::NAN, 4.0, f64::INFINITY, 2.0]),
+            Some([2.0, 2.5, 3.0, 3.5, 4.0])
+        );
+        assert_eq!(box_stats(&[f64::NAN]), None);
+        assert_eq!(box_stats(&[]), None);
+    }
 
     #[test]
     fn confidence_interval_matches_scipy() {

@@ -1,6 +1,7 @@
 //! The arena figure (the paper's Fig. 1A / Fig. 2): walls in their colours, the poster, the invisible
 //! platform outlined, the agent as a triangle and its 12 sight lines.
 
+use super::draw::draw_err;
 use super::FigureError;
 use crate::maze::arena::{poster_segment, Colour, Side, POSTER_THICKNESS};
 use crate::maze::geometry::{GOAL_CORNER, GOAL_SIDE, MAX_LEN, NUM_RAYS};
@@ -52,15 +53,14 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
-    root.fill(&BLACK).map_err(e)?;
+    root.fill(&BLACK).map_err(draw_err)?;
     let (title, arena) = root.split_vertically(TITLE);
     title
         .titled(
             variant.paper_name(),
             ("sans-serif", 24).into_font().color(&WHITE),
         )
-        .map_err(e)?;
+        .map_err(draw_err)?;
     // Arena units → pixels, y pointing up.
     let px = |x: f64, y: f64| {
         (
@@ -90,7 +90,9 @@ where
             (r[0].0 + grow[0].0, r[0].1 + grow[0].1),
             (r[1].0 + grow[1].0, r[1].1 + grow[1].1),
         ];
-        arena.draw(&Rectangle::new(r, colour.filled())).map_err(e)?;
+        arena
+            .draw(&Rectangle::new(r, colour.filled()))
+            .map_err(draw_err)?;
     }
     if let Some(side) = layout.poster {
         let s = poster_segment(side);
@@ -105,7 +107,7 @@ where
         };
         arena
             .draw(&Rectangle::new(r, rgb(Colour::Yellow).filled()))
-            .map_err(e)?;
+            .map_err(draw_err)?;
     }
     let [gx, gy] = GOAL_CORNER;
     let goal = rect(gx, gy, gx + GOAL_SIDE, gy + GOAL_SIDE);
@@ -114,7 +116,7 @@ where
             goal,
             rgb(Colour::Invisible).stroke_width(2),
         ))
-        .map_err(e)?;
+        .map_err(draw_err)?;
 
     let mut env = MazeEnv::new(EnvConfig::new(layout), 0);
     env.start_episode(pose);
@@ -129,7 +131,7 @@ where
                 vec![px(pose.x, pose.y), end],
                 WHITE.stroke_width(1),
             ))
-            .map_err(e)?;
+            .map_err(draw_err)?;
     }
     let size = 10.0;
     let tip = px(pose.x, pose.y);
@@ -142,6 +144,6 @@ where
             vec![tip, base(-0.3), base(0.3)],
             rgb(Colour::Yellow).filled(),
         ))
-        .map_err(e)?;
+        .map_err(draw_err)?;
     Ok(())
 }

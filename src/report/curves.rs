@@ -1,6 +1,7 @@
 //! Learning-curve figure (the paper's Figs. 3, 6, 8): mean episode length over env steps per
 //! condition, with a ±1 SD band over agents.
 
+use super::draw::{draw_err, Glyph, InsideLegend, Swatch};
 use super::FigureError;
 use crate::analysis::curves::SmoothedCurves;
 use plotters::coord::Shift;
@@ -41,8 +42,7 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
-    root.fill(&WHITE).map_err(e)?;
+    root.fill(&WHITE).map_err(draw_err)?;
     let x_max = series
         .iter()
         .filter_map(|s| s.curves.grid.last().copied())
@@ -53,16 +53,16 @@ where
         .x_label_area_size(44)
         .y_label_area_size(56)
         .build_cartesian_2d(0.0..x_max, 0.0..205.0)
-        .map_err(e)?;
+        .map_err(draw_err)?;
     chart
         .configure_mesh()
         .x_desc("environment steps")
         .y_desc("episode length (steps)")
-        .x_label_formatter(&|v| super::figs::plot::steps_label(*v))
+        .x_label_formatter(&|v| super::draw::steps_label(*v))
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(e)?;
+        .map_err(draw_err)?;
     for (k, s) in series.iter().enumerate() {
         let colour = super::tasks::colour(k);
         let c = s.curves;
@@ -80,34 +80,31 @@ where
                 band,
                 colour.mix(0.2).filled(),
             )))
-            .map_err(e)?;
+            .map_err(draw_err)?;
         let label = format!("{} (n = {})", s.label, c.per_agent.len());
         let points: Vec<(f64, f64)> = (from..c.grid.len())
             .map(|i| (c.grid[i], c.mean[i]))
             .collect();
-        let legend = move |(x, y): (i32, i32)| {
-            PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-        };
+        let legend = move |at| Glyph::new(Swatch::line(2), colour, at);
         if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(points, 8, 5, colour.stroke_width(2)))
-                .map_err(e)?
+                .map_err(draw_err)?
                 .label(label)
                 .legend(legend);
         } else {
             chart
                 .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-                .map_err(e)?
+                .map_err(draw_err)?
                 .label(label)
                 .legend(legend);
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", font))
-        .draw()
-        .map_err(e)?;
-    Ok(())
+    InsideLegend {
+        position: SeriesLabelPosition::MiddleRight,
+        margin: 10,
+        background: 0.85,
+        border: BLACK.into(),
+    }
+    .draw(&mut chart, font)
 }

@@ -30,10 +30,10 @@ macro_rules! render_file {
 
 pub mod arena;
 pub mod curves;
+pub mod draw;
 pub mod figs;
 pub mod figure;
 pub mod page;
-pub mod panels;
 pub mod strategies;
 pub mod tasks;
 

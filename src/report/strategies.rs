@@ -2,6 +2,7 @@
 //! one panel per condition (the paper's Figs. 5, 9, 10), and one example episode per strategy
 //! (Fig. 3).
 
+use super::draw::draw_err;
 use super::FigureError;
 use crate::analysis::images::{contact_sheet, trajectory_image, Image};
 use crate::analysis::strategy::Strategy;
@@ -38,15 +39,14 @@ fn draw_usage<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
-    root.fill(&WHITE).map_err(e)?;
+    root.fill(&WHITE).map_err(draw_err)?;
     let (head, body) = root.split_vertically(40);
     head.draw_text(
         title,
         &("sans-serif", 22).into_font().color(&BLACK),
         (12, 8),
     )
-    .map_err(e)?;
+    .map_err(draw_err)?;
     let (body, legend) = body.split_vertically(body.dim_in_pixel().1 - 30);
     let rows = usage.len().div_ceil(cols).max(1);
     let panels = body.split_evenly((rows, cols));
@@ -61,7 +61,7 @@ where
             .x_label_area_size(36)
             .y_label_area_size(40)
             .build_cartesian_2d(0.0..(n - 1).max(1) as f64, 0.0..1.0)
-            .map_err(e)?;
+            .map_err(draw_err)?;
         let steps: Vec<u64> = u.checkpoints.iter().map(|c| c.0).collect();
         chart
             .configure_mesh()
@@ -71,12 +71,12 @@ where
                 let k = v.round() as usize;
                 steps
                     .get(k)
-                    .map_or_else(String::new, |&s| super::figs::plot::steps_label(s as f64))
+                    .map_or_else(String::new, |&s| super::draw::steps_label(s as f64))
             })
             .y_desc("fraction of episodes")
             .x_desc("environment steps")
             .draw()
-            .map_err(e)?;
+            .map_err(draw_err)?;
         let fractions: Vec<[f64; 5]> = u
             .checkpoints
             .iter()
@@ -104,7 +104,7 @@ where
                     poly,
                     RGBColor(r, g, b).filled(),
                 )))
-                .map_err(e)?;
+                .map_err(draw_err)?;
             below = above;
         }
     }
@@ -116,14 +116,14 @@ where
                 [(x, 8), (x + 16, 24)],
                 RGBColor(r, g, b).filled(),
             ))
-            .map_err(e)?;
+            .map_err(draw_err)?;
         legend
             .draw_text(
                 s.display(),
                 &("sans-serif", 15).into_font().color(&BLACK),
                 (x + 22, 8),
             )
-            .map_err(e)?;
+            .map_err(draw_err)?;
     }
     Ok(())
 }

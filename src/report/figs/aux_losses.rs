@@ -5,8 +5,8 @@
 
 use crate::analysis::curves::{ewm_mean, interpolate};
 use crate::pipeline::stage::TableDecl;
+use crate::report::draw::{line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
-use crate::report::panels::{line_panel, Curve, LineAxes};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
 use crate::table::ColumnType::{Str, F64, U64};

@@ -1,8 +1,8 @@
 //! Fig. 16: spatial vs non-spatial strategy use early and late in learning, for mice, humans and
 //! RL agents (§J), from compare-to-biology inputs' `fractions`.
 
-use super::plot::{self, input_err, legend_row, Key};
 use crate::pipeline::stage::TableDecl;
+use crate::report::draw::{self, input_err, legend_row, row, Zero};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::colour;
 use crate::report::FigureError;
@@ -197,21 +197,21 @@ where
     DB::ErrorType: 'static,
 {
     let font = style.font(1.0);
-    root.fill(&WHITE).map_err(plot::draw_err)?;
+    root.fill(&WHITE).map_err(draw::draw_err)?;
     let (head, body) = root.split_vertically(font * 2 + 12);
     head.draw(&Text::new(
         "Spatial vs non-spatial strategies, early and late in learning",
         (12, 8),
         ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
     ))
-    .map_err(plot::draw_err)?;
+    .map_err(draw::draw_err)?;
     let (legend, body) = body.split_vertically(font * 2 + 8);
     let (spatial, other) = (colour(0), RGBColor(190, 190, 190));
     legend_row(
         &legend,
         &[
-            ("spatial".into(), spatial, Key::Line(false)),
-            ("non-spatial".into(), other, Key::Line(false)),
+            ("spatial".into(), spatial, row::line(false)),
+            ("non-spatial".into(), other, row::line(false)),
         ],
         font,
     )?;
@@ -228,13 +228,13 @@ where
             .x_label_area_size(font * 3)
             .y_label_area_size(font * 4)
             .build_cartesian_2d(-0.6..(n as f64 - 0.4), 0.0..1.0)
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         let labels: Vec<String> = mine
             .iter()
             .map(|b| {
                 let many = mine.iter().any(|o| o.source != b.source);
                 let phase = match b.env_steps {
-                    Some(s) => format!("{} ({} steps)", b.phase, plot::steps_label(s as f64)),
+                    Some(s) => format!("{} ({} steps)", b.phase, draw::steps_label(s as f64)),
                     None => b.phase.clone(),
                 };
                 if many {
@@ -257,12 +257,12 @@ where
                     String::new()
                 }
             })
-            .y_label_formatter(&|v| plot::tick(*v, 1))
+            .y_label_formatter(&|v| draw::tick(*v, 1, Zero::Unsigned))
             .y_desc("fraction of episodes / trials")
             .label_style(("sans-serif", font))
             .axis_desc_style(("sans-serif", font))
             .draw()
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         if mine.is_empty() {
             let (w, h) = area.dim_in_pixel();
             for (j, line) in ["no values shipped", "(the paper states none)"]
@@ -280,7 +280,7 @@ where
                         .color(&RGBColor(110, 110, 110))
                         .pos(Pos::new(HPos::Center, VPos::Center)),
                 ))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
             }
             continue;
         }
@@ -292,7 +292,7 @@ where
                     Rectangle::new([(x - 0.3, 0.0), (x + 0.3, s)], spatial.filled()),
                     Rectangle::new([(x - 0.3, s), (x + 0.3, 1.0)], other.filled()),
                 ])
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
             let at = chart.backend_coord(&(x, s));
             let inside = s > 0.12;
             root.draw(&Text::new(
@@ -306,7 +306,7 @@ where
                         if inside { VPos::Top } else { VPos::Bottom },
                     )),
             ))
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         }
     }
     Ok(())

@@ -4,12 +4,13 @@
 //! (representation-score `agent` table, mean ± 1 SD over agents). Series are the train param `aux`.
 
 use super::performance::{
-    agents_by_condition, boxes, compare, curve, is_control, median, phase_values, test_rows,
-    tests_decl, tests_table, Agents, LATE,
+    agents_by_condition, boxes, compare, curve, is_control, phase_values, test_rows, tests_decl,
+    tests_table, Agents, LATE,
 };
+use crate::analysis::stats::median;
 use crate::pipeline::stage::TableDecl;
+use crate::report::draw::{box_panel, line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
-use crate::report::panels::{box_panel, line_panel, Curve, LineAxes};
 use crate::report::tasks::{colour, condition};
 use crate::report::FigureError;
 use plotters::coord::Shift;

@@ -4,10 +4,13 @@
 //! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
 //! with the running exponential mean (α = 0.3 over the per-count means).
 
-use super::plot::{self, input_err, legend_row, marker, steps_label, whisker, Key};
 use crate::analysis::gradients::running_mean;
 use crate::analysis::stats::mean_ci;
 use crate::pipeline::stage::{value_text, TableDecl};
+use crate::report::draw::{
+    self, error_bar, input_err, legend_row, marker, row, steps_label, Glyph, InsideLegend, Swatch,
+    Zero,
+};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
@@ -262,7 +265,7 @@ where
     DB::ErrorType: 'static,
 {
     let font = style.font(1.0);
-    root.fill(&WHITE).map_err(plot::draw_err)?;
+    root.fill(&WHITE).map_err(draw::draw_err)?;
     let (w, _) = root.dim_in_pixel();
     let (head, body) = root.split_vertically(font * 2 + 12 + font * 2 + 10);
     head.draw(&Text::new(
@@ -270,20 +273,20 @@ where
         (12, 6),
         ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
     ))
-    .map_err(plot::draw_err)?;
+    .map_err(draw::draw_err)?;
     let (_, legend) = head.split_vertically(font * 2 + 6);
-    let mut entries: Vec<(String, RGBColor, Key)> = tasks
+    let mut entries: Vec<(String, RGBColor, Swatch)> = tasks
         .iter()
         .enumerate()
         .map(|(k, t)| {
             (
                 format!("{} (n = {})", t.name, t.agents),
                 colour(k + 1),
-                Key::Marker(t.condition.category),
+                row::marker(t.condition.category),
             )
         })
         .collect();
-    entries.push(("paper (§K.6)".into(), RGBColor(120, 120, 120), Key::Hollow));
+    entries.push(("paper (§K.6)".into(), RGBColor(120, 120, 120), row::HOLLOW));
     legend_row(&legend, &entries, font)?;
     let (a, b) = body.split_horizontally(w * 62 / 100);
     let paper: Vec<f64> = tasks.iter().filter_map(|t| paper_pooled(&t.name)).collect();
@@ -300,7 +303,7 @@ where
         .x_label_area_size(font * 3 + 6)
         .y_label_area_size(font * 5)
         .build_cartesian_2d(-0.5..(n as f64 - 0.5), y0..y1)
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     let labels = steps.clone();
     chart
         .configure_mesh()
@@ -317,13 +320,13 @@ where
                 String::new()
             }
         })
-        .y_label_formatter(&|v| plot::tick(*v, 2))
+        .y_label_formatter(&|v| draw::tick(*v, 2, Zero::Unsigned))
         .x_desc("checkpoint (environment steps)")
         .y_desc("cosine similarity")
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     zero_line(&mut chart, -0.5, n as f64 - 0.5)?;
     let m = tasks.len() as f64;
     let width = 0.7 / m.max(1.0);
@@ -338,7 +341,7 @@ where
             let (px, plo) = chart.backend_coord(&(x, lo));
             let (_, phi) = chart.backend_coord(&(x, hi));
             let (_, pm) = chart.backend_coord(&(x, mean));
-            whisker(root, px, plo, phi, c)?;
+            error_bar(root, px, plo, phi, c)?;
             marker(root, t.condition.category, (px, pm), 5, c)?;
         }
     }
@@ -354,7 +357,7 @@ where
         .x_label_area_size(font * 3 + 6)
         .y_label_area_size(font * 5)
         .build_cartesian_2d(-0.6..(m - 0.4), y0..y1)
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     chart
         .configure_mesh()
         .light_line_style(WHITE)
@@ -368,13 +371,13 @@ where
                 String::new()
             }
         })
-        .y_label_formatter(&|v| plot::tick(*v, 2))
+        .y_label_formatter(&|v| draw::tick(*v, 2, Zero::Unsigned))
         .x_desc("auxiliary task")
         .y_desc("cosine similarity")
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     zero_line(&mut chart, -0.6, m - 0.4)?;
     for (j, (t, rows)) in tasks.iter().zip(cis).enumerate() {
         let c = colour(j + 1);
@@ -382,13 +385,13 @@ where
             let (px, plo) = chart.backend_coord(&(j as f64 - 0.1, lo));
             let (_, phi) = chart.backend_coord(&(j as f64 - 0.1, hi));
             let (_, pm) = chart.backend_coord(&(j as f64 - 0.1, mean));
-            whisker(root, px, plo, phi, c)?;
+            error_bar(root, px, plo, phi, c)?;
             marker(root, t.condition.category, (px, pm), 6, c)?;
         }
         if let Some(p) = paper_pooled(&t.name) {
             let at = chart.backend_coord(&(j as f64 + 0.15, p));
             root.draw(&Circle::new(at, 6, RGBColor(120, 120, 120).stroke_width(2)))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         }
     }
     Ok(())
@@ -413,7 +416,7 @@ where
             4,
             RGBColor(90, 90, 90).stroke_width(1),
         ))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     Ok(())
 }
 
@@ -603,14 +606,14 @@ where
     DB::ErrorType: 'static,
 {
     let font = style.font(1.0);
-    root.fill(&WHITE).map_err(plot::draw_err)?;
+    root.fill(&WHITE).map_err(draw::draw_err)?;
     let (head, body) = root.split_vertically(font * 2 + 14);
     head.draw(&Text::new(
         "Cosine(RL + bonus gradient, pure-bonus gradient) vs goal rewards in the batch",
         (12, 8),
         ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
     ))
-    .map_err(plot::draw_err)?;
+    .map_err(draw::draw_err)?;
     let areas = body.split_evenly((1, panels.len()));
     for (p, area) in panels.iter().zip(&areas) {
         let x_max = p.points.iter().map(|q| q.0 as f64).fold(40.0f64, f64::max) + 2.0;
@@ -629,18 +632,18 @@ where
             .x_label_area_size(font * 3)
             .y_label_area_size(font * 4)
             .build_cartesian_2d(-1.0..x_max, -1.1..1.1)
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         chart
             .configure_mesh()
             .light_line_style(WHITE)
-            .x_label_formatter(&|v| plot::tick(*v, 0))
-            .y_label_formatter(&|v| plot::tick(*v, 1))
+            .x_label_formatter(&|v| draw::tick(*v, 0, Zero::Unsigned))
+            .y_label_formatter(&|v| draw::tick(*v, 1, Zero::Unsigned))
             .x_desc("goal rewards in the batch")
             .y_desc("cosine similarity")
             .label_style(("sans-serif", font))
             .axis_desc_style(("sans-serif", font))
             .draw()
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         zero_line(&mut chart, -1.0, x_max)?;
         let dot = colour(0);
         chart
@@ -649,20 +652,28 @@ where
                     .iter()
                     .map(|&(n, c)| Circle::new((n as f64, c), 3, dot.mix(0.45).filled())),
             )
-            .map_err(plot::draw_err)?
+            .map_err(draw::draw_err)?
             .label("one batch")
-            .legend(move |(x, y)| Circle::new((x + 9, y), 3, dot.filled()));
+            .legend(move |at| {
+                Glyph::new(
+                    Swatch::Circle {
+                        dx: 9,
+                        r: 3,
+                        filled: true,
+                    },
+                    dot,
+                    at,
+                )
+            });
         let orange = colour(1);
         chart
             .draw_series(LineSeries::new(
                 p.run.iter().map(|r| (r.0 as f64, r.3)),
                 orange.stroke_width(3),
             ))
-            .map_err(plot::draw_err)?
+            .map_err(draw::draw_err)?
             .label("running mean (EWM α = 0.3)")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], orange.stroke_width(3))
-            });
+            .legend(move |at| Glyph::new(Swatch::line(3), orange, at));
         if let Some(c) = p.crossing {
             let grey = RGBColor(90, 90, 90);
             chart
@@ -672,20 +683,17 @@ where
                     4,
                     grey.stroke_width(1),
                 ))
-                .map_err(plot::draw_err)?
+                .map_err(draw::draw_err)?
                 .label(format!("crosses 0 at ≈{c:.1}"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(1))
-                });
+                .legend(move |at| Glyph::new(Swatch::line(1), grey, at));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", font))
-            .draw()
-            .map_err(plot::draw_err)?;
+        InsideLegend {
+            position: SeriesLabelPosition::UpperRight,
+            margin: 10,
+            background: 0.9,
+            border: BLACK.into(),
+        }
+        .draw(&mut chart, font)?;
     }
     Ok(())
 }

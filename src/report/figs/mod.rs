@@ -8,7 +8,6 @@ pub mod fwqp;
 pub mod gradients;
 pub mod learning;
 pub mod performance;
-pub mod plot;
 pub mod representation;
 pub mod strategy;
 

@@ -5,11 +5,11 @@
 //! param `aux` (paper names), whatever the report's `group_by`.
 
 use crate::analysis::curves::{smooth, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING};
-use crate::analysis::stats::{mean, sample_sd, ttest_ind};
+use crate::analysis::stats::{mean, median, sample_sd, ttest_ind};
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::SKIP_POINTS;
+use crate::report::draw::{box_panel, line_panel, BoxItem, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
-use crate::report::panels::{box_panel, line_panel, BoxItem, Curve, LineAxes};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
 use crate::table::ColumnType::{OptF64, Str, F64, U64};
@@ -95,15 +95,6 @@ pub fn compare(task: &[f64], control: &[f64]) -> Option<(f64, f64, &'static str,
         BETTER
     };
     Some((t, p, stars(p), colour))
-}
-
-pub fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    crate::report::panels::percentile(&s, 50.0)
 }
 
 /// One row of `performance_tests`.

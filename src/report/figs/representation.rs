@@ -6,9 +6,11 @@
 //! agent score (§I.6, R²). Within a panel no two groups share a colour and a marker: colours count
 //! within a category, markers tell the categories apart.
 
-use super::plot::{self, colour_bar, diverging, input_err, legend_row, steps_label, Key};
 use crate::analysis::stats::{mean, sample_sd as sd};
 use crate::pipeline::stage::{InputInstance, TableDecl};
+use crate::report::draw::{
+    self, colour_bar, diverging, input_err, legend_row, row, steps_label, Swatch,
+};
 use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
@@ -381,7 +383,7 @@ where
             .draw_series(at.map(|e| e + Circle::new((0, 0), size, colour.filled())))
             .map(|_| ()),
     }
-    .map_err(plot::draw_err)
+    .map_err(draw::draw_err)
 }
 
 /// Every unit's score of one kind over all agents and checkpoints.
@@ -636,7 +638,7 @@ where
     DB::ErrorType: 'static,
 {
     let font = style.font(1.0);
-    root.fill(&WHITE).map_err(plot::draw_err)?;
+    root.fill(&WHITE).map_err(draw::draw_err)?;
     let (_, h) = root.dim_in_pixel();
     let title = match score {
         Score::Spatial => "Spatial representations of the first actor layer (actor0, 16 units)",
@@ -648,18 +650,18 @@ where
         (12, 8),
         ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
     ))
-    .map_err(plot::draw_err)?;
+    .map_err(draw::draw_err)?;
     let (maps, rest) = body.split_vertically(h * 36 / 100);
     draw_maps(&maps, ex, score, font)?;
     let (legend, charts) = rest.split_vertically(font * 2 + 10);
-    let mut entries: Vec<(String, RGBColor, Key)> = c
+    let mut entries: Vec<(String, RGBColor, Swatch)> = c
         .groups
         .iter()
         .map(|g| {
             let n = c.agents.iter().filter(|a| a.group == g.key).count();
             let key = match g.category {
-                Category::Control => Key::Line(g.label == "Control"),
-                cat => Key::Marker(cat),
+                Category::Control => row::line(g.label == "Control"),
+                cat => row::marker(cat),
             };
             (format!("{} (n = {n})", g.label), g.colour, key)
         })
@@ -667,7 +669,7 @@ where
     entries.push((
         "paper at 2.4M steps (§K.7)".to_string(),
         RGBColor(90, 90, 90),
-        Key::Hollow,
+        row::HOLLOW,
     ));
     legend_row(&legend, &entries, font)?;
     let panels = panels(&c.groups);
@@ -726,7 +728,7 @@ where
             (w / 2, 2),
             bold.pos(Pos::new(HPos::Center, VPos::Top)),
         ))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
         p.draw(&Text::new(
             format!(
                 "{} = {:.3} (seed {}, unit {})",
@@ -738,7 +740,7 @@ where
             (w / 2, 2 + line),
             text.pos(Pos::new(HPos::Center, VPos::Top)),
         ))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
         let top = 2 * line + 8;
         let side = (w - 24).min(h - top - 4).max(10);
         let (x0, y0) = ((w - side) / 2, top);
@@ -755,13 +757,13 @@ where
                         RGBColor(200, 200, 200)
                     };
                     p.draw(&Rectangle::new([(xa, ya), (xb, yb)], fill.filled()))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                 }
                 p.draw(&Rectangle::new(
                     [(x0, y0), (x0 + side, y0 + side)],
                     BLACK.stroke_width(1),
                 ))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
             }
             Score::Direction => {
                 let (cx, cy) = (x0 + side / 2, y0 + side / 2);
@@ -779,9 +781,9 @@ where
                         RGBColor(200, 200, 200)
                     };
                     p.draw(&Circle::new(at, 5, fill.filled()))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                     p.draw(&Circle::new(at, 5, RGBColor(160, 160, 160).stroke_width(1)))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                 }
                 for (positive, col) in [
                     (true, RGBColor(178, 24, 43)),
@@ -794,18 +796,18 @@ where
                         cy - (l * a.sin()).round() as i32,
                     );
                     p.draw(&PathElement::new(vec![(cx, cy), tip], col.stroke_width(3)))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                     for d in [2.6f64, -2.6] {
                         let b = (
                             tip.0 + (9.0 * (a + d).cos()).round() as i32,
                             tip.1 - (9.0 * (a + d).sin()).round() as i32,
                         );
                         p.draw(&PathElement::new(vec![tip, b], col.stroke_width(3)))
-                            .map_err(plot::draw_err)?;
+                            .map_err(draw::draw_err)?;
                     }
                 }
                 p.draw(&Circle::new((cx, cy), 2, BLACK.filled()))
-                    .map_err(plot::draw_err)?;
+                    .map_err(draw::draw_err)?;
             }
         }
     }
@@ -865,7 +867,7 @@ where
         .x_label_area_size(font * 3)
         .y_label_area_size(font * 4)
         .build_cartesian_2d(0.0..x_max.max(1.0), (lo - pad)..(hi + pad))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     chart
         .configure_mesh()
         .light_line_style(WHITE)
@@ -879,7 +881,7 @@ where
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     for &&Group {
         key: ref g,
         ref label,
@@ -903,7 +905,7 @@ where
             .collect();
         chart
             .draw_series(std::iter::once(Polygon::new(band, col.mix(0.15).filled())))
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
         if label == "Control" {
             chart
@@ -913,11 +915,11 @@ where
                     5,
                     col.stroke_width(2),
                 ))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         } else {
             chart
                 .draw_series(LineSeries::new(line.clone(), col.stroke_width(2)))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         }
         draw_markers(&mut chart, &line, cat, 4, col)?;
         if let Some(p) = score.paper(label) {
@@ -927,7 +929,7 @@ where
                     6,
                     col.stroke_width(2),
                 )))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         }
     }
     Ok(())
@@ -984,7 +986,7 @@ where
         .x_label_area_size(font * 3)
         .y_label_area_size(font * 4)
         .build_cartesian_2d(x0..x1, 0.0..1.02)
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     chart
         .configure_mesh()
         .light_line_style(WHITE)
@@ -996,14 +998,14 @@ where
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     if let Some(f) = fit {
         chart
             .draw_series(LineSeries::new(
                 [x0, x1].map(|x| (x, f.2 * x + f.3)),
                 BLACK.stroke_width(2),
             ))
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
     }
     for g in &c.groups {
         let mine: Vec<(f64, f64)> = pts
