@@ -9,6 +9,8 @@
 
 use super::FigureError;
 use crate::pipeline::stage::{value_text, InputInstance, TableDecl};
+use crate::stages::train::Train;
+use crate::stages::Kind;
 use crate::table::{Column, ColumnType, Table};
 use std::path::{Path, PathBuf};
 
@@ -81,7 +83,7 @@ impl<'a> Sources<'a> {
     /// A train parameter of the agent behind `input`: from its params when it is a train instance,
     /// else from `table`'s `param.<name>` metadata (every analysis table carries its agent's).
     pub fn train_param(input: &InputInstance, table: Option<&Table>, name: &str) -> Option<String> {
-        if input.kind == "train" {
+        if input.kind == Train::KIND {
             return input.params.get(name).map(value_text);
         }
         table?.meta(&format!("param.{name}")).map(str::to_string)
@@ -102,41 +104,59 @@ pub enum Drawing {
     Skipped(String),
 }
 
-/// A figure of the paper (or of the study) drawn from stage tables.
-pub trait Figure: Sync {
+/// A figure of the paper (or of the study) drawn from stage tables, declared once as a `const` in
+/// its module (src/report/figs/) and listed in [`FIGURES`](super::figs::FIGURES).
+pub struct Figure {
     /// `fig08`: file-name prefix, key of the `figures:` param, name in messages.
-    fn id(&self) -> &'static str;
+    pub id: &'static str,
     /// Heading on the report page.
-    fn title(&self) -> &'static str;
-    /// Version of the drawing code: bump it when a change alters the output.
-    fn version(&self) -> u32;
-    /// The input kinds it reads: only those inputs' keys enter its key.
-    fn reads(&self) -> &'static [&'static str];
+    pub title: &'static str,
+    /// Version of the drawing code: bump it when a change alters the output (tests/figure_guard.rs
+    /// pins every figure's PNG per version and fails until it is bumped).
+    pub version: u32,
+    /// The input kinds it reads, each as its kind's `Kind::KIND` (a misspelt kind does not
+    /// compile): only those inputs' keys enter its key, only those inputs reach `drawing`.
+    pub reads: &'static [&'static str],
     /// Default size in pixels.
-    fn size(&self) -> (u32, u32);
+    pub size: (u32, u32),
     /// Summary tables it returns when drawn (names unique over all figures).
-    fn tables(&self) -> Vec<TableDecl> {
-        Vec::new()
-    }
+    pub summary: fn() -> Vec<TableDecl>,
     /// Draws into `out` (an empty folder). Files it writes must start with its id.
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError>;
+    pub drawing: fn(&Figure, &Sources, &Style, &Path) -> Result<Drawing, FigureError>,
+}
+
+impl Figure {
+    /// Summary tables it returns when drawn.
+    pub fn tables(&self) -> Vec<TableDecl> {
+        (self.summary)()
+    }
+
+    /// Draws into `out` (an empty folder).
+    pub fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        (self.drawing)(self, src, style, out)
+    }
+}
+
+/// The summary tables of a figure that has none.
+pub fn no_tables() -> Vec<TableDecl> {
+    Vec::new()
 }
 
 /// A figure's content key.
 pub fn figure_key(
-    figure: &dyn Figure,
+    figure: &Figure,
     style: &Style,
     shared: &serde_json::Value,
     inputs: &[&InputInstance],
 ) -> String {
     let reads: Vec<(&str, &str)> = inputs
         .iter()
-        .filter(|i| figure.reads().contains(&i.kind))
+        .filter(|i| figure.reads.contains(&i.kind))
         .map(|i| (i.id.as_str(), i.key.as_str()))
         .collect();
     let doc = serde_json::json!({
-        "figure": figure.id(),
-        "version": figure.version(),
+        "figure": figure.id,
+        "version": figure.version,
         "style": style,
         "shared": shared,
         "inputs": reads,
@@ -199,7 +219,7 @@ pub fn load(entry: &Path, decls: &[TableDecl]) -> Option<Cached> {
 
 /// Draws a figure into a temporary folder beside `entry` and renames it into place.
 pub fn draw_into(
-    figure: &dyn Figure,
+    figure: &Figure,
     src: &Sources,
     style: &Style,
     entry: &Path,
@@ -229,7 +249,7 @@ pub fn draw_into(
                 .iter()
                 .find(|t| t.name == d.name)
                 .ok_or_else(|| FigureError::Draw {
-                    path: figure.id().into(),
+                    path: figure.id.into(),
                     message: format!(
                         "the figure returned no table `{}` (a bug in the figure)",
                         d.name
@@ -249,10 +269,10 @@ pub fn draw_into(
         .flatten()
     {
         let name = e.file_name().to_string_lossy().into_owned();
-        if !name.starts_with(figure.id()) {
+        if !name.starts_with(figure.id) {
             return Err(FigureError::Draw {
                 path: name,
-                message: format!("figure files must start with `{}`", figure.id()),
+                message: format!("figure files must start with `{}`", figure.id),
             });
         }
         files.push((

@@ -28,7 +28,7 @@ table.summary th{background:#f0f0f0}code{background:#f4f4f4;padding:0 3px}\
 /// The page for the drawn figures (in page order).
 /// `figures`: each figure, what drawing it gave, and a line saying which inputs it had (how many
 /// agents of each group: a report drawn mid-study says what it is drawn from).
-pub fn page(title: &str, figures: &[(&dyn Figure, &Cached, String)], prov: &Provenance) -> String {
+pub fn page(title: &str, figures: &[(&Figure, &Cached, String)], prov: &Provenance) -> String {
     let mut h = format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
          <title>{t}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n<h1>{t}</h1>\n<nav>",
@@ -36,21 +36,21 @@ pub fn page(title: &str, figures: &[(&dyn Figure, &Cached, String)], prov: &Prov
     );
     for (f, c, _) in figures {
         if c.skipped.is_none() {
-            h.push_str(&format!("<a href=\"#{id}\">{id}</a>", id = f.id()));
+            h.push_str(&format!("<a href=\"#{id}\">{id}</a>", id = f.id));
         }
     }
     h.push_str("</nav>\n");
     for (f, c, inputs) in figures.iter().filter(|(_, c, _)| c.skipped.is_none()) {
         h.push_str(&format!(
             "<section id=\"{id}\">\n<h2>{title}</h2>\n<figure>\n",
-            id = f.id(),
-            title = escape(f.title())
+            id = f.id,
+            title = escape(f.title)
         ));
         for (name, bytes) in c.files.iter().filter(|(n, _)| n.ends_with(".png")) {
             h.push_str(&format!(
                 "<img src=\"data:image/png;base64,{}\" alt=\"{} ({})\">\n",
                 base64::engine::general_purpose::STANDARD.encode(bytes),
-                escape(f.title()),
+                escape(f.title),
                 escape(name)
             ));
         }
@@ -73,11 +73,7 @@ pub fn page(title: &str, figures: &[(&dyn Figure, &Cached, String)], prov: &Prov
     if !skipped.is_empty() {
         h.push_str("<section class=\"skipped\">\n<h2>Not drawn</h2>\n<ul>\n");
         for (f, why) in skipped {
-            h.push_str(&format!(
-                "<li>{}: {}</li>\n",
-                escape(f.title()),
-                escape(why)
-            ));
+            h.push_str(&format!("<li>{}: {}</li>\n", escape(f.title), escape(why)));
         }
         h.push_str("</ul>\n</section>\n");
     }

@@ -75,13 +75,9 @@ impl Default for ReportParams {
 
 /// Which inputs a figure had, per kind and per group (`train: Control 3, FW 3; classify: 6`): the
 /// group of a train input is its param, of another input its matrix value of that name if any.
-fn drawn_from(
-    fig: &dyn Figure,
-    inputs: &[&crate::stages::InputInstance],
-    group_by: &str,
-) -> String {
+fn drawn_from(fig: &Figure, inputs: &[&crate::stages::InputInstance], group_by: &str) -> String {
     let mut parts = Vec::new();
-    for kind in fig.reads() {
+    for kind in fig.reads {
         let of: Vec<_> = inputs.iter().filter(|i| i.kind == *kind).collect();
         if of.is_empty() {
             continue;
@@ -154,8 +150,8 @@ impl Kind for Report {
         let mut h = blake3::Hasher::new();
         h.update(&Self::VERSION.to_le_bytes());
         for f in FIGURES {
-            h.update(f.id().as_bytes());
-            h.update(&f.version().to_le_bytes());
+            h.update(f.id.as_bytes());
+            h.update(&f.version.to_le_bytes());
         }
         let b = h.finalize();
         u32::from_le_bytes([
@@ -187,7 +183,7 @@ impl Kind for Report {
                 hint: Some("AXIS=VALUE pairs joined by commas, e.g. `aux=none,seed=6`".into()),
             });
         }
-        let ids: Vec<&str> = FIGURES.iter().map(|f| f.id()).collect();
+        let ids: Vec<&str> = FIGURES.iter().map(|f| f.id).collect();
         if let Some(bad) = p.figures.keys().find(|k| !ids.contains(&k.as_str())) {
             return Err(ParamError {
                 param: format!("figures.{bad}"),
@@ -209,7 +205,7 @@ impl Kind for Report {
         params: &ReportParams,
         ctx: &mut StageContext,
     ) -> Result<StageOutput, StageError> {
-        let mut readable: Vec<&str> = FIGURES.iter().flat_map(|f| f.reads()).copied().collect();
+        let mut readable: Vec<&str> = FIGURES.iter().flat_map(|f| f.reads).copied().collect();
         readable.sort_unstable();
         readable.dedup();
         if !ctx.inputs.iter().any(|i| readable.contains(&i.kind)) {
@@ -232,16 +228,15 @@ impl Kind for Report {
             .iter()
             .partition(|i| excluded(i, &params.exclude));
         let (mut redrawn, mut unchanged) = (Vec::new(), Vec::new());
-        let mut drawn: Vec<(&dyn Figure, Cached, String)> = Vec::new();
+        let mut drawn: Vec<(&Figure, Cached, String)> = Vec::new();
         for (k, &fig) in FIGURES.iter().enumerate() {
-            ctx.progress
-                .advance(k as u64, FIGURES.len() as u64, fig.id());
-            let style = params.figures.get(fig.id()).cloned().unwrap_or_default();
+            ctx.progress.advance(k as u64, FIGURES.len() as u64, fig.id);
+            let style = params.figures.get(fig.id).cloned().unwrap_or_default();
             let key = figure::figure_key(fig, &style, &shared, &inputs);
             let entry = figure::cache_entry(&ctx.cache_dir, &key);
             let cached = match figure::load(&entry, &fig.tables()) {
                 Some(c) => {
-                    unchanged.push(fig.id());
+                    unchanged.push(fig.id);
                     c
                 }
                 None => {
@@ -249,14 +244,14 @@ impl Kind for Report {
                         inputs: inputs
                             .iter()
                             .copied()
-                            .filter(|i| fig.reads().contains(&i.kind))
+                            .filter(|i| fig.reads.contains(&i.kind))
                             .collect(),
                         group_by: &params.group_by,
                         correlate_steps: params.correlate_steps,
                     };
-                    redrawn.push(fig.id());
+                    redrawn.push(fig.id);
                     figure::draw_into(fig, &src, &style, &entry).map_err(|e| {
-                        StageError::caused_by(format!("drawing {} ({})", fig.id(), fig.title()), e)
+                        StageError::caused_by(format!("drawing {} ({})", fig.id, fig.title), e)
                     })?
                 }
             };
@@ -265,8 +260,8 @@ impl Kind for Report {
         let mut out = StageOutput::default();
         let mut index = (vec![], vec![], vec![], vec![], vec![], vec![]);
         for (fig, c, key) in &drawn {
-            index.0.push(fig.id().to_string());
-            index.1.push(fig.title().to_string());
+            index.0.push(fig.id.to_string());
+            index.1.push(fig.title.to_string());
             index.2.push(
                 if c.skipped.is_some() {
                     "skipped"
@@ -314,16 +309,16 @@ impl Kind for Report {
                 .iter()
                 .map(|i| (i.id.as_str(), i.key.as_str()))
                 .collect(),
-            figures: drawn.iter().map(|(f, _, k)| (f.id(), k.as_str())).collect(),
+            figures: drawn.iter().map(|(f, _, k)| (f.id, k.as_str())).collect(),
             date: utc_now(),
         };
-        let listed: Vec<(&dyn Figure, &Cached, String)> = drawn
+        let listed: Vec<(&Figure, &Cached, String)> = drawn
             .iter()
             .map(|(f, c, _)| {
-                let mut from = drawn_from(*f, &inputs, &params.group_by);
+                let mut from = drawn_from(f, &inputs, &params.group_by);
                 let out: Vec<&str> = left_out
                     .iter()
-                    .filter(|i| f.reads().contains(&i.kind))
+                    .filter(|i| f.reads.contains(&i.kind))
                     .map(|i| i.id.as_str())
                     .collect();
                 if !out.is_empty() {
@@ -343,7 +338,7 @@ impl Kind for Report {
         let skipped: Vec<&str> = drawn
             .iter()
             .filter(|(_, c, _)| c.skipped.is_some())
-            .map(|(f, _, _)| f.id())
+            .map(|(f, _, _)| f.id)
             .collect();
         let now: Vec<&str> = redrawn
             .into_iter()

@@ -9,6 +9,8 @@ use crate::report::draw::{line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
+use crate::stages::train::Train;
+use crate::stages::Kind;
 use crate::table::ColumnType::{Str, F64, U64};
 use crate::table::{Column, Table};
 use plotters::coord::Shift;
@@ -80,126 +82,117 @@ const PAPER: [(&str, &str); 10] = [
     ("FW", "≈54 → 40.2"),
 ];
 
-pub struct Fig07;
+pub const FIG07: Figure = Figure {
+    id: "fig07",
+    title: "Fig. 7: auxiliary losses",
+    version: 3,
+    reads: &[Train::KIND],
+    size: (1000, HEAD + 2 * ROW),
+    summary: fig07_tables,
+    drawing: fig07,
+};
 
 const HEAD: u32 = 44;
 const ROW: u32 = 400;
 
-impl Figure for Fig07 {
-    fn id(&self) -> &'static str {
-        "fig07"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 7: auxiliary losses"
-    }
-    fn version(&self) -> u32 {
-        3
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["train"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1000, HEAD + 2 * ROW)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "aux_losses",
-            &[
-                ("group", Str),
-                ("category", Str),
-                ("agents", U64),
-                ("start_env_steps", U64),
-                ("start", F64),
-                ("end_env_steps", U64),
-                ("end", F64),
-            ],
-        )]
-    }
+fn fig07_tables() -> Vec<TableDecl> {
+    vec![TableDecl::new(
+        "aux_losses",
+        &[
+            ("group", Str),
+            ("category", Str),
+            ("agents", U64),
+            ("start_env_steps", U64),
+            ("start", F64),
+            ("end_env_steps", U64),
+            ("end", F64),
+        ],
+    )]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let mut by: BTreeMap<Condition, AgentLosses> = BTreeMap::new();
-        for input in src.of("train") {
-            let aux = Sources::train_param(input, None, "aux").unwrap_or_else(|| "none".into());
-            let c = condition(&aux);
-            if !matches!(c.category, Category::Numerical | Category::Categorical) {
-                continue;
-            }
-            let t = input.table("curve").map_err(FigureError::stage)?;
-            let e = |e: crate::table::TableError| FigureError::Input {
-                input: format!("{}: curve", input.id),
-                message: e.to_string(),
-            };
-            let steps = t.u64s("env_steps").map_err(e)?;
-            let loss = t.f64s("aux_loss").map_err(e)?;
-            if !loss.iter().any(|&l| l != 0.0 && l.is_finite()) {
-                continue;
-            }
-            by.entry(c)
-                .or_default()
-                .push((steps.iter().map(|&s| s as f64).collect(), loss.clone()));
+fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let mut by: BTreeMap<Condition, AgentLosses> = BTreeMap::new();
+    for input in src.of(Train::KIND) {
+        let aux = Sources::train_param(input, None, "aux").unwrap_or_else(|| "none".into());
+        let c = condition(&aux);
+        if !matches!(c.category, Category::Numerical | Category::Categorical) {
+            continue;
         }
-        let losses: Vec<Losses> = by
-            .into_iter()
-            .filter_map(|(c, agents)| summarise(c, &agents))
-            .collect();
-        if losses.is_empty() {
-            return Ok(Drawing::Skipped(
-                "no train input has an auxiliary loss (only supervised tasks — numerical or \
-                 categorical — log one)"
-                    .into(),
-            ));
+        let t = input.table("curve").map_err(FigureError::stage)?;
+        let e = |e: crate::table::TableError| FigureError::Input {
+            input: format!("{}: curve", input.id),
+            message: e.to_string(),
+        };
+        let steps = t.u64s("env_steps").map_err(e)?;
+        let loss = t.f64s("aux_loss").map_err(e)?;
+        if !loss.iter().any(|&l| l != 0.0 && l.is_finite()) {
+            continue;
         }
-        let rows: Vec<(Category, Vec<&Losses>)> = [Category::Numerical, Category::Categorical]
-            .into_iter()
-            .map(|cat| {
-                let r: Vec<&Losses> = losses
-                    .iter()
-                    .filter(|l| l.condition.category == cat)
-                    .collect();
-                (cat, r)
-            })
-            .filter(|(_, r)| !r.is_empty())
-            .collect();
-        let (width, height) = style.size((self.size().0, HEAD + ROW * rows.len() as u32));
-        let font = style.font(1.0);
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, (width, height), |root: &DrawingArea<_, Shift>| {
-                draw_fig07(root, &rows, font)
-            })
-        })?;
-        let table = summary(&losses);
-        let mut cmp = String::from(
-            "<table class=\"summary\">\n<tr><th>task</th><th>agents</th><th>ours start → end</th>\
-             <th>paper (§K.3)</th></tr>\n",
-        );
-        for l in &losses {
-            let paper = PAPER.iter().find(|p| p.0 == l.condition.name);
-            cmp.push_str(&format!(
-                "<tr><td>{} {}</td><td>{}</td><td>{} → {}</td><td>{}</td></tr>\n",
-                l.condition.category.marker(),
-                escape(&l.condition.name),
-                l.agents,
-                sig3(l.mean[0]),
-                sig3(l.mean[l.mean.len() - 1]),
-                paper.map_or("–", |p| p.1)
-            ));
-        }
-        cmp.push_str("</table>\n");
-        let caption = format!(
-            "Auxiliary loss per update as logged (sum over the update's 40 minibatch steps = the \
-             paper's 40 × mean minibatch loss; categorical losses are cross-entropies over \
-             softmax probabilities, summed over heads, §N.8), smoothed per agent with an EWM of \
-             α = {LOSS_ALPHA} over updates; line = mean over agents, band = ±1 SD; the first \
-             {SKIP_STEPS} steps are not drawn. Top ■ numerical tasks, bottom × categorical. \
-             Start = first drawn point, end = last update:\n{cmp}\
-             <details><summary>table</summary>\n{}</details>",
-            html_table(&table, 3)
-        );
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![table],
-        })
+        by.entry(c)
+            .or_default()
+            .push((steps.iter().map(|&s| s as f64).collect(), loss.clone()));
     }
+    let losses: Vec<Losses> = by
+        .into_iter()
+        .filter_map(|(c, agents)| summarise(c, &agents))
+        .collect();
+    if losses.is_empty() {
+        return Ok(Drawing::Skipped(
+            "no train input has an auxiliary loss (only supervised tasks — numerical or \
+             categorical — log one)"
+                .into(),
+        ));
+    }
+    let rows: Vec<(Category, Vec<&Losses>)> = [Category::Numerical, Category::Categorical]
+        .into_iter()
+        .map(|cat| {
+            let r: Vec<&Losses> = losses
+                .iter()
+                .filter(|l| l.condition.category == cat)
+                .collect();
+            (cat, r)
+        })
+        .filter(|(_, r)| !r.is_empty())
+        .collect();
+    let (width, height) = style.size((fig.size.0, HEAD + ROW * rows.len() as u32));
+    let font = style.font(1.0);
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, (width, height), |root: &DrawingArea<_, Shift>| {
+            draw_fig07(root, &rows, font)
+        })
+    })?;
+    let table = summary(&losses);
+    let mut cmp = String::from(
+        "<table class=\"summary\">\n<tr><th>task</th><th>agents</th><th>ours start → end</th>\
+         <th>paper (§K.3)</th></tr>\n",
+    );
+    for l in &losses {
+        let paper = PAPER.iter().find(|p| p.0 == l.condition.name);
+        cmp.push_str(&format!(
+            "<tr><td>{} {}</td><td>{}</td><td>{} → {}</td><td>{}</td></tr>\n",
+            l.condition.category.marker(),
+            escape(&l.condition.name),
+            l.agents,
+            sig3(l.mean[0]),
+            sig3(l.mean[l.mean.len() - 1]),
+            paper.map_or("–", |p| p.1)
+        ));
+    }
+    cmp.push_str("</table>\n");
+    let caption = format!(
+        "Auxiliary loss per update as logged (sum over the update's 40 minibatch steps = the \
+         paper's 40 × mean minibatch loss; categorical losses are cross-entropies over \
+         softmax probabilities, summed over heads, §N.8), smoothed per agent with an EWM of \
+         α = {LOSS_ALPHA} over updates; line = mean over agents, band = ±1 SD; the first \
+         {SKIP_STEPS} steps are not drawn. Top ■ numerical tasks, bottom × categorical. \
+         Start = first drawn point, end = last update:\n{cmp}\
+         <details><summary>table</summary>\n{}</details>",
+        html_table(&table, 3)
+    );
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![table],
+    })
 }
 
 /// Three significant digits (losses span 0.2 to 55).
@@ -334,7 +327,7 @@ mod tests {
             group_by: "seed",
             correlate_steps: 0,
         };
-        Fig07.draw(&src, &Style::default(), out).unwrap()
+        FIG07.draw(&src, &Style::default(), out).unwrap()
     }
 
     #[test]

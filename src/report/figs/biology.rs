@@ -6,6 +6,8 @@ use crate::report::draw::{self, input_err, legend_row, row, Zero};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::colour;
 use crate::report::FigureError;
+use crate::stages::compare_to_biology::CompareToBiology;
+use crate::stages::Kind;
 use crate::table::ColumnType::{OptI64, Str, F64};
 use crate::table::{Column, Table};
 use plotters::coord::Shift;
@@ -13,7 +15,15 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
-pub struct Fig16;
+pub const FIG16: Figure = Figure {
+    id: "fig16",
+    title: "Fig. 16: spatial strategy use early and late — mice, humans, RL agents",
+    version: 3,
+    reads: &[CompareToBiology::KIND],
+    size: (1260, 520),
+    summary: fig16_tables,
+    drawing: fig16,
+};
 
 /// The three panels: heading and the species names that belong to it.
 const PANELS: [(&str, &[&str]); 3] = [
@@ -80,112 +90,95 @@ fn bars(src: &Sources) -> Result<Vec<Bar>, FigureError> {
     Ok(v)
 }
 
-impl Figure for Fig16 {
-    fn id(&self) -> &'static str {
-        "fig16"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 16: spatial strategy use early and late — mice, humans, RL agents"
-    }
-    fn version(&self) -> u32 {
-        3
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["compare-to-biology"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1260, 520)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "biology_fractions",
-            &[
-                ("source", Str),
-                ("species", Str),
-                ("phase", Str),
-                ("env_steps", OptI64),
-                ("spatial_fraction", F64),
-                ("n", OptI64),
-            ],
-        )]
-    }
+fn fig16_tables() -> Vec<TableDecl> {
+    vec![TableDecl::new(
+        "biology_fractions",
+        &[
+            ("source", Str),
+            ("species", Str),
+            ("phase", Str),
+            ("env_steps", OptI64),
+            ("spatial_fraction", F64),
+            ("n", OptI64),
+        ],
+    )]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let bars = bars(src)?;
-        if bars.is_empty() {
-            return Ok(Drawing::Skipped(
-                "the report has no compare-to-biology inputs (or they hold no fractions)".into(),
-            ));
-        }
-        let size = style.size(self.size());
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, size, |root| draw_fig16(root, &bars, style))
-        })?;
-        let table = Table::new("biology_fractions")
-            .with(
-                "source",
-                Column::Str(bars.iter().map(|b| b.source.clone()).collect()),
-            )
-            .with(
-                "species",
-                Column::Str(bars.iter().map(|b| b.species.clone()).collect()),
-            )
-            .with(
-                "phase",
-                Column::Str(bars.iter().map(|b| b.phase.clone()).collect()),
-            )
-            .with(
-                "env_steps",
-                Column::OptI64(bars.iter().map(|b| b.env_steps).collect()),
-            )
-            .with(
-                "spatial_fraction",
-                Column::F64(bars.iter().map(|b| b.spatial).collect()),
-            )
-            .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
-        let missing: Vec<&str> = PANELS
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| !bars.iter().any(|b| panel_of(&b.species) == Some(*k)))
-            .map(|(_, p)| p.0)
-            .collect();
-        let mut ours = String::new();
-        for b in bars.iter().filter(|b| panel_of(&b.species) == Some(2)) {
-            ours.push_str(&format!(
-                "{} {}: {:.0} % spatial{}; ",
-                escape(&b.source),
-                escape(&b.phase),
-                100.0 * b.spatial,
-                b.env_steps
-                    .map_or_else(String::new, |s| format!(" at {s} steps"))
-            ));
-        }
-        let caption = format!(
-            "Share of spatial strategies early and late in learning (§J). RL agents: those of \
-             the compare-to-biology input (the paper's: Faced Wall, North Poster, batch 1600), \
-             early and late = their checkpoints nearest the stage's early and late steps \
-             (default 80,000 and 1,600,000, §E.1); spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
-             circling, over the agents' 100 evaluation episodes each. Ours: {ours}the paper \
-             (§K.9, 10 agents) states only that spatial use rises early → late in mice, humans \
-             and FW agents. {}\n{}",
-            if missing.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    "No values for: {} — the shipped biology reference has none (the paper gives \
-                     no numbers; they would have to be digitised from Overall et al. 2020 Fig. 1d \
-                     and Schoenfeld et al. 2017 Fig. 5, see data/reference/biology/README.md), so \
-                     those panels are empty.",
-                    missing.join("; ")
-                )
-            },
-            html_table(&table, 3)
-        );
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![table],
-        })
+fn fig16(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let bars = bars(src)?;
+    if bars.is_empty() {
+        return Ok(Drawing::Skipped(
+            "the report has no compare-to-biology inputs (or they hold no fractions)".into(),
+        ));
     }
+    let size = style.size(fig.size);
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, size, |root| draw_fig16(root, &bars, style))
+    })?;
+    let table = Table::new("biology_fractions")
+        .with(
+            "source",
+            Column::Str(bars.iter().map(|b| b.source.clone()).collect()),
+        )
+        .with(
+            "species",
+            Column::Str(bars.iter().map(|b| b.species.clone()).collect()),
+        )
+        .with(
+            "phase",
+            Column::Str(bars.iter().map(|b| b.phase.clone()).collect()),
+        )
+        .with(
+            "env_steps",
+            Column::OptI64(bars.iter().map(|b| b.env_steps).collect()),
+        )
+        .with(
+            "spatial_fraction",
+            Column::F64(bars.iter().map(|b| b.spatial).collect()),
+        )
+        .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
+    let missing: Vec<&str> = PANELS
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !bars.iter().any(|b| panel_of(&b.species) == Some(*k)))
+        .map(|(_, p)| p.0)
+        .collect();
+    let mut ours = String::new();
+    for b in bars.iter().filter(|b| panel_of(&b.species) == Some(2)) {
+        ours.push_str(&format!(
+            "{} {}: {:.0} % spatial{}; ",
+            escape(&b.source),
+            escape(&b.phase),
+            100.0 * b.spatial,
+            b.env_steps
+                .map_or_else(String::new, |s| format!(" at {s} steps"))
+        ));
+    }
+    let caption = format!(
+        "Share of spatial strategies early and late in learning (§J). RL agents: those of \
+         the compare-to-biology input (the paper's: Faced Wall, North Poster, batch 1600), \
+         early and late = their checkpoints nearest the stage's early and late steps \
+         (default 80,000 and 1,600,000, §E.1); spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
+         circling, over the agents' 100 evaluation episodes each. Ours: {ours}the paper \
+         (§K.9, 10 agents) states only that spatial use rises early → late in mice, humans \
+         and FW agents. {}\n{}",
+        if missing.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "No values for: {} — the shipped biology reference has none (the paper gives \
+                 no numbers; they would have to be digitised from Overall et al. 2020 Fig. 1d \
+                 and Schoenfeld et al. 2017 Fig. 5, see data/reference/biology/README.md), so \
+                 those panels are empty.",
+                missing.join("; ")
+            )
+        },
+        html_table(&table, 3)
+    );
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![table],
+    })
 }
 
 fn draw_fig16<DB: DrawingBackend>(
@@ -350,7 +343,7 @@ mod tests {
             group_by: "aux",
             correlate_steps: 2_400_000,
         };
-        let Drawing::Drawn { caption, tables } = Fig16
+        let Drawing::Drawn { caption, tables } = FIG16
             .draw(&src, &Style::default(), dir.path())
             .expect("draw")
         else {
@@ -372,7 +365,7 @@ mod tests {
             correlate_steps: 0,
         };
         assert!(matches!(
-            Fig16.draw(&none, &Style::default(), dir.path()),
+            FIG16.draw(&none, &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
         ));
     }

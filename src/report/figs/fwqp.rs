@@ -13,6 +13,9 @@ use crate::report::draw::{box_panel, line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition};
 use crate::report::FigureError;
+use crate::stages::representation_score::RepresentationScore;
+use crate::stages::train::Train;
+use crate::stages::Kind;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -96,65 +99,56 @@ fn scores(src: &Sources) -> Result<ScoreCurves, FigureError> {
         .collect())
 }
 
-pub struct Fig15;
+pub const FIG15: Figure = Figure {
+    id: "fig15",
+    title: "Fig. 15: combined Faced Wall + Quadrant Position",
+    version: 4,
+    reads: &[Train::KIND, RepresentationScore::KIND],
+    size: (1400, 1000),
+    summary: fig15_tables,
+    drawing: fig15,
+};
 
-impl Figure for Fig15 {
-    fn id(&self) -> &'static str {
-        "fig15"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 15: combined Faced Wall + Quadrant Position"
-    }
-    fn version(&self) -> u32 {
-        4
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["train", "representation-score"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1400, 1000)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![tests_decl("fwqp_tests")]
-    }
+fn fig15_tables() -> Vec<TableDecl> {
+    vec![tests_decl("fwqp_tests")]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let all = agents_by_condition(src)?;
-        let agents: Vec<&Agents> = NAMES
-            .iter()
-            .filter_map(|n| all.iter().find(|a| a.condition.name == *n))
-            .collect();
-        let scores = scores(src)?;
-        let has_fwqp = agents.iter().any(|a| a.condition.name == "FW+QP")
-            || scores.contains_key(&(NAMES.len() - 1));
-        if !has_fwqp {
-            return Ok(Drawing::Skipped(
-                "no FW+QP agents (train aux faced_wall+quadrant_position or catfacequad) among \
-                 the inputs"
-                    .into(),
-            ));
-        }
-        let control = agents.iter().copied().find(|a| is_control(&a.condition));
-        let rows = control.map_or_else(Vec::new, |c| {
-            test_rows(&agents, c)
-                .into_iter()
-                .filter(|r| r.phase == "late")
-                .collect()
-        });
-        let (width, height) = style.size(self.size());
-        let font = style.font(1.0);
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, (width, height), |root: &DrawingArea<_, Shift>| {
-                draw_fig15(root, &agents, &rows, &scores, font)
-            })
-        })?;
-        let table = tests_table("fwqp_tests", &rows);
-        let caption = caption(&agents, &rows, &scores, &table);
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![table],
+fn fig15(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let all = agents_by_condition(src)?;
+    let agents: Vec<&Agents> = NAMES
+        .iter()
+        .filter_map(|n| all.iter().find(|a| a.condition.name == *n))
+        .collect();
+    let scores = scores(src)?;
+    let has_fwqp = agents.iter().any(|a| a.condition.name == "FW+QP")
+        || scores.contains_key(&(NAMES.len() - 1));
+    if !has_fwqp {
+        return Ok(Drawing::Skipped(
+            "no FW+QP agents (train aux faced_wall+quadrant_position or catfacequad) among \
+             the inputs"
+                .into(),
+        ));
+    }
+    let control = agents.iter().copied().find(|a| is_control(&a.condition));
+    let rows = control.map_or_else(Vec::new, |c| {
+        test_rows(&agents, c)
+            .into_iter()
+            .filter(|r| r.phase == "late")
+            .collect()
+    });
+    let (width, height) = style.size(fig.size);
+    let font = style.font(1.0);
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, (width, height), |root: &DrawingArea<_, Shift>| {
+            draw_fig15(root, &agents, &rows, &scores, font)
         })
-    }
+    })?;
+    let table = tests_table("fwqp_tests", &rows);
+    let caption = caption(&agents, &rows, &scores, &table);
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![table],
+    })
 }
 
 /// The colour index of a condition in this figure.
@@ -388,7 +382,7 @@ mod tests {
             group_by: "seed",
             correlate_steps: 0,
         };
-        Fig15.draw(&src, &Style::default(), out).unwrap()
+        FIG15.draw(&src, &Style::default(), out).unwrap()
     }
 
     #[test]

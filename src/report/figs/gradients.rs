@@ -14,6 +14,8 @@ use crate::report::draw::{
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
+use crate::stages::gradient_cosine::GradientCosine;
+use crate::stages::Kind;
 use crate::table::ColumnType::{OptF64, OptI64, Str, F64, I64, U64};
 use crate::table::{Column, Table};
 use plotters::coord::Shift;
@@ -129,113 +131,104 @@ fn checkpoint_cis(points: &[(u64, f64, Option<i64>)]) -> Vec<CiRow> {
     rows
 }
 
-pub struct Fig11;
+pub const FIG11: Figure = Figure {
+    id: "fig11",
+    title: "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)",
+    version: 3,
+    reads: &[GradientCosine::KIND],
+    size: (1500, 620),
+    summary: fig11_tables,
+    drawing: fig11,
+};
 
-impl Figure for Fig11 {
-    fn id(&self) -> &'static str {
-        "fig11"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)"
-    }
-    fn version(&self) -> u32 {
-        3
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["gradient-cosine"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1500, 620)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "cosine_summary",
-            &[
-                ("task", Str),
-                ("name", Str),
-                ("env_steps", OptI64),
-                ("n", U64),
-                ("mean", F64),
-                ("ci_low", F64),
-                ("ci_high", F64),
-            ],
-        )]
-    }
+fn fig11_tables() -> Vec<TableDecl> {
+    vec![TableDecl::new(
+        "cosine_summary",
+        &[
+            ("task", Str),
+            ("name", Str),
+            ("env_steps", OptI64),
+            ("n", U64),
+            ("mean", F64),
+            ("ci_low", F64),
+            ("ci_high", F64),
+        ],
+    )]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let supervised: Vec<Task> = tasks(src)?
-            .into_iter()
-            .filter(|t| {
-                !matches!(t.condition.category, Category::Reward | Category::Control)
-                    && !t.points.is_empty()
-            })
-            .collect();
-        if supervised.is_empty() {
-            return Ok(Drawing::Skipped(
-                "the report has no gradient-cosine inputs of supervised auxiliary tasks".into(),
+fn fig11(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let supervised: Vec<Task> = tasks(src)?
+        .into_iter()
+        .filter(|t| {
+            !matches!(t.condition.category, Category::Reward | Category::Control)
+                && !t.points.is_empty()
+        })
+        .collect();
+    if supervised.is_empty() {
+        return Ok(Drawing::Skipped(
+            "the report has no gradient-cosine inputs of supervised auxiliary tasks".into(),
+        ));
+    }
+    let cis: Vec<Vec<CiRow>> = supervised
+        .iter()
+        .map(|t| checkpoint_cis(&t.points))
+        .collect();
+    let size = style.size(fig.size);
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, size, |root| draw_fig11(root, &supervised, &cis, style))
+    })?;
+    let mut c = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    for (t, rows) in supervised.iter().zip(&cis) {
+        for &(s, n, m, lo, hi) in rows {
+            c.0.push(t.aux.clone());
+            c.1.push(t.name.clone());
+            c.2.push(s.map(|s| s as i64));
+            c.3.push(n as u64);
+            c.4.push(m);
+            c.5.push(lo);
+            c.6.push(hi);
+        }
+    }
+    let table = Table::new("cosine_summary")
+        .with("task", Column::Str(c.0))
+        .with("name", Column::Str(c.1))
+        .with("env_steps", Column::OptI64(c.2))
+        .with("n", Column::U64(c.3))
+        .with("mean", Column::F64(c.4))
+        .with("ci_low", Column::F64(c.5))
+        .with("ci_high", Column::F64(c.6));
+    let mut compare = String::new();
+    for (t, rows) in supervised.iter().zip(&cis) {
+        if let Some(&(None, n, m, lo, hi)) = rows.last() {
+            let paper = paper_pooled(&t.name).map_or_else(
+                || "not in the paper".to_string(),
+                |p| format!("paper ≈ {p:+.3}"),
+            );
+            compare.push_str(&format!(
+                "<li>{}: {m:+.3} [{lo:+.3}, {hi:+.3}] ({} agent{}, {n} batches; {paper})</li>\n",
+                escape(&t.name),
+                t.agents,
+                if t.agents == 1 { "" } else { "s" },
             ));
         }
-        let cis: Vec<Vec<CiRow>> = supervised
-            .iter()
-            .map(|t| checkpoint_cis(&t.points))
-            .collect();
-        let size = style.size(self.size());
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, size, |root| draw_fig11(root, &supervised, &cis, style))
-        })?;
-        let mut c = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-        for (t, rows) in supervised.iter().zip(&cis) {
-            for &(s, n, m, lo, hi) in rows {
-                c.0.push(t.aux.clone());
-                c.1.push(t.name.clone());
-                c.2.push(s.map(|s| s as i64));
-                c.3.push(n as u64);
-                c.4.push(m);
-                c.5.push(lo);
-                c.6.push(hi);
-            }
-        }
-        let table = Table::new("cosine_summary")
-            .with("task", Column::Str(c.0))
-            .with("name", Column::Str(c.1))
-            .with("env_steps", Column::OptI64(c.2))
-            .with("n", Column::U64(c.3))
-            .with("mean", Column::F64(c.4))
-            .with("ci_low", Column::F64(c.5))
-            .with("ci_high", Column::F64(c.6));
-        let mut compare = String::new();
-        for (t, rows) in supervised.iter().zip(&cis) {
-            if let Some(&(None, n, m, lo, hi)) = rows.last() {
-                let paper = paper_pooled(&t.name).map_or_else(
-                    || "not in the paper".to_string(),
-                    |p| format!("paper ≈ {p:+.3}"),
-                );
-                compare.push_str(&format!(
-                    "<li>{}: {m:+.3} [{lo:+.3}, {hi:+.3}] ({} agent{}, {n} batches; {paper})</li>\n",
-                    escape(&t.name),
-                    t.agents,
-                    if t.agents == 1 { "" } else { "s" },
-                ));
-            }
-        }
-        let caption = format!(
-            "Cosine similarity between the auxiliary gradient of each 1,600-step batch and the RL \
-             gradient of the three 25,600-step reference batches (averaged over the three), over \
-             all parameters concatenated (§H.2). A: mean and 95 % Student-t interval over the \
-             batches × agents of each checkpoint; B: pooled over the checkpoints (■ numerical, \
-             × categorical; hollow grey circles = the paper's pooled values, §K.6, 10 agents). \
-             Terminal Prediction is shown with the targets it was probed with: <em>zero</em> as \
-             the original script did (the paper's value), <em>true</em> with the real targets. \
-             Pooled, ours vs the paper:\n<ul>\n{compare}</ul>\nThe paper: all small (≈0.01–0.04) \
-             and TP the only negative one (−0.043); little difference between tasks.\n\
-             <details><summary>intervals per checkpoint</summary>\n{}</details>",
-            html_table(&table, 3)
-        );
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![table],
-        })
     }
+    let caption = format!(
+        "Cosine similarity between the auxiliary gradient of each 1,600-step batch and the RL \
+         gradient of the three 25,600-step reference batches (averaged over the three), over \
+         all parameters concatenated (§H.2). A: mean and 95 % Student-t interval over the \
+         batches × agents of each checkpoint; B: pooled over the checkpoints (■ numerical, \
+         × categorical; hollow grey circles = the paper's pooled values, §K.6, 10 agents). \
+         Terminal Prediction is shown with the targets it was probed with: <em>zero</em> as \
+         the original script did (the paper's value), <em>true</em> with the real targets. \
+         Pooled, ours vs the paper:\n<ul>\n{compare}</ul>\nThe paper: all small (≈0.01–0.04) \
+         and TP the only negative one (−0.043); little difference between tasks.\n\
+         <details><summary>intervals per checkpoint</summary>\n{}</details>",
+        html_table(&table, 3)
+    );
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![table],
+    })
 }
 
 /// y range covering every interval (and 0), padded.
@@ -432,7 +425,15 @@ fn zero_crossing(rows: &[(u64, usize, f64, f64)]) -> Option<f64> {
     Some(c0 + (c1 - c0) * r0 / (r0 - r1))
 }
 
-pub struct Fig12;
+pub const FIG12: Figure = Figure {
+    id: "fig12",
+    title: "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)",
+    version: 2,
+    reads: &[GradientCosine::KIND],
+    size: (0, 0),
+    summary: fig12_tables,
+    drawing: fig12,
+};
 
 /// A reward task's points and running mean.
 struct RewardPanel {
@@ -469,132 +470,115 @@ fn reward_panels(src: &Sources) -> Result<Vec<RewardPanel>, FigureError> {
         .collect())
 }
 
-impl Figure for Fig12 {
-    fn id(&self) -> &'static str {
-        "fig12"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)"
-    }
-    fn version(&self) -> u32 {
-        2
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["gradient-cosine"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (0, 0)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "reward_running_mean",
-                &[
-                    ("task", Str),
-                    ("name", Str),
-                    ("goal_rewards", I64),
-                    ("batches", U64),
-                    ("mean_cosine", F64),
-                    ("running_mean", F64),
-                ],
-            ),
-            TableDecl::new(
-                "reward_crossing",
-                &[
-                    ("task", Str),
-                    ("name", Str),
-                    ("agents", U64),
-                    ("batches", U64),
-                    ("zero_crossing", OptF64),
-                    ("max_goal_rewards", I64),
-                    ("final_running_mean", F64),
-                ],
-            ),
-        ]
-    }
+fn fig12_tables() -> Vec<TableDecl> {
+    vec![
+        TableDecl::new(
+            "reward_running_mean",
+            &[
+                ("task", Str),
+                ("name", Str),
+                ("goal_rewards", I64),
+                ("batches", U64),
+                ("mean_cosine", F64),
+                ("running_mean", F64),
+            ],
+        ),
+        TableDecl::new(
+            "reward_crossing",
+            &[
+                ("task", Str),
+                ("name", Str),
+                ("agents", U64),
+                ("batches", U64),
+                ("zero_crossing", OptF64),
+                ("max_goal_rewards", I64),
+                ("final_running_mean", F64),
+            ],
+        ),
+    ]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let panels = reward_panels(src)?;
-        if panels.is_empty() {
-            return Ok(Drawing::Skipped(
-                "the report has no gradient-cosine inputs of reward auxiliary tasks".into(),
-            ));
-        }
-        let size = style.size(((560 * panels.len() as u32 + 20).max(960), 540));
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, size, |root| draw_fig12(root, &panels, style))
-        })?;
-        let mut r = (vec![], vec![], vec![], vec![], vec![], vec![]);
-        let mut x = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-        let mut lines = String::new();
-        for p in &panels {
-            for &(n, b, m, rm) in &p.run {
-                r.0.push(p.task.aux.clone());
-                r.1.push(p.task.name.clone());
-                r.2.push(n as i64);
-                r.3.push(b as u64);
-                r.4.push(m);
-                r.5.push(rm);
-            }
-            let last = p.run.last().map_or((0, f64::NAN), |l| (l.0, l.3));
-            x.0.push(p.task.aux.clone());
-            x.1.push(p.task.name.clone());
-            x.2.push(p.task.agents as u64);
-            x.3.push(p.points.len() as u64);
-            x.4.push(p.crossing);
-            x.5.push(last.0 as i64);
-            x.6.push(last.1);
-            let paper = match p.task.name.as_str() {
-                "RD" => "≈ −0.7 at ≈32 rewards",
-                "RE" => "≈ −0.9 at ≈40 rewards",
-                _ => "not in the paper",
-            };
-            lines.push_str(&format!(
-                "<li>{} ({} agent{}, {} batches): the running mean {} (paper ≈7–10) and is {:+.2} \
-                 at the largest count, {} goal rewards (paper {paper}).</li>\n",
-                escape(&p.task.name),
-                p.task.agents,
-                if p.task.agents == 1 { "" } else { "s" },
-                p.points.len(),
-                p.crossing.map_or_else(
-                    || "never crosses 0".to_string(),
-                    |c| format!("crosses 0 at ≈{c:.1} goal rewards per batch")
-                ),
-                last.1,
-                last.0
-            ));
-        }
-        let run = Table::new("reward_running_mean")
-            .with("task", Column::Str(r.0))
-            .with("name", Column::Str(r.1))
-            .with("goal_rewards", Column::I64(r.2))
-            .with("batches", Column::U64(r.3))
-            .with("mean_cosine", Column::F64(r.4))
-            .with("running_mean", Column::F64(r.5));
-        let crossing = Table::new("reward_crossing")
-            .with("task", Column::Str(x.0))
-            .with("name", Column::Str(x.1))
-            .with("agents", Column::U64(x.2))
-            .with("batches", Column::U64(x.3))
-            .with("zero_crossing", Column::OptF64(x.4))
-            .with("max_goal_rewards", Column::I64(x.5))
-            .with("final_running_mean", Column::F64(x.6));
-        let caption = format!(
-            "Cosine between the full PPO gradient with the bonus rewards and the pure-bonus \
-             gradient (goal rewards removed) of each 1,600-step batch, against the goal rewards \
-             earned in the batch (§H.2); one dot per batch over all agents and checkpoints. \
-             Orange: running exponential mean (per-count means in ascending count, EWM α = 0.3). \
-             The paper (10 agents): ≈ +1 with no goal rewards, falling with more; the running \
-             mean crosses 0 at ≈7–10 goal rewards per batch; no meaningful RD/RE difference. \
-             Ours:\n<ul>\n{lines}</ul>\n<details><summary>running mean per count</summary>\n{}\
-             </details>",
-            html_table(&run, 3)
-        );
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![run, crossing],
-        })
+fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let panels = reward_panels(src)?;
+    if panels.is_empty() {
+        return Ok(Drawing::Skipped(
+            "the report has no gradient-cosine inputs of reward auxiliary tasks".into(),
+        ));
     }
+    let size = style.size(((560 * panels.len() as u32 + 20).max(960), 540));
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, size, |root| draw_fig12(root, &panels, style))
+    })?;
+    let mut r = (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut x = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut lines = String::new();
+    for p in &panels {
+        for &(n, b, m, rm) in &p.run {
+            r.0.push(p.task.aux.clone());
+            r.1.push(p.task.name.clone());
+            r.2.push(n as i64);
+            r.3.push(b as u64);
+            r.4.push(m);
+            r.5.push(rm);
+        }
+        let last = p.run.last().map_or((0, f64::NAN), |l| (l.0, l.3));
+        x.0.push(p.task.aux.clone());
+        x.1.push(p.task.name.clone());
+        x.2.push(p.task.agents as u64);
+        x.3.push(p.points.len() as u64);
+        x.4.push(p.crossing);
+        x.5.push(last.0 as i64);
+        x.6.push(last.1);
+        let paper = match p.task.name.as_str() {
+            "RD" => "≈ −0.7 at ≈32 rewards",
+            "RE" => "≈ −0.9 at ≈40 rewards",
+            _ => "not in the paper",
+        };
+        lines.push_str(&format!(
+            "<li>{} ({} agent{}, {} batches): the running mean {} (paper ≈7–10) and is {:+.2} \
+             at the largest count, {} goal rewards (paper {paper}).</li>\n",
+            escape(&p.task.name),
+            p.task.agents,
+            if p.task.agents == 1 { "" } else { "s" },
+            p.points.len(),
+            p.crossing.map_or_else(
+                || "never crosses 0".to_string(),
+                |c| format!("crosses 0 at ≈{c:.1} goal rewards per batch")
+            ),
+            last.1,
+            last.0
+        ));
+    }
+    let run = Table::new("reward_running_mean")
+        .with("task", Column::Str(r.0))
+        .with("name", Column::Str(r.1))
+        .with("goal_rewards", Column::I64(r.2))
+        .with("batches", Column::U64(r.3))
+        .with("mean_cosine", Column::F64(r.4))
+        .with("running_mean", Column::F64(r.5));
+    let crossing = Table::new("reward_crossing")
+        .with("task", Column::Str(x.0))
+        .with("name", Column::Str(x.1))
+        .with("agents", Column::U64(x.2))
+        .with("batches", Column::U64(x.3))
+        .with("zero_crossing", Column::OptF64(x.4))
+        .with("max_goal_rewards", Column::I64(x.5))
+        .with("final_running_mean", Column::F64(x.6));
+    let caption = format!(
+        "Cosine between the full PPO gradient with the bonus rewards and the pure-bonus \
+         gradient (goal rewards removed) of each 1,600-step batch, against the goal rewards \
+         earned in the batch (§H.2); one dot per batch over all agents and checkpoints. \
+         Orange: running exponential mean (per-count means in ascending count, EWM α = 0.3). \
+         The paper (10 agents): ≈ +1 with no goal rewards, falling with more; the running \
+         mean crosses 0 at ≈7–10 goal rewards per batch; no meaningful RD/RE difference. \
+         Ours:\n<ul>\n{lines}</ul>\n<details><summary>running mean per count</summary>\n{}\
+         </details>",
+        html_table(&run, 3)
+    );
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![run, crossing],
+    })
 }
 
 fn draw_fig12<DB: DrawingBackend>(
@@ -775,7 +759,7 @@ mod tests {
         assert!((hi - m - 4.302_653 * 0.1 / 3f64.sqrt()).abs() < 1e-4);
         let pooled = rows[2];
         assert_eq!((pooled.0, pooled.1), (None, 5));
-        let fig = Fig11
+        let fig = FIG11
             .draw(&sources(&inputs), &Style::default(), dir.path())
             .expect("draw");
         let Drawing::Drawn { tables, .. } = fig else {
@@ -809,14 +793,14 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let none: [InputInstance; 0] = [];
         assert!(matches!(
-            Fig11.draw(&sources(&none), &Style::default(), dir.path()),
+            FIG11.draw(&sources(&none), &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
         ));
         // Supervised tasks only: Fig. 12 has nothing to draw.
         let a = gradient_input(dir.path(), "a", &[("faced_wall", 1600, None, 0.1)]);
         let inputs = [a];
         assert!(matches!(
-            Fig12.draw(&sources(&inputs), &Style::default(), dir.path()),
+            FIG12.draw(&sources(&inputs), &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
         ));
     }
@@ -835,7 +819,7 @@ mod tests {
             })
             .collect();
         let inputs = [gradient_input(dir.path(), "eb", &rows)];
-        let fig = Fig12
+        let fig = FIG12
             .draw(&sources(&inputs), &Style::default(), dir.path())
             .expect("draw");
         let Drawing::Drawn { tables, .. } = fig else {

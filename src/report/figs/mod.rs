@@ -14,18 +14,18 @@ pub mod strategy;
 use super::figure::Figure;
 
 /// Every figure the report draws, in page order.
-pub const FIGURES: &[&dyn Figure] = &[
-    &arena::Fig01,
-    &arena::Fig02,
-    &strategy::Fig03,
-    &learning::Fig04,
-    &strategy::Fig05,
-    &aux_losses::Fig07,
-    &performance::Fig08,
-    &gradients::Fig11,
-    &gradients::Fig12,
-    &representation::Fig13,
-    &representation::Fig14,
-    &fwqp::Fig15,
-    &biology::Fig16,
+pub const FIGURES: &[&Figure] = &[
+    &arena::FIG01,
+    &arena::FIG02,
+    &strategy::FIG03,
+    &learning::FIG04,
+    &strategy::FIG05,
+    &aux_losses::FIG07,
+    &performance::FIG08,
+    &gradients::FIG11,
+    &gradients::FIG12,
+    &representation::FIG13,
+    &representation::FIG14,
+    &fwqp::FIG15,
+    &biology::FIG16,
 ];

@@ -12,6 +12,8 @@ use crate::report::draw::{box_panel, line_panel, BoxItem, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
+use crate::stages::train::Train;
+use crate::stages::Kind;
 use crate::table::ColumnType::{OptF64, Str, F64, U64};
 use crate::table::{Column, Table};
 use plotters::coord::Shift;
@@ -285,97 +287,88 @@ fn comparison_html(rows: &[TestRow]) -> String {
     h
 }
 
-pub struct Fig08;
+pub const FIG08: Figure = Figure {
+    id: "fig08",
+    title: "Fig. 8: auxiliary tasks' effect on performance",
+    version: 4,
+    reads: &[Train::KIND],
+    size: (1700, HEAD + 3 * ROW),
+    summary: fig08_tables,
+    drawing: fig08,
+};
 
 /// Pixels per row of Fig. 8 and above the rows (title).
 const ROW: u32 = 430;
 const HEAD: u32 = 44;
 
-impl Figure for Fig08 {
-    fn id(&self) -> &'static str {
-        "fig08"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 8: auxiliary tasks' effect on performance"
-    }
-    fn version(&self) -> u32 {
-        4
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["train"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1700, HEAD + 3 * ROW)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![tests_decl("performance_tests")]
-    }
+fn fig08_tables() -> Vec<TableDecl> {
+    vec![tests_decl("performance_tests")]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let all = agents_by_condition(src)?;
-        let Some(control) = all.iter().find(|a| is_control(&a.condition)) else {
-            return Ok(Drawing::Skipped(
-                "no control agents (train aux none) among the inputs".into(),
-            ));
-        };
-        // FW+QP has its own figure (Fig. 15); conditions the paper does not name have no row.
-        let task_rows: Vec<(Category, Vec<&Agents>)> =
-            [Category::Numerical, Category::Categorical, Category::Reward]
-                .into_iter()
-                .map(|cat| {
-                    let row: Vec<&Agents> =
-                        std::iter::once(control)
-                            .chain(all.iter().filter(|a| {
-                                a.condition.category == cat && a.condition.name != "FW+QP"
-                            }))
-                            .collect();
-                    (cat, row)
-                })
-                .filter(|(_, row)| row.len() > 1)
-                .collect();
-        if task_rows.is_empty() {
-            return Ok(Drawing::Skipped(
-                "no auxiliary-task agents (train aux other than none) among the inputs".into(),
-            ));
-        }
-        let tasks: Vec<&Agents> = std::iter::once(control)
-            .chain(task_rows.iter().flat_map(|(_, r)| r[1..].iter().copied()))
-            .collect();
-        let rows = test_rows(&tasks, control);
-        let (width, height) = style.size((self.size().0, HEAD + ROW * task_rows.len() as u32));
-        let font = style.font(1.0);
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, (width, height), |root: &DrawingArea<_, Shift>| {
-                draw_fig08(root, &task_rows, &rows, font)
+fn fig08(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let all = agents_by_condition(src)?;
+    let Some(control) = all.iter().find(|a| is_control(&a.condition)) else {
+        return Ok(Drawing::Skipped(
+            "no control agents (train aux none) among the inputs".into(),
+        ));
+    };
+    // FW+QP has its own figure (Fig. 15); conditions the paper does not name have no row.
+    let task_rows: Vec<(Category, Vec<&Agents>)> =
+        [Category::Numerical, Category::Categorical, Category::Reward]
+            .into_iter()
+            .map(|cat| {
+                let row: Vec<&Agents> = std::iter::once(control)
+                    .chain(
+                        all.iter()
+                            .filter(|a| a.condition.category == cat && a.condition.name != "FW+QP"),
+                    )
+                    .collect();
+                (cat, row)
             })
-        })?;
-        let (early, late) = (
-            phase_values(&control.curves, EARLY).map(|v| v.0),
-            phase_values(&control.curves, LATE).map(|v| v.0),
-        );
-        let steps = |s: Option<u64>| s.map_or("–".into(), |s| s.to_string());
-        let table = tests_table("performance_tests", &rows);
-        let caption = format!(
-            "A: each agent's §F.1-smoothed training episode length (max 202) at the first grid \
-             point past 2e5 (early, control at {} steps) and past 2.9e6 (late, the paper's \
-             \"3e6\", control at {} steps) — box = quartiles, line = median, whiskers to 1.5 IQR, \
-             outliers not drawn, control hatched; stars = two-sided Student t-test against \
-             control (equal variances, scipy's <code>ttest_ind</code>): * p &lt; 0.05, \
-             ** p &lt; 0.01, *** p &lt; 0.001, red = task worse (longer episodes), black = \
-             better. B: learning curves, mean ± 1 SD over agents, control dashed. Series are \
-             the train param <code>aux</code> (paper names). The paper used 10 agents per \
-             condition (batch 1600); its medians (§K.4, read off the figure) beside ours:\n{}\
-             <details><summary>all tests</summary>\n{}</details>",
-            steps(early),
-            steps(late),
-            comparison_html(&rows),
-            html_table(&table, 3)
-        );
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![table],
-        })
+            .filter(|(_, row)| row.len() > 1)
+            .collect();
+    if task_rows.is_empty() {
+        return Ok(Drawing::Skipped(
+            "no auxiliary-task agents (train aux other than none) among the inputs".into(),
+        ));
     }
+    let tasks: Vec<&Agents> = std::iter::once(control)
+        .chain(task_rows.iter().flat_map(|(_, r)| r[1..].iter().copied()))
+        .collect();
+    let rows = test_rows(&tasks, control);
+    let (width, height) = style.size((fig.size.0, HEAD + ROW * task_rows.len() as u32));
+    let font = style.font(1.0);
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, (width, height), |root: &DrawingArea<_, Shift>| {
+            draw_fig08(root, &task_rows, &rows, font)
+        })
+    })?;
+    let (early, late) = (
+        phase_values(&control.curves, EARLY).map(|v| v.0),
+        phase_values(&control.curves, LATE).map(|v| v.0),
+    );
+    let steps = |s: Option<u64>| s.map_or("–".into(), |s| s.to_string());
+    let table = tests_table("performance_tests", &rows);
+    let caption = format!(
+        "A: each agent's §F.1-smoothed training episode length (max 202) at the first grid \
+         point past 2e5 (early, control at {} steps) and past 2.9e6 (late, the paper's \
+         \"3e6\", control at {} steps) — box = quartiles, line = median, whiskers to 1.5 IQR, \
+         outliers not drawn, control hatched; stars = two-sided Student t-test against \
+         control (equal variances, scipy's <code>ttest_ind</code>): * p &lt; 0.05, \
+         ** p &lt; 0.01, *** p &lt; 0.001, red = task worse (longer episodes), black = \
+         better. B: learning curves, mean ± 1 SD over agents, control dashed. Series are \
+         the train param <code>aux</code> (paper names). The paper used 10 agents per \
+         condition (batch 1600); its medians (§K.4, read off the figure) beside ours:\n{}\
+         <details><summary>all tests</summary>\n{}</details>",
+        steps(early),
+        steps(late),
+        comparison_html(&rows),
+        html_table(&table, 3)
+    );
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![table],
+    })
 }
 
 fn draw_fig08<DB: DrawingBackend>(
@@ -530,7 +523,7 @@ pub(crate) mod tests {
             .collect();
         let out = dir.path().join("out0");
         std::fs::create_dir_all(&out).unwrap();
-        match Fig08
+        match FIG08
             .draw(&sources(&inputs), &Style::default(), &out)
             .unwrap()
         {
@@ -547,7 +540,7 @@ pub(crate) mod tests {
         }
         let out = dir.path().join("out1");
         std::fs::create_dir_all(&out).unwrap();
-        let Drawing::Drawn { tables, caption } = Fig08
+        let Drawing::Drawn { tables, caption } = FIG08
             .draw(&sources(&inputs), &Style::default(), &out)
             .unwrap()
         else {

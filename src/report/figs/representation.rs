@@ -14,6 +14,8 @@ use crate::report::draw::{
 use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
+use crate::stages::representation_score::RepresentationScore;
+use crate::stages::Kind;
 use crate::table::ColumnType::{Str, F64, I64, U64};
 use crate::table::{Column, Table};
 use plotters::coord::types::RangedCoordf64;
@@ -23,8 +25,24 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-pub struct Fig13;
-pub struct Fig14;
+pub const FIG13: Figure = Figure {
+    id: "fig13",
+    title: "Fig. 13: spatial representations",
+    version: 4,
+    reads: &[RepresentationScore::KIND],
+    size: (1800, 1000),
+    summary: fig13_tables,
+    drawing: fig13,
+};
+pub const FIG14: Figure = Figure {
+    id: "fig14",
+    title: "Fig. 14: direction representations",
+    version: 3,
+    reads: &[RepresentationScore::KIND],
+    size: (1800, 1000),
+    summary: fig14_tables,
+    drawing: fig14,
+};
 
 /// Per group and checkpoint: agents and their spatial and direction scores.
 struct ScoreRow {
@@ -1020,7 +1038,7 @@ where
 
 /// Draws Fig. 13 or 14 and returns the page caption, the tables and how the maps were made.
 fn draw_figure(
-    fig: &dyn Figure,
+    fig: &Figure,
     score: Score,
     examples_name: &'static str,
     src: &Sources,
@@ -1031,8 +1049,8 @@ fn draw_figure(
         return Ok(None);
     };
     let ex = examples(&c, score, src.correlate_steps)?;
-    let size = style.size(fig.size());
-    png_and_svg(out, fig.id(), |p| {
+    let size = style.size(fig.size);
+    png_and_svg(out, fig.id, |p| {
         render_file!(p, size, |root| draw(root, &c, &ex, score, src, style))
     })?;
     let picked = format!(
@@ -1053,163 +1071,120 @@ fn draw_figure(
     Ok(Some((text, tables, c.method)))
 }
 
-impl Figure for Fig13 {
-    fn id(&self) -> &'static str {
-        "fig13"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 13: spatial representations"
-    }
-    fn version(&self) -> u32 {
-        4
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["representation-score"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1800, 1000)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "representation_scores",
-                &[
-                    ("group", Str),
-                    ("agents", U64),
-                    ("env_steps", U64),
-                    ("spatial_mean", F64),
-                    ("spatial_sd", F64),
-                    ("direction_mean", F64),
-                    ("direction_sd", F64),
-                ],
-            ),
-            TableDecl::new(
-                "representation_vs_direct",
-                &[
-                    ("score", Str),
-                    ("agents", U64),
-                    ("slope", F64),
-                    ("intercept", F64),
-                    ("r2", F64),
-                ],
-            ),
-            examples_decl("spatial_examples"),
-        ]
-    }
-
-    /// Example maps, agent scores per group and checkpoint (mean ± SD over agents), and the
-    /// least-squares fit of each agent's direct-strategy share on its score at the checkpoint
-    /// nearest `correlate_steps` (agents without a classify input are left out of the fit).
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables, method)) =
-            draw_figure(self, Score::Spatial, "spatial_examples", src, style, out)?
-        else {
-            return Ok(Drawing::Skipped(
-                "the report has no representation-score inputs".into(),
-            ));
-        };
-        let mut html = format!(
-            "<p>Spatial activation maps of first-actor-layer units (§I.2: {} kernel on the \
-             30 × 30 grid, {}, mean subtracted; north up) and the spatial score S (§I.3). The \
-             paper's examples (Fig. 13A): 0.525, 0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
-            escape(&method.kernel),
-            Method::sets(&method.combine)
-        );
-        html.push_str(&text.replace(
-            "<ul>",
-            "<p>B: agent S (mean over the 16 units) per condition, mean ± SD over agents, \
-             control dashed, one panel per task category; hollow circles: the paper's values at \
-             ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after ≈1e6; \
-             docs/representation.md compares the map kernels against them). At the late \
-             checkpoint:</p>\n<ul>",
-        ));
-        html.push_str(
-            "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
-             <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
-             <th>direction score</th></tr>\n",
-        );
-        let scores = &tables[0];
-        let err = input_err("fig13", "representation_scores");
-        let (g, st, n) = (
-            scores.strs("group").map_err(&err)?,
-            scores.u64s("env_steps").map_err(&err)?,
-            scores.u64s("agents").map_err(&err)?,
-        );
-        let (sm, dm) = (
-            scores.f64s("spatial_mean").map_err(&err)?,
-            scores.f64s("direction_mean").map_err(&err)?,
-        );
-        for r in 0..scores.num_rows() {
-            html.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
-                escape(&g[r]),
-                st[r],
-                n[r],
-                sm[r],
-                dm[r]
-            ));
-        }
-        html.push_str("</table>\n");
-        Ok(Drawing::Drawn {
-            caption: html,
-            tables,
-        })
-    }
+fn fig13_tables() -> Vec<TableDecl> {
+    vec![
+        TableDecl::new(
+            "representation_scores",
+            &[
+                ("group", Str),
+                ("agents", U64),
+                ("env_steps", U64),
+                ("spatial_mean", F64),
+                ("spatial_sd", F64),
+                ("direction_mean", F64),
+                ("direction_sd", F64),
+            ],
+        ),
+        TableDecl::new(
+            "representation_vs_direct",
+            &[
+                ("score", Str),
+                ("agents", U64),
+                ("slope", F64),
+                ("intercept", F64),
+                ("r2", F64),
+            ],
+        ),
+        examples_decl("spatial_examples"),
+    ]
 }
 
-impl Figure for Fig14 {
-    fn id(&self) -> &'static str {
-        "fig14"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 14: direction representations"
-    }
-    fn version(&self) -> u32 {
-        3
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["representation-score"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1800, 1000)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![examples_decl("direction_examples")]
-    }
-
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables, method)) = draw_figure(
-            self,
-            Score::Direction,
-            "direction_examples",
-            src,
-            style,
-            out,
-        )?
-        else {
-            return Ok(Drawing::Skipped(
-                "the report has no representation-score inputs".into(),
-            ));
-        };
-        let mut html = format!(
-            "<p>Direction maps of first-actor-layer units (§I.4: mean-subtracted activations \
-             sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, {}): one \
-             dot per angle on a circle (east = right, north = up), coloured by value; red/blue \
-             arrows: resultants of the positive/negative values, pointing where they \
-             concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
-            Method::sets(&method.direction_combine)
-        );
-        html.push_str(&text.replace(
-            "<ul>",
-            "<p>B: agent direction score per condition, mean ± SD over agents, control dashed, \
-             one panel per task category; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
-             task above control, heading tasks best). At the late checkpoint:</p>\n<ul>",
+fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let Some((text, tables, method)) =
+        draw_figure(fig, Score::Spatial, "spatial_examples", src, style, out)?
+    else {
+        return Ok(Drawing::Skipped(
+            "the report has no representation-score inputs".into(),
         ));
-        Ok(Drawing::Drawn {
-            caption: html,
-            tables,
-        })
+    };
+    let mut html = format!(
+        "<p>Spatial activation maps of first-actor-layer units (§I.2: {} kernel on the \
+         30 × 30 grid, {}, mean subtracted; north up) and the spatial score S (§I.3). The \
+         paper's examples (Fig. 13A): 0.525, 0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
+        escape(&method.kernel),
+        Method::sets(&method.combine)
+    );
+    html.push_str(&text.replace(
+        "<ul>",
+        "<p>B: agent S (mean over the 16 units) per condition, mean ± SD over agents, \
+         control dashed, one panel per task category; hollow circles: the paper's values at \
+         ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after ≈1e6; \
+         docs/representation.md compares the map kernels against them). At the late \
+         checkpoint:</p>\n<ul>",
+    ));
+    html.push_str(
+        "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
+         <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
+         <th>direction score</th></tr>\n",
+    );
+    let scores = &tables[0];
+    let err = input_err("fig13", "representation_scores");
+    let (g, st, n) = (
+        scores.strs("group").map_err(&err)?,
+        scores.u64s("env_steps").map_err(&err)?,
+        scores.u64s("agents").map_err(&err)?,
+    );
+    let (sm, dm) = (
+        scores.f64s("spatial_mean").map_err(&err)?,
+        scores.f64s("direction_mean").map_err(&err)?,
+    );
+    for r in 0..scores.num_rows() {
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
+            escape(&g[r]),
+            st[r],
+            n[r],
+            sm[r],
+            dm[r]
+        ));
     }
+    html.push_str("</table>\n");
+    Ok(Drawing::Drawn {
+        caption: html,
+        tables,
+    })
+}
+
+fn fig14_tables() -> Vec<TableDecl> {
+    vec![examples_decl("direction_examples")]
+}
+
+fn fig14(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let Some((text, tables, method)) =
+        draw_figure(fig, Score::Direction, "direction_examples", src, style, out)?
+    else {
+        return Ok(Drawing::Skipped(
+            "the report has no representation-score inputs".into(),
+        ));
+    };
+    let mut html = format!(
+        "<p>Direction maps of first-actor-layer units (§I.4: mean-subtracted activations \
+         sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, {}): one \
+         dot per angle on a circle (east = right, north = up), coloured by value; red/blue \
+         arrows: resultants of the positive/negative values, pointing where they \
+         concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
+        Method::sets(&method.direction_combine)
+    );
+    html.push_str(&text.replace(
+        "<ul>",
+        "<p>B: agent direction score per condition, mean ± SD over agents, control dashed, \
+         one panel per task category; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
+         task above control, heading tasks best). At the late checkpoint:</p>\n<ul>",
+    ));
+    Ok(Drawing::Drawn {
+        caption: html,
+        tables,
+    })
 }
 
 #[cfg(test)]
@@ -1407,7 +1382,7 @@ mod tests {
             group_by: "aux",
             correlate_steps: 2_400_000,
         };
-        let Drawing::Drawn { tables, .. } = Fig13
+        let Drawing::Drawn { tables, .. } = FIG13
             .draw(&src, &Style::default(), dir.path())
             .expect("fig13")
         else {
@@ -1429,7 +1404,7 @@ mod tests {
         assert_eq!(ex.num_rows(), 4);
         let fit = &tables[1];
         assert_eq!(fit.u64s("agents").expect("agents"), &vec![3, 3]);
-        assert!(Fig14
+        assert!(FIG14
             .draw(&src, &Style::default(), dir.path())
             .is_ok_and(|d| matches!(d, Drawing::Drawn { .. })));
         assert!(dir.path().join("fig13.png").is_file() && dir.path().join("fig14.svg").is_file());
@@ -1439,7 +1414,7 @@ mod tests {
             correlate_steps: 0,
         };
         assert!(matches!(
-            Fig14.draw(&none, &Style::default(), dir.path()),
+            FIG14.draw(&none, &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
         ));
     }
