@@ -79,7 +79,10 @@ fn features() -> String {
 
 /// Width and height from a PNG's IHDR chunk.
 fn png_size(png: &[u8]) -> (u32, u32) {
-    assert!(png.len() >= 24 && &png[..8] == b"\x89PNG\r\n\x1a\n", "not a PNG");
+    assert!(
+        png.len() >= 24 && &png[..8] == b"\x89PNG\r\n\x1a\n",
+        "not a PNG"
+    );
     let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
     (be(&png[16..20]), be(&png[20..24]))
 }
@@ -113,18 +116,16 @@ fn figures() -> BTreeMap<String, Value> {
     let notes = index.strs("note").unwrap();
     let mut out = BTreeMap::new();
     for fig in FIGURES {
-        let k = ids.iter().position(|i| i == fig.id()).unwrap();
+        let k = ids.iter().position(|i| i == fig.id).unwrap();
         assert_eq!(
-            status[k],
-            "drawn",
+            status[k], "drawn",
             "the figure guard's study must make every figure draw; {} was skipped: {}",
-            fig.id(),
-            notes[k]
+            fig.id, notes[k]
         );
-        let png = std::fs::read(dir.join(format!("{}.png", fig.id()))).unwrap();
+        let png = std::fs::read(dir.join(format!("{}.png", fig.id))).unwrap();
         let (width, height) = png_size(&png);
         out.insert(
-            format!("{}@{}", fig.id(), fig.version()),
+            format!("{}@{}", fig.id, fig.version),
             json!({"blake3": blake3::hash(&png).to_hex().to_string(), "width": width, "height": height}),
         );
     }
@@ -162,4 +163,53 @@ fn every_figure_s_png_matches_the_pins_for_its_version() {
              bump the version of `{id}` (src/report/figs/), then re-pin with MWM_PIPE_UPDATE_PINS=1"
         );
     }
+}
+
+/// The figure docs/report.md's "Adding a figure" declares, as written there: one `const` and its
+/// drawing function (in the report it would also take one line in `FIGURES`).
+mod adding_a_figure {
+    use mwm_pipe::report::figure::{no_tables, Drawing, Figure, Sources, Style};
+    use mwm_pipe::report::FigureError;
+    use mwm_pipe::stages::{train::Train, Kind};
+    use std::path::Path;
+
+    pub const FIG99: Figure = Figure {
+        id: "fig99",
+        title: "Fig. 99: how many agents the report has",
+        version: 1,
+        reads: &[Train::KIND],
+        size: (400, 300),
+        summary: no_tables,
+        drawing: fig99,
+    };
+
+    fn fig99(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
+        let agents = src.of(Train::KIND).count();
+        let path = out.join(format!("{}.txt", fig.id));
+        std::fs::write(&path, agents.to_string()).map_err(|e| FigureError::Draw {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(Drawing::Drawn {
+            caption: format!("{agents} agents"),
+            tables: vec![],
+        })
+    }
+}
+
+#[test]
+fn the_documented_figure_draws_into_its_cache_entry() {
+    use mwm_pipe::report::figure::{draw_into, load, Sources, Style};
+    let dir = tempfile::tempdir().unwrap();
+    let src = Sources {
+        inputs: vec![],
+        group_by: "aux",
+        correlate_steps: 0,
+    };
+    let entry = dir.path().join("figures").join("key");
+    let drawn = draw_into(&adding_a_figure::FIG99, &src, &Style::default(), &entry).unwrap();
+    assert_eq!(drawn.caption, "0 agents");
+    assert_eq!(drawn.files, vec![("fig99.txt".to_string(), b"0".to_vec())]);
+    let cached = load(&entry, &[]).unwrap();
+    assert_eq!((cached.caption, cached.files), (drawn.caption, drawn.files));
 }
