@@ -1,11 +1,13 @@
 //! Fig. 16: spatial vs non-spatial strategy use early and late in learning, for mice, humans and
 //! RL agents (§J), from compare-to-biology inputs' `fractions`.
 
-use super::plot::{self, input_err, legend_row, Key};
 use crate::pipeline::stage::TableDecl;
+use crate::report::draw::{self, input_err, legend_row, row, Zero};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::colour;
 use crate::report::FigureError;
+use crate::stages::compare_to_biology::CompareToBiology;
+use crate::stages::Kind;
 use crate::table::ColumnType::{OptI64, Str, F64};
 use crate::table::{Column, Table};
 use plotters::coord::Shift;
@@ -13,7 +15,15 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
-pub struct Fig16;
+pub const FIG16: Figure = Figure {
+    id: "fig16",
+    title: "Fig. 16: spatial strategy use early and late — mice, humans, RL agents",
+    version: 3,
+    reads: &[CompareToBiology::KIND],
+    size: (1260, 520),
+    summary: fig16_tables,
+    drawing: fig16,
+};
 
 /// The three panels: heading and the species names that belong to it.
 const PANELS: [(&str, &[&str]); 3] = [
@@ -80,112 +90,95 @@ fn bars(src: &Sources) -> Result<Vec<Bar>, FigureError> {
     Ok(v)
 }
 
-impl Figure for Fig16 {
-    fn id(&self) -> &'static str {
-        "fig16"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 16: spatial strategy use early and late — mice, humans, RL agents"
-    }
-    fn version(&self) -> u32 {
-        3
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["compare-to-biology"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1260, 520)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "biology_fractions",
-            &[
-                ("source", Str),
-                ("species", Str),
-                ("phase", Str),
-                ("env_steps", OptI64),
-                ("spatial_fraction", F64),
-                ("n", OptI64),
-            ],
-        )]
-    }
+fn fig16_tables() -> Vec<TableDecl> {
+    vec![TableDecl::new(
+        "biology_fractions",
+        &[
+            ("source", Str),
+            ("species", Str),
+            ("phase", Str),
+            ("env_steps", OptI64),
+            ("spatial_fraction", F64),
+            ("n", OptI64),
+        ],
+    )]
+}
 
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let bars = bars(src)?;
-        if bars.is_empty() {
-            return Ok(Drawing::Skipped(
-                "the report has no compare-to-biology inputs (or they hold no fractions)".into(),
-            ));
-        }
-        let size = style.size(self.size());
-        png_and_svg(out, self.id(), |p| {
-            render_file!(p, size, |root| draw_fig16(root, &bars, style))
-        })?;
-        let table = Table::new("biology_fractions")
-            .with(
-                "source",
-                Column::Str(bars.iter().map(|b| b.source.clone()).collect()),
-            )
-            .with(
-                "species",
-                Column::Str(bars.iter().map(|b| b.species.clone()).collect()),
-            )
-            .with(
-                "phase",
-                Column::Str(bars.iter().map(|b| b.phase.clone()).collect()),
-            )
-            .with(
-                "env_steps",
-                Column::OptI64(bars.iter().map(|b| b.env_steps).collect()),
-            )
-            .with(
-                "spatial_fraction",
-                Column::F64(bars.iter().map(|b| b.spatial).collect()),
-            )
-            .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
-        let missing: Vec<&str> = PANELS
-            .iter()
-            .enumerate()
-            .filter(|(k, _)| !bars.iter().any(|b| panel_of(&b.species) == Some(*k)))
-            .map(|(_, p)| p.0)
-            .collect();
-        let mut ours = String::new();
-        for b in bars.iter().filter(|b| panel_of(&b.species) == Some(2)) {
-            ours.push_str(&format!(
-                "{} {}: {:.0} % spatial{}; ",
-                escape(&b.source),
-                escape(&b.phase),
-                100.0 * b.spatial,
-                b.env_steps
-                    .map_or_else(String::new, |s| format!(" at {s} steps"))
-            ));
-        }
-        let caption = format!(
-            "Share of spatial strategies early and late in learning (§J). RL agents: those of \
-             the compare-to-biology input (the paper's: Faced Wall, North Poster, batch 1600), \
-             early and late = their checkpoints nearest the stage's early and late steps \
-             (default 80,000 and 1,600,000, §E.1); spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
-             circling, over the agents' 100 evaluation episodes each. Ours: {ours}the paper \
-             (§K.9, 10 agents) states only that spatial use rises early → late in mice, humans \
-             and FW agents. {}\n{}",
-            if missing.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    "No values for: {} — the shipped biology reference has none (the paper gives \
-                     no numbers; they would have to be digitised from Overall et al. 2020 Fig. 1d \
-                     and Schoenfeld et al. 2017 Fig. 5, see data/reference/biology/README.md), so \
-                     those panels are empty.",
-                    missing.join("; ")
-                )
-            },
-            html_table(&table, 3)
-        );
-        Ok(Drawing::Drawn {
-            caption,
-            tables: vec![table],
-        })
+fn fig16(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let bars = bars(src)?;
+    if bars.is_empty() {
+        return Ok(Drawing::Skipped(
+            "the report has no compare-to-biology inputs (or they hold no fractions)".into(),
+        ));
     }
+    let size = style.size(fig.size);
+    png_and_svg(out, fig.id, |p| {
+        render_file!(p, size, |root| draw_fig16(root, &bars, style))
+    })?;
+    let table = Table::new("biology_fractions")
+        .with(
+            "source",
+            Column::Str(bars.iter().map(|b| b.source.clone()).collect()),
+        )
+        .with(
+            "species",
+            Column::Str(bars.iter().map(|b| b.species.clone()).collect()),
+        )
+        .with(
+            "phase",
+            Column::Str(bars.iter().map(|b| b.phase.clone()).collect()),
+        )
+        .with(
+            "env_steps",
+            Column::OptI64(bars.iter().map(|b| b.env_steps).collect()),
+        )
+        .with(
+            "spatial_fraction",
+            Column::F64(bars.iter().map(|b| b.spatial).collect()),
+        )
+        .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
+    let missing: Vec<&str> = PANELS
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| !bars.iter().any(|b| panel_of(&b.species) == Some(*k)))
+        .map(|(_, p)| p.0)
+        .collect();
+    let mut ours = String::new();
+    for b in bars.iter().filter(|b| panel_of(&b.species) == Some(2)) {
+        ours.push_str(&format!(
+            "{} {}: {:.0} % spatial{}; ",
+            escape(&b.source),
+            escape(&b.phase),
+            100.0 * b.spatial,
+            b.env_steps
+                .map_or_else(String::new, |s| format!(" at {s} steps"))
+        ));
+    }
+    let caption = format!(
+        "Share of spatial strategies early and late in learning (§J). RL agents: those of \
+         the compare-to-biology input (the paper's: Faced Wall, North Poster, batch 1600), \
+         early and late = their checkpoints nearest the stage's early and late steps \
+         (default 80,000 and 1,600,000, §E.1); spatial = direct + uncertain direct + corner test, non-spatial = stuck + \
+         circling, over the agents' 100 evaluation episodes each. Ours: {ours}the paper \
+         (§K.9, 10 agents) states only that spatial use rises early → late in mice, humans \
+         and FW agents. {}\n{}",
+        if missing.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "No values for: {} — the shipped biology reference has none (the paper gives \
+                 no numbers; they would have to be digitised from Overall et al. 2020 Fig. 1d \
+                 and Schoenfeld et al. 2017 Fig. 5, see data/reference/biology/README.md), so \
+                 those panels are empty.",
+                missing.join("; ")
+            )
+        },
+        html_table(&table, 3)
+    );
+    Ok(Drawing::Drawn {
+        caption,
+        tables: vec![table],
+    })
 }
 
 fn draw_fig16<DB: DrawingBackend>(
@@ -197,21 +190,21 @@ where
     DB::ErrorType: 'static,
 {
     let font = style.font(1.0);
-    root.fill(&WHITE).map_err(plot::draw_err)?;
+    root.fill(&WHITE).map_err(draw::draw_err)?;
     let (head, body) = root.split_vertically(font * 2 + 12);
     head.draw(&Text::new(
         "Spatial vs non-spatial strategies, early and late in learning",
         (12, 8),
         ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
     ))
-    .map_err(plot::draw_err)?;
+    .map_err(draw::draw_err)?;
     let (legend, body) = body.split_vertically(font * 2 + 8);
     let (spatial, other) = (colour(0), RGBColor(190, 190, 190));
     legend_row(
         &legend,
         &[
-            ("spatial".into(), spatial, Key::Line(false)),
-            ("non-spatial".into(), other, Key::Line(false)),
+            ("spatial".into(), spatial, row::line(false)),
+            ("non-spatial".into(), other, row::line(false)),
         ],
         font,
     )?;
@@ -228,13 +221,13 @@ where
             .x_label_area_size(font * 3)
             .y_label_area_size(font * 4)
             .build_cartesian_2d(-0.6..(n as f64 - 0.4), 0.0..1.0)
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         let labels: Vec<String> = mine
             .iter()
             .map(|b| {
                 let many = mine.iter().any(|o| o.source != b.source);
                 let phase = match b.env_steps {
-                    Some(s) => format!("{} ({} steps)", b.phase, plot::steps_label(s as f64)),
+                    Some(s) => format!("{} ({} steps)", b.phase, draw::steps_label(s as f64)),
                     None => b.phase.clone(),
                 };
                 if many {
@@ -257,12 +250,12 @@ where
                     String::new()
                 }
             })
-            .y_label_formatter(&|v| plot::tick(*v, 1))
+            .y_label_formatter(&|v| draw::tick(*v, 1, Zero::Unsigned))
             .y_desc("fraction of episodes / trials")
             .label_style(("sans-serif", font))
             .axis_desc_style(("sans-serif", font))
             .draw()
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         if mine.is_empty() {
             let (w, h) = area.dim_in_pixel();
             for (j, line) in ["no values shipped", "(the paper states none)"]
@@ -280,7 +273,7 @@ where
                         .color(&RGBColor(110, 110, 110))
                         .pos(Pos::new(HPos::Center, VPos::Center)),
                 ))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
             }
             continue;
         }
@@ -292,7 +285,7 @@ where
                     Rectangle::new([(x - 0.3, 0.0), (x + 0.3, s)], spatial.filled()),
                     Rectangle::new([(x - 0.3, s), (x + 0.3, 1.0)], other.filled()),
                 ])
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
             let at = chart.backend_coord(&(x, s));
             let inside = s > 0.12;
             root.draw(&Text::new(
@@ -306,7 +299,7 @@ where
                         if inside { VPos::Top } else { VPos::Bottom },
                     )),
             ))
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         }
     }
     Ok(())
@@ -350,7 +343,7 @@ mod tests {
             group_by: "aux",
             correlate_steps: 2_400_000,
         };
-        let Drawing::Drawn { caption, tables } = Fig16
+        let Drawing::Drawn { caption, tables } = FIG16
             .draw(&src, &Style::default(), dir.path())
             .expect("draw")
         else {
@@ -372,7 +365,7 @@ mod tests {
             correlate_steps: 0,
         };
         assert!(matches!(
-            Fig16.draw(&none, &Style::default(), dir.path()),
+            FIG16.draw(&none, &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
         ));
     }

@@ -6,12 +6,16 @@
 //! agent score (§I.6, R²). Within a panel no two groups share a colour and a marker: colours count
 //! within a category, markers tell the categories apart.
 
-use super::plot::{self, colour_bar, diverging, input_err, legend_row, steps_label, Key};
 use crate::analysis::stats::{mean, sample_sd as sd};
 use crate::pipeline::stage::{InputInstance, TableDecl};
+use crate::report::draw::{
+    self, colour_bar, diverging, input_err, legend_row, row, steps_label, Swatch,
+};
 use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
+use crate::stages::representation_score::RepresentationScore;
+use crate::stages::Kind;
 use crate::table::ColumnType::{Str, F64, I64, U64};
 use crate::table::{Column, Table};
 use plotters::coord::types::RangedCoordf64;
@@ -21,8 +25,24 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-pub struct Fig13;
-pub struct Fig14;
+pub const FIG13: Figure = Figure {
+    id: "fig13",
+    title: "Fig. 13: spatial representations",
+    version: 4,
+    reads: &[RepresentationScore::KIND],
+    size: (1800, 1000),
+    summary: fig13_tables,
+    drawing: fig13,
+};
+pub const FIG14: Figure = Figure {
+    id: "fig14",
+    title: "Fig. 14: direction representations",
+    version: 3,
+    reads: &[RepresentationScore::KIND],
+    size: (1800, 1000),
+    summary: fig14_tables,
+    drawing: fig14,
+};
 
 /// Per group and checkpoint: agents and their spatial and direction scores.
 struct ScoreRow {
@@ -381,7 +401,7 @@ where
             .draw_series(at.map(|e| e + Circle::new((0, 0), size, colour.filled())))
             .map(|_| ()),
     }
-    .map_err(plot::draw_err)
+    .map_err(draw::draw_err)
 }
 
 /// Every unit's score of one kind over all agents and checkpoints.
@@ -636,7 +656,7 @@ where
     DB::ErrorType: 'static,
 {
     let font = style.font(1.0);
-    root.fill(&WHITE).map_err(plot::draw_err)?;
+    root.fill(&WHITE).map_err(draw::draw_err)?;
     let (_, h) = root.dim_in_pixel();
     let title = match score {
         Score::Spatial => "Spatial representations of the first actor layer (actor0, 16 units)",
@@ -648,18 +668,18 @@ where
         (12, 8),
         ("sans-serif", style.font(1.4)).into_font().color(&BLACK),
     ))
-    .map_err(plot::draw_err)?;
+    .map_err(draw::draw_err)?;
     let (maps, rest) = body.split_vertically(h * 36 / 100);
     draw_maps(&maps, ex, score, font)?;
     let (legend, charts) = rest.split_vertically(font * 2 + 10);
-    let mut entries: Vec<(String, RGBColor, Key)> = c
+    let mut entries: Vec<(String, RGBColor, Swatch)> = c
         .groups
         .iter()
         .map(|g| {
             let n = c.agents.iter().filter(|a| a.group == g.key).count();
             let key = match g.category {
-                Category::Control => Key::Line(g.label == "Control"),
-                cat => Key::Marker(cat),
+                Category::Control => row::line(g.label == "Control"),
+                cat => row::marker(cat),
             };
             (format!("{} (n = {n})", g.label), g.colour, key)
         })
@@ -667,7 +687,7 @@ where
     entries.push((
         "paper at 2.4M steps (§K.7)".to_string(),
         RGBColor(90, 90, 90),
-        Key::Hollow,
+        row::HOLLOW,
     ));
     legend_row(&legend, &entries, font)?;
     let panels = panels(&c.groups);
@@ -726,7 +746,7 @@ where
             (w / 2, 2),
             bold.pos(Pos::new(HPos::Center, VPos::Top)),
         ))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
         p.draw(&Text::new(
             format!(
                 "{} = {:.3} (seed {}, unit {})",
@@ -738,7 +758,7 @@ where
             (w / 2, 2 + line),
             text.pos(Pos::new(HPos::Center, VPos::Top)),
         ))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
         let top = 2 * line + 8;
         let side = (w - 24).min(h - top - 4).max(10);
         let (x0, y0) = ((w - side) / 2, top);
@@ -755,13 +775,13 @@ where
                         RGBColor(200, 200, 200)
                     };
                     p.draw(&Rectangle::new([(xa, ya), (xb, yb)], fill.filled()))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                 }
                 p.draw(&Rectangle::new(
                     [(x0, y0), (x0 + side, y0 + side)],
                     BLACK.stroke_width(1),
                 ))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
             }
             Score::Direction => {
                 let (cx, cy) = (x0 + side / 2, y0 + side / 2);
@@ -779,9 +799,9 @@ where
                         RGBColor(200, 200, 200)
                     };
                     p.draw(&Circle::new(at, 5, fill.filled()))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                     p.draw(&Circle::new(at, 5, RGBColor(160, 160, 160).stroke_width(1)))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                 }
                 for (positive, col) in [
                     (true, RGBColor(178, 24, 43)),
@@ -794,18 +814,18 @@ where
                         cy - (l * a.sin()).round() as i32,
                     );
                     p.draw(&PathElement::new(vec![(cx, cy), tip], col.stroke_width(3)))
-                        .map_err(plot::draw_err)?;
+                        .map_err(draw::draw_err)?;
                     for d in [2.6f64, -2.6] {
                         let b = (
                             tip.0 + (9.0 * (a + d).cos()).round() as i32,
                             tip.1 - (9.0 * (a + d).sin()).round() as i32,
                         );
                         p.draw(&PathElement::new(vec![tip, b], col.stroke_width(3)))
-                            .map_err(plot::draw_err)?;
+                            .map_err(draw::draw_err)?;
                     }
                 }
                 p.draw(&Circle::new((cx, cy), 2, BLACK.filled()))
-                    .map_err(plot::draw_err)?;
+                    .map_err(draw::draw_err)?;
             }
         }
     }
@@ -865,7 +885,7 @@ where
         .x_label_area_size(font * 3)
         .y_label_area_size(font * 4)
         .build_cartesian_2d(0.0..x_max.max(1.0), (lo - pad)..(hi + pad))
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     chart
         .configure_mesh()
         .light_line_style(WHITE)
@@ -879,7 +899,7 @@ where
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     for &&Group {
         key: ref g,
         ref label,
@@ -903,7 +923,7 @@ where
             .collect();
         chart
             .draw_series(std::iter::once(Polygon::new(band, col.mix(0.15).filled())))
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
         let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
         if label == "Control" {
             chart
@@ -913,11 +933,11 @@ where
                     5,
                     col.stroke_width(2),
                 ))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         } else {
             chart
                 .draw_series(LineSeries::new(line.clone(), col.stroke_width(2)))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         }
         draw_markers(&mut chart, &line, cat, 4, col)?;
         if let Some(p) = score.paper(label) {
@@ -927,7 +947,7 @@ where
                     6,
                     col.stroke_width(2),
                 )))
-                .map_err(plot::draw_err)?;
+                .map_err(draw::draw_err)?;
         }
     }
     Ok(())
@@ -984,7 +1004,7 @@ where
         .x_label_area_size(font * 3)
         .y_label_area_size(font * 4)
         .build_cartesian_2d(x0..x1, 0.0..1.02)
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     chart
         .configure_mesh()
         .light_line_style(WHITE)
@@ -996,14 +1016,14 @@ where
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
         .draw()
-        .map_err(plot::draw_err)?;
+        .map_err(draw::draw_err)?;
     if let Some(f) = fit {
         chart
             .draw_series(LineSeries::new(
                 [x0, x1].map(|x| (x, f.2 * x + f.3)),
                 BLACK.stroke_width(2),
             ))
-            .map_err(plot::draw_err)?;
+            .map_err(draw::draw_err)?;
     }
     for g in &c.groups {
         let mine: Vec<(f64, f64)> = pts
@@ -1018,7 +1038,7 @@ where
 
 /// Draws Fig. 13 or 14 and returns the page caption, the tables and how the maps were made.
 fn draw_figure(
-    fig: &dyn Figure,
+    fig: &Figure,
     score: Score,
     examples_name: &'static str,
     src: &Sources,
@@ -1029,8 +1049,8 @@ fn draw_figure(
         return Ok(None);
     };
     let ex = examples(&c, score, src.correlate_steps)?;
-    let size = style.size(fig.size());
-    png_and_svg(out, fig.id(), |p| {
+    let size = style.size(fig.size);
+    png_and_svg(out, fig.id, |p| {
         render_file!(p, size, |root| draw(root, &c, &ex, score, src, style))
     })?;
     let picked = format!(
@@ -1051,163 +1071,120 @@ fn draw_figure(
     Ok(Some((text, tables, c.method)))
 }
 
-impl Figure for Fig13 {
-    fn id(&self) -> &'static str {
-        "fig13"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 13: spatial representations"
-    }
-    fn version(&self) -> u32 {
-        4
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["representation-score"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1800, 1000)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![
-            TableDecl::new(
-                "representation_scores",
-                &[
-                    ("group", Str),
-                    ("agents", U64),
-                    ("env_steps", U64),
-                    ("spatial_mean", F64),
-                    ("spatial_sd", F64),
-                    ("direction_mean", F64),
-                    ("direction_sd", F64),
-                ],
-            ),
-            TableDecl::new(
-                "representation_vs_direct",
-                &[
-                    ("score", Str),
-                    ("agents", U64),
-                    ("slope", F64),
-                    ("intercept", F64),
-                    ("r2", F64),
-                ],
-            ),
-            examples_decl("spatial_examples"),
-        ]
-    }
-
-    /// Example maps, agent scores per group and checkpoint (mean ± SD over agents), and the
-    /// least-squares fit of each agent's direct-strategy share on its score at the checkpoint
-    /// nearest `correlate_steps` (agents without a classify input are left out of the fit).
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables, method)) =
-            draw_figure(self, Score::Spatial, "spatial_examples", src, style, out)?
-        else {
-            return Ok(Drawing::Skipped(
-                "the report has no representation-score inputs".into(),
-            ));
-        };
-        let mut html = format!(
-            "<p>Spatial activation maps of first-actor-layer units (§I.2: {} kernel on the \
-             30 × 30 grid, {}, mean subtracted; north up) and the spatial score S (§I.3). The \
-             paper's examples (Fig. 13A): 0.525, 0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
-            escape(&method.kernel),
-            Method::sets(&method.combine)
-        );
-        html.push_str(&text.replace(
-            "<ul>",
-            "<p>B: agent S (mean over the 16 units) per condition, mean ± SD over agents, \
-             control dashed, one panel per task category; hollow circles: the paper's values at \
-             ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after ≈1e6; \
-             docs/representation.md compares the map kernels against them). At the late \
-             checkpoint:</p>\n<ul>",
-        ));
-        html.push_str(
-            "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
-             <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
-             <th>direction score</th></tr>\n",
-        );
-        let scores = &tables[0];
-        let err = input_err("fig13", "representation_scores");
-        let (g, st, n) = (
-            scores.strs("group").map_err(&err)?,
-            scores.u64s("env_steps").map_err(&err)?,
-            scores.u64s("agents").map_err(&err)?,
-        );
-        let (sm, dm) = (
-            scores.f64s("spatial_mean").map_err(&err)?,
-            scores.f64s("direction_mean").map_err(&err)?,
-        );
-        for r in 0..scores.num_rows() {
-            html.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
-                escape(&g[r]),
-                st[r],
-                n[r],
-                sm[r],
-                dm[r]
-            ));
-        }
-        html.push_str("</table>\n");
-        Ok(Drawing::Drawn {
-            caption: html,
-            tables,
-        })
-    }
+fn fig13_tables() -> Vec<TableDecl> {
+    vec![
+        TableDecl::new(
+            "representation_scores",
+            &[
+                ("group", Str),
+                ("agents", U64),
+                ("env_steps", U64),
+                ("spatial_mean", F64),
+                ("spatial_sd", F64),
+                ("direction_mean", F64),
+                ("direction_sd", F64),
+            ],
+        ),
+        TableDecl::new(
+            "representation_vs_direct",
+            &[
+                ("score", Str),
+                ("agents", U64),
+                ("slope", F64),
+                ("intercept", F64),
+                ("r2", F64),
+            ],
+        ),
+        examples_decl("spatial_examples"),
+    ]
 }
 
-impl Figure for Fig14 {
-    fn id(&self) -> &'static str {
-        "fig14"
-    }
-    fn title(&self) -> &'static str {
-        "Fig. 14: direction representations"
-    }
-    fn version(&self) -> u32 {
-        3
-    }
-    fn reads(&self) -> &'static [&'static str] {
-        &["representation-score"]
-    }
-    fn size(&self) -> (u32, u32) {
-        (1800, 1000)
-    }
-    fn tables(&self) -> Vec<TableDecl> {
-        vec![examples_decl("direction_examples")]
-    }
-
-    fn draw(&self, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let Some((text, tables, method)) = draw_figure(
-            self,
-            Score::Direction,
-            "direction_examples",
-            src,
-            style,
-            out,
-        )?
-        else {
-            return Ok(Drawing::Skipped(
-                "the report has no representation-score inputs".into(),
-            ));
-        };
-        let mut html = format!(
-            "<p>Direction maps of first-actor-layer units (§I.4: mean-subtracted activations \
-             sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, {}): one \
-             dot per angle on a circle (east = right, north = up), coloured by value; red/blue \
-             arrows: resultants of the positive/negative values, pointing where they \
-             concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
-            Method::sets(&method.direction_combine)
-        );
-        html.push_str(&text.replace(
-            "<ul>",
-            "<p>B: agent direction score per condition, mean ± SD over agents, control dashed, \
-             one panel per task category; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
-             task above control, heading tasks best). At the late checkpoint:</p>\n<ul>",
+fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let Some((text, tables, method)) =
+        draw_figure(fig, Score::Spatial, "spatial_examples", src, style, out)?
+    else {
+        return Ok(Drawing::Skipped(
+            "the report has no representation-score inputs".into(),
         ));
-        Ok(Drawing::Drawn {
-            caption: html,
-            tables,
-        })
+    };
+    let mut html = format!(
+        "<p>Spatial activation maps of first-actor-layer units (§I.2: {} kernel on the \
+         30 × 30 grid, {}, mean subtracted; north up) and the spatial score S (§I.3). The \
+         paper's examples (Fig. 13A): 0.525, 0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
+        escape(&method.kernel),
+        Method::sets(&method.combine)
+    );
+    html.push_str(&text.replace(
+        "<ul>",
+        "<p>B: agent S (mean over the 16 units) per condition, mean ± SD over agents, \
+         control dashed, one panel per task category; hollow circles: the paper's values at \
+         ≈2.4e6 (§K.7, 10 agents; categorical > numerical > control, stable after ≈1e6; \
+         docs/representation.md compares the map kernels against them). At the late \
+         checkpoint:</p>\n<ul>",
+    ));
+    html.push_str(
+        "<p>Agent means over the 16 first-layer units.</p>\n<table class=\"summary\">\n\
+         <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
+         <th>direction score</th></tr>\n",
+    );
+    let scores = &tables[0];
+    let err = input_err("fig13", "representation_scores");
+    let (g, st, n) = (
+        scores.strs("group").map_err(&err)?,
+        scores.u64s("env_steps").map_err(&err)?,
+        scores.u64s("agents").map_err(&err)?,
+    );
+    let (sm, dm) = (
+        scores.f64s("spatial_mean").map_err(&err)?,
+        scores.f64s("direction_mean").map_err(&err)?,
+    );
+    for r in 0..scores.num_rows() {
+        html.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
+            escape(&g[r]),
+            st[r],
+            n[r],
+            sm[r],
+            dm[r]
+        ));
     }
+    html.push_str("</table>\n");
+    Ok(Drawing::Drawn {
+        caption: html,
+        tables,
+    })
+}
+
+fn fig14_tables() -> Vec<TableDecl> {
+    vec![examples_decl("direction_examples")]
+}
+
+fn fig14(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
+    let Some((text, tables, method)) =
+        draw_figure(fig, Score::Direction, "direction_examples", src, style, out)?
+    else {
+        return Ok(Drawing::Skipped(
+            "the report has no representation-score inputs".into(),
+        ));
+    };
+    let mut html = format!(
+        "<p>Direction maps of first-actor-layer units (§I.4: mean-subtracted activations \
+         sorted by heading, Gaussian-smoothed over 3 samples, read at 100 angles, {}): one \
+         dot per angle on a circle (east = right, north = up), coloured by value; red/blue \
+         arrows: resultants of the positive/negative values, pointing where they \
+         concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
+        Method::sets(&method.direction_combine)
+    );
+    html.push_str(&text.replace(
+        "<ul>",
+        "<p>B: agent direction score per condition, mean ± SD over agents, control dashed, \
+         one panel per task category; hollow circles: the paper's values at ≈2.4e6 (§K.7, 10 agents; every non-reward \
+         task above control, heading tasks best). At the late checkpoint:</p>\n<ul>",
+    ));
+    Ok(Drawing::Drawn {
+        caption: html,
+        tables,
+    })
 }
 
 #[cfg(test)]
@@ -1405,7 +1382,7 @@ mod tests {
             group_by: "aux",
             correlate_steps: 2_400_000,
         };
-        let Drawing::Drawn { tables, .. } = Fig13
+        let Drawing::Drawn { tables, .. } = FIG13
             .draw(&src, &Style::default(), dir.path())
             .expect("fig13")
         else {
@@ -1427,7 +1404,7 @@ mod tests {
         assert_eq!(ex.num_rows(), 4);
         let fit = &tables[1];
         assert_eq!(fit.u64s("agents").expect("agents"), &vec![3, 3]);
-        assert!(Fig14
+        assert!(FIG14
             .draw(&src, &Style::default(), dir.path())
             .is_ok_and(|d| matches!(d, Drawing::Drawn { .. })));
         assert!(dir.path().join("fig13.png").is_file() && dir.path().join("fig14.svg").is_file());
@@ -1437,7 +1414,7 @@ mod tests {
             correlate_steps: 0,
         };
         assert!(matches!(
-            Fig14.draw(&none, &Style::default(), dir.path()),
+            FIG14.draw(&none, &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
         ));
     }
