@@ -803,7 +803,7 @@ fn gaps_are_dropped_or_filled_on_the_line_and_counted() {
             ]),
         )
         .with("y", Column::F64(vec![0.0; 9]));
-    let (tracks, r) = read_tracks(&t, "f", Missing::Drop).unwrap();
+    let (tracks, r) = read_tracks(&t, "f", Missing::Drop, None).unwrap();
     assert_eq!(tracks[0].x, vec![0.0, 10.0, 30.0, 40.0]);
     assert_eq!(tracks[1].x, vec![1.0, 2.0]);
     assert_eq!(tracks[0].time, None);
@@ -813,14 +813,15 @@ fn gaps_are_dropped_or_filled_on_the_line_and_counted() {
             dropped: 3,
             interpolated: 0,
             untimed: 0,
+            outside: 0,
             tracks: 2
         }
     );
-    let (tracks, r) = read_tracks(&t, "f", Missing::Interpolate).unwrap();
+    let (tracks, r) = read_tracks(&t, "f", Missing::Interpolate, None).unwrap();
     // t = 2 lies between 10 and 30; t = 5 and episode 8's start have no sample after / before.
     assert_eq!(tracks[0].x, vec![0.0, 10.0, 20.0, 30.0, 40.0]);
     assert_eq!((r.dropped, r.interpolated, r.tracks), (2, 1, 2));
-    let e = read_tracks(&t, "f", Missing::Error)
+    let e = read_tracks(&t, "f", Missing::Error, None)
         .unwrap_err()
         .to_string();
     assert!(e.contains("`x` is null in episode 7 at t = 2"), "{e}");
@@ -829,7 +830,7 @@ fn gaps_are_dropped_or_filled_on_the_line_and_counted() {
         "time",
         Column::F64(vec![0.3, 0.0, 0.1, 0.25, 0.4, 0.5, 0.0, 0.1, 0.1]),
     );
-    let (tracks, r) = read_tracks(&timed, "f", Missing::Interpolate).unwrap();
+    let (tracks, r) = read_tracks(&timed, "f", Missing::Interpolate, None).unwrap();
     assert!((tracks[0].x[2] - 25.0).abs() < 1e-12, "{:?}", tracks[0].x);
     assert_eq!(
         tracks[0].time.as_deref(),
@@ -877,4 +878,38 @@ fn with_times_stillness_is_a_speed_so_the_sampling_rate_does_not_matter() {
     // Times that do not rise are refused.
     let e = classify_timed_track(&pool, &[[0.0, 0.0], [0.1, 0.0]], Some(&[0.0, 0.0])).unwrap_err();
     assert!(e.to_string().contains("times must rise"), "{e}");
+}
+
+#[test]
+fn positions_beyond_twice_the_radius_are_tracking_gaps() {
+    use mwm_pipe::analysis::trajectory::{read_tracks, Missing, Reach};
+    use mwm_pipe::table::{Column, Table};
+    // A pool of radius 50 at (100, 100): reach 100. t = 2 is a glitch 1e6 away; t = 3 lies 100
+    // from the centre, on the reach's edge, and is kept.
+    let t = Table::new("tracks")
+        .with("episode", Column::I64(vec![1; 5]))
+        .with("t", Column::I64(vec![0, 1, 2, 3, 4]))
+        .with("x", Column::F64(vec![100.0, 110.0, 1e6, 200.0, 130.0]))
+        .with("y", Column::F64(vec![100.0; 5]));
+    let reach = Reach {
+        centre: [100.0, 100.0],
+        max: 100.0,
+    };
+    let (tracks, r) = read_tracks(&t, "f", Missing::Drop, Some(reach)).unwrap();
+    assert_eq!(tracks[0].x, vec![100.0, 110.0, 200.0, 130.0]);
+    assert_eq!((r.dropped, r.outside, r.tracks), (1, 1, 1));
+    let (tracks, r) = read_tracks(&t, "f", Missing::Interpolate, Some(reach)).unwrap();
+    // Halfway between 110 (t = 1) and 200 (t = 3).
+    assert_eq!(tracks[0].x, vec![100.0, 110.0, 155.0, 200.0, 130.0]);
+    assert_eq!((r.interpolated, r.outside), (1, 1));
+    let e = read_tracks(&t, "f", Missing::Error, Some(reach))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("episode 1 at t = 2 lies 9.999e5 from the pool centre, beyond 100"),
+        "{e}"
+    );
+    // Without a reach the position is taken as it is.
+    let (tracks, _) = read_tracks(&t, "f", Missing::Drop, None).unwrap();
+    assert_eq!(tracks[0].x[2], 1e6);
 }

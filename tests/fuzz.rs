@@ -10,12 +10,18 @@
 
 use mwm_pipe::analysis::activations::read_activations;
 use mwm_pipe::analysis::labels::parse_labels;
-use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Schema};
+use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Reach, Schema};
 use mwm_pipe::maze::replay::parse_trace;
 use mwm_pipe::pipeline::spec::load;
 use mwm_pipe::table::{Column, Table};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
+
+/// The reach `tool classify --arena circle` gives a pool of radius 75 centred at (75, 75).
+const REACH: Reach = Reach {
+    centre: [75.0, 75.0],
+    max: 150.0,
+};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -123,7 +129,7 @@ fn read_tables(bytes: &[u8]) {
     let _ = read_episodes(&table, None, Schema::Agent, "fuzz.parquet");
     let _ = read_episodes(&table, None, Schema::Positions, "fuzz.parquet");
     for m in [Missing::Drop, Missing::Interpolate, Missing::Error] {
-        let _ = read_tracks(&table, "fuzz.parquet", m);
+        let _ = read_tracks(&table, "fuzz.parquet", m, Some(REACH));
     }
     let _ = read_activations(&table, "fuzz.parquet");
 }
@@ -241,7 +247,7 @@ fn the_unmutated_seeds_read_as_they_should() {
             .len(),
         3
     );
-    let (tracks, repairs) = read_tracks(&table(1), "seed", Missing::Drop).unwrap();
+    let (tracks, repairs) = read_tracks(&table(1), "seed", Missing::Drop, None).unwrap();
     assert_eq!((tracks.len(), repairs.dropped), (2, 1));
     let sets = read_activations(&table(2), "seed").unwrap();
     assert_eq!(sets.groups.len(), 1, "both units observe the same steps");

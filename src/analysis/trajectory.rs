@@ -97,6 +97,17 @@ pub enum TrajectoryError {
         t: i64,
         allowed: String,
     },
+    #[error(
+        "{origin}: the position in episode {episode} at t = {t} lies {distance:e} from the pool \
+         centre, beyond {max} (--missing drop or interpolate treats it as a tracking gap)"
+    )]
+    FarOff {
+        origin: String,
+        episode: i64,
+        t: i64,
+        distance: f64,
+        max: f64,
+    },
     #[error("{origin}: episode {episode} has no start pose (no row with t = 0; its first is t = {first})")]
     NoStart {
         origin: String,
@@ -407,6 +418,21 @@ pub struct Track {
     pub time: Option<Vec<f64>>,
 }
 
+/// Where a track's positions can lie: within `max` of `centre`, in the track's own units. A sample
+/// beyond is no position of the animal (a reflection the tracker followed, a lost frame exported as
+/// a far-off value) and is handled as a missing sample under the [`Missing`] policy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reach {
+    pub centre: [f64; 2],
+    pub max: f64,
+}
+
+impl Reach {
+    fn holds(&self, x: f64, y: f64) -> bool {
+        (x - self.centre[0]).hypot(y - self.centre[1]) <= self.max
+    }
+}
+
 /// What reading the tracks repaired, for the note the tool prints and the output's metadata.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Repairs {
@@ -416,6 +442,8 @@ pub struct Repairs {
     pub interpolated: usize,
     /// Samples left out because their time was missing or did not rise (a repeated timestamp).
     pub untimed: usize,
+    /// Samples whose position lay beyond the [`Reach`] (also counted as dropped or interpolated).
+    pub outside: usize,
     /// Tracks with any of the above.
     pub tracks: usize,
 }
@@ -423,11 +451,13 @@ pub struct Repairs {
 /// Animal tracks (columns episode, t, x, y, optionally time in seconds) with missing samples
 /// handled by `missing`. Rows may come in any order; each episode is sorted by `t`, which must not
 /// repeat. A track starts at its first sample with a position (not necessarily `t = 0`: trackers
-/// often lose the animal at the release); gaps in `t` are allowed (frames the tracker skipped).
+/// often lose the animal at the release); gaps in `t` are allowed (frames the tracker skipped). A
+/// position beyond `reach` counts as missing.
 pub fn read_tracks(
     table: &Table,
     origin: &str,
     missing: Missing,
+    reach: Option<Reach>,
 ) -> Result<(Vec<Track>, Repairs), TrajectoryError> {
     for name in Schema::Positions.needed() {
         if table.column(name).is_err() {
@@ -486,7 +516,16 @@ pub fn read_tracks(
             }
             kept.push((step, r));
         }
-        let has = |r: usize| valid(&x, r).is_some() && valid(&y, r).is_some();
+        let finite = |r: usize| valid(&x, r).is_some() && valid(&y, r).is_some();
+        let inside = |r: usize| {
+            reach.is_none_or(|reach| {
+                reach.holds(
+                    valid(&x, r).unwrap_or_default(),
+                    valid(&y, r).unwrap_or_default(),
+                )
+            })
+        };
+        let has = |r: usize| finite(r) && inside(r);
         let abscissa = |(step, r): (i64, usize)| {
             time.as_ref()
                 .and_then(|tv| valid(tv, r))
@@ -505,11 +544,29 @@ pub fn read_tracks(
                     valid(&y, r).unwrap_or_default(),
                 )
             } else {
+                // A finite position here lies beyond the reach.
+                let far = if finite(r) { reach } else { None };
+                if far.is_some() {
+                    repairs.outside += 1;
+                }
                 let column = if valid(&x, r).is_none() { "x" } else { "y" };
                 let prev = kept[..k].iter().rev().find(|s| has(s.1));
                 let next = kept[k + 1..].iter().find(|s| has(s.1));
                 match (missing, prev, next) {
                     (Missing::Error, _, _) => {
+                        if let Some(reach) = far {
+                            let (px, py) = (
+                                valid(&x, r).unwrap_or_default(),
+                                valid(&y, r).unwrap_or_default(),
+                            );
+                            return Err(TrajectoryError::FarOff {
+                                origin: origin.into(),
+                                episode: e,
+                                t: step,
+                                distance: (px - reach.centre[0]).hypot(py - reach.centre[1]),
+                                max: reach.max,
+                            });
+                        }
                         let present = if column == "x" { x[r] } else { y[r] };
                         return Err(if present.is_some() {
                             TrajectoryError::NotFinite {

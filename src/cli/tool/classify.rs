@@ -8,7 +8,7 @@ use mwm_pipe::analysis::classify::{confusion, LabelledSet};
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::model::{Method, Model};
 use mwm_pipe::analysis::strategy::{features, Strategy, FEATURE_NAMES};
-use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Repairs, Schema};
+use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Reach, Repairs, Schema};
 use mwm_pipe::readers::read_labels;
 use mwm_pipe::table::{Column, Table};
 use std::collections::BTreeMap;
@@ -217,10 +217,15 @@ fn classify_animal(
     )?;
     let origin = trajectories.display().to_string();
     let table = Table::read_parquet(trajectories)?;
-    let (tracks, repairs) = read_tracks(&table, &origin, missing)?;
     let [px, py, pr] = pool.platform;
     let pool = Pool::new(pool.center, pool.radius, [px, py], pr)
         .context("--center/--radius/--platform")?;
+    // A position beyond twice the radius from the centre is not the animal in the pool.
+    let reach = Reach {
+        centre: pool.center(),
+        max: 2.0 * pool.radius(),
+    };
+    let (tracks, repairs) = read_tracks(&table, &origin, missing, Some(reach))?;
     let mut cols = (vec![], vec![], vec![], vec![], vec![]);
     let mut too_short = Vec::new();
     for track in &tracks {
@@ -263,14 +268,26 @@ fn classify_animal(
             .with_meta("missing.dropped", repairs.dropped.to_string())
             .with_meta("missing.interpolated", repairs.interpolated.to_string())
             .with_meta("missing.untimed", repairs.untimed.to_string())
+            .with_meta("missing.outside", repairs.outside.to_string())
             .with_meta("missing.tracks", repairs.tracks.to_string())
             .write_parquet(out)?;
     }
     if repairs != Repairs::default() {
         eprintln!(
             "note: {origin}: --missing {policy}: {} samples without a position dropped, {} \
-             interpolated, {} with a missing or repeated time dropped, in {} of {n} tracks",
-            repairs.dropped, repairs.interpolated, repairs.untimed, repairs.tracks
+             interpolated, {} with a missing or repeated time dropped, in {} of {n} tracks{}",
+            repairs.dropped,
+            repairs.interpolated,
+            repairs.untimed,
+            repairs.tracks,
+            if repairs.outside > 0 {
+                format!(
+                    " ({} of them lay beyond twice the radius from the pool centre)",
+                    repairs.outside
+                )
+            } else {
+                String::new()
+            }
         );
     }
     if !too_short.is_empty() {
