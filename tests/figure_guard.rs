@@ -8,10 +8,12 @@
 //! pins were made with (glibc picks libm variants by CPU feature, which may move a pixel); elsewhere
 //! each figure must still be drawn, with its PNG's width and height as pinned.
 
-use mwm_pipe::pipeline::exec::{self, Dirs, Observer, Outcome, RunOptions};
+mod guard;
+
+use guard::{features, Quiet};
+use mwm_pipe::pipeline::exec::{self, Dirs, Outcome, RunOptions};
 use mwm_pipe::pipeline::spec::load;
 use mwm_pipe::pipeline::store::{Meta, Store};
-use mwm_pipe::progress::{Progress, Silent};
 use mwm_pipe::report::figs::FIGURES;
 use mwm_pipe::stages::REGISTRY;
 use mwm_pipe::table::Table;
@@ -45,36 +47,8 @@ stages:
   report: {kind: report, inputs: [train, strategies, representation, gradients, biology]}
 ";
 
-struct Quiet;
-
-impl Observer for Quiet {
-    fn started(&self, _id: &str) -> Box<dyn Progress + Send> {
-        Box::new(Silent)
-    }
-    fn finished(&self, _id: &str, _outcome: &Outcome) {}
-}
-
 fn pins_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/figure_guard.json")
-}
-
-/// The CPU features that select libm variants (as tests/version_guard.rs).
-fn features() -> String {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let mut f = vec!["x86_64"];
-        if std::arch::is_x86_feature_detected!("avx2") {
-            f.push("avx2");
-        }
-        if std::arch::is_x86_feature_detected!("fma") {
-            f.push("fma");
-        }
-        f.join("+")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        std::env::consts::ARCH.to_string()
-    }
 }
 
 /// Width and height from a PNG's IHDR chunk.

@@ -7,10 +7,12 @@
 //! libm variants by CPU feature, which may differ in a last bit); elsewhere every table's schema and
 //! row count are compared.
 
-use mwm_pipe::pipeline::exec::{self, Dirs, Observer, Outcome, RunOptions};
+mod guard;
+
+use guard::{features, Quiet};
+use mwm_pipe::pipeline::exec::{self, Dirs, Outcome, RunOptions};
 use mwm_pipe::pipeline::spec::load;
 use mwm_pipe::pipeline::store::{Meta, Store};
-use mwm_pipe::progress::{Progress, Silent};
 use mwm_pipe::stages::REGISTRY;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -32,36 +34,8 @@ stages:
   findings: {kind: findings, inputs: [curves]}
 ";
 
-struct Quiet;
-
-impl Observer for Quiet {
-    fn started(&self, _id: &str) -> Box<dyn Progress + Send> {
-        Box::new(Silent)
-    }
-    fn finished(&self, _id: &str, _outcome: &Outcome) {}
-}
-
 fn pins_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/version_guard.json")
-}
-
-/// The CPU features that select libm variants.
-fn features() -> String {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let mut f = vec!["x86_64"];
-        if std::arch::is_x86_feature_detected!("avx2") {
-            f.push("avx2");
-        }
-        if std::arch::is_x86_feature_detected!("fma") {
-            f.push("fma");
-        }
-        f.join("+")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        std::env::consts::ARCH.to_string()
-    }
 }
 
 /// `kind@version` → table → {blake3, rows, columns}.
