@@ -10,7 +10,7 @@
 
 mod guard;
 
-use guard::{features, Quiet};
+use guard::Quiet;
 use mwm_pipe::pipeline::exec::{self, Dirs, Outcome, RunOptions};
 use mwm_pipe::pipeline::spec::load;
 use mwm_pipe::pipeline::store::{Meta, Store};
@@ -109,20 +109,12 @@ fn figures() -> BTreeMap<String, Value> {
 #[test]
 fn every_figure_s_png_matches_the_pins_for_its_version() {
     let got = figures();
-    if std::env::var_os("MWM_PIPE_UPDATE_PINS").is_some() {
-        let pins = json!({"cpu_features": features(), "figures": got});
-        std::fs::write(
-            pins_path(),
-            serde_json::to_string_pretty(&pins).unwrap() + "\n",
-        )
-        .unwrap();
+    let Some((pinned_all, exact)) = guard::pins(&pins_path(), "figures", &got) else {
         return;
-    }
-    let pins: Value = serde_json::from_str(&std::fs::read_to_string(pins_path()).unwrap()).unwrap();
-    let exact = pins["cpu_features"] == features();
+    };
     for (fv, png) in &got {
         let id = fv.split('@').next().unwrap();
-        let Some(pinned) = pins["figures"].get(fv) else {
+        let Some(pinned) = pinned_all.get(fv) else {
             panic!(
                 "no pins for {fv}: a new figure or a bumped version; check its drawing and pin it with \
                  MWM_PIPE_UPDATE_PINS=1 cargo test --release --test figure_guard"

@@ -9,7 +9,7 @@
 
 mod guard;
 
-use guard::{features, Quiet};
+use guard::Quiet;
 use mwm_pipe::pipeline::exec::{self, Dirs, Outcome, RunOptions};
 use mwm_pipe::pipeline::spec::load;
 use mwm_pipe::pipeline::store::{Meta, Store};
@@ -91,20 +91,12 @@ fn every_kind_s_outputs_match_the_pins_for_its_version() {
             kind.kind()
         );
     }
-    if std::env::var_os("MWM_PIPE_UPDATE_PINS").is_some() {
-        let pins = json!({"cpu_features": features(), "kinds": got});
-        std::fs::write(
-            pins_path(),
-            serde_json::to_string_pretty(&pins).unwrap() + "\n",
-        )
-        .unwrap();
+    let Some((pinned_all, exact)) = guard::pins(&pins_path(), "kinds", &got) else {
         return;
-    }
-    let pins: Value = serde_json::from_str(&std::fs::read_to_string(pins_path()).unwrap()).unwrap();
-    let exact = pins["cpu_features"] == features();
+    };
     for (kv, tables) in &got {
         let kind = kv.split('@').next().unwrap();
-        let Some(pinned) = pins["kinds"].get(kv) else {
+        let Some(pinned) = pinned_all.get(kv) else {
             panic!(
                 "no pins for {kv}: a new kind or a bumped version; check its outputs and pin them with \
                  MWM_PIPE_UPDATE_PINS=1 cargo test --release --test version_guard"

@@ -33,3 +33,22 @@ pub fn features() -> String {
         std::env::consts::ARCH.to_string()
     }
 }
+
+/// With `MWM_PIPE_UPDATE_PINS` set, writes `got` as the pins (under `section`, with this machine's
+/// CPU features) and returns `None`. Otherwise returns the pinned `section` and whether the pins
+/// were made with this machine's CPU features (so that exact hashes apply).
+pub fn pins(
+    path: &std::path::Path,
+    section: &str,
+    got: &impl serde::Serialize,
+) -> Option<(serde_json::Value, bool)> {
+    if std::env::var_os("MWM_PIPE_UPDATE_PINS").is_some() {
+        let pins = serde_json::json!({"cpu_features": features(), section: got});
+        std::fs::write(path, serde_json::to_string_pretty(&pins).unwrap() + "\n").unwrap();
+        return None;
+    }
+    let pins: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let exact = pins["cpu_features"] == features();
+    Some((pins[section].clone(), exact))
+}
