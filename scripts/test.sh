@@ -2,7 +2,8 @@
 # Sets up (libtorch, a Python venv with polars/pandas/pyarrow/tensorboard) and runs the whole test suite:
 # formatting, lints of both feature sets (the default build and `--features tch`), the unit and
 # integration tests with `--features tch` (so the libtorch gradient oracle runs) plus the
-# default build's own tests (tests/without_tch.rs: tch refused with the rebuild hint), the Python
+# default build's own tests (tests/without_tch.rs: tch refused with the rebuild hint) and fault
+# tests (tests/faults.rs, whose run as another user needs a binary that links no libtorch), the Python
 # checks that outputs load directly in polars and pandas, that TensorBoard reads the event files,
 # and of scripts/tp_loss_bounds.py, the report page in headless Chromium
 # (scripts/test-browser.sh), and the Slurm executor against a private single-node Slurm
@@ -19,7 +20,7 @@ fi
 cargo fmt --all -- --check
 cargo clippy --release --all-targets --locked -- -D warnings
 cargo clippy --release --all-targets --locked --features tch -- -D warnings
-cargo test --release --locked --test without_tch
+cargo test --release --locked --test without_tch --test faults
 cargo test --release --locked --features tch
 "$venv/bin/python" tests/python/read_outputs.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"
 "$venv/bin/python" tests/python/read_tensorboard.py "${CARGO_TARGET_DIR:-target}/release/mwm-pipe"

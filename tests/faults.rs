@@ -545,21 +545,42 @@ fn a_run_as_another_user_stores_the_same_tables() {
         .status()
         .unwrap();
     assert!(chown.success());
-    // The pipeline file, readable by all, in the other user's folder.
+    // The pipeline file and a copy of the binary, readable by all, in the other user's folder, so
+    // neither depends on who may enter the build's target folder.
     let file = tiny(&root, "user", 1280);
-    let mut c = Command::new("setpriv");
-    c.args(["--reuid=nobody", "--regid=nogroup", "--clear-groups", "--"])
-        .arg(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .arg("--data")
-        .arg(root.join("data"))
-        .arg("--reports")
-        .arg(root.join("reports"))
-        .args(["run", &file, "--quiet"])
-        .env("HOME", &root);
-    let o = match c.output() {
+    let exe = root.join("mwm-pipe");
+    std::fs::copy(env!("CARGO_BIN_EXE_mwm-pipe"), &exe).unwrap();
+    let as_nobody = || {
+        let mut c = Command::new("setpriv");
+        c.args(["--reuid=nobody", "--regid=nogroup", "--clear-groups", "--"])
+            .arg(&exe)
+            .env("HOME", &root);
+        c
+    };
+    let probe = match as_nobody().arg("--version").output() {
         Ok(o) => o,
         Err(e) => return skipped(test, &format!("setpriv: {e}")),
     };
+    if !probe.status.success() && cfg!(feature = "tch") {
+        // A tch binary loads libtorch through its RUNPATH, which may lie in a folder only its
+        // builder can read (CI keeps it under /root). The default build, which links no
+        // libtorch, runs this test too (scripts/test.sh).
+        return skipped(
+            test,
+            &format!(
+                "the tch binary does not start as nobody: {}",
+                text(&probe).trim()
+            ),
+        );
+    }
+    assert!(probe.status.success(), "{}", text(&probe));
+    let mut c = as_nobody();
+    c.arg("--data")
+        .arg(root.join("data"))
+        .arg("--reports")
+        .arg(root.join("reports"))
+        .args(["run", &file, "--quiet"]);
+    let o = c.output().expect("setpriv ran a moment ago");
     assert!(o.status.success(), "{}", text(&o));
     let owner = std::fs::metadata(root.join("data/store")).unwrap();
     assert_eq!(std::os::unix::fs::MetadataExt::uid(&owner), 65534);
