@@ -14,7 +14,7 @@ use arrow_array::{
     Array, ArrayRef, BooleanArray, Float32Array, Float64Array, Int64Array, ListArray, RecordBatch,
     StringArray, UInt32Array, UInt64Array,
 };
-use arrow_schema::{DataType, Field, Schema};
+use arrow_schema::{DataType, Field, Schema as ArrowSchema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
@@ -351,6 +351,14 @@ element!(
     Option<f64> => OptF64,
 );
 
+/// A table schema declared with [`table_schema!`](crate::table_schema): its name and its typed
+/// reader, so code that consumes another kind's tables (the report's figures) names the schema
+/// type rather than a table name and column strings.
+pub trait Schema: Sized {
+    const NAME: &'static str;
+    fn from_table(t: &Table) -> Result<Self, TableError>;
+}
+
 /// A table a stage kind promises to return: its name and columns in order (made by
 /// [`table_schema!`](crate::table_schema), checked against every instance's output).
 #[derive(Debug, Clone, PartialEq)]
@@ -444,6 +452,13 @@ macro_rules! table_schema {
                         .map(|n| t.values::<$rty>(n).cloned())
                         .collect::<Result<_, _>>()?,)?
                 })
+            }
+        }
+
+        impl $crate::table::Schema for $name {
+            const NAME: &'static str = $table;
+            fn from_table(t: &$crate::table::Table) -> Result<Self, $crate::table::TableError> {
+                $name::from_table(t)
             }
         }
     };
@@ -612,7 +627,7 @@ impl Table {
             .iter()
             .map(|(n, c)| Field::new(n, c.to_arrow().data_type().clone(), c.nullable()))
             .collect();
-        let schema = Arc::new(Schema::new(fields));
+        let schema = Arc::new(ArrowSchema::new(fields));
         let arrays: Vec<ArrayRef> = self.columns.iter().map(|(_, c)| c.to_arrow()).collect();
         let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| io(&e))?;
         let kv: Vec<KeyValue> = self

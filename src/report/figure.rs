@@ -11,8 +11,12 @@ use super::FigureError;
 use crate::pipeline::stage::{value_text, InputInstance, TableDecl};
 use crate::stages::train::Train;
 use crate::stages::Kind;
-use crate::table::{Column, ColumnType, Table};
+use crate::table::{Column, ColumnType, Schema, Table};
+use std::any::{Any, TypeId};
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 crate::params_struct! {
     /// How one figure is drawn: the report's `figures:` param maps a figure id to these.
@@ -65,9 +69,83 @@ impl Style {
     }
 }
 
-/// What a figure sees: the report inputs of the kinds it reads, and the report's shared params.
+/// The report's inputs, each table read from the store and parsed into its schema at most once
+/// however many figures read it: the one place the report reads Parquet.
+pub struct Loader<'a> {
+    inputs: Vec<&'a InputInstance>,
+    parsed: RefCell<HashMap<(usize, TypeId), Rc<dyn Any>>>,
+}
+
+/// One table as parsed, with the metadata it carries.
+struct Parsed<T> {
+    rows: Rc<T>,
+    metadata: Rc<Vec<(String, String)>>,
+}
+
+impl<'a> Loader<'a> {
+    pub fn new(inputs: Vec<&'a InputInstance>) -> Self {
+        Loader {
+            inputs,
+            parsed: RefCell::new(HashMap::new()),
+        }
+    }
+
+    fn parsed<T: Schema + 'static>(&self, k: usize) -> Result<Rc<Parsed<T>>, FigureError> {
+        let key = (k, TypeId::of::<T>());
+        if let Some(hit) = self.parsed.borrow().get(&key) {
+            if let Ok(p) = Rc::clone(hit).downcast::<Parsed<T>>() {
+                return Ok(p);
+            }
+        }
+        let input = self.inputs[k];
+        let table = input.table(T::NAME).map_err(FigureError::stage)?;
+        let rows = T::from_table(&table).map_err(|e| FigureError::Input {
+            input: format!("{}: table {}", input.id, T::NAME),
+            message: e.to_string(),
+        })?;
+        let p = Rc::new(Parsed {
+            rows: Rc::new(rows),
+            metadata: Rc::new(table.metadata),
+        });
+        self.parsed
+            .borrow_mut()
+            .insert(key, Rc::clone(&p) as Rc<dyn Any>);
+        Ok(p)
+    }
+}
+
+/// One input's table of schema `T`, typed, with the input it came from and the table's metadata.
+pub struct Loaded<'a, T> {
+    pub input: &'a InputInstance,
+    pub rows: Rc<T>,
+    metadata: Rc<Vec<(String, String)>>,
+}
+
+impl<T> Loaded<'_, T> {
+    /// A metadata value of the table.
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// A train parameter of the agent behind the table: from the input's params when it is a
+    /// train instance, else from the table's `param.<name>` metadata (every analysis table
+    /// carries its agent's).
+    pub fn train_param(&self, name: &str) -> Option<String> {
+        if self.input.kind == Train::KIND {
+            return self.input.params.get(name).map(value_text);
+        }
+        self.meta(&format!("param.{name}")).map(str::to_string)
+    }
+}
+
+/// What a figure sees: the report's inputs of the kinds it reads, loaded on request, and the
+/// report's shared params.
 pub struct Sources<'a> {
-    pub inputs: Vec<&'a InputInstance>,
+    loader: &'a Loader<'a>,
+    reads: &'static [&'static str],
     /// The train parameter whose values form one series each (`group_by`).
     pub group_by: &'a str,
     /// Env steps of the checkpoint the strategy/representation correlation uses.
@@ -75,13 +153,60 @@ pub struct Sources<'a> {
 }
 
 impl<'a> Sources<'a> {
-    /// The inputs of one kind, in the report's input order.
-    pub fn of<'s>(&'s self, kind: &'s str) -> impl Iterator<Item = &'a InputInstance> + 's {
-        self.inputs.iter().copied().filter(move |i| i.kind == kind)
+    /// What `figure` sees of `loader`'s inputs.
+    pub fn new(
+        loader: &'a Loader<'a>,
+        figure: &Figure,
+        group_by: &'a str,
+        correlate_steps: u64,
+    ) -> Self {
+        Sources {
+            loader,
+            reads: figure.reads,
+            group_by,
+            correlate_steps,
+        }
     }
 
-    /// A train parameter of the agent behind `input`: from its params when it is a train instance,
-    /// else from `table`'s `param.<name>` metadata (every analysis table carries its agent's).
+    /// The table `T` of every input of `kind`, in the report's input order. `kind` must be one
+    /// the figure declares in its `reads` (only those inputs enter its key).
+    pub fn tables<T: Schema + 'static>(
+        &self,
+        kind: &'static str,
+    ) -> Result<Vec<Loaded<'a, T>>, FigureError> {
+        if !self.reads.contains(&kind) {
+            return Err(FigureError::Draw {
+                path: T::NAME.into(),
+                message: format!(
+                    "the figure reads `{kind}` inputs without declaring them in its `reads` (a bug in the figure)"
+                ),
+            });
+        }
+        let mut out = Vec::new();
+        for (k, input) in self.loader.inputs.iter().enumerate() {
+            if input.kind == kind {
+                let p = self.loader.parsed::<T>(k)?;
+                out.push(Loaded {
+                    input,
+                    rows: Rc::clone(&p.rows),
+                    metadata: Rc::clone(&p.metadata),
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    /// The inputs of one kind, in the report's input order.
+    pub fn of<'s>(&'s self, kind: &'s str) -> impl Iterator<Item = &'a InputInstance> + 's {
+        let reads = self.reads;
+        self.loader
+            .inputs
+            .iter()
+            .copied()
+            .filter(move |i| i.kind == kind && reads.contains(&i.kind))
+    }
+
+    /// A train parameter of the agent behind `input` (see [`Loaded::train_param`]).
     pub fn train_param(input: &InputInstance, table: Option<&Table>, name: &str) -> Option<String> {
         if input.kind == Train::KIND {
             return input.params.get(name).map(value_text);
@@ -89,9 +214,16 @@ impl<'a> Sources<'a> {
         table?.meta(&format!("param.{name}")).map(str::to_string)
     }
 
-    /// The series an input belongs to: its value of `group_by` ("all" when it has none).
-    pub fn group(&self, input: &InputInstance, table: Option<&Table>) -> String {
+    /// The series an input belongs to (see [`Sources::group`]).
+    pub fn group_of(&self, input: &InputInstance, table: Option<&Table>) -> String {
         Self::train_param(input, table, self.group_by).unwrap_or_else(|| "all".into())
+    }
+
+    /// The series a table belongs to: its agent's value of `group_by` ("all" when it has none).
+    pub fn group<T>(&self, table: &Loaded<T>) -> String {
+        table
+            .train_param(self.group_by)
+            .unwrap_or_else(|| "all".into())
     }
 }
 

@@ -6,7 +6,7 @@ use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::params::Documented;
 use crate::report::figs::FIGURES;
-use crate::report::figure::{self, Cached, Figure, Sources, Style};
+use crate::report::figure::{self, Cached, Figure, Loader, Sources, Style};
 use crate::report::page::{page, utc_now, Provenance};
 use std::collections::BTreeMap;
 
@@ -226,6 +226,7 @@ impl Kind for Report {
             .inputs
             .iter()
             .partition(|i| excluded(i, &params.exclude));
+        let loader = Loader::new(inputs.clone());
         let (mut redrawn, mut unchanged) = (Vec::new(), Vec::new());
         let mut drawn: Vec<(&Figure, Cached, String)> = Vec::new();
         for (k, &fig) in FIGURES.iter().enumerate() {
@@ -239,15 +240,8 @@ impl Kind for Report {
                     c
                 }
                 None => {
-                    let src = Sources {
-                        inputs: inputs
-                            .iter()
-                            .copied()
-                            .filter(|i| fig.reads.contains(&i.kind))
-                            .collect(),
-                        group_by: &params.group_by,
-                        correlate_steps: params.correlate_steps,
-                    };
+                    let src =
+                        Sources::new(&loader, fig, &params.group_by, params.correlate_steps);
                     redrawn.push(fig.id);
                     figure::draw_into(fig, &src, &style, &entry).map_err(|e| {
                         StageError::caused_by(format!("drawing {} ({})", fig.id, fig.title), e)

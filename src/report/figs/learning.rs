@@ -58,7 +58,7 @@ fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     let mut groups: BTreeMap<String, Vec<EpisodeSeries>> = BTreeMap::new();
     let (mut ids, mut labels, mut finals, mut steps) = (vec![], vec![], vec![], vec![]);
     for input in src.of(Train::KIND) {
-        let group = src.group(input, None);
+        let group = src.group_of(input, None);
         let t = input.table("episodes").map_err(FigureError::stage)?;
         let s = t.u64s("env_step").map_err(|e| table_err(&input.id, e))?;
         let l = t.u32s("length").map_err(|e| table_err(&input.id, e))?;

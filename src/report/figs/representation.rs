@@ -251,7 +251,7 @@ fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> 
         let t = input.table("agent").map_err(FigureError::stage)?;
         method.get_or_insert_with(|| Method::of(&t));
         let err = input_err(&input.id, "agent");
-        let group = src.group(input, Some(&t));
+        let group = src.group_of(input, Some(&t));
         let steps = t.u64s("env_steps").map_err(&err)?.clone();
         let spatial = t.f64s("spatial_score").map_err(&err)?.clone();
         let direction = t.f64s("direction_score").map_err(&err)?.clone();

@@ -156,7 +156,7 @@ fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, 
     for input in src.of(Classify::KIND) {
         let fr = input.table("fractions").map_err(FigureError::stage)?;
         let e = err(&input.id, "fractions");
-        let group = src.group(input, Some(&fr));
+        let group = src.group_of(input, Some(&fr));
         let label = series_label(src.group_by, &group);
         let entry = groups.entry(group).or_default();
         entry.0 += 1;
