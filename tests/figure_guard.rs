@@ -134,6 +134,7 @@ fn every_figure_s_png_matches_the_pins_for_its_version() {
 /// The figure docs/report.md's "Adding a figure" declares, as written there: one `const` and its
 /// drawing function (in the report it would also take one line in `FIGURES`).
 mod adding_a_figure {
+    use mwm_pipe::agent::run::Episodes;
     use mwm_pipe::report::figure::{no_tables, Drawing, Figure, Sources, Style};
     use mwm_pipe::report::FigureError;
     use mwm_pipe::stages::{train::Train, Kind};
@@ -150,7 +151,7 @@ mod adding_a_figure {
     };
 
     fn fig99(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let agents = src.of(Train::KIND).count();
+        let agents = src.tables::<Episodes>(Train::KIND)?.len();
         let path = out.join(format!("{}.txt", fig.id));
         std::fs::write(&path, agents.to_string()).map_err(|e| FigureError::Draw {
             path: path.display().to_string(),
@@ -167,11 +168,7 @@ mod adding_a_figure {
 fn the_documented_figure_draws_into_its_cache_entry() {
     use mwm_pipe::report::figure::{draw_into, load, Sources, Style};
     let dir = tempfile::tempdir().unwrap();
-    let src = Sources {
-        inputs: vec![],
-        group_by: "aux",
-        correlate_steps: 0,
-    };
+    let src = Sources::standalone(&[], &adding_a_figure::FIG99, "aux", 0);
     let entry = dir.path().join("figures").join("key");
     let drawn = draw_into(&adding_a_figure::FIG99, &src, &Style::default(), &entry).unwrap();
     assert_eq!(drawn.caption, "0 agents");

@@ -144,7 +144,7 @@ impl<T> Loaded<'_, T> {
 /// What a figure sees: the report's inputs of the kinds it reads, loaded on request, and the
 /// report's shared params.
 pub struct Sources<'a> {
-    loader: &'a Loader<'a>,
+    loader: Rc<Loader<'a>>,
     reads: &'static [&'static str],
     /// The train parameter whose values form one series each (`group_by`).
     pub group_by: &'a str,
@@ -153,19 +153,34 @@ pub struct Sources<'a> {
 }
 
 impl<'a> Sources<'a> {
-    /// What `figure` sees of `loader`'s inputs.
+    /// What `figure` sees of `loader`'s inputs (shared by every figure of a report run).
     pub fn new(
-        loader: &'a Loader<'a>,
+        loader: &Rc<Loader<'a>>,
         figure: &Figure,
         group_by: &'a str,
         correlate_steps: u64,
     ) -> Self {
         Sources {
-            loader,
+            loader: Rc::clone(loader),
             reads: figure.reads,
             group_by,
             correlate_steps,
         }
+    }
+
+    /// What `figure` sees of `inputs` alone (a figure drawn outside a report run: tests).
+    pub fn standalone(
+        inputs: &'a [InputInstance],
+        figure: &Figure,
+        group_by: &'a str,
+        correlate_steps: u64,
+    ) -> Self {
+        Self::new(
+            &Rc::new(Loader::new(inputs.iter().collect())),
+            figure,
+            group_by,
+            correlate_steps,
+        )
     }
 
     /// The table `T` of every input of `kind`, in the report's input order. `kind` must be one

@@ -226,7 +226,7 @@ impl Kind for Report {
             .inputs
             .iter()
             .partition(|i| excluded(i, &params.exclude));
-        let loader = Loader::new(inputs.clone());
+        let loader = std::rc::Rc::new(Loader::new(inputs.clone()));
         let (mut redrawn, mut unchanged) = (Vec::new(), Vec::new());
         let mut drawn: Vec<(&Figure, Cached, String)> = Vec::new();
         for (k, &fig) in FIGURES.iter().enumerate() {

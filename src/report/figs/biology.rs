@@ -338,11 +338,7 @@ mod tests {
             dir: folder,
         };
         let inputs = [input];
-        let src = Sources {
-            inputs: inputs.iter().collect(),
-            group_by: "aux",
-            correlate_steps: 2_400_000,
-        };
+        let src = Sources::standalone(&inputs, &FIG16, "aux", 2_400_000);
         let Drawing::Drawn { caption, tables } = FIG16
             .draw(&src, &Style::default(), dir.path())
             .expect("draw")
@@ -359,11 +355,7 @@ mod tests {
             "{caption}"
         );
         assert!(dir.path().join("fig16.png").is_file());
-        let none = Sources {
-            inputs: vec![],
-            group_by: "aux",
-            correlate_steps: 0,
-        };
+        let none = Sources::standalone(&[], &FIG16, "aux", 0);
         assert!(matches!(
             FIG16.draw(&none, &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))

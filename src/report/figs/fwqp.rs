@@ -377,11 +377,7 @@ mod tests {
 
     fn draw(inputs: &[InputInstance], out: &Path) -> Drawing {
         std::fs::create_dir_all(out).unwrap();
-        let src = Sources {
-            inputs: inputs.iter().collect(),
-            group_by: "seed",
-            correlate_steps: 0,
-        };
+        let src = Sources::standalone(inputs, &FIG15, "seed", 0);
         FIG15.draw(&src, &Style::default(), out).unwrap()
     }
 

@@ -724,11 +724,7 @@ mod tests {
     }
 
     fn sources(inputs: &[InputInstance]) -> Sources<'_> {
-        Sources {
-            inputs: inputs.iter().collect(),
-            group_by: "aux",
-            correlate_steps: 2_400_000,
-        }
+        Sources::standalone(inputs, &FIG11, "aux", 2_400_000)
     }
 
     #[test]

@@ -471,11 +471,7 @@ pub(crate) mod tests {
     }
 
     fn sources(inputs: &[InputInstance]) -> Sources<'_> {
-        Sources {
-            inputs: inputs.iter().collect(),
-            group_by: "seed",
-            correlate_steps: 0,
-        }
+        Sources::standalone(inputs, &FIG08, "seed", 0)
     }
 
     #[test]

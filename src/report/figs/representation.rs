@@ -1377,11 +1377,7 @@ mod tests {
             representation_input(dir.path(), "b", "faced_wall", [0.45, 0.6]),
             representation_input(dir.path(), "c", "faced_wall", [0.5, 0.8]),
         ];
-        let src = Sources {
-            inputs: inputs.iter().collect(),
-            group_by: "aux",
-            correlate_steps: 2_400_000,
-        };
+        let src = Sources::standalone(&inputs, &FIG13, "aux", 2_400_000);
         let Drawing::Drawn { tables, .. } = FIG13
             .draw(&src, &Style::default(), dir.path())
             .expect("fig13")
@@ -1408,11 +1404,7 @@ mod tests {
             .draw(&src, &Style::default(), dir.path())
             .is_ok_and(|d| matches!(d, Drawing::Drawn { .. })));
         assert!(dir.path().join("fig13.png").is_file() && dir.path().join("fig14.svg").is_file());
-        let none = Sources {
-            inputs: vec![],
-            group_by: "aux",
-            correlate_steps: 0,
-        };
+        let none = Sources::standalone(&[], &FIG14, "aux", 0);
         assert!(matches!(
             FIG14.draw(&none, &Style::default(), dir.path()),
             Ok(Drawing::Skipped(_))
