@@ -89,7 +89,7 @@ fn figures() -> BTreeMap<String, Value> {
     let status = index.strs("status").unwrap();
     let notes = index.strs("note").unwrap();
     let mut out = BTreeMap::new();
-    for fig in FIGURES {
+    for fig in FIGURES.iter() {
         let k = ids.iter().position(|i| i == fig.id).unwrap();
         assert_eq!(
             status[k], "drawn",

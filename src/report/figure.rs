@@ -252,7 +252,7 @@ pub enum Drawing {
 }
 
 /// A figure of the paper (or of the study) drawn from stage tables, declared once as a `const` in
-/// its module (src/report/figs/) and listed in [`FIGURES`](super::figs::FIGURES).
+/// its module (src/report/figs/) and listed in its module's `FIGURES` (see [`FIGURES`](super::figs::FIGURES)).
 pub struct Figure {
     /// `fig08`: file-name prefix, key of the `figures:` param, name in messages.
     pub id: &'static str,

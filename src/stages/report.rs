@@ -148,7 +148,7 @@ impl Kind for Report {
     fn code_version() -> u32 {
         let mut h = blake3::Hasher::new();
         h.update(&Self::VERSION.to_le_bytes());
-        for f in FIGURES {
+        for f in FIGURES.iter() {
             h.update(f.id.as_bytes());
             h.update(&f.version.to_le_bytes());
         }
@@ -240,8 +240,7 @@ impl Kind for Report {
                     c
                 }
                 None => {
-                    let src =
-                        Sources::new(&loader, fig, &params.group_by, params.correlate_steps);
+                    let src = Sources::new(&loader, fig, &params.group_by, params.correlate_steps);
                     redrawn.push(fig.id);
                     figure::draw_into(fig, &src, &style, &entry).map_err(|e| {
                         StageError::caused_by(format!("drawing {} ({})", fig.id, fig.title), e)

@@ -14,6 +14,9 @@ const POSE: Pose = Pose {
 };
 
 /// Fig. 1A: the North Poster arena with the agent, its 12 sight lines, the poster and the platform.
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG01, &FIG02];
+
 pub const FIG01: Figure = Figure {
     id: "fig01",
     title: "Fig. 1A: the North Poster arena",

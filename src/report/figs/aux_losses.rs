@@ -82,6 +82,9 @@ const PAPER: [(&str, &str); 10] = [
     ("FW", "≈54 → 40.2"),
 ];
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG07];
+
 pub const FIG07: Figure = Figure {
     id: "fig07",
     title: "Fig. 7: auxiliary losses",

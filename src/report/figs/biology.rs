@@ -15,6 +15,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG16];
+
 pub const FIG16: Figure = Figure {
     id: "fig16",
     title: "Fig. 16: spatial strategy use early and late — mice, humans, RL agents",

@@ -99,6 +99,9 @@ fn scores(src: &Sources) -> Result<ScoreCurves, FigureError> {
         .collect())
 }
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG15];
+
 pub const FIG15: Figure = Figure {
     id: "fig15",
     title: "Fig. 15: combined Faced Wall + Quadrant Position",

@@ -131,6 +131,9 @@ fn checkpoint_cis(points: &[(u64, f64, Option<i64>)]) -> Vec<CiRow> {
     rows
 }
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG11, &FIG12];
+
 pub const FIG11: Figure = Figure {
     id: "fig11",
     title: "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)",

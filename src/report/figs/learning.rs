@@ -19,6 +19,9 @@ use std::path::Path;
 /// Final performance = mean episode length over an agent's last this many env steps.
 const FINAL_WINDOW: u64 = 100_000;
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG04];
+
 pub const FIG04: Figure = Figure {
     id: "fig04",
     title: "Figs. 4 and 6: learning curves",

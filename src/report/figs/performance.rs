@@ -287,6 +287,9 @@ fn comparison_html(rows: &[TestRow]) -> String {
     h
 }
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG08];
+
 pub const FIG08: Figure = Figure {
     id: "fig08",
     title: "Fig. 8: auxiliary tasks' effect on performance",

@@ -25,6 +25,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG13, &FIG14];
+
 pub const FIG13: Figure = Figure {
     id: "fig13",
     title: "Fig. 13: spatial representations",

@@ -27,6 +27,9 @@ fn err(id: &str, table: &str) -> impl Fn(TableError) -> FigureError {
 }
 
 /// Fig. 3: the most confidently classified episode of each strategy over all classify inputs.
+/// This module's figures (see [`super::FIGURES`]).
+pub const FIGURES: &[&Figure] = &[&FIG03, &FIG05];
+
 pub const FIG03: Figure = Figure {
     id: "fig03",
     title: "Fig. 3: one example trajectory per strategy",
