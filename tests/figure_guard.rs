@@ -131,14 +131,18 @@ fn every_figure_s_png_matches_the_pins_for_its_version() {
     }
 }
 
-/// The figure docs/report.md's "Adding a figure" declares, as written there: one `const` and its
-/// drawing function (in the report it would also take one line in `FIGURES`).
+/// The figure docs/report.md's "Adding a figure" declares, as written there: its module's
+/// `FIGURES`, one `const` and its drawing function (in the report its module would also take one
+/// word in `figure_modules!`).
 mod adding_a_figure {
     use mwm_pipe::agent::run::Episodes;
     use mwm_pipe::report::figure::{no_tables, Drawing, Figure, Sources, Style};
     use mwm_pipe::report::FigureError;
     use mwm_pipe::stages::{train::Train, Kind};
     use std::path::Path;
+
+    /// This module's figures (see [`super::FIGURES`]).
+    pub const FIGURES: &[&Figure] = &[&FIG99];
 
     pub const FIG99: Figure = Figure {
         id: "fig99",
@@ -170,7 +174,7 @@ fn the_documented_figure_draws_into_its_cache_entry() {
     let dir = tempfile::tempdir().unwrap();
     let src = Sources::standalone(&[], &adding_a_figure::FIG99, "aux", 0);
     let entry = dir.path().join("figures").join("key");
-    let drawn = draw_into(&adding_a_figure::FIG99, &src, &Style::default(), &entry).unwrap();
+    let drawn = draw_into(adding_a_figure::FIGURES[0], &src, &Style::default(), &entry).unwrap();
     assert_eq!(drawn.caption, "0 agents");
     assert_eq!(drawn.files, vec![("fig99.txt".to_string(), b"0".to_vec())]);
     let cached = load(&entry, &[]).unwrap();
