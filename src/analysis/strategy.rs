@@ -8,6 +8,7 @@ use super::trajectory::Episode;
 use crate::maze::geometry::{
     ARENA_CENTRE, ARENA_SIZE, GOAL_CENTRE, GOAL_CORNER, GOAL_FAR_CORNER, TURN,
 };
+use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
 
 /// A navigation strategy of §G.1.
@@ -754,5 +755,182 @@ impl Rules {
             }
         }
         Rules::set(v)
+    }
+}
+
+/// One classify input's `examples` columns: per class, the poses of its most confident episode,
+/// the consecutive rows of one class being one episode.
+pub struct ExampleRows<'a> {
+    pub class: &'a [String],
+    pub confidence: &'a [f64],
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub heading: &'a [f64],
+    pub success: &'a [bool],
+}
+
+/// Fig. 3 (§G.2): per strategy (stack order), the example episode the classifier is most confident
+/// about over all inputs; of equal confidences the first in input order. Classes that are no
+/// strategy are passed over; a strategy without examples has no entry.
+pub fn most_confident_examples(inputs: &[ExampleRows]) -> Vec<(Strategy, Episode)> {
+    let mut best: BTreeMap<Strategy, (f64, Episode)> = BTreeMap::new();
+    for ex in inputs {
+        let rows = ex.class.len();
+        let mut r = 0;
+        while r < rows {
+            let end = (r..rows)
+                .find(|&q| ex.class[q] != ex.class[r])
+                .unwrap_or(rows);
+            if let Ok(s) = ex.class[r].parse::<Strategy>() {
+                if best.get(&s).is_none_or(|(c, _)| ex.confidence[r] > *c) {
+                    let ep = Episode {
+                        episode: 0,
+                        x: ex.x[r..end].to_vec(),
+                        y: ex.y[r..end].to_vec(),
+                        heading: ex.heading[r..end].to_vec(),
+                        action: vec![None; end - r],
+                        success: ex.success[r],
+                    };
+                    best.insert(s, (ex.confidence[r], ep));
+                }
+            }
+            r = end;
+        }
+    }
+    best.into_iter().map(|(s, (_, ep))| (s, ep)).collect()
+}
+
+/// One agent's classified checkpoints (a classify input's `fractions`): per row a checkpoint's
+/// update and env steps, a strategy and its episodes.
+pub struct AgentCounts<'a> {
+    /// The series the agent belongs to.
+    pub group: String,
+    pub update: &'a [u64],
+    pub env_steps: &'a [u64],
+    pub class: &'a [Strategy],
+    pub episodes: &'a [u64],
+}
+
+/// One series' strategy usage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GroupUsage {
+    pub agents: usize,
+    /// Per checkpoint by update (ascending): its env steps and the episodes of each strategy
+    /// (stack order) summed over the series' agents.
+    pub checkpoints: BTreeMap<u64, (u64, [u64; 5])>,
+}
+
+/// Figs. 5, 9, 10 (§K.5): per series (ascending), the strategy counts of its agents summed per
+/// checkpoint. A checkpoint's env steps are those of the first agent that has it; an agent with
+/// no rows still counts as one of its series' agents.
+pub fn usage_by_group(agents: &[AgentCounts]) -> BTreeMap<String, GroupUsage> {
+    let mut groups: BTreeMap<String, GroupUsage> = BTreeMap::new();
+    for a in agents {
+        let entry = groups.entry(a.group.clone()).or_default();
+        entry.agents += 1;
+        for r in 0..a.class.len() {
+            let cell = entry
+                .checkpoints
+                .entry(a.update[r])
+                .or_insert((a.env_steps[r], [0; 5]));
+            cell.1[a.class[r].index()] += a.episodes[r];
+        }
+    }
+    groups
+}
+
+/// Each strategy's share of a checkpoint's episodes, in stack order (all 0 when it has none): the
+/// heights of Fig. 5's stacked areas.
+pub fn shares(counts: &[u64; 5]) -> [f64; 5] {
+    let total = counts.iter().sum::<u64>().max(1) as f64;
+    counts.map(|v| v as f64 / total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strings(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn the_most_confident_episode_of_each_strategy_wins_over_inputs() {
+        let (class_a, class_b) = (
+            strings(&["stuck", "stuck", "direct", "bogus"]),
+            strings(&["direct", "direct", "direct", "stuck"]),
+        );
+        let a = ExampleRows {
+            class: &class_a,
+            confidence: &[0.5, 0.5, 0.9, 1.0],
+            x: &[1.0, 2.0, 3.0, 4.0],
+            y: &[0.0; 4],
+            heading: &[0.0; 4],
+            success: &[false, false, true, true],
+        };
+        let b = ExampleRows {
+            class: &class_b,
+            confidence: &[0.95, 0.95, 0.95, 0.5],
+            x: &[5.0, 6.0, 7.0, 8.0],
+            y: &[1.0; 4],
+            heading: &[2.0; 4],
+            success: &[true, true, true, false],
+        };
+        let best = most_confident_examples(&[a, b]);
+        let found: Vec<Strategy> = best.iter().map(|e| e.0).collect();
+        // Stack order; the unknown class is passed over.
+        assert_eq!(found, [Strategy::Direct, Strategy::Stuck]);
+        // Direct: input b's (0.95 > 0.9), all three of its consecutive rows.
+        assert_eq!(best[0].1.x, [5.0, 6.0, 7.0]);
+        assert_eq!(best[0].1.heading, [2.0; 3]);
+        assert_eq!(best[0].1.action, [None; 3]);
+        assert!(best[0].1.success);
+        // Stuck: a tie at 0.5 keeps input a's, the first.
+        assert_eq!(best[1].1.x, [1.0, 2.0]);
+        assert!(!best[1].1.success);
+        assert!(most_confident_examples(&[]).is_empty());
+    }
+
+    #[test]
+    fn usage_sums_agents_per_series_and_checkpoint() {
+        use Strategy::{Circling, Direct, Stuck};
+        let agent = |group: &str, update, env_steps, class, episodes| AgentCounts {
+            group: group.into(),
+            update,
+            env_steps,
+            class,
+            episodes,
+        };
+        let agents = [
+            agent("fw", &[5, 0], &[8000, 0], &[Direct, Stuck], &[60, 100]),
+            agent("fw", &[5, 5], &[8001, 8001], &[Direct, Circling], &[30, 70]),
+            agent("none", &[], &[], &[], &[]),
+        ];
+        let g = usage_by_group(&agents);
+        assert_eq!(g.keys().collect::<Vec<_>>(), ["fw", "none"]);
+        assert_eq!(g["fw"].agents, 2);
+        // Ascending updates; the first agent's env steps.
+        assert_eq!(
+            g["fw"].checkpoints.iter().collect::<Vec<_>>(),
+            [
+                (&0, &(0, [0, 0, 0, 0, 100])),
+                (&5, &(8000, [90, 0, 0, 70, 0]))
+            ]
+        );
+        assert_eq!(
+            g["none"],
+            GroupUsage {
+                agents: 1,
+                ..Default::default()
+            }
+        );
+    }
+
+    #[test]
+    fn shares_divide_by_the_checkpoint_total() {
+        assert_eq!(shares(&[1, 0, 3, 0, 0]), [0.25, 0.0, 0.75, 0.0, 0.0]);
+        assert_eq!(shares(&[0; 5]), [0.0; 5]);
+        let s = shares(&[1, 1, 1, 0, 0]);
+        assert_eq!(s[0], 1.0 / 3.0);
     }
 }

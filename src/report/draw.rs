@@ -95,6 +95,9 @@ pub enum Swatch {
     },
     /// A circle of radius `r` centred `dx` pixels right of the anchor, filled or outlined (2 px).
     Circle { dx: i32, r: i32, filled: bool },
+    /// A filled square of half-side `half` centred `dx` pixels right of the anchor: the colour of
+    /// a filled area (Fig. 5's stacked strategies).
+    Box { dx: i32, half: i32 },
 }
 
 impl Swatch {
@@ -203,6 +206,10 @@ impl<DB: DrawingBackend> Drawable<DB> for Glyph {
                     parent,
                 )
             }
+            Swatch::Box { dx, half } => {
+                let corners = [(x + dx - half, y - half), (x + dx + half, y + half)];
+                Rectangle::new(corners, colour.filled()).draw(corners.into_iter(), backend, parent)
+            }
         }
     }
 }
@@ -263,16 +270,8 @@ where
 {
     let (w, _) = area.dim_in_pixel();
     let style = ("sans-serif", font).into_font().color(&BLACK);
-    let (mut x, mut y) = (10i32, (font as i32) / 2 + 6);
-    for (label, colour, swatch) in entries {
-        let text_w = area
-            .estimate_text_size(label, &style)
-            .map_or(label.len() as u32 * font / 2, |s| s.0) as i32;
-        let need = 34 + text_w + 18;
-        if x + need > w as i32 && x > 10 {
-            x = 10;
-            y += font as i32 + 10;
-        }
+    for ((label, colour, swatch), (x, y)) in entries.iter().zip(legend_row_layout(w, entries, font))
+    {
         area.draw(&Glyph::new(*swatch, *colour, (x, y)))
             .map_err(draw_err)?;
         area.draw(&Text::new(
@@ -281,9 +280,48 @@ where
             style.pos(Pos::new(HPos::Left, VPos::Center)),
         ))
         .map_err(draw_err)?;
-        x += need;
     }
     Ok(())
+}
+
+/// Where [`legend_row`] anchors each entry in a strip `width` pixels wide: left to right, a new
+/// line of `font` + 10 pixels when the next entry would not fit. Labels are measured with the
+/// font's own layout, which is what every backend's text estimate is.
+fn legend_row_layout(
+    width: u32,
+    entries: &[(String, RGBColor, Swatch)],
+    font: u32,
+) -> Vec<(i32, i32)> {
+    let face = ("sans-serif", font).into_font();
+    let (mut x, mut y) = (10i32, (font as i32) / 2 + 6);
+    let mut at = Vec::with_capacity(entries.len());
+    for (label, _, _) in entries {
+        let text_w = face
+            .layout_box(label)
+            .map_or(label.len() as u32 * font / 2, |((x0, _), (x1, _))| {
+                (x1 - x0) as u32
+            }) as i32;
+        let need = 34 + text_w + 18;
+        if x + need > width as i32 && x > 10 {
+            x = 10;
+            y += font as i32 + 10;
+        }
+        at.push((x, y));
+        x += need;
+    }
+    at
+}
+
+/// The height of a strip `width` pixels wide that holds [`legend_row`]'s `entries`: 5 pixels
+/// more than its lines of `font` + 10 (so a figure sizes its legend before drawing it).
+pub fn legend_row_height(width: u32, entries: &[(String, RGBColor, Swatch)], font: u32) -> u32 {
+    let lines = legend_row_layout(width, entries, font)
+        .iter()
+        .map(|a| a.1)
+        .collect::<std::collections::BTreeSet<_>>()
+        .len()
+        .max(1) as u32;
+    lines * (font + 10) + 5
 }
 
 /// A legend row's swatches: a category marker, a line (dashed or not), a hollow circle.
@@ -319,6 +357,9 @@ pub mod row {
         r: 5,
         filled: false,
     };
+
+    /// A 16-pixel filled square: the colour of a filled area.
+    pub const BOX: Swatch = Swatch::Box { dx: 12, half: 8 };
 }
 
 /// The two strokes of a whisker at `x` from `from` to `to`: the stem, and a cap of half-width

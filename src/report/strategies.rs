@@ -2,10 +2,10 @@
 //! one panel per condition (the paper's Figs. 5, 9, 10), and one example episode per strategy
 //! (Fig. 3).
 
-use super::draw::draw_err;
+use super::draw::{draw_err, legend_row, legend_row_height, row, Swatch};
 use super::FigureError;
 use crate::analysis::images::{contact_sheet, trajectory_image, Image};
-use crate::analysis::strategy::Strategy;
+use crate::analysis::strategy::{shares, Strategy};
 use crate::analysis::trajectory::Episode;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -21,12 +21,25 @@ pub struct Usage {
 /// Panel size, pixels.
 const PANEL: (u32, u32) = (420, 320);
 
-/// Draws one stacked panel per condition side by side (at most 4 per row) into `path`.
+/// Font size of the legend below the panels.
+const LEGEND_FONT: u32 = 15;
+
+/// Draws one stacked panel per condition side by side (at most 4 per row) into `path`, the
+/// strategies' legend below them (on as many lines as the width needs).
 pub fn render_usage(usage: &[Usage], title: &str, path: &Path) -> Result<(), FigureError> {
     let cols = usage.len().clamp(1, 4) as u32;
     let rows = usage.len().div_ceil(4).max(1) as u32;
-    render_file!(path, (cols * PANEL.0, rows * PANEL.1 + 70), |root| {
-        draw_usage(root, usage, title, cols as usize)
+    let legend: Vec<(String, RGBColor, Swatch)> = Strategy::ALL
+        .iter()
+        .map(|s| {
+            let (r, g, b) = s.colour();
+            (s.display().to_string(), RGBColor(r, g, b), row::BOX)
+        })
+        .collect();
+    let width = cols * PANEL.0;
+    let legend_h = legend_row_height(width, &legend, LEGEND_FONT);
+    render_file!(path, (width, rows * PANEL.1 + 40 + legend_h), |root| {
+        draw_usage(root, usage, title, cols as usize, &legend, legend_h)
     })
 }
 
@@ -35,6 +48,8 @@ fn draw_usage<DB: DrawingBackend>(
     usage: &[Usage],
     title: &str,
     cols: usize,
+    legend: &[(String, RGBColor, Swatch)],
+    legend_h: u32,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -47,7 +62,7 @@ where
         (12, 8),
     )
     .map_err(draw_err)?;
-    let (body, legend) = body.split_vertically(body.dim_in_pixel().1 - 30);
+    let (body, legend_area) = body.split_vertically(body.dim_in_pixel().1 - legend_h);
     let rows = usage.len().div_ceil(cols).max(1);
     let panels = body.split_evenly((rows, cols));
     for (u, area) in usage.iter().zip(panels.iter()) {
@@ -77,14 +92,7 @@ where
             .x_desc("environment steps")
             .draw()
             .map_err(draw_err)?;
-        let fractions: Vec<[f64; 5]> = u
-            .checkpoints
-            .iter()
-            .map(|(_, c)| {
-                let total = c.iter().sum::<u64>().max(1) as f64;
-                c.map(|v| v as f64 / total)
-            })
-            .collect();
+        let fractions: Vec<[f64; 5]> = u.checkpoints.iter().map(|(_, c)| shares(c)).collect();
         let mut below = vec![0.0f64; fractions.len()];
         for (k, s) in Strategy::ALL.iter().enumerate() {
             let above: Vec<f64> = below
@@ -108,24 +116,7 @@ where
             below = above;
         }
     }
-    for (k, s) in Strategy::ALL.iter().enumerate() {
-        let (r, g, b) = s.colour();
-        let x = 12 + 150 * k as i32;
-        legend
-            .draw(&Rectangle::new(
-                [(x, 8), (x + 16, 24)],
-                RGBColor(r, g, b).filled(),
-            ))
-            .map_err(draw_err)?;
-        legend
-            .draw_text(
-                s.display(),
-                &("sans-serif", 15).into_font().color(&BLACK),
-                (x + 22, 8),
-            )
-            .map_err(draw_err)?;
-    }
-    Ok(())
+    legend_row(&legend_area, legend, LEGEND_FONT)
 }
 
 /// One §G.2 image per strategy, captioned (Fig. 3).

@@ -1,8 +1,9 @@
 //! Fig. 3 (one example trajectory per strategy) and Figs. 5, 9, 10 (stacked strategy usage over the
 //! analysed checkpoints, one panel per condition), from classify inputs.
 
-use crate::analysis::strategy::Strategy;
-use crate::analysis::trajectory::Episode;
+use crate::analysis::strategy::{
+    most_confident_examples, shares, usage_by_group, AgentCounts, ExampleRows, Strategy,
+};
 use crate::pipeline::stage::TableDecl;
 use crate::report::figure::{
     escape, html_table, no_tables, png_and_svg, Drawing, Figure, Sources, Style,
@@ -10,26 +11,15 @@ use crate::report::figure::{
 use crate::report::strategies::{examples_sheet, render_usage, Usage};
 use crate::report::tasks::{condition, series_label};
 use crate::report::FigureError;
-use crate::stages::classify::Classify;
+use crate::stages::classify::{Classify, Examples, Fractions};
 use crate::stages::Kind;
-use crate::table::ColumnType::{Str, F64, U64};
-use crate::table::{Column, Table, TableError};
 use base64::Engine;
-use std::collections::BTreeMap;
 use std::path::Path;
 
-fn err(id: &str, table: &str) -> impl Fn(TableError) -> FigureError {
-    let input = format!("{id}: {table}");
-    move |e| FigureError::Input {
-        input: input.clone(),
-        message: e.to_string(),
-    }
-}
-
-/// Fig. 3: the most confidently classified episode of each strategy over all classify inputs.
 /// This module's figures (see [`super::FIGURES`]).
 pub const FIGURES: &[&Figure] = &[&FIG03, &FIG05];
 
+/// Fig. 3: the most confidently classified episode of each strategy over all classify inputs.
 pub const FIG03: Figure = Figure {
     id: "fig03",
     title: "Fig. 3: one example trajectory per strategy",
@@ -41,47 +31,24 @@ pub const FIG03: Figure = Figure {
 };
 
 fn fig03(_: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let mut best: BTreeMap<Strategy, (f64, Episode)> = BTreeMap::new();
-    for input in src.of(Classify::KIND) {
-        let ex = input.table("examples").map_err(FigureError::stage)?;
-        let e = err(&input.id, "examples");
-        let (class, conf) = (
-            ex.strs("class").map_err(&e)?,
-            ex.f64s("confidence").map_err(&e)?,
-        );
-        let (x, y, h) = (
-            ex.f64s("x").map_err(&e)?,
-            ex.f64s("y").map_err(&e)?,
-            ex.f64s("heading").map_err(&e)?,
-        );
-        let ok = ex.bools("success").map_err(&e)?;
-        let mut r = 0;
-        while r < ex.num_rows() {
-            let end = (r..ex.num_rows())
-                .find(|&q| class[q] != class[r])
-                .unwrap_or(ex.num_rows());
-            if let Ok(s) = class[r].parse::<Strategy>() {
-                if best.get(&s).is_none_or(|(c, _)| conf[r] > *c) {
-                    let ep = Episode {
-                        episode: 0,
-                        x: x[r..end].to_vec(),
-                        y: y[r..end].to_vec(),
-                        heading: h[r..end].to_vec(),
-                        action: vec![None; end - r],
-                        success: ok[r],
-                    };
-                    best.insert(s, (conf[r], ep));
-                }
-            }
-            r = end;
-        }
-    }
-    if best.is_empty() {
+    let loaded = src.tables::<Examples>(Classify::KIND)?;
+    let inputs: Vec<ExampleRows> = loaded
+        .iter()
+        .map(|t| ExampleRows {
+            class: &t.rows.class,
+            confidence: &t.rows.confidence,
+            x: &t.rows.x,
+            y: &t.rows.y,
+            heading: &t.rows.heading,
+            success: &t.rows.success,
+        })
+        .collect();
+    let examples = most_confident_examples(&inputs);
+    if examples.is_empty() {
         return Ok(Drawing::Skipped(
             "the report has no classify inputs (or they hold no examples)".into(),
         ));
     }
-    let examples: Vec<(Strategy, Episode)> = best.into_iter().map(|(s, (_, ep))| (s, ep)).collect();
     let sheet = examples_sheet(&examples);
     let png = sheet.png();
     let io = |p: &Path, e: std::io::Error| FigureError::Draw {
@@ -112,105 +79,103 @@ fn fig03(_: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, Fi
 }
 
 /// Figs. 5, 9, 10: stacked strategy fractions over checkpoints, one panel per condition.
-/// 3: `strategy_agents`, each agent's fractions (for spreads over agents).
+/// 3: `strategy_agents`, each agent's fractions (for spreads over agents). 4: the legend is
+/// draw.rs's legend row of filled boxes, on as many lines as the width needs.
 pub const FIG05: Figure = Figure {
     id: "fig05",
     title: "Figs. 5, 9, 10: strategy usage over training",
-    version: 3,
+    version: 4,
     reads: &[Classify::KIND],
     size: (0, 0),
     summary: fig05_tables,
     drawing: fig05,
 };
 
-/// Per group: agents, and per update (env steps, counts per strategy) summed over agents.
-type UsageByGroup = BTreeMap<String, GroupUsage>;
-type GroupUsage = (usize, BTreeMap<u64, (u64, [u64; 5])>);
+crate::table_schema! {
+    /// Per series, checkpoint and strategy: the episodes summed over the series' agents and their
+    /// share of the checkpoint's (Fig. 5's stacked areas).
+    struct StrategyUsage = "strategy_usage" {
+        group: String,
+        agents: u64,
+        env_steps: u64,
+        class: String,
+        episodes: u64,
+        fraction: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Each agent's fraction per checkpoint and strategy, as its classify input has it (for
+    /// spreads over agents).
+    struct StrategyAgents = "strategy_agents" {
+        group: String,
+        agent: String,
+        env_steps: u64,
+        class: String,
+        fraction: f64,
+    }
+}
 
 fn fig05_tables() -> Vec<TableDecl> {
-    vec![
-        TableDecl::new(
-            "strategy_usage",
-            &[
-                ("group", Str),
-                ("agents", U64),
-                ("env_steps", U64),
-                ("class", Str),
-                ("episodes", U64),
-                ("fraction", F64),
-            ],
-        ),
-        TableDecl::new(
-            "strategy_agents",
-            &[
-                ("group", Str),
-                ("agent", Str),
-                ("env_steps", U64),
-                ("class", Str),
-                ("fraction", F64),
-            ],
-        ),
-    ]
+    vec![StrategyUsage::decl(), StrategyAgents::decl()]
 }
 
 fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let mut groups: UsageByGroup = BTreeMap::new();
-    let mut per_agent = (vec![], vec![], vec![], vec![], vec![]);
-    for input in src.of(Classify::KIND) {
-        let fr = input.table("fractions").map_err(FigureError::stage)?;
-        let e = err(&input.id, "fractions");
-        let group = src.group_of(input, Some(&fr));
-        let label = series_label(src.group_by, &group);
-        let entry = groups.entry(group).or_default();
-        entry.0 += 1;
-        let fraction = fr.f64s("fraction").map_err(&e)?;
-        let (upd, steps) = (
-            fr.u64s("update").map_err(&e)?,
-            fr.u64s("env_steps").map_err(&e)?,
-        );
-        let (class, n) = (
-            fr.strs("class").map_err(&e)?,
-            fr.u64s("episodes").map_err(&e)?,
-        );
-        for r in 0..fr.num_rows() {
-            let s: Strategy = class[r].parse().map_err(|m: String| FigureError::Input {
-                input: format!("{}: fractions", input.id),
+    let loaded = src.tables::<Fractions>(Classify::KIND)?;
+    let mut classes = Vec::new();
+    for t in &loaded {
+        let parsed = t
+            .rows
+            .class
+            .iter()
+            .map(|c| c.parse::<Strategy>())
+            .collect::<Result<Vec<_>, String>>()
+            .map_err(|m| FigureError::Input {
+                input: format!("{}: fractions", t.input.id),
                 message: m,
             })?;
-            let cell = entry.1.entry(upd[r]).or_insert((steps[r], [0; 5]));
-            cell.1[s.index()] += n[r];
-            per_agent.0.push(label.clone());
-            per_agent.1.push(input.id.clone());
-            per_agent.2.push(steps[r]);
-            per_agent.3.push(s.label().to_string());
-            per_agent.4.push(fraction[r]);
-        }
+        classes.push(parsed);
     }
-    let agents_table = Table::new("strategy_agents")
-        .with("group", Column::Str(per_agent.0))
-        .with("agent", Column::Str(per_agent.1))
-        .with("env_steps", Column::U64(per_agent.2))
-        .with("class", Column::Str(per_agent.3))
-        .with("fraction", Column::F64(per_agent.4));
+    let mut per_agent = StrategyAgents::default();
+    let mut agents = Vec::new();
+    for (t, class) in loaded.iter().zip(&classes) {
+        let group = src.group(t);
+        let label = series_label(src.group_by, &group);
+        for r in 0..class.len() {
+            per_agent.group.push(label.clone());
+            per_agent.agent.push(t.input.id.clone());
+            per_agent.env_steps.push(t.rows.env_steps[r]);
+            per_agent.class.push(class[r].label().to_string());
+            per_agent.fraction.push(t.rows.fraction[r]);
+        }
+        agents.push(AgentCounts {
+            group,
+            update: &t.rows.update,
+            env_steps: &t.rows.env_steps,
+            class,
+            episodes: &t.rows.episodes,
+        });
+    }
+    let groups = usage_by_group(&agents);
     if groups.is_empty() {
         return Ok(Drawing::Skipped("the report has no classify inputs".into()));
     }
-    let mut order: Vec<(String, GroupUsage)> = groups.into_iter().collect();
+    let mut order: Vec<_> = groups.into_iter().collect();
     if src.group_by == "aux" {
         order.sort_by_key(|(g, _)| condition(g));
     }
     let usage: Vec<Usage> = order
         .into_iter()
-        .map(|(g, (agents, by))| Usage {
+        .map(|(g, u)| Usage {
             label: series_label(src.group_by, &g),
-            agents,
-            checkpoints: by.into_values().collect(),
+            agents: u.agents,
+            checkpoints: u.checkpoints.into_values().collect(),
         })
         .collect();
     png_and_svg(out, fig.id, |p| {
         render_usage(&usage, "Strategy usage over training", p)
     })?;
-    let table = usage_rows(&usage);
+    let table = usage_rows(&usage).into_table();
     let caption = format!(
         "Fraction of the 100 fixed-start evaluation episodes (§F.2, deterministic policy) per \
          strategy at each analysed checkpoint, summed over the agents of each series of \
@@ -223,30 +188,24 @@ fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, 
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![table, agents_table],
+        tables: vec![table, per_agent.into_table()],
     })
 }
 
-fn usage_rows(usage: &[Usage]) -> Table {
-    let mut c = (vec![], vec![], vec![], vec![], vec![], vec![]);
+fn usage_rows(usage: &[Usage]) -> StrategyUsage {
+    let mut t = StrategyUsage::default();
     for u in usage {
         for (steps, counts) in &u.checkpoints {
-            let total = counts.iter().sum::<u64>().max(1);
+            let fractions = shares(counts);
             for (k, s) in Strategy::ALL.iter().enumerate() {
-                c.0.push(u.label.clone());
-                c.1.push(u.agents as u64);
-                c.2.push(*steps);
-                c.3.push(s.label().to_string());
-                c.4.push(counts[k]);
-                c.5.push(counts[k] as f64 / total as f64);
+                t.group.push(u.label.clone());
+                t.agents.push(u.agents as u64);
+                t.env_steps.push(*steps);
+                t.class.push(s.label().to_string());
+                t.episodes.push(counts[k]);
+                t.fraction.push(fractions[k]);
             }
         }
     }
-    Table::new("strategy_usage")
-        .with("group", Column::Str(c.0))
-        .with("agents", Column::U64(c.1))
-        .with("env_steps", Column::U64(c.2))
-        .with("class", Column::Str(c.3))
-        .with("episodes", Column::U64(c.4))
-        .with("fraction", Column::F64(c.5))
+    t
 }
