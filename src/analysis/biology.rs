@@ -236,6 +236,55 @@ pub fn spatial_fractions(rows: &[ReferenceRow], chaining: Chaining) -> Vec<Spati
         .collect()
 }
 
+/// Whose strategy use a fraction is: Fig. 16's three panels, in its order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Subject {
+    Mice,
+    Humans,
+    Agents,
+}
+
+impl Subject {
+    /// The subject of a species name (any case, spaces around ignored); `None` for one Fig. 16
+    /// has no panel for.
+    pub fn of(species: &str) -> Option<Subject> {
+        match species.trim().to_lowercase().as_str() {
+            "mouse" | "mice" | "rat" | "rodent" => Some(Subject::Mice),
+            "human" | "humans" => Some(Subject::Humans),
+            "agent" | "agents" | "rl" => Some(Subject::Agents),
+            _ => None,
+        }
+    }
+}
+
+/// One bar of Fig. 16: a compare-to-biology `fractions` row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseFraction {
+    pub source: String,
+    pub species: String,
+    /// `early` or `late`.
+    pub phase: String,
+    /// The share of spatial strategies.
+    pub spatial: f64,
+    /// Episodes or animals behind it, where known.
+    pub n: Option<i64>,
+    /// The agents' checkpoint (none for animals).
+    pub env_steps: Option<i64>,
+}
+
+/// Fig. 16's bar order (§J): by species, then source, early before late within a source (a
+/// stable sort: rows alike in all three keep their order).
+pub fn in_bar_order(mut bars: Vec<PhaseFraction>) -> Vec<PhaseFraction> {
+    bars.sort_by(|a, b| {
+        (&a.species, &a.source, a.phase != "early").cmp(&(
+            &b.species,
+            &b.source,
+            b.phase != "early",
+        ))
+    });
+    bars
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -300,5 +349,53 @@ mod tests {
         assert!(read_reference(HEAD, "t.csv", Chaining::Spatial)
             .unwrap()
             .is_empty());
+    }
+
+    fn bar(source: &str, species: &str, phase: &str, spatial: f64) -> PhaseFraction {
+        PhaseFraction {
+            source: source.into(),
+            species: species.into(),
+            phase: phase.into(),
+            spatial,
+            n: None,
+            env_steps: None,
+        }
+    }
+
+    #[test]
+    fn bars_sort_by_species_and_source_early_first() {
+        let bars = in_bar_order(vec![
+            bar("agents/fw", "agent", "late", 0.9),
+            bar("b", "mouse", "early", 0.1),
+            bar("agents/fw", "agent", "early", 0.1),
+            bar("a", "mouse", "late", 0.7),
+            bar("a", "mouse", "late", 0.8),
+            bar("a", "mouse", "early", 0.2),
+        ]);
+        let order: Vec<(&str, &str, f64)> = bars
+            .iter()
+            .map(|b| (b.source.as_str(), b.phase.as_str(), b.spatial))
+            .collect();
+        assert_eq!(
+            order,
+            [
+                ("agents/fw", "early", 0.1),
+                ("agents/fw", "late", 0.9),
+                ("a", "early", 0.2),
+                ("a", "late", 0.7),
+                ("a", "late", 0.8),
+                ("b", "early", 0.1),
+            ]
+        );
+    }
+
+    #[test]
+    fn subjects_of_species_names() {
+        assert_eq!(Subject::of(" Mice "), Some(Subject::Mice));
+        assert_eq!(Subject::of("rat"), Some(Subject::Mice));
+        assert_eq!(Subject::of("HUMANS"), Some(Subject::Humans));
+        assert_eq!(Subject::of("agents"), Some(Subject::Agents));
+        assert_eq!(Subject::of("rl"), Some(Subject::Agents));
+        assert_eq!(Subject::of("fish"), None);
     }
 }

@@ -1,15 +1,14 @@
 //! Fig. 16: spatial vs non-spatial strategy use early and late in learning, for mice, humans and
 //! RL agents (§J), from compare-to-biology inputs' `fractions`.
 
+use crate::analysis::biology::{in_bar_order, PhaseFraction, Subject};
 use crate::pipeline::stage::TableDecl;
-use crate::report::draw::{self, input_err, legend_row, row, Zero};
+use crate::report::draw::{self, legend_row, row, Zero};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::colour;
 use crate::report::FigureError;
-use crate::stages::compare_to_biology::CompareToBiology;
+use crate::stages::compare_to_biology::{CompareToBiology, Fractions};
 use crate::stages::Kind;
-use crate::table::ColumnType::{OptI64, Str, F64};
-use crate::table::{Column, Table};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -28,83 +27,46 @@ pub const FIG16: Figure = Figure {
     drawing: fig16,
 };
 
-/// The three panels: heading and the species names that belong to it.
-const PANELS: [(&str, &[&str]); 3] = [
-    (
-        "Mice (Overall et al. 2020)",
-        &["mouse", "mice", "rat", "rodent"],
-    ),
-    ("Humans (Schoenfeld et al. 2017)", &["human", "humans"]),
-    ("RL agents", &["agent", "agents", "rl"]),
+/// The three panels: whose fractions and the heading.
+const PANELS: [(Subject, &str); 3] = [
+    (Subject::Mice, "Mice (Overall et al. 2020)"),
+    (Subject::Humans, "Humans (Schoenfeld et al. 2017)"),
+    (Subject::Agents, "RL agents"),
 ];
 
-/// One bar: source, phase, spatial fraction, episodes/trials, env steps.
-#[derive(Debug, Clone)]
-struct Bar {
-    source: String,
-    species: String,
-    phase: String,
-    spatial: f64,
-    n: Option<i64>,
-    env_steps: Option<i64>,
-}
-
-fn panel_of(species: &str) -> Option<usize> {
-    let s = species.trim().to_lowercase();
-    PANELS
-        .iter()
-        .position(|(_, names)| names.contains(&s.as_str()))
-}
-
-fn bars(src: &Sources) -> Result<Vec<Bar>, FigureError> {
+/// Every compare-to-biology input's fractions, in bar order.
+fn bars(src: &Sources) -> Result<Vec<PhaseFraction>, FigureError> {
     let mut v = Vec::new();
-    for input in src.of("compare-to-biology") {
-        let t = input.table("fractions").map_err(FigureError::stage)?;
-        let e = input_err(&input.id, "fractions");
-        let (source, species, phase) = (
-            t.strs("source").map_err(&e)?,
-            t.strs("species").map_err(&e)?,
-            t.strs("phase").map_err(&e)?,
-        );
-        let (steps, spatial, n) = (
-            t.opt_i64s("env_steps").map_err(&e)?,
-            t.f64s("spatial_fraction").map_err(&e)?,
-            t.opt_i64s("n").map_err(&e)?,
-        );
-        for r in 0..t.num_rows() {
-            v.push(Bar {
-                source: source[r].clone(),
-                species: species[r].clone(),
-                phase: phase[r].clone(),
-                spatial: spatial[r],
-                n: n[r],
-                env_steps: steps[r],
+    for t in src.tables::<Fractions>(CompareToBiology::KIND)? {
+        let f = &t.rows;
+        for r in 0..f.source.len() {
+            v.push(PhaseFraction {
+                source: f.source[r].clone(),
+                species: f.species[r].clone(),
+                phase: f.phase[r].clone(),
+                spatial: f.spatial_fraction[r],
+                n: f.n[r],
+                env_steps: f.env_steps[r],
             });
         }
     }
-    // Early before late within a source.
-    v.sort_by(|a, b| {
-        (&a.species, &a.source, a.phase != "early").cmp(&(
-            &b.species,
-            &b.source,
-            b.phase != "early",
-        ))
-    });
-    Ok(v)
+    Ok(in_bar_order(v))
+}
+
+crate::table_schema! {
+    /// Fig. 16's bars: each source's spatial fraction per phase.
+    struct BiologyFractions = "biology_fractions" {
+        source: String,
+        species: String,
+        phase: String,
+        env_steps: Option<i64>,
+        spatial_fraction: f64,
+        n: Option<i64>,
+    }
 }
 
 fn fig16_tables() -> Vec<TableDecl> {
-    vec![TableDecl::new(
-        "biology_fractions",
-        &[
-            ("source", Str),
-            ("species", Str),
-            ("phase", Str),
-            ("env_steps", OptI64),
-            ("spatial_fraction", F64),
-            ("n", OptI64),
-        ],
-    )]
+    vec![BiologyFractions::decl()]
 }
 
 fn fig16(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -118,36 +80,25 @@ fn fig16(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     png_and_svg(out, fig.id, |p| {
         render_file!(p, size, |root| draw_fig16(root, &bars, style))
     })?;
-    let table = Table::new("biology_fractions")
-        .with(
-            "source",
-            Column::Str(bars.iter().map(|b| b.source.clone()).collect()),
-        )
-        .with(
-            "species",
-            Column::Str(bars.iter().map(|b| b.species.clone()).collect()),
-        )
-        .with(
-            "phase",
-            Column::Str(bars.iter().map(|b| b.phase.clone()).collect()),
-        )
-        .with(
-            "env_steps",
-            Column::OptI64(bars.iter().map(|b| b.env_steps).collect()),
-        )
-        .with(
-            "spatial_fraction",
-            Column::F64(bars.iter().map(|b| b.spatial).collect()),
-        )
-        .with("n", Column::OptI64(bars.iter().map(|b| b.n).collect()));
+    let table = BiologyFractions {
+        source: bars.iter().map(|b| b.source.clone()).collect(),
+        species: bars.iter().map(|b| b.species.clone()).collect(),
+        phase: bars.iter().map(|b| b.phase.clone()).collect(),
+        env_steps: bars.iter().map(|b| b.env_steps).collect(),
+        spatial_fraction: bars.iter().map(|b| b.spatial).collect(),
+        n: bars.iter().map(|b| b.n).collect(),
+    }
+    .into_table();
     let missing: Vec<&str> = PANELS
         .iter()
-        .enumerate()
-        .filter(|(k, _)| !bars.iter().any(|b| panel_of(&b.species) == Some(*k)))
-        .map(|(_, p)| p.0)
+        .filter(|(who, _)| !bars.iter().any(|b| Subject::of(&b.species) == Some(*who)))
+        .map(|(_, heading)| *heading)
         .collect();
     let mut ours = String::new();
-    for b in bars.iter().filter(|b| panel_of(&b.species) == Some(2)) {
+    for b in bars
+        .iter()
+        .filter(|b| Subject::of(&b.species) == Some(Subject::Agents))
+    {
         ours.push_str(&format!(
             "{} {}: {:.0} % spatial{}; ",
             escape(&b.source),
@@ -186,7 +137,7 @@ fn fig16(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
 
 fn draw_fig16<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    bars: &[Bar],
+    bars: &[PhaseFraction],
     style: &Style,
 ) -> Result<(), String>
 where
@@ -212,10 +163,10 @@ where
         font,
     )?;
     let panels = body.split_evenly((1, PANELS.len()));
-    for (k, (area, (heading, _))) in panels.iter().zip(PANELS.iter()).enumerate() {
-        let mine: Vec<&Bar> = bars
+    for (area, (who, heading)) in panels.iter().zip(PANELS.iter()) {
+        let mine: Vec<&PhaseFraction> = bars
             .iter()
-            .filter(|b| panel_of(&b.species) == Some(k))
+            .filter(|b| Subject::of(&b.species) == Some(*who))
             .collect();
         let n = mine.len().max(2);
         let mut chart = ChartBuilder::on(area)
@@ -312,6 +263,7 @@ where
 mod tests {
     use super::*;
     use crate::pipeline::stage::InputInstance;
+    use crate::table::{Column, Table};
 
     #[test]
     fn agent_fractions_are_drawn_and_missing_species_are_named() {
@@ -333,7 +285,7 @@ mod tests {
             .expect("write");
         let input = InputInstance {
             stage: "biology".into(),
-            kind: "compare-to-biology",
+            kind: CompareToBiology::KIND,
             id: "biology".into(),
             cell: vec![],
             params: Default::default(),
