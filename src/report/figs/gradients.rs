@@ -4,29 +4,21 @@
 //! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
 //! with the running exponential mean (α = 0.3 over the per-count means).
 
-use crate::analysis::gradients::running_mean;
-use crate::analysis::stats::mean_ci;
+use crate::analysis::gradients::{
+    checkpoint_cis, pool_agents, reward_curve, CiRow, CosinePoint, RewardCurve,
+};
 use crate::pipeline::stage::{value_text, TableDecl};
 use crate::report::draw::{
-    self, error_bar, input_err, legend_row, marker, row, steps_label, Glyph, InsideLegend, Swatch,
-    Zero,
+    self, error_bar, legend_row, marker, row, steps_label, Glyph, InsideLegend, Swatch, Zero,
 };
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
-use crate::stages::gradient_cosine::GradientCosine;
+use crate::stages::gradient_cosine::{Cosines, GradientCosine};
 use crate::stages::Kind;
-use crate::table::ColumnType::{OptF64, OptI64, Str, F64, I64, U64};
-use crate::table::{Column, Table};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::collections::BTreeMap;
 use std::path::Path;
-
-/// §H.2: the running mean's smoothing over ascending goal-reward counts.
-const RUNNING_ALPHA: f64 = 0.3;
-/// Confidence level of Fig. 11's intervals.
-const LEVEL: f64 = 0.95;
 
 /// One task's cosines pooled over its agents.
 struct Task {
@@ -35,48 +27,41 @@ struct Task {
     name: String,
     condition: Condition,
     agents: usize,
-    /// `(env steps, cosine, goal rewards in the batch)`.
-    points: Vec<(u64, f64, Option<i64>)>,
+    points: Vec<CosinePoint>,
 }
 
 /// The gradient-cosine inputs grouped by task (paper order).
 fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
-    let mut by: BTreeMap<String, Task> = BTreeMap::new();
-    for input in src.of("gradient-cosine") {
-        let t = input.table("cosines").map_err(FigureError::stage)?;
-        let e = input_err(&input.id, "cosines");
-        let (steps, task) = (
-            t.u64s("env_steps").map_err(&e)?,
-            t.strs("task").map_err(&e)?,
-        );
-        let (cos, goals) = (
-            t.f64s("cosine").map_err(&e)?,
-            t.opt_i64s("goal_rewards").map_err(&e)?,
-        );
-        let mut seen = Vec::new();
-        for r in 0..t.num_rows() {
-            let c = condition(&task[r]);
-            let mut name = c.name.clone();
-            if task[r] == "terminal_prediction" {
-                if let Some(v) = input.params.get("tp_targets") {
-                    name = format!("{name} ({})", value_text(v));
+    let mut agents = Vec::new();
+    for t in src.tables::<Cosines>(GradientCosine::KIND)? {
+        let c = &t.rows;
+        let rows: Vec<(String, String, CosinePoint)> = (0..c.task.len())
+            .map(|r| {
+                let mut name = condition(&c.task[r]).name;
+                if c.task[r] == "terminal_prediction" {
+                    if let Some(v) = t.input.params.get("tp_targets") {
+                        name = format!("{name} ({})", value_text(v));
+                    }
                 }
-            }
-            let entry = by.entry(name.clone()).or_insert_with(|| Task {
-                aux: task[r].clone(),
-                name: name.clone(),
-                condition: c,
-                agents: 0,
-                points: Vec::new(),
-            });
-            if !seen.contains(&name) {
-                entry.agents += 1;
-                seen.push(name);
-            }
-            entry.points.push((steps[r], cos[r], goals[r]));
-        }
+                (
+                    name,
+                    c.task[r].clone(),
+                    (c.env_steps[r], c.cosine[r], c.goal_rewards[r]),
+                )
+            })
+            .collect();
+        agents.push(rows);
     }
-    let mut v: Vec<Task> = by.into_values().collect();
+    let mut v: Vec<Task> = pool_agents(&agents)
+        .into_iter()
+        .map(|(name, p)| Task {
+            condition: condition(&p.task),
+            aux: p.task,
+            name,
+            agents: p.agents,
+            points: p.points,
+        })
+        .collect();
     // Paper order; Terminal Prediction's zero-target probe (the paper's) before the true one.
     let key = |t: &Task| {
         (
@@ -107,30 +92,6 @@ fn paper_pooled(name: &str) -> Option<f64> {
     })
 }
 
-/// One row of Fig. 11's summary: `(env steps or None = pooled, n, mean, lo, hi)`.
-type CiRow = (Option<u64>, usize, f64, f64, f64);
-
-/// Mean and 95 % t interval per checkpoint (ascending), then pooled over all checkpoints.
-fn checkpoint_cis(points: &[(u64, f64, Option<i64>)]) -> Vec<CiRow> {
-    let mut by: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
-    for &(s, c, _) in points {
-        by.entry(s).or_default().push(c);
-    }
-    let mut rows: Vec<CiRow> = by
-        .iter()
-        .map(|(s, v)| {
-            let (m, lo, hi) = mean_ci(v, LEVEL);
-            (Some(*s), v.len(), m, lo, hi)
-        })
-        .collect();
-    let all: Vec<f64> = points.iter().map(|p| p.1).collect();
-    if !all.is_empty() {
-        let (m, lo, hi) = mean_ci(&all, LEVEL);
-        rows.push((None, all.len(), m, lo, hi));
-    }
-    rows
-}
-
 /// This module's figures (see [`super::FIGURES`]).
 pub const FIGURES: &[&Figure] = &[&FIG11, &FIG12];
 
@@ -144,19 +105,21 @@ pub const FIG11: Figure = Figure {
     drawing: fig11,
 };
 
+crate::table_schema! {
+    /// Fig. 11's intervals: per task, each checkpoint's then the pooled (`env_steps` null).
+    struct CosineSummary = "cosine_summary" {
+        task: String,
+        name: String,
+        env_steps: Option<i64>,
+        n: u64,
+        mean: f64,
+        ci_low: f64,
+        ci_high: f64,
+    }
+}
+
 fn fig11_tables() -> Vec<TableDecl> {
-    vec![TableDecl::new(
-        "cosine_summary",
-        &[
-            ("task", Str),
-            ("name", Str),
-            ("env_steps", OptI64),
-            ("n", U64),
-            ("mean", F64),
-            ("ci_low", F64),
-            ("ci_high", F64),
-        ],
-    )]
+    vec![CosineSummary::decl()]
 }
 
 fn fig11(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -180,26 +143,19 @@ fn fig11(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     png_and_svg(out, fig.id, |p| {
         render_file!(p, size, |root| draw_fig11(root, &supervised, &cis, style))
     })?;
-    let mut c = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut c = CosineSummary::default();
     for (t, rows) in supervised.iter().zip(&cis) {
         for &(s, n, m, lo, hi) in rows {
-            c.0.push(t.aux.clone());
-            c.1.push(t.name.clone());
-            c.2.push(s.map(|s| s as i64));
-            c.3.push(n as u64);
-            c.4.push(m);
-            c.5.push(lo);
-            c.6.push(hi);
+            c.task.push(t.aux.clone());
+            c.name.push(t.name.clone());
+            c.env_steps.push(s.map(|s| s as i64));
+            c.n.push(n as u64);
+            c.mean.push(m);
+            c.ci_low.push(lo);
+            c.ci_high.push(hi);
         }
     }
-    let table = Table::new("cosine_summary")
-        .with("task", Column::Str(c.0))
-        .with("name", Column::Str(c.1))
-        .with("env_steps", Column::OptI64(c.2))
-        .with("n", Column::U64(c.3))
-        .with("mean", Column::F64(c.4))
-        .with("ci_low", Column::F64(c.5))
-        .with("ci_high", Column::F64(c.6));
+    let table = c.into_table();
     let mut compare = String::new();
     for (t, rows) in supervised.iter().zip(&cis) {
         if let Some(&(None, n, m, lo, hi)) = rows.last() {
@@ -416,18 +372,6 @@ where
     Ok(())
 }
 
-/// Where a running mean first falls to or below 0, interpolated linearly between the counts
-/// either side (`None` if it never does; the first count itself if it starts there).
-fn zero_crossing(rows: &[(u64, usize, f64, f64)]) -> Option<f64> {
-    let k = rows.iter().position(|r| r.3 <= 0.0)?;
-    if k == 0 {
-        return Some(rows[0].0 as f64);
-    }
-    let (c0, r0) = (rows[k - 1].0 as f64, rows[k - 1].3);
-    let (c1, r1) = (rows[k].0 as f64, rows[k].3);
-    Some(c0 + (c1 - c0) * r0 / (r0 - r1))
-}
-
 pub const FIG12: Figure = Figure {
     id: "fig12",
     title: "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)",
@@ -438,67 +382,47 @@ pub const FIG12: Figure = Figure {
     drawing: fig12,
 };
 
-/// A reward task's points and running mean.
+/// A reward task and its curve.
 struct RewardPanel {
     task: Task,
-    /// `(goal rewards, cosine)` of every batch.
-    points: Vec<(u64, f64)>,
-    /// `(count, batches, mean cosine, running mean)`.
-    run: Vec<(u64, usize, f64, f64)>,
-    crossing: Option<f64>,
+    curve: RewardCurve,
 }
 
 fn reward_panels(src: &Sources) -> Result<Vec<RewardPanel>, FigureError> {
     Ok(tasks(src)?
         .into_iter()
         .filter(|t| t.condition.category == Category::Reward)
-        .filter_map(|task| {
-            let points: Vec<(u64, f64)> = task
-                .points
-                .iter()
-                .filter_map(|&(_, c, g)| g.map(|g| (g.max(0) as u64, c)))
-                .collect();
-            if points.is_empty() {
-                return None;
-            }
-            let run = running_mean(&points, RUNNING_ALPHA);
-            let crossing = zero_crossing(&run);
-            Some(RewardPanel {
-                task,
-                points,
-                run,
-                crossing,
-            })
-        })
+        .filter_map(|task| reward_curve(&task.points).map(|curve| RewardPanel { task, curve }))
         .collect())
 }
 
+crate::table_schema! {
+    /// Fig. 12's running mean per reward task and goal-reward count.
+    struct RewardRunningMean = "reward_running_mean" {
+        task: String,
+        name: String,
+        goal_rewards: i64,
+        batches: u64,
+        mean_cosine: f64,
+        running_mean: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Per reward task: where its running mean crosses 0 and where it ends.
+    struct RewardCrossing = "reward_crossing" {
+        task: String,
+        name: String,
+        agents: u64,
+        batches: u64,
+        zero_crossing: Option<f64>,
+        max_goal_rewards: i64,
+        final_running_mean: f64,
+    }
+}
+
 fn fig12_tables() -> Vec<TableDecl> {
-    vec![
-        TableDecl::new(
-            "reward_running_mean",
-            &[
-                ("task", Str),
-                ("name", Str),
-                ("goal_rewards", I64),
-                ("batches", U64),
-                ("mean_cosine", F64),
-                ("running_mean", F64),
-            ],
-        ),
-        TableDecl::new(
-            "reward_crossing",
-            &[
-                ("task", Str),
-                ("name", Str),
-                ("agents", U64),
-                ("batches", U64),
-                ("zero_crossing", OptF64),
-                ("max_goal_rewards", I64),
-                ("final_running_mean", F64),
-            ],
-        ),
-    ]
+    vec![RewardRunningMean::decl(), RewardCrossing::decl()]
 }
 
 fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -512,26 +436,26 @@ fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     png_and_svg(out, fig.id, |p| {
         render_file!(p, size, |root| draw_fig12(root, &panels, style))
     })?;
-    let mut r = (vec![], vec![], vec![], vec![], vec![], vec![]);
-    let mut x = (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
+    let mut r = RewardRunningMean::default();
+    let mut x = RewardCrossing::default();
     let mut lines = String::new();
     for p in &panels {
-        for &(n, b, m, rm) in &p.run {
-            r.0.push(p.task.aux.clone());
-            r.1.push(p.task.name.clone());
-            r.2.push(n as i64);
-            r.3.push(b as u64);
-            r.4.push(m);
-            r.5.push(rm);
+        for &(n, b, m, rm) in &p.curve.run {
+            r.task.push(p.task.aux.clone());
+            r.name.push(p.task.name.clone());
+            r.goal_rewards.push(n as i64);
+            r.batches.push(b as u64);
+            r.mean_cosine.push(m);
+            r.running_mean.push(rm);
         }
-        let last = p.run.last().map_or((0, f64::NAN), |l| (l.0, l.3));
-        x.0.push(p.task.aux.clone());
-        x.1.push(p.task.name.clone());
-        x.2.push(p.task.agents as u64);
-        x.3.push(p.points.len() as u64);
-        x.4.push(p.crossing);
-        x.5.push(last.0 as i64);
-        x.6.push(last.1);
+        let last = p.curve.run.last().map_or((0, f64::NAN), |l| (l.0, l.3));
+        x.task.push(p.task.aux.clone());
+        x.name.push(p.task.name.clone());
+        x.agents.push(p.task.agents as u64);
+        x.batches.push(p.curve.points.len() as u64);
+        x.zero_crossing.push(p.curve.crossing);
+        x.max_goal_rewards.push(last.0 as i64);
+        x.final_running_mean.push(last.1);
         let paper = match p.task.name.as_str() {
             "RD" => "≈ −0.7 at ≈32 rewards",
             "RE" => "≈ −0.9 at ≈40 rewards",
@@ -543,8 +467,8 @@ fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
             escape(&p.task.name),
             p.task.agents,
             if p.task.agents == 1 { "" } else { "s" },
-            p.points.len(),
-            p.crossing.map_or_else(
+            p.curve.points.len(),
+            p.curve.crossing.map_or_else(
                 || "never crosses 0".to_string(),
                 |c| format!("crosses 0 at ≈{c:.1} goal rewards per batch")
             ),
@@ -552,21 +476,7 @@ fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
             last.0
         ));
     }
-    let run = Table::new("reward_running_mean")
-        .with("task", Column::Str(r.0))
-        .with("name", Column::Str(r.1))
-        .with("goal_rewards", Column::I64(r.2))
-        .with("batches", Column::U64(r.3))
-        .with("mean_cosine", Column::F64(r.4))
-        .with("running_mean", Column::F64(r.5));
-    let crossing = Table::new("reward_crossing")
-        .with("task", Column::Str(x.0))
-        .with("name", Column::Str(x.1))
-        .with("agents", Column::U64(x.2))
-        .with("batches", Column::U64(x.3))
-        .with("zero_crossing", Column::OptF64(x.4))
-        .with("max_goal_rewards", Column::I64(x.5))
-        .with("final_running_mean", Column::F64(x.6));
+    let (run, crossing) = (r.into_table(), x.into_table());
     let caption = format!(
         "Cosine between the full PPO gradient with the bonus rewards and the pure-bonus \
          gradient (goal rewards removed) of each 1,600-step batch, against the goal rewards \
@@ -603,7 +513,7 @@ where
     .map_err(draw::draw_err)?;
     let areas = body.split_evenly((1, panels.len()));
     for (p, area) in panels.iter().zip(&areas) {
-        let x_max = p.points.iter().map(|q| q.0 as f64).fold(40.0f64, f64::max) + 2.0;
+        let x_max = p.curve.points.iter().map(|q| q.0 as f64).fold(40.0f64, f64::max) + 2.0;
         let mut chart = ChartBuilder::on(area)
             .caption(
                 format!(
@@ -611,7 +521,7 @@ where
                     p.task.name,
                     p.task.agents,
                     if p.task.agents == 1 { "" } else { "s" },
-                    p.points.len()
+                    p.curve.points.len()
                 ),
                 ("sans-serif", style.font(1.2)),
             )
@@ -635,7 +545,8 @@ where
         let dot = colour(0);
         chart
             .draw_series(
-                p.points
+                p.curve
+                    .points
                     .iter()
                     .map(|&(n, c)| Circle::new((n as f64, c), 3, dot.mix(0.45).filled())),
             )
@@ -655,13 +566,13 @@ where
         let orange = colour(1);
         chart
             .draw_series(LineSeries::new(
-                p.run.iter().map(|r| (r.0 as f64, r.3)),
+                p.curve.run.iter().map(|r| (r.0 as f64, r.3)),
                 orange.stroke_width(3),
             ))
             .map_err(draw::draw_err)?
             .label("running mean (EWM α = 0.3)")
             .legend(move |at| Glyph::new(Swatch::line(3), orange, at));
-        if let Some(c) = p.crossing {
+        if let Some(c) = p.curve.crossing {
             let grey = RGBColor(90, 90, 90);
             chart
                 .draw_series(DashedLineSeries::new(
@@ -689,6 +600,7 @@ where
 mod tests {
     use super::*;
     use crate::pipeline::stage::InputInstance;
+    use crate::table::{Column, Table};
 
     fn gradient_input(
         dir: &Path,
@@ -717,7 +629,7 @@ mod tests {
             .expect("write table");
         InputInstance {
             stage: "gradients".into(),
-            kind: "gradient-cosine",
+            kind: GradientCosine::KIND,
             id: id.into(),
             cell: vec![],
             params: Default::default(),
@@ -766,25 +678,6 @@ mod tests {
         };
         assert_eq!(tables[0].num_rows(), 3);
         assert!(dir.path().join("fig11.png").is_file());
-    }
-
-    #[test]
-    fn zero_crossing_of_a_running_mean_is_interpolated() {
-        let rows = [
-            (0, 1, 1.0, 1.0),
-            (4, 1, 0.0, 0.5),
-            (8, 1, 0.0, -0.5),
-            (9, 1, 0.0, 0.2),
-        ];
-        assert_eq!(zero_crossing(&rows), Some(6.0));
-        assert_eq!(zero_crossing(&rows[..2]), None);
-        assert_eq!(zero_crossing(&[(3, 1, -1.0, -1.0)]), Some(3.0));
-        // Synthetic batches: +1 below 8 goal rewards, −1 from 8 on.
-        let points: Vec<(u64, f64)> = (0..20)
-            .map(|n| (n, if n < 8 { 1.0 } else { -1.0 }))
-            .collect();
-        let c = zero_crossing(&running_mean(&points, RUNNING_ALPHA)).expect("crosses");
-        assert!((8.0..9.0).contains(&c), "{c}");
     }
 
     #[test]
