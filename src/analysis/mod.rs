@@ -7,6 +7,7 @@
 
 pub mod activations;
 pub mod animal;
+pub mod aux_losses;
 pub mod biology;
 pub mod classify;
 pub mod curves;

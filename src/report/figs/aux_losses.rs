@@ -3,7 +3,10 @@
 //! `curve`, column `aux_loss`, one value per update) is the sum over the update's 40 minibatch
 //! steps — the paper's "40 × mean minibatch loss". Series are the train param `aux`.
 
-use crate::analysis::curves::{ewm_mean, interpolate};
+use crate::agent::run::Curve as CurveTable;
+use crate::analysis::aux_losses::{
+    logs_a_loss, loss_curve, AgentLosses, LossCurve, LOSS_ALPHA, SKIP_STEPS,
+};
 use crate::pipeline::stage::TableDecl;
 use crate::report::draw::{line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
@@ -11,61 +14,15 @@ use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
 use crate::stages::train::Train;
 use crate::stages::Kind;
-use crate::table::ColumnType::{Str, F64, U64};
-use crate::table::{Column, Table};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// EWM factor over updates (≈100 updates = 160,000 env steps at batch 1600).
-pub const LOSS_ALPHA: f64 = 0.01;
-/// Env steps not drawn at the start (as the learning curves, §F.1).
-pub const SKIP_STEPS: f64 = 20_000.0;
-
-/// One condition's aux-loss curves: the shared x (env steps) and mean/SD over agents.
+/// One condition's aux-loss curves.
 struct Losses {
     condition: Condition,
-    agents: usize,
-    x: Vec<f64>,
-    mean: Vec<f64>,
-    sd: Vec<f64>,
-}
-
-/// Per agent: env steps and aux loss of each update.
-type AgentLosses = Vec<(Vec<f64>, Vec<f64>)>;
-
-/// Smooths each agent's per-update losses, puts them on the shortest agent's env steps (from
-/// `SKIP_STEPS` on) and averages them (population SD, as §F.1).
-fn summarise(condition: Condition, agents: &AgentLosses) -> Option<Losses> {
-    let shortest = agents.iter().min_by_key(|a| a.0.len())?;
-    let x: Vec<f64> = shortest
-        .0
-        .iter()
-        .copied()
-        .filter(|&s| s >= SKIP_STEPS)
-        .collect();
-    if x.is_empty() {
-        return None;
-    }
-    let per: Vec<Vec<f64>> = agents
-        .iter()
-        .map(|(s, l)| interpolate(s, &ewm_mean(l, LOSS_ALPHA), &x))
-        .collect();
-    let n = per.len() as f64;
-    let mean: Vec<f64> = (0..x.len())
-        .map(|k| per.iter().map(|a| a[k]).sum::<f64>() / n)
-        .collect();
-    let sd = (0..x.len())
-        .map(|k| (per.iter().map(|a| (a[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt())
-        .collect();
-    Some(Losses {
-        condition,
-        agents: agents.len(),
-        x,
-        mean,
-        sd,
-    })
+    curve: LossCurve,
 }
 
 /// §K.3: the paper's start → end values (40 × mean minibatch loss), read off Fig. 7.
@@ -98,37 +55,33 @@ pub const FIG07: Figure = Figure {
 const HEAD: u32 = 44;
 const ROW: u32 = 400;
 
+crate::table_schema! {
+    /// Per task: agents and the mean loss at the first drawn point and the last update.
+    struct AuxLosses = "aux_losses" {
+        group: String,
+        category: String,
+        agents: u64,
+        start_env_steps: u64,
+        start: f64,
+        end_env_steps: u64,
+        end: f64,
+    }
+}
+
 fn fig07_tables() -> Vec<TableDecl> {
-    vec![TableDecl::new(
-        "aux_losses",
-        &[
-            ("group", Str),
-            ("category", Str),
-            ("agents", U64),
-            ("start_env_steps", U64),
-            ("start", F64),
-            ("end_env_steps", U64),
-            ("end", F64),
-        ],
-    )]
+    vec![AuxLosses::decl()]
 }
 
 fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let mut by: BTreeMap<Condition, AgentLosses> = BTreeMap::new();
-    for input in src.of(Train::KIND) {
-        let aux = Sources::train_param(input, None, "aux").unwrap_or_else(|| "none".into());
+    let mut by: BTreeMap<Condition, Vec<AgentLosses>> = BTreeMap::new();
+    for t in src.tables::<CurveTable>(Train::KIND)? {
+        let aux = t.train_param("aux").unwrap_or_else(|| "none".into());
         let c = condition(&aux);
         if !matches!(c.category, Category::Numerical | Category::Categorical) {
             continue;
         }
-        let t = input.table("curve").map_err(FigureError::stage)?;
-        let e = |e: crate::table::TableError| FigureError::Input {
-            input: format!("{}: curve", input.id),
-            message: e.to_string(),
-        };
-        let steps = t.u64s("env_steps").map_err(e)?;
-        let loss = t.f64s("aux_loss").map_err(e)?;
-        if !loss.iter().any(|&l| l != 0.0 && l.is_finite()) {
+        let (steps, loss) = (&t.rows.env_steps, &t.rows.aux_loss);
+        if !logs_a_loss(loss) {
             continue;
         }
         by.entry(c)
@@ -137,7 +90,9 @@ fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     }
     let losses: Vec<Losses> = by
         .into_iter()
-        .filter_map(|(c, agents)| summarise(c, &agents))
+        .filter_map(|(condition, agents)| {
+            loss_curve(&agents).map(|curve| Losses { condition, curve })
+        })
         .collect();
     if losses.is_empty() {
         return Ok(Drawing::Skipped(
@@ -164,7 +119,7 @@ fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
             draw_fig07(root, &rows, font)
         })
     })?;
-    let table = summary(&losses);
+    let table = summary(&losses).into_table();
     let mut cmp = String::from(
         "<table class=\"summary\">\n<tr><th>task</th><th>agents</th><th>ours start → end</th>\
          <th>paper (§K.3)</th></tr>\n",
@@ -175,9 +130,9 @@ fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
             "<tr><td>{} {}</td><td>{}</td><td>{} → {}</td><td>{}</td></tr>\n",
             l.condition.category.marker(),
             escape(&l.condition.name),
-            l.agents,
-            sig3(l.mean[0]),
-            sig3(l.mean[l.mean.len() - 1]),
+            l.curve.agents,
+            sig3(l.curve.mean[0]),
+            sig3(l.curve.mean[l.curve.mean.len() - 1]),
             paper.map_or("–", |p| p.1)
         ));
     }
@@ -207,42 +162,20 @@ fn sig3(v: f64) -> String {
     }
 }
 
-fn summary(losses: &[Losses]) -> Table {
-    let last = |l: &Losses| l.mean.len() - 1;
-    Table::new("aux_losses")
-        .with(
-            "group",
-            Column::Str(losses.iter().map(|l| l.condition.name.clone()).collect()),
-        )
-        .with(
-            "category",
-            Column::Str(
-                losses
-                    .iter()
-                    .map(|l| l.condition.category.label().to_string())
-                    .collect(),
-            ),
-        )
-        .with(
-            "agents",
-            Column::U64(losses.iter().map(|l| l.agents as u64).collect()),
-        )
-        .with(
-            "start_env_steps",
-            Column::U64(losses.iter().map(|l| l.x[0] as u64).collect()),
-        )
-        .with(
-            "start",
-            Column::F64(losses.iter().map(|l| l.mean[0]).collect()),
-        )
-        .with(
-            "end_env_steps",
-            Column::U64(losses.iter().map(|l| l.x[last(l)] as u64).collect()),
-        )
-        .with(
-            "end",
-            Column::F64(losses.iter().map(|l| l.mean[last(l)]).collect()),
-        )
+fn summary(losses: &[Losses]) -> AuxLosses {
+    let last = |l: &Losses| l.curve.mean.len() - 1;
+    AuxLosses {
+        group: losses.iter().map(|l| l.condition.name.clone()).collect(),
+        category: losses
+            .iter()
+            .map(|l| l.condition.category.label().to_string())
+            .collect(),
+        agents: losses.iter().map(|l| l.curve.agents as u64).collect(),
+        start_env_steps: losses.iter().map(|l| l.curve.x[0] as u64).collect(),
+        start: losses.iter().map(|l| l.curve.mean[0]).collect(),
+        end_env_steps: losses.iter().map(|l| l.curve.x[last(l)] as u64).collect(),
+        end: losses.iter().map(|l| l.curve.mean[last(l)]).collect(),
+    }
 }
 
 fn draw_fig07<DB: DrawingBackend>(
@@ -269,17 +202,17 @@ where
             .iter()
             .enumerate()
             .map(|(k, l)| Curve {
-                label: format!("{} (n = {})", l.condition.name, l.agents),
+                label: format!("{} (n = {})", l.condition.name, l.curve.agents),
                 colour: colour(k + 1),
                 dashed: false,
-                x: &l.x,
-                mean: &l.mean,
-                sd: &l.sd,
+                x: &l.curve.x,
+                mean: &l.curve.mean,
+                sd: &l.curve.sd,
             })
             .collect();
         let top = losses
             .iter()
-            .flat_map(|l| l.mean.iter().zip(&l.sd).map(|(m, s)| m + s))
+            .flat_map(|l| l.curve.mean.iter().zip(&l.curve.sd).map(|(m, s)| m + s))
             .filter(|v| v.is_finite())
             .fold(0.0f64, f64::max);
         line_panel(
@@ -307,14 +240,27 @@ mod tests {
         std::fs::create_dir_all(&d).unwrap();
         let steps: Vec<u64> = (1..=200u64).map(|u| u * 1600).collect();
         let l: Vec<f64> = steps.iter().map(|&s| loss(s as f64)).collect();
-        Table::new("curve")
-            .with("env_steps", Column::U64(steps))
-            .with("aux_loss", Column::F64(l))
-            .write_parquet(&d.join("curve.parquet"))
-            .unwrap();
+        let n = steps.len();
+        CurveTable {
+            update: (1..=n as u64).collect(),
+            env_steps: steps,
+            episodes: vec![0; n],
+            mean_episode_length: vec![0.0; n],
+            success_rate: vec![0.0; n],
+            policy_loss: vec![0.0; n],
+            value_loss: vec![0.0; n],
+            entropy: vec![0.0; n],
+            aux_loss: l,
+            approx_kl: vec![0.0; n],
+            clip_fraction: vec![0.0; n],
+            grad_norm: vec![0.0; n],
+        }
+        .into_table()
+        .write_parquet(&d.join("curve.parquet"))
+        .unwrap();
         InputInstance {
             stage: "train".into(),
-            kind: "train",
+            kind: Train::KIND,
             id: id.into(),
             cell: vec![],
             params: [("aux".to_string(), serde_json::json!(aux))].into(),
