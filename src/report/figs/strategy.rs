@@ -141,11 +141,11 @@ fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, 
     for (t, class) in loaded.iter().zip(&classes) {
         let group = src.group(t);
         let label = series_label(src.group_by, &group);
-        for r in 0..class.len() {
+        for (r, s) in class.iter().enumerate() {
             per_agent.group.push(label.clone());
             per_agent.agent.push(t.input.id.clone());
             per_agent.env_steps.push(t.rows.env_steps[r]);
-            per_agent.class.push(class[r].label().to_string());
+            per_agent.class.push(s.label().to_string());
             per_agent.fraction.push(t.rows.fraction[r]);
         }
         agents.push(AgentCounts {
