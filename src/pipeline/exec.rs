@@ -273,20 +273,12 @@ pub fn execute(
         return fail(bug);
     }
     let meta = Meta {
-        key: inst.key.clone(),
-        kind: kind.kind().to_string(),
-        version: kind.version(),
         pipeline: p.name.clone(),
         instance: inst.id.clone(),
         params: inst.params.clone(),
         inputs: super::plan::input_pairs(p, i),
-        crate_version: env!("CARGO_PKG_VERSION").to_string(),
-        git: env!("MWM_GIT_REV").to_string(),
         seed: kind.seed(&inst.params),
-        started_unix: started,
-        finished_unix: now_unix(),
-        tables: vec![],
-        files: vec![],
+        ..Meta::new(&inst.key, kind.kind(), kind.version(), started)
     };
     if let Err(e) = store.commit(meta, &output) {
         return fail(e.to_string());

@@ -43,6 +43,32 @@ pub struct Meta {
     pub files: Vec<FileRecord>,
 }
 
+impl Meta {
+    /// The metadata of an entry whose computation started at `started_unix` and ends now, with
+    /// what every entry records of the build that made it (crate version, git revision), and no
+    /// provenance yet: callers fill in pipeline, instance, params, inputs and seed by struct
+    /// update, so stage entries and the report's figure entries record the build one way.
+    /// [`Store::commit`] records the files.
+    pub fn new(key: &str, kind: &str, version: u32, started_unix: f64) -> Meta {
+        Meta {
+            key: key.to_string(),
+            kind: kind.to_string(),
+            version,
+            pipeline: String::new(),
+            instance: String::new(),
+            params: Canonical::new(),
+            inputs: Vec::new(),
+            crate_version: env!("CARGO_PKG_VERSION").to_string(),
+            git: env!("MWM_GIT_REV").to_string(),
+            seed: None,
+            started_unix,
+            finished_unix: now_unix(),
+            tables: Vec::new(),
+            files: Vec::new(),
+        }
+    }
+}
+
 /// Problems with the store.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
