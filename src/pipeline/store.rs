@@ -268,6 +268,28 @@ pub fn sweep_dir(dir: &Path) -> Vec<PathBuf> {
     removed
 }
 
+/// A temporary folder in which an entry's files are made before [`Store::commit`] stores them
+/// (the report draws a figure into one: its drawing code writes files, not bytes). It is removed
+/// when dropped, by [`crate::interrupt`] when a signal ends the process, and, when a SIGKILL
+/// leaves it, by [`Store::sweep`]: its name carries host and pid as [`crate::table::temp_name`]'s.
+#[derive(Debug)]
+pub struct Scratch {
+    path: PathBuf,
+    _registered: crate::interrupt::Registered,
+}
+
+impl Scratch {
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
 /// Seconds since the Unix epoch.
 pub fn now_unix() -> f64 {
     std::time::SystemTime::now()
@@ -451,6 +473,20 @@ impl Store {
         Ok(Some(dest))
     }
 
+    /// An empty [`Scratch`] folder beside the entries of `kind`, for making the files of `key`.
+    pub fn scratch(&self, kind: &str, key: &str) -> Result<Scratch, StoreError> {
+        let path = crate::table::temp_name(&self.root.join(kind).join(key));
+        let registered = crate::interrupt::register(path.clone());
+        let scratch = Scratch {
+            path,
+            _registered: registered,
+        };
+        // A leftover of an earlier process that had this pid, which no sweep judged dead.
+        let _ = std::fs::remove_dir_all(&scratch.path);
+        std::fs::create_dir_all(&scratch.path).map_err(|e| io(&scratch.path, e))?;
+        Ok(scratch)
+    }
+
     /// Writes an instance's output as a complete entry (temporary folder, then rename). On
     /// failure (a full disk) the temporary folder is removed again, and so it is when a signal
     /// ends the process ([`crate::interrupt`]); one a SIGKILL leaves, [`Store::sweep`] removes.
@@ -526,21 +562,22 @@ impl Store {
 
     /// Removes the temporaries that processes of this host which no longer exist left in the
     /// store (a SIGKILL, a power cut): `.tmp-*` entry folders, lock owner files and their
-    /// temporaries, and `.tmp` files of atomic writes, in every kind's folder, its `.cache` and the folders in that. A live process's own are
-    /// never touched, nor another host's (its pids mean nothing here), nor `.work-*` folders
-    /// (resumable work). Returns what it removed; what it cannot remove (a read-only store) it
-    /// leaves.
+    /// temporaries, `.tmp` files of atomic writes and [`Scratch`] folders, in the store's folder,
+    /// every kind's folder and its `.cache`. Each folder in a `.cache` is swept as a store of its
+    /// own, to any depth: the report's figure cache `report/.cache/figures/` is one, with a
+    /// "kind" folder per figure. A live process's own are never touched, nor another host's (its
+    /// pids mean nothing here), nor `.work-*` folders (resumable work). Returns what it removed;
+    /// what it cannot remove (a read-only store) it leaves.
     pub fn sweep(&self) -> Vec<PathBuf> {
-        let mut removed = Vec::new();
+        let mut removed = sweep_dir(&self.root);
         for (_, kind_dir, is_dir) in listing(&self.root) {
             if is_dir {
                 removed.extend(sweep_dir(&kind_dir));
                 let cache = kind_dir.join(".cache");
                 removed.extend(sweep_dir(&cache));
-                // Caches keep their own folders (the report's `figures/`).
                 for (_, sub, is_dir) in listing(&cache) {
                     if is_dir {
-                        removed.extend(sweep_dir(&sub));
+                        removed.extend(Store::new(sub).sweep());
                     }
                 }
             }
