@@ -165,17 +165,56 @@ mod adding_a_figure {
 
 #[test]
 fn the_documented_figure_draws_into_its_cache_entry() {
-    use mwm_pipe::report::figure::{draw_into, load, Sources, Style};
+    use mwm_pipe::report::figure::{Fetched, FigureCache, Loader, Origin, Sources, Style};
     let dir = tempfile::tempdir().unwrap();
-    let src = Sources {
-        inputs: vec![],
-        group_by: "aux",
-        correlate_steps: 0,
+    let loader = Loader::new(vec![]);
+    let fig = &adding_a_figure::FIG99;
+    let src = Sources::new(&loader, fig, "aux", 0);
+    let shared = json!({"group_by": "aux", "correlate_steps": 0});
+    let origin = Origin {
+        pipeline: "guard",
+        instance: "report",
+        shared: &shared,
+        inputs: &[],
     };
-    let entry = dir.path().join("figures").join("key");
-    let drawn = draw_into(&adding_a_figure::FIG99, &src, &Style::default(), &entry).unwrap();
+    let cache = FigureCache::new(dir.path());
+    let key = "0123456789abcdef0123456789abcdef";
+    let get = || {
+        cache
+            .get(fig, &src, &Style::default(), key, &origin)
+            .unwrap()
+    };
+    let (drawn, how) = get();
+    assert_eq!(how, Fetched::Drawn);
     assert_eq!(drawn.caption, "0 agents");
     assert_eq!(drawn.files, vec![("fig99.txt".to_string(), b"0".to_vec())]);
-    let cached = load(&entry, &[]).unwrap();
-    assert_eq!((cached.caption, cached.files), (drawn.caption, drawn.files));
+    // A store entry of its own, whose meta.json says what it is.
+    let entry = cache.entry(fig, key);
+    assert_eq!(entry, dir.path().join("figures/fig99").join(key));
+    let meta = Store::new(dir.path().join("figures"))
+        .verify("fig99", key)
+        .unwrap();
+    assert_eq!((meta.kind.as_str(), meta.version), ("fig99", 1));
+    assert_eq!(meta.params["font"], json!(15));
+    assert_eq!(meta.params["group_by"], json!("aux"));
+    let cached = cache.load(fig, key).unwrap();
+    assert_eq!(
+        (&cached.caption, &cached.files),
+        (&drawn.caption, &drawn.files)
+    );
+    assert_eq!(get().1, Fetched::Cached);
+    // An edited byte: the entry fails its hashes, is moved aside and drawn again.
+    std::fs::write(entry.join("fig99.txt"), b"7").unwrap();
+    assert!(cache.load(fig, key).is_err());
+    let (again, how) = get();
+    assert!(
+        matches!(&how, Fetched::Redrawn(why) if why.contains("fig99.txt does not match its recorded BLAKE3 hash")),
+        "{how:?}"
+    );
+    assert_eq!(again.files, drawn.files);
+    assert_eq!(std::fs::read(entry.join("fig99.txt")).unwrap(), b"0");
+    let trash = std::fs::read_dir(dir.path().join("figures/.trash"))
+        .unwrap()
+        .count();
+    assert_eq!(trash, 1);
 }

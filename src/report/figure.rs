@@ -4,11 +4,14 @@
 //! and its summary tables. Its key hashes its id, its drawing code's version, its style and the
 //! content keys of exactly the inputs it reads, so a report rerun redraws only the figures whose
 //! inputs or style changed, and restyling one figure recomputes nothing upstream (the upstream keys
-//! do not depend on report params). Drawn figures are kept in the report kind's cache folder
-//! (`<store>/report/.cache/figures/<key>/`), written atomically (temp folder + rename).
+//! do not depend on report params). Drawn figures are kept in [`FigureCache`], a store of its own
+//! in the report kind's cache folder (`<store>/report/.cache/figures/<figure id>/<key>/`): written
+//! by `Store::commit` as stage entries are, every file's hash verified on every read, and a
+//! damaged entry moved aside and drawn again.
 
 use super::FigureError;
-use crate::pipeline::stage::{value_text, InputInstance, TableDecl};
+use crate::pipeline::stage::{value_text, Canonical, InputInstance, StageOutput, TableDecl};
+use crate::pipeline::store::{now_unix, Meta, Store, StoreError};
 use crate::stages::train::Train;
 use crate::stages::Kind;
 use crate::table::{Column, ColumnType, Schema, Table};
@@ -274,6 +277,15 @@ pub fn no_tables() -> Vec<TableDecl> {
     Vec::new()
 }
 
+/// The `(instance id, key)` of the inputs `figure` reads, in the report's input order.
+fn read_inputs<'i>(figure: &Figure, inputs: &[&'i InputInstance]) -> Vec<(&'i str, &'i str)> {
+    inputs
+        .iter()
+        .filter(|i| figure.reads.contains(&i.kind))
+        .map(|i| (i.id.as_str(), i.key.as_str()))
+        .collect()
+}
+
 /// A figure's content key.
 pub fn figure_key(
     figure: &Figure,
@@ -281,17 +293,12 @@ pub fn figure_key(
     shared: &serde_json::Value,
     inputs: &[&InputInstance],
 ) -> String {
-    let reads: Vec<(&str, &str)> = inputs
-        .iter()
-        .filter(|i| figure.reads.contains(&i.kind))
-        .map(|i| (i.id.as_str(), i.key.as_str()))
-        .collect();
     let doc = serde_json::json!({
         "figure": figure.id,
         "version": figure.version,
         "style": style,
         "shared": shared,
-        "inputs": reads,
+        "inputs": read_inputs(figure, inputs),
     });
     blake3::hash(doc.to_string().as_bytes()).to_hex()[..32].to_string()
 }
@@ -306,14 +313,10 @@ pub struct Cached {
     pub skipped: Option<String>,
 }
 
+/// Beside the drawn files of an entry: its caption, and why it was skipped. Drawn files start with
+/// the figure's id, so they never take these names.
 const CAPTION: &str = "caption.html";
 const SKIPPED: &str = "skipped.txt";
-const DONE: &str = "done";
-
-/// The cache folder of one figure key.
-pub fn cache_entry(cache: &Path, key: &str) -> PathBuf {
-    cache.join("figures").join(key)
-}
 
 fn io(path: &Path, e: std::io::Error) -> FigureError {
     FigureError::Draw {
@@ -322,134 +325,241 @@ fn io(path: &Path, e: std::io::Error) -> FigureError {
     }
 }
 
-/// Reads a cached figure; `None` when the entry is absent or incomplete (it is then redrawn).
-pub fn load(entry: &Path, decls: &[TableDecl]) -> Option<Cached> {
-    if !entry.join(DONE).is_file() {
-        return None;
-    }
-    let skipped = std::fs::read_to_string(entry.join(SKIPPED)).ok();
-    let caption = std::fs::read_to_string(entry.join(CAPTION)).unwrap_or_default();
-    let mut tables = Vec::new();
-    if skipped.is_none() {
-        for d in decls {
-            tables.push(Table::read_parquet(&entry.join(format!("{}.parquet", d.name))).ok()?);
-        }
-    }
-    let mut files = Vec::new();
-    for e in std::fs::read_dir(entry.join("files")).ok()?.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        files.push((name, std::fs::read(e.path()).ok()?));
-    }
-    files.sort();
-    Some(Cached {
-        files,
-        caption,
-        tables,
-        skipped,
-    })
+/// Which report asks for a figure, and what the figure is drawn from besides its style and its
+/// inputs' tables: what its entry's `meta.json` records.
+pub struct Origin<'a> {
+    pub pipeline: &'a str,
+    /// The report instance.
+    pub instance: &'a str,
+    /// The report params every figure shares (`group_by`, `correlate_steps`).
+    pub shared: &'a serde_json::Value,
+    /// The report's inputs (an entry records those of the kinds its figure reads).
+    pub inputs: &'a [&'a InputInstance],
 }
 
-/// Draws a figure into a temporary folder beside `entry` and renames it into place. On failure
-/// (a full disk) the temporary folder is removed, as it is when a signal ends the process; one a
-/// SIGKILL leaves, `Store::sweep` removes (its name carries host and pid).
-pub fn draw_into(
-    figure: &Figure,
-    src: &Sources,
-    style: &Style,
-    entry: &Path,
-) -> Result<Cached, FigureError> {
-    let parent = entry.parent().unwrap_or(entry);
-    std::fs::create_dir_all(parent).map_err(|e| io(parent, e))?;
-    let name = entry
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = parent.join(format!(
-        ".tmp-{name}-{}-{}",
-        crate::pipeline::lock::hostname(),
-        std::process::id()
-    ));
-    let guard = crate::interrupt::register(tmp.clone());
-    let drawn = draw_via(figure, src, style, entry, &tmp, guard);
-    if drawn.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp);
-    }
-    drawn
+/// How [`FigureCache::get`] came by a figure.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Fetched {
+    /// Its intact entry was read.
+    Cached,
+    /// It was drawn (the cache had no entry) and stored.
+    Drawn,
+    /// Its entry was damaged: moved aside, and the figure drawn again. The text says what was
+    /// wrong and where the entry went, for a warning.
+    Redrawn(String),
 }
 
-fn draw_via(
-    figure: &Figure,
-    src: &Sources,
-    style: &Style,
-    entry: &Path,
-    tmp: &Path,
-    guard: crate::interrupt::Registered,
-) -> Result<Cached, FigureError> {
-    let _ = std::fs::remove_dir_all(tmp);
-    let files_dir = tmp.join("files");
-    std::fs::create_dir_all(&files_dir).map_err(|e| io(&files_dir, e))?;
-    let drawing = figure.draw(src, style, &files_dir)?;
-    let decls = figure.tables();
-    let (caption, tables, skipped) = match drawing {
-        Drawing::Drawn { caption, tables } => (caption, tables, None),
-        Drawing::Skipped(why) => {
-            std::fs::write(tmp.join(SKIPPED), &why).map_err(|e| io(tmp, e))?;
-            (String::new(), Vec::new(), Some(why))
-        }
-    };
-    if skipped.is_none() {
-        for d in &decls {
-            let t = tables
-                .iter()
-                .find(|t| t.name == d.name)
-                .ok_or_else(|| FigureError::Draw {
-                    path: figure.id.into(),
-                    message: format!(
-                        "the figure returned no table `{}` (a bug in the figure)",
-                        d.name
-                    ),
-                })?;
-            let path = tmp.join(format!("{}.parquet", d.name));
-            t.write_parquet(&path).map_err(|e| FigureError::Draw {
-                path: path.display().to_string(),
-                message: e.to_string(),
-            })?;
+/// Why a figure could be neither read from the cache nor drawn into it.
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// The report's drawn figures: a [`Store`] of its own, rooted in the report kind's cache folder
+/// (`<store>/report/.cache/figures/`), whose "kinds" are the figure ids, so an entry is
+/// `figures/<figure id>/<key>/` holding the drawn files, `caption.html` (`skipped.txt` for a
+/// skipped figure), the summary tables as Parquet and a `meta.json` with every file's BLAKE3.
+/// Entries are written as stage entries are (temporary folder, rename, removed on failure and on
+/// a signal, swept after a SIGKILL) and verified by hash on every read; the store proper's
+/// `verify` and `gc` skip the `.cache` folder.
+pub struct FigureCache {
+    store: Store,
+}
+
+/// A damaged entry: `why` it cannot be read.
+fn damaged(entry: &Path, why: impl std::fmt::Display) -> StoreError {
+    StoreError::Corrupt {
+        path: entry.display().to_string(),
+        message: why.to_string(),
+    }
+}
+
+impl FigureCache {
+    /// The figure cache of the report kind whose cache folder is `cache_dir`
+    /// (`StageContext::cache_dir`).
+    pub fn new(cache_dir: &Path) -> FigureCache {
+        FigureCache {
+            store: Store::new(cache_dir.join("figures")),
         }
     }
-    std::fs::write(tmp.join(CAPTION), &caption).map_err(|e| io(tmp, e))?;
-    let mut files = Vec::new();
-    for e in std::fs::read_dir(&files_dir)
-        .map_err(|e| io(&files_dir, e))?
-        .flatten()
-    {
-        let name = e.file_name().to_string_lossy().into_owned();
-        if !name.starts_with(figure.id) {
-            return Err(FigureError::Draw {
-                path: name,
-                message: format!("figure files must start with `{}`", figure.id),
-            });
+
+    /// The folder of the entry of `figure` with `key`.
+    pub fn entry(&self, figure: &Figure, key: &str) -> PathBuf {
+        self.store.entry_dir(figure.id, key)
+    }
+
+    /// The figure `key` from its entry, else drawn and stored. A complete entry is read without
+    /// the key's lock (it exists whole or not at all, and a read verifies every hash); drawing
+    /// and replacing a damaged entry take the lock, so concurrent reports draw a figure once and
+    /// never both replace one entry.
+    pub fn get(
+        &self,
+        figure: &Figure,
+        src: &Sources,
+        style: &Style,
+        key: &str,
+        origin: &Origin,
+    ) -> Result<(Cached, Fetched), CacheError> {
+        if self.store.exists(figure.id, key) {
+            if let Ok(c) = self.load(figure, key) {
+                return Ok((c, Fetched::Cached));
+            }
         }
-        files.push((
-            name,
-            std::fs::read(e.path()).map_err(|err| io(&e.path(), err))?,
-        ));
+        let _lock = self.store.lock(figure.id, key)?;
+        let mut fetched = Fetched::Drawn;
+        if self.entry(figure, key).exists() {
+            // Drawn meanwhile by another report, or damaged.
+            match self.load(figure, key) {
+                Ok(c) => return Ok((c, Fetched::Cached)),
+                Err(StoreError::Corrupt { message, .. } | StoreError::Io { message, .. }) => {
+                    let moved = self.store.retire(figure.id, key)?;
+                    fetched = Fetched::Redrawn(format!(
+                        "the cached drawing of {} ({}) is damaged: {message}; moved to {}, and \
+                         drawn again",
+                        figure.id,
+                        self.entry(figure, key).display(),
+                        moved.map_or_else(
+                            || "nowhere (it vanished)".into(),
+                            |p| p.display().to_string()
+                        )
+                    ));
+                }
+            }
+        }
+        let c = self.draw(figure, src, style, key, origin)?;
+        Ok((c, fetched))
     }
-    files.sort();
-    std::fs::write(tmp.join(DONE), b"").map_err(|e| io(tmp, e))?;
-    if guard.finish(|| std::fs::rename(tmp, entry)).is_err() {
-        // Another report drew the same key meanwhile: its copy is as good as ours.
-        let _ = std::fs::remove_dir_all(tmp);
+
+    /// Reads the entry of `figure` with `key`, verifying every file's hash first; any damage (a
+    /// changed or missing file, a `meta.json` that does not parse or records another entry, a
+    /// table that does not read) is an error naming it.
+    pub fn load(&self, figure: &Figure, key: &str) -> Result<Cached, StoreError> {
+        let entry = self.entry(figure, key);
+        let meta = self.store.verify(figure.id, key)?;
+        let read = |name: &str| std::fs::read(entry.join(name)).map_err(|e| damaged(&entry, e));
+        let text = |bytes: Vec<u8>, name: &str| {
+            String::from_utf8(bytes).map_err(|_| damaged(&entry, format!("{name} is not UTF-8")))
+        };
+        let (mut caption, mut skipped, mut files) = (None, None, Vec::new());
+        for f in &meta.files {
+            let bytes = read(&f.name)?;
+            match f.name.as_str() {
+                CAPTION => caption = Some(text(bytes, CAPTION)?),
+                SKIPPED => skipped = Some(text(bytes, SKIPPED)?),
+                name => files.push((name.to_string(), bytes)),
+            }
+        }
+        files.sort();
+        let caption =
+            caption.ok_or_else(|| damaged(&entry, format!("meta.json records no {CAPTION}")))?;
+        let mut tables = Vec::new();
+        if skipped.is_none() {
+            for d in figure.tables() {
+                let name = format!("{}.parquet", d.name);
+                if !meta.tables.iter().any(|t| t.name == name) {
+                    return Err(damaged(&entry, format!("meta.json records no {name}")));
+                }
+                tables.push(
+                    Table::read_parquet(&entry.join(&name))
+                        .map_err(|e| damaged(&entry, format!("{name}: {e}")))?,
+                );
+            }
+        }
+        Ok(Cached {
+            files,
+            caption,
+            tables,
+            skipped,
+        })
     }
-    let tables = decls
-        .iter()
-        .filter_map(|d| tables.iter().find(|t| t.name == d.name).cloned())
-        .collect();
-    Ok(Cached {
-        files,
-        caption,
-        tables,
-        skipped,
-    })
+
+    /// Draws `figure` into a [`Scratch`](crate::pipeline::store::Scratch) folder and stores what it drew as the entry `key`
+    /// (replacing one that exists): the caller holds the key's lock.
+    fn draw(
+        &self,
+        figure: &Figure,
+        src: &Sources,
+        style: &Style,
+        key: &str,
+        origin: &Origin,
+    ) -> Result<Cached, CacheError> {
+        let started = now_unix();
+        let scratch = self.store.scratch(figure.id, key)?;
+        let out = scratch.path();
+        let (caption, tables, skipped) = match figure.draw(src, style, out)? {
+            Drawing::Drawn { caption, tables } => {
+                let mut declared = Vec::new();
+                for d in figure.tables() {
+                    let t = tables.iter().find(|t| t.name == d.name).ok_or_else(|| {
+                        FigureError::Draw {
+                            path: figure.id.into(),
+                            message: format!(
+                                "the figure returned no table `{}` (a bug in the figure)",
+                                d.name
+                            ),
+                        }
+                    })?;
+                    declared.push(t.clone());
+                }
+                (caption, declared, None)
+            }
+            Drawing::Skipped(why) => (String::new(), Vec::new(), Some(why)),
+        };
+        let mut files = Vec::new();
+        for e in std::fs::read_dir(out).map_err(|e| io(out, e))?.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if !name.starts_with(figure.id) {
+                return Err(FigureError::Draw {
+                    path: name,
+                    message: format!("figure files must start with `{}`", figure.id),
+                }
+                .into());
+            }
+            let bytes = std::fs::read(e.path()).map_err(|err| io(&e.path(), err))?;
+            files.push((name, bytes));
+        }
+        files.sort();
+        let mut stored = StageOutput {
+            tables: tables.clone(),
+            files: files.clone(),
+            notes: Vec::new(),
+        };
+        stored
+            .files
+            .push((CAPTION.into(), caption.clone().into_bytes()));
+        if let Some(why) = &skipped {
+            stored
+                .files
+                .push((SKIPPED.into(), why.clone().into_bytes()));
+        }
+        let mut params = Canonical::new();
+        if let Ok(serde_json::Value::Object(style)) = serde_json::to_value(style) {
+            params.extend(style);
+        }
+        if let serde_json::Value::Object(shared) = origin.shared {
+            params.extend(shared.clone());
+        }
+        let meta = Meta {
+            pipeline: origin.pipeline.to_string(),
+            instance: origin.instance.to_string(),
+            params,
+            inputs: read_inputs(figure, origin.inputs)
+                .into_iter()
+                .map(|(id, key)| (id.to_string(), key.to_string()))
+                .collect(),
+            ..Meta::new(key, figure.id, figure.version, started)
+        };
+        self.store.commit(meta, &stored)?;
+        Ok(Cached {
+            files,
+            caption,
+            tables,
+            skipped,
+        })
+    }
 }
 
 /// An empty table of a declared schema (what a skipped figure's tables are).

@@ -6,7 +6,9 @@ use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::params::Documented;
 use crate::report::figs::FIGURES;
-use crate::report::figure::{self, Cached, Figure, Loader, Sources, Style};
+use crate::report::figure::{
+    self, Cached, Fetched, Figure, FigureCache, Loader, Origin, Sources, Style,
+};
 use crate::report::page::{page, utc_now, Provenance};
 use std::collections::BTreeMap;
 
@@ -227,27 +229,31 @@ impl Kind for Report {
             .iter()
             .partition(|i| excluded(i, &params.exclude));
         let loader = Loader::new(inputs.clone());
+        let cache = FigureCache::new(&ctx.cache_dir);
+        let origin = Origin {
+            pipeline: ctx.pipeline,
+            instance: ctx.instance,
+            shared: &shared,
+            inputs: &inputs,
+        };
         let (mut redrawn, mut unchanged) = (Vec::new(), Vec::new());
         let mut drawn: Vec<(&Figure, Cached, String)> = Vec::new();
         for (k, &fig) in FIGURES.iter().enumerate() {
             ctx.progress.advance(k as u64, FIGURES.len() as u64, fig.id);
             let style = params.figures.get(fig.id).cloned().unwrap_or_default();
             let key = figure::figure_key(fig, &style, &shared, &inputs);
-            let entry = figure::cache_entry(&ctx.cache_dir, &key);
-            let cached = match figure::load(&entry, &fig.tables()) {
-                Some(c) => {
-                    unchanged.push(fig.id);
-                    c
-                }
-                None => {
-                    let src =
-                        Sources::new(&loader, fig, &params.group_by, params.correlate_steps);
+            let src = Sources::new(&loader, fig, &params.group_by, params.correlate_steps);
+            let (cached, fetched) = cache.get(fig, &src, &style, &key, &origin).map_err(|e| {
+                StageError::caused_by(format!("drawing {} ({})", fig.id, fig.title), e)
+            })?;
+            match fetched {
+                Fetched::Cached => unchanged.push(fig.id),
+                Fetched::Drawn => redrawn.push(fig.id),
+                Fetched::Redrawn(damage) => {
+                    ctx.progress.warn(&damage);
                     redrawn.push(fig.id);
-                    figure::draw_into(fig, &src, &style, &entry).map_err(|e| {
-                        StageError::caused_by(format!("drawing {} ({})", fig.id, fig.title), e)
-                    })?
                 }
-            };
+            }
             drawn.push((fig, cached, key));
         }
         let mut out = StageOutput::default();
