@@ -1,11 +1,12 @@
 //! Pure analysis functions over in-memory tables and arrays (no file I/O, no simulation):
 //! learning-curve smoothing, trajectory checks and features, strategy classification (rules and
 //! forest) and its scoring against hand labels, animal-track classes, gradient-cosine statistics,
-//! representation scores, the comparison with biology and the findings. What runs the agent to
-//! produce their inputs (evaluation rollouts, the gradient probe) is in [`crate::agent`]; reading
-//! label files is in [`crate::readers`].
+//! representation scores and their summaries across agents, the comparison with biology and the
+//! findings. What runs the agent to produce their inputs (evaluation rollouts, the gradient probe)
+//! is in [`crate::agent`]; reading label files is in [`crate::readers`].
 
 pub mod activations;
+pub mod agent_scores;
 pub mod animal;
 pub mod biology;
 pub mod classify;

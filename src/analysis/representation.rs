@@ -422,6 +422,32 @@ pub fn direction_score(map: &[f64]) -> f64 {
     (plus + minus) / 2.0
 }
 
+/// The resultant of the positive (or the negative) part of a direction map ([`ANGLES`] values) as an
+/// arrow (Fig. 14A):
+/// `(length, angle)`, the length R⁺ (or R⁻) of §I.5 and the angle pointing where those values
+/// concentrate (for the negative part too: its weights and their sum are both negative).
+/// Non-finite values (cells a map lacks) are skipped; `(0, 0)` when the part is empty.
+pub fn resultant_arrow(map: &[f64], positive: bool) -> (f64, f64) {
+    let (mut sx, mut sy, mut sum) = (0.0, 0.0, 0.0);
+    for (k, &v) in map.iter().enumerate() {
+        let w = if positive { v.max(0.0) } else { v.min(0.0) };
+        if !w.is_finite() {
+            continue;
+        }
+        let phi = angle(k);
+        sx += w * phi.cos();
+        sy += w * phi.sin();
+        sum += w;
+    }
+    if sum == 0.0 {
+        return (0.0, 0.0);
+    }
+    (
+        (sx * sx + sy * sy).sqrt() / sum.abs(),
+        (sy / sum).atan2(sx / sum),
+    )
+}
+
 /// Mean vector length of the direction tuning: the direction map shifted so its minimum is 0
 /// (a firing-rate-like curve), then `|Σ r_k e^{iφ_k}| / Σ r_k`. A uniform tuning gives 0, a
 /// single-angle peak 1.
@@ -1189,5 +1215,33 @@ mod tests {
         let cell = 15 * GRID + 1;
         assert_eq!(cell_point(cell), (15.0, 155.0));
         assert!((average[cell] - raw[0][cell] / 2.0).abs() < 1e-15 && raw[0][cell] > 0.6);
+    }
+
+    #[test]
+    fn resultants_point_where_the_values_concentrate() {
+        // +1 at φ = 0 (k = 50 of 100), −1 at φ = π/2 (k = 75).
+        let mut v = vec![0.0; ANGLES];
+        v[50] = 1.0;
+        v[75] = -1.0;
+        let (len, a) = resultant_arrow(&v, true);
+        assert!((len - 1.0).abs() < 1e-9 && a.abs() < 1e-9);
+        let (len, a) = resultant_arrow(&v, false);
+        assert!((len - 1.0).abs() < 1e-9 && (a - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+        assert_eq!(resultant_arrow(&[0.0; ANGLES], true), (0.0, 0.0));
+        // A missing cell is skipped.
+        v[10] = f64::NAN;
+        assert!((resultant_arrow(&v, true).0 - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_arrows_lengths_are_the_direction_scores_r_plus_and_r_minus() {
+        let map: Vec<f64> = (0..ANGLES)
+            .map(|k| (angle(k) - 0.7).cos() + 0.3 * (3.0 * angle(k)).sin())
+            .collect();
+        let (plus, a) = resultant_arrow(&map, true);
+        let (minus, b) = resultant_arrow(&map, false);
+        assert!(((plus + minus) / 2.0 - direction_score(&map)).abs() < 1e-12);
+        // The cosine's peak is at 0.7 rad and its trough opposite.
+        assert!((a - 0.7).abs() < 0.3 && (b - (0.7 - std::f64::consts::PI)).abs() < 0.3);
     }
 }

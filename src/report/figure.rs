@@ -211,6 +211,37 @@ impl<'a> Sources<'a> {
         Ok(out)
     }
 
+    /// The table `T` of one input the figure reads (one that [`Sources::tables`] gave), parsed
+    /// once per report run as every table is: for a large table a figure needs of a few inputs
+    /// only (Figs. 13/14 read the maps of their example units), which [`Sources::tables`] would
+    /// parse, and hold for the whole run, for every input of the kind.
+    pub fn table_of<T: Schema + 'static>(
+        &self,
+        input: &'a InputInstance,
+    ) -> Result<Loaded<'a, T>, FigureError> {
+        let at = self
+            .loader
+            .inputs
+            .iter()
+            .position(|i| std::ptr::eq(*i, input))
+            .filter(|_| self.reads.contains(&input.kind));
+        let Some(k) = at else {
+            return Err(FigureError::Draw {
+                path: T::NAME.into(),
+                message: format!(
+                    "the figure reads input {} that is not among its inputs (a bug in the figure)",
+                    input.id
+                ),
+            });
+        };
+        let p = self.loader.parsed::<T>(k)?;
+        Ok(Loaded {
+            input,
+            rows: Rc::clone(&p.rows),
+            metadata: Rc::clone(&p.metadata),
+        })
+    }
+
     /// The inputs of one kind, in the report's input order.
     pub fn of<'s>(&'s self, kind: &'s str) -> impl Iterator<Item = &'a InputInstance> + 's {
         let reads = self.reads;

@@ -6,18 +6,20 @@
 //! agent score (§I.6, R²). Within a panel no two groups share a colour and a marker: colours count
 //! within a category, markers tell the categories apart.
 
-use crate::analysis::stats::{mean, sample_sd as sd};
-use crate::pipeline::stage::{InputInstance, TableDecl};
-use crate::report::draw::{
-    self, colour_bar, diverging, input_err, legend_row, row, steps_label, Swatch,
+use crate::analysis::agent_scores::{
+    by_condition, correlated, direct_fits, nearest, pick_examples, unit_map, unit_scores,
+    AgentSeries, CheckpointScores, Correlated, DirectFit, MapRows, Representation, UnitScore,
+    UnitSeries,
 };
-use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Sources, Style};
+use crate::analysis::representation::{angle, resultant_arrow, ANGLES, CELLS};
+use crate::pipeline::stage::{InputInstance, TableDecl};
+use crate::report::draw::{self, colour_bar, diverging, legend_row, row, steps_label, Swatch};
+use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Loaded, Sources, Style};
 use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
-use crate::stages::representation_score::RepresentationScore;
+use crate::stages::representation_score::{AgentScores, Maps, RepresentationScore, Scores};
 use crate::stages::Kind;
-use crate::table::ColumnType::{Str, F64, I64, U64};
-use crate::table::{Column, Table};
+use crate::table::Table;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -47,56 +49,76 @@ pub const FIG14: Figure = Figure {
     drawing: fig14,
 };
 
-/// Per group and checkpoint: agents and their spatial and direction scores.
-struct ScoreRow {
-    group: String,
-    env_steps: u64,
-    spatial: Vec<f64>,
-    direction: Vec<f64>,
+crate::table_schema! {
+    /// Per condition and checkpoint, the agent scores' mean and SD over agents (Figs. 13B/14B).
+    struct ScoresTable = "representation_scores" {
+        group: String,
+        agents: u64,
+        env_steps: u64,
+        spatial_mean: f64,
+        spatial_sd: f64,
+        direction_mean: f64,
+        direction_sd: f64,
+    }
 }
 
-/// `(score, agents, slope, intercept, r²)` of direct-strategy use on agent score (Figs. 13C/14C).
-type Fit = (String, u64, f64, f64, f64);
+crate::table_schema! {
+    /// The fits of direct-strategy share on agent score (Figs. 13C/14C), one row per score.
+    struct FitTable = "representation_vs_direct" {
+        /// The score's column: spatial_score or direction_score.
+        score: String,
+        agents: u64,
+        slope: f64,
+        intercept: f64,
+        r2: f64,
+    }
+}
 
-fn tables_of(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
-    let scores = Table::new("representation_scores")
-        .with(
-            "group",
-            Column::Str(rows.iter().map(|r| r.group.clone()).collect()),
-        )
-        .with(
-            "agents",
-            Column::U64(rows.iter().map(|r| r.spatial.len() as u64).collect()),
-        )
-        .with(
-            "env_steps",
-            Column::U64(rows.iter().map(|r| r.env_steps).collect()),
-        )
-        .with(
-            "spatial_mean",
-            Column::F64(rows.iter().map(|r| mean(&r.spatial)).collect()),
-        )
-        .with(
-            "spatial_sd",
-            Column::F64(rows.iter().map(|r| sd(&r.spatial)).collect()),
-        )
-        .with(
-            "direction_mean",
-            Column::F64(rows.iter().map(|r| mean(&r.direction)).collect()),
-        )
-        .with(
-            "direction_sd",
-            Column::F64(rows.iter().map(|r| sd(&r.direction)).collect()),
-        );
-    let fit = Table::new("representation_vs_direct")
-        .with(
-            "score",
-            Column::Str(fits.iter().map(|f| f.0.clone()).collect()),
-        )
-        .with("agents", Column::U64(fits.iter().map(|f| f.1).collect()))
-        .with("slope", Column::F64(fits.iter().map(|f| f.2).collect()))
-        .with("intercept", Column::F64(fits.iter().map(|f| f.3).collect()))
-        .with("r2", Column::F64(fits.iter().map(|f| f.4).collect()));
+crate::table_schema! {
+    /// Fig. 13A's example units.
+    struct SpatialExamples = "spatial_examples" {
+        group: String,
+        /// The representation-score input's id.
+        agent: String,
+        env_steps: u64,
+        unit: i64,
+        score: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Fig. 14A's example units (columns as [`SpatialExamples`]).
+    struct DirectionExamples = "direction_examples" {
+        group: String,
+        agent: String,
+        env_steps: u64,
+        unit: i64,
+        score: f64,
+    }
+}
+
+/// The `representation_scores` and `representation_vs_direct` tables.
+fn tables_of(rows: &[CheckpointScores], fits: &[DirectFit]) -> (ScoresTable, FitTable) {
+    let mut scores = ScoresTable::default();
+    for r in rows {
+        let (sm, ss) = r.mean_sd(Representation::Spatial);
+        let (dm, ds) = r.mean_sd(Representation::Direction);
+        scores.group.push(r.group.clone());
+        scores.agents.push(r.spatial.len() as u64);
+        scores.env_steps.push(r.env_steps);
+        scores.spatial_mean.push(sm);
+        scores.spatial_sd.push(ss);
+        scores.direction_mean.push(dm);
+        scores.direction_sd.push(ds);
+    }
+    let mut fit = FitTable::default();
+    for f in fits {
+        fit.score.push(f.score.column().to_string());
+        fit.agents.push(f.agents);
+        fit.slope.push(f.slope);
+        fit.intercept.push(f.intercept);
+        fit.r2.push(f.r2);
+    }
     (scores, fit)
 }
 
@@ -104,41 +126,46 @@ fn tables_of(rows: &[ScoreRow], fits: &[Fit]) -> (Table, Table) {
 /// examples are at 1e5 and 2e5); late ones from the one nearest the report's `correlate_steps`.
 const EARLY_STEPS: u64 = 100_000;
 
-/// Which representation a figure shows.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Score {
-    Spatial,
-    Direction,
+/// How a figure names and shows its representation.
+trait Shown {
+    /// The `kind` of its maps.
+    fn kind(self) -> &'static str;
+    /// The column of its scores.
+    fn column(self) -> &'static str;
+    fn symbol(self) -> &'static str;
+    /// Map cells: 30 × 30 grid points or 100 angles.
+    fn cells(self) -> usize;
+    /// §K.7: the paper's agent score of a condition at ≈2.4e6 steps.
+    fn paper(self, name: &str) -> Option<f64>;
+    /// §I.6: the paper's R² of direct use on the score.
+    fn paper_r2(self) -> f64;
 }
 
-impl Score {
-    /// The `kind` of its maps and the column of its scores.
+impl Shown for Representation {
     fn kind(self) -> &'static str {
         match self {
-            Score::Spatial => "spatial",
-            Score::Direction => "direction",
+            Representation::Spatial => "spatial",
+            Representation::Direction => "direction",
         }
     }
     fn column(self) -> &'static str {
         match self {
-            Score::Spatial => "spatial_score",
-            Score::Direction => "direction_score",
+            Representation::Spatial => "spatial_score",
+            Representation::Direction => "direction_score",
         }
     }
     fn symbol(self) -> &'static str {
         match self {
-            Score::Spatial => "S",
-            Score::Direction => "R",
+            Representation::Spatial => "S",
+            Representation::Direction => "R",
         }
     }
-    /// Map cells: 30 × 30 grid points or 100 angles.
     fn cells(self) -> usize {
         match self {
-            Score::Spatial => 900,
-            Score::Direction => 100,
+            Representation::Spatial => CELLS,
+            Representation::Direction => ANGLES,
         }
     }
-    /// §K.7: the paper's agent score of a condition at ≈2.4e6 steps, and its R² (§I.6).
     fn paper(self, name: &str) -> Option<f64> {
         let (s, d) = match name {
             "Control" => (0.425, 0.39),
@@ -157,23 +184,14 @@ impl Score {
             "FW+QP" => (0.56, 0.54),
             _ => return None,
         };
-        Some(if self == Score::Spatial { s } else { d })
+        Some(if self == Representation::Spatial { s } else { d })
     }
     fn paper_r2(self) -> f64 {
         match self {
-            Score::Spatial => 0.14,
-            Score::Direction => 0.35,
+            Representation::Spatial => 0.14,
+            Representation::Direction => 0.35,
         }
     }
-}
-
-/// One unit's score at one checkpoint of one agent (index into [`Collected::agents`]).
-#[derive(Debug, Clone, PartialEq)]
-struct UnitScore {
-    agent: usize,
-    env_steps: u64,
-    unit: i64,
-    score: f64,
 }
 
 /// One representation-score input.
@@ -181,11 +199,33 @@ struct Agent<'a> {
     input: &'a InputInstance,
     group: String,
     seed: String,
-    spatial: Vec<f64>,
-    direction: Vec<f64>,
-    /// Index of the checkpoint nearest `correlate_steps` and its direct-strategy share.
-    correlated: Option<(usize, f64)>,
-    units: Table,
+    scores: Loaded<'a, AgentScores>,
+    units: Loaded<'a, Scores>,
+}
+
+impl Agent<'_> {
+    fn series(&self) -> AgentSeries<'_> {
+        let s = &self.scores.rows;
+        AgentSeries {
+            group: &self.group,
+            env_steps: &s.env_steps,
+            spatial: &s.spatial_score,
+            direction: &s.direction_score,
+            direct: &s.direct_fraction,
+        }
+    }
+
+    fn units(&self, score: Representation) -> UnitSeries<'_> {
+        let u = &self.units.rows;
+        UnitSeries {
+            env_steps: &u.env_steps,
+            unit: &u.unit,
+            score: match score {
+                Representation::Spatial => &u.spatial_score,
+                Representation::Direction => &u.direction_score,
+            },
+        }
+    }
 }
 
 /// One series of the figure.
@@ -203,8 +243,10 @@ struct Collected<'a> {
     agents: Vec<Agent<'a>>,
     /// Groups in page order (the paper's for `aux`).
     groups: Vec<Group>,
-    rows: Vec<ScoreRow>,
-    fits: Vec<Fit>,
+    rows: Vec<CheckpointScores>,
+    /// The agents with a direct-strategy share at the checkpoint nearest `correlate_steps`.
+    correlated: Vec<Correlated>,
+    fits: Vec<DirectFit>,
     /// How the maps were made, from the inputs' metadata (`representation.*`), for the caption.
     method: Method,
 }
@@ -218,7 +260,7 @@ struct Method {
 }
 
 impl Method {
-    fn of(t: &Table) -> Method {
+    fn of(t: &Loaded<AgentScores>) -> Method {
         let combine = t
             .meta("representation.combine")
             .unwrap_or("average")
@@ -246,60 +288,29 @@ impl Method {
 }
 
 fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> {
-    let mut by: BTreeMap<(String, u64), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
-    let (mut xs, mut xd, mut y) = (vec![], vec![], vec![]);
-    let mut agents = Vec::new();
-    let mut method = None;
-    for input in src.of("representation-score") {
-        let t = input.table("agent").map_err(FigureError::stage)?;
-        method.get_or_insert_with(|| Method::of(&t));
-        let err = input_err(&input.id, "agent");
-        let group = src.group_of(input, Some(&t));
-        let steps = t.u64s("env_steps").map_err(&err)?.clone();
-        let spatial = t.f64s("spatial_score").map_err(&err)?.clone();
-        let direction = t.f64s("direction_score").map_err(&err)?.clone();
-        let direct = t.opt_f64s("direct_fraction").map_err(&err)?;
-        for k in 0..steps.len() {
-            let e = by.entry((group.clone(), steps[k])).or_default();
-            e.0.push(spatial[k]);
-            e.1.push(direction[k]);
-        }
-        let nearest = (0..steps.len()).min_by_key(|&k| steps[k].abs_diff(src.correlate_steps));
-        let correlated = nearest.and_then(|k| direct[k].map(|d| (k, d)));
-        if let Some((k, d)) = correlated {
-            xs.push(spatial[k]);
-            xd.push(direction[k]);
-            y.push(d);
-        }
-        agents.push(Agent {
-            input,
-            seed: Sources::train_param(input, Some(&t), "seed").unwrap_or_default(),
-            group,
-            spatial,
-            direction,
-            correlated,
-            units: input.table("scores").map_err(FigureError::stage)?,
-        });
-    }
-    let Some(method) = method.filter(|_| !by.is_empty()) else {
+    let scores = src.tables::<AgentScores>(RepresentationScore::KIND)?;
+    let units = src.tables::<Scores>(RepresentationScore::KIND)?;
+    let Some(method) = scores.first().map(Method::of) else {
         return Ok(None);
     };
-    let rows: Vec<ScoreRow> = by
+    let agents: Vec<Agent<'a>> = scores
         .into_iter()
-        .map(|((group, env_steps), (spatial, direction))| ScoreRow {
-            group,
-            env_steps,
-            spatial,
-            direction,
+        .zip(units)
+        .map(|(scores, units)| Agent {
+            input: scores.input,
+            group: src.group(&scores),
+            seed: scores.train_param("seed").unwrap_or_default(),
+            scores,
+            units,
         })
         .collect();
-    let fits: Vec<Fit> = [("spatial_score", &xs), ("direction_score", &xd)]
-        .into_iter()
-        .filter_map(|(name, x)| {
-            let (slope, intercept, r2) = crate::analysis::stats::linregress(x, &y)?;
-            Some((name.to_string(), y.len() as u64, slope, intercept, r2))
-        })
-        .collect();
+    let series: Vec<AgentSeries> = agents.iter().map(Agent::series).collect();
+    let rows = by_condition(&series);
+    if rows.is_empty() {
+        return Ok(None);
+    }
+    let correlated = correlated(&series, src.correlate_steps);
+    let fits = direct_fits(&correlated);
     let mut names: Vec<String> = agents.iter().map(|a| a.group.clone()).collect();
     names.sort();
     names.dedup();
@@ -307,9 +318,10 @@ fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> 
         names.sort_by_key(|g| condition(g));
     }
     Ok(Some(Collected {
-        agents,
         groups: assign_groups(names, src.group_by == "aux", src.group_by),
+        agents,
         rows,
+        correlated,
         fits,
         method,
     }))
@@ -407,70 +419,6 @@ where
     .map_err(draw::draw_err)
 }
 
-/// Every unit's score of one kind over all agents and checkpoints.
-fn unit_scores(agents: &[Agent], score: Score) -> Result<Vec<UnitScore>, FigureError> {
-    let mut v = Vec::new();
-    for (k, a) in agents.iter().enumerate() {
-        let err = input_err(&a.input.id, "scores");
-        let steps = a.units.u64s("env_steps").map_err(&err)?;
-        let unit = a.units.i64s("unit").map_err(&err)?;
-        let s = a.units.f64s(score.column()).map_err(&err)?;
-        for r in 0..a.units.num_rows() {
-            v.push(UnitScore {
-                agent: k,
-                env_steps: steps[r],
-                unit: unit[r],
-                score: s[r],
-            });
-        }
-    }
-    Ok(v)
-}
-
-/// The example maps: per group (page order) the highest-scoring unit over its agents at the
-/// checkpoint nearest `early` and at the one nearest `late`; with more than three groups only the
-/// late one. At most six.
-fn pick_examples(
-    units: &[UnitScore],
-    group_of: &[String],
-    groups: &[String],
-    early: u64,
-    late: u64,
-) -> Vec<UnitScore> {
-    let phases: &[u64] = if groups.len() <= 3 {
-        &[early, late]
-    } else {
-        &[late]
-    };
-    let mut picked: Vec<UnitScore> = Vec::new();
-    for g in groups {
-        let mine: Vec<&UnitScore> = units
-            .iter()
-            .filter(|u| group_of.get(u.agent) == Some(g))
-            .collect();
-        for &target in phases {
-            let Some(at) = mine
-                .iter()
-                .map(|u| u.env_steps)
-                .min_by_key(|s| s.abs_diff(target))
-            else {
-                continue;
-            };
-            let best = mine
-                .iter()
-                .filter(|u| u.env_steps == at)
-                .max_by(|a, b| a.score.total_cmp(&b.score));
-            if let Some(&b) = best {
-                if !picked.contains(b) {
-                    picked.push(b.clone());
-                }
-            }
-        }
-    }
-    picked.truncate(6);
-    picked
-}
-
 /// One drawn example map.
 struct Example {
     pick: UnitScore,
@@ -479,37 +427,30 @@ struct Example {
     values: Vec<f64>,
 }
 
-/// Reads the picked units' maps.
-fn examples(c: &Collected, score: Score, late: u64) -> Result<Vec<Example>, FigureError> {
-    let units = unit_scores(&c.agents, score)?;
+/// The example units and their maps (only the picked agents' maps are read).
+fn examples(
+    c: &Collected,
+    score: Representation,
+    src: &Sources,
+) -> Result<Vec<Example>, FigureError> {
+    let per_agent: Vec<UnitSeries> = c.agents.iter().map(|a| a.units(score)).collect();
+    let units = unit_scores(&per_agent);
     let group_of: Vec<String> = c.agents.iter().map(|a| a.group.clone()).collect();
     let groups: Vec<String> = c.groups.iter().map(|g| g.key.clone()).collect();
-    let picks = pick_examples(&units, &group_of, &groups, EARLY_STEPS, late);
+    let picks = pick_examples(&units, &group_of, &groups, EARLY_STEPS, src.correlate_steps);
     let mut out = Vec::new();
     for pick in picks {
         let a = &c.agents[pick.agent];
-        let maps = a.input.table("maps").map_err(FigureError::stage)?;
-        let err = input_err(&a.input.id, "maps");
-        let (steps, unit) = (
-            maps.u64s("env_steps").map_err(&err)?,
-            maps.i64s("unit").map_err(&err)?,
-        );
-        let (kind, cell, value) = (
-            maps.strs("kind").map_err(&err)?,
-            maps.i64s("cell").map_err(&err)?,
-            maps.f64s("value").map_err(&err)?,
-        );
-        let mut values = vec![f64::NAN; score.cells()];
-        for r in 0..maps.num_rows() {
-            if steps[r] == pick.env_steps && unit[r] == pick.unit && kind[r] == score.kind() {
-                if let Some(v) = usize::try_from(cell[r])
-                    .ok()
-                    .and_then(|i| values.get_mut(i))
-                {
-                    *v = value[r];
-                }
-            }
-        }
+        let maps = src.table_of::<Maps>(a.input)?;
+        let m = &maps.rows;
+        let rows = MapRows {
+            env_steps: &m.env_steps,
+            unit: &m.unit,
+            kind: &m.kind,
+            cell: &m.cell,
+            value: &m.value,
+        };
+        let values = unit_map(rows, pick.env_steps, pick.unit, score.kind(), score.cells());
         let label = c
             .groups
             .iter()
@@ -525,100 +466,43 @@ fn examples(c: &Collected, score: Score, late: u64) -> Result<Vec<Example>, Figu
     Ok(out)
 }
 
-fn examples_table(name: &'static str, c: &Collected, ex: &[Example]) -> Table {
-    Table::new(name)
-        .with(
-            "group",
-            Column::Str(
-                ex.iter()
-                    .map(|e| c.agents[e.pick.agent].group.clone())
-                    .collect(),
-            ),
-        )
-        .with(
-            "agent",
-            Column::Str(
-                ex.iter()
-                    .map(|e| c.agents[e.pick.agent].input.id.clone())
-                    .collect(),
-            ),
-        )
-        .with(
-            "env_steps",
-            Column::U64(ex.iter().map(|e| e.pick.env_steps).collect()),
-        )
-        .with(
-            "unit",
-            Column::I64(ex.iter().map(|e| e.pick.unit).collect()),
-        )
-        .with(
-            "score",
-            Column::F64(ex.iter().map(|e| e.pick.score).collect()),
-        )
-}
-
-fn examples_decl(name: &'static str) -> TableDecl {
-    TableDecl::new(
-        name,
-        &[
-            ("group", Str),
-            ("agent", Str),
-            ("env_steps", U64),
-            ("unit", I64),
-            ("score", F64),
-        ],
-    )
-}
-
-/// Resultant of the positive (or negative) values of a direction map: `(length, angle)`, the
-/// angle pointing where those values concentrate (§I.5).
-fn resultant(values: &[f64], positive: bool) -> (f64, f64) {
-    let (mut sx, mut sy, mut sum) = (0.0, 0.0, 0.0);
-    for (k, &v) in values.iter().enumerate() {
-        let w = if positive { v.max(0.0) } else { v.min(0.0) };
-        if !w.is_finite() {
-            continue;
+/// The `spatial_examples` or `direction_examples` table.
+fn examples_table(c: &Collected, ex: &[Example], score: Representation) -> Table {
+    let mut t = SpatialExamples::default();
+    for e in ex {
+        let a = &c.agents[e.pick.agent];
+        t.group.push(a.group.clone());
+        t.agent.push(a.input.id.clone());
+        t.env_steps.push(e.pick.env_steps);
+        t.unit.push(e.pick.unit);
+        t.score.push(e.pick.score);
+    }
+    match score {
+        Representation::Spatial => t.into_table(),
+        Representation::Direction => DirectionExamples {
+            group: t.group,
+            agent: t.agent,
+            env_steps: t.env_steps,
+            unit: t.unit,
+            score: t.score,
         }
-        let phi = angle(k, values.len());
-        sx += w * phi.cos();
-        sy += w * phi.sin();
-        sum += w;
+        .into_table(),
     }
-    if sum == 0.0 {
-        return (0.0, 0.0);
-    }
-    (
-        (sx * sx + sy * sy).sqrt() / sum.abs(),
-        (sy / sum).atan2(sx / sum),
-    )
-}
-
-/// φ_k = −π + 2πk/n.
-fn angle(k: usize, n: usize) -> f64 {
-    -std::f64::consts::PI + 2.0 * std::f64::consts::PI * k as f64 / n as f64
 }
 
 /// The page text shared by both figures: the fit and each group's late score beside the paper's.
-fn comparison(c: &Collected, score: Score, src: &Sources) -> String {
+fn comparison(c: &Collected, score: Representation, src: &Sources) -> String {
     let mut h = String::from("<ul>\n");
     for Group { key: g, label, .. } in &c.groups {
-        let late = c
-            .rows
-            .iter()
-            .filter(|r| &r.group == g)
-            .min_by_key(|r| r.env_steps.abs_diff(src.correlate_steps));
-        if let Some(r) = late {
-            let v = if score == Score::Spatial {
-                &r.spatial
-            } else {
-                &r.direction
-            };
+        if let Some(r) = nearest(&c.rows, g, src.correlate_steps) {
+            let v = r.of(score);
+            let (m, sd) = r.mean_sd(score);
             h.push_str(&format!(
                 "<li>{}: {} = {:.3} ± {:.3} at {} steps ({} agent{}; paper ≈ {})</li>\n",
                 escape(label),
                 score.symbol(),
-                mean(v),
-                sd(v),
+                m,
+                sd,
                 r.env_steps,
                 v.len(),
                 if v.len() == 1 { "" } else { "s" },
@@ -629,15 +513,15 @@ fn comparison(c: &Collected, score: Score, src: &Sources) -> String {
         }
     }
     h.push_str("</ul>\n");
-    match c.fits.iter().find(|f| f.0 == score.column()) {
+    match c.fits.iter().find(|f| f.score == score) {
         Some(f) => h.push_str(&format!(
             "<p>C: direct-strategy share vs {} ({} agents, checkpoint nearest {} steps): \
              R² = {:.2}, slope {:.2} (paper: R² = {:.2}, 129 agents).</p>\n",
             score.column(),
-            f.1,
+            f.agents,
             src.correlate_steps,
-            f.4,
-            f.2,
+            f.r2,
+            f.slope,
             score.paper_r2()
         )),
         None => h.push_str(
@@ -651,7 +535,7 @@ fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &Collected,
     ex: &[Example],
-    score: Score,
+    score: Representation,
     src: &Sources,
     style: &Style,
 ) -> Result<(), String>
@@ -662,8 +546,8 @@ where
     root.fill(&WHITE).map_err(draw::draw_err)?;
     let (_, h) = root.dim_in_pixel();
     let title = match score {
-        Score::Spatial => "Spatial representations of the first actor layer (actor0, 16 units)",
-        Score::Direction => "Direction representations of the first actor layer (actor0, 16 units)",
+        Representation::Spatial => "Spatial representations of the first actor layer (actor0, 16 units)",
+        Representation::Direction => "Direction representations of the first actor layer (actor0, 16 units)",
     };
     let (head, body) = root.split_vertically(font * 2 + 12);
     head.draw(&Text::new(
@@ -708,7 +592,7 @@ where
 fn draw_maps<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     ex: &[Example],
-    score: Score,
+    score: Representation,
     font: u32,
 ) -> Result<(), String>
 where
@@ -721,8 +605,8 @@ where
         .fold(0.0f64, |m, v| m.max(v.abs()));
     let (cells, bar) = area.split_vertically(area.dim_in_pixel().1 - (font * 3 + 12));
     let what = match score {
-        Score::Spatial => "activation (mean-subtracted)",
-        Score::Direction => "smoothed activation weight",
+        Representation::Spatial => "activation (mean-subtracted)",
+        Representation::Direction => "smoothed activation weight",
     };
     colour_bar(&bar, scale, what, font)?;
     if ex.is_empty() {
@@ -766,7 +650,7 @@ where
         let side = (w - 24).min(h - top - 4).max(10);
         let (x0, y0) = ((w - side) / 2, top);
         match score {
-            Score::Spatial => {
+            Representation::Spatial => {
                 for (i, v) in e.values.iter().enumerate() {
                     let (ix, iy) = ((i % 30) as i32, (i / 30) as i32);
                     // North (y = 300) up.
@@ -786,12 +670,11 @@ where
                 ))
                 .map_err(draw::draw_err)?;
             }
-            Score::Direction => {
+            Representation::Direction => {
                 let (cx, cy) = (x0 + side / 2, y0 + side / 2);
                 let r = f64::from(side / 2 - 8);
-                let n = e.values.len();
                 for (i, v) in e.values.iter().enumerate() {
-                    let phi = angle(i, n);
+                    let phi = angle(i);
                     let at = (
                         cx + (r * phi.cos()).round() as i32,
                         cy - (r * phi.sin()).round() as i32,
@@ -810,7 +693,7 @@ where
                     (true, RGBColor(178, 24, 43)),
                     (false, RGBColor(33, 102, 172)),
                 ] {
-                    let (len, a) = resultant(&e.values, positive);
+                    let (len, a) = resultant_arrow(&e.values, positive);
                     let l = len * (r - 10.0);
                     let tip = (
                         cx + (l * a.cos()).round() as i32,
@@ -842,21 +725,14 @@ fn draw_over_steps<DB: DrawingBackend>(
     c: &Collected,
     groups: &[&Group],
     category: Option<Category>,
-    score: Score,
+    score: Representation,
     src: &Sources,
     font: u32,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
-    let pick = |r: &ScoreRow| -> (f64, f64) {
-        let v = if score == Score::Spatial {
-            &r.spatial
-        } else {
-            &r.direction
-        };
-        (mean(v), sd(v))
-    };
+    let pick = |r: &CheckpointScores| r.mean_sd(score);
     // One y range for every panel, so that panels compare.
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for r in &c.rows {
@@ -896,8 +772,8 @@ where
         .x_label_formatter(&|v| steps_label(*v))
         .x_desc("environment steps")
         .y_desc(match score {
-            Score::Spatial => "spatial score S",
-            Score::Direction => "direction score (mean resultant length)",
+            Representation::Spatial => "spatial score S",
+            Representation::Direction => "direction score (mean resultant length)",
         })
         .label_style(("sans-serif", font))
         .axis_desc_style(("sans-serif", font))
@@ -961,7 +837,7 @@ where
 fn draw_vs_direct<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     c: &Collected,
-    score: Score,
+    score: Representation,
     src: &Sources,
     font: u32,
 ) -> Result<(), String>
@@ -969,20 +845,15 @@ where
     DB::ErrorType: 'static,
 {
     let pts: Vec<(f64, f64, &Group)> = c
-        .agents
+        .correlated
         .iter()
-        .filter_map(|a| {
-            let (k, d) = a.correlated?;
-            let x = if score == Score::Spatial {
-                a.spatial[k]
-            } else {
-                a.direction[k]
-            };
+        .filter_map(|p| {
+            let a = &c.agents[p.agent];
             let group = c.groups.iter().find(|g| g.key == a.group)?;
-            Some((x, d, group))
+            Some((p.of(score), p.direct, group))
         })
         .collect();
-    let fit = c.fits.iter().find(|f| f.0 == score.column());
+    let fit = c.fits.iter().find(|f| f.score == score);
     let (mut x0, mut x1) = pts
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
@@ -993,7 +864,7 @@ where
     }
     let pad = ((x1 - x0) * 0.1).max(0.01);
     let (x0, x1) = (x0 - pad, x1 + pad);
-    let r2 = fit.map_or_else(|| "no fit".to_string(), |f| format!("R² = {:.2}", f.4));
+    let r2 = fit.map_or_else(|| "no fit".to_string(), |f| format!("R² = {:.2}", f.r2));
     let mut chart = ChartBuilder::on(area)
         .caption(
             format!(
@@ -1012,8 +883,8 @@ where
         .configure_mesh()
         .light_line_style(WHITE)
         .x_desc(match score {
-            Score::Spatial => "agent spatial score S",
-            Score::Direction => "agent direction score",
+            Representation::Spatial => "agent spatial score S",
+            Representation::Direction => "agent direction score",
         })
         .y_desc("share of direct episodes")
         .label_style(("sans-serif", font))
@@ -1023,7 +894,7 @@ where
     if let Some(f) = fit {
         chart
             .draw_series(LineSeries::new(
-                [x0, x1].map(|x| (x, f.2 * x + f.3)),
+                [x0, x1].map(|x| (x, f.slope * x + f.intercept)),
                 BLACK.stroke_width(2),
             ))
             .map_err(draw::draw_err)?;
@@ -1039,19 +910,19 @@ where
     Ok(())
 }
 
-/// Draws Fig. 13 or 14 and returns the page caption, the tables and how the maps were made.
-fn draw_figure(
+/// Draws Fig. 13 or 14 and returns the page text shared by both, what it drew from and its
+/// examples table.
+fn draw_figure<'a>(
     fig: &Figure,
-    score: Score,
-    examples_name: &'static str,
-    src: &Sources,
+    score: Representation,
+    src: &Sources<'a>,
     style: &Style,
     out: &Path,
-) -> Result<Option<(String, Vec<Table>, Method)>, FigureError> {
+) -> Result<Option<(String, Collected<'a>, Table)>, FigureError> {
     let Some(c) = collect(src)? else {
         return Ok(None);
     };
-    let ex = examples(&c, score, src.correlate_steps)?;
+    let ex = examples(&c, score, src)?;
     let size = style.size(fig.size);
     png_and_svg(out, fig.id, |p| {
         render_file!(p, size, |root| draw(root, &c, &ex, score, src, style))
@@ -1063,48 +934,21 @@ fn draw_figure(
         score.symbol(),
         src.correlate_steps
     );
-    let mut tables = Vec::new();
-    if score == Score::Spatial {
-        let (scores, fit) = tables_of(&c.rows, &c.fits);
-        tables.push(scores);
-        tables.push(fit);
-    }
-    tables.push(examples_table(examples_name, &c, &ex));
+    let examples = examples_table(&c, &ex, score);
     let text = format!("{picked}</p>\n{}", comparison(&c, score, src));
-    Ok(Some((text, tables, c.method)))
+    Ok(Some((text, c, examples)))
 }
 
 fn fig13_tables() -> Vec<TableDecl> {
     vec![
-        TableDecl::new(
-            "representation_scores",
-            &[
-                ("group", Str),
-                ("agents", U64),
-                ("env_steps", U64),
-                ("spatial_mean", F64),
-                ("spatial_sd", F64),
-                ("direction_mean", F64),
-                ("direction_sd", F64),
-            ],
-        ),
-        TableDecl::new(
-            "representation_vs_direct",
-            &[
-                ("score", Str),
-                ("agents", U64),
-                ("slope", F64),
-                ("intercept", F64),
-                ("r2", F64),
-            ],
-        ),
-        examples_decl("spatial_examples"),
+        ScoresTable::decl(),
+        FitTable::decl(),
+        SpatialExamples::decl(),
     ]
 }
 
 fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let Some((text, tables, method)) =
-        draw_figure(fig, Score::Spatial, "spatial_examples", src, style, out)?
+    let Some((text, c, examples)) = draw_figure(fig, Representation::Spatial, src, style, out)?
     else {
         return Ok(Drawing::Skipped(
             "the report has no representation-score inputs".into(),
@@ -1114,8 +958,8 @@ fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
         "<p>Spatial activation maps of first-actor-layer units (§I.2: {} kernel on the \
          30 × 30 grid, {}, mean subtracted; north up) and the spatial score S (§I.3). The \
          paper's examples (Fig. 13A): 0.525, 0.385, 0.418 early, 0.548, 0.691, 0.466 late. ",
-        escape(&method.kernel),
-        Method::sets(&method.combine)
+        escape(&c.method.kernel),
+        Method::sets(&c.method.combine)
     );
     html.push_str(&text.replace(
         "<ul>",
@@ -1130,41 +974,31 @@ fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
          <tr><th>group</th><th>env steps</th><th>agents</th><th>spatial score</th>\
          <th>direction score</th></tr>\n",
     );
-    let scores = &tables[0];
-    let err = input_err("fig13", "representation_scores");
-    let (g, st, n) = (
-        scores.strs("group").map_err(&err)?,
-        scores.u64s("env_steps").map_err(&err)?,
-        scores.u64s("agents").map_err(&err)?,
-    );
-    let (sm, dm) = (
-        scores.f64s("spatial_mean").map_err(&err)?,
-        scores.f64s("direction_mean").map_err(&err)?,
-    );
-    for r in 0..scores.num_rows() {
+    let (scores, fit) = tables_of(&c.rows, &c.fits);
+    for r in 0..scores.group.len() {
         html.push_str(&format!(
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td></tr>\n",
-            escape(&g[r]),
-            st[r],
-            n[r],
-            sm[r],
-            dm[r]
+            escape(&scores.group[r]),
+            scores.env_steps[r],
+            scores.agents[r],
+            scores.spatial_mean[r],
+            scores.direction_mean[r]
         ));
     }
     html.push_str("</table>\n");
     Ok(Drawing::Drawn {
         caption: html,
-        tables,
+        tables: vec![scores.into_table(), fit.into_table(), examples],
     })
 }
 
 fn fig14_tables() -> Vec<TableDecl> {
-    vec![examples_decl("direction_examples")]
+    vec![DirectionExamples::decl()]
 }
 
 fn fig14(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let Some((text, tables, method)) =
-        draw_figure(fig, Score::Direction, "direction_examples", src, style, out)?
+    let Some((text, c, examples)) =
+        draw_figure(fig, Representation::Direction, src, style, out)?
     else {
         return Ok(Drawing::Skipped(
             "the report has no representation-score inputs".into(),
@@ -1176,7 +1010,7 @@ fn fig14(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
          dot per angle on a circle (east = right, north = up), coloured by value; red/blue \
          arrows: resultants of the positive/negative values, pointing where they \
          concentrate, length = R⁺/R⁻; R = (R⁺ + R⁻)/2 (§I.5). ",
-        Method::sets(&method.direction_combine)
+        Method::sets(&c.method.direction_combine)
     );
     html.push_str(&text.replace(
         "<ul>",
@@ -1186,7 +1020,7 @@ fn fig14(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     ));
     Ok(Drawing::Drawn {
         caption: html,
-        tables,
+        tables: vec![examples],
     })
 }
 
@@ -1255,115 +1089,59 @@ mod tests {
         assert_ne!(batches[0].colour, batches[1].colour);
     }
 
-    fn u(agent: usize, env_steps: u64, unit: i64, score: f64) -> UnitScore {
-        UnitScore {
-            agent,
-            env_steps,
-            unit,
-            score,
-        }
-    }
-
-    #[test]
-    fn examples_are_the_best_unit_per_group_early_and_late() {
-        let units = vec![
-            u(0, 81_600, 0, 0.40),
-            u(0, 81_600, 1, 0.45),
-            u(1, 81_600, 3, 0.50),
-            u(0, 2_401_600, 0, 0.70),
-            u(1, 2_401_600, 2, 0.60),
-            u(2, 81_600, 0, 0.90),
-            u(2, 2_401_600, 5, 0.30),
-            u(2, 2_401_600, 6, 0.35),
-        ];
-        let group_of: Vec<String> = ["none", "none", "faced_wall"].map(String::from).to_vec();
-        let groups: Vec<String> = ["none", "faced_wall"].map(String::from).to_vec();
-        let picked = pick_examples(&units, &group_of, &groups, 100_000, 2_400_000);
-        assert_eq!(
-            picked,
-            vec![
-                u(1, 81_600, 3, 0.50),
-                u(0, 2_401_600, 0, 0.70),
-                u(2, 81_600, 0, 0.90),
-                u(2, 2_401_600, 6, 0.35),
-            ]
-        );
-        // More than three groups: the late checkpoint only, at most six maps.
-        let many: Vec<String> = (0..8).map(|k| format!("g{k}")).collect();
-        let units: Vec<UnitScore> = (0..8)
-            .flat_map(|k| [u(k, 0, 0, 0.9), u(k, 2_401_600, 1, 0.1)])
-            .collect();
-        let picked = pick_examples(&units, &many, &many, 100_000, 2_400_000);
-        assert_eq!(picked.len(), 6);
-        assert!(picked.iter().all(|p| p.env_steps == 2_401_600));
-    }
-
-    #[test]
-    fn resultants_point_where_the_values_concentrate() {
-        // +1 at φ = 0 (k = 50 of 100), −1 at φ = π/2 (k = 75).
-        let mut v = vec![0.0; 100];
-        v[50] = 1.0;
-        v[75] = -1.0;
-        let (len, a) = resultant(&v, true);
-        assert!((len - 1.0).abs() < 1e-9 && a.abs() < 1e-9);
-        let (len, a) = resultant(&v, false);
-        assert!((len - 1.0).abs() < 1e-9 && (a - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
-        assert_eq!(resultant(&[0.0; 100], true), (0.0, 0.0));
-    }
-
     fn representation_input(dir: &Path, id: &str, aux: &str, scores: [f64; 2]) -> InputInstance {
         let folder = dir.join(id);
         std::fs::create_dir_all(&folder).expect("folder");
         let steps = [81_600u64, 2_401_600];
-        let agent = Table::new("agent")
-            .with("env_steps", Column::U64(steps.to_vec()))
-            .with("spatial_score", Column::F64(scores.to_vec()))
-            .with("direction_score", Column::F64(scores.to_vec()))
-            .with(
-                "direct_fraction",
-                Column::OptF64(vec![None, Some(scores[1])]),
-            )
-            .with_meta("param.aux", aux)
-            .with_meta("param.seed", "0");
+        let agent = AgentScores {
+            update: vec![0, 1],
+            env_steps: steps.to_vec(),
+            spatial_score: scores.to_vec(),
+            direction_score: scores.to_vec(),
+            spatial_info: vec![0.0; 2],
+            mvl: vec![0.0; 2],
+            direct_fraction: vec![None, Some(scores[1])],
+        }
+        .into_table()
+        .with_meta("param.aux", aux)
+        .with_meta("param.seed", "0");
         agent
             .write_parquet(&folder.join("agent.parquet"))
             .expect("agent");
-        let units = Table::new("scores")
-            .with(
-                "env_steps",
-                Column::U64(vec![steps[0], steps[0], steps[1], steps[1]]),
-            )
-            .with("unit", Column::I64(vec![0, 1, 0, 1]))
-            .with("spatial_score", Column::F64(vec![0.1, 0.2, 0.4, 0.3]))
-            .with("direction_score", Column::F64(vec![0.3, 0.2, 0.1, 0.4]));
+        let units = Scores {
+            update: vec![0, 0, 1, 1],
+            env_steps: vec![steps[0], steps[0], steps[1], steps[1]],
+            unit: vec![0, 1, 0, 1],
+            spatial_score: vec![0.1, 0.2, 0.4, 0.3],
+            direction_score: vec![0.3, 0.2, 0.1, 0.4],
+            spatial_info: vec![0.0; 4],
+            mvl: vec![0.0; 4],
+        }
+        .into_table();
         units
             .write_parquet(&folder.join("scores.parquet"))
             .expect("scores");
-        let (mut s, mut un, mut k, mut c, mut v) = (vec![], vec![], vec![], vec![], vec![]);
-        for &st in &steps {
+        let mut maps = Maps::default();
+        for (update, &st) in steps.iter().enumerate() {
             for unit in 0..2 {
-                for (kind, n) in [("spatial", 900), ("direction", 100)] {
+                for (kind, n) in [("spatial", CELLS), ("direction", ANGLES)] {
                     for cell in 0..n {
-                        s.push(st);
-                        un.push(unit);
-                        k.push(kind.to_string());
-                        c.push(cell);
-                        v.push((cell as f64 / 50.0).sin());
+                        maps.update.push(update as u64);
+                        maps.env_steps.push(st);
+                        maps.unit.push(unit);
+                        maps.kind.push(kind.to_string());
+                        maps.cell.push(cell as i64);
+                        maps.value.push((cell as f64 / 50.0).sin());
                     }
                 }
             }
         }
-        Table::new("maps")
-            .with("env_steps", Column::U64(s))
-            .with("unit", Column::I64(un))
-            .with("kind", Column::Str(k))
-            .with("cell", Column::I64(c))
-            .with("value", Column::F64(v))
+        maps.into_table()
             .write_parquet(&folder.join("maps.parquet"))
             .expect("maps");
         InputInstance {
             stage: "representation".into(),
-            kind: "representation-score",
+            kind: RepresentationScore::KIND,
             id: id.into(),
             cell: vec![],
             params: Default::default(),
@@ -1381,12 +1159,29 @@ mod tests {
             representation_input(dir.path(), "c", "faced_wall", [0.5, 0.8]),
         ];
         let src = Sources::standalone(&inputs, &FIG13, "aux", 2_400_000);
-        let Drawing::Drawn { tables, .. } = FIG13
+        let Drawing::Drawn { tables, caption } = FIG13
             .draw(&src, &Style::default(), dir.path())
             .expect("fig13")
         else {
             panic!("fig13 skipped")
         };
+        // Each table as its figure declares it.
+        let decls: Vec<_> = FIG13.tables();
+        for (t, d) in tables.iter().zip(&decls) {
+            let columns: Vec<&str> = t.columns.iter().map(|(n, _)| n.as_str()).collect();
+            let declared: Vec<&str> = d.columns.iter().map(|(n, _)| *n).collect();
+            assert_eq!((t.name.as_str(), columns), (d.name, declared));
+        }
+        // Groups by condition then checkpoint; the late faced-wall agents score 0.6 and 0.8.
+        let scores = &tables[0];
+        assert_eq!(
+            scores.strs("group").expect("group"),
+            &["faced_wall", "faced_wall", "none", "none"].map(String::from)
+        );
+        assert_eq!(scores.u64s("agents").expect("agents"), &vec![2, 2, 1, 1]);
+        let late = scores.f64s("spatial_mean").expect("mean")[1];
+        assert!((late - 0.7).abs() < 1e-12);
+        assert!(caption.contains("<td>faced_wall</td><td>2401600</td><td>2</td><td>0.700</td>"));
         let names: Vec<&str> = tables.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(
             names,
@@ -1403,9 +1198,17 @@ mod tests {
         assert_eq!(ex.num_rows(), 4);
         let fit = &tables[1];
         assert_eq!(fit.u64s("agents").expect("agents"), &vec![3, 3]);
-        assert!(FIG14
+        let src = Sources::standalone(&inputs, &FIG14, "aux", 2_400_000);
+        let Drawing::Drawn { tables, .. } = FIG14
             .draw(&src, &Style::default(), dir.path())
-            .is_ok_and(|d| matches!(d, Drawing::Drawn { .. })));
+            .expect("fig14")
+        else {
+            panic!("fig14 skipped")
+        };
+        // Control's best direction unit: 0 early (0.3), 1 late (0.4).
+        assert_eq!(tables.len(), 1);
+        assert_eq!(tables[0].name, "direction_examples");
+        assert_eq!(tables[0].i64s("unit").expect("unit")[..2], [0, 1]);
         assert!(dir.path().join("fig13.png").is_file() && dir.path().join("fig14.svg").is_file());
         let none = Sources::standalone(&[], &FIG14, "aux", 0);
         assert!(matches!(
