@@ -532,15 +532,12 @@ impl TrainRun {
 }
 
 /// Mean length of the episodes that ended in the last `window` env steps of `episodes`
-/// (the fidelity measure: mean episode length over the last 100k steps).
+/// (the fidelity measure: mean episode length over the last 100k steps), read from its table
+/// (the CLI's; see [`crate::analysis::curves::final_mean_length`]).
 pub fn final_mean_length(episodes: &Table, window: u64) -> Result<f64, TableError> {
-    let steps = episodes.u64s("env_step")?;
-    let lengths = episodes.u32s("length")?;
-    let last = steps.iter().copied().max().unwrap_or(0);
-    let (sum, n) = steps
-        .iter()
-        .zip(lengths)
-        .filter(|(s, _)| **s + window > last)
-        .fold((0.0, 0usize), |(s, n), (_, l)| (s + f64::from(*l), n + 1));
-    Ok(if n == 0 { f64::NAN } else { sum / n as f64 })
+    Ok(crate::analysis::curves::final_mean_length(
+        episodes.u64s("env_step")?,
+        episodes.u32s("length")?,
+        window,
+    ))
 }

@@ -16,6 +16,7 @@ pub mod gradients;
 pub mod images;
 pub mod labels;
 pub mod model;
+pub mod performance;
 pub mod representation;
 pub mod stats;
 pub mod strategy;
