@@ -4,18 +4,21 @@
 //! (representation-score `agent` table, mean ± 1 SD over agents). Series are the train param `aux`.
 
 use super::performance::{
-    agents_by_condition, boxes, compare, curve, is_control, phase_values, test_rows, tests_decl,
-    tests_table, Agents, LATE,
+    agents_by_condition, boxes, curve, is_control, test_rows, tests_decl, tests_table, Agents,
+    TestRow,
 };
+use crate::analysis::curves::{by_condition, over_checkpoints, CheckpointCurve};
+use crate::analysis::performance::{compare, phase_values, LATE};
 use crate::analysis::stats::median;
 use crate::pipeline::stage::TableDecl;
 use crate::report::draw::{box_panel, line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition};
 use crate::report::FigureError;
-use crate::stages::representation_score::RepresentationScore;
+use crate::stages::representation_score::{AgentScores, RepresentationScore};
 use crate::stages::train::Train;
 use crate::stages::Kind;
+use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -24,77 +27,29 @@ use std::path::Path;
 /// The conditions drawn, in order (colours 0–3).
 const NAMES: [&str; 4] = ["Control", "FW", "QP", "FW+QP"];
 
-/// One condition's score over checkpoints: env steps, mean and population SD over agents.
-#[derive(Default)]
-struct Scores {
-    agents: usize,
-    x: Vec<f64>,
-    mean: Vec<f64>,
-    sd: Vec<f64>,
-}
+/// Per drawn condition (its index in [`NAMES`]): (spatial, direction) score curves.
+type ScoreCurves = BTreeMap<usize, (CheckpointCurve, CheckpointCurve)>;
 
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    (
-        m,
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt(),
-    )
-}
-
-/// Per drawn condition: (spatial, direction) score curves.
-type ScoreCurves = BTreeMap<usize, (Scores, Scores)>;
-
+/// The representation-score inputs' first-layer scores over training by drawn condition (the
+/// agent's train param `aux`; agents of other conditions, or without one, are not drawn).
 fn scores(src: &Sources) -> Result<ScoreCurves, FigureError> {
-    // Per condition and checkpoint: agents' (spatial, direction) scores.
-    type Cells = BTreeMap<u64, (Vec<f64>, Vec<f64>)>;
-    let mut by: BTreeMap<usize, (usize, Cells)> = BTreeMap::new();
-    for input in src.of("representation-score") {
-        let t = input.table("agent").map_err(FigureError::stage)?;
-        let Some(aux) = Sources::train_param(input, Some(&t), "aux") else {
-            continue;
-        };
-        let name = condition(&aux).name;
-        let Some(k) = NAMES.iter().position(|n| *n == name) else {
-            continue;
-        };
-        let e = |e: crate::table::TableError| FigureError::Input {
-            input: format!("{}: agent", input.id),
-            message: e.to_string(),
-        };
-        let steps = t.u64s("env_steps").map_err(e)?;
-        let spatial = t.f64s("spatial_score").map_err(e)?;
-        let direction = t.f64s("direction_score").map_err(e)?;
-        let entry = by.entry(k).or_default();
-        entry.0 += 1;
-        for r in 0..steps.len() {
-            let cell = entry.1.entry(steps[r]).or_default();
-            cell.0.push(spatial[r]);
-            cell.1.push(direction[r]);
-        }
-    }
-    Ok(by
+    let agents = src.tables::<AgentScores>(RepresentationScore::KIND)?;
+    let drawn = agents.iter().filter_map(|a| {
+        let name = condition(&a.train_param("aux")?).name;
+        let k = NAMES.iter().position(|n| *n == name)?;
+        Some((k, &a.rows))
+    });
+    Ok(by_condition(drawn)
         .into_iter()
-        .map(|(k, (agents, cells))| {
-            let (mut s, mut d) = (
-                Scores {
-                    agents,
-                    ..Scores::default()
-                },
-                Scores {
-                    agents,
-                    ..Scores::default()
-                },
-            );
-            for (steps, (sp, di)) in cells {
-                for (out, v) in [(&mut s, &sp), (&mut d, &di)] {
-                    let (m, sd) = mean_sd(v);
-                    out.x.push(steps as f64);
-                    out.mean.push(m);
-                    out.sd.push(sd);
-                }
-            }
-            (k, (s, d))
+        .map(|(k, rows)| {
+            let of = |score: fn(&AgentScores) -> &Vec<f64>| {
+                let columns: Vec<(&[u64], &[f64])> = rows
+                    .iter()
+                    .map(|r| (&r.env_steps[..], &score(r)[..]))
+                    .collect();
+                over_checkpoints(&columns)
+            };
+            (k, (of(|r| &r.spatial_score), of(|r| &r.direction_score)))
         })
         .collect())
 }
@@ -161,9 +116,9 @@ fn index(name: &str) -> usize {
 
 fn caption(
     agents: &[&Agents],
-    rows: &[super::performance::TestRow],
+    rows: &[TestRow],
     scores: &ScoreCurves,
-    table: &crate::table::Table,
+    table: &Table,
 ) -> String {
     let mut h = String::from(
         "A: training episode length (§F.1 smoothing), mean ± 1 SD over agents, control dashed. \
@@ -193,15 +148,16 @@ fn caption(
     h.push_str("</table>\n");
     if let Some(fq) = late("FW+QP") {
         for (other, paper) in [("FW", "0.21"), ("QP", "0.12")] {
-            if let Some((t, p, _, _)) = late(other).and_then(|o| compare(&fq, &o)) {
+            if let Some(c) = late(other).and_then(|o| compare(&fq, &o)) {
                 h.push_str(&format!(
-                    "<p>Late FW+QP vs {other}: t = {t:.2}, p = {p:.3} (paper: p = {paper}, FW+QP \
-                     better but not significant).</p>\n"
+                    "<p>Late FW+QP vs {other}: t = {:.2}, p = {:.3} (paper: p = {paper}, FW+QP \
+                     better but not significant).</p>\n",
+                    c.t, c.p
                 ));
             }
         }
     }
-    let last = |s: &Scores| {
+    let last = |s: &CheckpointCurve| {
         s.mean
             .last()
             .map_or("–".into(), |m| format!("{m:.3} ({} agents)", s.agents))
@@ -239,7 +195,7 @@ fn caption(
     h
 }
 
-fn score_range(curves: &[&Scores]) -> (f64, f64) {
+fn score_range(curves: &[&CheckpointCurve]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for s in curves {
         for (m, sd) in s.mean.iter().zip(&s.sd) {
@@ -258,7 +214,7 @@ fn score_range(curves: &[&Scores]) -> (f64, f64) {
 fn draw_fig15<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     agents: &[&Agents],
-    rows: &[super::performance::TestRow],
+    rows: &[TestRow],
     scores: &ScoreCurves,
     font: u32,
 ) -> Result<(), String>
@@ -305,7 +261,7 @@ where
         (&panels[2], "C  spatial score", 0),
         (&panels[3], "D  direction score", 1),
     ] {
-        let series: Vec<(usize, &Scores)> = scores
+        let series: Vec<(usize, &CheckpointCurve)> = scores
             .iter()
             .map(|(k, s)| (*k, if which == 0 { &s.0 } else { &s.1 }))
             .collect();
@@ -330,7 +286,7 @@ where
                 sd: &s.sd,
             })
             .collect();
-        let all: Vec<&Scores> = series.iter().map(|(_, s)| *s).collect();
+        let all: Vec<&CheckpointCurve> = series.iter().map(|(_, s)| *s).collect();
         line_panel(
             panel,
             &LineAxes {
@@ -355,21 +311,26 @@ mod tests {
     use super::super::performance::tests::train_input;
     use super::*;
     use crate::pipeline::stage::InputInstance;
-    use crate::table::{Column, Table};
 
     fn rep_input(dir: &Path, id: &str, aux: &str, spatial: f64) -> InputInstance {
         let d = dir.join(id);
         std::fs::create_dir_all(&d).unwrap();
-        Table::new("agent")
-            .with("env_steps", Column::U64(vec![100_000, 1_000_000]))
-            .with("spatial_score", Column::F64(vec![spatial - 0.1, spatial]))
-            .with("direction_score", Column::F64(vec![0.3, 0.5]))
-            .with_meta("param.aux", aux)
-            .write_parquet(&d.join("agent.parquet"))
-            .unwrap();
+        AgentScores {
+            update: vec![0, 1],
+            env_steps: vec![100_000, 1_000_000],
+            spatial_score: vec![spatial - 0.1, spatial],
+            direction_score: vec![0.3, 0.5],
+            spatial_info: vec![0.0; 2],
+            mvl: vec![0.0; 2],
+            direct_fraction: vec![None; 2],
+        }
+        .into_table()
+        .with_meta("param.aux", aux)
+        .write_parquet(&d.join(format!("{}.parquet", AgentScores::NAME)))
+        .unwrap();
         InputInstance {
             stage: "representation".into(),
-            kind: "representation-score",
+            kind: RepresentationScore::KIND,
             id: id.into(),
             cell: vec![],
             params: Default::default(),

@@ -2,8 +2,11 @@
 //! of the report's `group_by` (Fig. 4 groups by `variant`, Fig. 6 by `batch_size`), and the final
 //! performance per series.
 
-use crate::analysis::curves::{smooth, EpisodeSeries, PAPER_ALPHA, PAPER_SPACING};
-use crate::analysis::stats::sample_sd as sd;
+use crate::agent::run::Episodes;
+use crate::analysis::curves::{
+    final_mean_length, final_performance, last_step, smooth_by_condition, EpisodeSeries,
+    PAPER_ALPHA, PAPER_SPACING,
+};
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::{render, Series, SIZE};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
@@ -11,13 +14,32 @@ use crate::report::tasks::{condition, series_label};
 use crate::report::FigureError;
 use crate::stages::train::Train;
 use crate::stages::Kind;
-use crate::table::ColumnType::{Str, F64, U64};
-use crate::table::{Column, Table};
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Final performance = mean episode length over an agent's last this many env steps.
 const FINAL_WINDOW: u64 = 100_000;
+
+crate::table_schema! {
+    /// Each agent's final performance (what the findings read per group).
+    pub struct FinalLengths = "final_lengths" {
+        instance: String,
+        group: String,
+        /// Mean episode length over the agent's last [`FINAL_WINDOW`] env steps.
+        final_mean_length_100k: f64,
+        /// The env step its last episode ended at.
+        env_steps: u64,
+    }
+}
+
+crate::table_schema! {
+    /// Per series, its agents' final performance: mean ± sample SD over `agents`.
+    pub struct FinalPerformance = "final_performance" {
+        group: String,
+        agents: u64,
+        mean: f64,
+        sd: f64,
+    }
+}
 
 /// This module's figures (see [`super::FIGURES`]).
 pub const FIGURES: &[&Figure] = &[&FIG04];
@@ -32,69 +54,44 @@ pub const FIG04: Figure = Figure {
     drawing: fig04,
 };
 
-fn table_err(id: &str, e: crate::table::TableError) -> FigureError {
-    FigureError::Input {
-        input: format!("{id}: episodes"),
-        message: e.to_string(),
-    }
-}
-
 fn fig04_tables() -> Vec<TableDecl> {
-    vec![
-        TableDecl::new(
-            "final_lengths",
-            &[
-                ("instance", Str),
-                ("group", Str),
-                ("final_mean_length_100k", F64),
-                ("env_steps", U64),
-            ],
-        ),
-        TableDecl::new(
-            "final_performance",
-            &[("group", Str), ("agents", U64), ("mean", F64), ("sd", F64)],
-        ),
-    ]
+    vec![FinalLengths::decl(), FinalPerformance::decl()]
 }
 
 fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let mut groups: BTreeMap<String, Vec<EpisodeSeries>> = BTreeMap::new();
-    let (mut ids, mut labels, mut finals, mut steps) = (vec![], vec![], vec![], vec![]);
-    for input in src.of(Train::KIND) {
-        let group = src.group_of(input, None);
-        let t = input.table("episodes").map_err(FigureError::stage)?;
-        let s = t.u64s("env_step").map_err(|e| table_err(&input.id, e))?;
-        let l = t.u32s("length").map_err(|e| table_err(&input.id, e))?;
-        ids.push(input.id.clone());
-        labels.push(group.clone());
-        finals.push(
-            crate::agent::run::final_mean_length(&t, FINAL_WINDOW)
-                .map_err(|e| table_err(&input.id, e))?,
-        );
-        steps.push(s.iter().copied().max().unwrap_or(0));
-        groups.entry(group).or_default().push(EpisodeSeries {
-            steps: s.iter().map(|&x| x as f64).collect(),
-            lengths: l.iter().map(|&x| f64::from(x)).collect(),
-        });
-    }
-    if ids.is_empty() {
+    let episodes = src.tables::<Episodes>(Train::KIND)?;
+    if episodes.is_empty() {
         return Ok(Drawing::Skipped("the report has no train inputs".into()));
     }
-    // Paper order for task conditions (control first), else the values' order.
-    let mut order: Vec<&String> = groups.keys().collect();
-    if src.group_by == "aux" {
-        order.sort_by_key(|g| condition(g));
+    let mut lengths = FinalLengths::default();
+    for e in &episodes {
+        let (steps, l) = (&e.rows.env_step, &e.rows.length);
+        lengths.instance.push(e.input.id.clone());
+        lengths.group.push(src.group(e));
+        lengths
+            .final_mean_length_100k
+            .push(final_mean_length(steps, l, FINAL_WINDOW));
+        lengths.env_steps.push(last_step(steps));
     }
-    let smoothed: Vec<(String, _)> = order
-        .iter()
-        .map(|g| {
+    let mut smoothed = smooth_by_condition(
+        lengths.group.iter().zip(&episodes).map(|(g, e)| {
             (
-                series_label(src.group_by, g),
-                smooth(&groups[*g], PAPER_ALPHA, PAPER_SPACING),
+                g.clone(),
+                EpisodeSeries::from_columns(&e.rows.env_step, &e.rows.length),
             )
-        })
+        }),
+        PAPER_ALPHA,
+        PAPER_SPACING,
+    );
+    // Paper order for task conditions (control first), else the values' order.
+    if src.group_by == "aux" {
+        smoothed.sort_by_key(|(g, _)| condition(g));
+    }
+    let labelled: Vec<(String, _)> = smoothed
+        .iter()
+        .map(|(g, curves)| (series_label(src.group_by, g), curves))
         .collect();
-    let series: Vec<Series> = smoothed
+    let series: Vec<Series> = labelled
         .iter()
         .map(|(label, curves)| Series {
             label,
@@ -112,24 +109,19 @@ fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
             p,
         )
     })?;
-    let (mut g, mut n, mut m, mut s) = (vec![], vec![], vec![], vec![]);
-    for key in &order {
-        let v: Vec<f64> = labels
-            .iter()
-            .zip(&finals)
-            .filter(|(l, _)| l == key)
-            .map(|(_, f)| *f)
-            .collect();
-        g.push(series_label(src.group_by, key));
-        n.push(v.len() as u64);
-        m.push(v.iter().sum::<f64>() / v.len() as f64);
-        s.push(sd(&v));
+    let order: Vec<&String> = smoothed.iter().map(|(g, _)| g).collect();
+    let of: Vec<&String> = lengths.group.iter().collect();
+    let mut performance = FinalPerformance::default();
+    for ((label, _), f) in labelled
+        .iter()
+        .zip(final_performance(&order, &of, &lengths.final_mean_length_100k))
+    {
+        performance.group.push(label.clone());
+        performance.agents.push(f.agents as u64);
+        performance.mean.push(f.mean);
+        performance.sd.push(f.sd);
     }
-    let performance = Table::new("final_performance")
-        .with("group", Column::Str(g))
-        .with("agents", Column::U64(n))
-        .with("mean", Column::F64(m))
-        .with("sd", Column::F64(s));
+    let performance = performance.into_table();
     let caption = format!(
         "Training episode length (stochastic policy, all 100 envs; max 202) smoothed per agent \
          with an EWM of α = 0.001 and interpolated on a 200-step grid (§F.1); line = mean over \
@@ -142,13 +134,8 @@ fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
         escape(src.group_by),
         html_table(&performance, 1)
     );
-    let lengths = Table::new("final_lengths")
-        .with("instance", Column::Str(ids))
-        .with("group", Column::Str(labels))
-        .with("final_mean_length_100k", Column::F64(finals))
-        .with("env_steps", Column::U64(steps));
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![lengths, performance],
+        tables: vec![lengths.into_table(), performance],
     })
 }

@@ -4,8 +4,12 @@
 //! category (■ numerical, × categorical, ▲ reward), each with the control. Series are the train
 //! param `aux` (paper names), whatever the report's `group_by`.
 
-use crate::analysis::curves::{smooth, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING};
-use crate::analysis::stats::{mean, median, sample_sd, ttest_ind};
+use crate::agent::run::Episodes;
+use crate::analysis::curves::{
+    smooth_by_condition, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
+};
+use crate::analysis::performance::{phase_tests, phase_values, Comparison, Effect, EARLY, LATE};
+use crate::analysis::stats::{mean, median, sample_sd};
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::SKIP_POINTS;
 use crate::report::draw::{box_panel, line_panel, BoxItem, Curve, LineAxes};
@@ -14,20 +18,22 @@ use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
 use crate::stages::train::Train;
 use crate::stages::Kind;
-use crate::table::ColumnType::{OptF64, Str, F64, U64};
-use crate::table::{Column, Table};
+use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::collections::BTreeMap;
 use std::path::Path;
 
-/// "Early": the first grid point past this many env steps.
-pub const EARLY: f64 = 2e5;
-/// "Late" (labelled 3e6): the first grid point past this many env steps.
-pub const LATE: f64 = 2.9e6;
 /// Significance colours: the task is worse (longer episodes) / better than control.
 pub const WORSE: RGBColor = RGBColor(210, 0, 0);
 pub const BETTER: RGBColor = BLACK;
+
+/// The colour of a task's stars: red when it is worse than control, black when better.
+pub fn effect_colour(effect: Effect) -> RGBColor {
+    match effect {
+        Effect::Worse => WORSE,
+        Effect::Better => BETTER,
+    }
+}
 
 /// One condition's agents: their episodes and §F.1-smoothed curves.
 pub struct Agents {
@@ -37,66 +43,26 @@ pub struct Agents {
 
 /// The train inputs' agents by condition (train param `aux`, paper names), in paper order.
 pub fn agents_by_condition(src: &Sources) -> Result<Vec<Agents>, FigureError> {
-    let mut by: BTreeMap<Condition, Vec<EpisodeSeries>> = BTreeMap::new();
-    for input in src.of("train") {
-        let aux = Sources::train_param(input, None, "aux").unwrap_or_else(|| "none".into());
-        let t = input.table("episodes").map_err(FigureError::stage)?;
-        let e = |e: crate::table::TableError| FigureError::Input {
-            input: format!("{}: episodes", input.id),
-            message: e.to_string(),
-        };
-        let steps = t.u64s("env_step").map_err(e)?;
-        let lengths = t.u32s("length").map_err(e)?;
-        by.entry(condition(&aux)).or_default().push(EpisodeSeries {
-            steps: steps.iter().map(|&x| x as f64).collect(),
-            lengths: lengths.iter().map(|&x| f64::from(x)).collect(),
-        });
-    }
-    Ok(by
-        .into_iter()
-        .map(|(condition, series)| Agents {
-            curves: smooth(&series, PAPER_ALPHA, PAPER_SPACING),
-            condition,
-        })
-        .collect())
+    let episodes = src.tables::<Episodes>(Train::KIND)?;
+    Ok(smooth_by_condition(
+        episodes.iter().map(|e| {
+            let aux = e.train_param("aux").unwrap_or_else(|| "none".into());
+            (
+                condition(&aux),
+                EpisodeSeries::from_columns(&e.rows.env_step, &e.rows.length),
+            )
+        }),
+        PAPER_ALPHA,
+        PAPER_SPACING,
+    )
+    .into_iter()
+    .map(|(condition, curves)| Agents { condition, curves })
+    .collect())
 }
 
 /// Whether a condition is the control (no auxiliary task).
 pub fn is_control(c: &Condition) -> bool {
     c.name == "Control"
-}
-
-/// The agents' smoothed values at the first grid point past `after`: `(env steps, values)`.
-pub fn phase_values(curves: &SmoothedCurves, after: f64) -> Option<(u64, Vec<f64>)> {
-    let k = curves.grid.iter().position(|&x| x > after)?;
-    Some((
-        curves.grid[k].round() as u64,
-        curves.per_agent.iter().map(|a| a[k]).collect(),
-    ))
-}
-
-/// `*` p < 0.05, `**` p < 0.01, `***` p < 0.001, else empty.
-pub fn stars(p: f64) -> &'static str {
-    if p < 0.001 {
-        "***"
-    } else if p < 0.01 {
-        "**"
-    } else if p < 0.05 {
-        "*"
-    } else {
-        ""
-    }
-}
-
-/// A task against control: `(t, p, stars, colour)`, red when the task's mean length is larger.
-pub fn compare(task: &[f64], control: &[f64]) -> Option<(f64, f64, &'static str, RGBColor)> {
-    let (t, p) = ttest_ind(task, control)?;
-    let colour = if mean(task) > mean(control) {
-        WORSE
-    } else {
-        BETTER
-    };
-    Some((t, p, stars(p), colour))
 }
 
 /// One row of `performance_tests`.
@@ -106,82 +72,77 @@ pub struct TestRow {
     pub phase: &'static str,
     pub env_steps: u64,
     pub values: Vec<f64>,
-    /// `(t, p, stars, colour)` against control (None for control, or when untestable).
-    pub test: Option<(f64, f64, &'static str, RGBColor)>,
+    /// Against control (None for control, or when untestable).
+    pub test: Option<Comparison>,
 }
 
-/// The early and late rows of every condition in `agents` against `control`.
+/// The early and late rows of every condition in `agents` against `control` (§K.4's tests).
 pub fn test_rows(agents: &[&Agents], control: &Agents) -> Vec<TestRow> {
-    let mut rows = Vec::new();
-    for (phase, after) in [("early", EARLY), ("late", LATE)] {
-        let reference = phase_values(&control.curves, after);
-        for a in agents {
-            let Some((env_steps, values)) = phase_values(&a.curves, after) else {
-                continue;
-            };
-            let test = match &reference {
-                Some((_, c)) if !is_control(&a.condition) => compare(&values, c),
-                _ => None,
-            };
-            rows.push(TestRow {
-                group: a.condition.name.clone(),
-                category: a.condition.category,
-                phase,
-                env_steps,
-                values,
-                test,
-            });
-        }
+    let conditions: Vec<(&SmoothedCurves, bool)> = agents
+        .iter()
+        .map(|a| (&a.curves, is_control(&a.condition)))
+        .collect();
+    phase_tests(&conditions, &control.curves)
+        .into_iter()
+        .map(|t| {
+            let c = &agents[t.condition].condition;
+            TestRow {
+                group: c.name.clone(),
+                category: c.category,
+                phase: t.phase,
+                env_steps: t.env_steps,
+                values: t.values,
+                test: t.test,
+            }
+        })
+        .collect()
+}
+
+crate::table_schema! {
+    /// The tests against control: one row per condition and phase (Fig. 8's `performance_tests`;
+    /// Fig. 15's `fwqp_tests` has the same columns).
+    pub struct PerformanceTests = "performance_tests" {
+        group: String,
+        category: String,
+        phase: String,
+        env_steps: u64,
+        agents: u64,
+        median: f64,
+        mean: f64,
+        sd: f64,
+        t: Option<f64>,
+        p: Option<f64>,
+        stars: String,
     }
-    rows
 }
 
+/// The tests' table declared under `name`.
 pub fn tests_decl(name: &'static str) -> TableDecl {
-    TableDecl::new(
+    TableDecl {
         name,
-        &[
-            ("group", Str),
-            ("category", Str),
-            ("phase", Str),
-            ("env_steps", U64),
-            ("agents", U64),
-            ("median", F64),
-            ("mean", F64),
-            ("sd", F64),
-            ("t", OptF64),
-            ("p", OptF64),
-            ("stars", Str),
-        ],
-    )
+        ..PerformanceTests::decl()
+    }
 }
 
+/// The tests' table of `rows` under `name`.
 pub fn tests_table(name: &str, rows: &[TestRow]) -> Table {
-    let col_s = |f: &dyn Fn(&TestRow) -> String| Column::Str(rows.iter().map(f).collect());
-    let col_f = |f: &dyn Fn(&TestRow) -> f64| Column::F64(rows.iter().map(f).collect());
-    Table::new(name)
-        .with("group", col_s(&|r| r.group.clone()))
-        .with("category", col_s(&|r| r.category.label().to_string()))
-        .with("phase", col_s(&|r| r.phase.to_string()))
-        .with(
-            "env_steps",
-            Column::U64(rows.iter().map(|r| r.env_steps).collect()),
-        )
-        .with(
-            "agents",
-            Column::U64(rows.iter().map(|r| r.values.len() as u64).collect()),
-        )
-        .with("median", col_f(&|r| median(&r.values)))
-        .with("mean", col_f(&|r| mean(&r.values)))
-        .with("sd", col_f(&|r| sample_sd(&r.values)))
-        .with(
-            "t",
-            Column::OptF64(rows.iter().map(|r| r.test.map(|t| t.0)).collect()),
-        )
-        .with(
-            "p",
-            Column::OptF64(rows.iter().map(|r| r.test.map(|t| t.1)).collect()),
-        )
-        .with("stars", col_s(&|r| r.test.map_or("", |t| t.2).to_string()))
+    let mut t = PerformanceTests::default();
+    for r in rows {
+        t.group.push(r.group.clone());
+        t.category.push(r.category.label().to_string());
+        t.phase.push(r.phase.to_string());
+        t.env_steps.push(r.env_steps);
+        t.agents.push(r.values.len() as u64);
+        t.median.push(median(&r.values));
+        t.mean.push(mean(&r.values));
+        t.sd.push(sample_sd(&r.values));
+        t.t.push(r.test.map(|c| c.t));
+        t.p.push(r.test.map(|c| c.p));
+        t.stars.push(r.test.map_or("", |c| c.stars).to_string());
+    }
+    let mut table = t.into_table();
+    table.name = name.to_string();
+    table
 }
 
 /// The curves of one condition from the paper's first drawn grid point on (§F.1).
@@ -214,8 +175,8 @@ pub fn boxes(agents: &[&Agents], rows: &[TestRow], phase: &str) -> Vec<BoxItem> 
                 hatched: is_control(&a.condition),
                 mark: r
                     .test
-                    .filter(|t| !t.2.is_empty())
-                    .map(|t| (t.2.to_string(), t.3)),
+                    .filter(|c| !c.stars.is_empty())
+                    .map(|c| (c.stars.to_string(), effect_colour(c.effect))),
             })
         })
         .collect()
@@ -243,13 +204,18 @@ pub fn significance(r: &TestRow) -> String {
     match r.test {
         None if r.group == "Control" => "—".into(),
         None => "untested (fewer than 2 agents)".into(),
-        Some((_, p, s, c)) if !s.is_empty() => {
+        Some(c) if !c.stars.is_empty() => {
             format!(
-                "{s} {} (p = {p:.3})",
-                if c == WORSE { "worse" } else { "better" }
+                "{} {} (p = {:.3})",
+                c.stars,
+                match c.effect {
+                    Effect::Worse => "worse",
+                    Effect::Better => "better",
+                },
+                c.p
             )
         }
-        Some((_, p, _, _)) => format!("n.s. (p = {p:.3})"),
+        Some(c) => format!("n.s. (p = {:.3})", c.p),
     }
 }
 
@@ -455,16 +421,18 @@ pub(crate) mod tests {
         let steps: Vec<u64> = (1..=3_000u64).map(|k| k * 1000).collect();
         let lengths: Vec<u32> = steps.iter().map(|&s| length(s)).collect();
         let n = steps.len();
-        Table::new("episodes")
-            .with("env_step", Column::U64(steps))
-            .with("length", Column::U32(lengths))
-            .with("return", Column::F64(vec![1.0; n]))
-            .with("success", Column::Bool(vec![true; n]))
-            .write_parquet(&d.join("episodes.parquet"))
-            .unwrap();
+        Episodes {
+            env_step: steps,
+            length: lengths,
+            ret: vec![1.0; n],
+            success: vec![true; n],
+        }
+        .into_table()
+        .write_parquet(&d.join(format!("{}.parquet", Episodes::NAME)))
+        .unwrap();
         InputInstance {
             stage: "train".into(),
-            kind: "train",
+            kind: Train::KIND,
             id: id.into(),
             cell: vec![],
             params: [("aux".to_string(), serde_json::json!(aux))].into(),
@@ -478,36 +446,9 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn stars_and_colours_follow_p_and_the_sign_of_the_difference() {
-        assert_eq!(
-            [0.0009, 0.001, 0.009, 0.04, 0.05].map(stars),
-            ["***", "**", "**", "*", ""]
-        );
-        // Task lengths 44, 47.5, 41.2 vs control 70.1 … 68.8: scipy p = 2.124e-05, shorter = better.
-        let (task, control) = (
-            [44.0, 47.5, 41.2],
-            [70.1, 66.3, 72.8, 69.0, 75.4, 61.9, 68.8],
-        );
-        let (_, p, s, c) = compare(&task, &control).unwrap();
-        assert!((p - 2.124492251755919e-05).abs() < 1e-10);
-        assert_eq!((s, c), ("***", BETTER));
-        let (_, _, s, c) = compare(&control, &task).unwrap();
-        assert_eq!((s, c), ("***", WORSE));
-    }
-
-    #[test]
-    fn early_and_late_are_the_first_grid_points_past_2e5_and_2_9e6() {
-        let dir = tempfile::tempdir().unwrap();
-        // Every agent's length is a step function of the env step, so the smoothed value at a
-        // grid point tells which side of a jump it lies on.
-        let inputs = vec![train_input(dir.path(), "a", "none", |_| 100)];
-        let agents = agents_by_condition(&sources(&inputs)).unwrap();
-        let c = &agents[0].curves;
-        // Grid from the first episode (1000) in steps of 200: 1000, 1200, …
-        let (early, _) = phase_values(c, EARLY).unwrap();
-        let (late, _) = phase_values(c, LATE).unwrap();
-        assert_eq!((early, late), (200_200, 2_900_200));
-        assert!(c.grid[c.grid.iter().position(|&x| x > EARLY).unwrap() - 1] <= EARLY);
+    fn stars_are_red_when_the_task_is_worse_and_black_when_better() {
+        assert_eq!(effect_colour(Effect::Worse), RGBColor(210, 0, 0));
+        assert_eq!(effect_colour(Effect::Better), BLACK);
     }
 
     #[test]
