@@ -8,23 +8,12 @@
 
 use crate::analysis::stats::box_stats;
 use crate::report::tasks::Category;
-use crate::report::FigureError;
-use crate::table::TableError;
 use plotters::coord::Shift;
 use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters_backend::{BackendCoord, DrawingErrorKind};
 use std::ops::{Add, Sub};
-
-/// Maps a table error of one input's table to a figure error naming both.
-pub fn input_err(id: &str, table: &str) -> impl Fn(TableError) -> FigureError {
-    let input = format!("{id}: {table}");
-    move |e| FigureError::Input {
-        input: input.clone(),
-        message: e.to_string(),
-    }
-}
 
 /// Plotters' drawing errors as text.
 pub fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {

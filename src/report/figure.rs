@@ -245,29 +245,6 @@ impl<'a> Sources<'a> {
         })
     }
 
-    /// The inputs of one kind, in the report's input order.
-    pub fn of<'s>(&'s self, kind: &'s str) -> impl Iterator<Item = &'a InputInstance> + 's {
-        let reads = self.reads;
-        self.loader
-            .inputs
-            .iter()
-            .copied()
-            .filter(move |i| i.kind == kind && reads.contains(&i.kind))
-    }
-
-    /// A train parameter of the agent behind `input` (see [`Loaded::train_param`]).
-    pub fn train_param(input: &InputInstance, table: Option<&Table>, name: &str) -> Option<String> {
-        if input.kind == Train::KIND {
-            return input.params.get(name).map(value_text);
-        }
-        table?.meta(&format!("param.{name}")).map(str::to_string)
-    }
-
-    /// The series an input belongs to (see [`Sources::group`]).
-    pub fn group_of(&self, input: &InputInstance, table: Option<&Table>) -> String {
-        Self::train_param(input, table, self.group_by).unwrap_or_else(|| "all".into())
-    }
-
     /// The series a table belongs to: its agent's value of `group_by` ("all" when it has none).
     pub fn group<T>(&self, table: &Loaded<T>) -> String {
         table
