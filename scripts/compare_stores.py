@@ -1,6 +1,11 @@
 """Compares two stores made by different builds of mwm-pipe, table by table.
 
-    python scripts/compare_stores.py STORE_A STORE_B
+    python scripts/compare_stores.py [--by-kind] STORE_A STORE_B
+
+Entries are paired by kind and key. With `--by-kind`, a kind that has exactly one entry in each
+store pairs those two whatever their keys (a kind whose code version was bumped on purpose, e.g.
+the report after one figure's version changed, gets a new key for the same inputs). Folders whose
+names start with `.` (the engine's caches, locks and temporaries) are not outputs and are skipped.
 
 Every Parquet file under each entry (`<kind>/<key>/*.parquet`) must exist in both stores with the
 same schema and bitwise-equal values (NaNs included) and the same footer metadata apart from
@@ -19,12 +24,22 @@ BUILD_KEYS = {b"mwm_pipe.git", b"mwm_pipe.version"}
 SKIP = {"meta.json", "index.html"}  # meta.json: timings; index.html: written-at and the path typed
 
 
-def files(store: Path) -> dict:
-    return {
-        p.relative_to(store).as_posix(): p
-        for p in store.glob("*/*/**/*")
-        if p.is_file() and not p.name.startswith(".") and p.name not in SKIP
-    }
+def files(store: Path, by_kind: bool) -> dict:
+    found = {}
+    for p in store.glob("*/*/**/*"):
+        rel = p.relative_to(store)
+        if p.is_file() and not any(part.startswith(".") for part in rel.parts) and p.name not in SKIP:
+            found[rel.parts] = p
+    if by_kind:
+        keys = {}
+        for parts in found:
+            keys.setdefault(parts[0], set()).add(parts[1])
+        single = {kind for kind, k in keys.items() if len(k) == 1}
+        found = {
+            ((parts[0], "*") + parts[2:] if parts[0] in single else parts): p
+            for parts, p in found.items()
+        }
+    return {"/".join(parts): p for parts, p in found.items()}
 
 
 def same_values(a, b) -> bool:
@@ -45,8 +60,14 @@ def same_values(a, b) -> bool:
 
 
 def main() -> int:
-    a_root, b_root = Path(sys.argv[1]), Path(sys.argv[2])
-    a, b = files(a_root), files(b_root)
+    args = sys.argv[1:]
+    by_kind = "--by-kind" in args
+    roots = [x for x in args if x != "--by-kind"]
+    if len(roots) != 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    a_root, b_root = Path(roots[0]), Path(roots[1])
+    a, b = files(a_root, by_kind), files(b_root, by_kind)
     problems = [f"only in {a_root}: {k}" for k in sorted(a.keys() - b.keys())]
     problems += [f"only in {b_root}: {k}" for k in sorted(b.keys() - a.keys())]
     tables = others = 0
