@@ -4,6 +4,8 @@
 //! compares with an uninterrupted run's table hashes or the store's own verification. Tests that
 //! need root (mounts, another user) print a SKIPPED line to stderr and return when not root.
 
+mod binary;
+use binary::{cmd, mwm, text};
 use std::collections::BTreeMap;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -51,28 +53,6 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     let file = dir.join(format!("{name}.yaml"));
     std::fs::write(&file, text).unwrap();
     file.to_str().unwrap().to_string()
-}
-
-fn cmd(root: &Path, args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"));
-    c.arg("--data")
-        .arg(root.join("data"))
-        .arg("--reports")
-        .arg(root.join("reports"))
-        .args(args);
-    c
-}
-
-fn mwm(root: &Path, args: &[&str]) -> Output {
-    cmd(root, args).output().expect("run mwm-pipe")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 /// The `N ran, M cached, K failed …` line.

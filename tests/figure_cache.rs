@@ -4,12 +4,14 @@
 //! byte for byte the one an undamaged cache gives; a killed or failed draw leaves nothing the
 //! next run does not remove; two reports drawing the same figures at once draw each once.
 
+mod binary;
+use binary::{cmd, mwm, text};
 use mwm_pipe::report::figure::{no_tables, Drawing, Figure, FigureCache, Origin, Sources, Style};
 use mwm_pipe::report::FigureError;
 use mwm_pipe::stages::{train::Train, Kind};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// Four short training runs and a report of them: fig01, fig02, fig04 and fig08 are drawn, the
@@ -31,28 +33,6 @@ stages:
 ";
 
 const DRAWN: [&str; 4] = ["fig01", "fig02", "fig04", "fig08"];
-
-fn cmd(root: &Path, args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"));
-    c.arg("--data")
-        .arg(root.join("data"))
-        .arg("--reports")
-        .arg(root.join("reports"))
-        .args(args);
-    c
-}
-
-fn mwm(root: &Path, args: &[&str]) -> Output {
-    cmd(root, args).output().expect("run mwm-pipe")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// A store with the tiny study run once; returns the pipeline file.
 fn study(root: &Path) -> String {

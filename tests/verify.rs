@@ -3,8 +3,9 @@
 //! must be named by `verify` (exit 1) while `plan` and `status` never count the entry cached.
 //! Nothing they do changes the store.
 
+mod binary;
+use binary::{mwm, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 const TINY: &str = "name: vtiny
 matrix:
@@ -28,25 +29,6 @@ stages:
     kind: report
     inputs: [train]
 ";
-
-fn mwm(root: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .arg("--data")
-        .arg(root.join("data"))
-        .arg("--reports")
-        .arg(root.join("reports"))
-        .args(args)
-        .output()
-        .expect("run mwm-pipe")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// Every file under `dir` with its bytes (folders as `None`): what "changes nothing" compares.
 fn tree(dir: &Path) -> Vec<(PathBuf, Option<Vec<u8>>)> {

@@ -660,16 +660,10 @@ mod tests {
         let t = tasks(&sources(&inputs)).expect("tasks");
         assert_eq!(t.len(), 1);
         assert_eq!((t[0].name.as_str(), t[0].agents), ("GD", 2));
+        // Both agents' points pooled (the intervals are analysis::gradients' tests).
         let rows = checkpoint_cis(&t[0].points);
-        assert_eq!(rows.len(), 3);
-        let (s, n, m, lo, hi) = rows[0];
-        assert_eq!((s, n), (Some(1600), 3));
-        assert!((m - 0.2).abs() < 1e-12);
-        assert!(lo < m && m < hi, "{lo} {m} {hi}");
-        // 95 % t interval, df = 2: 0.2 ± 4.303 · 0.1/√3.
-        assert!((hi - m - 4.302_653 * 0.1 / 3f64.sqrt()).abs() < 1e-4);
-        let pooled = rows[2];
-        assert_eq!((pooled.0, pooled.1), (None, 5));
+        assert_eq!((rows[0].0, rows[0].1), (Some(1600), 3));
+        assert_eq!((rows[2].0, rows[2].1), (None, 5));
         let fig = FIG11
             .draw(&sources(&inputs), &Style::default(), dir.path())
             .expect("draw");
