@@ -5,7 +5,7 @@
 //! next run does not remove; two reports drawing the same figures at once draw each once.
 
 mod binary;
-use binary::{cmd, mwm, text};
+use binary::{cmd, copy_tree, mwm, text};
 use mwm_pipe::report::figure::{no_tables, Drawing, Figure, FigureCache, Origin, Sources, Style};
 use mwm_pipe::report::FigureError;
 use mwm_pipe::stages::{train::Train, Kind};
@@ -137,18 +137,6 @@ fn temporaries(dir: &Path) -> Vec<PathBuf> {
     }
     out.sort();
     out
-}
-
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap().flatten() {
-        let dest = to.join(e.file_name());
-        if e.path().is_dir() {
-            copy_tree(&e.path(), &dest);
-        } else {
-            std::fs::copy(e.path(), dest).unwrap();
-        }
-    }
 }
 
 #[test]

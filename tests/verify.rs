@@ -4,7 +4,7 @@
 //! Nothing they do changes the store.
 
 mod binary;
-use binary::{mwm, text};
+use binary::{copy_tree, mwm, text};
 use std::path::{Path, PathBuf};
 
 const TINY: &str = "name: vtiny
@@ -47,18 +47,6 @@ fn tree(dir: &Path) -> Vec<(PathBuf, Option<Vec<u8>>)> {
     }
     out.sort();
     out
-}
-
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap().flatten() {
-        let dest = to.join(e.file_name());
-        if e.path().is_dir() {
-            copy_tree(&e.path(), &dest);
-        } else {
-            std::fs::copy(e.path(), dest).unwrap();
-        }
-    }
 }
 
 /// An entry of the pristine store: its stage's instance id and folder.
