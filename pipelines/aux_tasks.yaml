@@ -101,5 +101,5 @@ stages:
     foreach: [batch]
     inputs: [train, strategies, representation, gradients, biology]
     params:
-      title: "Auxiliary tasks, North Poster (Figs. 7-9, 11-16)"
+      title: "Auxiliary tasks, North Poster, batch ${batch} (Figs. 7-9, 11-16)"
       group_by: aux

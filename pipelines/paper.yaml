@@ -112,7 +112,7 @@ stages:
     where: {batch: [1600, 3200]}
     inputs: [train, strategies, representation, gradients, biology]
     params:
-      title: "Auxiliary tasks, North Poster (Figs. 7-9, 11-16)"
+      title: "Auxiliary tasks, North Poster, batch ${batch} (Figs. 7-9, 11-16)"
       group_by: aux
   variant_train:
     kind: train

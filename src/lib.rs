@@ -12,6 +12,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod readers;
 pub mod report;
+pub mod schemas;
 pub mod snapshot;
 pub mod stages;
 pub mod table;

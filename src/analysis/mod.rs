@@ -23,3 +23,4 @@ pub mod representation;
 pub mod stats;
 pub mod strategy;
 pub mod trajectory;
+pub mod verdict;

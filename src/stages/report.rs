@@ -2,6 +2,7 @@
 //! cached unit (src/report/figure.rs): a rerun redraws only the figures whose inputs or style
 //! changed and says which; the summary tables the figures compute are this stage's tables.
 
+use crate::schemas::report::{FigureIndex};
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::params::Documented;
@@ -114,22 +115,6 @@ fn drawn_from(fig: &Figure, inputs: &[&crate::stages::InputInstance], group_by: 
         "no inputs".into()
     } else {
         parts.join("; ")
-    }
-}
-
-crate::table_schema! {
-    /// The index of figures, one row each (the figures' own tables follow it).
-    pub struct FigureIndex = "figures" {
-        figure: String,
-        title: String,
-        /// drawn or skipped.
-        status: String,
-        /// Why a figure was skipped (empty when drawn).
-        note: String,
-        /// The figure's cache key.
-        key: String,
-        /// Its files, comma-separated.
-        files: String,
     }
 }
 

@@ -92,6 +92,21 @@ def check(proc, page, shot, min_figures) -> int:
     links = call("Runtime.evaluate", returnByValue=True, expression="""
         Array.from(document.querySelectorAll('a[href]')).map(a => ({href: a.href, raw: a.getAttribute('href'),
             target: a.hash ? !!document.getElementById(decodeURIComponent(a.hash.slice(1))) : null}))""")["result"]["value"]
+    # A findings table (the findings stage's page): unticking its first row's verdict hides exactly
+    # the rows of that verdict, and ticking it again shows every row.
+    filtered = call("Runtime.evaluate", returnByValue=True, expression="""(function(){
+        var t = document.querySelector('table.findings'); if (!t) return null;
+        var rows = Array.from(t.querySelectorAll('tr[data-v]'));
+        if (!rows.length) return {rows: 0};
+        var v = rows[0].dataset.v;
+        var box = document.querySelector('.fv[value="' + v + '"]'); box.checked = false;
+        box.dispatchEvent(new Event('change'));
+        var hidden = rows.filter(r => r.style.display === 'none').length;
+        var confirmed = rows.filter(r => r.dataset.v === v).length;
+        box.checked = true; box.dispatchEvent(new Event('change'));
+        return {rows: rows.length, hidden: hidden, confirmed: confirmed,
+                shown: rows.filter(r => r.style.display !== 'none').length};
+    })()""")["result"].get("value")
     height = call("Runtime.evaluate", returnByValue=True,
                   expression="document.documentElement.scrollHeight")["result"]["value"]
     call("Emulation.setDeviceMetricsOverride", width=1280, height=int(height), deviceScaleFactor=1, mobile=False)
@@ -125,6 +140,9 @@ def check(proc, page, shot, min_figures) -> int:
             path = urllib.parse.unquote(urllib.parse.urlparse(link["href"]).path)
             if not os.path.exists(path):
                 problems.append(f"link {link['raw']} leads to no file ({path})")
+    if filtered is not None:
+        if filtered["rows"] == 0 or filtered["hidden"] != filtered["confirmed"] or filtered["shown"] != filtered["rows"]:
+            problems.append(f"the findings filter does not hide exactly the unticked verdict's rows: {filtered}")
     if figures < min_figures:
         problems.append(f"{figures} figure sections, expected at least {min_figures}")
     print(f"check_page: {page}: {figures} figures, {len(links)} links, {len(images)} images "

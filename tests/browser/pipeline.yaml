@@ -1,6 +1,7 @@
 # The report of a tiny study for the headless-browser check (scripts/test-browser.sh): 2 seeds ×
 # control / Faced Wall on 4 Wall Colors, 32,000 env steps, every analysis kind the report draws, and a
-# second report (learning curves by seed), so the page checked is the combined page of two reports.
+# second report (learning curves by seed) and the findings, so the page checked is the combined page
+# of two reports and the findings table, whose rows link into the first report.
 name: browser
 matrix:
   seed: {range: [0, 2]}
@@ -46,3 +47,6 @@ stages:
     kind: report
     inputs: [train]
     params: {title: "Learning curves by seed", group_by: seed}
+  findings:
+    kind: findings
+    inputs: [report]

@@ -3,6 +3,7 @@
 //! `curve`, column `aux_loss`, one value per update) is the sum over the update's 40 minibatch
 //! steps — the paper's "40 × mean minibatch loss". Series are the train param `aux`.
 
+use crate::schemas::report::{AuxLossAgents, AuxLosses};
 use crate::agent::run::Curve as CurveTable;
 use crate::analysis::aux_losses::{
     logs_a_loss, loss_curve, AgentLosses, LossCurve, LOSS_ALPHA, SKIP_STEPS,
@@ -23,6 +24,8 @@ use std::path::Path;
 struct Losses {
     condition: Condition,
     curve: LossCurve,
+    /// Each agent's own curve (Fig. 7's smoothing on its own updates), with its instance id.
+    agents: Vec<(String, LossCurve)>,
 }
 
 /// §K.3: the paper's start → end values (40 × mean minibatch loss), read off Fig. 7.
@@ -45,7 +48,8 @@ pub const FIGURES: &[&Figure] = &[&FIG07];
 pub const FIG07: Figure = Figure {
     id: "fig07",
     title: "Fig. 7: auxiliary losses",
-    version: 3,
+    // 4: `aux_loss_agents`, each agent's own start and end.
+    version: 4,
     reads: &[Train::KIND],
     size: (1000, HEAD + 2 * ROW),
     summary: fig07_tables,
@@ -55,25 +59,12 @@ pub const FIG07: Figure = Figure {
 const HEAD: u32 = 44;
 const ROW: u32 = 400;
 
-crate::table_schema! {
-    /// Per task: agents and the mean loss at the first drawn point and the last update.
-    struct AuxLosses = "aux_losses" {
-        group: String,
-        category: String,
-        agents: u64,
-        start_env_steps: u64,
-        start: f64,
-        end_env_steps: u64,
-        end: f64,
-    }
-}
-
 fn fig07_tables() -> Vec<TableDecl> {
-    vec![AuxLosses::decl()]
+    vec![AuxLosses::decl(), AuxLossAgents::decl()]
 }
 
 fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let mut by: BTreeMap<Condition, Vec<AgentLosses>> = BTreeMap::new();
+    let mut by: BTreeMap<Condition, Vec<(String, AgentLosses)>> = BTreeMap::new();
     for t in src.tables::<CurveTable>(Train::KIND)? {
         let aux = t.train_param("aux").unwrap_or_else(|| "none".into());
         let c = condition(&aux);
@@ -84,14 +75,24 @@ fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
         if !logs_a_loss(loss) {
             continue;
         }
-        by.entry(c)
-            .or_default()
-            .push((steps.iter().map(|&s| s as f64).collect(), loss.clone()));
+        by.entry(c).or_default().push((
+            t.input.id.clone(),
+            (steps.iter().map(|&s| s as f64).collect(), loss.clone()),
+        ));
     }
     let losses: Vec<Losses> = by
         .into_iter()
         .filter_map(|(condition, agents)| {
-            loss_curve(&agents).map(|curve| Losses { condition, curve })
+            let all: Vec<AgentLosses> = agents.iter().map(|(_, a)| a.clone()).collect();
+            let own = agents
+                .into_iter()
+                .filter_map(|(id, a)| loss_curve(&[a]).map(|c| (id, c)))
+                .collect();
+            loss_curve(&all).map(|curve| Losses {
+                condition,
+                curve,
+                agents: own,
+            })
         })
         .collect();
     if losses.is_empty() {
@@ -149,8 +150,22 @@ fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![table],
+        tables: vec![table, agents_table(&losses).into_table()],
     })
+}
+
+/// Each agent's own start and end (`aux_loss_agents`).
+fn agents_table(losses: &[Losses]) -> AuxLossAgents {
+    let mut t = AuxLossAgents::default();
+    for l in losses {
+        for (id, c) in &l.agents {
+            t.instance.push(id.clone());
+            t.group.push(l.condition.name.clone());
+            t.start.push(c.mean[0]);
+            t.end.push(c.mean[c.mean.len() - 1]);
+        }
+    }
+    t
 }
 
 /// Three significant digits (losses span 0.2 to 55).

@@ -1,6 +1,7 @@
 //! Fig. 16: spatial vs non-spatial strategy use early and late in learning, for mice, humans and
 //! RL agents (§J), from compare-to-biology inputs' `fractions`.
 
+use crate::schemas::report::{BiologyFractions};
 use crate::analysis::biology::{in_bar_order, PhaseFraction, Subject};
 use crate::pipeline::stage::TableDecl;
 use crate::report::draw::{self, legend_row, row, Zero};
@@ -51,18 +52,6 @@ fn bars(src: &Sources) -> Result<Vec<PhaseFraction>, FigureError> {
         }
     }
     Ok(in_bar_order(v))
-}
-
-crate::table_schema! {
-    /// Fig. 16's bars: each source's spatial fraction per phase.
-    struct BiologyFractions = "biology_fractions" {
-        source: String,
-        species: String,
-        phase: String,
-        env_steps: Option<i64>,
-        spatial_fraction: f64,
-        n: Option<i64>,
-    }
 }
 
 fn fig16_tables() -> Vec<TableDecl> {

@@ -4,6 +4,7 @@
 //! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
 //! with the running exponential mean (α = 0.3 over the per-count means).
 
+use crate::schemas::report::{CosineAgents, CosineSummary, RewardCrossing};
 use crate::analysis::gradients::{
     checkpoint_cis, pool_agents, reward_curve, CiRow, CosinePoint, RewardCurve,
 };
@@ -16,6 +17,7 @@ use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
 use crate::stages::gradient_cosine::{Cosines, GradientCosine};
 use crate::stages::Kind;
+use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -74,6 +76,49 @@ fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
     Ok(v)
 }
 
+/// Each agent's mean cosine per task name, over all its batches and checkpoints, for the tasks
+/// `keep` accepts (`cosine_agents`, `reward_cosine_agents`: spreads over agents, not batches).
+fn agent_means(src: &Sources, name: &str, keep: fn(Category) -> bool) -> Result<Table, FigureError> {
+    let mut t = CosineAgents::default();
+    for input in src.tables::<Cosines>(GradientCosine::KIND)? {
+        let c = &input.rows;
+        let mut by: std::collections::BTreeMap<(String, String), Vec<f64>> = Default::default();
+        for r in 0..c.task.len() {
+            let cond = condition(&c.task[r]);
+            if !keep(cond.category) {
+                continue;
+            }
+            let mut label = cond.name;
+            if c.task[r] == "terminal_prediction" {
+                if let Some(v) = input.input.params.get("tp_targets") {
+                    label = format!("{label} ({})", value_text(v));
+                }
+            }
+            by.entry((c.task[r].clone(), label))
+                .or_default()
+                .push(c.cosine[r]);
+        }
+        for ((task, label), v) in by {
+            t.task.push(task);
+            t.name.push(label);
+            t.agent.push(input.input.id.clone());
+            t.batches.push(v.len() as u64);
+            t.mean.push(crate::analysis::stats::mean(&v));
+        }
+    }
+    let mut table = t.into_table();
+    table.name = name.to_string();
+    Ok(table)
+}
+
+fn supervised_category(c: Category) -> bool {
+    !matches!(c, Category::Reward | Category::Control)
+}
+
+fn reward_category(c: Category) -> bool {
+    c == Category::Reward
+}
+
 /// The paper's pooled cosine of a task (§K.6), by its name here.
 fn paper_pooled(name: &str) -> Option<f64> {
     Some(match name {
@@ -98,28 +143,16 @@ pub const FIGURES: &[&Figure] = &[&FIG11, &FIG12];
 pub const FIG11: Figure = Figure {
     id: "fig11",
     title: "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)",
-    version: 3,
+    // 4: `cosine_agents`, each agent's mean cosine.
+    version: 4,
     reads: &[GradientCosine::KIND],
     size: (1500, 620),
     summary: fig11_tables,
     drawing: fig11,
 };
 
-crate::table_schema! {
-    /// Fig. 11's intervals: per task, each checkpoint's then the pooled (`env_steps` null).
-    struct CosineSummary = "cosine_summary" {
-        task: String,
-        name: String,
-        env_steps: Option<i64>,
-        n: u64,
-        mean: f64,
-        ci_low: f64,
-        ci_high: f64,
-    }
-}
-
 fn fig11_tables() -> Vec<TableDecl> {
-    vec![CosineSummary::decl()]
+    vec![CosineSummary::decl(), CosineAgents::decl()]
 }
 
 fn fig11(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -186,7 +219,10 @@ fn fig11(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![table],
+        tables: vec![
+            table,
+            agent_means(src, "cosine_agents", supervised_category)?,
+        ],
     })
 }
 
@@ -375,7 +411,8 @@ where
 pub const FIG12: Figure = Figure {
     id: "fig12",
     title: "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)",
-    version: 2,
+    // 3: `reward_cosine_agents`, each agent's mean cosine.
+    version: 3,
     reads: &[GradientCosine::KIND],
     size: (0, 0),
     summary: fig12_tables,
@@ -408,21 +445,15 @@ crate::table_schema! {
     }
 }
 
-crate::table_schema! {
-    /// Per reward task: where its running mean crosses 0 and where it ends.
-    struct RewardCrossing = "reward_crossing" {
-        task: String,
-        name: String,
-        agents: u64,
-        batches: u64,
-        zero_crossing: Option<f64>,
-        max_goal_rewards: i64,
-        final_running_mean: f64,
-    }
-}
-
 fn fig12_tables() -> Vec<TableDecl> {
-    vec![RewardRunningMean::decl(), RewardCrossing::decl()]
+    vec![
+        RewardRunningMean::decl(),
+        RewardCrossing::decl(),
+        TableDecl {
+            name: "reward_cosine_agents",
+            ..CosineAgents::decl()
+        },
+    ]
 }
 
 fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -490,7 +521,11 @@ fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![run, crossing],
+        tables: vec![
+            run,
+            crossing,
+            agent_means(src, "reward_cosine_agents", reward_category)?,
+        ],
     })
 }
 

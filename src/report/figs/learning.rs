@@ -2,10 +2,11 @@
 //! of the report's `group_by` (Fig. 4 groups by `variant`, Fig. 6 by `batch_size`), and the final
 //! performance per series.
 
+use crate::schemas::report::{CurveAgents, FinalLengths};
 use crate::agent::run::Episodes;
 use crate::analysis::curves::{
-    final_mean_length, final_performance, last_step, smooth_by_condition, EpisodeSeries,
-    PAPER_ALPHA, PAPER_SPACING,
+    by_condition, final_mean_length, final_performance, last_step, smooth_by_condition,
+    EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
 };
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::{render, Series, SIZE};
@@ -18,18 +19,8 @@ use std::path::Path;
 
 /// Final performance = mean episode length over an agent's last this many env steps.
 const FINAL_WINDOW: u64 = 100_000;
-
-crate::table_schema! {
-    /// Each agent's final performance (what the findings read per group).
-    pub struct FinalLengths = "final_lengths" {
-        instance: String,
-        group: String,
-        /// Mean episode length over the agent's last [`FINAL_WINDOW`] env steps.
-        final_mean_length_100k: f64,
-        /// The env step its last episode ended at.
-        env_steps: u64,
-    }
-}
+/// `curve_agents` keeps each agent's smoothed curve every this many env steps.
+const CURVE_EVERY: f64 = 100_000.0;
 
 crate::table_schema! {
     /// Per series, its agents' final performance: mean ± sample SD over `agents`.
@@ -47,7 +38,8 @@ pub const FIGURES: &[&Figure] = &[&FIG04];
 pub const FIG04: Figure = Figure {
     id: "fig04",
     title: "Figs. 4 and 6: learning curves",
-    version: 3,
+    // 4: `curve_agents`, each agent's smoothed curve every 1e5 steps and at its end.
+    version: 4,
     reads: &[Train::KIND],
     size: SIZE,
     summary: fig04_tables,
@@ -55,7 +47,11 @@ pub const FIG04: Figure = Figure {
 };
 
 fn fig04_tables() -> Vec<TableDecl> {
-    vec![FinalLengths::decl(), FinalPerformance::decl()]
+    vec![
+        FinalLengths::decl(),
+        FinalPerformance::decl(),
+        CurveAgents::decl(),
+    ]
 }
 
 fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -83,6 +79,21 @@ fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
         PAPER_ALPHA,
         PAPER_SPACING,
     );
+    // The agents `smooth` keeps (those with episodes), by condition in the same order.
+    let ids = by_condition(
+        lengths
+            .group
+            .iter()
+            .zip(&lengths.instance)
+            .zip(&episodes)
+            .filter(|(_, e)| !e.rows.env_step.is_empty())
+            .map(|((g, id), _)| (g.clone(), id.clone())),
+    );
+    let mut curve_agents = CurveAgents::default();
+    for (g, curves) in &smoothed {
+        let of = ids.get(g).map(Vec::as_slice).unwrap_or_default();
+        sample_curves(&mut curve_agents, g, of, curves);
+    }
     // Paper order for task conditions (control first), else the values' order.
     if src.group_by == "aux" {
         smoothed.sort_by_key(|(g, _)| condition(g));
@@ -136,6 +147,35 @@ fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![lengths.into_table(), performance],
+        tables: vec![lengths.into_table(), performance, curve_agents.into_table()],
     })
+}
+
+/// Appends each agent's smoothed curve at the first grid point at or past every [`CURVE_EVERY`]
+/// env steps and at the grid's last point (`instances` in the curves' agent order).
+fn sample_curves(t: &mut CurveAgents, group: &str, instances: &[String], c: &SmoothedCurves) {
+    let Some(&end) = c.grid.last() else {
+        return;
+    };
+    let mut points = Vec::new();
+    let mut next = CURVE_EVERY;
+    for (k, &x) in c.grid.iter().enumerate() {
+        if x >= next {
+            points.push(k);
+            next = (x / CURVE_EVERY).floor() * CURVE_EVERY + CURVE_EVERY;
+        }
+    }
+    let last = c.grid.len() - 1;
+    if points.last() != Some(&last) {
+        points.push(last);
+    }
+    for (id, curve) in instances.iter().zip(&c.per_agent) {
+        for &k in &points {
+            t.instance.push(id.clone());
+            t.group.push(group.to_string());
+            t.env_steps.push(c.grid[k] as u64);
+            t.length.push(curve[k]);
+            t.last.push(c.grid[k] == end);
+        }
+    }
 }

@@ -4,11 +4,14 @@
 //! category (■ numerical, × categorical, ▲ reward), each with the control. Series are the train
 //! param `aux` (paper names), whatever the report's `group_by`.
 
+use crate::schemas::report::{PerformanceAgents, PerformanceTests};
 use crate::agent::run::Episodes;
 use crate::analysis::curves::{
-    smooth_by_condition, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
+    by_condition, smooth_by_condition, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
 };
-use crate::analysis::performance::{phase_tests, phase_values, Comparison, Effect, EARLY, LATE};
+use crate::analysis::performance::{
+    phase_tests, phase_values, Comparison, Effect, EARLY, LATE, PHASES,
+};
 use crate::analysis::stats::{mean, median, sample_sd};
 use crate::pipeline::stage::TableDecl;
 use crate::report::curves::SKIP_POINTS;
@@ -35,20 +38,30 @@ pub fn effect_colour(effect: Effect) -> RGBColor {
     }
 }
 
-/// One condition's agents: their episodes and §F.1-smoothed curves.
+/// One condition's agents: their §F.1-smoothed curves and train instance ids (same order).
 pub struct Agents {
     pub condition: Condition,
     pub curves: SmoothedCurves,
+    pub instances: Vec<String>,
 }
 
 /// The train inputs' agents by condition (train param `aux`, paper names), in paper order.
 pub fn agents_by_condition(src: &Sources) -> Result<Vec<Agents>, FigureError> {
     let episodes = src.tables::<Episodes>(Train::KIND)?;
+    let of = |e: &crate::report::figure::Loaded<Episodes>| {
+        condition(&e.train_param("aux").unwrap_or_else(|| "none".into()))
+    };
+    // `smooth` keeps the agents with episodes, in input order: so do the ids.
+    let mut ids = by_condition(
+        episodes
+            .iter()
+            .filter(|e| !e.rows.env_step.is_empty())
+            .map(|e| (of(e), e.input.id.clone())),
+    );
     Ok(smooth_by_condition(
         episodes.iter().map(|e| {
-            let aux = e.train_param("aux").unwrap_or_else(|| "none".into());
             (
-                condition(&aux),
+                of(e),
                 EpisodeSeries::from_columns(&e.rows.env_step, &e.rows.length),
             )
         }),
@@ -56,8 +69,32 @@ pub fn agents_by_condition(src: &Sources) -> Result<Vec<Agents>, FigureError> {
         PAPER_SPACING,
     )
     .into_iter()
-    .map(|(condition, curves)| Agents { condition, curves })
+    .map(|(condition, curves)| Agents {
+        instances: ids.remove(&condition).unwrap_or_default(),
+        condition,
+        curves,
+    })
     .collect())
+}
+
+/// Every condition's agents at the early and late grid points (`performance_agents`).
+pub fn agents_table(all: &[Agents]) -> Table {
+    let mut t = PerformanceAgents::default();
+    for a in all {
+        for (phase, after) in PHASES {
+            let Some((steps, values)) = phase_values(&a.curves, after) else {
+                continue;
+            };
+            for (id, v) in a.instances.iter().zip(values) {
+                t.instance.push(id.clone());
+                t.group.push(a.condition.name.clone());
+                t.phase.push(phase.to_string());
+                t.env_steps.push(steps);
+                t.length.push(v);
+            }
+        }
+    }
+    t.into_table()
 }
 
 /// Whether a condition is the control (no auxiliary task).
@@ -96,24 +133,6 @@ pub fn test_rows(agents: &[&Agents], control: &Agents) -> Vec<TestRow> {
             }
         })
         .collect()
-}
-
-crate::table_schema! {
-    /// The tests against control: one row per condition and phase (Fig. 8's `performance_tests`;
-    /// Fig. 15's `fwqp_tests` has the same columns).
-    pub struct PerformanceTests = "performance_tests" {
-        group: String,
-        category: String,
-        phase: String,
-        env_steps: u64,
-        agents: u64,
-        median: f64,
-        mean: f64,
-        sd: f64,
-        t: Option<f64>,
-        p: Option<f64>,
-        stars: String,
-    }
 }
 
 /// The tests' table declared under `name`.
@@ -259,7 +278,8 @@ pub const FIGURES: &[&Figure] = &[&FIG08];
 pub const FIG08: Figure = Figure {
     id: "fig08",
     title: "Fig. 8: auxiliary tasks' effect on performance",
-    version: 4,
+    // 5: `performance_agents`, every agent's early and late value.
+    version: 5,
     reads: &[Train::KIND],
     size: (1700, HEAD + 3 * ROW),
     summary: fig08_tables,
@@ -271,7 +291,7 @@ const ROW: u32 = 430;
 const HEAD: u32 = 44;
 
 fn fig08_tables() -> Vec<TableDecl> {
-    vec![tests_decl("performance_tests")]
+    vec![tests_decl("performance_tests"), PerformanceAgents::decl()]
 }
 
 fn fig08(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -336,7 +356,7 @@ fn fig08(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![table],
+        tables: vec![table, agents_table(&all)],
     })
 }
 

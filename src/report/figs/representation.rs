@@ -6,6 +6,9 @@
 //! agent score (§I.6, R²). Within a panel no two groups share a colour and a marker: colours count
 //! within a category, markers tell the categories apart.
 
+use crate::schemas::report::{
+    RepresentationAgents, RepresentationScores, RepresentationVsDirect,
+};
 use crate::analysis::agent_scores::{
     by_condition, correlated, direct_fits, nearest, pick_examples, unit_map, unit_scores,
     AgentSeries, CheckpointScores, Correlated, DirectFit, MapRows, Representation, UnitScore,
@@ -33,7 +36,8 @@ pub const FIGURES: &[&Figure] = &[&FIG13, &FIG14];
 pub const FIG13: Figure = Figure {
     id: "fig13",
     title: "Fig. 13: spatial representations",
-    version: 4,
+    // 5: `representation_agents`, every agent's scores per checkpoint.
+    version: 5,
     reads: &[RepresentationScore::KIND],
     size: (1800, 1000),
     summary: fig13_tables,
@@ -48,31 +52,6 @@ pub const FIG14: Figure = Figure {
     summary: fig14_tables,
     drawing: fig14,
 };
-
-crate::table_schema! {
-    /// Per condition and checkpoint, the agent scores' mean and SD over agents (Figs. 13B/14B).
-    struct ScoresTable = "representation_scores" {
-        group: String,
-        agents: u64,
-        env_steps: u64,
-        spatial_mean: f64,
-        spatial_sd: f64,
-        direction_mean: f64,
-        direction_sd: f64,
-    }
-}
-
-crate::table_schema! {
-    /// The fits of direct-strategy share on agent score (Figs. 13C/14C), one row per score.
-    struct FitTable = "representation_vs_direct" {
-        /// The score's column: spatial_score or direction_score.
-        score: String,
-        agents: u64,
-        slope: f64,
-        intercept: f64,
-        r2: f64,
-    }
-}
 
 crate::table_schema! {
     /// Fig. 13A's example units.
@@ -98,8 +77,8 @@ crate::table_schema! {
 }
 
 /// The `representation_scores` and `representation_vs_direct` tables.
-fn tables_of(rows: &[CheckpointScores], fits: &[DirectFit]) -> (ScoresTable, FitTable) {
-    let mut scores = ScoresTable::default();
+fn tables_of(rows: &[CheckpointScores], fits: &[DirectFit]) -> (RepresentationScores, RepresentationVsDirect) {
+    let mut scores = RepresentationScores::default();
     for r in rows {
         let (sm, ss) = r.mean_sd(Representation::Spatial);
         let (dm, ds) = r.mean_sd(Representation::Direction);
@@ -111,7 +90,7 @@ fn tables_of(rows: &[CheckpointScores], fits: &[DirectFit]) -> (ScoresTable, Fit
         scores.direction_mean.push(dm);
         scores.direction_sd.push(ds);
     }
-    let mut fit = FitTable::default();
+    let mut fit = RepresentationVsDirect::default();
     for f in fits {
         fit.score.push(f.score.column().to_string());
         fit.agents.push(f.agents);
@@ -941,10 +920,28 @@ fn draw_figure<'a>(
 
 fn fig13_tables() -> Vec<TableDecl> {
     vec![
-        ScoresTable::decl(),
-        FitTable::decl(),
+        RepresentationScores::decl(),
+        RepresentationVsDirect::decl(),
         SpatialExamples::decl(),
+        RepresentationAgents::decl(),
     ]
+}
+
+/// Every agent's scores and direct share per checkpoint (`representation_agents`).
+fn agents_table(c: &Collected) -> RepresentationAgents {
+    let mut t = RepresentationAgents::default();
+    for a in &c.agents {
+        let s = &a.scores.rows;
+        for k in 0..s.env_steps.len() {
+            t.group.push(a.group.clone());
+            t.agent.push(a.input.id.clone());
+            t.env_steps.push(s.env_steps[k]);
+            t.spatial_score.push(s.spatial_score[k]);
+            t.direction_score.push(s.direction_score[k]);
+            t.direct.push(s.direct_fraction.get(k).copied().flatten());
+        }
+    }
+    t
 }
 
 fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -988,7 +985,12 @@ fn fig13(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     html.push_str("</table>\n");
     Ok(Drawing::Drawn {
         caption: html,
-        tables: vec![scores.into_table(), fit.into_table(), examples],
+        tables: vec![
+            scores.into_table(),
+            fit.into_table(),
+            examples,
+            agents_table(&c).into_table(),
+        ],
     })
 }
 
@@ -1188,7 +1190,8 @@ mod tests {
             [
                 "representation_scores",
                 "representation_vs_direct",
-                "spatial_examples"
+                "spatial_examples",
+                "representation_agents"
             ]
         );
         // Control first (paper order); its best early unit is unit 1, late unit 0.

@@ -1,6 +1,7 @@
 //! Fig. 3 (one example trajectory per strategy) and Figs. 5, 9, 10 (stacked strategy usage over the
 //! analysed checkpoints, one panel per condition), from classify inputs.
 
+use crate::schemas::report::{StrategyAgents};
 use crate::analysis::strategy::{
     most_confident_examples, shares, usage_by_group, AgentCounts, ExampleRows, Strategy,
 };
@@ -100,18 +101,6 @@ crate::table_schema! {
         env_steps: u64,
         class: String,
         episodes: u64,
-        fraction: f64,
-    }
-}
-
-crate::table_schema! {
-    /// Each agent's fraction per checkpoint and strategy, as its classify input has it (for
-    /// spreads over agents).
-    struct StrategyAgents = "strategy_agents" {
-        group: String,
-        agent: String,
-        env_steps: u64,
-        class: String,
         fraction: f64,
     }
 }
