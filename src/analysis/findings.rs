@@ -18,7 +18,7 @@ use super::verdict::{
 };
 use crate::schemas::report::{
     AuxLossAgents, CosineAgents, CurveAgents, PerformanceAgents, RepresentationAgents,
-    RewardCrossing, StrategyAgents,
+    RewardCrossing, RewardRunningMean, StrategyAgents,
 };
 use std::collections::BTreeMap;
 
@@ -30,7 +30,7 @@ pub struct Study {
     pub performance_agents: Result<PerformanceAgents, String>,
     pub strategy_agents: Result<StrategyAgents, String>,
     pub cosine_agents: Result<CosineAgents, String>,
-    pub reward_cosine_agents: Result<CosineAgents, String>,
+    pub reward_running_mean: Result<RewardRunningMean, String>,
     pub reward_crossing: Result<RewardCrossing, String>,
     pub representation_agents: Result<RepresentationAgents, String>,
 }
@@ -46,7 +46,7 @@ impl Default for Study {
             performance_agents: none(),
             strategy_agents: none(),
             cosine_agents: none(),
-            reward_cosine_agents: none(),
+            reward_running_mean: none(),
             reward_crossing: none(),
             representation_agents: none(),
         }
@@ -472,27 +472,44 @@ fn need(values: &[f64], what: &str) -> Result<(), String> {
     }
 }
 
-/// A level claim on per-agent values: Student-t interval of the mean, or a bootstrap percentile
-/// interval for shares (it stays in [0, 1]).
+/// §F.2's evaluation episodes per checkpoint, and so per agent over a phase's checkpoints.
+fn phase_episodes(phase: Phase) -> f64 {
+    100.0
+        * match phase {
+            Phase::Early => 2.0,
+            Phase::Late => 3.0,
+            Phase::All => 8.0,
+        }
+}
+
+/// A level claim on per-agent values: the Student-t interval of the mean; for shares
+/// (`episodes`: evaluation episodes behind each agent's value) the t interval within [0, 1] and at
+/// least as wide as the Wilson interval of all the agents' episodes pooled (the interval if every
+/// episode were independent: agents only add spread), so a share of 0 in every agent still has an
+/// upper bound.
 fn level_of(
     values: &[f64],
     (lo, hi, tol): (f64, f64, f64),
-    share: bool,
+    episodes: Option<f64>,
     digits: usize,
-    seed: &str,
 ) -> Result<Outcome, String> {
-    let i = if share {
-        bootstrap(&[values.to_vec()], seed_of(seed), |g| mean(&g[0]))
-    } else {
-        mean_interval(values)
+    let mut i = mean_interval(values).ok_or("fewer than 2 agents")?;
+    if let Some(e) = episodes {
+        let n = (values.len() as f64 * e).round();
+        let w = wilson((i.estimate * n).round() as usize, n as usize);
+        i.lo = i.lo.max(0.0).min(w.lo);
+        i.hi = i.hi.min(1.0).max(w.hi);
     }
-    .ok_or("fewer than 2 agents")?;
     Ok(Outcome {
         ours: fmt_interval(&i, digits),
         n: values.len().to_string(),
         test: format!(
-            "95 % {} interval vs paper ± {tol} = [{:.digits$}, {:.digits$}]",
-            if share { "bootstrap" } else { "t" },
+            "95 % {} vs paper ± {tol} = [{:.digits$}, {:.digits$}]",
+            if episodes.is_some() {
+                "t interval in [0, 1] (≥ Wilson of the episodes)"
+            } else {
+                "t interval"
+            },
             lo - tol,
             hi + tol
         ),
@@ -668,7 +685,7 @@ fn variants(r: &mut Rows) {
             |s| {
                 let f = final_lengths(table(&s.curve_agents, "curve_agents")?, name);
                 need(&f, name)?;
-                level_of(&f, (lo, hi, STEPS), false, 1, &text)
+                level_of(&f, (lo, hi, STEPS), None, 1)
             },
         );
     }
@@ -713,7 +730,7 @@ fn variants(r: &mut Rows) {
                     Phase::Late,
                 ));
                 need(&sh, name)?;
-                level_of(&sh, (x, x, SHARE), true, 2, &text)
+                level_of(&sh, (x, x, SHARE), Some(phase_episodes(Phase::Late)), 2)
             },
         );
     }
@@ -760,7 +777,7 @@ fn variants(r: &mut Rows) {
                 Phase::All,
             ));
             need(&sh, "4 Wall Colors")?;
-            level_of(&sh, (0.0, 0.0, SHARE), true, 3, text)
+            level_of(&sh, (0.0, 0.0, SHARE), Some(phase_episodes(Phase::All)), 3)
         },
     );
     let name = "2 Symmetric Wall Colors";
@@ -887,7 +904,7 @@ fn batches(r: &mut Rows) {
                     &format!("batch_size={batch}"),
                 );
                 need(&f, &format!("batch {batch}"))?;
-                level_of(&f, (lo, hi, STEPS), false, 1, &text)
+                level_of(&f, (lo, hi, STEPS), None, 1)
             },
         );
         if batch == 1600 {
@@ -1118,7 +1135,7 @@ fn aux_losses(r: &mut Rows) {
                     .map(|k| t.end[k])
                     .collect();
                 need(&v, name)?;
-                level_of(&v, (end, end, 0.1 * end), false, 3, &text)
+                level_of(&v, (end, end, 0.1 * end), None, 3)
             },
         );
     }
@@ -1298,7 +1315,12 @@ fn strategies(r: &mut Rows) {
                 Phase::Late,
             ));
             need(&v, "Control")?;
-            level_of(&v, (0.35, 0.50, SHARE), true, 2, text)
+            level_of(
+                &v,
+                (0.35, 0.50, SHARE),
+                Some(phase_episodes(Phase::Late)),
+                2,
+            )
         },
     );
     let text = "control's direct share fluctuates between checkpoints more than the tasks' (excess variation)";
@@ -1366,7 +1388,7 @@ fn strategies(r: &mut Rows) {
                 Phase::Early,
             ));
             need(&v, "RE")?;
-            level_of(&v, (0.0, 0.0, SHARE), true, 3, text)
+            level_of(&v, (0.0, 0.0, SHARE), Some(phase_episodes(Phase::Early)), 3)
         },
     );
     for name in ["LR (N)", "LR (N/E)", "QP", "FW"] {
@@ -1378,7 +1400,7 @@ fn strategies(r: &mut Rows) {
             |s| {
                 let v = values(&strategy_share(table(&s.strategy_agents, "strategy_agents")?, name, &["circling"], Phase::All));
                 need(&v, name)?;
-                level_of(&v, (0.0, 0.0, SHARE), true, 3, &text)
+                level_of(&v, (0.0, 0.0, SHARE), Some(phase_episodes(Phase::All)), 3)
             },
         );
     }
@@ -1423,7 +1445,12 @@ fn strategies(r: &mut Rows) {
                 Phase::Late,
             ));
             need(&v, "width-64")?;
-            level_of(&v, (0.70, 0.70, SHARE), true, 2, text)
+            level_of(
+                &v,
+                (0.70, 0.70, SHARE),
+                Some(phase_episodes(Phase::Late)),
+                2,
+            )
         },
     );
     let text = "width-64 agents: little circling or stuck late";
@@ -1444,7 +1471,12 @@ fn strategies(r: &mut Rows) {
                 Phase::Late,
             ));
             need(&v, "width-64")?;
-            level_of(&v, (0.0, 0.0, 2.0 * SHARE), true, 2, text)
+            level_of(
+                &v,
+                (0.0, 0.0, 2.0 * SHARE),
+                Some(phase_episodes(Phase::Late)),
+                2,
+            )
         },
     );
 }
@@ -1480,7 +1512,7 @@ fn cosines_claims(r: &mut Rows) {
             |s| {
                 let v = cosines(table(&s.cosine_agents, "cosine_agents")?, task);
                 need(&v, task)?;
-                let mut o = level_of(&v, (paper, paper, COSINE), false, 3, &text)?;
+                let mut o = level_of(&v, (paper, paper, COSINE), None, 3)?;
                 o.note = "interval over agents' mean cosines".into();
                 Ok(o)
             },
@@ -1625,7 +1657,7 @@ fn cosines_claims(r: &mut Rows) {
             );
         }
     }
-    let text = "RD and RE cosines do not differ (agents' mean cosines)";
+    let text = "RD and RE cosines do not differ at the same number of goal rewards per batch";
     r.judge(
         claim(
             K,
@@ -1636,11 +1668,29 @@ fn cosines_claims(r: &mut Rows) {
             "no difference",
         ),
         |s| {
-            let t = table(&s.reward_cosine_agents, "reward_cosine_agents")?;
-            let (rd, re) = (cosines(t, "RD"), cosines(t, "RE"));
-            need(&rd, "RD")?;
-            need(&re, "RE")?;
-            no_difference_of(&rd, &re, 2.0 * COARSE, 3)
+            let t = table(&s.reward_running_mean, "reward_running_mean")?;
+            // Per goal-reward count that both tasks have ≥ 3 batches of: RD's mean − RE's.
+            let at = |task: &str| -> BTreeMap<i64, f64> {
+                (0..t.name.len())
+                    .filter(|&k| t.name[k] == task && t.batches[k] >= 3)
+                    .map(|k| (t.goal_rewards[k], t.mean_cosine[k]))
+                    .collect()
+            };
+            let (rd, re) = (at("RD"), at("RE"));
+            let d: Vec<f64> = rd
+                .iter()
+                .filter_map(|(g, x)| re.get(g).map(|y| x - y))
+                .collect();
+            if d.len() < 2 {
+                return Err(format!(
+                    "{} goal-reward counts with ≥ 3 batches of both (2 needed)",
+                    d.len()
+                ));
+            }
+            let mut o = no_difference_of(&d, &[], 2.0 * COARSE, 3)?;
+            o.n = format!("{} goal-reward counts", d.len());
+            o.note = "units are goal-reward counts (batches pooled over agents), not agents".into();
+            Ok(o)
         },
     );
 }
@@ -1709,7 +1759,7 @@ fn representations(r: &mut Rows) {
                     );
                     let v: Vec<f64> = rows.iter().map(|x| x.of(spatial)).collect();
                     need(&v, name)?;
-                    let mut o = level_of(&v, (paper, paper, SCORE), false, 3, &text)?;
+                    let mut o = level_of(&v, (paper, paper, SCORE), None, 3)?;
                     o.note = format!("at {} steps", rows[0].env_steps);
                     Ok(o)
                 },
@@ -1742,7 +1792,7 @@ fn representations(r: &mut Rows) {
                 .map(|x| x.of(spatial))
                 .collect();
                 need(&v, "Control")?;
-                level_of(&v, (paper, paper, SCORE), false, 3, &text)
+                level_of(&v, (paper, paper, SCORE), None, 3)
             },
         );
     }
@@ -2079,7 +2129,7 @@ fn fwqp(r: &mut Rows) {
                 .map(|x| x.of(spatial))
                 .collect();
                 need(&v, "FW+QP")?;
-                level_of(&v, (paper, paper, SCORE), false, 3, &text)
+                level_of(&v, (paper, paper, SCORE), None, 3)
             },
         );
         let text =
@@ -2155,11 +2205,17 @@ fn cause(f: &Finding) -> Option<Cause> {
             "K.3" => theirs(
                 "the loss is measured on each agent's own trajectories, so its end level follows the behaviour the agent reached".into(),
             ),
-            "K.7" | "K.8" if claim.contains("score") || claim.contains("R²") => ours(
-                "the spatial-map kernel and start-set combining are this project's defaults, chosen against §K.7 on the reduced study (docs/representation.md); the paper's condition means differ by as little as 0.005",
+            "K.6" if NUMERICAL.iter().any(|n| claim.starts_with(n)) => ours(
+                "the numerical heads' loss path (the experiment code's old auxiliary path, §B.4), whose gradient the probe takes, is not yet replayed against a recorded update of the original (issue 30)",
             ),
-            "K.6" if claim.contains("cosine") => ours(
-                "the gradient probe's batch and reference sizes follow §H.2, but the numerical heads' loss path is not yet replayed against the original (issue 30)",
+            "K.7" | "K.8" if claim.contains("first checkpoint") => theirs(
+                "at the first checkpoint the untrained agents score at the noise baseline of the map lattice under every map choice measured (docs/representation.md); the paper's dip is not reproduced by any of them".into(),
+            ),
+            "K.7" | "K.8" if claim.contains("spatial") => ours(
+                "the spatial-map kernel (truncated Gaussian σ = 10) and start-set averaging are this project's defaults, chosen against §K.7 on the reduced study (docs/representation.md); the paper's condition means differ by as little as 0.005",
+            ),
+            "K.7" | "K.8" if claim.contains("direction") => ours(
+                "direction maps pool the rim and random start sets (this project's default `direction_combine: pooled`, chosen against §K.7 on the reduced study, docs/representation.md)",
             ),
             _ => None,
         },

@@ -21,8 +21,9 @@
 //!
 //! The margin δ of a difference or an equivalence is twice the read-out tolerance of the quantity
 //! (10 steps, 0.04 for scores, 0.10 for strategy shares, 0.02 for cosines): the smallest effect
-//! the paper's figures would show. Shares use bootstrap percentile intervals over agents (they
-//! stay in [0, 1]); means use Student-t intervals.
+//! the paper's figures would show. Means use Student-t intervals over agents; shares the same
+//! interval within [0, 1], at least as wide as the Wilson interval of the pooled episodes
+//! (src/analysis/findings.rs).
 
 use super::stats::{mean, sample_sd};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor, Normal, StudentsT};

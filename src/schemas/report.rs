@@ -122,14 +122,26 @@ crate::table_schema! {
 }
 
 crate::table_schema! {
-    /// Per agent and task name (supervised and reward tasks): the mean cosine over all its probed
-    /// batches, every checkpoint pooled.
+    /// Per agent and supervised task name: the mean cosine over all its probed batches, every
+    /// checkpoint pooled (Fig. 11).
     pub struct CosineAgents = "cosine_agents" {
         task: String,
         name: String,
         agent: String,
         batches: u64,
         mean: f64,
+    }
+}
+
+crate::table_schema! {
+    /// Fig. 12's running mean per reward task and goal-reward count (batches pooled over agents).
+    pub struct RewardRunningMean = "reward_running_mean" {
+        task: String,
+        name: String,
+        goal_rewards: i64,
+        batches: u64,
+        mean_cosine: f64,
+        running_mean: f64,
     }
 }
 

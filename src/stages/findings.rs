@@ -20,7 +20,7 @@ use crate::pipeline::stage::InputInstance;
 use crate::report::tasks::series_label;
 use crate::schemas::report::{
     AuxLossAgents, CosineAgents, CurveAgents, FigureIndex, PerformanceAgents,
-    RepresentationAgents, RewardCrossing, StrategyAgents,
+    RepresentationAgents, RewardCrossing, RewardRunningMean, StrategyAgents,
 };
 use crate::table::{Column, Table, TableError};
 
@@ -239,10 +239,10 @@ fn read_study(input: &InputInstance, group_by: &str) -> Result<Study, StageError
             StrategyAgents::from_table,
         )?,
         cosine_agents: parse(input, read("cosine_agents", "fig11")?, CosineAgents::from_table)?,
-        reward_cosine_agents: parse(
+        reward_running_mean: parse(
             input,
-            read("reward_cosine_agents", "fig12")?,
-            CosineAgents::from_table,
+            read("reward_running_mean", "fig12")?,
+            RewardRunningMean::from_table,
         )?,
         reward_crossing: parse(
             input,
@@ -316,9 +316,9 @@ fn tally_line(rows: &[Finding]) -> String {
 
 const RULES: &str = "Rules (src/analysis/verdict.rs). **Levels** (a value read off a figure): the \
 paper's value ± its read-out tolerance (±5 steps, ±0.02 for scores, ±0.05 for strategy shares, \
-±0.01 for cosines, 10 % for losses) is a band; our 95 % interval over agents (Student t for means, \
-bootstrap percentile for shares, which stays in [0, 1]) inside the band → confirmed (two one-sided \
-tests), disjoint from it → contradicted, wider than the band → inconclusive, otherwise consistent. \
+±0.01 for cosines, 10 % for losses) is a band; our 95 % Student-t interval over agents (for shares \
+kept within [0, 1] and at least as wide as the Wilson interval of the pooled episodes) inside the \
+band → confirmed (two one-sided tests), disjoint from it → contradicted, wider than the band → inconclusive, otherwise consistent. \
 **Differences** (\"better **\"): the effect in the paper's direction with its 95 % Student-t \
 interval (§F.1's test; our stars beside the paper's); lower bound above 0 → confirmed, upper bound \
 below the margin δ → contradicted (no effect the paper's figure would show, or the opposite one), \

@@ -4,7 +4,7 @@
 //! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
 //! with the running exponential mean (α = 0.3 over the per-count means).
 
-use crate::schemas::report::{CosineAgents, CosineSummary, RewardCrossing};
+use crate::schemas::report::{CosineAgents, CosineSummary, RewardCrossing, RewardRunningMean};
 use crate::analysis::gradients::{
     checkpoint_cis, pool_agents, reward_curve, CiRow, CosinePoint, RewardCurve,
 };
@@ -76,16 +76,16 @@ fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
     Ok(v)
 }
 
-/// Each agent's mean cosine per task name, over all its batches and checkpoints, for the tasks
-/// `keep` accepts (`cosine_agents`, `reward_cosine_agents`: spreads over agents, not batches).
-fn agent_means(src: &Sources, name: &str, keep: fn(Category) -> bool) -> Result<Table, FigureError> {
+/// Each agent's mean cosine per supervised task name, over all its batches and checkpoints
+/// (`cosine_agents`: spreads over agents, not batches).
+fn agent_means(src: &Sources) -> Result<Table, FigureError> {
     let mut t = CosineAgents::default();
     for input in src.tables::<Cosines>(GradientCosine::KIND)? {
         let c = &input.rows;
         let mut by: std::collections::BTreeMap<(String, String), Vec<f64>> = Default::default();
         for r in 0..c.task.len() {
             let cond = condition(&c.task[r]);
-            if !keep(cond.category) {
+            if !supervised_category(cond.category) {
                 continue;
             }
             let mut label = cond.name;
@@ -106,17 +106,11 @@ fn agent_means(src: &Sources, name: &str, keep: fn(Category) -> bool) -> Result<
             t.mean.push(crate::analysis::stats::mean(&v));
         }
     }
-    let mut table = t.into_table();
-    table.name = name.to_string();
-    Ok(table)
+    Ok(t.into_table())
 }
 
 fn supervised_category(c: Category) -> bool {
     !matches!(c, Category::Reward | Category::Control)
-}
-
-fn reward_category(c: Category) -> bool {
-    c == Category::Reward
 }
 
 /// The paper's pooled cosine of a task (§K.6), by its name here.
@@ -221,7 +215,7 @@ fn fig11(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
         caption,
         tables: vec![
             table,
-            agent_means(src, "cosine_agents", supervised_category)?,
+            agent_means(src)?,
         ],
     })
 }
@@ -411,8 +405,7 @@ where
 pub const FIG12: Figure = Figure {
     id: "fig12",
     title: "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)",
-    // 3: `reward_cosine_agents`, each agent's mean cosine.
-    version: 3,
+    version: 2,
     reads: &[GradientCosine::KIND],
     size: (0, 0),
     summary: fig12_tables,
@@ -433,27 +426,8 @@ fn reward_panels(src: &Sources) -> Result<Vec<RewardPanel>, FigureError> {
         .collect())
 }
 
-crate::table_schema! {
-    /// Fig. 12's running mean per reward task and goal-reward count.
-    struct RewardRunningMean = "reward_running_mean" {
-        task: String,
-        name: String,
-        goal_rewards: i64,
-        batches: u64,
-        mean_cosine: f64,
-        running_mean: f64,
-    }
-}
-
 fn fig12_tables() -> Vec<TableDecl> {
-    vec![
-        RewardRunningMean::decl(),
-        RewardCrossing::decl(),
-        TableDecl {
-            name: "reward_cosine_agents",
-            ..CosineAgents::decl()
-        },
-    ]
+    vec![RewardRunningMean::decl(), RewardCrossing::decl()]
 }
 
 fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -521,11 +495,7 @@ fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![
-            run,
-            crossing,
-            agent_means(src, "reward_cosine_agents", reward_category)?,
-        ],
+        tables: vec![run, crossing],
     })
 }
 
