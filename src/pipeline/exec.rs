@@ -779,6 +779,14 @@ fn top_page(
         let body = between(&page, "<body>", "</body>").unwrap_or(&page);
         parts.push((title, anchor.clone(), rebase(body, rel, &anchor)));
     }
+    let anchors: Vec<(String, String)> = published
+        .iter()
+        .zip(&parts)
+        .map(|((_, rel), (_, anchor, _))| (rel.clone(), anchor.clone()))
+        .collect();
+    for ((_, rel), part) in published.iter().zip(parts.iter_mut()) {
+        part.2 = link_within(&part.2, rel, &anchors);
+    }
     let mut h = format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{0}</title>\n<style>{style}</style>\n</head>\n<body>\n<h1>Pipeline {0}</h1>\n<nav id=\"contents\">\n<ul>\n",
         p.name
@@ -795,6 +803,20 @@ fn top_page(
     }
     h.push_str("</body>\n</html>\n");
     Ok(h)
+}
+
+/// Links of the page published at `rel` into another page of the combined page
+/// (`../report/index.html#fig08`, rebased to `rel/../report/index.html#fig08`) made into links to
+/// that page's section here (`#report-fig08`); `anchors` pairs each published folder with its prefix.
+fn link_within(body: &str, rel: &str, anchors: &[(String, String)]) -> String {
+    let mut out = body.to_string();
+    for (other, anchor) in anchors {
+        out = out.replace(
+            &format!("href=\"{rel}/../{other}/index.html#"),
+            &format!("href=\"#{anchor}-"),
+        );
+    }
+    out
 }
 
 /// The text between the first `open` and the next `close`.
@@ -842,6 +864,23 @@ fn rebase(body: &str, rel: &str, anchor: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn links_between_published_pages_become_links_within_the_combined_page() {
+        let body = rebase(
+            r#"<a href="../report/batch=1600/index.html#fig08">FW</a> <a href="findings.md">md</a>"#,
+            "findings",
+            "findings",
+        );
+        let anchors = [(
+            "report/batch=1600".to_string(),
+            "report-batch-1600".to_string(),
+        )];
+        assert_eq!(
+            link_within(&body, "findings", &anchors),
+            r##"<a href="#report-batch-1600-fig08">FW</a> <a href="findings/findings.md">md</a>"##
+        );
+    }
 
     #[test]
     fn a_page_rebased_into_the_combined_page_keeps_its_links_and_ids_unique() {
