@@ -10,11 +10,12 @@
 //!
 //! Pure functions over the report tables' typed schemas ([`crate::schemas::report`]).
 
+use super::performance::PAPER_FIG8;
 use super::stats::{linregress, mean, median};
 use super::verdict::{
     anova, bootstrap, bootstrap_share, correlation_interval, detectable, difference, effect,
-    equivalence, level, mean_interval, order, power, seed_of, spearman, stars, wilson, Effect,
-    Interval, Verdict,
+    equivalence, level, mean_interval, order, power, seed_of, spearman, wilson, Effect, Interval,
+    Verdict,
 };
 use crate::schemas::report::{
     AuxLossAgents, CosineAgents, CurveAgents, PerformanceAgents, RepresentationAgents,
@@ -371,6 +372,14 @@ fn cosines(t: &CosineAgents, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// §F.1's stars of a p value, "n.s." when not significant.
+fn stars(p: f64) -> &'static str {
+    match super::performance::stars(p) {
+        "" => "n.s.",
+        s => s,
+    }
+}
+
 fn fmt_interval(i: &Interval, digits: usize) -> String {
     format!(
         "{:.digits$} (95 % CI {:.digits$} – {:.digits$})",
@@ -518,6 +527,25 @@ fn level_of(
     })
 }
 
+/// A level claim on the per-agent share of `classes` over the `phase` checkpoints of `group`.
+fn share_level(
+    s: &Study,
+    group: &str,
+    classes: &[&str],
+    phase: Phase,
+    band: (f64, f64, f64),
+    digits: usize,
+) -> Result<Outcome, String> {
+    let v = values(&strategy_share(
+        table(&s.strategy_agents, "strategy_agents")?,
+        group,
+        classes,
+        phase,
+    ));
+    need(&v, group)?;
+    level_of(&v, band, Some(phase_episodes(phase)), digits)
+}
+
 /// A difference claim: `a − b` (or `a` alone: paired differences) in the paper's direction
 /// (`sign` = +1: a larger, −1: a smaller), margin δ, with our stars beside the paper's.
 fn difference_of(
@@ -544,18 +572,8 @@ fn difference_of(
     };
     let verdict = difference(d, margin);
     Ok(Outcome {
-        ours: format!(
-            "Δ = {:+.digits$} (95 % CI {:+.digits$} – {:+.digits$}), {}",
-            e.interval.estimate,
-            e.interval.lo,
-            e.interval.hi,
-            stars(e.p)
-        ),
-        n: if b.is_empty() {
-            format!("{} (paired)", a.len())
-        } else {
-            format!("{} vs {}", a.len(), b.len())
-        },
+        ours: effect_text(&e, digits),
+        n: sizes(a, b),
         test: format!(
             "Student t, p = {:.3}{}; contradicted if the effect {} is excluded beyond δ = {margin}",
             e.p,
@@ -571,22 +589,32 @@ fn difference_of(
     })
 }
 
+/// "Δ = +1.2 (95 % CI …), **".
+fn effect_text(e: &Effect, digits: usize) -> String {
+    format!(
+        "Δ = {:+.digits$} (95 % CI {:+.digits$} – {:+.digits$}), {}",
+        e.interval.estimate,
+        e.interval.lo,
+        e.interval.hi,
+        stars(e.p)
+    )
+}
+
+/// "10 vs 10", or "10 (paired)" for a one-sample test of paired differences.
+fn sizes(a: &[f64], b: &[f64]) -> String {
+    if b.is_empty() {
+        format!("{} (paired)", a.len())
+    } else {
+        format!("{} vs {}", a.len(), b.len())
+    }
+}
+
 /// A no-difference claim: equivalence within ±δ, with the power at δ and the detectable effect.
 fn no_difference_of(a: &[f64], b: &[f64], margin: f64, digits: usize) -> Result<Outcome, String> {
     let e: Effect = effect(a, b).ok_or("fewer than 2 agents a group, or no spread")?;
     Ok(Outcome {
-        ours: format!(
-            "Δ = {:+.digits$} (95 % CI {:+.digits$} – {:+.digits$}), {}",
-            e.interval.estimate,
-            e.interval.lo,
-            e.interval.hi,
-            stars(e.p)
-        ),
-        n: if b.is_empty() {
-            format!("{} (paired)", a.len())
-        } else {
-            format!("{} vs {}", a.len(), b.len())
-        },
+        ours: effect_text(&e, digits),
+        n: sizes(a, b),
         test: format!(
             "equivalence within ±{margin} (TOST), p = {:.3}; power at δ {:.2}, detectable effect {:.digits$}",
             e.p,
@@ -722,16 +750,7 @@ fn variants(r: &mut Rows) {
         };
         r.judge(
             claim(K, &text, Source::Text(quote), v, "fig05", paper),
-            |s| {
-                let sh = values(&strategy_share(
-                    table(&s.strategy_agents, "strategy_agents")?,
-                    name,
-                    classes,
-                    Phase::Late,
-                ));
-                need(&sh, name)?;
-                level_of(&sh, (x, x, SHARE), Some(phase_episodes(Phase::Late)), 2)
-            },
+            |s| share_level(s, name, classes, Phase::Late, (x, x, SHARE), 2),
         );
     }
     let text = "East Poster corner-tests more than 4 Colors and 2 Asym. before convergence (early checkpoints)";
@@ -770,14 +789,14 @@ fn variants(r: &mut Rows) {
             "≈0",
         ),
         |s| {
-            let sh = values(&strategy_share(
-                table(&s.strategy_agents, "strategy_agents")?,
+            share_level(
+                s,
                 "4 Wall Colors",
                 &["corner_test"],
                 Phase::All,
-            ));
-            need(&sh, "4 Wall Colors")?;
-            level_of(&sh, (0.0, 0.0, SHARE), Some(phase_episodes(Phase::All)), 3)
+                (0.0, 0.0, SHARE),
+                3,
+            )
         },
     );
     let name = "2 Symmetric Wall Colors";
@@ -1141,22 +1160,18 @@ fn aux_losses(r: &mut Rows) {
     }
 }
 
-/// §K.4's Fig. 8: (task, early median, early stars, late median, late stars); "n.s." or the
-/// stars and the direction ("*** worse").
-const FIG8: [(&str, &str, &str, &str, &str); 12] = [
-    ("AD (E)", "115", "n.s.", "44", "*** better"),
-    ("AD (N)", "125", "n.s.", "60", "n.s."),
-    ("AD (N/E)", "118", "n.s.", "60", "n.s."),
-    ("GD", "107", "n.s.", "62", "n.s."),
-    ("TP", "110", "n.s.", "73", "n.s."),
-    ("LR (E)", "130", "n.s.", "48", "n.s."),
-    ("LR (N)", "168", "*** worse", "45", "** better"),
-    ("LR (N/E)", "165", "** worse", "45", "** better"),
-    ("QP", "185", "*** worse", "47", "** better"),
-    ("FW", "165", "** worse", "47", "** better"),
-    ("RD", "127", "n.s.", "68", "n.s."),
-    ("RE", "85", "* better", "65", "n.s."),
-];
+/// §K.4's Fig. 8 without its control row.
+fn fig8() -> impl Iterator<
+    Item = &'static (
+        &'static str,
+        &'static str,
+        &'static str,
+        &'static str,
+        &'static str,
+    ),
+> {
+    PAPER_FIG8.iter().filter(|f| f.0 != "Control")
+}
 
 /// A task-vs-control row of Fig. 8's kind: a difference when the paper has stars, else a
 /// no-difference (larger lengths are worse).
@@ -1175,7 +1190,7 @@ fn performance_claims(r: &mut Rows) {
     const K: &str = "K.4";
     let a = StudyId::Aux1600;
     for phase in ["early", "late"] {
-        for (name, em, es, lm, ls) in FIG8 {
+        for &(name, em, es, lm, ls) in fig8() {
             let (median_text, paper) = if phase == "early" { (em, es) } else { (lm, ls) };
             let text = format!(
                 "{name} vs control, {phase} ({})",
@@ -1221,10 +1236,10 @@ fn performance_claims(r: &mut Rows) {
         ),
         |s| {
             let t = table(&s.performance_agents, "performance_agents")?;
-            let groups: Vec<Vec<f64>> = FIG8.iter().map(|f| performance(t, f.0, "early")).collect();
-            let re = FIG8.iter().position(|f| f.0 == "RE").unwrap_or(0);
+            let groups: Vec<Vec<f64>> = fig8().map(|f| performance(t, f.0, "early")).collect();
+            let re = fig8().position(|f| f.0 == "RE").unwrap_or(0);
             let means: Vec<f64> = groups.iter().map(|g| mean(g)).collect();
-            let best = FIG8[argmin(&means)].0;
+            let best = fig8().nth(argmin(&means)).map_or("?", |f| f.0);
             order_of(
                 &groups,
                 text,
@@ -1308,17 +1323,12 @@ fn strategies(r: &mut Rows) {
             "≈35–50 %",
         ),
         |s| {
-            let v = values(&strategy_share(
-                table(&s.strategy_agents, "strategy_agents")?,
+            share_level(
+                s,
                 "Control",
                 &["circling"],
                 Phase::Late,
-            ));
-            need(&v, "Control")?;
-            level_of(
-                &v,
                 (0.35, 0.50, SHARE),
-                Some(phase_episodes(Phase::Late)),
                 2,
             )
         },
@@ -1380,16 +1390,7 @@ fn strategies(r: &mut Rows) {
             "fig05",
             "≈0",
         ),
-        |s| {
-            let v = values(&strategy_share(
-                table(&s.strategy_agents, "strategy_agents")?,
-                "RE",
-                &["stuck"],
-                Phase::Early,
-            ));
-            need(&v, "RE")?;
-            level_of(&v, (0.0, 0.0, SHARE), Some(phase_episodes(Phase::Early)), 3)
-        },
+        |s| share_level(s, "RE", &["stuck"], Phase::Early, (0.0, 0.0, SHARE), 3),
     );
     for name in ["LR (N)", "LR (N/E)", "QP", "FW"] {
         let text = format!(
@@ -1397,11 +1398,7 @@ fn strategies(r: &mut Rows) {
         );
         r.judge(
             claim(K, &text, Source::Text("Categorical tasks almost eliminate circling (also early, except LR (E)) (§K.5)"), a, "fig05", "≈0"),
-            |s| {
-                let v = values(&strategy_share(table(&s.strategy_agents, "strategy_agents")?, name, &["circling"], Phase::All));
-                need(&v, name)?;
-                level_of(&v, (0.0, 0.0, SHARE), Some(phase_episodes(Phase::All)), 3)
-            },
+            |s| share_level(s, name, &["circling"], Phase::All, (0.0, 0.0, SHARE), 3),
         );
     }
     let text = "categorical tasks have more stuck episodes than control early";
@@ -1438,17 +1435,12 @@ fn strategies(r: &mut Rows) {
             "≈70 %",
         ),
         |s| {
-            let v = values(&strategy_share(
-                table(&s.strategy_agents, "strategy_agents")?,
+            share_level(
+                s,
                 "width=64",
                 &["direct"],
                 Phase::Late,
-            ));
-            need(&v, "width-64")?;
-            level_of(
-                &v,
                 (0.70, 0.70, SHARE),
-                Some(phase_episodes(Phase::Late)),
                 2,
             )
         },
@@ -1464,17 +1456,12 @@ fn strategies(r: &mut Rows) {
             "≈0",
         ),
         |s| {
-            let v = values(&strategy_share(
-                table(&s.strategy_agents, "strategy_agents")?,
+            share_level(
+                s,
                 "width=64",
                 &["circling", "stuck"],
                 Phase::Late,
-            ));
-            need(&v, "width-64")?;
-            level_of(
-                &v,
                 (0.0, 0.0, 2.0 * SHARE),
-                Some(phase_episodes(Phase::Late)),
                 2,
             )
         },
@@ -2217,7 +2204,11 @@ fn cause(f: &Finding) -> Option<Cause> {
             "K.7" | "K.8" if claim.contains("direction") => ours(
                 "direction maps pool the rim and random start sets (this project's default `direction_combine: pooled`, chosen against §K.7 on the reduced study, docs/representation.md)",
             ),
-            _ => None,
+            _ => theirs(
+                "none measured yet: no measurement of this project points at a cause; the row's \
+                 interval says how far from the paper it lies"
+                    .into(),
+            ),
         },
         _ => None,
     }

@@ -24,6 +24,24 @@ pub fn phase_values(curves: &SmoothedCurves, after: f64) -> Option<(u64, Vec<f64
     ))
 }
 
+/// §K.4's Fig. 8 as read off the paper: (task, early median, early significance, late median,
+/// late significance); "n.s." or the stars and the direction ("*** worse").
+pub const PAPER_FIG8: [(&str, &str, &str, &str, &str); 13] = [
+    ("Control", "103", "—", "70", "—"),
+    ("AD (E)", "115", "n.s.", "44", "*** better"),
+    ("AD (N)", "125", "n.s.", "60", "n.s."),
+    ("AD (N/E)", "118", "n.s.", "60", "n.s."),
+    ("GD", "107", "n.s.", "62", "n.s."),
+    ("TP", "110", "n.s.", "73", "n.s."),
+    ("LR (E)", "130", "n.s.", "48", "n.s."),
+    ("LR (N)", "168", "*** worse", "45", "** better"),
+    ("LR (N/E)", "165", "** worse", "45", "** better"),
+    ("QP", "185", "*** worse", "47", "** better"),
+    ("FW", "165", "** worse", "47", "** better"),
+    ("RD", "127", "n.s.", "68", "n.s."),
+    ("RE", "85", "* better", "65", "n.s."),
+];
+
 /// The paper's significance stars: `*` p < 0.05, `**` p < 0.01, `***` p < 0.001, else empty.
 pub fn stars(p: f64) -> &'static str {
     if p < 0.001 {

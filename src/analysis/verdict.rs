@@ -252,19 +252,6 @@ pub fn effect(a: &[f64], b: &[f64]) -> Option<Effect> {
     })
 }
 
-/// §F.1's stars for a p value ("" when not significant).
-pub fn stars(p: f64) -> &'static str {
-    if p < 0.001 {
-        "***"
-    } else if p < 0.01 {
-        "**"
-    } else if p < 0.05 {
-        "*"
-    } else {
-        "n.s."
-    }
-}
-
 /// A difference claim: `d` is the effect signed so that positive is the paper's direction.
 pub fn difference(d: Interval, margin: f64) -> Verdict {
     if d.lo > 0.0 {

@@ -10,7 +10,7 @@ use crate::analysis::curves::{
     by_condition, smooth_by_condition, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
 };
 use crate::analysis::performance::{
-    phase_tests, phase_values, Comparison, Effect, EARLY, LATE, PHASES,
+    phase_tests, phase_values, Comparison, Effect, EARLY, LATE, PAPER_FIG8, PHASES,
 };
 use crate::analysis::stats::{mean, median, sample_sd};
 use crate::pipeline::stage::TableDecl;
@@ -201,22 +201,6 @@ pub fn boxes(agents: &[&Agents], rows: &[TestRow], phase: &str) -> Vec<BoxItem> 
         .collect()
 }
 
-/// §K.4: (task, early median, early significance, late median, late significance).
-const PAPER: [(&str, &str, &str, &str, &str); 13] = [
-    ("Control", "103", "—", "70", "—"),
-    ("AD (E)", "115", "n.s.", "44", "*** better"),
-    ("AD (N)", "125", "n.s.", "60", "n.s."),
-    ("AD (N/E)", "118", "n.s.", "60", "n.s."),
-    ("GD", "107", "n.s.", "62", "n.s."),
-    ("TP", "110", "n.s.", "73", "n.s."),
-    ("LR (E)", "130", "n.s.", "48", "n.s."),
-    ("LR (N)", "168", "*** worse", "45", "** better"),
-    ("LR (N/E)", "165", "** worse", "45", "** better"),
-    ("QP", "185", "*** worse", "47", "** better"),
-    ("FW", "165", "** worse", "47", "** better"),
-    ("RD", "127", "n.s.", "68", "n.s."),
-    ("RE", "85", "* better", "65", "n.s."),
-];
 
 /// "** worse" / "n.s." / "—" for a row, as the paper's table words it.
 pub fn significance(r: &TestRow) -> String {
@@ -250,7 +234,7 @@ fn comparison_html(rows: &[TestRow]) -> String {
         let late = rows
             .iter()
             .find(|r| r.phase == "late" && r.group == e.group);
-        let paper = PAPER.iter().find(|p| p.0 == e.group);
+        let paper = PAPER_FIG8.iter().find(|p| p.0 == e.group);
         let cell = |r: Option<&TestRow>| {
             r.map_or(("–".to_string(), "–".to_string()), |r| {
                 (format!("{:.0}", median(&r.values)), significance(r))
