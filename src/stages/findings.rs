@@ -101,7 +101,7 @@ impl Kind for Findings {
     ) -> Result<StageOutput, StageError> {
         let mut e = Evidence::default();
         let mut sources = Vec::new();
-        let mut links: Vec<(StudyId, String)> = Vec::new();
+        let mut links: Vec<Link> = Vec::new();
         for input in ctx.inputs {
             let group_by = input
                 .params
@@ -133,9 +133,14 @@ impl Kind for Findings {
                     input.id
                 )));
             }
-            *slot = Some(read_study(input, group_by)?);
+            let (study, drawn) = read_study(input, group_by)?;
+            *slot = Some(study);
             sources.push((input.id.clone(), input.key.clone()));
-            links.push((id, published_folder(input)));
+            links.push(Link {
+                study: id,
+                folder: published_folder(input),
+                drawn,
+            });
         }
         let rows = findings(&e);
         let markdown = page(&params.title, ctx.pipeline, &rows, &sources);
@@ -185,8 +190,16 @@ fn published_folder(input: &InputInstance) -> String {
     }
 }
 
-/// One report's tables, each read through its schema when the figure that makes it was drawn.
-fn read_study(input: &InputInstance, group_by: &str) -> Result<Study, StageError> {
+/// Where a study's report is published and which of its figures it drew (the rows link there).
+struct Link {
+    study: StudyId,
+    folder: String,
+    drawn: Vec<String>,
+}
+
+/// One report's tables, each read through its schema when the figure that makes it was drawn,
+/// and the figures it drew.
+fn read_study(input: &InputInstance, group_by: &str) -> Result<(Study, Vec<String>), StageError> {
     let index = FigureIndex::from_table(&input.table(FigureIndex::NAME)?)
         .map_err(|e| schema_error(input, e))?;
     let read = |name: &str, figure: &str| -> Result<Result<Table, String>, StageError> {
@@ -221,7 +234,11 @@ fn read_study(input: &InputInstance, group_by: &str) -> Result<Study, StageError
             Ok(t) => from(&t).map(Ok).map_err(|e| schema_error(input, e)),
         }
     }
-    Ok(Study {
+    let drawn = (0..index.figure.len())
+        .filter(|&k| index.status[k] == "drawn")
+        .map(|k| index.figure[k].clone())
+        .collect();
+    let study = Study {
         curve_agents: parse(input, read("curve_agents", "fig04")?, CurveAgents::from_table)?,
         aux_loss_agents: parse(
             input,
@@ -254,7 +271,8 @@ fn read_study(input: &InputInstance, group_by: &str) -> Result<Study, StageError
             read("representation_agents", "fig13")?,
             RepresentationAgents::from_table,
         )?,
-    })
+    };
+    Ok((study, drawn))
 }
 
 fn schema_error(input: &InputInstance, e: TableError) -> StageError {
@@ -442,7 +460,7 @@ fn escape(s: &str) -> String {
 /// The findings as an HTML page: the tally, the causes in our code, the rules, and one table
 /// with verdict colours, filters by verdict and section, and each claim linked to the figure
 /// (in its report's published page) it reads.
-fn html_page(title: &str, pipeline: &str, rows: &[Finding], links: &[(StudyId, String)]) -> String {
+fn html_page(title: &str, pipeline: &str, rows: &[Finding], links: &[Link]) -> String {
     let mut h = format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{t}</title>\n<style>\
 body{{font-family:sans-serif;margin:1.5em;max-width:110em}}table{{border-collapse:collapse;font-size:0.85em}}\
@@ -499,10 +517,13 @@ td.v{{font-weight:bold;white-space:nowrap}}.confirmed{{background:#d7f0d2}}.cons
         } else {
             r.section
         };
-        let claim = match links.iter().find(|(s, _)| *s == r.study) {
-            Some((_, folder)) => format!(
+        let link = links
+            .iter()
+            .find(|l| l.study == r.study && l.drawn.iter().any(|f| f == r.figure));
+        let claim = match link {
+            Some(l) => format!(
                 "<a href=\"../{}/index.html#{}\">{}</a>",
-                escape(folder),
+                escape(&l.folder),
                 r.figure,
                 escape(&r.claim)
             ),
@@ -604,7 +625,8 @@ mod tests {
     #[test]
     fn a_renamed_column_is_an_error_naming_the_report_table_and_column() {
         let dir = tempfile::tempdir().unwrap();
-        let good = read_study(&batch_report(dir.path(), None), "batch_size").unwrap();
+        let (good, drawn) = read_study(&batch_report(dir.path(), None), "batch_size").unwrap();
+        assert_eq!(drawn, ["fig04"]);
         let c = good.curve_agents.as_ref().expect("curve_agents read");
         // Groups become the paper's names; a figure not in the index is no data, with its reason.
         assert_eq!(c.group[0], "batch_size=1600");
@@ -644,9 +666,17 @@ mod tests {
         let ours_at = md.find("the classifier (1 rows").expect("our cause listed");
         assert!(ours_at < md.find("## §K.4").unwrap());
         assert!(md.contains("## Beyond the paper (not in the tally)"));
-        let html = html_page("T", "paper", &rows, &[(StudyId::Aux1600, "report/batch=1600".into())]);
+        let link = |drawn: &[&str]| Link {
+            study: StudyId::Aux1600,
+            folder: "report/batch=1600".into(),
+            drawn: drawn.iter().map(|f| f.to_string()).collect(),
+        };
+        let html = html_page("T", "paper", &rows, &[link(&["fig08"])]);
         assert!(html.contains("<a href=\"../report/batch=1600/index.html#fig08\">FW vs control"));
         assert!(html.contains("class=\"v contradicted\""));
+        // A figure the report did not draw has no section to link to.
+        let unlinked = html_page("T", "paper", &rows, &[link(&["fig04"])]);
+        assert!(!unlinked.contains("index.html#fig08"));
         assert_eq!(html.matches("<tr data-v=").count(), 3);
     }
 }
