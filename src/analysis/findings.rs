@@ -2186,14 +2186,14 @@ fn cause(f: &Finding) -> Option<Cause> {
             "K.3" if claim.starts_with("TP") => theirs(
                 "the TP target (the fraction of the episode left) spreads out as episodes shorten, so its loss floor — the target's variance — rises over training; target, head and loss match the original code (scripts/tp_loss_bounds.py)".into(),
             ),
-            "K.3" if NUMERICAL.iter().any(|n| claim.starts_with(n)) => ours(
-                "the numerical heads' loss path (the experiment code's old auxiliary path, §B.4) is not yet replayed against a recorded update of the original (issue 30); the loss is measured on each agent's own trajectories",
+            "K.3" if NUMERICAL.iter().any(|n| claim.starts_with(n)) => theirs(
+                "not the update: the numerical heads' update, loss form and targets replay the original's within 1e-5 (tests/fixtures/golden-update: GD, AD (N/E), TP); the loss is measured on each agent's own trajectories, so its end level follows the behaviour it reached".into(),
             ),
             "K.3" => theirs(
                 "the loss is measured on each agent's own trajectories, so its end level follows the behaviour the agent reached".into(),
             ),
             "K.6" if NUMERICAL.iter().any(|n| claim.starts_with(n)) => ours(
-                "the numerical heads' loss path (the experiment code's old auxiliary path, §B.4), whose gradient the probe takes, is not yet replayed against a recorded update of the original (issue 30)",
+                "not the update (it replays the original's within 1e-5, issue 30's fixtures): the gradient probe's own auxiliary-loss code (src/agent/probe.rs) is checked against no recording of the original's §H.2 script — the next place to look",
             ),
             "K.7" | "K.8" if claim.contains("first checkpoint") => theirs(
                 "at the first checkpoint the untrained agents score at the noise baseline of the map lattice under every map choice measured (docs/representation.md); the paper's dip is not reproduced by any of them".into(),

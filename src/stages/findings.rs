@@ -79,8 +79,9 @@ impl Kind for Findings {
     /// cosine; FW+QP from Fig. 15's table. 3: a claim that does not hold says its likely reason.
     /// 4: the first-checkpoint dip's reason says where the dip is. 5: four verdicts that can fail
     /// (confirmed / consistent / inconclusive / contradicted) from per-agent tables, provenance
-    /// of every row, each claim counted once, the claims the text makes, an HTML page.
-    const VERSION: u32 = 5;
+    /// of every row, each claim counted once, the claims the text makes, an HTML page. 6: a
+    /// contradicted row with no measured cause says so; rows link only to figures the report drew.
+    const VERSION: u32 = 6;
     const ABOUT: &'static str =
         "the paper's claims (§K) judged from the report stages' tables: confirmed / consistent / inconclusive / contradicted";
     const INPUT_KINDS: &'static [&'static str] = &["report"];
