@@ -774,8 +774,14 @@ impl Trainer {
 
     /// Collects one rollout with the current weights but the given `T × N` actions and moves on to
     /// the next, without a PPO update: replays a rollout recorded by the reference, whose weights the
-    /// caller sets in [`Trainer::params`] before each call.
-    pub fn replay_rollout(&mut self, actions: &[u8]) -> Result<&Storage, ConfigError> {
+    /// caller sets in [`Trainer::params`] before each call. `start_hidden` (`N × width`) replaces the
+    /// hidden states the rollout starts from, carried over from the previous one: the caller passes
+    /// the recorded ones when the previous rollout was not replayed with the weights that ran it.
+    pub fn replay_rollout(
+        &mut self,
+        actions: &[u8],
+        start_hidden: Option<&[f32]>,
+    ) -> Result<&Storage, ConfigError> {
         let (n, t) = (self.config.envs, self.config.num_steps);
         if actions.len() != n * t || actions.iter().any(|&a| usize::from(a) >= self.dims.2) {
             return Err(ConfigError {
@@ -789,6 +795,16 @@ impl Trainer {
         }
         if self.update > 0 {
             self.roll.advance();
+        }
+        if let Some(h) = start_hidden {
+            let w = self.dims.1;
+            if h.len() != n * w {
+                return Err(ConfigError {
+                    field: "start_hidden",
+                    message: format!("expected {n} × {w} values, got {}", h.len()),
+                });
+            }
+            self.roll.hidden[..n * w].copy_from_slice(h);
         }
         self.collect_rollout(ActionSource::Given(actions));
         self.update += 1;

@@ -178,9 +178,12 @@ fn natural_key(s: &str) -> Vec<(String, u64)> {
 
 impl NameMap {
     /// Reads the model from a state_dict: width from the GRU, auxiliary heads from the tensors that
-    /// are not part of the trunk (grouped by prefix, in natural order). A head with one output is
-    /// numeric; with `d ≥ 2` outputs it is a `d`-class categorical head. Which task a head predicts
-    /// does not change the update, so heads get a task of their kind for naming only.
+    /// are not part of the trunk (grouped by prefix, in natural order). A head is what the
+    /// reference's module is: a plain `Linear` (`base.auxiliaryK.weight`, the numeric heads of
+    /// FlexBase and FlexBaseAux) with one output is numeric; a `Categorical` distribution
+    /// (`base.auxiliaryK.linear.weight`) with `d ≥ 2` outputs is a `d`-class categorical head. Which
+    /// task a head predicts does not change the update, so heads get a task of their kind for
+    /// naming only.
     fn from_state_dict(params: &Value, path: &str) -> Result<NameMap, ReplayError> {
         let obj = params.as_object().ok_or_else(|| ReplayError {
             field: path.into(),
@@ -228,19 +231,27 @@ impl NameMap {
                     )
                 }
             };
-            let head = if outputs == 1 {
-                AuxHead {
+            let head = match (prefix.ends_with(".linear"), outputs) {
+                (false, 1) => AuxHead {
                     task: AuxTask::GoalDistance,
                     kind: HeadKind::Numeric,
-                }
-            } else {
-                AuxHead {
+                },
+                (true, 2..) => AuxHead {
                     task: if outputs == 2 {
                         AuxTask::LeftRight(Side::East)
                     } else {
                         AuxTask::FacedWall
                     },
                     kind: HeadKind::Categorical(outputs),
+                },
+                (linear, _) => {
+                    return err(
+                        format!("{path}.{wname}"),
+                        format!(
+                            "{outputs} outputs of a {} head: this project's heads are numeric with one output (a Linear) or categorical with at least two classes (a Categorical's `.linear`)",
+                            if linear { "categorical" } else { "linear" }
+                        ),
+                    )
                 }
             };
             heads.push(head);
@@ -309,7 +320,9 @@ impl NameMap {
 #[derive(Debug, Clone, Default)]
 struct Argv {
     flags: Vec<String>,
-    kwargs: Vec<(String, String)>,
+    /// `(flag, key, value)` of every `key=value` word, under the `--flag` it follows
+    /// (`--env-kwargs`, `--aux-wrapper-kwargs`, `--nn-base-kwargs`: the reference's `ParseKwargs`).
+    kwargs: Vec<(String, String, String)>,
 }
 
 impl Argv {
@@ -334,11 +347,12 @@ impl Argv {
             })
             .collect();
         let mut kwargs = Vec::new();
+        let mut flag = "";
         for w in &words {
-            if let Some((k, v)) = w.split_once('=') {
-                if !k.starts_with('-') {
-                    kwargs.push((k.to_string(), v.to_string()));
-                }
+            if w.starts_with("--") {
+                flag = w;
+            } else if let Some((k, v)) = w.split_once('=') {
+                kwargs.push((flag.to_string(), k.to_string(), v.to_string()));
             }
         }
         Ok(Argv {
@@ -360,11 +374,31 @@ impl Argv {
         self.flags.iter().any(|w| w == flag)
     }
 
+    /// `key=value` of the environment's constructor (`--env-kwargs`).
     fn kwarg(&self, key: &str) -> Option<&str> {
+        self.kwarg_of("--env-kwargs", key)
+    }
+
+    fn kwarg_of(&self, flag: &str, key: &str) -> Option<&str> {
         self.kwargs
             .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
+            .find(|(f, k, _)| f == flag && k == key)
+            .map(|(_, _, v)| v.as_str())
+    }
+
+    /// A boolean flag of the reference's argparse (`strtobool`, `nargs='?'`): absent → `default`,
+    /// bare → `true`, else its value.
+    fn boolean(&self, flag: &str, default: bool) -> Result<bool, ReplayError> {
+        if !self.has(flag) {
+            return Ok(default);
+        }
+        match self.option(flag).map(str::to_ascii_lowercase).as_deref() {
+            None => Ok(true),
+            Some(w) if w.starts_with("--") => Ok(true),
+            Some("yes" | "true" | "t" | "y" | "1") => Ok(true),
+            Some("no" | "false" | "f" | "n" | "0") => Ok(false),
+            Some(v) => err(format!("argv {flag}"), format!("`{v}` is not a boolean")),
+        }
     }
 
     fn number<T: std::str::FromStr>(&self, flag: &str, default: T) -> Result<T, ReplayError> {
@@ -382,6 +416,77 @@ impl Argv {
         let gamma = self.number("--gamma", 0.99f32)?;
         let lambda = self.number("--gae-lambda", 0.95f32)?;
         Ok((gamma, self.has("--use-gae").then_some(lambda)))
+    }
+}
+
+/// The code base that recorded a file, from its `source.repository`. Files without a `source` were
+/// recorded at `liuandrew/ppo_aux` HEAD (the first fixtures of tests/fixtures/golden-update).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Recorder {
+    /// `liuandrew/training-rl-algo`, the code the paper's experiments ran.
+    TrainingRlAlgo,
+    /// `liuandrew/ppo_aux`, the later revision.
+    PpoAux,
+}
+
+fn recorder(doc: &Value) -> Result<Recorder, ReplayError> {
+    let Some(source) = doc.get("source") else {
+        return Ok(Recorder::PpoAux);
+    };
+    match field(source, "repository", "source")?.as_str() {
+        Some("liuandrew/training-rl-algo") => Ok(Recorder::TrainingRlAlgo),
+        Some("liuandrew/ppo_aux") => Ok(Recorder::PpoAux),
+        other => err(
+            "source.repository",
+            format!("{other:?} is neither liuandrew/training-rl-algo nor liuandrew/ppo_aux"),
+        ),
+    }
+}
+
+/// The environment revision a recording was made with: `training-rl-algo` recordings are taken at
+/// its pre-vectorised environment (commit 06329ab, the one the paper ran), `ppo_aux` ones at HEAD.
+pub fn recorded_revision(doc: &Value) -> Result<Revision, ReplayError> {
+    Ok(match recorder(doc)? {
+        Recorder::TrainingRlAlgo => Revision::Training,
+        Recorder::PpoAux => Revision::PpoAux,
+    })
+}
+
+/// The auxiliary-loss code path of a recorded update (REFERENCE_SPEC §B.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AuxPath {
+    /// training-rl-algo's default (`--use-new-aux` not given): `algo.PPO` over `RolloutStorage`,
+    /// every target of the condition in one tensor, `L = ½·mean` over all its entries — numeric heads
+    /// averaged. The path the paper's numeric tasks (GD, AD, TP) were trained with.
+    Concatenated,
+    /// `PPOAux` over `RolloutStorageAux` (training-rl-algo with `--use-new-aux`; ppo_aux HEAD's
+    /// main.py always): one loss per head, summed — ½·MSE per numeric head, cross-entropy over the
+    /// softmax probabilities per categorical head. The path of the paper's categorical tasks.
+    PerHead,
+}
+
+fn aux_path(doc: &Value, argv: &Argv) -> Result<AuxPath, ReplayError> {
+    Ok(match recorder(doc)? {
+        Recorder::TrainingRlAlgo if !argv.boolean("--use-new-aux", false)? => AuxPath::Concatenated,
+        _ => AuxPath::PerHead,
+    })
+}
+
+/// The heads this project can replay on `aux_path`: its loss averages numeric heads (the
+/// concatenated path) and sums categorical ones (the per-head path), as each path the study trained.
+fn check_heads(spec: &ModelSpec, aux_path: AuxPath, path: &str) -> Result<(), ReplayError> {
+    let numeric = spec.numeric_heads();
+    let categorical = spec.aux_heads.len() - numeric;
+    match aux_path {
+        AuxPath::Concatenated if categorical > 0 => err(
+            path,
+            "a categorical head on training-rl-algo's old auxiliary path (algo.PPO regresses the sampled class with ½·MSE): no condition of the study trained that, and this project does not",
+        ),
+        AuxPath::PerHead if numeric > 1 => err(
+            path,
+            format!("{numeric} numeric heads on the per-head auxiliary path (PPOAux sums their ½·MSE losses): this project averages them, as the old path the paper trained AD (N/E) with"),
+        ),
+        _ => Ok(()),
     }
 }
 
@@ -470,6 +575,7 @@ pub fn replay_updates(doc: &Value, backend: BackendKind) -> Result<Vec<UpdateRep
             field: "hyper.use_clipped_value_loss".into(),
             message: "not a boolean".into(),
         })?;
+    let aux_path = aux_path(doc, &argv)?;
     let updates = updates_of(doc)?;
     let mut out = Vec::new();
     for (k, u) in updates.iter().enumerate() {
@@ -478,6 +584,7 @@ pub fn replay_updates(doc: &Value, backend: BackendKind) -> Result<Vec<UpdateRep
             field(u, "params_before", &path)?,
             &format!("{path}.params_before"),
         )?;
+        check_heads(&names.spec, aux_path, &format!("{path}.params_before"))?;
         let settings = UpdateSettings {
             loss: LossConfig {
                 clip: hyper_f64(hyper, "clip_param")? as f32,
@@ -891,30 +998,35 @@ fn replay_update(
     })
 }
 
-/// One replayed rollout's deviations from the reference.
+/// One replayed rollout's deviations from the reference; `None` where the recording does not hold
+/// that tensor for this update (a long recording may keep the large ones for a few updates only).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RolloutReplay {
     pub update_index: u64,
-    pub max_dobs: f64,
-    pub max_dreward: f64,
+    pub max_dobs: Option<f64>,
+    pub max_dreward: Option<f64>,
     /// Masks are 0 or 1: any difference is an episode boundary in the wrong place.
-    pub mask_mismatches: usize,
-    pub max_dvalue: f64,
-    pub max_dlogp: f64,
-    pub max_dh: f64,
+    pub mask_mismatches: Option<usize>,
+    pub max_dvalue: Option<f64>,
+    pub max_dlogp: Option<f64>,
+    pub max_dh: Option<f64>,
+    /// The auxiliary targets the collection stored (terminal prediction's running mean included).
+    pub max_daux: Option<f64>,
 }
 
 impl RolloutReplay {
     pub fn ok(&self) -> bool {
-        self.mask_mismatches == 0
+        self.mask_mismatches.unwrap_or(0) == 0
             && [
                 self.max_dobs,
                 self.max_dreward,
                 self.max_dvalue,
                 self.max_dlogp,
                 self.max_dh,
+                self.max_daux,
             ]
             .iter()
+            .flatten()
             .all(|d| *d <= TOLERANCE)
     }
 }
@@ -993,6 +1105,7 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
             )
         }
     };
+    c.aux_tasks.extend(recorded_aux_tasks(argv)?);
     c.total_steps = c
         .envs
         .checked_mul(c.num_steps)
@@ -1008,8 +1121,112 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
     Ok(c)
 }
 
-/// Replays a recorded rollout collection: envs seeded as recorded, each update's recorded weights and
-/// actions (auxiliary heads, which do not act, are not needed), normalisation as in training.
+/// A list keyword of the reference's `ParseKwargs` (`[2,2]`, `[0,None]`), `None` as `None`.
+fn int_list(v: &str, field: &str) -> Result<Vec<Option<i64>>, ReplayError> {
+    let inner = v
+        .strip_prefix('[')
+        .and_then(|v| v.strip_suffix(']'))
+        .ok_or_else(|| ReplayError {
+            field: field.into(),
+            message: format!("`{v}` is not a list"),
+        })?;
+    inner
+        .split(',')
+        .map(str::trim)
+        .filter(|w| !w.is_empty())
+        .map(|w| match w {
+            "None" => Ok(None),
+            _ => w.parse().map(Some).map_err(|_| ReplayError {
+                field: field.into(),
+                message: format!("`{w}` in `{v}` is not an integer or None"),
+            }),
+        })
+        .collect()
+}
+
+/// The supervised tasks of a recorded run in the order of their targets: the env's
+/// (`--env-kwargs auxiliary_tasks=… auxiliary_task_args=…`, task ids of `get_auxiliary_output`), then
+/// the vector wrapper's (`--aux-wrapper-kwargs auxiliary_tasks=[0]`: terminal prediction, appended
+/// after the env's targets).
+fn recorded_aux_tasks(argv: &Argv) -> Result<Vec<AuxTask>, ReplayError> {
+    let list = |flag: &str, key: &str| -> Result<Vec<Option<i64>>, ReplayError> {
+        argv.kwarg_of(flag, key)
+            .map_or(Ok(Vec::new()), |v| int_list(v, &format!("argv {key}")))
+    };
+    let side = |arg: Option<i64>| match arg.unwrap_or(0) {
+        0 => Ok(Side::East),
+        1 => Ok(Side::North),
+        2 => Ok(Side::West),
+        3 => Ok(Side::South),
+        a => err("argv auxiliary_task_args", format!("wall {a} is not 0–3")),
+    };
+    let ids = list("--env-kwargs", "auxiliary_tasks")?;
+    let args = list("--env-kwargs", "auxiliary_task_args")?;
+    let mut tasks = Vec::new();
+    for (i, id) in ids.iter().enumerate() {
+        let arg = args.get(i).copied().flatten();
+        tasks.push(match id {
+            Some(2) => AuxTask::AngleDistance(side(arg)?),
+            Some(3) => AuxTask::GoalDistance,
+            Some(4) => AuxTask::FacedWall,
+            Some(5) => AuxTask::LeftRight(side(arg)?),
+            Some(6) => AuxTask::QuadrantPosition,
+            _ => {
+                return err(
+                    "argv auxiliary_tasks",
+                    format!(
+                        "env task {id:?} is not one of the study's (2 AD, 3 GD, 4 FW, 5 LR, 6 QP)"
+                    ),
+                )
+            }
+        });
+    }
+    match argv.kwarg_of("--aux-wrapper-kwargs", "auxiliary_tasks") {
+        None => {}
+        Some("['terminal']") => tasks.push(AuxTask::TerminalPrediction),
+        Some(v) => {
+            for id in int_list(v, "argv --aux-wrapper-kwargs auxiliary_tasks")? {
+                match id {
+                    Some(0) => tasks.push(AuxTask::TerminalPrediction),
+                    _ => {
+                        return err(
+                            "argv --aux-wrapper-kwargs auxiliary_tasks",
+                            format!("wrapper task {id:?} is not 0 (terminal prediction)"),
+                        )
+                    }
+                }
+            }
+        }
+    }
+    Ok(tasks)
+}
+
+fn max_abs_diff_f32(a: &[f32], b: &[f32]) -> f64 {
+    max_abs_diff(
+        a.iter().map(|&x| f64::from(x)),
+        b.iter().map(|&x| f64::from(x)),
+    )
+}
+
+/// A rollout tensor of the given shape if the recording holds it for this update.
+fn optional_tensor(
+    roll: &Value,
+    key: &str,
+    path: &str,
+    shape: &[usize],
+) -> Result<Option<Vec<f32>>, ReplayError> {
+    match roll.get(key) {
+        None => Ok(None),
+        Some(_) => Ok(Some(f32s(&tensor_of_shape(roll, key, path, shape)?))),
+    }
+}
+
+/// Replays a recorded rollout collection: envs seeded as recorded, the recorded actions of every
+/// update, normalisation as in training, and the supervised targets of the recorded condition
+/// (from `argv`, terminal prediction's running mean included). Each update's `rollout.actions` is
+/// required; every other tensor is compared where the update holds it, values, log-probs and
+/// hidden states with the weights of its `params`, which must then be there too (the weights do
+/// not change what the envs do: the actions are given).
 pub fn replay_rollouts(
     doc: &Value,
     revision: Revision,
@@ -1018,83 +1235,110 @@ pub fn replay_rollouts(
     backend.available().map_err(unavailable)?;
     let argv = Argv::read(doc)?;
     let updates = updates_of(doc)?;
-    let mut trainer: Option<Trainer> = None;
+    let width = updates
+        .iter()
+        .enumerate()
+        .find_map(|(k, u)| u.get("params").map(|p| (k, p)))
+        .map(|(k, p)| NameMap::from_state_dict(p, &format!("updates[{k}].params")))
+        .transpose()?
+        .map(|names| names.spec.width)
+        .ok_or_else(|| ReplayError {
+            field: "updates".into(),
+            message: "no update records the weights (`params`) the policy acted with".into(),
+        })?;
+    let mut config = rollout_config(&argv, width, revision)?;
+    config.backend = backend;
+    let spec = config.model_spec();
+    let (n, t, i, w) = (config.envs, config.num_steps, spec.obs_dim, width);
+    // Checked before the envs are built, so a wrong argv costs no memory.
+    if let Some(u) = updates.first() {
+        tensor_of_shape(
+            field(u, "rollout", "updates[0]")?,
+            "actions",
+            "updates[0].rollout",
+            &[t, n, 1],
+        )?;
+    }
+    let mut tr = Trainer::new(config).map_err(|e| ReplayError {
+        field: format!("argv ({})", e.field),
+        message: e.message,
+    })?;
     let mut out = Vec::new();
+    // Whether the previous rollout ran with its recorded weights: else the hidden states it handed
+    // on are this replay's guess, and an update recording its own start states starts from those.
+    let mut carried = true;
     for (k, u) in updates.iter().enumerate() {
         let path = format!("updates[{k}]");
-        let names =
-            NameMap::from_state_dict(field(u, "params", &path)?, &format!("{path}.params"))?;
-        let mut trunk = names.spec.clone();
-        trunk.aux_heads.clear();
-        let trunk_names = NameMap {
-            layout: trunk.layout(),
-            spec: trunk,
-            pairs: names.pairs[..TRUNK.len()].to_vec(),
-        };
-        let params =
-            trunk_names.flatten(field(u, "params", &path)?, &format!("{path}.params"), None)?;
-        let spec = &trunk_names.spec;
         let roll_path = format!("{path}.rollout");
         let roll = field(u, "rollout", &path)?;
-        let (want, _) = read_storage(roll, &roll_path, spec)?;
-        let mismatch = |n: usize, t: usize| {
-            err(
-                format!("{roll_path}.obs"),
-                format!(
-                    "{} envs × {} steps, but argv says {n} × {t}",
-                    want.envs, want.steps
-                ),
-            )
-        };
-        let tr = match &mut trainer {
-            Some(tr) => tr,
-            None => {
-                let mut config = rollout_config(&argv, names.spec.width, revision)?;
-                // Checked before the envs are built, so a wrong argv costs no memory.
-                if (want.envs, want.steps) != (config.envs, config.num_steps) {
-                    return mismatch(config.envs, config.num_steps);
+        let with_params = match u.get("params") {
+            None => false,
+            Some(p) => {
+                let pp = format!("{path}.params");
+                let names = NameMap::from_state_dict(p, &pp)?;
+                let kinds = |s: &ModelSpec| s.aux_heads.iter().map(|h| h.kind).collect::<Vec<_>>();
+                if names.spec.width != w || kinds(&names.spec) != kinds(&spec) {
+                    return err(
+                        pp,
+                        format!(
+                            "width {} with heads {:?}, but argv trains width {w} with heads {:?} ({})",
+                            names.spec.width,
+                            kinds(&names.spec),
+                            kinds(&spec),
+                            spec.aux_heads.iter().map(|h| h.task.name()).collect::<Vec<_>>().join(", ")
+                        ),
+                    );
                 }
-                config.backend = backend;
-                trainer.insert(Trainer::new(config).map_err(|e| ReplayError {
-                    field: format!("argv ({})", e.field),
-                    message: e.message,
-                })?)
+                tr.params = names.flatten(p, &pp, None)?;
+                true
             }
         };
-        if tr.params.len() != params.len() {
+        let actions = tensor_of_shape(roll, "actions", &roll_path, &[t, n, 1])?;
+        let actions: Vec<u8> = actions
+            .iter()
+            .map(|&a| {
+                (a >= 0.0 && a < spec.actions as f64 && a.fract() == 0.0)
+                    .then_some(a as u8)
+                    .ok_or_else(|| ReplayError {
+                        field: format!("{roll_path}.actions"),
+                        message: format!("{a} is not an action index below {}", spec.actions),
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        let obs = optional_tensor(roll, "obs", &roll_path, &[t + 1, n, i])?;
+        let rewards = optional_tensor(roll, "rewards", &roll_path, &[t, n, 1])?;
+        let masks = optional_tensor(roll, "masks", &roll_path, &[t + 1, n, 1])?;
+        let values = optional_tensor(roll, "value_preds", &roll_path, &[t + 1, n, 1])?;
+        let logp = optional_tensor(roll, "action_log_probs", &roll_path, &[t, n, 1])?;
+        let hidden = optional_tensor(roll, "recurrent_hidden_states", &roll_path, &[t + 1, n, w])?;
+        let aux = match (roll.get("auxiliary_truths"), spec.aux_heads.is_empty()) {
+            (None, _) | (Some(_), true) => None,
+            (Some(_), false) => Some(read_aux_truths(roll, &roll_path, &spec, t, n)?),
+        };
+        if !with_params && (values.is_some() || logp.is_some() || hidden.is_some()) {
             return err(
                 format!("{path}.params"),
-                "the network's width changed between updates",
+                "missing: values, log-probs and hidden states are compared with the weights that computed them",
             );
         }
-        tr.params = params;
-        let (n, t) = (tr.config.envs, tr.config.num_steps);
-        if (want.envs, want.steps) != (n, t) {
-            return mismatch(n, t);
-        }
-        let got = tr.replay_rollout(&want.actions).map_err(|e| ReplayError {
-            field: format!("{roll_path}.actions"),
-            message: e.message,
-        })?;
-        let d = |a: &[f32], b: &[f32]| {
-            max_abs_diff(
-                a.iter().map(|&x| f64::from(x)),
-                b.iter().map(|&x| f64::from(x)),
-            )
-        };
+        let start = hidden.as_ref().filter(|_| !carried).map(|h| &h[..n * w]);
+        let got = tr
+            .replay_rollout(&actions, start)
+            .map_err(|e| ReplayError {
+                field: format!("{roll_path}.actions"),
+                message: e.message,
+            })?;
+        carried = with_params;
         out.push(RolloutReplay {
             update_index: update_index(u, &path)?,
-            max_dobs: d(&got.obs, &want.obs),
-            max_dreward: d(&got.rewards, &want.rewards),
-            mask_mismatches: got
-                .masks
-                .iter()
-                .zip(&want.masks)
-                .filter(|(a, b)| a != b)
-                .count(),
-            max_dvalue: d(&got.values[..t * n], &want.values[..t * n]),
-            max_dlogp: d(&got.log_probs, &want.log_probs),
-            max_dh: d(&got.hidden, &want.hidden),
+            max_dobs: obs.map(|o| max_abs_diff_f32(&got.obs, &o)),
+            max_dreward: rewards.map(|r| max_abs_diff_f32(&got.rewards, &r)),
+            mask_mismatches: masks
+                .map(|m| got.masks.iter().zip(&m).filter(|(a, b)| a != b).count()),
+            max_dvalue: values.map(|v| max_abs_diff_f32(&got.values[..t * n], &v[..t * n])),
+            max_dlogp: logp.map(|l| max_abs_diff_f32(&got.log_probs, &l)),
+            max_dh: hidden.map(|h| max_abs_diff_f32(&got.hidden, &h)),
+            max_daux: aux.map(|a| max_abs_diff_f32(&got.aux_targets, &a)),
         });
     }
     Ok(out)

@@ -4,7 +4,7 @@
 use super::exit;
 use crate::cli::env::parse_revision;
 use anyhow::{Context, Result};
-use mwm_pipe::agent::replay::{replay_rollouts, replay_updates, TOLERANCE};
+use mwm_pipe::agent::replay::{recorded_revision, replay_rollouts, replay_updates, TOLERANCE};
 use mwm_pipe::agent::BackendKind;
 use mwm_pipe::maze::Revision;
 use std::path::{Path, PathBuf};
@@ -56,18 +56,24 @@ pub fn update(args: UpdateArgs) -> Result<ExitCode> {
 }
 
 /// Replay rollout collections recorded from the reference: envs seeded as recorded, the recorded
-/// weights and actions; exit 0 iff observations, rewards, values, log-probs and hidden states
-/// are within 1e-5 and every mask agrees.
+/// weights and actions; exit 0 iff observations, rewards, values, log-probs, hidden states and
+/// auxiliary targets are within 1e-5 and every mask agrees (each where the recording holds it).
 #[derive(clap::Args)]
 pub struct RolloutArgs {
     #[arg(required = true)]
     files: Vec<PathBuf>,
-    /// Environment code revision of the recording (the fixtures were recorded at ppo_aux HEAD).
-    #[arg(long, default_value = "ppo_aux", value_parser = parse_revision)]
-    revision: Revision,
+    /// Environment code revision of the recording; by default the one its `source` names
+    /// (training-rl-algo → training, none or ppo_aux → ppo_aux).
+    #[arg(long, value_parser = parse_revision)]
+    revision: Option<Revision>,
     /// native, or tch (libtorch: needs a build with `--features tch`).
     #[arg(long, default_value = "native")]
     backend: BackendKind,
+}
+
+/// A compared value with `digits` decimals, `—` where the recording does not hold it.
+fn shown(d: Option<f64>, digits: usize) -> String {
+    d.map_or_else(|| "—".into(), |d| format!("{d:.digits$e}"))
 }
 
 pub fn rollout(args: RolloutArgs) -> Result<ExitCode> {
@@ -78,23 +84,28 @@ pub fn rollout(args: RolloutArgs) -> Result<ExitCode> {
     } = args;
     backend.available()?;
     let mut k = 0usize;
-    let mut worst = [0.0f64; 5];
+    let mut worst = [None::<f64>; 6];
     let mut ok = true;
     for file in &files {
         let doc = read_json(file)?;
+        let revision = match revision {
+            Some(r) => r,
+            None => recorded_revision(&doc).with_context(|| format!("{}", file.display()))?,
+        };
         let replays = replay_rollouts(&doc, revision, backend)
             .with_context(|| format!("{}", file.display()))?;
         for r in replays {
             println!(
-                "{} rollout {:>4}: |Δobs| {:.2e}  |Δreward| {:.2e}  |Δvalue| {:.2e}  |Δlogp| {:.2e}  |Δh| {:.2e}  mask mismatches {}  {}",
+                "{} rollout {:>4}: |Δobs| {}  |Δreward| {}  |Δvalue| {}  |Δlogp| {}  |Δh| {}  |Δaux| {}  mask mismatches {}  {}",
                 file.display(),
                 r.update_index,
-                r.max_dobs,
-                r.max_dreward,
-                r.max_dvalue,
-                r.max_dlogp,
-                r.max_dh,
-                r.mask_mismatches,
+                shown(r.max_dobs, 2),
+                shown(r.max_dreward, 2),
+                shown(r.max_dvalue, 2),
+                shown(r.max_dlogp, 2),
+                shown(r.max_dh, 2),
+                shown(r.max_daux, 2),
+                r.mask_mismatches.map_or_else(|| "—".into(), |m| m.to_string()),
                 if r.ok() { "ok" } else { "MISMATCH" }
             );
             k += 1;
@@ -104,14 +115,18 @@ pub fn rollout(args: RolloutArgs) -> Result<ExitCode> {
                 r.max_dvalue,
                 r.max_dlogp,
                 r.max_dh,
+                r.max_daux,
             ]) {
-                *w = w.max(d);
+                *w = match (*w, d) {
+                    (Some(a), Some(b)) => Some(a.max(b)),
+                    (a, b) => a.or(b),
+                };
             }
             ok &= r.ok();
         }
     }
-    let [o, rw, v, l, h] = worst;
-    println!("replayed {k} rollouts, max |Δobs| = {o:.3e}, max |Δreward| = {rw:.3e}, max |Δvalue| = {v:.3e}, max |Δlogp| = {l:.3e}, max |Δh| = {h:.3e} (tolerance {TOLERANCE:e})");
+    let [o, rw, v, l, h, a] = worst.map(|d| shown(d, 3));
+    println!("replayed {k} rollouts, max |Δobs| = {o}, max |Δreward| = {rw}, max |Δvalue| = {v}, max |Δlogp| = {l}, max |Δh| = {h}, max |Δaux| = {a} (tolerance {TOLERANCE:e})");
     Ok(exit(ok))
 }
 
