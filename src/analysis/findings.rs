@@ -513,7 +513,7 @@ fn level_of(
         ours: fmt_interval(&i, digits),
         n: values.len().to_string(),
         test: format!(
-            "95 % {} vs paper ± {tol} = [{:.digits$}, {:.digits$}]",
+            "95 % {} vs paper ± {tol:.digits$} = [{:.digits$}, {:.digits$}]",
             if episodes.is_some() {
                 "t interval in [0, 1] (≥ Wilson of the episodes)"
             } else {
