@@ -20,7 +20,12 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            // Good input whose output could not be written (a full disk) is 1, as in `run`.
+            if e.chain().any(|c| c.is::<cli::output::WriteFailed>()) {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
         }
     }
 }

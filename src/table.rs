@@ -645,13 +645,26 @@ impl Table {
             .build();
         let tmp = temp_name(path);
         let guard = crate::interrupt::register(tmp.clone());
+        // An I/O failure (a full disk) is reported with the system's message, not as the Parquet
+        // writer wraps it (`External: …`, `fail to get inner writer: "…"`).
+        let first_io_error = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+        let seen = first_io_error.clone();
         let written = (|| {
-            let file = std::fs::File::create(&tmp)?;
-            let mut writer = ArrowWriter::try_new(file, schema, Some(props))?;
-            writer.write(&batch)?;
-            writer.into_inner()?.sync_all()?;
-            Ok::<(), Box<dyn std::error::Error>>(())
-        })();
+            let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
+            let file = Recording { file, seen };
+            let parquet = |e: parquet::errors::ParquetError| e.to_string();
+            let mut writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(parquet)?;
+            writer.write(&batch).map_err(parquet)?;
+            let file = writer.into_inner().map_err(parquet)?;
+            file.file.sync_all().map_err(|e| e.to_string())
+        })()
+        .map_err(|message| {
+            first_io_error
+                .lock()
+                .ok()
+                .and_then(|e| e.clone())
+                .unwrap_or(message)
+        });
         let done = match written {
             Ok(()) => guard.finish(|| std::fs::rename(&tmp, path).map_err(|e| io(&e))),
             Err(e) => Err(io(&e)),
@@ -791,6 +804,35 @@ fn catch_quietly<T>(f: impl FnOnce() -> T) -> Result<T, String> {
             .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
             .unwrap_or_else(|| "a panic without a message".into())
     })
+}
+
+/// A file that remembers the first I/O error written through it.
+struct Recording {
+    file: std::fs::File,
+    seen: std::sync::Arc<std::sync::Mutex<Option<String>>>,
+}
+
+impl Recording {
+    fn note<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r {
+            if let Ok(mut seen) = self.seen.lock() {
+                seen.get_or_insert_with(|| e.to_string());
+            }
+        }
+        r
+    }
+}
+
+impl Write for Recording {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.file.write(buf);
+        self.note(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.file.flush();
+        self.note(r)
+    }
 }
 
 /// A temporary name beside `path`, unique to this process and call.

@@ -121,8 +121,11 @@ fn render(args: RenderArgs) -> Result<ExitCode> {
         y: args.y,
         theta: args.theta,
     };
-    mwm_pipe::report::arena::render(args.variant, pose, &args.out)
-        .with_context(|| format!("rendering {}", args.variant))?;
+    let target = crate::cli::output::output_file("--out", &args.out)?;
+    crate::cli::output::written(
+        mwm_pipe::report::arena::render(args.variant, pose, &target)
+            .with_context(|| format!("rendering {}", args.variant)),
+    )?;
     println!("wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }

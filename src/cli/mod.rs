@@ -6,6 +6,7 @@ pub mod bench;
 pub mod env;
 pub mod exec;
 pub mod gc;
+pub mod output;
 pub mod params;
 pub mod pipeline;
 pub mod plan;

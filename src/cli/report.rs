@@ -129,6 +129,16 @@ fn draw_what_exists(p: &mut mwm_pipe::pipeline::Pipeline, dirs: &Dirs) -> Vec<St
 
 fn curves(args: CurvesArgs) -> Result<ExitCode> {
     let CurvesArgs { series, out, title } = args;
+    let inputs: Vec<std::path::PathBuf> = series
+        .iter()
+        .filter_map(|spec| spec.split_once('='))
+        .flat_map(|(_, dirs)| dirs.split(','))
+        .map(|dir| std::path::Path::new(dir).join("episodes.parquet"))
+        .collect();
+    let named: Vec<(&str, &std::path::Path)> =
+        inputs.iter().map(|p| ("--series", p.as_path())).collect();
+    crate::cli::output::refuse_overwrites(&named, &[("--out", &out)])?;
+    let target = crate::cli::output::output_file("--out", &out)?;
     use mwm_pipe::analysis::curves::{smooth, EpisodeSeries, PAPER_ALPHA, PAPER_SPACING};
     use mwm_pipe::table::Table;
     let mut smoothed = Vec::new();
@@ -168,7 +178,13 @@ fn curves(args: CurvesArgs) -> Result<ExitCode> {
             dashed: false,
         })
         .collect();
-    mwm_pipe::report::curves::render(&plotted, &title, mwm_pipe::report::curves::SIZE, 14, &out)?;
+    crate::cli::output::written(mwm_pipe::report::curves::render(
+        &plotted,
+        &title,
+        mwm_pipe::report::curves::SIZE,
+        14,
+        &target,
+    ))?;
     println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -46,6 +46,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .to_config()
         .map_err(|e| anyhow::anyhow!("--set {}: {e}", e.field))?;
     config.backend.available()?;
+    crate::cli::output::output_folder("--out", &out)?;
     mwm_pipe::agent::set_torch_threads(1);
     if !seeds.is_empty() {
         let configs: Vec<PpoConfig> = seeds
@@ -61,7 +62,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         progress.finish();
         for (seed, run) in seeds.iter().zip(&runs) {
             let dir = out.join(format!("seed={seed}"));
-            run.write(&dir)?;
+            crate::cli::output::written(run.write(&dir))?;
             let last = mwm_pipe::agent::run::final_mean_length(&run.episodes, 100_000)?;
             println!(
                 "seed {seed}: mean episode length over the last 100k steps: {last:.1}; tables in {}",
@@ -74,7 +75,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         super::progress::CliProgress::new(&format!("train seed {}", config.seed), quiet);
     let run = mwm_pipe::agent::run::train(&config, &mut progress)?;
     progress.finish();
-    run.write(&out)?;
+    crate::cli::output::written(run.write(&out))?;
     let last = mwm_pipe::agent::run::final_mean_length(&run.episodes, 100_000)?;
     println!(
         "trained {} updates ({} env steps) at {:.0} steps/s; mean episode length over the last 100k steps: {:.1}; tables in {}",

@@ -2,6 +2,7 @@
 //! (`--arena circle`).
 
 use super::refuse_overwrites;
+use crate::cli::output::{output_file, written};
 use anyhow::{Context, Result};
 use mwm_pipe::analysis::animal::{classify_timed_track, AnimalStrategy, Pool};
 use mwm_pipe::analysis::classify::{confusion, LabelledSet};
@@ -140,7 +141,7 @@ fn classify(args: Args) -> Result<ExitCode> {
                 Column::F64(labelled.iter().map(|(f, _)| f.values()[k]).collect()),
             );
         }
-        t.write_parquet(path)?;
+        written(t.write_parquet(&output_file("--features", path)?))?;
     }
     if let Some(out) = out {
         let result = Table::new("strategies")
@@ -171,7 +172,7 @@ fn classify(args: Args) -> Result<ExitCode> {
                 Column::F64(labelled.iter().map(|(_, l)| l.confidence).collect()),
             )
             .with_meta("method", method.name());
-        result.write_parquet(out)?;
+        written(result.write_parquet(&output_file("--out", out)?))?;
         println!(
             "{} episodes classified into {}",
             episodes.len(),
@@ -257,7 +258,8 @@ fn classify_animal(
     }
     let policy = missing.name();
     if let Some(out) = out {
-        Table::new("strategies")
+        let target = output_file("--out", out)?;
+        let table = Table::new("strategies")
             .with("episode", Column::I64(cols.0))
             .with("class", Column::Str(cols.1))
             .with("spatial", Column::Bool(cols.2))
@@ -269,8 +271,8 @@ fn classify_animal(
             .with_meta("missing.interpolated", repairs.interpolated.to_string())
             .with_meta("missing.untimed", repairs.untimed.to_string())
             .with_meta("missing.outside", repairs.outside.to_string())
-            .with_meta("missing.tracks", repairs.tracks.to_string())
-            .write_parquet(out)?;
+            .with_meta("missing.tracks", repairs.tracks.to_string());
+        written(table.write_parquet(&target))?;
     }
     if repairs != Repairs::default() {
         eprintln!(

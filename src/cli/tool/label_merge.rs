@@ -1,6 +1,7 @@
 //! `mwm-pipe tool label-merge`.
 
 use super::refuse_overwrites;
+use crate::cli::output::{output_file, output_folder, written};
 use anyhow::{Context, Result};
 use mwm_pipe::analysis::labels;
 use mwm_pipe::analysis::strategy::Strategy;
@@ -38,6 +39,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .flat_map(|(e, l)| [("sample", e.as_path()), ("sample", l.as_path())])
         .collect();
     let (episodes_out, labels_out) = (out.join("episodes.parquet"), out.join("labels.csv"));
+    output_folder("--out", &out)?;
     refuse_overwrites(&named, &[("--out", &episodes_out), ("--out", &labels_out)])?;
     let mut parts = Vec::new();
     for dir in &samples {
@@ -46,9 +48,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
         parts.push((t, l));
     }
     let (table, rows) = labels::merge(&parts)?;
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    table.write_parquet(&episodes_out)?;
-    write_atomic(&labels_out, labels::labels_csv(&rows).as_bytes())?;
+    written(
+        std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display())),
+    )?;
+    written(table.write_parquet(&output_file("--out", &episodes_out)?))?;
+    let labels_at = output_file("--out", &labels_out)?;
+    written(
+        write_atomic(&labels_at, labels::labels_csv(&rows).as_bytes())
+            .with_context(|| format!("cannot write {}", labels_at.display())),
+    )?;
     let mut counts = [0usize; 5];
     for r in &rows {
         counts[r.strategy.index()] += 1;

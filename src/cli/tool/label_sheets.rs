@@ -1,6 +1,7 @@
 //! `mwm-pipe tool label-sheets`.
 
 use super::refuse_overwrites;
+use crate::cli::output::{output_file, output_folder, written};
 use anyhow::{Context, Result};
 use mwm_pipe::analysis::images::{contact_sheet, trajectory_image, Image};
 use mwm_pipe::analysis::labels;
@@ -56,6 +57,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .map(|f| ("--trajectories", f.as_path()))
         .chain(exclude.iter().map(|f| ("--exclude", f.as_path())))
         .collect();
+    output_folder("--out", &out)?;
     refuse_overwrites(&inputs, &[("--out", &sample_path)])?;
     let mut tables = Vec::new();
     for f in &files {
@@ -85,7 +87,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let sample = labels::sample(&tables, n, seed, &keep)?;
     let episodes = read_episodes(&sample, None, Schema::Agent, "sample")?;
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    written(
+        std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display())),
+    )?;
     let mut csv = format!("{}\n", labels::LABELS_HEADER);
     for ep in &episodes {
         csv.push_str(&format!("{},,\n", ep.episode));
@@ -97,16 +101,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
             .map(|ep| (format!("#{}", ep.episode), trajectory_image(ep)))
             .collect();
         let sheet = contact_sheet(&tiles, 5);
-        let path = out.join(format!("sheet-{k:02}.png"));
-        write_atomic(&path, &sheet.png())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        let path = output_file("--out", &out.join(format!("sheet-{k:02}.png")))?;
+        written(
+            write_atomic(&path, &sheet.png())
+                .with_context(|| format!("cannot write {}", path.display())),
+        )?;
     }
-    sample.write_parquet(&sample_path)?;
+    written(sample.write_parquet(&output_file("--out", &sample_path)?))?;
     let labels_path = out.join("labels.csv");
     if labels_path.exists() {
         println!("kept the existing {}", labels_path.display());
     } else {
-        write_atomic(&labels_path, csv.as_bytes())?;
+        let at = output_file("--out", &labels_path)?;
+        written(
+            write_atomic(&at, csv.as_bytes())
+                .with_context(|| format!("cannot write {}", at.display())),
+        )?;
     }
     println!(
         "{} episodes from {} tables: {}/episodes.parquet, {} contact sheets, labels template {}",

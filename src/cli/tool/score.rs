@@ -1,6 +1,7 @@
 //! `mwm-pipe tool score`.
 
 use super::refuse_overwrites;
+use crate::cli::output::{output_file, written};
 use anyhow::Result;
 use mwm_pipe::analysis::activations::{
     read_activations, score_table_units, MapColumns, ScoreColumns,
@@ -87,9 +88,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             .with_meta("score.direction_map", names.direction_map)
     };
     if let Some(path) = maps {
-        meta(map_cols.into_table()).write_parquet(path)?;
+        written(meta(map_cols.into_table()).write_parquet(&output_file("--maps", path)?))?;
     }
-    meta(scores.into_table()).write_parquet(out)?;
+    written(meta(scores.into_table()).write_parquet(&output_file("--out", out)?))?;
     println!(
         "scored {} units ({} steps) into {}",
         scored.len(),
