@@ -77,6 +77,15 @@ impl Drop for Registered {
     }
 }
 
+/// Whether this process's work resumes when the command is run again (`run`, `exec`, `report`
+/// store what they computed): the message a signal prints says so only then.
+static RESUMES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Marks this process's command as one that a second run resumes.
+pub fn resumable() {
+    RESUMES.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
 /// Removes what is registered and ends the process (runs on the signal thread, never returns).
 fn stop(signal: libc::c_int) -> ! {
     let list = temps();
@@ -100,10 +109,14 @@ fn stop(signal: libc::c_int) -> ! {
         libc::SIGTERM => "SIGTERM",
         _ => "SIGHUP",
     };
-    let msg = format!(
-        "mwm-pipe: stopped by {name}: stored results are complete, nothing is half-written; \
-         running the same command again resumes\n"
-    );
+    let msg = if RESUMES.load(std::sync::atomic::Ordering::SeqCst) {
+        format!(
+            "mwm-pipe: stopped by {name}: stored results are complete, nothing is half-written; \
+             running the same command again resumes\n"
+        )
+    } else {
+        format!("mwm-pipe: stopped by {name}: nothing is half-written\n")
+    };
     // SAFETY: write(2) of a buffer this function owns, then _exit(2): no destructor or atexit
     // handler runs while other threads still work; the kernel releases every flock.
     unsafe {

@@ -7,6 +7,7 @@ pub mod aux_tasks;
 pub mod bench;
 pub mod interrupt;
 pub mod maze;
+pub mod memory;
 pub mod params;
 pub mod pipeline;
 pub mod progress;

@@ -242,6 +242,19 @@ pub fn opt_counts<'de, D: Deserializer<'de>, T: TryFrom<u64>>(
     }
 }
 
+/// An error unless the count `value` of `param` is at most `max`: every size-like param has a
+/// bound, so no value asks for more than a machine could give before the run checks it.
+pub fn at_most(param: &str, value: u64, max: u64, what: &str) -> Result<(), ParamError> {
+    if value > max {
+        return Err(ParamError {
+            param: param.into(),
+            message: format!("{value} is more than {max}, the most {what}"),
+            hint: Some(format!("a count from 1 to {max}")),
+        });
+    }
+    Ok(())
+}
+
 /// The candidate nearest to a misspelt `word`, as cargo suggests: within an edit distance of a
 /// third of its length (at least 1), or containing it / contained in it; `None` if nothing is near.
 pub fn did_you_mean<'a>(

@@ -252,3 +252,102 @@ fn params_lists_every_parameter_of_a_kind_from_its_params_struct() {
         stderr(&o)
     );
 }
+
+#[test]
+fn out_of_range_run_and_tool_values_are_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "p.yaml",
+        "name: p\nstages:\n  t: {kind: train, params: {total_steps: 640, envs: 20, minibatches: 4}}\n",
+    );
+    for v in ["1e308", "inf", "NaN", "-1"] {
+        let o = run(&[
+            "--data",
+            dir.path().join("data").to_str().unwrap(),
+            "run",
+            &file,
+            &format!("--snapshot-every={v}"),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "--snapshot-every {v}: {}",
+            stderr(&o)
+        );
+        assert!(stderr(&o).contains("--snapshot-every"), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+    // `where` that keeps nothing, and defaults of a kind no stage has: errors at their line.
+    let empty = write(
+        dir.path(),
+        "e.yaml",
+        "name: e\nmatrix: {aux: [none]}\nstages:\n  t: {kind: train, foreach: [aux], where: {aux: []}}\n",
+    );
+    let o = run(&["plan", &empty]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("e.yaml:4:"), "{}", stderr(&o));
+    // A good default of a kind no stage has is a warning, not silence.
+    let unused = write(
+        dir.path(),
+        "u.yaml",
+        "name: u\ndefaults:\n  checkpoint: {steps: [0]}\nstages:\n  t: {kind: train, params: {total_steps: 640, envs: 20, minibatches: 4}}\n",
+    );
+    let o = run(&["plan", &unused]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o)
+            .contains("u.yaml:3:3: field `defaults.checkpoint`: no stage is of kind `checkpoint`"),
+        "{}",
+        stderr(&o)
+    );
+    // A one-label set: strategy-eval says what it lacks.
+    let one = dir.path().join("one");
+    std::fs::create_dir(&one).unwrap();
+    let fixtures = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/labels-small");
+    std::fs::copy(
+        fixtures.join("episodes.parquet"),
+        one.join("episodes.parquet"),
+    )
+    .unwrap();
+    let labels = std::fs::read_to_string(fixtures.join("labels.csv")).unwrap();
+    let two: Vec<&str> = labels.lines().take(2).collect();
+    std::fs::write(one.join("labels.csv"), format!("{}\n", two.join("\n"))).unwrap();
+    let o = run(&["tool", "strategy-eval", "--labels", one.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the labelled set has 1 labelled episodes")
+            && stderr(&o).contains("label more episodes"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_signal_to_a_command_that_only_reads_does_not_promise_a_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    // `plan` waits on a FIFO nobody writes: a command that changes nothing, stopped by SIGTERM.
+    let fifo = dir.path().join("p.yaml");
+    let c = std::ffi::CString::new(fifo.as_os_str().as_encoded_bytes()).unwrap();
+    // SAFETY: mkfifo reads the NUL-terminated path this test owns.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+    let child = bin()
+        .args(["plan", fifo.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) },
+        0
+    );
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("stopped by SIGTERM: nothing is half-written"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("resumes"), "{}", stderr(&o));
+}

@@ -395,6 +395,12 @@ fn a_damaged_table_is_reported_moved_aside_and_recomputed_identically() {
             && warnings[0].contains("moved to "),
         "{warnings:?}"
     );
+    // This run recomputes it (it ran above): the warning says so, not "the next run".
+    assert!(
+        warnings[0].ends_with("and computed again by this run")
+            && !warnings[0].contains("next run"),
+        "{warnings:?}"
+    );
     let trash: Vec<_> = std::fs::read_dir(dirs.store.join(".trash"))
         .unwrap()
         .collect();

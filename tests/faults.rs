@@ -444,6 +444,14 @@ fn a_complete_store_on_a_read_only_folder_runs_to_all_cached() {
     assert!(std::fs::write(root.join("data/probe"), b"x").is_err());
     let o = mwm(root, &["run", &file, "--quiet"]);
     let plan = mwm(root, &["plan", &file]);
+    // Instances that must be computed fail, and their logs cannot be written either: the
+    // failure says so instead of pointing at a log that does not exist (issue 29).
+    let more = write(
+        outer.path(),
+        "ro-more",
+        "name: ro-more\nstages:\n  train: {kind: train, params: {total_steps: 640, envs: 20, minibatches: 4, seed: 7}}\n",
+    );
+    let fresh = mwm(root, &["run", &more, "--quiet"]);
     if mounted {
         umount(&ro);
     } else {
@@ -463,6 +471,18 @@ fn a_complete_store_on_a_read_only_folder_runs_to_all_cached() {
         text(&plan)
     );
     assert_eq!(table_hashes(&rw.join("data")), before);
+    assert_eq!(fresh.status.code(), Some(1), "{}", text(&fresh));
+    let out = text(&fresh);
+    let logs: Vec<&str> = out
+        .lines()
+        .map(str::trim_start)
+        .filter(|l| l.starts_with("log: "))
+        .collect();
+    assert!(!logs.is_empty(), "{out}");
+    assert!(
+        logs.iter().all(|l| l.starts_with("log: not written (")),
+        "{logs:?}"
+    );
 }
 
 #[test]
@@ -606,4 +626,120 @@ fn a_garbage_state_json_is_kept_aside_with_a_warning_not_silently_replaced() {
     let rebuilt =
         mwm_pipe::pipeline::plan::RunState::read(&dir.path().join("data/runs"), "state").unwrap();
     assert_eq!(rebuilt.instances.len(), 6);
+}
+
+/// A stopped process holding a lock (issue 29): a second run says what it waits for and by whom
+/// (pid, host, stopped), computes the instances that do not need it meanwhile, and finishes once
+/// the holder is continued, finding its instance stored.
+#[test]
+fn a_run_waiting_on_a_stopped_holder_says_who_and_runs_what_it_can() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let long = write(d, "long", LONG);
+    let mut holder = cmd(d, &["run", &long, "--quiet", "--snapshot-every", "0"]);
+    holder.stdout(Stdio::null()).stderr(Stdio::null());
+    let mut holder = holder.spawn().unwrap();
+    let pid = libc::pid_t::try_from(holder.id()).unwrap();
+    let store = d.join("data/store/train");
+    let started = Instant::now();
+    // It holds the key's lock once its owner file exists.
+    while !std::fs::read_dir(&store)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .any(|e| e.file_name().to_string_lossy().ends_with(".owner"))
+    {
+        assert!(started.elapsed().as_secs() < 60, "the holder never locked");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGSTOP) }, 0);
+
+    // The same agent plus an independent one, on a single worker.
+    let both = write(
+        d,
+        "both",
+        "name: both\nstages:\n  train:\n    kind: train\n    params: {total_steps: 4e5, variant: 4_wall_colors, seed: 3}\n  other:\n    kind: train\n    params: {total_steps: 640, envs: 20, minibatches: 4, variant: 4_wall_colors, seed: 9}\n",
+    );
+    let log = d.join("waiter.err");
+    let mut waiter = cmd(d, &["run", &both, "-j", "1"]);
+    waiter
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(&log).unwrap());
+    let waiter = waiter.spawn().unwrap();
+    let entries = |dir: &Path| {
+        std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n.len() == 32 && e.path().join("meta.json").is_file()
+            })
+            .count()
+    };
+    let said = loop {
+        let err = std::fs::read_to_string(&log).unwrap_or_default();
+        if err.contains("waiting: train") && entries(&store) == 1 {
+            break err;
+        }
+        if started.elapsed().as_secs() > 120 {
+            // SAFETY: kill(2) of our own child.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+            panic!("no wait announced, or the independent instance did not run: {err}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let line = said.lines().find(|l| l.contains("waiting: train")).unwrap();
+    assert!(
+        line.contains(&format!("locked by pid {pid} on host "))
+            && line.contains("which is stopped: `kill -CONT")
+            && line.contains("running what does not need it meanwhile"),
+        "{line}"
+    );
+    assert_eq!(
+        said.matches("waiting: train").count(),
+        1,
+        "said once, not every second: {said}"
+    );
+    // SAFETY: kill(2) of our own child.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGCONT) }, 0);
+    assert!(holder.wait().unwrap().success());
+    let o = waiter.wait_with_output().unwrap();
+    assert!(
+        o.status.success(),
+        "{}",
+        std::fs::read_to_string(&log).unwrap()
+    );
+    let s = summary(&o);
+    assert_eq!((count(&s, "ran"), count(&s, "cached")), (1, 1), "{s}");
+}
+
+/// An instance that would need more memory than the machine has fails before it allocates
+/// (issue 29: `width: 50000` aborted the whole process): its siblings are stored, the summary is
+/// printed, exit 1.
+#[test]
+fn an_instance_too_large_for_memory_fails_alone_and_the_run_finishes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Within every bound, but 10^10 checkpoints of a width-1024 network.
+    let file = write(
+        d,
+        "huge",
+        "name: huge\nstages:\n  big:\n    kind: train\n    params: {width: 1024, envs: 1, minibatches: 1, num_steps: 1, total_steps: 1e10, checkpoint_interval: 1}\n  small:\n    kind: train\n    params: {total_steps: 640, envs: 20, minibatches: 4, variant: 4_wall_colors}\n",
+    );
+    let plan = mwm(d, &["plan", &file]);
+    assert!(plan.status.success(), "{}", text(&plan));
+    let o = mwm(d, &["run", &file, "--quiet", "-j", "2"]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    let s = summary(&o);
+    assert_eq!((count(&s, "ran"), count(&s, "failed")), (1, 1), "{out}");
+    assert!(
+        out.contains("failed: big: ")
+            && out.contains("needs ≈ ")
+            && out.contains("of memory")
+            && out.contains("lower `checkpoint_interval`"),
+        "{out}"
+    );
 }

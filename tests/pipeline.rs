@@ -326,6 +326,67 @@ const INVALID: &[(&str, &str, &str)] = &[
         "field `stages.r.params.updates`: update 20 is beyond the run, which has 20 updates",
     ),
     ("80_nul_bytes", "3:13", "found unprintable character"),
+    // Issue 29: bad values in well-formed files.
+    (
+        "81_where_lists_nothing",
+        "8:18",
+        "field `stages.t.where.aux`: lists no value of axis `aux`: the stage would have no instance",
+    ),
+    (
+        "82_unused_defaults_bad_value",
+        "3:16",
+        "field `defaults.checkpoint.steps`: \"bad\" is not a whole number",
+    ),
+    (
+        "83_misspelt_foreach_axis",
+        "5:30",
+        "unknown matrix axis `sede`\n  hint: did you mean `seed`? matrix axes: seed",
+    ),
+    (
+        "84_empty_matrix_foreach",
+        "4:30",
+        "hint: the pipeline has no matrix axes: declare them under `matrix:`",
+    ),
+    (
+        "85_infinite_default",
+        "3:18",
+        "field `defaults.train.gamma`: `.inf` is a YAML float that is not a finite number",
+    ),
+    (
+        "86_width_too_large",
+        "5:14",
+        "field `stages.t.params.width`: 50000 is more than 1024, the most hidden units",
+    ),
+    (
+        "87_width_a_billion",
+        "5:14",
+        "field `stages.t.params.width`: 1000000000 is more than 1024",
+    ),
+    (
+        "88_lr_beyond_f32",
+        "5:14",
+        "field `stages.t.params.lr`: 1e300 is beyond the range of a 32-bit float",
+    ),
+    (
+        "89_entropy_coef_beyond_f32",
+        "5:14",
+        "field `stages.t.params.entropy_coef`: 1e300 is beyond the range of a 32-bit float",
+    ),
+    (
+        "90_forest_too_large",
+        "5:14",
+        "field `stages.m.params.trees`: 100000000 is more than 10000",
+    ),
+    (
+        "91_figure_too_wide",
+        "4:3",
+        "field `stages.r.params.figures.fig08.width`: 1000000 is more than 10000",
+    ),
+    (
+        "92_batch_too_large",
+        "3:3",
+        "field `stages.t.params.batch_size`: 10000000 is more than 1000000",
+    ),
 ];
 
 #[test]

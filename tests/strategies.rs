@@ -236,6 +236,8 @@ fn tool_classify_rejects_bad_tables_naming_the_column_or_episode_and_writes_noth
     let n = good.num_rows();
     let mut t_col: Vec<i64> = good.i64s("t").unwrap().clone();
     t_col[15] = 7; // episode 1's start moved: it has no t = 0 and two rows at t = 7
+    let mut negative: Vec<i64> = good.i64s("t").unwrap().clone();
+    negative[5] = -5; // mid-episode, t = 0 still present
     let mut x: Vec<f64> = good.f64s("x").unwrap().clone();
     x[30] = f64::NAN;
     let cases: Vec<(&str, Table, &str)> = vec![
@@ -253,6 +255,11 @@ fn tool_classify_rejects_bad_tables_naming_the_column_or_episode_and_writes_noth
             "no start",
             replaced("t", Column::I64(t_col)),
             "episode 1 has no start pose",
+        ),
+        (
+            "a negative t mid-episode (issue 29)",
+            replaced("t", Column::I64(negative)),
+            "episode 0: a row has t = -5: t counts the steps from the start pose at t = 0",
         ),
         (
             "NaN",

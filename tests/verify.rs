@@ -630,3 +630,68 @@ fn verify_names_every_corruption_and_plan_never_calls_it_cached() {
     assert_eq!(by_plan_verify, damaged);
     assert_eq!(by_plan, sized);
 }
+
+#[test]
+fn gc_removes_only_entries_and_refuses_an_empty_pipelines_folder() {
+    use binary::cmd;
+    let root = tempfile::tempdir().unwrap();
+    let r = root.path();
+    let one = "name: gcone
+defaults:
+  train: {envs: 20, minibatches: 4, total_steps: 640, variant: 4_wall_colors}
+stages:
+  train: {kind: train, params: {seed: SEED}}
+";
+    std::fs::write(r.join("one.yaml"), one.replace("SEED", "0")).unwrap();
+    let o = mwm(r, &["run", r.join("one.yaml").to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let store = r.join("data/store");
+    // A user's folders in the store: beside the entries, and of no stage kind.
+    std::fs::create_dir_all(store.join("train/backup")).unwrap();
+    std::fs::write(store.join("train/backup/notes.txt"), b"mine").unwrap();
+    std::fs::create_dir_all(store.join("mine")).unwrap();
+    std::fs::write(store.join("mine/keep.txt"), b"mine too").unwrap();
+    let gc = |args: &[&str]| {
+        let o = cmd(r, &[&["gc"], args].concat())
+            .current_dir(r)
+            .output()
+            .unwrap();
+        (o.status.code(), text(&o))
+    };
+
+    // No pipelines/ at all, and an empty one: refused, nothing removed.
+    let before = tree(&store);
+    let (code, out) = gc(&[]);
+    assert_eq!(code, Some(2), "{out}");
+    std::fs::create_dir(r.join("pipelines")).unwrap();
+    let (code, out) = gc(&[]);
+    assert_eq!(code, Some(2), "{out}");
+    assert!(
+        out.contains("pipelines/ holds no pipeline file") && out.contains("nothing was removed"),
+        "{out}"
+    );
+    let (code, out) = gc(&["--dry-run"]);
+    assert_eq!(code, Some(2), "{out}");
+    assert_eq!(tree(&store), before, "a refused gc removes nothing");
+
+    // A pipeline that references another agent: the entry goes, the user's folders stay.
+    std::fs::write(r.join("pipelines/two.yaml"), one.replace("SEED", "1")).unwrap();
+    let (code, out) = gc(&["--dry-run"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(!out.contains("backup") && !out.contains("mine"), "{out}");
+    assert!(out.contains("would remove 1 unreferenced entries"), "{out}");
+    let (code, out) = gc(&[]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("removed 1 unreferenced entries; 1 referenced by 1 pipeline files; left 2 items that are not entries"),
+        "{out}"
+    );
+    assert_eq!(
+        std::fs::read(store.join("train/backup/notes.txt")).unwrap(),
+        b"mine"
+    );
+    assert_eq!(
+        std::fs::read(store.join("mine/keep.txt")).unwrap(),
+        b"mine too"
+    );
+}

@@ -239,6 +239,35 @@ impl TrainParams {
                 ),
             };
         }
+        // These train as 32-bit floats: a value beyond that range is named as written, not as
+        // the `inf` (or 0) it would become.
+        for (field, v) in [
+            ("lr", *lr),
+            ("adam_eps", *adam_eps),
+            ("clip", *clip),
+            ("value_coef", *value_coef),
+            ("entropy_coef", *entropy_coef),
+            ("aux_coef", *aux_coef),
+            ("max_grad_norm", *max_grad_norm),
+        ] {
+            if v.is_finite() && v.abs() > f64::from(f32::MAX) {
+                return Err(ConfigError {
+                    field,
+                    message: format!(
+                        "{v:e} is beyond the range of a 32-bit float (±3.4e38), which it trains as"
+                    ),
+                });
+            }
+            if v != 0.0 && (v as f32) == 0.0 {
+                return Err(ConfigError {
+                    field,
+                    message: format!(
+                        "{v:e} is too small for a 32-bit float (the smallest is ≈1.4e-45), which \
+                         it trains as: it would be 0"
+                    ),
+                });
+            }
+        }
         let default_steps = PpoConfig::default().num_steps;
         let num_steps = match (*num_steps, *batch_size) {
             (t, None) => t.unwrap_or(default_steps),

@@ -97,6 +97,20 @@ pub struct ConfigError {
     pub message: String,
 }
 
+/// The largest hidden width that trains (the paper's are 16 and 64); its orthogonal
+/// initialisation alone is a QR of a 3·width × width matrix.
+pub const MAX_WIDTH: usize = 1024;
+/// The most parallel environments.
+pub const MAX_ENVS: usize = 10_000;
+/// The most steps per env per update.
+pub const MAX_NUM_STEPS: usize = 100_000;
+/// The largest batch (envs × num_steps) per update; the paper's are 1,600 and 3,200.
+pub const MAX_BATCH: usize = 1_000_000;
+/// The most PPO epochs per update.
+pub const MAX_EPOCHS: usize = 1_000;
+/// The longest run in env steps (the paper's: 3,000,000).
+pub const MAX_TOTAL_STEPS: u64 = 10_000_000_000;
+
 impl PpoConfig {
     /// Batch size per update.
     pub fn batch(&self) -> usize {
@@ -119,6 +133,45 @@ impl PpoConfig {
         }
         if self.width == 0 {
             return err("width", "must be at least 1".into());
+        }
+        let over = |field, v: u64, max: u64, what: &str| {
+            err(
+                field,
+                format!("{v} is more than {max}, the most {what} a run may have"),
+            )
+        };
+        if self.width > MAX_WIDTH {
+            return over("width", self.width as u64, MAX_WIDTH as u64, "hidden units");
+        }
+        if self.envs > MAX_ENVS {
+            return over("envs", self.envs as u64, MAX_ENVS as u64, "environments");
+        }
+        if self.num_steps > MAX_NUM_STEPS {
+            return over(
+                "num_steps",
+                self.num_steps as u64,
+                MAX_NUM_STEPS as u64,
+                "steps per env per update",
+            );
+        }
+        if self.envs * self.num_steps > MAX_BATCH {
+            return over(
+                "batch_size",
+                (self.envs * self.num_steps) as u64,
+                MAX_BATCH as u64,
+                "samples per update (envs × num_steps)",
+            );
+        }
+        if self.epochs > MAX_EPOCHS {
+            return over("epochs", self.epochs as u64, MAX_EPOCHS as u64, "epochs");
+        }
+        if self.total_steps > MAX_TOTAL_STEPS {
+            return over(
+                "total_steps",
+                self.total_steps,
+                MAX_TOTAL_STEPS,
+                "env steps",
+            );
         }
         if self.minibatches == 0 || self.envs % self.minibatches != 0 {
             return err(
@@ -184,6 +237,36 @@ impl PpoConfig {
             );
         }
         Ok(())
+    }
+
+    /// An upper estimate of the bytes training this config holds at its peak, and the param that
+    /// makes most of it (what to lower when it does not fit): the network's copies (weights,
+    /// gradients, Adam moments and scratch) and its orthogonal initialisation (f64 QR of a
+    /// 3·width × width matrix), every checkpoint kept until the tables are written (three times:
+    /// the rows, the Arrow arrays, the Parquet pages), the rollout and its minibatch backward
+    /// pass, and the curve and episode tables (an episode takes at least 10 steps).
+    pub fn memory_bytes(&self) -> (u64, &'static str) {
+        let params = self.model_spec().layout().total as u64;
+        let w = self.width as u64;
+        let network = 8 * 4 * params + 80 * w * w;
+        let kept = (self.updates() / self.checkpoint_interval.max(1) + 2) as u64;
+        let checkpoints = (3 * 4 * params).saturating_mul(kept);
+        let rollout = self.batch() as u64 * (16 * w + 100) * 4;
+        let tables = self.updates() as u64 * 600 + self.total_steps / 10 * 72;
+        let parts = [
+            (network, "width"),
+            (checkpoints, "checkpoint_interval"),
+            (rollout, "batch_size"),
+            (tables, "total_steps"),
+        ];
+        let largest = parts
+            .iter()
+            .max_by_key(|(b, _)| *b)
+            .map_or("width", |(_, p)| *p);
+        let total = parts
+            .iter()
+            .fold(64 << 20, |sum: u64, (b, _)| sum.saturating_add(*b));
+        (total, largest)
     }
 
     pub fn model_spec(&self) -> ModelSpec {

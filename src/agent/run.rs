@@ -292,6 +292,28 @@ pub struct AgentRun {
     first: usize,
     start: Instant,
     ignored_snapshot: Option<String>,
+    /// The memory [`PpoConfig::memory_bytes`] says this run needs, held until it is dropped.
+    _memory: crate::memory::Reservation,
+}
+
+/// Reserves the memory `config` needs, or says which param to lower (before anything is
+/// allocated: an allocation that fails aborts the process).
+fn reserve_memory(config: &PpoConfig) -> Result<crate::memory::Reservation, ConfigError> {
+    config.validate()?;
+    let (needed, largest) = config.memory_bytes();
+    crate::memory::reserve(needed).map_err(|e| ConfigError {
+        field: largest,
+        message: format!(
+            "training {} (width {}: {} parameters, {} checkpoints kept; batch {}; {} env steps): \
+             lower `{largest}`, or run where more memory is free",
+            e,
+            config.width,
+            config.model_spec().layout().total,
+            config.updates() / config.checkpoint_interval.max(1) + 1,
+            config.batch(),
+            config.total_steps
+        ),
+    })
 }
 
 impl AgentRun {
@@ -302,6 +324,7 @@ impl AgentRun {
         work_dir: Option<&Path>,
         snapshot_every: std::time::Duration,
     ) -> Result<AgentRun, ConfigError> {
+        let memory = reserve_memory(config)?;
         let mut trainer = Trainer::new(config.clone())?;
         let snapshot = work_dir.map(|d| d.join("snapshot.bin"));
         let mut ignored_snapshot = None;
@@ -328,6 +351,7 @@ impl AgentRun {
             first,
             start: Instant::now(),
             ignored_snapshot,
+            _memory: memory,
         })
     }
 

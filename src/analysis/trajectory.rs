@@ -263,6 +263,16 @@ pub fn read_episodes(
     let mut out = Vec::with_capacity(groups.len());
     for (e, steps) in groups {
         let first = steps[0].0;
+        if first < 0 {
+            return Err(TrajectoryError::Steps {
+                origin: origin.into(),
+                episode: e,
+                message: format!(
+                    "a row has t = {first}: t counts the steps from the start pose at t = 0, so \
+                     it is never negative"
+                ),
+            });
+        }
         if first != 0 {
             return Err(TrajectoryError::NoStart {
                 origin: origin.into(),

@@ -122,10 +122,12 @@ fn render(args: RenderArgs) -> Result<ExitCode> {
         theta: args.theta,
     };
     let target = crate::cli::output::output_file("--out", &args.out)?;
-    crate::cli::output::written(
-        mwm_pipe::report::arena::render(args.variant, pose, &target)
-            .with_context(|| format!("rendering {}", args.variant)),
-    )?;
+    crate::cli::output::figure_written(mwm_pipe::report::arena::render(
+        args.variant,
+        pose,
+        &target,
+    ))
+    .with_context(|| format!("rendering {}", args.variant))?;
     println!("wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }

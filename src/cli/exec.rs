@@ -41,6 +41,7 @@ pub struct Args {
 /// the other, as `run` would, without writing manifests (the `run` that submitted them does).
 pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Observer, Outcome};
+    mwm_pipe::interrupt::resumable();
     let snapshot_every = snapshot_interval(args.snapshot_every)?;
     let tasks = match (&args.tasks, args.task) {
         (Some(list), Some(n)) => Some((list.as_path(), n)),

@@ -3,7 +3,7 @@
 use super::pipeline::registry;
 use anyhow::{Context, Result};
 use mwm_pipe::pipeline::exec::Dirs;
-use mwm_pipe::pipeline::store::Store;
+use mwm_pipe::pipeline::store::{Check, Finding, Store};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,6 +28,13 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
             .filter(|p| p.extension().is_some_and(|x| x == "yaml" || x == "yml"))
             .collect();
         v.sort();
+        if v.is_empty() {
+            anyhow::bail!(
+                "pipelines/ holds no pipeline file (*.yaml): gc would remove every store entry as \
+                 unreferenced; name the pipeline files whose entries to keep (`mwm-pipe gc \
+                 FILE.yaml…`); nothing was removed"
+            );
+        }
         v
     } else {
         files
@@ -40,6 +47,8 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
         }
     }
     let store = Store::new(&dirs.store);
+    let registry = registry();
+    let kinds: Vec<&str> = registry.kinds().iter().map(|k| k.kind()).collect();
     if !dry_run {
         for t in store.sweep() {
             println!(
@@ -49,7 +58,7 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
         }
     }
     let mut removed = 0;
-    for (kind, key) in store.entries()? {
+    for (kind, key) in store.entries(&kinds)? {
         if referenced.contains(&(kind.clone(), key.clone())) {
             continue;
         }
@@ -65,8 +74,24 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
         }
         removed += 1;
     }
+    // Folders and files beside the entries are the user's: left, and counted (stray files inside
+    // an entry go with it).
+    let stray = store
+        .audit(&kinds, Check::Sizes)?
+        .findings
+        .iter()
+        .filter(|f| {
+            matches!(f, Finding::Stray { path, .. }
+                if path.strip_prefix(&store.root).is_ok_and(|r| r.components().count() <= 2))
+        })
+        .count();
+    let kept = if stray > 0 {
+        format!("; left {stray} items that are not entries (`mwm-pipe verify` lists them)")
+    } else {
+        String::new()
+    };
     println!(
-        "{} {removed} unreferenced entries; {} referenced by {} pipeline files",
+        "{} {removed} unreferenced entries; {} referenced by {} pipeline files{kept}",
         if dry_run { "would remove" } else { "removed" },
         referenced.len(),
         files.len()

@@ -28,6 +28,17 @@ pub fn written<T, E: std::fmt::Display>(result: Result<T, E>) -> Result<T> {
     result.map_err(|e| anyhow::Error::new(WriteFailed(e.to_string())))
 }
 
+/// A figure's result: a failure to draw or write it is a [`WriteFailed`]; an unsupported file
+/// name or a bad input stays invalid input.
+pub fn figure_written(result: Result<(), mwm_pipe::report::FigureError>) -> Result<()> {
+    match result {
+        Err(e @ mwm_pipe::report::FigureError::Draw { .. }) => {
+            Err(anyhow::Error::new(WriteFailed(e.to_string())))
+        }
+        r => Ok(r?),
+    }
+}
+
 /// What kind of file system object `meta` describes, in words.
 fn kind_of(meta: &std::fs::Metadata) -> &'static str {
     use std::os::unix::fs::FileTypeExt;

@@ -231,9 +231,10 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
                 self.line(format!("ran    {id} in {seconds:.1} s {progress}"))
             }
             Outcome::Cached => {}
-            Outcome::Failed { message, log } => {
-                self.line(format!("FAILED {id}: {message} (log: {})", log.display()))
-            }
+            Outcome::Failed { message, log } => self.line(format!(
+                "FAILED {id}: {message} ({})",
+                mwm_pipe::pipeline::exec::log_text(log)
+            )),
             Outcome::Skipped { because } => self.line(format!("skip   {id}: {because}")),
         }
     }

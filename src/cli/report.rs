@@ -50,6 +50,7 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
     match args.command {
         Some(Command::Curves(curves_args)) => curves(curves_args),
         None => {
+            mwm_pipe::interrupt::resumable();
             let pipeline = PipelineArgs {
                 file: args.file.context("a pipeline file is required")?,
                 set: args.set,
@@ -178,7 +179,7 @@ fn curves(args: CurvesArgs) -> Result<ExitCode> {
             dashed: false,
         })
         .collect();
-    crate::cli::output::written(mwm_pipe::report::curves::render(
+    crate::cli::output::figure_written(mwm_pipe::report::curves::render(
         &plotted,
         &title,
         mwm_pipe::report::curves::SIZE,

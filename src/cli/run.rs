@@ -58,10 +58,21 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
     run_loaded(p, &args.pipeline, dirs, &opts, args.quiet, args.executor)
 }
 
+/// The longest `--snapshot-every`: a billion seconds (31 years) is "only at checkpoints".
+const MAX_SNAPSHOT_SECONDS: f64 = 1e9;
+
 /// `--snapshot-every` of `run` and `exec`.
 pub fn snapshot_interval(seconds: f64) -> Result<Duration> {
-    if !(seconds.is_finite() && seconds >= 0.0) {
-        anyhow::bail!("--snapshot-every {seconds}: expected a non-negative number of seconds");
+    if !(seconds.is_finite() && (0.0..=MAX_SNAPSHOT_SECONDS).contains(&seconds)) {
+        let shown = if seconds.abs() >= 1e6 {
+            format!("{seconds:e}")
+        } else {
+            seconds.to_string()
+        };
+        anyhow::bail!(
+            "--snapshot-every {shown}: expected a number of seconds from 0 to \
+             {MAX_SNAPSHOT_SECONDS:e}"
+        );
     }
     Ok(Duration::from_secs_f64(seconds))
 }
@@ -75,6 +86,7 @@ pub fn run_loaded(
     executor: Option<ExecutorKind>,
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Outcome};
+    mwm_pipe::interrupt::resumable();
     mwm_pipe::agent::set_torch_threads(1);
     let expected = {
         use mwm_pipe::pipeline::estimate;
@@ -125,9 +137,9 @@ pub fn run_loaded(
     for (i, o) in &summary.outcomes {
         if let Outcome::Failed { message, log } = o {
             eprintln!(
-                "failed: {}: {message}\n  log: {}",
+                "failed: {}: {message}\n  {}",
                 p.instances[*i].id,
-                log.display()
+                exec::log_text(log)
             );
         }
     }

@@ -69,10 +69,42 @@ impl Default for RunOptions {
 /// How one instance ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    Ran { seconds: f64 },
+    Ran {
+        seconds: f64,
+    },
     Cached,
-    Failed { message: String, log: PathBuf },
-    Skipped { because: String },
+    /// `log`: where the message was written, or why it could not be (a read-only folder).
+    Failed {
+        message: String,
+        log: Result<PathBuf, String>,
+    },
+    Skipped {
+        because: String,
+    },
+}
+
+/// `log: PATH`, or `log: not written (why)`, for a failed instance's line.
+pub fn log_text(log: &Result<PathBuf, String>) -> String {
+    match log {
+        Ok(path) => format!("log: {}", path.display()),
+        Err(why) => format!("log: not written ({why})"),
+    }
+}
+
+/// Writes a failed instance's message to its log ([`log_path`]); the log, or why it could not be
+/// written.
+pub fn write_log(dirs: &Dirs, p: &Pipeline, id: &str, message: &str) -> Result<PathBuf, String> {
+    let log = log_path(dirs, p, id);
+    let written = match log.parent() {
+        Some(d) => std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display())),
+        None => Ok(()),
+    };
+    written
+        .and_then(|()| {
+            std::fs::write(&log, format!("{id}\n{message}\n"))
+                .map_err(|e| format!("{}: {e}", log.display()))
+        })
+        .map(|()| log)
 }
 
 /// Receives lifecycle events (the CLI draws progress bars from them).
@@ -171,8 +203,52 @@ fn input_instances(
         .collect()
 }
 
-/// Computes instance `i` under its key's lock unless the store holds it (or `force`): what `run`
-/// does per instance, and what `mwm-pipe exec` does inside a Slurm job.
+/// How an instance is computed: [`execute`]'s choices.
+#[derive(Debug, Clone, Copy)]
+pub struct InstanceOptions<'a> {
+    /// Recompute it even if the store holds it.
+    pub force: bool,
+    pub snapshot_every: std::time::Duration,
+    pub tensorboard: Option<&'a Path>,
+}
+
+/// What one [`attempt`] at an instance gave.
+#[derive(Debug)]
+pub enum Attempt {
+    Done(Outcome),
+    /// Another process holds its key's lock (named when its owner file says who): nothing was
+    /// done; try again later.
+    Held(Option<super::lock::Holder>),
+}
+
+/// The line that says an instance waits for a lock, and for whom.
+pub fn waiting_message(p: &Pipeline, i: usize, holder: Option<&super::lock::Holder>) -> String {
+    let inst = &p.instances[i];
+    let by = holder.map_or_else(
+        || "another process (its owner file is not written yet)".to_string(),
+        |h| h.to_string(),
+    );
+    format!(
+        "waiting: {} (key {}) is locked by {by}; it is computed once that process ends or \
+         stores it",
+        inst.id, inst.key
+    )
+}
+
+/// Whether two holders are the same process in the same state (a wait is announced again only
+/// when this changes).
+fn same_holder(a: Option<&super::lock::Holder>, b: Option<&super::lock::Holder>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => (&a.host, a.pid, a.stopped) == (&b.host, b.pid, b.stopped),
+        (None, None) => true,
+        _ => false,
+    }
+}
+
+/// Computes instance `i` under its key's lock unless the store holds it (or `force`), waiting
+/// for a lock another process holds and saying so (observer's notice, once per holder): what
+/// `mwm-pipe exec` does inside a Slurm job. `run` uses [`attempt`] and computes other instances
+/// while one waits.
 pub fn execute(
     p: &Pipeline,
     dirs: &Dirs,
@@ -182,20 +258,55 @@ pub fn execute(
     tensorboard: Option<&Path>,
     observer: &dyn Observer,
 ) -> Outcome {
+    let opts = InstanceOptions {
+        force,
+        snapshot_every,
+        tensorboard,
+    };
+    let mut waiting = super::lock::Waiting::default();
+    let mut announced: Option<Option<super::lock::Holder>> = None;
+    loop {
+        match attempt(p, dirs, i, &opts, observer, &mut waiting) {
+            Attempt::Done(o) => return o,
+            Attempt::Held(holder) => {
+                if !announced
+                    .as_ref()
+                    .is_some_and(|a| same_holder(a.as_ref(), holder.as_ref()))
+                {
+                    observer.notice(&waiting_message(p, i, holder.as_ref()));
+                    announced = Some(holder);
+                }
+                std::thread::sleep(std::time::Duration::from_millis(500));
+            }
+        }
+    }
+}
+
+/// One attempt at instance `i`: cached, computed under its key's lock, or [`Attempt::Held`]
+/// at once when another process holds that lock. `waiting` carries what earlier attempts saw
+/// of the lock (a silent owner of another host is broken after its timeout).
+pub fn attempt(
+    p: &Pipeline,
+    dirs: &Dirs,
+    i: usize,
+    opts: &InstanceOptions,
+    observer: &dyn Observer,
+    waiting: &mut super::lock::Waiting,
+) -> Attempt {
+    let InstanceOptions {
+        force,
+        snapshot_every,
+        tensorboard,
+    } = *opts;
     let store = Store::new(&dirs.store);
     let inst = &p.instances[i];
     let decl = &p.stages[inst.stage];
     let kind = decl.kind;
-    let log = log_path(dirs, p, &inst.id);
     let fail = |message: String| {
-        if let Some(d) = log.parent() {
-            let _ = std::fs::create_dir_all(d);
-        }
-        let _ = std::fs::write(&log, format!("{}\n{message}\n", inst.id));
-        Outcome::Failed {
+        Attempt::Done(Outcome::Failed {
+            log: write_log(dirs, p, &inst.id, &message),
             message,
-            log: log.clone(),
-        }
+        })
     };
     // A complete entry is used without its lock (it exists whole or not at all), so a complete
     // store on a read-only mount runs to "all cached"; what is not complete is locked and
@@ -204,21 +315,22 @@ pub fn execute(
         && store.exists(kind.kind(), &inst.key)
         && store.verify(kind.kind(), &inst.key).is_ok()
     {
-        return Outcome::Cached;
+        return Attempt::Done(Outcome::Cached);
     }
-    let _lock = match store.lock(kind.kind(), &inst.key) {
-        Ok(l) => l,
+    let _lock = match store.try_lock(kind.kind(), &inst.key, waiting) {
+        Ok(super::lock::Attempt::Taken(l)) => l,
+        Ok(super::lock::Attempt::Held(holder)) => return Attempt::Held(holder),
         Err(e) => return fail(e.to_string()),
     };
     if store.exists(kind.kind(), &inst.key) {
         match store.verify(kind.kind(), &inst.key) {
-            Ok(_) if !force => return Outcome::Cached,
+            Ok(_) if !force => return Attempt::Done(Outcome::Cached),
             Ok(_) => {}
             Err(damage) => match store.retire(kind.kind(), &inst.key) {
                 Ok(moved) => observer.warning(
                     &inst.id,
                     &format!(
-                        "{damage}; moved to {}",
+                        "{damage}; moved to {} and computed again by this run",
                         moved.map_or_else(
                             || "nowhere (it vanished)".into(),
                             |p| p.display().to_string()
@@ -231,7 +343,11 @@ pub fn execute(
     }
     let inputs = match input_instances(p, &store, i) {
         Ok(v) => v,
-        Err(e) => return fail(format!("an input is not usable: {e}")),
+        Err(e) => {
+            return fail(format!(
+                "an input is not usable: {e}; the next run moves it aside and computes it again"
+            ))
+        }
     };
     let work_dir = store.work_dir(kind.kind(), &inst.key);
     if let Err(e) = std::fs::create_dir_all(&work_dir) {
@@ -287,9 +403,9 @@ pub fn execute(
     for note in &output.notes {
         observer.note(&format!("{}: {note}", inst.id));
     }
-    Outcome::Ran {
+    Attempt::Done(Outcome::Ran {
         seconds: now_unix() - started,
-    }
+    })
 }
 
 /// The instances a run touches: everything, or the `only` stages plus their transitive inputs.
@@ -443,12 +559,24 @@ pub fn run(
             p.instances[i].key.as_str(),
         )
     };
+    // An instance whose lock another process holds waits without a worker: it is tried again
+    // after `RETRY`, and what does not need it runs meanwhile. Per instance: when to try again,
+    // what its attempts saw of the lock, and the holder last announced.
+    const RETRY: std::time::Duration = std::time::Duration::from_secs(1);
+    let mut retry_at: Vec<Option<std::time::Instant>> = vec![None; n];
+    let mut waiting: Vec<Option<super::lock::Waiting>> = (0..n).map(|_| None).collect();
+    let mut announced: Vec<Option<Option<super::lock::Holder>>> = vec![None; n];
     std::thread::scope(|scope| {
-        let (tx, rx) = mpsc::channel::<(usize, Outcome)>();
+        type Report = (usize, Attempt, super::lock::Waiting);
+        let (tx, rx) = mpsc::channel::<Report>();
         let mut in_flight = 0usize;
         loop {
+            let now = std::time::Instant::now();
             for i in 0..n {
                 if !wanted[i] || running[i] || outcome[i].is_some() {
+                    continue;
+                }
+                if retry_at[i].is_some_and(|t| t > now) {
                     continue;
                 }
                 let inputs = &p.instances[i].inputs;
@@ -480,27 +608,71 @@ pub fn run(
                 running[i] = true;
                 in_flight += 1;
                 let tx = tx.clone();
-                let forced = force.contains(&p.instances[i].stage);
+                let instance_opts = InstanceOptions {
+                    force: force.contains(&p.instances[i].stage),
+                    snapshot_every: opts.snapshot_every,
+                    tensorboard: opts.tensorboard.as_deref(),
+                };
+                let mut seen = waiting[i].take().unwrap_or_default();
                 scope.spawn(move || {
                     // Whatever happens inside, the scheduler hears back (no hang on a bug).
-                    let o = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(p, dirs, i, forced, opts.snapshot_every, opts.tensorboard.as_deref(), observer)))
-                        .unwrap_or_else(|_| Outcome::Failed {
-                            message: "mwm-pipe panicked while storing this instance (a bug: please file an issue with this message)".into(),
-                            log: log_path(dirs, p, &p.instances[i].id),
+                    let a = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| attempt(p, dirs, i, &instance_opts, observer, &mut seen)))
+                        .unwrap_or_else(|_| {
+                            let message = "mwm-pipe panicked while storing this instance (a bug: please file an issue with this message)";
+                            Attempt::Done(Outcome::Failed {
+                                message: message.into(),
+                                log: write_log(dirs, p, &p.instances[i].id, message),
+                            })
                         });
-                    let _ = tx.send((i, o));
+                    let _ = tx.send((i, a, seen));
                 });
             }
-            if in_flight == 0 {
+            let next_retry = (0..n)
+                .filter(|&i| outcome[i].is_none() && !running[i])
+                .filter_map(|i| retry_at[i])
+                .min();
+            if in_flight == 0 && next_retry.is_none() {
                 break;
             }
-            let Ok((i, o)) = rx.recv() else { break };
+            let report = match next_retry {
+                Some(t) => {
+                    match rx.recv_timeout(t.saturating_duration_since(std::time::Instant::now())) {
+                        Ok(r) => r,
+                        Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                        Err(mpsc::RecvTimeoutError::Disconnected) => break,
+                    }
+                }
+                None => match rx.recv() {
+                    Ok(r) => r,
+                    Err(_) => break,
+                },
+            };
+            let (i, a, seen) = report;
             in_flight -= 1;
             running[i] = false;
             busy.remove(&key_of(i));
             budget += p.stages[p.instances[i].stage].threads.min(jobs);
-            observer.finished(&p.instances[i].id, &o);
-            outcome[i] = Some(o);
+            match a {
+                Attempt::Done(o) => {
+                    retry_at[i] = None;
+                    observer.finished(&p.instances[i].id, &o);
+                    outcome[i] = Some(o);
+                }
+                Attempt::Held(holder) => {
+                    if !announced[i]
+                        .as_ref()
+                        .is_some_and(|h| same_holder(h.as_ref(), holder.as_ref()))
+                    {
+                        observer.notice(&format!(
+                            "{}; running what does not need it meanwhile",
+                            waiting_message(p, i, holder.as_ref())
+                        ));
+                        announced[i] = Some(holder);
+                    }
+                    waiting[i] = Some(seen);
+                    retry_at[i] = Some(std::time::Instant::now() + RETRY);
+                }
+            }
         }
     });
     let outcomes: Vec<(usize, Outcome)> = outcome

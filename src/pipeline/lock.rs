@@ -125,9 +125,17 @@ impl Drop for KeyLock {
     }
 }
 
-/// Takes `flock` on `path`; `None` where the filesystem has no flock (some NFS mounts answer
-/// ENOLCK): the owner file alone then excludes.
-fn take_flock(path: &Path) -> Result<Option<File>, String> {
+/// What a `flock` attempt got.
+enum Flock {
+    /// Held, or `None` where the filesystem has no flock (some NFS mounts answer ENOLCK): the
+    /// owner file alone then excludes.
+    Taken(Option<File>),
+    /// Another open file holds it.
+    Busy,
+}
+
+/// Tries `flock` on `path` without waiting.
+fn try_flock(path: &Path) -> Result<Flock, String> {
     let file = OpenOptions::new()
         .create(true)
         .truncate(false)
@@ -136,24 +144,116 @@ fn take_flock(path: &Path) -> Result<Option<File>, String> {
         .map_err(|e| io(path, e))?;
     loop {
         // SAFETY: flock on a file descriptor this function owns; no memory is shared with the call.
-        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
+        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
         if rc == 0 {
-            return Ok(Some(file));
+            return Ok(Flock::Taken(Some(file)));
         }
         let err = std::io::Error::last_os_error();
         match err.raw_os_error() {
             Some(libc::EINTR) => continue,
-            Some(libc::ENOLCK | libc::EOPNOTSUPP) => return Ok(None),
+            Some(libc::EWOULDBLOCK) => return Ok(Flock::Busy),
+            Some(libc::ENOLCK | libc::EOPNOTSUPP) => return Ok(Flock::Taken(None)),
             _ => return Err(io(path, err)),
         }
     }
 }
 
+/// Who holds a lock, from its owner file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Holder {
+    pub host: String,
+    pub pid: u32,
+    /// Seconds since it took the lock (by this host's clock; none if the file has no time).
+    pub for_seconds: Option<u64>,
+    /// A process of this host that is stopped (SIGSTOP, Ctrl-Z): it holds the lock until it is
+    /// continued or ends.
+    pub stopped: bool,
+}
+
+impl std::fmt::Display for Holder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "pid {} on host {}", self.pid, self.host)?;
+        if let Some(s) = self.for_seconds {
+            write!(f, " (since {s} s ago)")?;
+        }
+        if self.stopped {
+            write!(
+                f,
+                ", which is stopped: `kill -CONT {0}` resumes it, or ending it frees the lock",
+                self.pid
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Whether process `pid` of this host is stopped (state `T` or `t` in /proc/PID/stat).
+fn stopped(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            s.rfind(')')
+                .and_then(|k| s[k + 1..].split_whitespace().next().map(str::to_string))
+        })
+        .is_some_and(|state| state == "T" || state == "t")
+}
+
+/// The holder the owner file `owner` names, if it names one.
+fn holder(owner: &Path) -> Option<Holder> {
+    let text = std::fs::read_to_string(owner).ok()?;
+    let (host, pid) = parse_owner(&text)?;
+    let taken: Option<u64> = text.split_whitespace().nth(2).and_then(|t| t.parse().ok());
+    let now = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    Some(Holder {
+        host: host.to_string(),
+        pid,
+        for_seconds: taken.map(|t| now.saturating_sub(t)),
+        stopped: host == hostname() && stopped(pid),
+    })
+}
+
+/// What a waiter has seen of a held lock's owner file across attempts: the silence that makes an
+/// owner of another host stale is measured from here.
+#[derive(Debug, Default)]
+pub struct Waiting {
+    seen: Option<(String, Option<SystemTime>, Instant)>,
+}
+
+/// What [`try_lock`] got.
+#[derive(Debug)]
+pub enum Attempt {
+    Taken(KeyLock),
+    /// Someone holds it (named by its owner file, when there is one yet).
+    Held(Option<Holder>),
+}
+
 /// Takes the lock `<dir>/.<key>.lock` + `<dir>/.<key>.owner`, waiting for a live holder.
 pub fn lock(dir: &Path, key: &str, timing: LockTiming) -> Result<KeyLock, String> {
+    let mut waiting = Waiting::default();
+    loop {
+        match try_lock(dir, key, timing, &mut waiting)? {
+            Attempt::Taken(l) => return Ok(l),
+            Attempt::Held(_) => std::thread::sleep(timing.poll),
+        }
+    }
+}
+
+/// Takes the lock if it is free (or its owner is dead or stale, which it breaks); else says who
+/// holds it, without waiting. `waiting` carries what earlier attempts on this key saw.
+pub fn try_lock(
+    dir: &Path,
+    key: &str,
+    timing: LockTiming,
+    waiting: &mut Waiting,
+) -> Result<Attempt, String> {
     static NONCE: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let flock = take_flock(&dir.join(format!(".{key}.lock")))?;
     let owner = dir.join(format!(".{key}.owner"));
+    let flock = match try_flock(&dir.join(format!(".{key}.lock")))? {
+        Flock::Taken(f) => f,
+        Flock::Busy => return Ok(Attempt::Held(holder(&owner))),
+    };
     let host = hostname();
     let n = NONCE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let clock = SystemTime::now()
@@ -165,10 +265,12 @@ pub fn lock(dir: &Path, key: &str, timing: LockTiming) -> Result<KeyLock, String
     let registered_tmp = crate::interrupt::register(tmp.clone());
     let taken = std::fs::write(&tmp, &line)
         .map_err(|e| io(&tmp, e))
-        .and_then(|()| acquire(&tmp, &owner, &host, timing));
+        .and_then(|()| acquire(&tmp, &owner, &host, timing, waiting));
     let _ = std::fs::remove_file(&tmp);
     drop(registered_tmp);
-    taken?;
+    if !taken? {
+        return Ok(Attempt::Held(holder(&owner)));
+    }
     let registered = crate::interrupt::register_owner(owner.clone(), line.clone());
     let (stop, rx) = mpsc::channel::<()>();
     let beat_path = owner.clone();
@@ -177,14 +279,14 @@ pub fn lock(dir: &Path, key: &str, timing: LockTiming) -> Result<KeyLock, String
         .name("lock-heartbeat".into())
         .spawn(move || heartbeat(&beat_path, &beat_line, timing.heartbeat, &rx))
         .map_err(|e| io(&owner, e))?;
-    Ok(KeyLock {
+    Ok(Attempt::Taken(KeyLock {
         _flock: flock,
         owner,
         line,
         stop: Some(stop),
         heart: Some(heart),
         _registered: registered,
-    })
+    }))
 }
 
 /// Touches the owner file until told to stop (or until it is no longer ours).
@@ -199,20 +301,26 @@ fn heartbeat(path: &Path, line: &str, every: Duration, stop: &mpsc::Receiver<()>
     }
 }
 
-/// Links `tmp` to `owner` once `owner` is free or stale.
-fn acquire(tmp: &Path, owner: &Path, host: &str, timing: LockTiming) -> Result<(), String> {
+/// Links `tmp` to `owner` if `owner` is free, dead or stale; false if a live owner holds it.
+fn acquire(
+    tmp: &Path,
+    owner: &Path,
+    host: &str,
+    timing: LockTiming,
+    waiting: &mut Waiting,
+) -> Result<bool, String> {
     // What the waiter last saw, and since when (its own monotonic clock).
-    let mut seen: Option<(String, Option<SystemTime>, Instant)> = None;
+    let seen = &mut waiting.seen;
     loop {
         match std::fs::hard_link(tmp, owner) {
-            Ok(()) => return Ok(()),
+            Ok(()) => return Ok(true),
             Err(e) if e.kind() == ErrorKind::AlreadyExists => {}
             // NFS may report an error for a link that was made (a lost reply): the link count says.
             Err(e) => {
                 if std::fs::metadata(tmp)
                     .is_ok_and(|m| std::os::unix::fs::MetadataExt::nlink(&m) == 2)
                 {
-                    return Ok(());
+                    return Ok(true);
                 }
                 return Err(io(owner, e));
             }
@@ -224,21 +332,21 @@ fn acquire(tmp: &Path, owner: &Path, host: &str, timing: LockTiming) -> Result<(
             .ok()
             .and_then(|m| m.modified().ok());
         let dead_here = parse_owner(&text).is_some_and(|(h, pid)| h == host && !pid_alive(pid));
-        let silent = match &seen {
+        let silent = match &*seen {
             Some((t, m, since)) if *t == text && *m == mtime => {
                 since.elapsed() >= timing.stale_after
             }
             _ => {
-                seen = Some((text.clone(), mtime, Instant::now()));
+                *seen = Some((text.clone(), mtime, Instant::now()));
                 false
             }
         };
         if dead_here || silent {
             break_stale(owner, &text);
-            seen = None;
+            *seen = None;
             continue;
         }
-        std::thread::sleep(timing.poll);
+        return Ok(false);
     }
 }
 

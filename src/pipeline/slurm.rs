@@ -424,14 +424,9 @@ impl Submitter<'_> {
             Err(e) => {
                 for &i in group {
                     self.ledger.submitted.remove(&p.instances[i].key);
-                    let log = log_path(self.dirs, p, &p.instances[i].id);
-                    if let Some(d) = log.parent() {
-                        let _ = std::fs::create_dir_all(d);
-                    }
-                    let _ = std::fs::write(&log, format!("{}\n{e}\n", p.instances[i].id));
                     let o = Outcome::Failed {
                         message: format!("could not submit: {e}"),
-                        log,
+                        log: exec::write_log(self.dirs, p, &p.instances[i].id, &e.to_string()),
                     };
                     observer.finished(&p.instances[i].id, &o);
                     states[i] = State::Done(o);
@@ -650,7 +645,7 @@ pub fn run(
                 }
                 Outcome::Failed {
                     message,
-                    log: log.clone(),
+                    log: Ok(log.clone()),
                 }
             };
             observer.finished(&inst.id, &o);

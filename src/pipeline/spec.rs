@@ -453,13 +453,8 @@ fn interpolate(
         let v = cell.get(name).ok_or_else(|| {
             let hint = if all_axes.iter().any(|a| a.name == name) {
                 format!("`{name}` is a matrix axis but this stage does not expand over it: add it to the stage's `foreach`")
-            } else if all_axes.is_empty() {
-                "the pipeline has no `matrix`; `${…}` names one of its axes".to_string()
             } else {
-                format!(
-                    "matrix axes: {}",
-                    all_axes.iter().map(|a| a.name.as_str()).collect::<Vec<_>>().join(", ")
-                )
+                axes_hint(name, all_axes)
             };
             ctx.err(pos, field, format!("undefined `${{{name}}}`"), Some(hint))
         })?;
@@ -471,6 +466,21 @@ fn interpolate(
     }
     out.push_str(rest);
     Ok(whole.unwrap_or(Scalar::Str(out)))
+}
+
+/// The hint for an unknown axis `word`: the nearest axis, and every axis, or that there is none.
+fn axes_hint(word: &str, axes: &[Axis]) -> String {
+    if axes.is_empty() {
+        return "the pipeline has no matrix axes: declare them under `matrix:` (e.g. `matrix: \
+                {seed: {range: [0, 3]}}`)"
+            .into();
+    }
+    let names = || axes.iter().map(|a| a.name.as_str());
+    format!(
+        "{}matrix axes: {}",
+        crate::params::suggestion(word, names()),
+        names().collect::<Vec<_>>().join(", ")
+    )
 }
 
 fn param_value(
@@ -515,7 +525,10 @@ pub fn load(
     registry: &Registry,
 ) -> Result<Pipeline, SpecError> {
     let ctx = Ctx { file };
-    let root = yaml::parse(text).map_err(|e| ctx.err(e.pos, "", e.message, None))?;
+    let root = yaml::parse(text).map_err(|e| {
+        let field = yaml::path_at(text, e.pos).unwrap_or_default();
+        ctx.err(e.pos, &field, e.message, None)
+    })?;
     let top = ctx.map(&root, "")?;
     ctx.check_keys(
         top,
@@ -585,17 +598,7 @@ pub fn load(
                 pos: Pos::default(),
                 field,
                 message: format!("no matrix axis `{}` in {file}", o.param),
-                hint: Some(if axes.is_empty() {
-                    "the pipeline has no `matrix`".into()
-                } else {
-                    format!(
-                        "matrix axes: {}",
-                        axes.iter()
-                            .map(|a| a.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                }),
+                hint: Some(axes_hint(&o.param, &axes)),
             });
         };
         let node = relocate(
@@ -611,8 +614,11 @@ pub fn load(
     }
 
     let mut defaults = Defaults::new();
+    // Where each `defaults:` entry is written (its kind's key).
+    let mut defaults_at: Vec<(String, Pos)> = Vec::new();
     if let Some((_, _, d)) = get("defaults") {
         for (kind, p, v) in ctx.map(d, "defaults")? {
+            defaults_at.push((kind.clone(), *p));
             if registry.find(kind).is_none() {
                 return Err(ctx.err(
                     *p,
@@ -693,13 +699,7 @@ pub fn load(
                         p,
                         &format!("{f}.foreach"),
                         format!("unknown matrix axis `{a}`"),
-                        Some(format!(
-                            "matrix axes: {}",
-                            axes.iter()
-                                .map(|x| x.name.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )),
+                        Some(axes_hint(&a, &axes)),
                     )
                 })?;
                 if foreach.contains(&idx) {
@@ -731,10 +731,26 @@ pub fn load(
                             Some("`where` keeps some values of a `foreach` axis".into()),
                         )
                     })?;
-                let listed = match values {
+                let listed: Vec<&Node> = match values {
                     Node::Seq(items, _) => items.iter().collect(),
                     other => vec![other],
                 };
+                if listed.is_empty() {
+                    return Err(ctx.err(
+                        values.pos(),
+                        &field,
+                        format!("lists no value of axis `{a}`: the stage would have no instance"),
+                        Some(format!(
+                            "name the values to keep (of: {}), or remove `{a}` from `where`",
+                            axes[idx]
+                                .values
+                                .iter()
+                                .map(Scalar::text)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )),
+                    ));
+                }
                 let mut keep = Vec::new();
                 for v in listed {
                     let Node::Scalar(sv, vp) = v else {
@@ -916,6 +932,14 @@ pub fn load(
         None => ExecutorSpec::default(),
     };
     let instances = expand(&ctx, &axes, &stages_sorted, &defaults)?;
+    let unused = unused_defaults(
+        &ctx,
+        registry,
+        &defaults,
+        &defaults_at,
+        &stages_sorted,
+        &axes,
+    )?;
     let warnings = axes
         .iter()
         .zip(&axis_pos)
@@ -935,6 +959,7 @@ pub fn load(
             )
             .to_string()
         })
+        .chain(unused)
         .collect();
     let mut p = Pipeline {
         file: file.to_string(),
@@ -1172,6 +1197,66 @@ fn cells(axes: &[Axis], axes_idx: &[usize]) -> Vec<Vec<usize>> {
 
 /// Most instances one pipeline may expand to (a guard against a matrix typo exhausting memory).
 pub const MAX_INSTANCES: usize = 1_000_000;
+
+/// Checks the `defaults:` entries of kinds no stage has as a stage of that kind would (an error
+/// at the param's line and column), and returns a warning for each: they have no effect. A
+/// value that interpolates an axis (`${seed}`) is left to the stages that would expand it.
+fn unused_defaults(
+    ctx: &Ctx,
+    registry: &Registry,
+    defaults: &Defaults,
+    defaults_at: &[(String, Pos)],
+    stages: &[StageDecl],
+    axes: &[Axis],
+) -> Result<Vec<String>, SpecError> {
+    fn interpolates(n: &Node) -> bool {
+        match n {
+            Node::Scalar(Scalar::Str(s), _) => s.contains("${"),
+            Node::Scalar(..) => false,
+            Node::Seq(items, _) => items.iter().any(interpolates),
+            Node::Map(items, _) => items.iter().any(|(_, _, v)| interpolates(v)),
+        }
+    }
+    let mut warnings = Vec::new();
+    for (kind, at) in defaults_at {
+        if stages.iter().any(|s| s.kind.kind() == kind) {
+            continue;
+        }
+        let (Some(stage), Some(entries)) = (registry.find(kind), defaults.get(kind)) else {
+            continue;
+        };
+        let mut values = Vec::new();
+        for (k, _, node) in entries.iter().filter(|(_, _, n)| !interpolates(n)) {
+            let field = format!("defaults.{kind}.{k}");
+            values.push((
+                k.clone(),
+                param_value(ctx, node, &field, &BTreeMap::new(), axes)?,
+            ));
+        }
+        stage.resolve(&values).map_err(|e| {
+            let pos = entries
+                .iter()
+                .find(|(k, _, _)| *k == e.param)
+                .map_or(*at, |(_, p, _)| *p);
+            ctx.err(
+                pos,
+                &format!("defaults.{kind}.{}", e.param),
+                e.message,
+                e.hint,
+            )
+        })?;
+        warnings.push(
+            ctx.err(
+                *at,
+                &format!("defaults.{kind}"),
+                format!("no stage is of kind `{kind}`: these defaults have no effect"),
+                Some("add a stage of that kind, or remove the entry".into()),
+            )
+            .to_string(),
+        );
+    }
+    Ok(warnings)
+}
 
 /// Params a stage took from `defaults:`, by kind: their errors name `defaults.<kind>.<param>`.
 type Defaults = BTreeMap<String, Vec<(String, Pos, Node)>>;

@@ -74,7 +74,8 @@ impl Meta {
 pub enum StoreError {
     #[error("{path}: {message}")]
     Io { path: String, message: String },
-    #[error("store entry {path} is damaged: {message}; it will be moved aside and recomputed by the next run")]
+    /// What happens to it is the caller's to say: `run` moves it aside and recomputes it.
+    #[error("store entry {path} is damaged: {message}")]
     Corrupt { path: String, message: String },
 }
 
@@ -457,6 +458,26 @@ impl Store {
         })
     }
 
+    /// Takes the lock of `key` if no one else holds it; else who does (see
+    /// [`super::lock::try_lock`]). `waiting` carries what earlier attempts saw.
+    pub fn try_lock(
+        &self,
+        kind: &str,
+        key: &str,
+        waiting: &mut super::lock::Waiting,
+    ) -> Result<super::lock::Attempt, StoreError> {
+        let dir = self.root.join(kind);
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        let timing = super::lock::LockTiming::from_env().map_err(|message| StoreError::Io {
+            path: dir.display().to_string(),
+            message,
+        })?;
+        super::lock::try_lock(&dir, key, timing, waiting).map_err(|message| StoreError::Io {
+            path: dir.display().to_string(),
+            message: format!("cannot take the lock of {key}: {message}"),
+        })
+    }
+
     /// Moves a damaged or superseded entry out of the way (kept under `.trash/` for inspection).
     pub fn retire(&self, kind: &str, key: &str) -> Result<Option<PathBuf>, StoreError> {
         let dir = self.entry_dir(kind, key);
@@ -585,24 +606,21 @@ impl Store {
         removed
     }
 
-    /// Every complete entry as `(kind, key)`.
-    pub fn entries(&self) -> Result<Vec<(String, String)>, StoreError> {
+    /// Every entry as `(kind, key)`: a folder named by a 32-hex-digit key (not a symlink) in the
+    /// folder of one of `kinds`. Anything else in the store is no entry ([`Store::audit`] calls
+    /// it stray), so what removes entries never touches it.
+    pub fn entries(&self, kinds: &[&str]) -> Result<Vec<(String, String)>, StoreError> {
         let mut out = Vec::new();
-        let Ok(kinds) = std::fs::read_dir(&self.root) else {
-            return Ok(out);
-        };
-        for k in kinds.flatten() {
-            let kind = k.file_name().to_string_lossy().into_owned();
-            if kind.starts_with('.') || !k.path().is_dir() {
+        for kind in kinds {
+            let dir = self.root.join(kind);
+            let Ok(listed) = std::fs::read_dir(&dir) else {
                 continue;
-            }
-            for e in std::fs::read_dir(k.path())
-                .map_err(|e| io(&k.path(), e))?
-                .flatten()
-            {
+            };
+            for e in listed {
+                let e = e.map_err(|e| io(&dir, e))?;
                 let key = e.file_name().to_string_lossy().into_owned();
-                if !key.starts_with('.') && e.path().is_dir() {
-                    out.push((kind.clone(), key));
+                if is_key(&key) && e.file_type().is_ok_and(|t| t.is_dir()) {
+                    out.push((kind.to_string(), key));
                 }
             }
         }

@@ -142,6 +142,37 @@ pub const MAX_DEPTH: usize = 64;
 
 /// Parses one YAML document into a [`Node`] tree.
 pub fn parse(text: &str) -> Result<Node, YamlError> {
+    parse_with(text, true)
+}
+
+/// The dotted path (`defaults.train.gamma`, `stages.t.params.steps[1]`) of the scalar at `pos`
+/// of `text`, for an error [`parse`] found in that scalar's value (`.inf`), which it reports
+/// before any tree exists to name it by; `None` when the text does not parse even with such
+/// values read as text.
+pub fn path_at(text: &str, pos: Pos) -> Option<String> {
+    fn find(n: &Node, pos: Pos, path: &str) -> Option<String> {
+        match n {
+            Node::Scalar(_, p) => (*p == pos).then(|| path.to_string()),
+            Node::Seq(items, _) => items
+                .iter()
+                .enumerate()
+                .find_map(|(i, v)| find(v, pos, &format!("{path}[{i}]"))),
+            Node::Map(items, _) => items.iter().find_map(|(k, _, v)| {
+                let sub = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                find(v, pos, &sub)
+            }),
+        }
+    }
+    find(&parse_with(text, false).ok()?, pos, "").filter(|p| !p.is_empty())
+}
+
+/// [`parse`]; with `strict` false a scalar whose value is refused (`.inf`, `1e999`) is read as
+/// text instead.
+fn parse_with(text: &str, strict: bool) -> Result<Node, YamlError> {
     let mut parser = Parser::new_from_str(text);
     let mut stack: Vec<Frame> = Vec::new();
     let mut root: Option<Node> = None;
@@ -183,10 +214,12 @@ pub fn parse(text: &str) -> Result<Node, YamlError> {
                         message: "YAML anchors (`&name`) and tags (`!tag`) are not supported in pipeline files".into(),
                     });
                 }
-                Node::Scalar(
-                    resolve(&value, style).map_err(|message| YamlError { pos, message })?,
-                    pos,
-                )
+                let scalar = match resolve(&value, style) {
+                    Ok(s) => s,
+                    Err(_) if !strict => Scalar::Str(value.to_string()),
+                    Err(message) => return Err(YamlError { pos, message }),
+                };
+                Node::Scalar(scalar, pos)
             }
             Event::SequenceStart(anchor, tag) | Event::MappingStart(anchor, tag) if anchor != 0 || tag.is_some() => {
                 return Err(YamlError {

@@ -106,6 +106,16 @@ impl Kind for GradientCosine {
                 return Err(bad(name, "must be at least 1".into(), "a positive count"));
             }
         }
+        for (name, v, max, what) in [
+            ("warmup_batches", p.warmup_batches.unwrap_or(0), 10_000, "batches"),
+            ("warmup_steps", p.warmup_steps.unwrap_or(0), 10_000, "steps per env of a batch"),
+            ("batches", p.batches, 10_000, "batches"),
+            ("batch_steps", p.batch_steps, 10_000, "steps per env of a batch"),
+            ("reference_batches", p.reference_batches, 10_000, "batches"),
+            ("reference_steps", p.reference_steps, 10_000, "steps per env of a batch"),
+        ] {
+            crate::params::at_most(name, v, max, what)?;
+        }
         if p.warmup_steps == Some(0) {
             return Err(bad(
                 "warmup_steps",

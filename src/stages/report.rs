@@ -192,6 +192,20 @@ impl Kind for Report {
                 hint: Some(format!("one of: {}", ids.join(", "))),
             });
         }
+        for (id, style) in &p.figures {
+            for (name, v, max) in [
+                ("width", style.width, 10_000),
+                ("height", style.height, 10_000),
+                ("font", style.font, 500),
+            ] {
+                crate::params::at_most(
+                    &format!("figures.{id}.{name}"),
+                    u64::from(v),
+                    max,
+                    "pixels a figure may take",
+                )?;
+            }
+        }
         Ok(p)
     }
 

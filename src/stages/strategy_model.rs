@@ -95,6 +95,8 @@ impl Kind for StrategyModel {
         if p.trees == 0 {
             return Err(bad("trees", "needs at least one tree".into(), "e.g. 200"));
         }
+        crate::params::at_most("trees", p.trees, 10_000, "trees a forest may have")?;
+        crate::params::at_most("max_depth", p.max_depth, 64, "levels a tree may have")?;
         let mut h = blake3::Hasher::new();
         if p.labels == "shipped" {
             h.update(SHIPPED_EPISODES);

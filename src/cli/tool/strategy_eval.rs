@@ -54,6 +54,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
 fn hash_eval(set: &LabelledSet, errors: bool, json: bool) -> Result<ExitCode> {
     let held = set.held_out.iter().filter(|h| **h).count();
+    if held == 0 || held == set.held_out.len() {
+        anyhow::bail!(
+            "the labelled set has {} labelled episodes: {} to fit on and {held} held out (a third, \
+             by hash); scoring needs at least one of each: label more episodes",
+            set.held_out.len(),
+            set.held_out.len() - held
+        );
+    }
     let evals = evaluate(set, &ForestParams::default())?;
     if json {
         let methods: Vec<serde_json::Value> = evals

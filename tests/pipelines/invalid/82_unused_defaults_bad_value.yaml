@@ -1,0 +1,5 @@
+name: p
+defaults:
+  checkpoint: {steps: bad}
+stages:
+  t: {kind: train}

@@ -1,0 +1,4 @@
+name: p
+matrix: {}
+stages:
+  t: {kind: train, foreach: [seed]}

@@ -1,0 +1,5 @@
+name: p
+defaults:
+  train: {gamma: .inf}
+stages:
+  t: {kind: train}

@@ -1,0 +1,5 @@
+name: p
+stages:
+  t:
+    kind: train
+    params: {lr: 1e300}
