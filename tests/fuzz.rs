@@ -288,3 +288,293 @@ fn inputs_that_once_crashed_a_reader_are_read_without_panicking() {
     }
     assert!(replayed > 0, "the corpus has inputs to replay");
 }
+
+// ---- structure-aware: pipeline files and tool tables built from their grammar (issue 29) ----
+//
+// The mutation fuzzer above mostly breaks the syntax, so the loader's checks of well-formed files
+// with bad values (`width: 50000`, `where: {aux: []}`, defaults of an absent kind) were never
+// reached. These generators build valid-looking YAML trees — stages of every kind with their
+// real param names, matrix axes, foreach lists, where filters, defaults, inputs — and fill them
+// with hostile values; and tables of the tools' schemas with hostile columns. Whatever loads must
+// then be usable: every train instance's config is checked for the memory it would need, and a
+// small one is built.
+
+/// A hostile scalar, as YAML text.
+fn hostile_scalar() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just(".nan".to_string()),
+        Just(".inf".to_string()),
+        Just("-.inf".to_string()),
+        Just("1e308".to_string()),
+        Just("1e300".to_string()),
+        Just("1e-300".to_string()),
+        Just("0".to_string()),
+        Just("-1".to_string()),
+        Just("''".to_string()),
+        Just("null".to_string()),
+        Just("[]".to_string()),
+        Just("{}".to_string()),
+        Just("true".to_string()),
+        Just("50000".to_string()),
+        Just("1000000000".to_string()),
+        Just("18446744073709551616".to_string()),
+        Just("'${seed}'".to_string()),
+        Just("'${nope}'".to_string()),
+        Just("/dev/zero".to_string()),
+        (0u64..5000).prop_map(|v| v.to_string()),
+        (-1e6f64..1e6).prop_map(|v| format!("{v:e}")),
+        "[a-z_]{1,12}",
+        "[ -~]{0,20}".prop_map(|s| format!("'{}'", s.replace('\'', "''"))),
+        prop::collection::vec(0u64..300, 0..4).prop_map(|v| format!("{v:?}")),
+    ]
+}
+
+/// Every kind with its param names (from the registry: a new param is fuzzed without an edit).
+fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
+    mwm_pipe::stages::REGISTRY
+        .kinds()
+        .iter()
+        .map(|k| (k.kind(), k.params().iter().map(|d| d.name).collect()))
+        .collect()
+}
+
+/// One generated stage: kind index, params (name index or a made-up name, value), foreach axes
+/// (by index, a misspelling when out of range), where lists, inputs (by stage index).
+type StageGen = (
+    usize,
+    Vec<(usize, String)>,
+    Vec<usize>,
+    Vec<(usize, Vec<usize>)>,
+    Vec<usize>,
+);
+
+fn stage_gen() -> impl Strategy<Value = StageGen> {
+    (
+        any::<usize>(),
+        prop::collection::vec((any::<usize>(), hostile_scalar()), 0..5),
+        prop::collection::vec(0usize..4, 0..3),
+        prop::collection::vec((0usize..4, prop::collection::vec(0usize..4, 0..3)), 0..2),
+        prop::collection::vec(0usize..6, 0..3),
+    )
+}
+
+/// A pipeline file from generated parts.
+fn pipeline_text(
+    axes: &[(String, Vec<String>)],
+    defaults: &[(usize, Vec<(usize, String)>)],
+    stages: &[StageGen],
+) -> String {
+    let kinds = kinds();
+    let axis_name = |i: usize| {
+        axes.get(i)
+            .map_or_else(|| "sede".to_string(), |(n, _)| n.clone())
+    };
+    let param = |kind: usize, i: usize| {
+        let names = &kinds[kind % kinds.len()].1;
+        if names.is_empty() || i % 7 == 6 {
+            "lerning_rate".to_string()
+        } else {
+            names[i % names.len()].to_string()
+        }
+    };
+    let mut y = String::from("name: fuzz\n");
+    if !axes.is_empty() {
+        y.push_str("matrix:\n");
+        for (name, values) in axes {
+            y.push_str(&format!("  {name}: [{}]\n", values.join(", ")));
+        }
+    }
+    if !defaults.is_empty() {
+        y.push_str("defaults:\n");
+        for (k, params) in defaults {
+            let kind = k % kinds.len();
+            let body: Vec<String> = params
+                .iter()
+                .map(|(p, v)| format!("{}: {v}", param(kind, *p)))
+                .collect();
+            y.push_str(&format!("  {}: {{{}}}\n", kinds[kind].0, body.join(", ")));
+        }
+    }
+    y.push_str("stages:\n");
+    for (n, (k, params, foreach, filter, inputs)) in stages.iter().enumerate() {
+        let kind = k % kinds.len();
+        y.push_str(&format!("  s{n}:\n    kind: {}\n", kinds[kind].0));
+        if !params.is_empty() {
+            let body: Vec<String> = params
+                .iter()
+                .map(|(p, v)| format!("{}: {v}", param(kind, *p)))
+                .collect();
+            y.push_str(&format!("    params: {{{}}}\n", body.join(", ")));
+        }
+        if !foreach.is_empty() {
+            let names: Vec<String> = foreach.iter().map(|&a| axis_name(a)).collect();
+            y.push_str(&format!("    foreach: [{}]\n", names.join(", ")));
+        }
+        if !filter.is_empty() {
+            let body: Vec<String> = filter
+                .iter()
+                .map(|(a, keep)| {
+                    let values: Vec<String> = keep
+                        .iter()
+                        .map(|&v| {
+                            axes.get(*a)
+                                .and_then(|(_, vs)| vs.get(v).cloned())
+                                .unwrap_or_else(|| "zz".into())
+                        })
+                        .collect();
+                    format!("{}: [{}]", axis_name(*a), values.join(", "))
+                })
+                .collect();
+            y.push_str(&format!("    where: {{{}}}\n", body.join(", ")));
+        }
+        if !inputs.is_empty() {
+            let names: Vec<String> = inputs.iter().map(|i| format!("s{i}")).collect();
+            y.push_str(&format!("    inputs: [{}]\n", names.join(", ")));
+        }
+    }
+    y
+}
+
+/// Loads `text`; an error must name the file and a line; what loads must be runnable as far as
+/// its training configs go (bounded memory, a small one builds).
+fn load_generated(text: &str) -> Result<(), TestCaseError> {
+    let p = match load(text, "fuzz.yaml", &[], &mwm_pipe::stages::REGISTRY) {
+        Ok(p) => p,
+        Err(e) => {
+            let shown = e.to_string();
+            prop_assert!(shown.starts_with("fuzz.yaml:"), "{shown}\n{text}");
+            return Ok(());
+        }
+    };
+    for inst in &p.instances {
+        if p.stages[inst.stage].kind.kind() != "train" {
+            continue;
+        }
+        let object: serde_json::Map<String, serde_json::Value> =
+            inst.params.clone().into_iter().collect();
+        let params: mwm_pipe::agent::params::TrainParams =
+            serde_json::from_value(serde_json::Value::Object(object)).unwrap();
+        let config = params.to_config().unwrap();
+        let (bytes, _) = config.memory_bytes();
+        prop_assert!(bytes < u64::MAX, "{text}");
+        if bytes < 256 << 20 && config.width <= 64 && config.envs <= 200 {
+            mwm_pipe::agent::ppo::Trainer::new(config).unwrap();
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(config(2000))]
+    #[test]
+    fn generated_pipelines_load_or_fail_at_a_line_and_what_loads_can_start(
+        axes in prop::collection::vec(
+            ("[a-z]{1,6}", prop::collection::vec(prop_oneof![(0i64..100).prop_map(|v| v.to_string()), "[a-z_]{1,8}"], 0..4)),
+            0..3),
+        defaults in prop::collection::vec((any::<usize>(), prop::collection::vec((any::<usize>(), hostile_scalar()), 0..4)), 0..3),
+        stages in prop::collection::vec(stage_gen(), 1..5),
+    ) {
+        load_generated(&pipeline_text(&axes, &defaults, &stages))?;
+    }
+}
+
+/// A column of a tool table: the right name and type with hostile values, or a wrong type.
+fn hostile_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -10.0f64..310.0,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(1e308),
+        1 => Just(-1e308),
+        1 => Just(0.0),
+    ]
+}
+
+fn hostile_i64() -> impl Strategy<Value = i64> {
+    prop_oneof![
+        6 => 0i64..8,
+        1 => Just(-5i64),
+        1 => Just(i64::MAX),
+        1 => Just(i64::MIN),
+    ]
+}
+
+/// Rows of (episode, t, x, y, heading, action, reward, unit, activation), nullable where the
+/// schemas allow nulls.
+type Row = (i64, i64, f64, f64, f64, Option<i64>, Option<f64>, i64, f64);
+
+fn rows() -> impl Strategy<Value = Vec<Row>> {
+    prop::collection::vec(
+        (
+            hostile_i64(),
+            hostile_i64(),
+            hostile_f64(),
+            hostile_f64(),
+            hostile_f64(),
+            prop::option::of(hostile_i64()),
+            prop::option::of(hostile_f64()),
+            0i64..3,
+            hostile_f64(),
+        ),
+        0..60,
+    )
+}
+
+proptest! {
+    #![proptest_config(config(2000))]
+    #[test]
+    fn generated_tool_tables_are_classified_scored_or_refused(
+        rows in rows(),
+        ordered in any::<bool>(),
+        drop in prop::option::of(0usize..9),
+    ) {
+        let mut rows = rows;
+        if ordered {
+            // Mostly well-formed: episodes counted from t = 0, in order.
+            let mut t = 0;
+            for (k, r) in rows.iter_mut().enumerate() {
+                r.0 = (k / 7) as i64;
+                r.1 = t;
+                t = if k % 7 == 6 { 0 } else { t + 1 };
+            }
+        }
+        let names = ["episode", "t", "x", "y", "heading", "action", "reward", "unit", "activation"];
+        let col = |k: usize| -> Column {
+            match k {
+                0 => Column::I64(rows.iter().map(|r| r.0).collect()),
+                1 => Column::I64(rows.iter().map(|r| r.1).collect()),
+                2 => Column::F64(rows.iter().map(|r| r.2).collect()),
+                3 => Column::F64(rows.iter().map(|r| r.3).collect()),
+                4 => Column::F64(rows.iter().map(|r| r.4).collect()),
+                5 => Column::OptI64(rows.iter().map(|r| r.5).collect()),
+                6 => Column::OptF64(rows.iter().map(|r| r.6).collect()),
+                7 => Column::I64(rows.iter().map(|r| r.7).collect()),
+                _ => Column::F64(rows.iter().map(|r| r.8).collect()),
+            }
+        };
+        let mut table = Table::new("generated");
+        for (k, name) in names.iter().enumerate() {
+            if drop != Some(k) {
+                table = table.with(name, col(k));
+            }
+        }
+        if let Ok(episodes) = read_episodes(&table, None, Schema::Agent, "gen.parquet") {
+            let rules = mwm_pipe::analysis::strategy::Rules::default();
+            for e in &episodes {
+                let f = mwm_pipe::analysis::strategy::features(e);
+                let _ = rules.classify(&f);
+            }
+        }
+        for m in [Missing::Drop, Missing::Interpolate, Missing::Error] {
+            let _ = read_tracks(&table, "gen.parquet", m, Some(REACH));
+        }
+        if let Ok(sets) = read_activations(&table, "gen.parquet") {
+            let options = mwm_pipe::analysis::representation::MapOptions::parse(
+                &mwm_pipe::analysis::representation::MapNames::default(),
+            )
+            .unwrap();
+            let _ = mwm_pipe::analysis::activations::score_table_units(&sets, options);
+        }
+    }
+}

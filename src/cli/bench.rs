@@ -55,8 +55,9 @@ fn env(args: EnvArgs) -> Result<ExitCode> {
     if envs == 0 {
         bail!("--envs must be at least 1");
     }
-    if !(seconds.is_finite() && seconds > 0.0) {
-        bail!("--seconds must be a positive number");
+    // At most an hour per measurement (a larger value would overflow the timer).
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 3600.0) {
+        bail!("--seconds must be a positive number of seconds, at most 3600");
     }
     let b = mwm_pipe::bench::bench_env(
         EnvConfig::new(variant.layout()),
