@@ -336,7 +336,25 @@ fn a_signal_to_a_command_that_only_reads_does_not_promise_a_resume() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // Signal only once its handler is installed (a fixed sleep raced a slow start: a libtorch
+    // build loads its libraries first, and an unhandled SIGTERM kills without an exit code).
+    let status = format!("/proc/{}/status", child.id());
+    let handles_sigterm = || {
+        std::fs::read_to_string(&status).ok().is_some_and(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("SigCgt:"))
+                .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+                .is_some_and(|m| m & (1 << (libc::SIGTERM - 1)) != 0)
+        })
+    };
+    let start = std::time::Instant::now();
+    while !handles_sigterm() {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(60),
+            "`plan` did not install its SIGTERM handler within 60 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
     // SAFETY: kill(2) of our own child.
     assert_eq!(
         unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) },
