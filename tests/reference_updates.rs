@@ -185,13 +185,20 @@ fn malformed_recordings_are_errors_naming_the_field_not_panics() {
         "{e}"
     );
 
-    // A rollout whose argv claims more envs than it recorded fails before any env is built.
-    let mut doc = load(ROLLOUT);
-    let argv = doc["argv"].as_array_mut().unwrap();
-    let k = argv.iter().position(|w| w == "--num-processes").unwrap();
-    argv[k + 1] = Value::from("100000000");
-    let e = replay_rollouts(&doc, Revision::PpoAux, BackendKind::Native).unwrap_err();
+    // A rollout whose argv claims more envs than it recorded fails before any env is built; one
+    // beyond the bound of a run's envs fails at the argv itself.
+    let envs = |n: &str| {
+        let mut doc = load(ROLLOUT);
+        let argv = doc["argv"].as_array_mut().unwrap();
+        let k = argv.iter().position(|w| w == "--num-processes").unwrap();
+        argv[k + 1] = Value::from(n);
+        replay_rollouts(&doc, Revision::PpoAux, BackendKind::Native).unwrap_err()
+    };
+    let e = envs("40");
     assert_eq!(e.field, "updates[0].rollout.actions", "{e}");
+    let e = envs("100000000");
+    assert_eq!(e.field, "argv (envs)", "{e}");
+    assert!(e.to_string().contains("more than 10000"), "{e}");
 
     // `--flag=value` is read like `--flag value`: a wrong γ shows in the returns.
     let mut doc = load(UPDATES[0]);
