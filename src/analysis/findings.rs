@@ -10,6 +10,7 @@
 //!
 //! Pure functions over the report tables' typed schemas ([`crate::schemas::report`]).
 
+use super::gradients::{running_mean_of_counts, zero_crossing, RUNNING_ALPHA};
 use super::performance::PAPER_FIG8;
 use super::stats::{linregress, mean, median};
 use super::verdict::{
@@ -19,7 +20,7 @@ use super::verdict::{
 };
 use crate::schemas::report::{
     AuxLossAgents, CosineAgents, CurveAgents, PerformanceAgents, RepresentationAgents,
-    RewardCrossing, RewardRunningMean, StrategyAgents,
+    RewardAgents, RewardCrossing, RewardRunningMean, StrategyAgents,
 };
 use std::collections::BTreeMap;
 
@@ -33,6 +34,7 @@ pub struct Study {
     pub cosine_agents: Result<CosineAgents, String>,
     pub reward_running_mean: Result<RewardRunningMean, String>,
     pub reward_crossing: Result<RewardCrossing, String>,
+    pub reward_agents: Result<RewardAgents, String>,
     pub representation_agents: Result<RepresentationAgents, String>,
 }
 
@@ -49,6 +51,7 @@ impl Default for Study {
             cosine_agents: none(),
             reward_running_mean: none(),
             reward_crossing: none(),
+            reward_agents: none(),
             representation_agents: none(),
         }
     }
@@ -378,6 +381,19 @@ fn stars(p: f64) -> &'static str {
         "" => "n.s.",
         s => s,
     }
+}
+
+/// Fig. 12's per-agent table for one reward task (its paper name): each agent's batches as
+/// `count → (cosine sum, batches)`, agents in table order.
+fn reward_agents(t: &RewardAgents, task: &str) -> Vec<BTreeMap<u64, (f64, usize)>> {
+    let mut by: BTreeMap<&str, BTreeMap<u64, (f64, usize)>> = BTreeMap::new();
+    for k in (0..t.name.len()).filter(|&k| t.name[k] == task) {
+        by.entry(t.agent[k].as_str()).or_default().insert(
+            t.goal_rewards[k].max(0) as u64,
+            (t.sum_cosine[k], t.batches[k] as usize),
+        );
+    }
+    by.into_values().collect()
 }
 
 fn fmt_interval(i: &Interval, digits: usize) -> String {
@@ -1624,22 +1640,63 @@ fn cosines_claims(r: &mut Rows) {
                 |s| {
                     let t = table(&s.reward_crossing, "reward_crossing")?;
                     let k = t.name.iter().position(|n| n == task).ok_or(format!("no {task} agents"))?;
-                    let (value, band) = if crossing {
-                        (t.zero_crossing[k], (lo - 1.0, hi + 1.0))
+                    let band = if crossing {
+                        (lo - 1.0, hi + 1.0)
                     } else {
-                        (Some(t.final_running_mean[k]), (end - COARSE, end + COARSE))
+                        (end - COARSE, end + COARSE)
                     };
-                    let inside = value.is_some_and(|v| v >= band.0 && v <= band.1);
-                    Ok(Outcome {
-                        ours: value.map_or("never crosses".into(), |v| format!("{v:.2}")),
-                        n: t.agents[k].to_string(),
-                        test: format!(
-                            "point estimate of the pooled running mean (no interval) in [{:.1}, {:.1}]",
-                            band.0, band.1
-                        ),
-                        verdict: if inside { Verdict::Consistent } else { Verdict::Contradicted },
-                        note: "no interval: a point inside the band is at most consistent".into(),
-                    })
+                    let agents = reward_agents(table(&s.reward_agents, "reward_agents")?, task);
+                    // The statistic of a set of agents: their batches pooled per count, as Fig. 12.
+                    let stat = |g: &[Vec<BTreeMap<u64, (f64, usize)>>]| {
+                        let mut by: BTreeMap<u64, (f64, usize)> = BTreeMap::new();
+                        for (&n, &(sum, k)) in g[0].iter().flatten() {
+                            let e = by.entry(n).or_insert((0.0, 0));
+                            e.0 += sum;
+                            e.1 += k;
+                        }
+                        let run = running_mean_of_counts(by, RUNNING_ALPHA);
+                        if crossing {
+                            zero_crossing(&run).unwrap_or(f64::NAN)
+                        } else {
+                            run.last().map_or(f64::NAN, |r| r.3)
+                        }
+                    };
+                    let n = t.agents[k].to_string();
+                    let value = if crossing {
+                        t.zero_crossing[k]
+                    } else {
+                        Some(t.final_running_mean[k])
+                    };
+                    let seed = seed_of(&format!("{task}: {what}"));
+                    match bootstrap(&[agents], seed, stat) {
+                        Some(i) => Ok(Outcome {
+                            ours: fmt_interval(&i, 2),
+                            n,
+                            test: format!(
+                                "95 % bootstrap interval over agents (batches pooled per count as Fig. 12) \
+                                 vs paper ± tolerance = [{:.1}, {:.1}]",
+                                band.0, band.1
+                            ),
+                            verdict: level(i, band.0, band.1),
+                            note: String::new(),
+                        }),
+                        None => {
+                            let inside = value.is_some_and(|v| v >= band.0 && v <= band.1);
+                            Ok(Outcome {
+                                ours: value.map_or("never crosses".into(), |v| format!("{v:.2}")),
+                                n,
+                                test: format!(
+                                    "point estimate of the pooled running mean in [{:.1}, {:.1}]",
+                                    band.0, band.1
+                                ),
+                                verdict: if inside { Verdict::Consistent } else { Verdict::Contradicted },
+                                note: "no interval: fewer than half of the resamples of agents give the \
+                                       statistic (a running mean that does not cross 0), so a point \
+                                       inside the band is at most consistent"
+                                    .into(),
+                            })
+                        }
+                    }
                 },
             );
         }
@@ -2327,6 +2384,56 @@ mod tests {
         // Wide noise at n = 3: neither decides.
         let (f, g) = verdict(&[20.0, 70.0, 120.0], &[30.0, 80.0, 130.0]);
         assert_eq!((f, g), (Verdict::Consistent, Verdict::Inconclusive));
+    }
+
+    #[test]
+    fn reward_running_mean_rows_get_a_bootstrap_interval_over_agents() {
+        // RD: 10 agents, each +1 below 8 goal rewards and −1 from 8 to 30: every resample of agents
+        // is the same curve, so the interval is the point; crossing in 8–9, end near −1.
+        let (mut a, mut c) = (RewardAgents::default(), RewardCrossing::default());
+        let mut pooled = Vec::new();
+        for agent in 0..10 {
+            for n in 0..=30u64 {
+                let cos = if n < 8 { 1.0 } else { -1.0 };
+                a.task.push("reward_distal".into());
+                a.name.push("RD".into());
+                a.agent.push(format!("a{agent}"));
+                a.goal_rewards.push(n as i64);
+                a.batches.push(1);
+                a.sum_cosine.push(cos);
+                pooled.push((n, cos));
+            }
+        }
+        let run = crate::analysis::gradients::running_mean(&pooled, RUNNING_ALPHA);
+        c.task.push("reward_distal".into());
+        c.name.push("RD".into());
+        c.agents.push(10);
+        c.batches.push(pooled.len() as u64);
+        c.zero_crossing.push(zero_crossing(&run));
+        c.max_goal_rewards.push(30);
+        c.final_running_mean.push(run.last().unwrap().3);
+        let study = Study {
+            reward_agents: Ok(a),
+            reward_crossing: Ok(c),
+            ..Study::default()
+        };
+        let rows = findings(&Evidence {
+            aux1600: Some(study),
+            ..Evidence::default()
+        });
+        let row = |c: &str| rows.iter().find(|x| x.claim == c).unwrap();
+        let crossing =
+            row("RD: running mean of the reward cosine crosses 0 (goal rewards per batch)");
+        assert_eq!(crossing.verdict, Verdict::Confirmed, "{}", crossing.ours);
+        assert!(crossing.ours.starts_with("8."), "{}", crossing.ours);
+        assert!(crossing.test.contains("bootstrap interval over agents"));
+        // The end of the running mean is ≈ −1, outside −0.7 ± 0.1 with no spread: contradicted.
+        let end = row("RD: running mean at the most goal rewards");
+        assert_eq!(end.verdict, Verdict::Contradicted, "{}", end.ours);
+        // RE has no agents in the table: its rows say so rather than being dropped.
+        assert!(rows
+            .iter()
+            .any(|x| x.claim.starts_with("RE: running mean") && x.verdict == Verdict::NoData));
     }
 
     #[test]

@@ -131,12 +131,26 @@ pub fn cosine(u: &[f32], v: &[f32]) -> f64 {
 /// of its batches, then an exponentially weighted mean over that sequence (pandas
 /// `ewm(alpha, adjust=True).mean()`). Returns `(count, batches, mean, running mean)`.
 pub fn running_mean(points: &[(u64, f64)], alpha: f64) -> Vec<(u64, usize, f64, f64)> {
+    running_mean_of_counts(per_count(points), alpha)
+}
+
+/// Per goal-reward count, the sum of its batches' cosines and their number: what an agent
+/// contributes to [`running_mean`], so agents can be resampled without their batches.
+pub fn per_count(points: &[(u64, f64)]) -> BTreeMap<u64, (f64, usize)> {
     let mut by: BTreeMap<u64, (f64, usize)> = Default::default();
     for &(n, c) in points {
         let e = by.entry(n).or_insert((0.0, 0));
         e.0 += c;
         e.1 += 1;
     }
+    by
+}
+
+/// [`running_mean`] from per-count sums and batch counts (see [`per_count`]).
+pub fn running_mean_of_counts(
+    by: BTreeMap<u64, (f64, usize)>,
+    alpha: f64,
+) -> Vec<(u64, usize, f64, f64)> {
     let (mut num, mut den) = (0.0, 0.0);
     by.into_iter()
         .map(|(n, (sum, k))| {

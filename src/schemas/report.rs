@@ -146,6 +146,19 @@ crate::table_schema! {
 }
 
 crate::table_schema! {
+    /// Fig. 12 per agent: each reward task's batches at each goal-reward count, their number and
+    /// cosine sum, so the running mean can be bootstrapped over agents (the findings' intervals).
+    pub struct RewardAgents = "reward_agents" {
+        task: String,
+        name: String,
+        agent: String,
+        goal_rewards: i64,
+        batches: u64,
+        sum_cosine: f64,
+    }
+}
+
+crate::table_schema! {
     /// Per reward task: where its running mean crosses 0 and where it ends (Fig. 12).
     pub struct RewardCrossing = "reward_crossing" {
         task: String,

@@ -20,7 +20,7 @@ use crate::pipeline::stage::InputInstance;
 use crate::report::tasks::series_label;
 use crate::schemas::report::{
     AuxLossAgents, CosineAgents, CurveAgents, FigureIndex, PerformanceAgents,
-    RepresentationAgents, RewardCrossing, RewardRunningMean, StrategyAgents,
+    RepresentationAgents, RewardAgents, RewardCrossing, RewardRunningMean, StrategyAgents,
 };
 use crate::table::{Column, Table, TableError};
 
@@ -81,7 +81,7 @@ impl Kind for Findings {
     /// (confirmed / consistent / inconclusive / contradicted) from per-agent tables, provenance
     /// of every row, each claim counted once, the claims the text makes, an HTML page. 6: a
     /// contradicted row with no measured cause says so; rows link only to figures the report drew.
-    const VERSION: u32 = 6;
+    const VERSION: u32 = 7;
     const ABOUT: &'static str =
         "the paper's claims (§K) judged from the report stages' tables: confirmed / consistent / inconclusive / contradicted";
     const INPUT_KINDS: &'static [&'static str] = &["report"];
@@ -267,6 +267,7 @@ fn read_study(input: &InputInstance, group_by: &str) -> Result<(Study, Vec<Strin
             read("reward_crossing", "fig12")?,
             RewardCrossing::from_table,
         )?,
+        reward_agents: parse(input, read("reward_agents", "fig12")?, RewardAgents::from_table)?,
         representation_agents: parse(
             input,
             read("representation_agents", "fig13")?,

@@ -4,9 +4,11 @@
 //! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
 //! with the running exponential mean (α = 0.3 over the per-count means).
 
-use crate::schemas::report::{CosineAgents, CosineSummary, RewardCrossing, RewardRunningMean};
+use crate::schemas::report::{
+    CosineAgents, CosineSummary, RewardAgents, RewardCrossing, RewardRunningMean,
+};
 use crate::analysis::gradients::{
-    checkpoint_cis, pool_agents, reward_curve, CiRow, CosinePoint, RewardCurve,
+    checkpoint_cis, per_count, pool_agents, reward_curve, CiRow, CosinePoint, RewardCurve,
 };
 use crate::pipeline::stage::{value_text, TableDecl};
 use crate::report::draw::{
@@ -20,6 +22,7 @@ use crate::stages::Kind;
 use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// One task's cosines pooled over its agents.
@@ -405,7 +408,7 @@ where
 pub const FIG12: Figure = Figure {
     id: "fig12",
     title: "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)",
-    version: 2,
+    version: 3,
     reads: &[GradientCosine::KIND],
     size: (0, 0),
     summary: fig12_tables,
@@ -427,7 +430,42 @@ fn reward_panels(src: &Sources) -> Result<Vec<RewardPanel>, FigureError> {
 }
 
 fn fig12_tables() -> Vec<TableDecl> {
-    vec![RewardRunningMean::decl(), RewardCrossing::decl()]
+    vec![
+        RewardRunningMean::decl(),
+        RewardCrossing::decl(),
+        RewardAgents::decl(),
+    ]
+}
+
+/// Each agent's batches of a reward task per goal-reward count (`reward_agents`), counted as
+/// [`reward_curve`] counts them (negative counts as 0, batches without a count left out).
+fn reward_agents(src: &Sources) -> Result<Table, FigureError> {
+    let mut t = RewardAgents::default();
+    for input in src.tables::<Cosines>(GradientCosine::KIND)? {
+        let c = &input.rows;
+        let mut by: BTreeMap<(String, String), Vec<(u64, f64)>> = Default::default();
+        for r in 0..c.task.len() {
+            let cond = condition(&c.task[r]);
+            let Some(g) = c.goal_rewards[r] else { continue };
+            if cond.category != Category::Reward {
+                continue;
+            }
+            by.entry((c.task[r].clone(), cond.name))
+                .or_default()
+                .push((g.max(0) as u64, c.cosine[r]));
+        }
+        for ((task, name), points) in by {
+            for (n, (sum, k)) in per_count(&points) {
+                t.task.push(task.clone());
+                t.name.push(name.clone());
+                t.agent.push(input.input.id.clone());
+                t.goal_rewards.push(n as i64);
+                t.batches.push(k as u64);
+                t.sum_cosine.push(sum);
+            }
+        }
+    }
+    Ok(t.into_table())
 }
 
 fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
@@ -495,7 +533,7 @@ fn fig12(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawi
     );
     Ok(Drawing::Drawn {
         caption,
-        tables: vec![run, crossing],
+        tables: vec![run, crossing, reward_agents(src)?],
     })
 }
 
