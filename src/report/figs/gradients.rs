@@ -408,7 +408,9 @@ where
 pub const FIG12: Figure = Figure {
     id: "fig12",
     title: "Fig. 12: cosine of RL+bonus and pure-bonus gradients vs goal rewards (reward tasks)",
-    version: 3,
+    // v3 was taken by an earlier layout (34cc016): versions only ever increase, since a
+    // report's key is a digest of its figures' versions.
+    version: 4,
     reads: &[GradientCosine::KIND],
     size: (0, 0),
     summary: fig12_tables,
