@@ -742,12 +742,7 @@ pub fn load(
                         format!("lists no value of axis `{a}`: the stage would have no instance"),
                         Some(format!(
                             "name the values to keep (of: {}), or remove `{a}` from `where`",
-                            axes[idx]
-                                .values
-                                .iter()
-                                .map(Scalar::text)
-                                .collect::<Vec<_>>()
-                                .join(", ")
+                            values_text(&axes[idx].values)
                         )),
                     ));
                 }
@@ -768,15 +763,7 @@ pub fn load(
                             *vp,
                             &field,
                             format!("`{text}` is not a value of axis `{a}`"),
-                            Some(format!(
-                                "its values: {}",
-                                axes[idx]
-                                    .values
-                                    .iter()
-                                    .map(Scalar::text)
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            )),
+                            Some(format!("its values: {}", values_text(&axes[idx].values))),
                         ));
                     };
                     keep.push(k);
@@ -1461,4 +1448,13 @@ fn read_text(path: &std::path::Path, file: &str) -> Result<String, SpecError> {
             Some("save the pipeline file as UTF-8".into()),
         )
     })
+}
+
+/// An axis's values as a message lists them (`0, 1, 2`).
+fn values_text(values: &[Scalar]) -> String {
+    values
+        .iter()
+        .map(Scalar::text)
+        .collect::<Vec<_>>()
+        .join(", ")
 }

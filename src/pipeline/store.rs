@@ -444,14 +444,20 @@ impl Store {
         Ok(audit)
     }
 
-    /// Takes the lock of `key`, waiting for another process, thread or host that holds it.
-    pub fn lock(&self, kind: &str, key: &str) -> Result<KeyLock, StoreError> {
+    /// The folder of `kind`'s locks (made if missing) and the lock timing of this process.
+    fn lock_dir(&self, kind: &str) -> Result<(PathBuf, super::lock::LockTiming), StoreError> {
         let dir = self.root.join(kind);
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
         let timing = super::lock::LockTiming::from_env().map_err(|message| StoreError::Io {
             path: dir.display().to_string(),
             message,
         })?;
+        Ok((dir, timing))
+    }
+
+    /// Takes the lock of `key`, waiting for another process, thread or host that holds it.
+    pub fn lock(&self, kind: &str, key: &str) -> Result<KeyLock, StoreError> {
+        let (dir, timing) = self.lock_dir(kind)?;
         super::lock::lock(&dir, key, timing).map_err(|message| StoreError::Io {
             path: dir.display().to_string(),
             message: format!("cannot take the lock of {key}: {message}"),
@@ -466,12 +472,7 @@ impl Store {
         key: &str,
         waiting: &mut super::lock::Waiting,
     ) -> Result<super::lock::Attempt, StoreError> {
-        let dir = self.root.join(kind);
-        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let timing = super::lock::LockTiming::from_env().map_err(|message| StoreError::Io {
-            path: dir.display().to_string(),
-            message,
-        })?;
+        let (dir, timing) = self.lock_dir(kind)?;
         super::lock::try_lock(&dir, key, timing, waiting).map_err(|message| StoreError::Io {
             path: dir.display().to_string(),
             message: format!("cannot take the lock of {key}: {message}"),
