@@ -6,6 +6,13 @@ use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The fixture `rel` copied into `dir` as `name` (a test's own input, which it may damage).
+fn copied(dir: &Path, rel: &str, name: &str) -> PathBuf {
+    let to = dir.join(name);
+    std::fs::copy(fixture(rel), &to).unwrap();
+    to
+}
+
 fn fixture(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures")
@@ -52,8 +59,7 @@ fn refused(args: &[&str], out: &str, input: &Path, why: &str) {
 fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let traj = d.join("traj.parquet");
-    std::fs::copy(fixture("labels-small/episodes.parquet"), &traj).unwrap();
+    let traj = copied(d, "labels-small/episodes.parquet", "traj.parquet");
     let t = traj.to_str().unwrap();
     let detour = format!(
         "{}/../{}/traj.parquet",
@@ -90,8 +96,7 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
         &traj,
         "classify --out as a hard link",
     );
-    let labels = d.join("labels.csv");
-    std::fs::copy(fixture("labels-small/labels.csv"), &labels).unwrap();
+    let labels = copied(d, "labels-small/labels.csv", "labels.csv");
     refused(
         &[
             "classify",
@@ -127,8 +132,7 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
         "classify --arena circle --out = input",
     );
 
-    let act = d.join("act.parquet");
-    std::fs::copy(fixture("representation/activations.parquet"), &act).unwrap();
+    let act = copied(d, "representation/activations.parquet", "act.parquet");
     let a = act.to_str().unwrap();
     let scores = d.join("scores.parquet");
     refused(
@@ -269,11 +273,9 @@ fn device_like(dir: &Path) -> PathBuf {
 fn an_output_on_a_fifo_a_device_or_a_symlink_never_replaces_it() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let traj = d.join("traj.parquet");
-    std::fs::copy(fixture("labels-small/episodes.parquet"), &traj).unwrap();
+    let traj = copied(d, "labels-small/episodes.parquet", "traj.parquet");
     let t = traj.to_str().unwrap();
-    let act = d.join("act.parquet");
-    std::fs::copy(fixture("representation/activations.parquet"), &act).unwrap();
+    let act = copied(d, "representation/activations.parquet", "act.parquet");
     let fifo = d.join("fifo");
     mkfifo(&fifo);
     let device = device_like(d);
