@@ -103,28 +103,60 @@ fn affine_t(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
     }
 }
 
-/// Backward of `y = W x + b`: `dW += dy xᵀ`, `db += dy`, `dx += Wᵀ dy` (if wanted).
+/// One vector per sample, each `len` long, sample `s`'s at `data[s · stride + offset..]`: how the
+/// backward pass hands a layer's stored inputs and output gradients to [`weight_grad`].
+#[derive(Debug, Clone, Copy)]
+struct Rows<'a> {
+    data: &'a [f32],
+    stride: usize,
+    offset: usize,
+    len: usize,
+}
+
+impl<'a> Rows<'a> {
+    /// Whole rows of `len` values.
+    fn dense(data: &'a [f32], len: usize) -> Rows<'a> {
+        Rows {
+            data,
+            stride: len,
+            offset: 0,
+            len,
+        }
+    }
+
+    #[inline(always)]
+    fn row(&self, s: usize) -> &'a [f32] {
+        let start = s * self.stride + self.offset;
+        &self.data[start..start + self.len]
+    }
+}
+
+/// The input gradient of `y = W x + b`: `dx += Wᵀ dy`, row `o` of `W` added for `o = 0, 1, …`,
+/// skipping zeros of `dy`.
 #[inline(always)]
-fn affine_backward(
-    w: &[f32],
-    x: &[f32],
-    dy: &[f32],
-    dw: &mut [f32],
-    db: &mut [f32],
-    dx: Option<&mut [f32]>,
-) {
-    let n = x.len();
+fn backward_dx(w: &[f32], dy: &[f32], dx: &mut [f32]) {
+    let n = dx.len();
     for (o, &g) in dy.iter().enumerate() {
         if g != 0.0 {
-            axpy(&mut dw[o * n..(o + 1) * n], g, x);
+            axpy(dx, g, &w[o * n..(o + 1) * n]);
         }
-        db[o] += g;
     }
-    if let Some(dx) = dx {
-        for (o, &g) in dy.iter().enumerate() {
-            if g != 0.0 {
-                axpy(dx, g, &w[o * n..(o + 1) * n]);
+}
+
+/// The weight gradient of `y = W x + b` over a minibatch: `dW += dy_s x_sᵀ` (skipped where
+/// `dy_s[o]` is zero) and `db += dy_s` for the samples `s` of `order`, in that order. Each element
+/// receives its products in sample order, so deferring these sums to after the backward pass
+/// through time changes no bit.
+#[inline(always)]
+fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+    let n = x.len;
+    for &s in order {
+        let (g, xs) = (dy.row(s), x.row(s));
+        for (o, &go) in g.iter().enumerate() {
+            if go != 0.0 {
+                axpy(&mut dw[o * n..(o + 1) * n], go, xs);
             }
+            db[o] += go;
         }
     }
 }
@@ -135,16 +167,10 @@ fn affine_backward(
 trait Kernels: Copy {
     /// See [`affine_t`].
     fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
-    /// See [`affine_backward`].
-    fn affine_backward(
-        self,
-        w: &[f32],
-        x: &[f32],
-        dy: &[f32],
-        dw: &mut [f32],
-        db: &mut [f32],
-        dx: Option<&mut [f32]>,
-    );
+    /// See [`backward_dx`].
+    fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]);
+    /// See [`weight_grad`].
+    fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]);
 }
 
 /// The portable kernels: the reference the vectorised ones are tested against, and the fallback.
@@ -158,16 +184,13 @@ impl Kernels for Scalar {
     }
 
     #[inline(always)]
-    fn affine_backward(
-        self,
-        w: &[f32],
-        x: &[f32],
-        dy: &[f32],
-        dw: &mut [f32],
-        db: &mut [f32],
-        dx: Option<&mut [f32]>,
-    ) {
-        affine_backward(w, x, dy, dw, db, dx);
+    fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]) {
+        backward_dx(w, dy, dx);
+    }
+
+    #[inline(always)]
+    fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+        weight_grad(dy, x, order, dw, db);
     }
 }
 
@@ -176,9 +199,10 @@ impl Kernels for Scalar {
 /// stores its output); these keep up to six registers of outputs live across a whole layer.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::Kernels;
+    use super::{Kernels, Rows};
     use std::arch::x86_64::{
-        __m256, _mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_set1_ps, _mm256_storeu_ps,
+        __m256, _mm256_add_ps, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_mul_ps,
+        _mm256_set1_ps, _mm256_setzero_ps, _mm256_storeu_ps, _CMP_NEQ_UQ,
     };
 
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
@@ -202,17 +226,15 @@ mod avx2 {
         }
 
         #[inline(always)]
-        fn affine_backward(
-            self,
-            w: &[f32],
-            x: &[f32],
-            dy: &[f32],
-            dw: &mut [f32],
-            db: &mut [f32],
-            dx: Option<&mut [f32]>,
-        ) {
+        fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]) {
             // SAFETY: as above.
-            unsafe { affine_backward(w, x, dy, dw, db, dx) }
+            unsafe { backward_dx(w, dy, dx) }
+        }
+
+        #[inline(always)]
+        fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+            // SAFETY: as above.
+            unsafe { weight_grad(dy, x, order, dw, db) }
         }
     }
 
@@ -280,44 +302,12 @@ mod avx2 {
         }
     }
 
-    /// [`super::affine_backward`]: every `dW` element still receives its one product (skipped where
-    /// `dy` is zero), `db` its `dy`, and each `dx` element `dy_o · W[o]` in order `o = 0, 1, …`
-    /// (again skipping zeros), with blocks of `dx` held in registers across `o`.
+    /// [`super::backward_dx`]: each `dx` element receives `dy_o · W[o]` in order `o = 0, 1, …`
+    /// (skipping zeros), with blocks of `dx` held in registers across `o`.
     #[target_feature(enable = "avx2")]
-    unsafe fn affine_backward(
-        w: &[f32],
-        x: &[f32],
-        dy: &[f32],
-        dw: &mut [f32],
-        db: &mut [f32],
-        dx: Option<&mut [f32]>,
-    ) {
-        let n = x.len();
-        let (w, dw, db) = (
-            &w[..dy.len() * n],
-            &mut dw[..dy.len() * n],
-            &mut db[..dy.len()],
-        );
-        let full = n - n % 8;
-        for (o, &g) in dy.iter().enumerate() {
-            if g != 0.0 {
-                let gv = _mm256_set1_ps(g);
-                let row = &mut dw[o * n..(o + 1) * n];
-                for j in (0..full).step_by(8) {
-                    let d = _mm256_add_ps(
-                        _mm256_loadu_ps(row[j..j + 8].as_ptr()),
-                        _mm256_mul_ps(gv, _mm256_loadu_ps(x[j..j + 8].as_ptr())),
-                    );
-                    _mm256_storeu_ps(row[j..j + 8].as_mut_ptr(), d);
-                }
-                for j in full..n {
-                    row[j] += g * x[j];
-                }
-            }
-            db[o] += g;
-        }
-        let Some(dx) = dx else { return };
-        let dx = &mut dx[..n];
+    unsafe fn backward_dx(w: &[f32], dy: &[f32], dx: &mut [f32]) {
+        let n = dx.len();
+        let w = &w[..dy.len() * n];
         let mut j = 0;
         while regs(n - j) > 0 {
             match regs(n - j) {
@@ -363,6 +353,105 @@ mod avx2 {
         }
         for (r, a) in acc.iter().enumerate() {
             _mm256_storeu_ps(dx[j + 8 * r..j + 8 * r + 8].as_mut_ptr(), *a);
+        }
+    }
+
+    /// [`super::weight_grad`]: blocks of `RB` rows × `8·CB` columns of `dW` stay in registers while
+    /// the samples of `order` add their products in turn (instead of every sample loading and
+    /// storing every row); `db` as the scalar code does; columns past the last multiple of 8 one
+    /// element at a time, again in sample order.
+    #[target_feature(enable = "avx2")]
+    unsafe fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+        let (out, n) = (dy.len, x.len);
+        let (dw, db) = (&mut dw[..out * n], &mut db[..out]);
+        for &s in order {
+            for (d, g) in db.iter_mut().zip(dy.row(s)) {
+                *d += g;
+            }
+        }
+        let full = n - n % 8;
+        let mut j = 0;
+        while j < full {
+            let cb = match (full - j) / 8 {
+                1 => 1,
+                2 | 3 => 2,
+                _ => 4,
+            };
+            let mut o = 0;
+            while o + 8 / cb <= out {
+                match cb {
+                    1 => weight_block::<8, 1>(dy, x, order, dw, o, j),
+                    2 => weight_block::<4, 2>(dy, x, order, dw, o, j),
+                    _ => weight_block::<2, 4>(dy, x, order, dw, o, j),
+                }
+                o += 8 / cb;
+            }
+            for o in o..out {
+                match cb {
+                    1 => weight_block::<1, 1>(dy, x, order, dw, o, j),
+                    2 => weight_block::<1, 2>(dy, x, order, dw, o, j),
+                    _ => weight_block::<1, 4>(dy, x, order, dw, o, j),
+                }
+            }
+            j += 8 * cb;
+        }
+        for o in 0..out {
+            for k in full..n {
+                let mut v = dw[o * n + k];
+                for &s in order {
+                    let g = dy.row(s)[o];
+                    if g != 0.0 {
+                        v += g * x.row(s)[k];
+                    }
+                }
+                dw[o * n + k] = v;
+            }
+        }
+    }
+
+    /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
+    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero (a blend, not a branch:
+    /// where the zeros fall depends on the data). The caller checked `o + RB ≤ dy.len`,
+    /// `j + 8·CB ≤ x.len` and `dw`'s length.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn weight_block<const RB: usize, const CB: usize>(
+        dy: Rows,
+        x: Rows,
+        order: &[usize],
+        dw: &mut [f32],
+        o: usize,
+        j: usize,
+    ) {
+        let n = x.len;
+        let zero = _mm256_setzero_ps();
+        let mut acc = [[zero; CB]; RB];
+        for (r, row) in acc.iter_mut().enumerate() {
+            let src = &dw[(o + r) * n + j..(o + r) * n + j + 8 * CB];
+            for (c, a) in row.iter_mut().enumerate() {
+                *a = _mm256_loadu_ps(src[8 * c..].as_ptr());
+            }
+        }
+        for &s in order {
+            let xs = &x.row(s)[j..j + 8 * CB];
+            let gs = &dy.row(s)[o..o + RB];
+            let mut xv = [zero; CB];
+            for (c, v) in xv.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(xs[8 * c..].as_ptr());
+            }
+            for (row, &g) in acc.iter_mut().zip(gs) {
+                let gv = _mm256_set1_ps(g);
+                let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
+                for (a, v) in row.iter_mut().zip(&xv) {
+                    *a = _mm256_blendv_ps(*a, _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)), keep);
+                }
+            }
+        }
+        for (r, row) in acc.iter().enumerate() {
+            let dst = &mut dw[(o + r) * n + j..(o + r) * n + j + 8 * CB];
+            for (c, a) in row.iter().enumerate() {
+                _mm256_storeu_ps(dst[8 * c..].as_mut_ptr(), *a);
+            }
         }
     }
 }
@@ -513,6 +602,18 @@ struct Cache {
     logits: Vec<f32>,
     value: Vec<f32>,
     aux: Vec<f32>,
+    /// Output gradients of every layer per sample, summed into the weight gradients after the
+    /// backward pass through time ([`weight_grad`]).
+    d_logits: Vec<f32>,
+    d_aux: Vec<f32>,
+    d_a1: Vec<f32>,
+    d_a0: Vec<f32>,
+    d_c1: Vec<f32>,
+    d_c0: Vec<f32>,
+    dgi: Vec<f32>,
+    dgh: Vec<f32>,
+    /// The samples in the order the backward pass visits them (`t` descending, then `b`).
+    order: Vec<usize>,
 }
 
 impl Cache {
@@ -529,12 +630,20 @@ impl Cache {
             &mut self.a1,
             &mut self.c0,
             &mut self.c1,
+            &mut self.d_a1,
+            &mut self.d_a0,
+            &mut self.d_c1,
+            &mut self.d_c0,
         ] {
             v.resize(m * h, 0.0);
         }
+        self.dgi.resize(m * 3 * h, 0.0);
+        self.dgh.resize(m * 3 * h, 0.0);
         self.logits.resize(m * spec.actions, 0.0);
+        self.d_logits.resize(m * spec.actions, 0.0);
         self.value.resize(m, 0.0);
         self.aux.resize(m * aux_outputs, 0.0);
+        self.d_aux.resize(m * aux_outputs, 0.0);
     }
 }
 
@@ -603,11 +712,22 @@ impl NativeNet {
             hp,
             &mut gh[..3 * w],
         );
+        // Every slice exactly `w` long, so the loop runs without bounds checks and vectorises.
+        let (gi_r, gi_z, gi_n) = (&gi[..w], &gi[w..2 * w], &gi[2 * w..3 * w]);
+        let (gh_r, gh_z, gh_nn) = (&gh[..w], &gh[w..2 * w], &gh[2 * w..3 * w]);
+        let (r, z, n, gh_n, h, hp) = (
+            &mut r[..w],
+            &mut z[..w],
+            &mut n[..w],
+            &mut gh_n[..w],
+            &mut h[..w],
+            &hp[..w],
+        );
         for j in 0..w {
-            r[j] = sigmoid(gi[j] + gh[j]);
-            z[j] = sigmoid(gi[w + j] + gh[w + j]);
-            gh_n[j] = gh[2 * w + j];
-            n[j] = tanh(gi[2 * w + j] + r[j] * gh_n[j]);
+            r[j] = sigmoid(gi_r[j] + gh_r[j]);
+            z[j] = sigmoid(gi_z[j] + gh_z[j]);
+            gh_n[j] = gh_nn[j];
+            n[j] = tanh(gi_n[j] + r[j] * gh_n[j]);
             h[j] = (1.0 - z[j]) * n[j] + z[j] * hp[j];
         }
     }
@@ -896,24 +1016,24 @@ impl NativeNet {
         let mut losses = Losses::default();
         let mut dh_next = vec![0.0f32; mb.envs * w];
         let mut dh = vec![0.0f32; w];
-        let mut d_a1 = vec![0.0f32; w];
-        let mut d_a0 = vec![0.0f32; w];
-        let mut d_c1 = vec![0.0f32; w];
-        let mut d_c0 = vec![0.0f32; w];
-        let mut dlogits = vec![0.0f32; a];
         let mut logp = vec![0.0f32; a];
         // `exp(logp)`, computed once for the entropy and its gradient.
         let mut probs = vec![0.0f32; a];
-        let mut dgi = vec![0.0f32; 3 * w];
-        let mut dgh = vec![0.0f32; 3 * w];
-        let mut daux = vec![0.0f32; self.aux_outputs];
         let mut dhp = vec![0.0f32; w];
         let o = self.off.clone();
+        let ao = self.aux_outputs;
+        cache.order.clear();
+        cache.order.extend(
+            (0..mb.steps)
+                .rev()
+                .flat_map(|t| (0..mb.envs).map(move |b| t * mb.envs + b)),
+        );
         for t in (0..mb.steps).rev() {
             for b in 0..mb.envs {
                 let s = t * mb.envs + b;
                 let sl = s * w..(s + 1) * w;
-
+                let dlogits = &mut cache.d_logits[s * a..(s + 1) * a];
+                let daux = &mut cache.d_aux[s * ao..(s + 1) * ao];
                 // Policy and entropy.
                 let lg = &cache.logits[s * a..(s + 1) * a];
                 log_softmax(lg, &mut logp);
@@ -972,7 +1092,6 @@ impl NativeNet {
                 };
 
                 // Auxiliary heads.
-                let ao = self.aux_outputs;
                 let out = &cache.aux[s * ao..(s + 1) * ao];
                 let targets = &mb.aux_targets[s * o.aux.len()..(s + 1) * o.aux.len()];
                 let mut at = 0;
@@ -1016,39 +1135,30 @@ impl NativeNet {
                     at += outs;
                 }
 
-                // Actor branch.
+                // Actor branch (input gradients only: the weight gradients follow the loop).
+                let d_a1 = &mut cache.d_a1[sl.clone()];
                 d_a1.iter_mut().for_each(|v| *v = 0.0);
                 let a1 = &cache.a1[sl.clone()];
-                {
-                    let (pw, pb) = o.policy;
-                    let (gw, gb) = split_two(grad, pw, a * w, pb, a);
-                    kern.affine_backward(&p[pw..pw + a * w], a1, &dlogits, gw, gb, Some(&mut d_a1));
-                }
+                let (pw, _) = o.policy;
+                kern.backward_dx(&p[pw..pw + a * w], dlogits, d_a1);
                 let mut at = 0;
-                for &(wo, bo, outs, _) in &o.aux {
-                    let (gw, gb) = split_two(grad, wo, outs * w, bo, outs);
-                    kern.affine_backward(
-                        &p[wo..wo + outs * w],
-                        a1,
-                        &daux[at..at + outs],
-                        gw,
-                        gb,
-                        Some(&mut d_a1),
-                    );
+                for &(wo, _, outs, _) in &o.aux {
+                    kern.backward_dx(&p[wo..wo + outs * w], &daux[at..at + outs], d_a1);
                     at += outs;
                 }
                 dh.iter_mut().for_each(|v| *v = 0.0);
                 let a0 = &cache.a0[sl.clone()];
-                let h_new = &cache.h[sl.clone()];
-                tanh_backward(&mut d_a1, a1);
+                tanh_backward(d_a1, a1);
+                let d_a0 = &mut cache.d_a0[sl.clone()];
                 d_a0.iter_mut().for_each(|v| *v = 0.0);
-                layer_backward(kern, p, grad, o.actor[1], w, a0, &d_a1, &mut d_a0);
-                tanh_backward(&mut d_a0, a0);
-                layer_backward(kern, p, grad, o.actor[0], w, h_new, &d_a0, &mut dh);
+                kern.backward_dx(&p[o.actor[1].0..o.actor[1].0 + w * w], d_a1, d_a0);
+                tanh_backward(d_a0, a0);
+                kern.backward_dx(&p[o.actor[0].0..o.actor[0].0 + w * w], d_a0, &mut dh);
 
                 // Critic branch.
                 let c1 = &cache.c1[sl.clone()];
                 let c0 = &cache.c0[sl.clone()];
+                let d_c1 = &mut cache.d_c1[sl.clone()];
                 {
                     let (vw, vb) = o.value;
                     for k in 0..w {
@@ -1057,11 +1167,12 @@ impl NativeNet {
                     }
                     grad[vb] += dv;
                 }
-                tanh_backward(&mut d_c1, c1);
+                tanh_backward(d_c1, c1);
+                let d_c0 = &mut cache.d_c0[sl.clone()];
                 d_c0.iter_mut().for_each(|v| *v = 0.0);
-                layer_backward(kern, p, grad, o.critic[1], w, c0, &d_c1, &mut d_c0);
-                tanh_backward(&mut d_c0, c0);
-                layer_backward(kern, p, grad, o.critic[0], w, h_new, &d_c0, &mut dh);
+                kern.backward_dx(&p[o.critic[1].0..o.critic[1].0 + w * w], d_c1, d_c0);
+                tanh_backward(d_c0, c0);
+                kern.backward_dx(&p[o.critic[0].0..o.critic[0].0 + w * w], d_c0, &mut dh);
 
                 // GRU, with the gradient arriving from step t + 1.
                 let dn_from_next = &mut dh_next[b * w..(b + 1) * w];
@@ -1075,6 +1186,11 @@ impl NativeNet {
                     &cache.gh_n[sl.clone()],
                     &cache.h_prev[sl.clone()],
                 );
+                let (dgi_r, rest) = cache.dgi[3 * s * w..3 * (s + 1) * w].split_at_mut(w);
+                let (dgi_z, dgi_n) = rest.split_at_mut(w);
+                let (dgh_r, rest) = cache.dgh[3 * s * w..3 * (s + 1) * w].split_at_mut(w);
+                let (dgh_z, dgh_n) = rest.split_at_mut(w);
+                let (dh, dhp) = (&dh[..w], &mut dhp[..w]);
                 for k in 0..w {
                     let g = dh[k];
                     let dn = g * (1.0 - z[k]);
@@ -1084,35 +1200,64 @@ impl NativeNet {
                     let dr = dn_pre * ghn[k];
                     let dr_pre = dr * r[k] * (1.0 - r[k]);
                     let dz_pre = dz * z[k] * (1.0 - z[k]);
-                    dgi[k] = dr_pre;
-                    dgi[w + k] = dz_pre;
-                    dgi[2 * w + k] = dn_pre;
-                    dgh[k] = dr_pre;
-                    dgh[w + k] = dz_pre;
-                    dgh[2 * w + k] = dn_pre * r[k];
+                    dgi_r[k] = dr_pre;
+                    dgi_z[k] = dz_pre;
+                    dgi_n[k] = dn_pre;
+                    dgh_r[k] = dr_pre;
+                    dgh_z[k] = dz_pre;
+                    dgh_n[k] = dn_pre * r[k];
                 }
-                let x = &mb.obs[s * i..(s + 1) * i];
-                {
-                    let (gw, gb) = split_two(grad, o.w_ih, 3 * w * i, o.b_ih, 3 * w);
-                    kern.affine_backward(&p[o.w_ih..o.w_ih + 3 * w * i], x, &dgi, gw, gb, None);
-                }
-                {
-                    let (gw, gb) = split_two(grad, o.w_hh, 3 * w * w, o.b_hh, 3 * w);
-                    kern.affine_backward(
-                        &p[o.w_hh..o.w_hh + 3 * w * w],
-                        hp,
-                        &dgh,
-                        gw,
-                        gb,
-                        Some(&mut dhp),
-                    );
-                }
+                let dgh = &cache.dgh[3 * s * w..3 * (s + 1) * w];
+                kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, dhp);
                 let mask = mb.masks[s];
-                for (d, v) in dn_from_next.iter_mut().zip(&dhp) {
+                for (d, v) in dn_from_next.iter_mut().zip(dhp.iter()) {
                     *d = v * mask;
                 }
             }
         }
+
+        // Weight gradients, each element's products summed in the order the loop above visited
+        // the samples (what adding them inside the loop did).
+        let order = &cache.order;
+        let mut layer = |(w_off, b_off): (usize, usize), dy: Rows, x: Rows| {
+            let (gw, gb) = split_two(grad, w_off, dy.len * x.len, b_off, dy.len);
+            kern.weight_grad(dy, x, order, gw, gb);
+        };
+        let (a1, a0, h) = (
+            Rows::dense(&cache.a1, w),
+            Rows::dense(&cache.a0, w),
+            Rows::dense(&cache.h, w),
+        );
+        layer(o.policy, Rows::dense(&cache.d_logits, a), a1);
+        let mut at = 0;
+        for &(wo, bo, outs, _) in &o.aux {
+            let dy = Rows {
+                data: &cache.d_aux,
+                stride: ao,
+                offset: at,
+                len: outs,
+            };
+            layer((wo, bo), dy, a1);
+            at += outs;
+        }
+        layer(o.actor[1], Rows::dense(&cache.d_a1, w), a0);
+        layer(o.actor[0], Rows::dense(&cache.d_a0, w), h);
+        layer(
+            o.critic[1],
+            Rows::dense(&cache.d_c1, w),
+            Rows::dense(&cache.c0, w),
+        );
+        layer(o.critic[0], Rows::dense(&cache.d_c0, w), h);
+        layer(
+            (o.w_ih, o.b_ih),
+            Rows::dense(&cache.dgi, 3 * w),
+            Rows::dense(mb.obs, i),
+        );
+        layer(
+            (o.w_hh, o.b_hh),
+            Rows::dense(&cache.dgh, 3 * w),
+            Rows::dense(&cache.h_prev, w),
+        );
         self.cache = cache;
         losses
     }
@@ -1124,24 +1269,6 @@ fn tanh_backward(d: &mut [f32], y: &[f32]) {
     for (g, v) in d.iter_mut().zip(y) {
         *g *= 1.0 - v * v;
     }
-}
-
-/// Backward of a `width × x.len()` linear layer at `(w_off, b_off)`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn layer_backward<K: Kernels>(
-    kern: K,
-    p: &[f32],
-    grad: &mut [f32],
-    (w_off, b_off): (usize, usize),
-    width: usize,
-    x: &[f32],
-    dy: &[f32],
-    dx: &mut [f32],
-) {
-    let n = x.len();
-    let (gw, gb) = split_two(grad, w_off, width * n, b_off, width);
-    kern.affine_backward(&p[w_off..w_off + width * n], x, dy, gw, gb, Some(dx));
 }
 
 /// Two disjoint mutable windows of `v` (a weight and its bias, `a` before `b`).
@@ -1340,6 +1467,55 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The deferred weight-gradient kernel against the scalar reference where the backward pass
+    /// alone would not reach: sizes with column and row tails, exact zeros in `dy` (skipped, so a
+    /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows and a sample order that is
+    /// not ascending.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_weight_grad_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut rng = crate::maze::rng::FastRng::new(11);
+        for (out, n) in [
+            (1, 8),
+            (4, 16),
+            (7, 13),
+            (48, 24),
+            (9, 40),
+            (3, 64),
+            (17, 72),
+        ] {
+            let samples = 23;
+            let stride = out + 3;
+            let mut dy: Vec<f32> = (0..samples * stride)
+                .map(|_| uniform(&mut rng, 1.0))
+                .map(|v| if v.abs() < 0.3 { 0.0 } else { v })
+                .collect();
+            dy[stride + 2 + out / 2] = f32::NAN;
+            let x: Vec<f32> = (0..samples * n).map(|_| uniform(&mut rng, 2.0)).collect();
+            let dy_rows = Rows {
+                data: &dy,
+                stride,
+                offset: 2,
+                len: out,
+            };
+            let x_rows = Rows::dense(&x, n);
+            let order: Vec<usize> = (0..samples).map(|k| (k * 7) % samples).collect();
+            let mut dw: Vec<f32> = (0..out * n).map(|_| uniform(&mut rng, 1.0)).collect();
+            dw[0] = -0.0;
+            let mut db: Vec<f32> = (0..out).map(|_| uniform(&mut rng, 1.0)).collect();
+            let (mut dw_s, mut db_s) = (dw.clone(), db.clone());
+            Scalar.weight_grad(dy_rows, x_rows, &order, &mut dw_s, &mut db_s);
+            kern.weight_grad(dy_rows, x_rows, &order, &mut dw, &mut db);
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&dw_s), bits(&dw), "dW, {out} × {n}");
+            assert_eq!(bits(&db_s), bits(&db), "db, {out} × {n}");
         }
     }
 
