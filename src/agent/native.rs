@@ -161,6 +161,93 @@ fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32
     }
 }
 
+/// The GRU gates of one sample from its pre-activations `gi = W_ih x + b_ih`, `gh = W_hh h + b_hh`
+/// (`3w` each, gate order r, z, n) and the previous state `hp`, for elements `start..w`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gru_gates(
+    start: usize,
+    gi: &[f32],
+    gh: &[f32],
+    hp: &[f32],
+    r: &mut [f32],
+    z: &mut [f32],
+    n: &mut [f32],
+    gh_n: &mut [f32],
+    h: &mut [f32],
+) {
+    let w = hp.len();
+    // Every slice exactly `w` long, so the loop runs without bounds checks.
+    let (gi_r, gi_z, gi_n) = (&gi[..w], &gi[w..2 * w], &gi[2 * w..3 * w]);
+    let (gh_r, gh_z, gh_nn) = (&gh[..w], &gh[w..2 * w], &gh[2 * w..3 * w]);
+    let (r, z, n, gh_n, h) = (
+        &mut r[..w],
+        &mut z[..w],
+        &mut n[..w],
+        &mut gh_n[..w],
+        &mut h[..w],
+    );
+    for j in start..w {
+        r[j] = sigmoid(gi_r[j] + gh_r[j]);
+        z[j] = sigmoid(gi_z[j] + gh_z[j]);
+        gh_n[j] = gh_nn[j];
+        n[j] = tanh(gi_n[j] + r[j] * gh_n[j]);
+        h[j] = (1.0 - z[j]) * n[j] + z[j] * hp[j];
+    }
+}
+
+/// The stored activations of one sample's GRU step that its backward pass reads.
+#[derive(Debug, Clone, Copy)]
+struct GruStep<'a> {
+    r: &'a [f32],
+    z: &'a [f32],
+    n: &'a [f32],
+    gh_n: &'a [f32],
+    h_prev: &'a [f32],
+}
+
+/// Backward of [`gru_gates`] for elements `start..w`: from `dh` (the gradient of the new state)
+/// the gradients of the pre-activations `dgi`, `dgh` (`3w` each) and of the previous state, `dhp`.
+#[inline(always)]
+fn gru_gates_backward(
+    start: usize,
+    st: GruStep,
+    dh: &[f32],
+    dhp: &mut [f32],
+    dgi: &mut [f32],
+    dgh: &mut [f32],
+) {
+    let w = dh.len();
+    let (r, z, n, ghn, hp) = (
+        &st.r[..w],
+        &st.z[..w],
+        &st.n[..w],
+        &st.gh_n[..w],
+        &st.h_prev[..w],
+    );
+    let dhp = &mut dhp[..w];
+    let (dgi_r, rest) = dgi[..3 * w].split_at_mut(w);
+    let (dgi_z, dgi_n) = rest.split_at_mut(w);
+    let (dgh_r, rest) = dgh[..3 * w].split_at_mut(w);
+    let (dgh_z, dgh_n) = rest.split_at_mut(w);
+    for k in start..w {
+        let g = dh[k];
+        let dn = g * (1.0 - z[k]);
+        let dz = g * (hp[k] - n[k]);
+        dhp[k] = g * z[k];
+        let dn_pre = dn * (1.0 - n[k] * n[k]);
+        let dr = dn_pre * ghn[k];
+        let dr_pre = dr * r[k] * (1.0 - r[k]);
+        let dz_pre = dz * z[k] * (1.0 - z[k]);
+        dgi_r[k] = dr_pre;
+        dgi_z[k] = dz_pre;
+        dgi_n[k] = dn_pre;
+        dgh_r[k] = dr_pre;
+        dgh_z[k] = dz_pre;
+        dgh_n[k] = dn_pre * r[k];
+    }
+}
+
 /// The matrix kernels both passes are written over. [`Scalar`] is the reference; [`avx2::Avx2`]
 /// performs the same multiplications and additions in the same order for every output element, eight
 /// elements to a register, so the two give bit-identical results (no FMA, no reassociation).
@@ -171,6 +258,30 @@ trait Kernels: Copy {
     fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]);
     /// See [`weight_grad`].
     fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]);
+    /// [`tanh`] of every element, in place.
+    fn tanh_all(self, v: &mut [f32]);
+    /// See [`gru_gates`] (all elements).
+    #[allow(clippy::too_many_arguments)]
+    fn gru_gates(
+        self,
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
+    );
+    /// See [`gru_gates_backward`] (all elements).
+    fn gru_gates_backward(
+        self,
+        st: GruStep,
+        dh: &[f32],
+        dhp: &mut [f32],
+        dgi: &mut [f32],
+        dgh: &mut [f32],
+    );
 }
 
 /// The portable kernels: the reference the vectorised ones are tested against, and the fallback.
@@ -192,6 +303,40 @@ impl Kernels for Scalar {
     fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
         weight_grad(dy, x, order, dw, db);
     }
+
+    #[inline(always)]
+    fn tanh_all(self, v: &mut [f32]) {
+        for x in v.iter_mut() {
+            *x = tanh(*x);
+        }
+    }
+
+    #[inline(always)]
+    fn gru_gates(
+        self,
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
+    ) {
+        gru_gates(0, gi, gh, hp, r, z, n, gh_n, h);
+    }
+
+    #[inline(always)]
+    fn gru_gates_backward(
+        self,
+        st: GruStep,
+        dh: &[f32],
+        dhp: &mut [f32],
+        dgi: &mut [f32],
+        dgh: &mut [f32],
+    ) {
+        gru_gates_backward(0, st, dh, dhp, dgi, dgh);
+    }
 }
 
 /// AVX2 versions of the kernels. At width 16 the compiler's own vectorisation of [`axpy`] loses to
@@ -199,10 +344,11 @@ impl Kernels for Scalar {
 /// stores its output); these keep up to six registers of outputs live across a whole layer.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Kernels, Rows};
+    use super::{GruStep, Kernels, Rows};
     use std::arch::x86_64::{
-        __m256, _mm256_add_ps, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_mul_ps,
-        _mm256_set1_ps, _mm256_setzero_ps, _mm256_storeu_ps, _CMP_NEQ_UQ,
+        __m256, _mm256_add_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_div_ps,
+        _mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_ps,
+        _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps, _CMP_LT_OQ, _CMP_NEQ_UQ,
     };
 
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
@@ -235,6 +381,41 @@ mod avx2 {
         fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
             // SAFETY: as above.
             unsafe { weight_grad(dy, x, order, dw, db) }
+        }
+
+        #[inline(always)]
+        fn tanh_all(self, v: &mut [f32]) {
+            // SAFETY: as above.
+            unsafe { tanh_all(v) }
+        }
+
+        #[inline(always)]
+        fn gru_gates(
+            self,
+            gi: &[f32],
+            gh: &[f32],
+            hp: &[f32],
+            r: &mut [f32],
+            z: &mut [f32],
+            n: &mut [f32],
+            gh_n: &mut [f32],
+            h: &mut [f32],
+        ) {
+            // SAFETY: as above.
+            unsafe { gru_gates(gi, gh, hp, r, z, n, gh_n, h) }
+        }
+
+        #[inline(always)]
+        fn gru_gates_backward(
+            self,
+            st: GruStep,
+            dh: &[f32],
+            dhp: &mut [f32],
+            dgi: &mut [f32],
+            dgh: &mut [f32],
+        ) {
+            // SAFETY: as above.
+            unsafe { gru_gates_backward(st, dh, dhp, dgi, dgh) }
         }
     }
 
@@ -454,6 +635,137 @@ mod avx2 {
             }
         }
     }
+
+    /// `x2 · acc + k`, one Horner step of [`tanh8`] (a multiply, then an add: no FMA).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn horner(x2: __m256, acc: __m256, k: f32) -> __m256 {
+        _mm256_add_ps(_mm256_mul_ps(x2, acc), _mm256_set1_ps(k))
+    }
+
+    /// [`super::tanh`] of eight lanes: the same operations in the same order. The clamp is
+    /// `max(lo, x)` then `min(hi, ·)`, which (like `f32::clamp`) passes a NaN through.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn tanh8(v: __m256) -> __m256 {
+        let x = _mm256_min_ps(
+            _mm256_set1_ps(7.905_311),
+            _mm256_max_ps(_mm256_set1_ps(-7.905_311), v),
+        );
+        let x2 = _mm256_mul_ps(x, x);
+        let mut p = horner(x2, _mm256_set1_ps(-2.760_768_5e-16), 2.000_188e-13);
+        p = horner(x2, p, -8.604_672e-11);
+        p = horner(x2, p, 5.122_297e-8);
+        p = horner(x2, p, 1.485_722_4e-5);
+        p = horner(x2, p, 6.372_619_3e-4);
+        p = horner(x2, p, 4.893_524_6e-3);
+        p = _mm256_mul_ps(p, x);
+        let mut q = horner(x2, _mm256_set1_ps(1.198_258_4e-6), 1.185_347_1e-4);
+        q = horner(x2, q, 2.268_434_6e-3);
+        q = horner(x2, q, 4.893_525e-3);
+        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        let small = _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(4e-4));
+        _mm256_blendv_ps(_mm256_div_ps(p, q), v, small)
+    }
+
+    /// [`super::sigmoid`] of eight lanes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn sigmoid8(x: __m256) -> __m256 {
+        let half = _mm256_set1_ps(0.5);
+        _mm256_add_ps(half, _mm256_mul_ps(half, tanh8(_mm256_mul_ps(half, x))))
+    }
+
+    /// Eight values of `v` from `j` (bounds checked).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load8(v: &[f32], j: usize) -> __m256 {
+        _mm256_loadu_ps(v[j..j + 8].as_ptr())
+    }
+
+    /// Stores eight lanes into `v` from `j` (bounds checked).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store8(v: &mut [f32], j: usize, x: __m256) {
+        _mm256_storeu_ps(v[j..j + 8].as_mut_ptr(), x)
+    }
+
+    /// [`super::tanh`] of every element: eight at a time, the rest one by one.
+    #[target_feature(enable = "avx2")]
+    unsafe fn tanh_all(v: &mut [f32]) {
+        let full = v.len() - v.len() % 8;
+        for j in (0..full).step_by(8) {
+            store8(v, j, tanh8(load8(v, j)));
+        }
+        for x in &mut v[full..] {
+            *x = super::tanh(*x);
+        }
+    }
+
+    /// [`super::gru_gates`]: eight elements at a time, the rest by the scalar code.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn gru_gates(
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
+    ) {
+        let w = hp.len();
+        let full = w - w % 8;
+        let one = _mm256_set1_ps(1.0);
+        for j in (0..full).step_by(8) {
+            let rv = sigmoid8(_mm256_add_ps(load8(gi, j), load8(gh, j)));
+            let zv = sigmoid8(_mm256_add_ps(load8(gi, w + j), load8(gh, w + j)));
+            let ghn = load8(gh, 2 * w + j);
+            let nv = tanh8(_mm256_add_ps(load8(gi, 2 * w + j), _mm256_mul_ps(rv, ghn)));
+            let hv = _mm256_add_ps(
+                _mm256_mul_ps(_mm256_sub_ps(one, zv), nv),
+                _mm256_mul_ps(zv, load8(hp, j)),
+            );
+            store8(r, j, rv);
+            store8(z, j, zv);
+            store8(gh_n, j, ghn);
+            store8(n, j, nv);
+            store8(h, j, hv);
+        }
+        super::gru_gates(full, gi, gh, hp, r, z, n, gh_n, h);
+    }
+
+    /// [`super::gru_gates_backward`]: eight elements at a time, the rest by the scalar code.
+    #[target_feature(enable = "avx2")]
+    unsafe fn gru_gates_backward(
+        st: GruStep,
+        dh: &[f32],
+        dhp: &mut [f32],
+        dgi: &mut [f32],
+        dgh: &mut [f32],
+    ) {
+        let w = dh.len();
+        let full = w - w % 8;
+        let one = _mm256_set1_ps(1.0);
+        for k in (0..full).step_by(8) {
+            let (g, r, z, n) = (load8(dh, k), load8(st.r, k), load8(st.z, k), load8(st.n, k));
+            let dn = _mm256_mul_ps(g, _mm256_sub_ps(one, z));
+            let dz = _mm256_mul_ps(g, _mm256_sub_ps(load8(st.h_prev, k), n));
+            store8(dhp, k, _mm256_mul_ps(g, z));
+            let dn_pre = _mm256_mul_ps(dn, _mm256_sub_ps(one, _mm256_mul_ps(n, n)));
+            let dr = _mm256_mul_ps(dn_pre, load8(st.gh_n, k));
+            let dr_pre = _mm256_mul_ps(_mm256_mul_ps(dr, r), _mm256_sub_ps(one, r));
+            let dz_pre = _mm256_mul_ps(_mm256_mul_ps(dz, z), _mm256_sub_ps(one, z));
+            store8(dgi, k, dr_pre);
+            store8(dgi, w + k, dz_pre);
+            store8(dgi, 2 * w + k, dn_pre);
+            store8(dgh, k, dr_pre);
+            store8(dgh, w + k, dz_pre);
+            store8(dgh, 2 * w + k, _mm256_mul_ps(dn_pre, r));
+        }
+        super::gru_gates_backward(full, st, dh, dhp, dgi, dgh);
+    }
 }
 
 /// `tanh` as a 13/6 rational approximation on `[−7.905, 7.905]` (Eigen's float kernel): within
@@ -656,6 +968,8 @@ pub struct NativeNet {
     off: Offsets,
     aux_outputs: usize,
     cache: Cache,
+    /// The transposed weights of the last call (see [`NativeNet::transpose_into`]).
+    pt: Vec<f32>,
 }
 
 impl NativeNet {
@@ -669,6 +983,7 @@ impl NativeNet {
             off,
             aux_outputs,
             cache: Cache::default(),
+            pt: Vec::new(),
         }
     }
 
@@ -712,29 +1027,15 @@ impl NativeNet {
             hp,
             &mut gh[..3 * w],
         );
-        // Every slice exactly `w` long, so the loop runs without bounds checks and vectorises.
-        let (gi_r, gi_z, gi_n) = (&gi[..w], &gi[w..2 * w], &gi[2 * w..3 * w]);
-        let (gh_r, gh_z, gh_nn) = (&gh[..w], &gh[w..2 * w], &gh[2 * w..3 * w]);
-        let (r, z, n, gh_n, h, hp) = (
-            &mut r[..w],
-            &mut z[..w],
-            &mut n[..w],
-            &mut gh_n[..w],
-            &mut h[..w],
-            &hp[..w],
-        );
-        for j in 0..w {
-            r[j] = sigmoid(gi_r[j] + gh_r[j]);
-            z[j] = sigmoid(gi_z[j] + gh_z[j]);
-            gh_n[j] = gh_nn[j];
-            n[j] = tanh(gi_n[j] + r[j] * gh_n[j]);
-            h[j] = (1.0 - z[j]) * n[j] + z[j] * hp[j];
-        }
+        kern.gru_gates(gi, &gh[..3 * w], &hp[..w], r, z, n, gh_n, h);
     }
 
-    /// Every weight matrix transposed (biases as they are): the forward pass's layout.
-    fn transposed(&self, p: &[f32]) -> Vec<f32> {
-        let mut t = p.to_vec();
+    /// Every weight matrix of `p` transposed (biases as they are) into `t`: the forward pass's
+    /// layout. `t` is kept between calls: at width 64 a fresh vector is a new mapping whose pages
+    /// fault in on every call.
+    fn transpose_into(&self, p: &[f32], t: &mut Vec<f32>) {
+        t.clear();
+        t.extend_from_slice(p);
         for e in &self.layout.entries {
             if let [rows, cols] = e.shape[..] {
                 let src = &p[e.offset..e.offset + e.len];
@@ -746,7 +1047,6 @@ impl NativeNet {
                 }
             }
         }
-        t
     }
 
     #[inline(always)]
@@ -765,9 +1065,7 @@ impl NativeNet {
             x,
             out,
         );
-        for v in out.iter_mut() {
-            *v = tanh(*v);
-        }
+        kern.tanh_all(out);
     }
 
     /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
@@ -794,7 +1092,7 @@ impl NativeNet {
     /// actor layer's activations (`envs × width`): the layer the representation analysis reads (§I;
     /// Fig. 1B's teal box).
     pub fn act(
-        &self,
+        &mut self,
         p: &[f32],
         obs: &[f32],
         h: &mut [f32],
@@ -814,7 +1112,7 @@ impl NativeNet {
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
     unsafe fn act_avx2(
-        &self,
+        &mut self,
         kern: avx2::Avx2,
         p: &[f32],
         obs: &[f32],
@@ -829,7 +1127,7 @@ impl NativeNet {
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn act_impl<K: Kernels>(
-        &self,
+        &mut self,
         kern: K,
         p: &[f32],
         obs: &[f32],
@@ -839,7 +1137,8 @@ impl NativeNet {
         mut actor0: Option<&mut [f32]>,
     ) {
         let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
-        let pt = self.transposed(p);
+        let mut pt = std::mem::take(&mut self.pt);
+        self.transpose_into(p, &mut pt);
         let mut scratch = vec![0.0f32; 9 * w];
         let mut gates = vec![0.0f32; 6 * w];
         for (b, value) in values.iter_mut().enumerate() {
@@ -882,6 +1181,7 @@ impl NativeNet {
             let (vw, vb) = self.off.value;
             *value = dot(&p[vw..vw + w], c1) + p[vb];
         }
+        self.pt = pt;
     }
 
     /// Forward over a recurrent minibatch, then the loss and its gradient (accumulated into `grad`,
@@ -934,7 +1234,8 @@ impl NativeNet {
         cache.resize(m, &spec, self.aux_outputs);
 
         // Forward through time (on transposed weights, see `affine_t`).
-        let pt = self.transposed(p);
+        let mut pt = std::mem::take(&mut self.pt);
+        self.transpose_into(p, &mut pt);
         let mut gates = vec![0.0f32; 6 * w];
         for t in 0..mb.steps {
             for b in 0..mb.envs {
@@ -1179,38 +1480,24 @@ impl NativeNet {
                 for (d, n) in dh.iter_mut().zip(dn_from_next.iter()) {
                     *d += n;
                 }
-                let (r, z, n, ghn, hp) = (
-                    &cache.r[sl.clone()],
-                    &cache.z[sl.clone()],
-                    &cache.n[sl.clone()],
-                    &cache.gh_n[sl.clone()],
-                    &cache.h_prev[sl.clone()],
+                let st = GruStep {
+                    r: &cache.r[sl.clone()],
+                    z: &cache.z[sl.clone()],
+                    n: &cache.n[sl.clone()],
+                    gh_n: &cache.gh_n[sl.clone()],
+                    h_prev: &cache.h_prev[sl.clone()],
+                };
+                kern.gru_gates_backward(
+                    st,
+                    &dh,
+                    &mut dhp,
+                    &mut cache.dgi[3 * s * w..3 * (s + 1) * w],
+                    &mut cache.dgh[3 * s * w..3 * (s + 1) * w],
                 );
-                let (dgi_r, rest) = cache.dgi[3 * s * w..3 * (s + 1) * w].split_at_mut(w);
-                let (dgi_z, dgi_n) = rest.split_at_mut(w);
-                let (dgh_r, rest) = cache.dgh[3 * s * w..3 * (s + 1) * w].split_at_mut(w);
-                let (dgh_z, dgh_n) = rest.split_at_mut(w);
-                let (dh, dhp) = (&dh[..w], &mut dhp[..w]);
-                for k in 0..w {
-                    let g = dh[k];
-                    let dn = g * (1.0 - z[k]);
-                    let dz = g * (hp[k] - n[k]);
-                    dhp[k] = g * z[k];
-                    let dn_pre = dn * (1.0 - n[k] * n[k]);
-                    let dr = dn_pre * ghn[k];
-                    let dr_pre = dr * r[k] * (1.0 - r[k]);
-                    let dz_pre = dz * z[k] * (1.0 - z[k]);
-                    dgi_r[k] = dr_pre;
-                    dgi_z[k] = dz_pre;
-                    dgi_n[k] = dn_pre;
-                    dgh_r[k] = dr_pre;
-                    dgh_z[k] = dz_pre;
-                    dgh_n[k] = dn_pre * r[k];
-                }
                 let dgh = &cache.dgh[3 * s * w..3 * (s + 1) * w];
-                kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, dhp);
+                kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, &mut dhp);
                 let mask = mb.masks[s];
-                for (d, v) in dn_from_next.iter_mut().zip(dhp.iter()) {
+                for (d, v) in dn_from_next.iter_mut().zip(&dhp) {
                     *d = v * mask;
                 }
             }
@@ -1259,6 +1546,7 @@ impl NativeNet {
             Rows::dense(&cache.h_prev, w),
         );
         self.cache = cache;
+        self.pt = pt;
         losses
     }
 }
