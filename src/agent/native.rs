@@ -252,8 +252,9 @@ fn gru_gates_backward(
 /// performs the same multiplications and additions in the same order for every output element, eight
 /// elements to a register, so the two give bit-identical results (no FMA, no reassociation).
 trait Kernels: Copy {
-    /// See [`affine_t`].
-    fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
+    /// [`affine_t`] of several samples: rows of `x` (each `wt.len() / b.len()` long) into rows of
+    /// `out` (each `b.len()` long).
+    fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
     /// See [`backward_dx`].
     fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]);
     /// See [`weight_grad`].
@@ -290,8 +291,11 @@ struct Scalar;
 
 impl Kernels for Scalar {
     #[inline(always)]
-    fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
-        affine_t(wt, b, x, out);
+    fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        let (m, n) = (b.len(), wt.len() / b.len());
+        for (xs, o) in x.chunks_exact(n).zip(out.chunks_exact_mut(m)) {
+            affine_t(wt, b, xs, o);
+        }
     }
 
     #[inline(always)]
@@ -366,9 +370,9 @@ mod avx2 {
 
     impl Kernels for Avx2 {
         #[inline(always)]
-        fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
             // SAFETY: an `Avx2` exists only on a CPU with AVX2.
-            unsafe { affine_t(wt, b, x, out) }
+            unsafe { affine_rows(wt, b, x, out) }
         }
 
         #[inline(always)]
@@ -425,61 +429,99 @@ mod avx2 {
         (left / 8).min(MAX_REGS)
     }
 
-    /// [`super::affine_t`]: outputs `o..o + 8R` start from the bias and add `x_i · Wᵀ[i]` for
-    /// `i = 0, 1, …` in registers; the last `m mod 8` outputs as the scalar code does.
+    /// [`super::affine_t`] of every row of `x`: outputs `o..o + 8R` of `G` samples at a time start
+    /// from the bias and add `x_i · Wᵀ[i]` for `i = 0, 1, …` in registers (several samples, so
+    /// that a narrow layer's additions are not one dependency chain); the last `m mod 8` outputs
+    /// as the scalar code does.
     #[target_feature(enable = "avx2")]
-    unsafe fn affine_t(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
-        let m = out.len();
-        let (wt, b) = (&wt[..x.len() * m], &b[..m]);
+    unsafe fn affine_rows(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        let m = b.len();
+        let n = wt.len() / m;
+        let samples = out.len() / m;
+        let (wt, x, out) = (&wt[..n * m], &x[..samples * n], &mut out[..samples * m]);
         let mut o = 0;
         while regs(m - o) > 0 {
             match regs(m - o) {
-                1 => affine_t_block::<1>(wt, b, x, out, o),
-                2 => affine_t_block::<2>(wt, b, x, out, o),
-                3 => affine_t_block::<3>(wt, b, x, out, o),
-                4 => affine_t_block::<4>(wt, b, x, out, o),
-                5 => affine_t_block::<5>(wt, b, x, out, o),
-                _ => affine_t_block::<MAX_REGS>(wt, b, x, out, o),
+                1 => rows_blocks::<4, 1>(wt, b, x, out, o),
+                2 => rows_blocks::<4, 2>(wt, b, x, out, o),
+                3 => rows_blocks::<4, 3>(wt, b, x, out, o),
+                4 => rows_blocks::<3, 4>(wt, b, x, out, o),
+                5 => rows_blocks::<2, 5>(wt, b, x, out, o),
+                _ => rows_blocks::<2, MAX_REGS>(wt, b, x, out, o),
             }
             o += 8 * regs(m - o);
         }
-        for k in o..m {
-            let mut v = b[k];
-            for (i, &xi) in x.iter().enumerate() {
-                v += xi * wt[i * m + k];
+        for (xs, os) in x.chunks_exact(n).zip(out.chunks_exact_mut(m)) {
+            for k in o..m {
+                let mut v = b[k];
+                for (i, &xi) in xs.iter().enumerate() {
+                    v += xi * wt[i * m + k];
+                }
+                os[k] = v;
             }
-            out[k] = v;
         }
     }
 
-    /// Outputs `o..o + 8R` of [`affine_t`]; the caller checked `o + 8R ≤ out.len()` and the
-    /// lengths of `wt` and `b`.
+    /// Outputs `o..o + 8R` of every sample of [`affine_rows`], `G` samples to a block and the
+    /// remainder one by one; the caller checked `o + 8R ≤ b.len()` and the lengths.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn affine_t_block<const R: usize>(
+    unsafe fn rows_blocks<const G: usize, const R: usize>(
         wt: &[f32],
         b: &[f32],
         x: &[f32],
         out: &mut [f32],
         o: usize,
     ) {
-        let m = out.len();
-        let mut acc: [__m256; R] = [_mm256_set1_ps(0.0); R];
-        for (r, a) in acc.iter_mut().enumerate() {
-            *a = _mm256_loadu_ps(b[o + 8 * r..o + 8 * r + 8].as_ptr());
+        let samples = out.len() / b.len();
+        let mut k = 0;
+        while k + G <= samples {
+            rows_block::<G, R>(wt, b, x, out, o, k);
+            k += G;
         }
-        for (i, &xi) in x.iter().enumerate() {
-            let xv = _mm256_set1_ps(xi);
-            let row = &wt[i * m + o..i * m + o + 8 * R];
-            for (r, a) in acc.iter_mut().enumerate() {
-                *a = _mm256_add_ps(
-                    *a,
-                    _mm256_mul_ps(xv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
-                );
+        for k in k..samples {
+            rows_block::<1, R>(wt, b, x, out, o, k);
+        }
+    }
+
+    /// Outputs `o..o + 8R` of samples `k..k + G` of [`affine_rows`].
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn rows_block<const G: usize, const R: usize>(
+        wt: &[f32],
+        b: &[f32],
+        x: &[f32],
+        out: &mut [f32],
+        o: usize,
+        k: usize,
+    ) {
+        let m = b.len();
+        let n = wt.len() / m;
+        let bias = &b[o..o + 8 * R];
+        let mut acc = [[_mm256_setzero_ps(); R]; G];
+        for a in acc.iter_mut() {
+            for (r, v) in a.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(bias[8 * r..].as_ptr());
             }
         }
-        for (r, a) in acc.iter().enumerate() {
-            _mm256_storeu_ps(out[o + 8 * r..o + 8 * r + 8].as_mut_ptr(), *a);
+        let xs = &x[k * n..(k + G) * n];
+        for i in 0..n {
+            let row = &wt[i * m + o..i * m + o + 8 * R];
+            for (g, a) in acc.iter_mut().enumerate() {
+                let xv = _mm256_set1_ps(xs[g * n + i]);
+                for (r, v) in a.iter_mut().enumerate() {
+                    *v = _mm256_add_ps(
+                        *v,
+                        _mm256_mul_ps(xv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
+                    );
+                }
+            }
+        }
+        for (g, a) in acc.iter().enumerate() {
+            let dst = &mut out[(k + g) * m + o..(k + g) * m + o + 8 * R];
+            for (r, v) in a.iter().enumerate() {
+                _mm256_storeu_ps(dst[8 * r..].as_mut_ptr(), *v);
+            }
         }
     }
 
@@ -926,10 +968,14 @@ struct Cache {
     dgh: Vec<f32>,
     /// The samples in the order the backward pass visits them (`t` descending, then `b`).
     order: Vec<usize>,
+    /// Pre-activations `W_ih x + b_ih` and `W_hh h + b_hh` of one time step's samples.
+    gi: Vec<f32>,
+    gh: Vec<f32>,
 }
 
 impl Cache {
-    fn resize(&mut self, m: usize, spec: &ModelSpec, aux_outputs: usize) {
+    /// Room for `m` samples, `envs` of them to a time step.
+    fn resize(&mut self, m: usize, envs: usize, spec: &ModelSpec, aux_outputs: usize) {
         let h = spec.width;
         for v in [
             &mut self.h_prev,
@@ -950,6 +996,8 @@ impl Cache {
             v.resize(m * h, 0.0);
         }
         self.dgi.resize(m * 3 * h, 0.0);
+        self.gi.resize(envs * 3 * h, 0.0);
+        self.gh.resize(envs * 3 * h, 0.0);
         self.dgh.resize(m * 3 * h, 0.0);
         self.logits.resize(m * spec.actions, 0.0);
         self.d_logits.resize(m * spec.actions, 0.0);
@@ -970,6 +1018,8 @@ pub struct NativeNet {
     cache: Cache,
     /// The transposed weights of the last call (see [`NativeNet::transpose_into`]).
     pt: Vec<f32>,
+    /// The activations of the last `act` call.
+    act_cache: Cache,
 }
 
 impl NativeNet {
@@ -984,6 +1034,7 @@ impl NativeNet {
             aux_outputs,
             cache: Cache::default(),
             pt: Vec::new(),
+            act_cache: Cache::default(),
         }
     }
 
@@ -995,39 +1046,98 @@ impl NativeNet {
         &self.layout
     }
 
-    /// GRU cell (§C.1, PyTorch gate order r, z, n) for one sample from transposed weights `pt`;
-    /// writes gates and the new state. `scratch` holds `6 · width` values.
+    /// One time step of `envs` samples, rows `s0..s0 + envs` of `cache` (whose `h_prev` rows the
+    /// caller set) with observations `x` (`envs × obs_dim`), from transposed weights `pt`: the GRU
+    /// (§C.1, PyTorch gate order r, z, n), both MLP branches, logits, values and, with `aux`, the
+    /// aux heads. Layer by layer over all the samples, which are independent within a step.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn gru<K: Kernels>(
+    fn forward_rows<K: Kernels>(
         &self,
         kern: K,
         pt: &[f32],
+        p: &[f32],
         x: &[f32],
-        hp: &[f32],
-        r: &mut [f32],
-        z: &mut [f32],
-        n: &mut [f32],
-        gh_n: &mut [f32],
-        h: &mut [f32],
-        scratch: &mut [f32],
+        cache: &mut Cache,
+        s0: usize,
+        envs: usize,
+        aux: bool,
     ) {
-        let (i, w) = (self.spec.obs_dim, self.spec.width);
+        let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
         let o = &self.off;
-        let (gi, gh) = scratch.split_at_mut(3 * w);
-        kern.affine_t(
+        let rows = s0 * w..(s0 + envs) * w;
+        let gates = 0..envs * 3 * w;
+        kern.affine_rows(
             &pt[o.w_ih..o.w_ih + 3 * w * i],
             &pt[o.b_ih..o.b_ih + 3 * w],
             x,
-            gi,
+            &mut cache.gi[gates.clone()],
         );
-        kern.affine_t(
+        kern.affine_rows(
             &pt[o.w_hh..o.w_hh + 3 * w * w],
             &pt[o.b_hh..o.b_hh + 3 * w],
-            hp,
-            &mut gh[..3 * w],
+            &cache.h_prev[rows.clone()],
+            &mut cache.gh[gates],
         );
-        kern.gru_gates(gi, &gh[..3 * w], &hp[..w], r, z, n, gh_n, h);
+        for s in s0..s0 + envs {
+            let (sl, gl) = (s * w..(s + 1) * w, (s - s0) * 3 * w..(s - s0 + 1) * 3 * w);
+            kern.gru_gates(
+                &cache.gi[gl.clone()],
+                &cache.gh[gl],
+                &cache.h_prev[sl.clone()],
+                &mut cache.r[sl.clone()],
+                &mut cache.z[sl.clone()],
+                &mut cache.n[sl.clone()],
+                &mut cache.gh_n[sl.clone()],
+                &mut cache.h[sl],
+            );
+        }
+        let layer = |(w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]| {
+            kern.affine_rows(&pt[w_off..w_off + w * w], &pt[b_off..b_off + w], x, out);
+            kern.tanh_all(out);
+        };
+        layer(
+            o.actor[0],
+            &cache.h[rows.clone()],
+            &mut cache.a0[rows.clone()],
+        );
+        layer(
+            o.actor[1],
+            &cache.a0[rows.clone()],
+            &mut cache.a1[rows.clone()],
+        );
+        layer(
+            o.critic[0],
+            &cache.h[rows.clone()],
+            &mut cache.c0[rows.clone()],
+        );
+        layer(
+            o.critic[1],
+            &cache.c0[rows.clone()],
+            &mut cache.c1[rows.clone()],
+        );
+        let (pw, pb) = o.policy;
+        kern.affine_rows(
+            &pt[pw..pw + a * w],
+            &pt[pb..pb + a],
+            &cache.a1[rows],
+            &mut cache.logits[s0 * a..(s0 + envs) * a],
+        );
+        let (vw, vb) = o.value;
+        for s in s0..s0 + envs {
+            cache.value[s] = dot(&p[vw..vw + w], &cache.c1[s * w..(s + 1) * w]) + p[vb];
+        }
+        if aux {
+            let ao = self.aux_outputs;
+            for s in s0..s0 + envs {
+                self.aux_forward(
+                    kern,
+                    pt,
+                    &cache.a1[s * w..(s + 1) * w],
+                    &mut cache.aux[s * ao..(s + 1) * ao],
+                );
+            }
+        }
     }
 
     /// Every weight matrix of `p` transposed (biases as they are) into `t`: the forward pass's
@@ -1049,25 +1159,6 @@ impl NativeNet {
         }
     }
 
-    #[inline(always)]
-    fn tanh_layer<K: Kernels>(
-        &self,
-        kern: K,
-        pt: &[f32],
-        (w_off, b_off): (usize, usize),
-        x: &[f32],
-        out: &mut [f32],
-    ) {
-        let w = self.spec.width;
-        kern.affine_t(
-            &pt[w_off..w_off + w * x.len()],
-            &pt[b_off..b_off + w],
-            x,
-            out,
-        );
-        kern.tanh_all(out);
-    }
-
     /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
     #[inline(always)]
     fn aux_forward<K: Kernels>(&self, kern: K, pt: &[f32], a1: &[f32], out: &mut [f32]) {
@@ -1075,7 +1166,7 @@ impl NativeNet {
         let mut at = 0;
         for &(wo, bo, outs, kind) in &self.off.aux {
             let o = &mut out[at..at + outs];
-            kern.affine_t(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
+            kern.affine_rows(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
             if let HeadKind::Categorical(_) = kind {
                 let mut ls = [0.0f32; 16];
                 log_softmax(o, &mut ls[..outs]);
@@ -1134,53 +1225,23 @@ impl NativeNet {
         h: &mut [f32],
         logits: &mut [f32],
         values: &mut [f32],
-        mut actor0: Option<&mut [f32]>,
+        actor0: Option<&mut [f32]>,
     ) {
-        let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
+        let (w, a) = (self.spec.width, self.spec.actions);
+        let envs = values.len();
         let mut pt = std::mem::take(&mut self.pt);
         self.transpose_into(p, &mut pt);
-        let mut scratch = vec![0.0f32; 9 * w];
-        let mut gates = vec![0.0f32; 6 * w];
-        for (b, value) in values.iter_mut().enumerate() {
-            let (r, rest) = scratch.split_at_mut(w);
-            let (z, rest) = rest.split_at_mut(w);
-            let (n, rest) = rest.split_at_mut(w);
-            let (ghn, rest) = rest.split_at_mut(w);
-            let (hn, rest) = rest.split_at_mut(w);
-            let (a0, rest) = rest.split_at_mut(w);
-            let (a1, rest) = rest.split_at_mut(w);
-            let (c0, c1) = rest.split_at_mut(w);
-            let hb = &mut h[b * w..(b + 1) * w];
-            self.gru(
-                kern,
-                &pt,
-                &obs[b * i..(b + 1) * i],
-                hb,
-                r,
-                z,
-                n,
-                ghn,
-                hn,
-                &mut gates,
-            );
-            hb.copy_from_slice(hn);
-            self.tanh_layer(kern, &pt, self.off.actor[0], hn, a0);
-            if let Some(out) = actor0.as_deref_mut() {
-                out[b * w..(b + 1) * w].copy_from_slice(a0);
-            }
-            self.tanh_layer(kern, &pt, self.off.actor[1], a0, a1);
-            let (pw, pb) = self.off.policy;
-            kern.affine_t(
-                &pt[pw..pw + a * w],
-                &pt[pb..pb + a],
-                a1,
-                &mut logits[b * a..(b + 1) * a],
-            );
-            self.tanh_layer(kern, &pt, self.off.critic[0], hn, c0);
-            self.tanh_layer(kern, &pt, self.off.critic[1], c0, c1);
-            let (vw, vb) = self.off.value;
-            *value = dot(&p[vw..vw + w], c1) + p[vb];
+        let mut cache = std::mem::take(&mut self.act_cache);
+        cache.resize(envs, envs, &self.spec, 0);
+        cache.h_prev.copy_from_slice(&h[..envs * w]);
+        self.forward_rows(kern, &pt, p, obs, &mut cache, 0, envs, false);
+        h[..envs * w].copy_from_slice(&cache.h);
+        logits[..envs * a].copy_from_slice(&cache.logits);
+        values.copy_from_slice(&cache.value);
+        if let Some(out) = actor0 {
+            out[..envs * w].copy_from_slice(&cache.a0);
         }
+        self.act_cache = cache;
         self.pt = pt;
     }
 
@@ -1231,12 +1292,11 @@ impl NativeNet {
         let (i, w, a) = (spec.obs_dim, spec.width, spec.actions);
         let m = mb.steps * mb.envs;
         let mut cache = std::mem::take(&mut self.cache);
-        cache.resize(m, &spec, self.aux_outputs);
+        cache.resize(m, mb.envs, &spec, self.aux_outputs);
 
         // Forward through time (on transposed weights, see `affine_t`).
         let mut pt = std::mem::take(&mut self.pt);
         self.transpose_into(p, &mut pt);
-        let mut gates = vec![0.0f32; 6 * w];
         for t in 0..mb.steps {
             for b in 0..mb.envs {
                 let s = t * mb.envs + b;
@@ -1250,65 +1310,10 @@ impl NativeNet {
                 for (d, v) in hp.iter_mut().zip(prev) {
                     *d = v * mask;
                 }
-                let x = &mb.obs[s * i..(s + 1) * i];
-                let sl = s * w..(s + 1) * w;
-                self.gru(
-                    kern,
-                    &pt,
-                    x,
-                    &cache.h_prev[sl.clone()],
-                    &mut cache.r[sl.clone()],
-                    &mut cache.z[sl.clone()],
-                    &mut cache.n[sl.clone()],
-                    &mut cache.gh_n[sl.clone()],
-                    &mut cache.h[sl.clone()],
-                    &mut gates,
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.actor[0],
-                    &cache.h[sl.clone()],
-                    &mut cache.a0[sl.clone()],
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.actor[1],
-                    &cache.a0[sl.clone()],
-                    &mut cache.a1[sl.clone()],
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.critic[0],
-                    &cache.h[sl.clone()],
-                    &mut cache.c0[sl.clone()],
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.critic[1],
-                    &cache.c0[sl.clone()],
-                    &mut cache.c1[sl.clone()],
-                );
-                let (pw, pb) = self.off.policy;
-                kern.affine_t(
-                    &pt[pw..pw + a * w],
-                    &pt[pb..pb + a],
-                    &cache.a1[sl.clone()],
-                    &mut cache.logits[s * a..(s + 1) * a],
-                );
-                let (vw, vb) = self.off.value;
-                cache.value[s] = dot(&p[vw..vw + w], &cache.c1[sl.clone()]) + p[vb];
-                let ao = self.aux_outputs;
-                self.aux_forward(
-                    kern,
-                    &pt,
-                    &cache.a1[sl],
-                    &mut cache.aux[s * ao..(s + 1) * ao],
-                );
             }
+            let s0 = t * mb.envs;
+            let x = &mb.obs[s0 * i..(s0 + mb.envs) * i];
+            self.forward_rows(kern, &pt, p, x, &mut cache, s0, mb.envs, true);
         }
 
         // Loss terms and output gradients, then backward through time.
@@ -1631,7 +1636,8 @@ mod tests {
             (true, CategoricalLoss::DoubleSoftmax, NumericLoss::HalfMse),
             (false, CategoricalLoss::Standard, NumericLoss::Mse),
         ];
-        for width in [16, 64] {
+        // 12: the element-wise kernels' scalar tails after one AVX2 block.
+        for width in [12, 16, 64] {
             for tasks in conditions {
                 for (clip_value_loss, categorical, numeric) in configs {
                     let spec = ModelSpec::for_tasks(width, tasks);
@@ -1804,6 +1810,39 @@ mod tests {
             let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&dw_s), bits(&dw), "dW, {out} × {n}");
             assert_eq!(bits(&db_s), bits(&db), "db, {out} × {n}");
+        }
+    }
+
+    /// The AVX2 `tanh` against the scalar one on a fine grid, the clamp and small-value edges,
+    /// zeros, infinities and NaN, with a length that leaves a scalar tail.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_tanh_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut v: Vec<f32> = (-100_000..=100_000).map(|k| k as f32 * 1e-4).collect();
+        v.extend([
+            0.0,
+            -0.0,
+            4e-4,
+            -4e-4,
+            3.999e-4,
+            7.905_311,
+            -7.905_311,
+            8.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+        ]);
+        let mut scalar = v.clone();
+        Scalar.tanh_all(&mut scalar);
+        kern.tanh_all(&mut v);
+        for (k, (a, b)) in scalar.iter().zip(&v).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "tanh, element {k}");
         }
     }
 
