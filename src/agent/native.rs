@@ -350,9 +350,11 @@ impl Kernels for Scalar {
 mod avx2 {
     use super::{GruStep, Kernels, Rows};
     use std::arch::x86_64::{
-        __m256, _mm256_add_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_div_ps,
-        _mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_ps,
-        _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps, _CMP_LT_OQ, _CMP_NEQ_UQ,
+        __m256, _mm256_add_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps,
+        _mm256_cmpgt_epi32, _mm256_div_ps, _mm256_loadu_ps, _mm256_maskload_ps,
+        _mm256_maskstore_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_epi32,
+        _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
+        _CMP_LT_OQ, _CMP_NEQ_UQ,
     };
 
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
@@ -432,7 +434,7 @@ mod avx2 {
     /// [`super::affine_t`] of every row of `x`: outputs `o..o + 8R` of `G` samples at a time start
     /// from the bias and add `x_i · Wᵀ[i]` for `i = 0, 1, …` in registers (several samples, so
     /// that a narrow layer's additions are not one dependency chain); the last `m mod 8` outputs
-    /// as the scalar code does.
+    /// likewise in masked registers ([`tail_block`]).
     #[target_feature(enable = "avx2")]
     unsafe fn affine_rows(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
         let m = b.len();
@@ -451,14 +453,52 @@ mod avx2 {
             }
             o += 8 * regs(m - o);
         }
-        for (xs, os) in x.chunks_exact(n).zip(out.chunks_exact_mut(m)) {
-            for k in o..m {
-                let mut v = b[k];
-                for (i, &xi) in xs.iter().enumerate() {
-                    v += xi * wt[i * m + k];
-                }
-                os[k] = v;
+        if o < m {
+            let mut k = 0;
+            while k + 4 <= samples {
+                tail_block::<4>(wt, b, x, out, o, k);
+                k += 4;
             }
+            for k in k..samples {
+                tail_block::<1>(wt, b, x, out, o, k);
+            }
+        }
+    }
+
+    /// The last `m − o < 8` outputs of samples `k..k + G` of [`affine_rows`], in one register per
+    /// sample whose lanes past the outputs are neither loaded nor stored (the policy head's 4
+    /// logits, the aux heads).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn tail_block<const G: usize>(
+        wt: &[f32],
+        b: &[f32],
+        x: &[f32],
+        out: &mut [f32],
+        o: usize,
+        k: usize,
+    ) {
+        let m = b.len();
+        let n = wt.len() / m;
+        let lanes = _mm256_cmpgt_epi32(
+            _mm256_set1_epi32((m - o) as i32),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        );
+        let bias = _mm256_maskload_ps(b[o..].as_ptr(), lanes);
+        let mut acc = [bias; G];
+        let xs = &x[k * n..(k + G) * n];
+        for i in 0..n {
+            let wv = _mm256_maskload_ps(wt[i * m + o..(i + 1) * m].as_ptr(), lanes);
+            for (g, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_add_ps(*a, _mm256_mul_ps(_mm256_set1_ps(xs[g * n + i]), wv));
+            }
+        }
+        for (g, a) in acc.iter().enumerate() {
+            _mm256_maskstore_ps(
+                out[(k + g) * m + o..(k + g + 1) * m].as_mut_ptr(),
+                lanes,
+                *a,
+            );
         }
     }
 
