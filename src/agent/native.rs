@@ -360,6 +360,9 @@ mod avx2 {
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
     const MAX_REGS: usize = 6;
 
+    /// The `x` and `dy` rows [`weight_grad`] works through at a time: half of a 32 KiB L1.
+    const CHUNK_BYTES: usize = 16 * 1024;
+
     /// Proof that the running CPU has AVX2: only [`Avx2::detect`] makes one.
     #[derive(Debug, Clone, Copy)]
     pub(super) struct Avx2(());
@@ -633,30 +636,36 @@ mod avx2 {
             }
         }
         let full = n - n % 8;
-        let mut j = 0;
-        while j < full {
-            let cb = match (full - j) / 8 {
-                1 => 1,
-                2 | 3 => 2,
-                _ => 4,
-            };
-            let mut o = 0;
-            while o + 8 / cb <= out {
-                match cb {
-                    1 => weight_block::<8, 1>(dy, x, order, dw, o, j),
-                    2 => weight_block::<4, 2>(dy, x, order, dw, o, j),
-                    _ => weight_block::<2, 4>(dy, x, order, dw, o, j),
+        // Samples a chunk at a time, every block over one chunk before the next, so that the
+        // chunk's `x` and `dy` rows (≈16 KiB) stay in L1 across the blocks; each element still
+        // receives its products in the order of `order`.
+        let chunk = (CHUNK_BYTES / (4 * (n + dy.stride))).max(8);
+        for order in order.chunks(chunk) {
+            let mut j = 0;
+            while j < full {
+                let cb = match (full - j) / 8 {
+                    1 => 1,
+                    2 | 3 => 2,
+                    _ => 4,
+                };
+                let mut o = 0;
+                while o + 8 / cb <= out {
+                    match cb {
+                        1 => weight_block::<8, 1>(dy, x, order, dw, o, j),
+                        2 => weight_block::<4, 2>(dy, x, order, dw, o, j),
+                        _ => weight_block::<2, 4>(dy, x, order, dw, o, j),
+                    }
+                    o += 8 / cb;
                 }
-                o += 8 / cb;
-            }
-            for o in o..out {
-                match cb {
-                    1 => weight_block::<1, 1>(dy, x, order, dw, o, j),
-                    2 => weight_block::<1, 2>(dy, x, order, dw, o, j),
-                    _ => weight_block::<1, 4>(dy, x, order, dw, o, j),
+                for o in o..out {
+                    match cb {
+                        1 => weight_block::<1, 1>(dy, x, order, dw, o, j),
+                        2 => weight_block::<1, 2>(dy, x, order, dw, o, j),
+                        _ => weight_block::<1, 4>(dy, x, order, dw, o, j),
+                    }
                 }
+                j += 8 * cb;
             }
-            j += 8 * cb;
         }
         for o in 0..out {
             for k in full..n {
@@ -673,8 +682,9 @@ mod avx2 {
     }
 
     /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
-    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero (a blend, not a branch:
-    /// where the zeros fall depends on the data). The caller checked `o + RB ≤ dy.len`,
+    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero: a sample whose `RB`
+    /// values hold no zero (the common case) adds plainly, one that does goes through a blend
+    /// (zeros come with the data, e.g. a whole critic row when the value loss is clipped). The caller checked `o + RB ≤ dy.len`,
     /// `j + 8·CB ≤ x.len` and `dw`'s length.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -702,11 +712,20 @@ mod avx2 {
             for (c, v) in xv.iter_mut().enumerate() {
                 *v = _mm256_loadu_ps(xs[8 * c..].as_ptr());
             }
-            for (row, &g) in acc.iter_mut().zip(gs) {
-                let gv = _mm256_set1_ps(g);
-                let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
-                for (a, v) in row.iter_mut().zip(&xv) {
-                    *a = _mm256_blendv_ps(*a, _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)), keep);
+            if gs.iter().all(|&g| g != 0.0) {
+                for (row, &g) in acc.iter_mut().zip(gs) {
+                    let gv = _mm256_set1_ps(g);
+                    for (a, v) in row.iter_mut().zip(&xv) {
+                        *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
+                    }
+                }
+            } else {
+                for (row, &g) in acc.iter_mut().zip(gs) {
+                    let gv = _mm256_set1_ps(g);
+                    let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
+                    for (a, v) in row.iter_mut().zip(&xv) {
+                        *a = _mm256_blendv_ps(*a, _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)), keep);
+                    }
                 }
             }
         }
