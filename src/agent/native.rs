@@ -1,8 +1,11 @@
 //! The native backend: forward, backward through time and the PPO/aux losses of the GRU actor-critic,
 //! written out in plain Rust over f32 buffers.
 //!
-//! The forward pass runs on a transposed copy of the weights (`axpy`s over outputs); the backward
-//! pass on the stored `(out, in)` layout (`axpy`s over inputs).
+//! The forward pass runs on a transposed copy of the weights (`axpy`s over outputs), layer by layer
+//! over a time step's samples; the backward pass through time on the stored `(out, in)` layout
+//! (`axpy`s over inputs) carries only the input gradients and stores each layer's output gradient,
+//! and the weight gradients follow as one pass per layer over the minibatch, each element's
+//! products added in the order the samples were visited (what adding them inside the loop did).
 //!
 //! Why hand-written: at width 16 a PyTorch/tch op costs more in dispatch than in arithmetic, so the same
 //! update through libtorch is ≈5–6× slower (TORCH_SETUP.md). The kernels are dot products with eight
