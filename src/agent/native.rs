@@ -1,8 +1,11 @@
 //! The native backend: forward, backward through time and the PPO/aux losses of the GRU actor-critic,
 //! written out in plain Rust over f32 buffers.
 //!
-//! The forward pass runs on a transposed copy of the weights (`axpy`s over outputs); the backward
-//! pass on the stored `(out, in)` layout (`axpy`s over inputs).
+//! The forward pass runs on a transposed copy of the weights (`axpy`s over outputs), layer by layer
+//! over a time step's samples; the backward pass through time on the stored `(out, in)` layout
+//! (`axpy`s over inputs) carries only the input gradients and stores each layer's output gradient,
+//! and the weight gradients follow as one pass per layer over the minibatch, each element's
+//! products added in the order the samples were visited (what adding them inside the loop did).
 //!
 //! Why hand-written: at width 16 a PyTorch/tch op costs more in dispatch than in arithmetic, so the same
 //! update through libtorch is ≈5–6× slower (TORCH_SETUP.md). The kernels are dot products with eight
@@ -103,29 +106,148 @@ fn affine_t(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
     }
 }
 
-/// Backward of `y = W x + b`: `dW += dy xᵀ`, `db += dy`, `dx += Wᵀ dy` (if wanted).
+/// One vector per sample, each `len` long, sample `s`'s at `data[s · stride + offset..]`: how the
+/// backward pass hands a layer's stored inputs and output gradients to [`weight_grad`].
+#[derive(Debug, Clone, Copy)]
+struct Rows<'a> {
+    data: &'a [f32],
+    stride: usize,
+    offset: usize,
+    len: usize,
+}
+
+impl<'a> Rows<'a> {
+    /// Whole rows of `len` values.
+    fn dense(data: &'a [f32], len: usize) -> Rows<'a> {
+        Rows {
+            data,
+            stride: len,
+            offset: 0,
+            len,
+        }
+    }
+
+    #[inline(always)]
+    fn row(&self, s: usize) -> &'a [f32] {
+        let start = s * self.stride + self.offset;
+        &self.data[start..start + self.len]
+    }
+}
+
+/// The input gradient of `y = W x + b`: `dx += Wᵀ dy`, row `o` of `W` added for `o = 0, 1, …`,
+/// skipping zeros of `dy`.
 #[inline(always)]
-fn affine_backward(
-    w: &[f32],
-    x: &[f32],
-    dy: &[f32],
-    dw: &mut [f32],
-    db: &mut [f32],
-    dx: Option<&mut [f32]>,
-) {
-    let n = x.len();
+fn backward_dx(w: &[f32], dy: &[f32], dx: &mut [f32]) {
+    let n = dx.len();
     for (o, &g) in dy.iter().enumerate() {
         if g != 0.0 {
-            axpy(&mut dw[o * n..(o + 1) * n], g, x);
+            axpy(dx, g, &w[o * n..(o + 1) * n]);
         }
-        db[o] += g;
     }
-    if let Some(dx) = dx {
-        for (o, &g) in dy.iter().enumerate() {
-            if g != 0.0 {
-                axpy(dx, g, &w[o * n..(o + 1) * n]);
+}
+
+/// The weight gradient of `y = W x + b` over a minibatch: `dW += dy_s x_sᵀ` (skipped where
+/// `dy_s[o]` is zero) and `db += dy_s` for the samples `s` of `order`, in that order. Each element
+/// receives its products in sample order, so deferring these sums to after the backward pass
+/// through time changes no bit.
+#[inline(always)]
+fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+    let n = x.len;
+    for &s in order {
+        let (g, xs) = (dy.row(s), x.row(s));
+        for (o, &go) in g.iter().enumerate() {
+            if go != 0.0 {
+                axpy(&mut dw[o * n..(o + 1) * n], go, xs);
             }
+            db[o] += go;
         }
+    }
+}
+
+/// The GRU gates of one sample from its pre-activations `gi = W_ih x + b_ih`, `gh = W_hh h + b_hh`
+/// (`3w` each, gate order r, z, n) and the previous state `hp`, for elements `start..w`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gru_gates(
+    start: usize,
+    gi: &[f32],
+    gh: &[f32],
+    hp: &[f32],
+    r: &mut [f32],
+    z: &mut [f32],
+    n: &mut [f32],
+    gh_n: &mut [f32],
+    h: &mut [f32],
+) {
+    let w = hp.len();
+    // Every slice exactly `w` long, so the loop runs without bounds checks.
+    let (gi_r, gi_z, gi_n) = (&gi[..w], &gi[w..2 * w], &gi[2 * w..3 * w]);
+    let (gh_r, gh_z, gh_nn) = (&gh[..w], &gh[w..2 * w], &gh[2 * w..3 * w]);
+    let (r, z, n, gh_n, h) = (
+        &mut r[..w],
+        &mut z[..w],
+        &mut n[..w],
+        &mut gh_n[..w],
+        &mut h[..w],
+    );
+    for j in start..w {
+        r[j] = sigmoid(gi_r[j] + gh_r[j]);
+        z[j] = sigmoid(gi_z[j] + gh_z[j]);
+        gh_n[j] = gh_nn[j];
+        n[j] = tanh(gi_n[j] + r[j] * gh_n[j]);
+        h[j] = (1.0 - z[j]) * n[j] + z[j] * hp[j];
+    }
+}
+
+/// The stored activations of one sample's GRU step that its backward pass reads.
+#[derive(Debug, Clone, Copy)]
+struct GruStep<'a> {
+    r: &'a [f32],
+    z: &'a [f32],
+    n: &'a [f32],
+    gh_n: &'a [f32],
+    h_prev: &'a [f32],
+}
+
+/// Backward of [`gru_gates`] for elements `start..w`: from `dh` (the gradient of the new state)
+/// the gradients of the pre-activations `dgi`, `dgh` (`3w` each) and of the previous state, `dhp`.
+#[inline(always)]
+fn gru_gates_backward(
+    start: usize,
+    st: GruStep,
+    dh: &[f32],
+    dhp: &mut [f32],
+    dgi: &mut [f32],
+    dgh: &mut [f32],
+) {
+    let w = dh.len();
+    let (r, z, n, ghn, hp) = (
+        &st.r[..w],
+        &st.z[..w],
+        &st.n[..w],
+        &st.gh_n[..w],
+        &st.h_prev[..w],
+    );
+    let dhp = &mut dhp[..w];
+    let (dgi_r, rest) = dgi[..3 * w].split_at_mut(w);
+    let (dgi_z, dgi_n) = rest.split_at_mut(w);
+    let (dgh_r, rest) = dgh[..3 * w].split_at_mut(w);
+    let (dgh_z, dgh_n) = rest.split_at_mut(w);
+    for k in start..w {
+        let g = dh[k];
+        let dn = g * (1.0 - z[k]);
+        let dz = g * (hp[k] - n[k]);
+        dhp[k] = g * z[k];
+        let dn_pre = dn * (1.0 - n[k] * n[k]);
+        let dr = dn_pre * ghn[k];
+        let dr_pre = dr * r[k] * (1.0 - r[k]);
+        let dz_pre = dz * z[k] * (1.0 - z[k]);
+        dgi_r[k] = dr_pre;
+        dgi_z[k] = dz_pre;
+        dgi_n[k] = dn_pre;
+        dgh_r[k] = dr_pre;
+        dgh_z[k] = dz_pre;
+        dgh_n[k] = dn_pre * r[k];
     }
 }
 
@@ -133,17 +255,36 @@ fn affine_backward(
 /// performs the same multiplications and additions in the same order for every output element, eight
 /// elements to a register, so the two give bit-identical results (no FMA, no reassociation).
 trait Kernels: Copy {
-    /// See [`affine_t`].
-    fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
-    /// See [`affine_backward`].
-    fn affine_backward(
+    /// [`affine_t`] of several samples: rows of `x` (each `wt.len() / b.len()` long) into rows of
+    /// `out` (each `b.len()` long).
+    fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
+    /// See [`backward_dx`].
+    fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]);
+    /// See [`weight_grad`].
+    fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]);
+    /// [`tanh`] of every element, in place.
+    fn tanh_all(self, v: &mut [f32]);
+    /// See [`gru_gates`] (all elements).
+    #[allow(clippy::too_many_arguments)]
+    fn gru_gates(
         self,
-        w: &[f32],
-        x: &[f32],
-        dy: &[f32],
-        dw: &mut [f32],
-        db: &mut [f32],
-        dx: Option<&mut [f32]>,
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
+    );
+    /// See [`gru_gates_backward`] (all elements).
+    fn gru_gates_backward(
+        self,
+        st: GruStep,
+        dh: &[f32],
+        dhp: &mut [f32],
+        dgi: &mut [f32],
+        dgh: &mut [f32],
     );
 }
 
@@ -153,21 +294,55 @@ struct Scalar;
 
 impl Kernels for Scalar {
     #[inline(always)]
-    fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
-        affine_t(wt, b, x, out);
+    fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        let (m, n) = (b.len(), wt.len() / b.len());
+        for (xs, o) in x.chunks_exact(n).zip(out.chunks_exact_mut(m)) {
+            affine_t(wt, b, xs, o);
+        }
     }
 
     #[inline(always)]
-    fn affine_backward(
+    fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]) {
+        backward_dx(w, dy, dx);
+    }
+
+    #[inline(always)]
+    fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+        weight_grad(dy, x, order, dw, db);
+    }
+
+    #[inline(always)]
+    fn tanh_all(self, v: &mut [f32]) {
+        for x in v.iter_mut() {
+            *x = tanh(*x);
+        }
+    }
+
+    #[inline(always)]
+    fn gru_gates(
         self,
-        w: &[f32],
-        x: &[f32],
-        dy: &[f32],
-        dw: &mut [f32],
-        db: &mut [f32],
-        dx: Option<&mut [f32]>,
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
     ) {
-        affine_backward(w, x, dy, dw, db, dx);
+        gru_gates(0, gi, gh, hp, r, z, n, gh_n, h);
+    }
+
+    #[inline(always)]
+    fn gru_gates_backward(
+        self,
+        st: GruStep,
+        dh: &[f32],
+        dhp: &mut [f32],
+        dgi: &mut [f32],
+        dgh: &mut [f32],
+    ) {
+        gru_gates_backward(0, st, dh, dhp, dgi, dgh);
     }
 }
 
@@ -176,13 +351,20 @@ impl Kernels for Scalar {
 /// stores its output); these keep up to six registers of outputs live across a whole layer.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::Kernels;
+    use super::{GruStep, Kernels, Rows};
     use std::arch::x86_64::{
-        __m256, _mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_set1_ps, _mm256_storeu_ps,
+        __m256, _mm256_add_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps,
+        _mm256_cmpgt_epi32, _mm256_div_ps, _mm256_loadu_ps, _mm256_maskload_ps,
+        _mm256_maskstore_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_epi32,
+        _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
+        _CMP_LT_OQ, _CMP_NEQ_UQ,
     };
 
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
     const MAX_REGS: usize = 6;
+
+    /// The `x` and `dy` rows [`weight_grad`] works through at a time: half of a 32 KiB L1.
+    const CHUNK_BYTES: usize = 16 * 1024;
 
     /// Proof that the running CPU has AVX2: only [`Avx2::detect`] makes one.
     #[derive(Debug, Clone, Copy)]
@@ -196,23 +378,56 @@ mod avx2 {
 
     impl Kernels for Avx2 {
         #[inline(always)]
-        fn affine_t(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
             // SAFETY: an `Avx2` exists only on a CPU with AVX2.
-            unsafe { affine_t(wt, b, x, out) }
+            unsafe { affine_rows(wt, b, x, out) }
         }
 
         #[inline(always)]
-        fn affine_backward(
+        fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]) {
+            // SAFETY: as above.
+            unsafe { backward_dx(w, dy, dx) }
+        }
+
+        #[inline(always)]
+        fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+            // SAFETY: as above.
+            unsafe { weight_grad(dy, x, order, dw, db) }
+        }
+
+        #[inline(always)]
+        fn tanh_all(self, v: &mut [f32]) {
+            // SAFETY: as above.
+            unsafe { tanh_all(v) }
+        }
+
+        #[inline(always)]
+        fn gru_gates(
             self,
-            w: &[f32],
-            x: &[f32],
-            dy: &[f32],
-            dw: &mut [f32],
-            db: &mut [f32],
-            dx: Option<&mut [f32]>,
+            gi: &[f32],
+            gh: &[f32],
+            hp: &[f32],
+            r: &mut [f32],
+            z: &mut [f32],
+            n: &mut [f32],
+            gh_n: &mut [f32],
+            h: &mut [f32],
         ) {
             // SAFETY: as above.
-            unsafe { affine_backward(w, x, dy, dw, db, dx) }
+            unsafe { gru_gates(gi, gh, hp, r, z, n, gh_n, h) }
+        }
+
+        #[inline(always)]
+        fn gru_gates_backward(
+            self,
+            st: GruStep,
+            dh: &[f32],
+            dhp: &mut [f32],
+            dgi: &mut [f32],
+            dgh: &mut [f32],
+        ) {
+            // SAFETY: as above.
+            unsafe { gru_gates_backward(st, dh, dhp, dgi, dgh) }
         }
     }
 
@@ -222,102 +437,146 @@ mod avx2 {
         (left / 8).min(MAX_REGS)
     }
 
-    /// [`super::affine_t`]: outputs `o..o + 8R` start from the bias and add `x_i · Wᵀ[i]` for
-    /// `i = 0, 1, …` in registers; the last `m mod 8` outputs as the scalar code does.
+    /// [`super::affine_t`] of every row of `x`: outputs `o..o + 8R` of `G` samples at a time start
+    /// from the bias and add `x_i · Wᵀ[i]` for `i = 0, 1, …` in registers (several samples, so
+    /// that a narrow layer's additions are not one dependency chain); the last `m mod 8` outputs
+    /// likewise in masked registers ([`tail_block`]).
     #[target_feature(enable = "avx2")]
-    unsafe fn affine_t(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
-        let m = out.len();
-        let (wt, b) = (&wt[..x.len() * m], &b[..m]);
+    unsafe fn affine_rows(wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+        let m = b.len();
+        let n = wt.len() / m;
+        let samples = out.len() / m;
+        let (wt, x, out) = (&wt[..n * m], &x[..samples * n], &mut out[..samples * m]);
         let mut o = 0;
         while regs(m - o) > 0 {
             match regs(m - o) {
-                1 => affine_t_block::<1>(wt, b, x, out, o),
-                2 => affine_t_block::<2>(wt, b, x, out, o),
-                3 => affine_t_block::<3>(wt, b, x, out, o),
-                4 => affine_t_block::<4>(wt, b, x, out, o),
-                5 => affine_t_block::<5>(wt, b, x, out, o),
-                _ => affine_t_block::<MAX_REGS>(wt, b, x, out, o),
+                1 => rows_blocks::<4, 1>(wt, b, x, out, o),
+                2 => rows_blocks::<4, 2>(wt, b, x, out, o),
+                3 => rows_blocks::<4, 3>(wt, b, x, out, o),
+                4 => rows_blocks::<3, 4>(wt, b, x, out, o),
+                5 => rows_blocks::<2, 5>(wt, b, x, out, o),
+                _ => rows_blocks::<2, MAX_REGS>(wt, b, x, out, o),
             }
             o += 8 * regs(m - o);
         }
-        for k in o..m {
-            let mut v = b[k];
-            for (i, &xi) in x.iter().enumerate() {
-                v += xi * wt[i * m + k];
+        if o < m {
+            let mut k = 0;
+            while k + 4 <= samples {
+                tail_block::<4>(wt, b, x, out, o, k);
+                k += 4;
             }
-            out[k] = v;
+            for k in k..samples {
+                tail_block::<1>(wt, b, x, out, o, k);
+            }
         }
     }
 
-    /// Outputs `o..o + 8R` of [`affine_t`]; the caller checked `o + 8R ≤ out.len()` and the
-    /// lengths of `wt` and `b`.
+    /// The last `m − o < 8` outputs of samples `k..k + G` of [`affine_rows`], in one register per
+    /// sample whose lanes past the outputs are neither loaded nor stored (the policy head's 4
+    /// logits, the aux heads).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn affine_t_block<const R: usize>(
+    unsafe fn tail_block<const G: usize>(
+        wt: &[f32],
+        b: &[f32],
+        x: &[f32],
+        out: &mut [f32],
+        o: usize,
+        k: usize,
+    ) {
+        let m = b.len();
+        let n = wt.len() / m;
+        let lanes = _mm256_cmpgt_epi32(
+            _mm256_set1_epi32((m - o) as i32),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        );
+        let bias = _mm256_maskload_ps(b[o..].as_ptr(), lanes);
+        let mut acc = [bias; G];
+        let xs = &x[k * n..(k + G) * n];
+        for i in 0..n {
+            let wv = _mm256_maskload_ps(wt[i * m + o..(i + 1) * m].as_ptr(), lanes);
+            for (g, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_add_ps(*a, _mm256_mul_ps(_mm256_set1_ps(xs[g * n + i]), wv));
+            }
+        }
+        for (g, a) in acc.iter().enumerate() {
+            _mm256_maskstore_ps(
+                out[(k + g) * m + o..(k + g + 1) * m].as_mut_ptr(),
+                lanes,
+                *a,
+            );
+        }
+    }
+
+    /// Outputs `o..o + 8R` of every sample of [`affine_rows`], `G` samples to a block and the
+    /// remainder one by one; the caller checked `o + 8R ≤ b.len()` and the lengths.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn rows_blocks<const G: usize, const R: usize>(
         wt: &[f32],
         b: &[f32],
         x: &[f32],
         out: &mut [f32],
         o: usize,
     ) {
-        let m = out.len();
-        let mut acc: [__m256; R] = [_mm256_set1_ps(0.0); R];
-        for (r, a) in acc.iter_mut().enumerate() {
-            *a = _mm256_loadu_ps(b[o + 8 * r..o + 8 * r + 8].as_ptr());
+        let samples = out.len() / b.len();
+        let mut k = 0;
+        while k + G <= samples {
+            rows_block::<G, R>(wt, b, x, out, o, k);
+            k += G;
         }
-        for (i, &xi) in x.iter().enumerate() {
-            let xv = _mm256_set1_ps(xi);
-            let row = &wt[i * m + o..i * m + o + 8 * R];
-            for (r, a) in acc.iter_mut().enumerate() {
-                *a = _mm256_add_ps(
-                    *a,
-                    _mm256_mul_ps(xv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
-                );
-            }
-        }
-        for (r, a) in acc.iter().enumerate() {
-            _mm256_storeu_ps(out[o + 8 * r..o + 8 * r + 8].as_mut_ptr(), *a);
+        for k in k..samples {
+            rows_block::<1, R>(wt, b, x, out, o, k);
         }
     }
 
-    /// [`super::affine_backward`]: every `dW` element still receives its one product (skipped where
-    /// `dy` is zero), `db` its `dy`, and each `dx` element `dy_o · W[o]` in order `o = 0, 1, …`
-    /// (again skipping zeros), with blocks of `dx` held in registers across `o`.
+    /// Outputs `o..o + 8R` of samples `k..k + G` of [`affine_rows`].
     #[target_feature(enable = "avx2")]
-    unsafe fn affine_backward(
-        w: &[f32],
+    #[inline]
+    unsafe fn rows_block<const G: usize, const R: usize>(
+        wt: &[f32],
+        b: &[f32],
         x: &[f32],
-        dy: &[f32],
-        dw: &mut [f32],
-        db: &mut [f32],
-        dx: Option<&mut [f32]>,
+        out: &mut [f32],
+        o: usize,
+        k: usize,
     ) {
-        let n = x.len();
-        let (w, dw, db) = (
-            &w[..dy.len() * n],
-            &mut dw[..dy.len() * n],
-            &mut db[..dy.len()],
-        );
-        let full = n - n % 8;
-        for (o, &g) in dy.iter().enumerate() {
-            if g != 0.0 {
-                let gv = _mm256_set1_ps(g);
-                let row = &mut dw[o * n..(o + 1) * n];
-                for j in (0..full).step_by(8) {
-                    let d = _mm256_add_ps(
-                        _mm256_loadu_ps(row[j..j + 8].as_ptr()),
-                        _mm256_mul_ps(gv, _mm256_loadu_ps(x[j..j + 8].as_ptr())),
+        let m = b.len();
+        let n = wt.len() / m;
+        let bias = &b[o..o + 8 * R];
+        let mut acc = [[_mm256_setzero_ps(); R]; G];
+        for a in acc.iter_mut() {
+            for (r, v) in a.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(bias[8 * r..].as_ptr());
+            }
+        }
+        let xs = &x[k * n..(k + G) * n];
+        for i in 0..n {
+            let row = &wt[i * m + o..i * m + o + 8 * R];
+            for (g, a) in acc.iter_mut().enumerate() {
+                let xv = _mm256_set1_ps(xs[g * n + i]);
+                for (r, v) in a.iter_mut().enumerate() {
+                    *v = _mm256_add_ps(
+                        *v,
+                        _mm256_mul_ps(xv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
                     );
-                    _mm256_storeu_ps(row[j..j + 8].as_mut_ptr(), d);
-                }
-                for j in full..n {
-                    row[j] += g * x[j];
                 }
             }
-            db[o] += g;
         }
-        let Some(dx) = dx else { return };
-        let dx = &mut dx[..n];
+        for (g, a) in acc.iter().enumerate() {
+            let dst = &mut out[(k + g) * m + o..(k + g) * m + o + 8 * R];
+            for (r, v) in a.iter().enumerate() {
+                _mm256_storeu_ps(dst[8 * r..].as_mut_ptr(), *v);
+            }
+        }
+    }
+
+    /// [`super::backward_dx`]: each `dx` element receives `dy_o · W[o]` in order `o = 0, 1, …`
+    /// (skipping zeros), with blocks of `dx` held in registers across `o`.
+    #[target_feature(enable = "avx2")]
+    unsafe fn backward_dx(w: &[f32], dy: &[f32], dx: &mut [f32]) {
+        let n = dx.len();
+        let w = &w[..dy.len() * n];
         let mut j = 0;
         while regs(n - j) > 0 {
             match regs(n - j) {
@@ -364,6 +623,252 @@ mod avx2 {
         for (r, a) in acc.iter().enumerate() {
             _mm256_storeu_ps(dx[j + 8 * r..j + 8 * r + 8].as_mut_ptr(), *a);
         }
+    }
+
+    /// [`super::weight_grad`]: blocks of `RB` rows × `8·CB` columns of `dW` stay in registers while
+    /// the samples of `order` add their products in turn (instead of every sample loading and
+    /// storing every row); `db` as the scalar code does; columns past the last multiple of 8 one
+    /// element at a time, again in sample order.
+    #[target_feature(enable = "avx2")]
+    unsafe fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
+        let (out, n) = (dy.len, x.len);
+        let (dw, db) = (&mut dw[..out * n], &mut db[..out]);
+        for &s in order {
+            for (d, g) in db.iter_mut().zip(dy.row(s)) {
+                *d += g;
+            }
+        }
+        let full = n - n % 8;
+        // Samples a chunk at a time, every block over one chunk before the next, so that the
+        // chunk's `x` and `dy` rows (≈16 KiB) stay in L1 across the blocks; each element still
+        // receives its products in the order of `order`.
+        let chunk = (CHUNK_BYTES / (4 * (n + dy.stride))).max(8);
+        for order in order.chunks(chunk) {
+            let mut j = 0;
+            while j < full {
+                let cb = match (full - j) / 8 {
+                    1 => 1,
+                    2 | 3 => 2,
+                    _ => 4,
+                };
+                let mut o = 0;
+                while o + 8 / cb <= out {
+                    match cb {
+                        1 => weight_block::<8, 1>(dy, x, order, dw, o, j),
+                        2 => weight_block::<4, 2>(dy, x, order, dw, o, j),
+                        _ => weight_block::<2, 4>(dy, x, order, dw, o, j),
+                    }
+                    o += 8 / cb;
+                }
+                for o in o..out {
+                    match cb {
+                        1 => weight_block::<1, 1>(dy, x, order, dw, o, j),
+                        2 => weight_block::<1, 2>(dy, x, order, dw, o, j),
+                        _ => weight_block::<1, 4>(dy, x, order, dw, o, j),
+                    }
+                }
+                j += 8 * cb;
+            }
+        }
+        for o in 0..out {
+            for k in full..n {
+                let mut v = dw[o * n + k];
+                for &s in order {
+                    let g = dy.row(s)[o];
+                    if g != 0.0 {
+                        v += g * x.row(s)[k];
+                    }
+                }
+                dw[o * n + k] = v;
+            }
+        }
+    }
+
+    /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
+    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero: a sample whose `RB`
+    /// values hold no zero (the common case) adds plainly, one that does goes through a blend
+    /// (zeros come with the data, e.g. a whole critic row when the value loss is clipped). The caller checked `o + RB ≤ dy.len`,
+    /// `j + 8·CB ≤ x.len` and `dw`'s length.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn weight_block<const RB: usize, const CB: usize>(
+        dy: Rows,
+        x: Rows,
+        order: &[usize],
+        dw: &mut [f32],
+        o: usize,
+        j: usize,
+    ) {
+        let n = x.len;
+        let zero = _mm256_setzero_ps();
+        let mut acc = [[zero; CB]; RB];
+        for (r, row) in acc.iter_mut().enumerate() {
+            let src = &dw[(o + r) * n + j..(o + r) * n + j + 8 * CB];
+            for (c, a) in row.iter_mut().enumerate() {
+                *a = _mm256_loadu_ps(src[8 * c..].as_ptr());
+            }
+        }
+        for &s in order {
+            let xs = &x.row(s)[j..j + 8 * CB];
+            let gs = &dy.row(s)[o..o + RB];
+            let mut xv = [zero; CB];
+            for (c, v) in xv.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(xs[8 * c..].as_ptr());
+            }
+            if gs.iter().all(|&g| g != 0.0) {
+                for (row, &g) in acc.iter_mut().zip(gs) {
+                    let gv = _mm256_set1_ps(g);
+                    for (a, v) in row.iter_mut().zip(&xv) {
+                        *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
+                    }
+                }
+            } else {
+                for (row, &g) in acc.iter_mut().zip(gs) {
+                    let gv = _mm256_set1_ps(g);
+                    let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
+                    for (a, v) in row.iter_mut().zip(&xv) {
+                        *a = _mm256_blendv_ps(*a, _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)), keep);
+                    }
+                }
+            }
+        }
+        for (r, row) in acc.iter().enumerate() {
+            let dst = &mut dw[(o + r) * n + j..(o + r) * n + j + 8 * CB];
+            for (c, a) in row.iter().enumerate() {
+                _mm256_storeu_ps(dst[8 * c..].as_mut_ptr(), *a);
+            }
+        }
+    }
+
+    /// `x2 · acc + k`, one Horner step of [`tanh8`] (a multiply, then an add: no FMA).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn horner(x2: __m256, acc: __m256, k: f32) -> __m256 {
+        _mm256_add_ps(_mm256_mul_ps(x2, acc), _mm256_set1_ps(k))
+    }
+
+    /// [`super::tanh`] of eight lanes: the same operations in the same order. The clamp is
+    /// `max(lo, x)` then `min(hi, ·)`, which (like `f32::clamp`) passes a NaN through.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn tanh8(v: __m256) -> __m256 {
+        let x = _mm256_min_ps(
+            _mm256_set1_ps(7.905_311),
+            _mm256_max_ps(_mm256_set1_ps(-7.905_311), v),
+        );
+        let x2 = _mm256_mul_ps(x, x);
+        let mut p = horner(x2, _mm256_set1_ps(-2.760_768_5e-16), 2.000_188e-13);
+        p = horner(x2, p, -8.604_672e-11);
+        p = horner(x2, p, 5.122_297e-8);
+        p = horner(x2, p, 1.485_722_4e-5);
+        p = horner(x2, p, 6.372_619_3e-4);
+        p = horner(x2, p, 4.893_524_6e-3);
+        p = _mm256_mul_ps(p, x);
+        let mut q = horner(x2, _mm256_set1_ps(1.198_258_4e-6), 1.185_347_1e-4);
+        q = horner(x2, q, 2.268_434_6e-3);
+        q = horner(x2, q, 4.893_525e-3);
+        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        let small = _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(4e-4));
+        _mm256_blendv_ps(_mm256_div_ps(p, q), v, small)
+    }
+
+    /// [`super::sigmoid`] of eight lanes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn sigmoid8(x: __m256) -> __m256 {
+        let half = _mm256_set1_ps(0.5);
+        _mm256_add_ps(half, _mm256_mul_ps(half, tanh8(_mm256_mul_ps(half, x))))
+    }
+
+    /// Eight values of `v` from `j` (bounds checked).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load8(v: &[f32], j: usize) -> __m256 {
+        _mm256_loadu_ps(v[j..j + 8].as_ptr())
+    }
+
+    /// Stores eight lanes into `v` from `j` (bounds checked).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store8(v: &mut [f32], j: usize, x: __m256) {
+        _mm256_storeu_ps(v[j..j + 8].as_mut_ptr(), x)
+    }
+
+    /// [`super::tanh`] of every element: eight at a time, the rest one by one.
+    #[target_feature(enable = "avx2")]
+    unsafe fn tanh_all(v: &mut [f32]) {
+        let full = v.len() - v.len() % 8;
+        for j in (0..full).step_by(8) {
+            store8(v, j, tanh8(load8(v, j)));
+        }
+        for x in &mut v[full..] {
+            *x = super::tanh(*x);
+        }
+    }
+
+    /// [`super::gru_gates`]: eight elements at a time, the rest by the scalar code.
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn gru_gates(
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        r: &mut [f32],
+        z: &mut [f32],
+        n: &mut [f32],
+        gh_n: &mut [f32],
+        h: &mut [f32],
+    ) {
+        let w = hp.len();
+        let full = w - w % 8;
+        let one = _mm256_set1_ps(1.0);
+        for j in (0..full).step_by(8) {
+            let rv = sigmoid8(_mm256_add_ps(load8(gi, j), load8(gh, j)));
+            let zv = sigmoid8(_mm256_add_ps(load8(gi, w + j), load8(gh, w + j)));
+            let ghn = load8(gh, 2 * w + j);
+            let nv = tanh8(_mm256_add_ps(load8(gi, 2 * w + j), _mm256_mul_ps(rv, ghn)));
+            let hv = _mm256_add_ps(
+                _mm256_mul_ps(_mm256_sub_ps(one, zv), nv),
+                _mm256_mul_ps(zv, load8(hp, j)),
+            );
+            store8(r, j, rv);
+            store8(z, j, zv);
+            store8(gh_n, j, ghn);
+            store8(n, j, nv);
+            store8(h, j, hv);
+        }
+        super::gru_gates(full, gi, gh, hp, r, z, n, gh_n, h);
+    }
+
+    /// [`super::gru_gates_backward`]: eight elements at a time, the rest by the scalar code.
+    #[target_feature(enable = "avx2")]
+    unsafe fn gru_gates_backward(
+        st: GruStep,
+        dh: &[f32],
+        dhp: &mut [f32],
+        dgi: &mut [f32],
+        dgh: &mut [f32],
+    ) {
+        let w = dh.len();
+        let full = w - w % 8;
+        let one = _mm256_set1_ps(1.0);
+        for k in (0..full).step_by(8) {
+            let (g, r, z, n) = (load8(dh, k), load8(st.r, k), load8(st.z, k), load8(st.n, k));
+            let dn = _mm256_mul_ps(g, _mm256_sub_ps(one, z));
+            let dz = _mm256_mul_ps(g, _mm256_sub_ps(load8(st.h_prev, k), n));
+            store8(dhp, k, _mm256_mul_ps(g, z));
+            let dn_pre = _mm256_mul_ps(dn, _mm256_sub_ps(one, _mm256_mul_ps(n, n)));
+            let dr = _mm256_mul_ps(dn_pre, load8(st.gh_n, k));
+            let dr_pre = _mm256_mul_ps(_mm256_mul_ps(dr, r), _mm256_sub_ps(one, r));
+            let dz_pre = _mm256_mul_ps(_mm256_mul_ps(dz, z), _mm256_sub_ps(one, z));
+            store8(dgi, k, dr_pre);
+            store8(dgi, w + k, dz_pre);
+            store8(dgi, 2 * w + k, dn_pre);
+            store8(dgh, k, dr_pre);
+            store8(dgh, w + k, dz_pre);
+            store8(dgh, 2 * w + k, _mm256_mul_ps(dn_pre, r));
+        }
+        super::gru_gates_backward(full, st, dh, dhp, dgi, dgh);
     }
 }
 
@@ -513,10 +1018,26 @@ struct Cache {
     logits: Vec<f32>,
     value: Vec<f32>,
     aux: Vec<f32>,
+    /// Output gradients of every layer per sample, summed into the weight gradients after the
+    /// backward pass through time ([`weight_grad`]).
+    d_logits: Vec<f32>,
+    d_aux: Vec<f32>,
+    d_a1: Vec<f32>,
+    d_a0: Vec<f32>,
+    d_c1: Vec<f32>,
+    d_c0: Vec<f32>,
+    dgi: Vec<f32>,
+    dgh: Vec<f32>,
+    /// The samples in the order the backward pass visits them (`t` descending, then `b`).
+    order: Vec<usize>,
+    /// Pre-activations `W_ih x + b_ih` and `W_hh h + b_hh` of one time step's samples.
+    gi: Vec<f32>,
+    gh: Vec<f32>,
 }
 
 impl Cache {
-    fn resize(&mut self, m: usize, spec: &ModelSpec, aux_outputs: usize) {
+    /// Room for `m` samples, `envs` of them to a time step.
+    fn resize(&mut self, m: usize, envs: usize, spec: &ModelSpec, aux_outputs: usize) {
         let h = spec.width;
         for v in [
             &mut self.h_prev,
@@ -529,12 +1050,22 @@ impl Cache {
             &mut self.a1,
             &mut self.c0,
             &mut self.c1,
+            &mut self.d_a1,
+            &mut self.d_a0,
+            &mut self.d_c1,
+            &mut self.d_c0,
         ] {
             v.resize(m * h, 0.0);
         }
+        self.dgi.resize(m * 3 * h, 0.0);
+        self.gi.resize(envs * 3 * h, 0.0);
+        self.gh.resize(envs * 3 * h, 0.0);
+        self.dgh.resize(m * 3 * h, 0.0);
         self.logits.resize(m * spec.actions, 0.0);
+        self.d_logits.resize(m * spec.actions, 0.0);
         self.value.resize(m, 0.0);
         self.aux.resize(m * aux_outputs, 0.0);
+        self.d_aux.resize(m * aux_outputs, 0.0);
     }
 }
 
@@ -547,6 +1078,10 @@ pub struct NativeNet {
     off: Offsets,
     aux_outputs: usize,
     cache: Cache,
+    /// The transposed weights of the last call (see [`NativeNet::transpose_into`]).
+    pt: Vec<f32>,
+    /// The activations of the last `act` call.
+    act_cache: Cache,
 }
 
 impl NativeNet {
@@ -560,6 +1095,8 @@ impl NativeNet {
             off,
             aux_outputs,
             cache: Cache::default(),
+            pt: Vec::new(),
+            act_cache: Cache::default(),
         }
     }
 
@@ -571,50 +1108,106 @@ impl NativeNet {
         &self.layout
     }
 
-    /// GRU cell (§C.1, PyTorch gate order r, z, n) for one sample from transposed weights `pt`;
-    /// writes gates and the new state. `scratch` holds `6 · width` values.
+    /// One time step of `envs` samples, rows `s0..s0 + envs` of `cache` (whose `h_prev` rows the
+    /// caller set) with observations `x` (`envs × obs_dim`), from transposed weights `pt`: the GRU
+    /// (§C.1, PyTorch gate order r, z, n), both MLP branches, logits, values and, with `aux`, the
+    /// aux heads. Layer by layer over all the samples, which are independent within a step.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn gru<K: Kernels>(
+    fn forward_rows<K: Kernels>(
         &self,
         kern: K,
         pt: &[f32],
+        p: &[f32],
         x: &[f32],
-        hp: &[f32],
-        r: &mut [f32],
-        z: &mut [f32],
-        n: &mut [f32],
-        gh_n: &mut [f32],
-        h: &mut [f32],
-        scratch: &mut [f32],
+        cache: &mut Cache,
+        s0: usize,
+        envs: usize,
+        aux: bool,
     ) {
-        let (i, w) = (self.spec.obs_dim, self.spec.width);
+        let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
         let o = &self.off;
-        let (gi, gh) = scratch.split_at_mut(3 * w);
-        kern.affine_t(
+        let rows = s0 * w..(s0 + envs) * w;
+        let gates = 0..envs * 3 * w;
+        kern.affine_rows(
             &pt[o.w_ih..o.w_ih + 3 * w * i],
             &pt[o.b_ih..o.b_ih + 3 * w],
             x,
-            gi,
+            &mut cache.gi[gates.clone()],
         );
-        kern.affine_t(
+        kern.affine_rows(
             &pt[o.w_hh..o.w_hh + 3 * w * w],
             &pt[o.b_hh..o.b_hh + 3 * w],
-            hp,
-            &mut gh[..3 * w],
+            &cache.h_prev[rows.clone()],
+            &mut cache.gh[gates],
         );
-        for j in 0..w {
-            r[j] = sigmoid(gi[j] + gh[j]);
-            z[j] = sigmoid(gi[w + j] + gh[w + j]);
-            gh_n[j] = gh[2 * w + j];
-            n[j] = tanh(gi[2 * w + j] + r[j] * gh_n[j]);
-            h[j] = (1.0 - z[j]) * n[j] + z[j] * hp[j];
+        for s in s0..s0 + envs {
+            let (sl, gl) = (s * w..(s + 1) * w, (s - s0) * 3 * w..(s - s0 + 1) * 3 * w);
+            kern.gru_gates(
+                &cache.gi[gl.clone()],
+                &cache.gh[gl],
+                &cache.h_prev[sl.clone()],
+                &mut cache.r[sl.clone()],
+                &mut cache.z[sl.clone()],
+                &mut cache.n[sl.clone()],
+                &mut cache.gh_n[sl.clone()],
+                &mut cache.h[sl],
+            );
+        }
+        let layer = |(w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]| {
+            kern.affine_rows(&pt[w_off..w_off + w * w], &pt[b_off..b_off + w], x, out);
+            kern.tanh_all(out);
+        };
+        layer(
+            o.actor[0],
+            &cache.h[rows.clone()],
+            &mut cache.a0[rows.clone()],
+        );
+        layer(
+            o.actor[1],
+            &cache.a0[rows.clone()],
+            &mut cache.a1[rows.clone()],
+        );
+        layer(
+            o.critic[0],
+            &cache.h[rows.clone()],
+            &mut cache.c0[rows.clone()],
+        );
+        layer(
+            o.critic[1],
+            &cache.c0[rows.clone()],
+            &mut cache.c1[rows.clone()],
+        );
+        let (pw, pb) = o.policy;
+        kern.affine_rows(
+            &pt[pw..pw + a * w],
+            &pt[pb..pb + a],
+            &cache.a1[rows],
+            &mut cache.logits[s0 * a..(s0 + envs) * a],
+        );
+        let (vw, vb) = o.value;
+        for s in s0..s0 + envs {
+            cache.value[s] = dot(&p[vw..vw + w], &cache.c1[s * w..(s + 1) * w]) + p[vb];
+        }
+        if aux {
+            let ao = self.aux_outputs;
+            for s in s0..s0 + envs {
+                self.aux_forward(
+                    kern,
+                    pt,
+                    &cache.a1[s * w..(s + 1) * w],
+                    &mut cache.aux[s * ao..(s + 1) * ao],
+                );
+            }
         }
     }
 
-    /// Every weight matrix transposed (biases as they are): the forward pass's layout.
-    fn transposed(&self, p: &[f32]) -> Vec<f32> {
-        let mut t = p.to_vec();
+    /// Every weight matrix of `p` transposed (biases as they are) into `t`: the forward pass's
+    /// layout. `t` is kept between calls: at width 64 a fresh vector is a new mapping whose pages
+    /// fault in on every call.
+    fn transpose_into(&self, p: &[f32], t: &mut Vec<f32>) {
+        t.clear();
+        t.extend_from_slice(p);
         for e in &self.layout.entries {
             if let [rows, cols] = e.shape[..] {
                 let src = &p[e.offset..e.offset + e.len];
@@ -626,28 +1219,6 @@ impl NativeNet {
                 }
             }
         }
-        t
-    }
-
-    #[inline(always)]
-    fn tanh_layer<K: Kernels>(
-        &self,
-        kern: K,
-        pt: &[f32],
-        (w_off, b_off): (usize, usize),
-        x: &[f32],
-        out: &mut [f32],
-    ) {
-        let w = self.spec.width;
-        kern.affine_t(
-            &pt[w_off..w_off + w * x.len()],
-            &pt[b_off..b_off + w],
-            x,
-            out,
-        );
-        for v in out.iter_mut() {
-            *v = tanh(*v);
-        }
     }
 
     /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
@@ -657,7 +1228,7 @@ impl NativeNet {
         let mut at = 0;
         for &(wo, bo, outs, kind) in &self.off.aux {
             let o = &mut out[at..at + outs];
-            kern.affine_t(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
+            kern.affine_rows(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
             if let HeadKind::Categorical(_) = kind {
                 let mut ls = [0.0f32; 16];
                 log_softmax(o, &mut ls[..outs]);
@@ -674,7 +1245,7 @@ impl NativeNet {
     /// actor layer's activations (`envs × width`): the layer the representation analysis reads (§I;
     /// Fig. 1B's teal box).
     pub fn act(
-        &self,
+        &mut self,
         p: &[f32],
         obs: &[f32],
         h: &mut [f32],
@@ -694,7 +1265,7 @@ impl NativeNet {
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
     unsafe fn act_avx2(
-        &self,
+        &mut self,
         kern: avx2::Avx2,
         p: &[f32],
         obs: &[f32],
@@ -709,59 +1280,31 @@ impl NativeNet {
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn act_impl<K: Kernels>(
-        &self,
+        &mut self,
         kern: K,
         p: &[f32],
         obs: &[f32],
         h: &mut [f32],
         logits: &mut [f32],
         values: &mut [f32],
-        mut actor0: Option<&mut [f32]>,
+        actor0: Option<&mut [f32]>,
     ) {
-        let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
-        let pt = self.transposed(p);
-        let mut scratch = vec![0.0f32; 9 * w];
-        let mut gates = vec![0.0f32; 6 * w];
-        for (b, value) in values.iter_mut().enumerate() {
-            let (r, rest) = scratch.split_at_mut(w);
-            let (z, rest) = rest.split_at_mut(w);
-            let (n, rest) = rest.split_at_mut(w);
-            let (ghn, rest) = rest.split_at_mut(w);
-            let (hn, rest) = rest.split_at_mut(w);
-            let (a0, rest) = rest.split_at_mut(w);
-            let (a1, rest) = rest.split_at_mut(w);
-            let (c0, c1) = rest.split_at_mut(w);
-            let hb = &mut h[b * w..(b + 1) * w];
-            self.gru(
-                kern,
-                &pt,
-                &obs[b * i..(b + 1) * i],
-                hb,
-                r,
-                z,
-                n,
-                ghn,
-                hn,
-                &mut gates,
-            );
-            hb.copy_from_slice(hn);
-            self.tanh_layer(kern, &pt, self.off.actor[0], hn, a0);
-            if let Some(out) = actor0.as_deref_mut() {
-                out[b * w..(b + 1) * w].copy_from_slice(a0);
-            }
-            self.tanh_layer(kern, &pt, self.off.actor[1], a0, a1);
-            let (pw, pb) = self.off.policy;
-            kern.affine_t(
-                &pt[pw..pw + a * w],
-                &pt[pb..pb + a],
-                a1,
-                &mut logits[b * a..(b + 1) * a],
-            );
-            self.tanh_layer(kern, &pt, self.off.critic[0], hn, c0);
-            self.tanh_layer(kern, &pt, self.off.critic[1], c0, c1);
-            let (vw, vb) = self.off.value;
-            *value = dot(&p[vw..vw + w], c1) + p[vb];
+        let (w, a) = (self.spec.width, self.spec.actions);
+        let envs = values.len();
+        let mut pt = std::mem::take(&mut self.pt);
+        self.transpose_into(p, &mut pt);
+        let mut cache = std::mem::take(&mut self.act_cache);
+        cache.resize(envs, envs, &self.spec, 0);
+        cache.h_prev.copy_from_slice(&h[..envs * w]);
+        self.forward_rows(kern, &pt, p, obs, &mut cache, 0, envs, false);
+        h[..envs * w].copy_from_slice(&cache.h);
+        logits[..envs * a].copy_from_slice(&cache.logits);
+        values.copy_from_slice(&cache.value);
+        if let Some(out) = actor0 {
+            out[..envs * w].copy_from_slice(&cache.a0);
         }
+        self.act_cache = cache;
+        self.pt = pt;
     }
 
     /// Forward over a recurrent minibatch, then the loss and its gradient (accumulated into `grad`,
@@ -811,11 +1354,11 @@ impl NativeNet {
         let (i, w, a) = (spec.obs_dim, spec.width, spec.actions);
         let m = mb.steps * mb.envs;
         let mut cache = std::mem::take(&mut self.cache);
-        cache.resize(m, &spec, self.aux_outputs);
+        cache.resize(m, mb.envs, &spec, self.aux_outputs);
 
         // Forward through time (on transposed weights, see `affine_t`).
-        let pt = self.transposed(p);
-        let mut gates = vec![0.0f32; 6 * w];
+        let mut pt = std::mem::take(&mut self.pt);
+        self.transpose_into(p, &mut pt);
         for t in 0..mb.steps {
             for b in 0..mb.envs {
                 let s = t * mb.envs + b;
@@ -829,65 +1372,10 @@ impl NativeNet {
                 for (d, v) in hp.iter_mut().zip(prev) {
                     *d = v * mask;
                 }
-                let x = &mb.obs[s * i..(s + 1) * i];
-                let sl = s * w..(s + 1) * w;
-                self.gru(
-                    kern,
-                    &pt,
-                    x,
-                    &cache.h_prev[sl.clone()],
-                    &mut cache.r[sl.clone()],
-                    &mut cache.z[sl.clone()],
-                    &mut cache.n[sl.clone()],
-                    &mut cache.gh_n[sl.clone()],
-                    &mut cache.h[sl.clone()],
-                    &mut gates,
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.actor[0],
-                    &cache.h[sl.clone()],
-                    &mut cache.a0[sl.clone()],
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.actor[1],
-                    &cache.a0[sl.clone()],
-                    &mut cache.a1[sl.clone()],
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.critic[0],
-                    &cache.h[sl.clone()],
-                    &mut cache.c0[sl.clone()],
-                );
-                self.tanh_layer(
-                    kern,
-                    &pt,
-                    self.off.critic[1],
-                    &cache.c0[sl.clone()],
-                    &mut cache.c1[sl.clone()],
-                );
-                let (pw, pb) = self.off.policy;
-                kern.affine_t(
-                    &pt[pw..pw + a * w],
-                    &pt[pb..pb + a],
-                    &cache.a1[sl.clone()],
-                    &mut cache.logits[s * a..(s + 1) * a],
-                );
-                let (vw, vb) = self.off.value;
-                cache.value[s] = dot(&p[vw..vw + w], &cache.c1[sl.clone()]) + p[vb];
-                let ao = self.aux_outputs;
-                self.aux_forward(
-                    kern,
-                    &pt,
-                    &cache.a1[sl],
-                    &mut cache.aux[s * ao..(s + 1) * ao],
-                );
             }
+            let s0 = t * mb.envs;
+            let x = &mb.obs[s0 * i..(s0 + mb.envs) * i];
+            self.forward_rows(kern, &pt, p, x, &mut cache, s0, mb.envs, true);
         }
 
         // Loss terms and output gradients, then backward through time.
@@ -896,24 +1384,24 @@ impl NativeNet {
         let mut losses = Losses::default();
         let mut dh_next = vec![0.0f32; mb.envs * w];
         let mut dh = vec![0.0f32; w];
-        let mut d_a1 = vec![0.0f32; w];
-        let mut d_a0 = vec![0.0f32; w];
-        let mut d_c1 = vec![0.0f32; w];
-        let mut d_c0 = vec![0.0f32; w];
-        let mut dlogits = vec![0.0f32; a];
         let mut logp = vec![0.0f32; a];
         // `exp(logp)`, computed once for the entropy and its gradient.
         let mut probs = vec![0.0f32; a];
-        let mut dgi = vec![0.0f32; 3 * w];
-        let mut dgh = vec![0.0f32; 3 * w];
-        let mut daux = vec![0.0f32; self.aux_outputs];
         let mut dhp = vec![0.0f32; w];
         let o = self.off.clone();
+        let ao = self.aux_outputs;
+        cache.order.clear();
+        cache.order.extend(
+            (0..mb.steps)
+                .rev()
+                .flat_map(|t| (0..mb.envs).map(move |b| t * mb.envs + b)),
+        );
         for t in (0..mb.steps).rev() {
             for b in 0..mb.envs {
                 let s = t * mb.envs + b;
                 let sl = s * w..(s + 1) * w;
-
+                let dlogits = &mut cache.d_logits[s * a..(s + 1) * a];
+                let daux = &mut cache.d_aux[s * ao..(s + 1) * ao];
                 // Policy and entropy.
                 let lg = &cache.logits[s * a..(s + 1) * a];
                 log_softmax(lg, &mut logp);
@@ -972,7 +1460,6 @@ impl NativeNet {
                 };
 
                 // Auxiliary heads.
-                let ao = self.aux_outputs;
                 let out = &cache.aux[s * ao..(s + 1) * ao];
                 let targets = &mb.aux_targets[s * o.aux.len()..(s + 1) * o.aux.len()];
                 let mut at = 0;
@@ -1016,39 +1503,30 @@ impl NativeNet {
                     at += outs;
                 }
 
-                // Actor branch.
+                // Actor branch (input gradients only: the weight gradients follow the loop).
+                let d_a1 = &mut cache.d_a1[sl.clone()];
                 d_a1.iter_mut().for_each(|v| *v = 0.0);
                 let a1 = &cache.a1[sl.clone()];
-                {
-                    let (pw, pb) = o.policy;
-                    let (gw, gb) = split_two(grad, pw, a * w, pb, a);
-                    kern.affine_backward(&p[pw..pw + a * w], a1, &dlogits, gw, gb, Some(&mut d_a1));
-                }
+                let (pw, _) = o.policy;
+                kern.backward_dx(&p[pw..pw + a * w], dlogits, d_a1);
                 let mut at = 0;
-                for &(wo, bo, outs, _) in &o.aux {
-                    let (gw, gb) = split_two(grad, wo, outs * w, bo, outs);
-                    kern.affine_backward(
-                        &p[wo..wo + outs * w],
-                        a1,
-                        &daux[at..at + outs],
-                        gw,
-                        gb,
-                        Some(&mut d_a1),
-                    );
+                for &(wo, _, outs, _) in &o.aux {
+                    kern.backward_dx(&p[wo..wo + outs * w], &daux[at..at + outs], d_a1);
                     at += outs;
                 }
                 dh.iter_mut().for_each(|v| *v = 0.0);
                 let a0 = &cache.a0[sl.clone()];
-                let h_new = &cache.h[sl.clone()];
-                tanh_backward(&mut d_a1, a1);
+                tanh_backward(d_a1, a1);
+                let d_a0 = &mut cache.d_a0[sl.clone()];
                 d_a0.iter_mut().for_each(|v| *v = 0.0);
-                layer_backward(kern, p, grad, o.actor[1], w, a0, &d_a1, &mut d_a0);
-                tanh_backward(&mut d_a0, a0);
-                layer_backward(kern, p, grad, o.actor[0], w, h_new, &d_a0, &mut dh);
+                kern.backward_dx(&p[o.actor[1].0..o.actor[1].0 + w * w], d_a1, d_a0);
+                tanh_backward(d_a0, a0);
+                kern.backward_dx(&p[o.actor[0].0..o.actor[0].0 + w * w], d_a0, &mut dh);
 
                 // Critic branch.
                 let c1 = &cache.c1[sl.clone()];
                 let c0 = &cache.c0[sl.clone()];
+                let d_c1 = &mut cache.d_c1[sl.clone()];
                 {
                     let (vw, vb) = o.value;
                     for k in 0..w {
@@ -1057,63 +1535,85 @@ impl NativeNet {
                     }
                     grad[vb] += dv;
                 }
-                tanh_backward(&mut d_c1, c1);
+                tanh_backward(d_c1, c1);
+                let d_c0 = &mut cache.d_c0[sl.clone()];
                 d_c0.iter_mut().for_each(|v| *v = 0.0);
-                layer_backward(kern, p, grad, o.critic[1], w, c0, &d_c1, &mut d_c0);
-                tanh_backward(&mut d_c0, c0);
-                layer_backward(kern, p, grad, o.critic[0], w, h_new, &d_c0, &mut dh);
+                kern.backward_dx(&p[o.critic[1].0..o.critic[1].0 + w * w], d_c1, d_c0);
+                tanh_backward(d_c0, c0);
+                kern.backward_dx(&p[o.critic[0].0..o.critic[0].0 + w * w], d_c0, &mut dh);
 
                 // GRU, with the gradient arriving from step t + 1.
                 let dn_from_next = &mut dh_next[b * w..(b + 1) * w];
                 for (d, n) in dh.iter_mut().zip(dn_from_next.iter()) {
                     *d += n;
                 }
-                let (r, z, n, ghn, hp) = (
-                    &cache.r[sl.clone()],
-                    &cache.z[sl.clone()],
-                    &cache.n[sl.clone()],
-                    &cache.gh_n[sl.clone()],
-                    &cache.h_prev[sl.clone()],
+                let st = GruStep {
+                    r: &cache.r[sl.clone()],
+                    z: &cache.z[sl.clone()],
+                    n: &cache.n[sl.clone()],
+                    gh_n: &cache.gh_n[sl.clone()],
+                    h_prev: &cache.h_prev[sl.clone()],
+                };
+                kern.gru_gates_backward(
+                    st,
+                    &dh,
+                    &mut dhp,
+                    &mut cache.dgi[3 * s * w..3 * (s + 1) * w],
+                    &mut cache.dgh[3 * s * w..3 * (s + 1) * w],
                 );
-                for k in 0..w {
-                    let g = dh[k];
-                    let dn = g * (1.0 - z[k]);
-                    let dz = g * (hp[k] - n[k]);
-                    dhp[k] = g * z[k];
-                    let dn_pre = dn * (1.0 - n[k] * n[k]);
-                    let dr = dn_pre * ghn[k];
-                    let dr_pre = dr * r[k] * (1.0 - r[k]);
-                    let dz_pre = dz * z[k] * (1.0 - z[k]);
-                    dgi[k] = dr_pre;
-                    dgi[w + k] = dz_pre;
-                    dgi[2 * w + k] = dn_pre;
-                    dgh[k] = dr_pre;
-                    dgh[w + k] = dz_pre;
-                    dgh[2 * w + k] = dn_pre * r[k];
-                }
-                let x = &mb.obs[s * i..(s + 1) * i];
-                {
-                    let (gw, gb) = split_two(grad, o.w_ih, 3 * w * i, o.b_ih, 3 * w);
-                    kern.affine_backward(&p[o.w_ih..o.w_ih + 3 * w * i], x, &dgi, gw, gb, None);
-                }
-                {
-                    let (gw, gb) = split_two(grad, o.w_hh, 3 * w * w, o.b_hh, 3 * w);
-                    kern.affine_backward(
-                        &p[o.w_hh..o.w_hh + 3 * w * w],
-                        hp,
-                        &dgh,
-                        gw,
-                        gb,
-                        Some(&mut dhp),
-                    );
-                }
+                let dgh = &cache.dgh[3 * s * w..3 * (s + 1) * w];
+                kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, &mut dhp);
                 let mask = mb.masks[s];
                 for (d, v) in dn_from_next.iter_mut().zip(&dhp) {
                     *d = v * mask;
                 }
             }
         }
+
+        // Weight gradients, each element's products summed in the order the loop above visited
+        // the samples (what adding them inside the loop did).
+        let order = &cache.order;
+        let mut layer = |(w_off, b_off): (usize, usize), dy: Rows, x: Rows| {
+            let (gw, gb) = split_two(grad, w_off, dy.len * x.len, b_off, dy.len);
+            kern.weight_grad(dy, x, order, gw, gb);
+        };
+        let (a1, a0, h) = (
+            Rows::dense(&cache.a1, w),
+            Rows::dense(&cache.a0, w),
+            Rows::dense(&cache.h, w),
+        );
+        layer(o.policy, Rows::dense(&cache.d_logits, a), a1);
+        let mut at = 0;
+        for &(wo, bo, outs, _) in &o.aux {
+            let dy = Rows {
+                data: &cache.d_aux,
+                stride: ao,
+                offset: at,
+                len: outs,
+            };
+            layer((wo, bo), dy, a1);
+            at += outs;
+        }
+        layer(o.actor[1], Rows::dense(&cache.d_a1, w), a0);
+        layer(o.actor[0], Rows::dense(&cache.d_a0, w), h);
+        layer(
+            o.critic[1],
+            Rows::dense(&cache.d_c1, w),
+            Rows::dense(&cache.c0, w),
+        );
+        layer(o.critic[0], Rows::dense(&cache.d_c0, w), h);
+        layer(
+            (o.w_ih, o.b_ih),
+            Rows::dense(&cache.dgi, 3 * w),
+            Rows::dense(mb.obs, i),
+        );
+        layer(
+            (o.w_hh, o.b_hh),
+            Rows::dense(&cache.dgh, 3 * w),
+            Rows::dense(&cache.h_prev, w),
+        );
         self.cache = cache;
+        self.pt = pt;
         losses
     }
 }
@@ -1124,24 +1624,6 @@ fn tanh_backward(d: &mut [f32], y: &[f32]) {
     for (g, v) in d.iter_mut().zip(y) {
         *g *= 1.0 - v * v;
     }
-}
-
-/// Backward of a `width × x.len()` linear layer at `(w_off, b_off)`.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn layer_backward<K: Kernels>(
-    kern: K,
-    p: &[f32],
-    grad: &mut [f32],
-    (w_off, b_off): (usize, usize),
-    width: usize,
-    x: &[f32],
-    dy: &[f32],
-    dx: &mut [f32],
-) {
-    let n = x.len();
-    let (gw, gb) = split_two(grad, w_off, width * n, b_off, width);
-    kern.affine_backward(&p[w_off..w_off + width * n], x, dy, gw, gb, Some(dx));
 }
 
 /// Two disjoint mutable windows of `v` (a weight and its bias, `a` before `b`).
@@ -1216,7 +1698,8 @@ mod tests {
             (true, CategoricalLoss::DoubleSoftmax, NumericLoss::HalfMse),
             (false, CategoricalLoss::Standard, NumericLoss::Mse),
         ];
-        for width in [16, 64] {
+        // 12: the element-wise kernels' scalar tails after one AVX2 block.
+        for width in [12, 16, 64] {
             for tasks in conditions {
                 for (clip_value_loss, categorical, numeric) in configs {
                     let spec = ModelSpec::for_tasks(width, tasks);
@@ -1340,6 +1823,88 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The deferred weight-gradient kernel against the scalar reference where the backward pass
+    /// alone would not reach: sizes with column and row tails, exact zeros in `dy` (skipped, so a
+    /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows and a sample order that is
+    /// not ascending.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_weight_grad_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut rng = crate::maze::rng::FastRng::new(11);
+        for (out, n) in [
+            (1, 8),
+            (4, 16),
+            (7, 13),
+            (48, 24),
+            (9, 40),
+            (3, 64),
+            (17, 72),
+        ] {
+            let samples = 23;
+            let stride = out + 3;
+            let mut dy: Vec<f32> = (0..samples * stride)
+                .map(|_| uniform(&mut rng, 1.0))
+                .map(|v| if v.abs() < 0.3 { 0.0 } else { v })
+                .collect();
+            dy[stride + 2 + out / 2] = f32::NAN;
+            let x: Vec<f32> = (0..samples * n).map(|_| uniform(&mut rng, 2.0)).collect();
+            let dy_rows = Rows {
+                data: &dy,
+                stride,
+                offset: 2,
+                len: out,
+            };
+            let x_rows = Rows::dense(&x, n);
+            let order: Vec<usize> = (0..samples).map(|k| (k * 7) % samples).collect();
+            let mut dw: Vec<f32> = (0..out * n).map(|_| uniform(&mut rng, 1.0)).collect();
+            dw[0] = -0.0;
+            let mut db: Vec<f32> = (0..out).map(|_| uniform(&mut rng, 1.0)).collect();
+            let (mut dw_s, mut db_s) = (dw.clone(), db.clone());
+            Scalar.weight_grad(dy_rows, x_rows, &order, &mut dw_s, &mut db_s);
+            kern.weight_grad(dy_rows, x_rows, &order, &mut dw, &mut db);
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&dw_s), bits(&dw), "dW, {out} × {n}");
+            assert_eq!(bits(&db_s), bits(&db), "db, {out} × {n}");
+        }
+    }
+
+    /// The AVX2 `tanh` against the scalar one on a fine grid, the clamp and small-value edges,
+    /// zeros, infinities and NaN, with a length that leaves a scalar tail.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_tanh_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut v: Vec<f32> = (-100_000..=100_000).map(|k| k as f32 * 1e-4).collect();
+        v.extend([
+            0.0,
+            -0.0,
+            4e-4,
+            -4e-4,
+            3.999e-4,
+            7.905_311,
+            -7.905_311,
+            8.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE,
+            f32::MAX,
+        ]);
+        let mut scalar = v.clone();
+        Scalar.tanh_all(&mut scalar);
+        kern.tanh_all(&mut v);
+        for (k, (a, b)) in scalar.iter().zip(&v).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "tanh, element {k}");
         }
     }
 
