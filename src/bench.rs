@@ -31,6 +31,31 @@ pub fn cpu_description() -> String {
     }
 }
 
+/// The SIMD features the kernels choose by (`avx2 fma`, `avx2`, … or `no avx2`): what makes two
+/// hosts of one model name run the trainer at different speeds.
+pub fn cpu_features() -> String {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let found: Vec<&str> = [
+            ("avx2", std::is_x86_feature_detected!("avx2")),
+            ("fma", std::is_x86_feature_detected!("fma")),
+            ("avx512f", std::is_x86_feature_detected!("avx512f")),
+        ]
+        .into_iter()
+        .filter_map(|(name, has)| has.then_some(name))
+        .collect();
+        if found.is_empty() {
+            "no avx2".to_string()
+        } else {
+            found.join(" ")
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::env::consts::ARCH.to_string()
+    }
+}
+
 /// The first non-empty `model name` of a /proc/cpuinfo text, inner runs of spaces collapsed.
 fn cpu_model(cpuinfo: &str) -> Option<String> {
     cpuinfo.lines().find_map(|line| {
@@ -202,6 +227,25 @@ pub fn bench_train(
         reference_cpu: REFERENCE_CPU.to_string(),
         cpu: cpu_description(),
     })
+}
+
+/// Env steps per second of one agent trained with `config` on the calling thread: one untimed
+/// warm-up update, then updates until `min` has passed (at least two): `plan`'s calibration of
+/// the trainer, the loop of [`bench_train`] shortened.
+pub fn train_rate(
+    config: crate::agent::ppo::PpoConfig,
+    min: Duration,
+) -> Result<f64, crate::agent::ppo::ConfigError> {
+    let batch = config.batch();
+    let mut trainer = crate::agent::ppo::Trainer::new(config)?;
+    trainer.train_update();
+    let start = Instant::now();
+    let mut updates = 0usize;
+    while updates < 2 || start.elapsed() < min {
+        trainer.train_update();
+        updates += 1;
+    }
+    Ok((updates * batch) as f64 / start.elapsed().as_secs_f64())
 }
 
 /// Speed of the strategy analysis: collecting evaluation episodes and classifying them.

@@ -235,6 +235,19 @@ pub fn check_outputs(kind: &str, declared: &[TableDecl], out: &StageOutput) -> R
     Ok(())
 }
 
+/// What a kind knows of its cost on this machine before the store has any history of it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Calibration {
+    /// Seconds per unit of work measured just now by running the kind's real code on a small
+    /// sample; `what` says what ran (shown by `plan`).
+    Measured { seconds_per_unit: f64, what: String },
+    /// One unit of work costs `units` units of kind `kind` at that kind's default params: a ratio
+    /// measured once and documented at the kind (for kinds whose real code is not cheap to sample).
+    Relative { kind: &'static str, units: f64 },
+    /// Nothing to estimate from.
+    Unknown,
+}
+
 /// A stage kind as the engine calls it. Write kinds against [`Kind`]; this trait is its
 /// object-safe face.
 pub trait Stage: Sync {
@@ -267,6 +280,10 @@ pub trait Stage: Sync {
     /// How much work an instance is, as `(class, units)`: rates measured on stored instances of a
     /// class estimate the others (`plan`'s compute estimate, src/pipeline/estimate.rs).
     fn work(&self, params: &Canonical) -> (String, f64);
+    /// This machine's seconds per unit of work for the instance's class, for a store without its
+    /// history: a short run of the kind's real code, or a documented ratio to another kind.
+    /// `plan` caches what it measures (src/pipeline/calibrate.rs).
+    fn calibrate(&self, params: &Canonical) -> Result<Calibration, StageError>;
     /// Computes the instance.
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError>;
 }
@@ -300,6 +317,11 @@ pub trait Kind: Sync {
     /// whose instances differ much in cost says how (train: env steps, per network width).
     fn work(_params: &Self::Params) -> (String, f64) {
         (String::new(), 1.0)
+    }
+    /// How to estimate an instance's seconds per unit of work without this store's history (see
+    /// [`Calibration`]); by default nothing to estimate from.
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Unknown)
     }
     /// Checks params against the inputs' resolved params (see [`Stage::check_inputs`]); by default
     /// nothing to check.
@@ -387,6 +409,12 @@ impl<K: Kind> Stage for K {
             .ok()
             .as_ref()
             .map_or((String::new(), 1.0), K::work)
+    }
+
+    fn calibrate(&self, params: &Canonical) -> Result<Calibration, StageError> {
+        let params = typed::<K>(params)
+            .map_err(|e| StageError::caused_by("resolved params do not parse back", e))?;
+        K::calibrate(&params)
     }
 
     fn run(&self, ctx: &mut StageContext) -> Result<StageOutput, StageError> {

@@ -6,7 +6,7 @@
 //! `|j · batch − s|` (a checkpoint after update `j` is plotted at `j · batch`, §D.5; earlier on ties).
 
 use super::common::{check_against_inputs, select};
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::run::{Checkpoints, ObsRms};
 use crate::params::CheckpointSelection;
@@ -33,6 +33,15 @@ impl Kind for Checkpoint {
         inputs: &[(&str, &Canonical)],
     ) -> Result<(), ParamError> {
         check_against_inputs(p, inputs)
+    }
+
+    /// An instance costs about 1,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (107 instances: 814 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 1_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

@@ -7,7 +7,7 @@
 //! (per class, the poses of its most confident episode: the paper's Fig. 3).
 
 use super::common::load_model;
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::model::Method;
 use crate::analysis::strategy::{Strategy, FEATURE_NAMES, N_FEATURES};
 use crate::analysis::trajectory::{read_episodes, Schema};
@@ -48,6 +48,15 @@ impl Kind for Classify {
             hint: Some("forest or rules".into()),
         })?;
         Ok(p)
+    }
+
+    /// An instance costs about 20,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (107 instances: 20,698 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 20_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

@@ -8,7 +8,7 @@
 //! classifier of `mwm-pipe tool classify --arena circle`, so real tracking data can replace
 //! digitised figures. docs/biology.md.
 
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::animal::{classify_tracks, Pool};
 use crate::analysis::biology::{
     is_spatial, read_reference, spatial_fractions, Chaining, ReferenceRow,
@@ -136,6 +136,15 @@ impl Kind for CompareToBiology {
             p.tracks_digest = Some(digest(&files));
         }
         Ok(p)
+    }
+
+    /// An instance costs about 200 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (1 instance: 158 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 200.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

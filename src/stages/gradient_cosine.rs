@@ -9,7 +9,7 @@
 //! away from the corrected behaviour.
 
 use super::common::{checkpoints_of, Checkpoints};
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::model::HeadKind;
 use crate::agent::policy::Policy;
 use crate::agent::ppo::Trainer;
@@ -132,6 +132,15 @@ impl Kind for GradientCosine {
         inputs: &[(&str, &crate::pipeline::stage::Canonical)],
     ) -> Result<(), ParamError> {
         super::common::check_against_inputs(&p.selection, inputs)
+    }
+
+    /// An instance costs about 330,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (36 instances: 332,493 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 330_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

@@ -9,7 +9,8 @@ pub mod common;
 
 use crate::pipeline::stage::Registry;
 pub use crate::pipeline::stage::{
-    InputInstance, Kind, ParamError, Stage, StageContext, StageError, StageOutput, TableDecl,
+    Calibration, InputInstance, Kind, ParamError, Stage, StageContext, StageError, StageOutput,
+    TableDecl,
 };
 
 /// Declares the kind modules and [`REGISTRY`] from one list of `module::Kind`, in registry order.

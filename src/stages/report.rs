@@ -3,7 +3,7 @@
 //! changed and says which; the summary tables the figures compute are this stage's tables.
 
 use crate::schemas::report::{FigureIndex};
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::params::Documented;
 use crate::report::figs::FIGURES;
@@ -178,6 +178,15 @@ impl Kind for Report {
             });
         }
         Ok(p)
+    }
+
+    /// An instance costs about 50,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (12 instances: 46,995 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 50_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

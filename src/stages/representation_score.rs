@@ -9,7 +9,7 @@
 //! what Figs. 13C/14C correlate with the scores.
 
 use super::common::{checkpoints_of, Checkpoints};
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::evaluate::{collect, Rollouts};
 use crate::agent::policy::{ActionMode, Policy};
 use crate::agent::BackendKind;
@@ -184,6 +184,15 @@ impl Kind for RepresentationScore {
         inputs: &[(&str, &crate::pipeline::stage::Canonical)],
     ) -> Result<(), ParamError> {
         super::common::check_against_inputs(&p.selection, inputs)
+    }
+
+    /// An instance costs about 70,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (42 instances: 70,745 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 70_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

@@ -9,7 +9,7 @@
 //! reuses this collector on its own start sets.
 
 use super::common::{checkpoints_of, Checkpoints};
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::evaluate::collect;
 use crate::agent::policy::{ActionMode, Policy};
 use crate::agent::BackendKind;
@@ -133,6 +133,15 @@ impl Kind for RolloutCollect {
         inputs: &[(&str, &crate::pipeline::stage::Canonical)],
     ) -> Result<(), ParamError> {
         super::common::check_against_inputs(&p.selection, inputs)
+    }
+
+    /// An instance costs about 16,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (107 instances: 15,729 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 16_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

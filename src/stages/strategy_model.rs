@@ -7,7 +7,7 @@
 //! (data/reference/labels/) unless `labels` names a folder; its contents' digest is part of the key.
 
 use super::common::RulesTable;
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::classify::{LabelledSet, SHIPPED_EPISODES, SHIPPED_LABELS};
 use crate::analysis::forest::{ForestNodes, ForestParams};
 use crate::analysis::model::{evaluate, Method, Model};
@@ -118,6 +118,15 @@ impl Kind for StrategyModel {
 
     fn seed(p: &ModelParams) -> Option<u64> {
         Some(p.seed)
+    }
+
+    /// An instance costs about 75,000 env steps of width-16 training: the ratio of medians over a
+    /// 2-core AMD EPYC's study store (1 instance: 76,262 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: "train",
+            units: 75_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {

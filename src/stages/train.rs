@@ -1,7 +1,7 @@
 //! `train`: one agent, recurrent PPO with the condition's auxiliary tasks (REFERENCE_SPEC §D).
 //! Params are [`TrainParams`] (defaults = the paper's). Tables: curve, episodes, checkpoints, obs_rms.
 
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
 use crate::agent::run::{Checkpoints, Curve, Episodes, ObsRms};
 
@@ -31,6 +31,29 @@ impl Kind for Train {
     /// Env steps, per network width (a step's cost grows with the width; the env's does not).
     fn work(params: &TrainParams) -> (String, f64) {
         (format!("width {}", params.width), params.total_steps as f64)
+    }
+
+    /// PPO updates of the paper's configuration at the instance's width, on one core, for a third
+    /// of a second after a warm-up update: the real kernels (environment, rollout and update) at
+    /// this width. Wider than [`WIDEST_CALIBRATED`], one update alone would take seconds, so two
+    /// widths are measured and the cost is extrapolated along the exponent between them.
+    fn calibrate(params: &TrainParams) -> Result<Calibration, StageError> {
+        let width = params.width;
+        if width <= WIDEST_CALIBRATED {
+            return Ok(Calibration::Measured {
+                seconds_per_unit: seconds_per_step(width)?,
+                what: format!("PPO updates at width {width}"),
+            });
+        }
+        let (a, b) = (WIDEST_CALIBRATED / 2, WIDEST_CALIBRATED);
+        let (sa, sb) = (seconds_per_step(a)?, seconds_per_step(b)?);
+        Ok(Calibration::Measured {
+            seconds_per_unit: extrapolate(a, sa, b, sb, width),
+            what: format!(
+                "PPO updates at widths {a} and {b}, extrapolated (cost ∝ width^{:.2})",
+                width_exponent(a, sa, b, sb)
+            ),
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {
@@ -69,6 +92,33 @@ impl Kind for Train {
             ..Default::default()
         })
     }
+}
+
+/// The widest network whose updates the calibration times directly.
+const WIDEST_CALIBRATED: usize = 128;
+
+/// Seconds per env step of the paper's configuration at `width`, timed now on this thread.
+fn seconds_per_step(width: usize) -> Result<f64, StageError> {
+    let config = TrainParams {
+        width,
+        ..TrainParams::default()
+    }
+    .to_config()
+    .map_err(|e| StageError::caused_by("the paper's configuration does not form a run", e))?;
+    let steps_per_s = crate::bench::train_rate(config, std::time::Duration::from_millis(300))
+        .map_err(|e| StageError::caused_by("the calibration run could not start", e))?;
+    Ok(1.0 / steps_per_s)
+}
+
+/// The exponent `e` of `cost ∝ width^e` through two measurements, `sa` seconds per step at width
+/// `a` and `sb` at width `b`.
+fn width_exponent(a: usize, sa: f64, b: usize, sb: f64) -> f64 {
+    (sb / sa).ln() / (b as f64 / a as f64).ln()
+}
+
+/// Seconds per step at `width` along the exponent measured between widths `a` and `b`.
+fn extrapolate(a: usize, sa: f64, b: usize, sb: f64, width: usize) -> f64 {
+    sb * (width as f64 / b as f64).powf(width_exponent(a, sa, b, sb))
 }
 
 /// Live TensorBoard scalars of one training instance, as the original code logged them. Writing
@@ -119,5 +169,20 @@ impl Board {
             Ok(()) => *episodes = agent.episode_count(),
             Err(e) => *self = Board::Failed(format!("TensorBoard files: {e}; logging stopped")),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_width_factor_comes_from_two_measurements() {
+        // Four times the width, eight times the cost: exponent 1.5, and so on beyond.
+        assert!((width_exponent(64, 1e-5, 256, 8e-5) - 1.5).abs() < 1e-12);
+        assert!((extrapolate(64, 1e-5, 256, 8e-5, 1024) - 64e-5).abs() < 1e-15);
+        // Between the two widths it interpolates; at either it gives the measurement.
+        assert!((extrapolate(64, 1e-5, 256, 8e-5, 64) - 1e-5).abs() < 1e-15);
+        assert!(extrapolate(64, 1e-5, 256, 8e-5, 128) > 1e-5);
     }
 }
