@@ -33,6 +33,11 @@ impl Dirs {
             reports: reports.to_path_buf(),
         }
     }
+
+    /// `data/calibration.json`: the calibration cache beside the store (src/pipeline/calibrate.rs).
+    pub fn calibration(&self) -> PathBuf {
+        self.store.with_file_name("calibration.json")
+    }
 }
 
 /// Command-line choices of a run.

@@ -2,6 +2,7 @@
 //! content keys ([`key`]), the hash-verified store ([`store`]), plans ([`plan`]) and the local
 //! executor ([`exec`]). See docs/pipeline.md.
 
+pub mod calibrate;
 pub mod estimate;
 pub mod exec;
 pub mod key;
