@@ -655,6 +655,62 @@ fn summary(o: &Output) -> String {
     stdout(o).lines().last().unwrap_or_default().to_string()
 }
 
+/// The lines of `plan`'s compute estimate (kinds, total, CPU).
+fn estimate_lines(plan: &str) -> Vec<&str> {
+    plan.lines()
+        .skip_while(|l| !l.starts_with("compute estimate"))
+        .skip(1)
+        .collect()
+}
+
+#[test]
+fn plan_on_an_empty_store_estimates_from_calibrations_cached_per_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_pipeline(dir.path(), TINY);
+    let o = mwm(dir.path(), &["plan", &file]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plan = stdout(&o);
+    let est = estimate_lines(&plan);
+    let line = |kind: &str| {
+        est.iter()
+            .find(|l| l.trim_start().starts_with(&format!("{kind} ")))
+            .unwrap_or_else(|| panic!("no {kind} line: {plan}"))
+            .to_string()
+    };
+    // The trainer is timed now; the report goes by its ratio to training.
+    assert!(
+        line("train").contains("calibrated on this CPU (PPO updates at width 16; just now)"),
+        "{plan}"
+    );
+    assert!(line("report").contains("a ratio measured once"), "{plan}");
+    assert!(
+        line("report").contains("train calibrated on this CPU"),
+        "{plan}"
+    );
+    assert!(!plan.contains("not estimated"), "{plan}");
+    let total = est
+        .iter()
+        .find(|l| l.trim_start().starts_with("total "))
+        .unwrap();
+    assert!(!total.contains("total 0 s"), "{plan}");
+    assert!(est.iter().any(|l| l.contains("this CPU: ")), "{plan}");
+    assert!(dir.path().join("data/calibration.json").is_file());
+
+    // The next plan takes the calibration from the cache; the JSON says the same.
+    let plan = stdout(&mwm(dir.path(), &["plan", &file]));
+    assert!(
+        plan.contains("calibrated on this CPU (PPO updates at width 16; cached)"),
+        "{plan}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&stdout(&mwm(dir.path(), &["plan", &file, "--json"]))).unwrap();
+    let train = &json["estimate"][0];
+    assert_eq!(train["kind"], "train");
+    assert!(train["seconds"].as_f64().unwrap() > 0.0, "{json}");
+    assert_eq!(train["sources"][0]["source"], "calibrated", "{json}");
+    assert_eq!(train["unestimated"], 0, "{json}");
+}
+
 #[test]
 fn reruns_compute_only_what_changed_and_plan_says_why() {
     let dir = tempfile::tempdir().unwrap();
@@ -690,15 +746,15 @@ fn reruns_compute_only_what_changed_and_plan_says_why() {
         "{plan}"
     );
     // The estimate names exactly what would run, at this store's own checkpoint rate.
-    let est: Vec<&str> = plan
-        .lines()
-        .skip_while(|l| !l.starts_with("compute estimate"))
-        .skip(1)
-        .collect();
+    let est = estimate_lines(&plan);
     assert!(
         est[0]
             .trim_start()
             .starts_with("checkpoint       4 instances"),
+        "{plan}"
+    );
+    assert!(
+        est[0].ends_with("measured on this store (4 instances)"),
         "{plan}"
     );
     assert!(est[1].trim_start().starts_with("total "), "{plan}");

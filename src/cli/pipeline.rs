@@ -124,3 +124,31 @@ pub fn absolute(path: &Path) -> Result<PathBuf> {
     path.canonicalize()
         .with_context(|| format!("resolving {}", path.display()))
 }
+
+/// The data folder's calibration cache for this CPU (emptied with `recalibrate`); a file that does
+/// not read is a warning and measured anew.
+pub fn calibration_cache(
+    dirs: &mwm_pipe::pipeline::exec::Dirs,
+    recalibrate: bool,
+) -> mwm_pipe::pipeline::calibrate::Cache {
+    use mwm_pipe::pipeline::calibrate::{cpu_key, Cache};
+    let (mut cache, problem) = Cache::load(&dirs.calibration(), &cpu_key());
+    if let Some(why) = problem {
+        eprintln!("warning: {why}");
+    }
+    if recalibrate {
+        cache.clear();
+    }
+    cache
+}
+
+/// Writes what was calibrated; calibrations that failed, and a cache that cannot be written, are
+/// warnings (the estimate goes on without them).
+pub fn save_calibrations(cache: &mut mwm_pipe::pipeline::calibrate::Cache, failures: &[String]) {
+    for f in failures {
+        eprintln!("warning: {f}");
+    }
+    if let Err(why) = cache.save() {
+        eprintln!("warning: {why} (the calibration is measured again next time)");
+    }
+}

@@ -1,7 +1,10 @@
 //! `mwm-pipe plan`.
 
-use super::pipeline::{check_of, load_pipeline, registry, statuses, PipelineArgs};
+use super::pipeline::{
+    calibration_cache, check_of, load_pipeline, registry, save_calibrations, statuses, PipelineArgs,
+};
 use anyhow::Result;
+use mwm_pipe::pipeline::estimate;
 use mwm_pipe::pipeline::exec::Dirs;
 use mwm_pipe::pipeline::plan::Status;
 use mwm_pipe::pipeline::resources::ExecutorKind;
@@ -23,6 +26,9 @@ pub struct Args {
     /// their sizes, so an entry edited in place shows as damaged.
     #[arg(long)]
     verify: bool,
+    /// Time the kinds' calibrations again on this CPU instead of using data/calibration.json.
+    #[arg(long)]
+    recalibrate: bool,
 }
 
 pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
@@ -33,8 +39,15 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
         return plan_slurm(&p, dirs, &st, json);
     }
     let count = |l: &str| st.iter().filter(|s| s.label() == l).count();
-    let rates = mwm_pipe::pipeline::estimate::measured(&dirs.store, &registry());
-    let estimate = mwm_pipe::pipeline::estimate::estimate(&p, &st, &rates);
+    let mut cache = calibration_cache(dirs, args.recalibrate);
+    let mut rater = estimate::Rater::new(
+        estimate::measured(&dirs.store, &registry()),
+        &mut cache,
+        registry(),
+    );
+    let estimate = estimate::estimate(&p, &st, &mut rater);
+    let failures = std::mem::take(&mut rater.failures);
+    save_calibrations(&mut cache, &failures);
     if json {
         let instances: Vec<serde_json::Value> = p
             .instances
@@ -57,7 +70,12 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
         let est: Vec<serde_json::Value> = estimate
             .iter()
             .map(|e| {
-                serde_json::json!({"kind": e.kind, "instances": e.instances, "seconds": e.seconds, "longest_seconds": e.longest, "unmeasured": e.unmeasured})
+                let sources: Vec<serde_json::Value> = e
+                    .sources
+                    .iter()
+                    .map(|(class, s)| serde_json::json!({"class": class, "source": s.label(), "detail": s.describe()}))
+                    .collect();
+                serde_json::json!({"kind": e.kind, "instances": e.instances, "seconds": e.seconds, "longest_seconds": e.longest, "unestimated": e.unestimated, "sources": sources})
             })
             .collect();
         let v = serde_json::json!({
@@ -65,6 +83,8 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
             "instances": instances,
             "totals": {"cached": count("cached"), "missing": count("missing"), "stale": count("stale"), "damaged": count("damaged")},
             "estimate": est,
+            "cpu": cache.cpu(),
+            "calibration_file": cache.path(),
         });
         println!("{v}");
     } else {
@@ -90,47 +110,87 @@ pub fn run(args: Args, dirs: &Dirs) -> Result<ExitCode> {
             count("missing"),
             count("stale")
         );
-        print_estimate(&estimate);
+        print_estimate(&estimate, &cache);
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// The compute estimate under the plan: per kind, then the total and its share per core.
-fn print_estimate(estimate: &[mwm_pipe::pipeline::estimate::KindEstimate]) {
-    use mwm_pipe::pipeline::estimate::duration;
+/// The compute estimate under the plan: per kind with where its rates came from, then the total
+/// and its share per core, then the CPU the calibrations are for.
+fn print_estimate(
+    estimate: &[estimate::KindEstimate],
+    cache: &mwm_pipe::pipeline::calibrate::Cache,
+) {
+    use estimate::duration;
     if estimate.is_empty() {
         return;
     }
     println!(
-        "compute estimate (rates of this store's earlier instances, as they ran on this machine):"
+        "compute estimate (seconds per unit of work from this store's history, else calibrated on this CPU):"
     );
     let width = estimate.iter().map(|e| e.kind.len()).max().unwrap_or(0);
     for e in estimate {
-        // A kind with any rate estimates all its instances (estimate::rate_for).
-        let time = if e.unmeasured > 0 {
-            "no rate: never run on this store".to_string()
+        let estimated = e.instances - e.unestimated;
+        let time = if estimated > 0 {
+            duration(e.seconds)
         } else {
-            format!("{:>14}", duration(e.seconds))
+            "—".to_string()
         };
-        println!("  {:<width$}  {:>6} instances  {time}", e.kind, e.instances);
+        let mut why: Vec<String> = match e.sources.as_slice() {
+            [(_, s)] => vec![s.describe()],
+            many => many
+                .iter()
+                .map(|(class, s)| format!("{class}: {}", s.describe()))
+                .collect(),
+        };
+        if e.unestimated > 0 {
+            why.push(format!(
+                "{} not estimated: never run on this store and no calibration",
+                e.unestimated
+            ));
+        }
+        let word = if e.instances == 1 {
+            "instance "
+        } else {
+            "instances"
+        };
+        println!(
+            "  {:<width$}  {:>6} {word}  {time:>12}  {}",
+            e.kind,
+            e.instances,
+            why.join("; ")
+        );
     }
     let total: f64 = estimate.iter().map(|e| e.seconds).sum();
+    let unestimated: usize = estimate.iter().map(|e| e.unestimated).sum();
     let longest = estimate.iter().map(|e| e.longest).fold(0.0, f64::max);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let spread = total / cores as f64;
-    if longest > spread {
+    let apart = match unestimated {
+        0 => String::new(),
+        1 => "; plus 1 instance not estimated".to_string(),
+        n => format!("; plus {n} instances not estimated"),
+    };
+    if total <= 0.0 && unestimated > 0 {
+        println!("  total not estimated: {unestimated} instances have no rate");
+    } else if longest > spread {
         println!(
-            "  total {} of instance time; ≈ {} with -j {cores}: the longest instance alone",
+            "  total {} of instance time; ≈ {} with -j {cores}: the longest instance alone{apart}",
             duration(total),
             duration(longest)
         );
     } else {
         println!(
-            "  total {} of instance time; ≈ {} with -j {cores} if the instances keep every core busy",
+            "  total {} of instance time; ≈ {} with -j {cores} if the instances keep every core busy{apart}",
             duration(total),
             duration(spread)
         );
     }
+    println!(
+        "  this CPU: {} (calibrations cached in {})",
+        cache.cpu(),
+        cache.path().display()
+    );
 }
 
 /// `plan --executor slurm`: the arrays `run` would submit, stage by stage.

@@ -81,24 +81,24 @@ pub struct RunDisplay {
     study: std::sync::Mutex<Study>,
 }
 
-/// Study-level progress: instances finished of all, and the estimated seconds of those left (from
-/// `plan`'s rates; instances of kinds never run on this store add nothing, and say so).
+/// Study-level progress: instances finished of all, and the ETA of those left (estimate::Eta:
+/// `plan`'s rates blended with this run's own).
 struct Study {
     done: u64,
     total: u64,
     jobs: usize,
-    left: std::collections::HashMap<String, Option<f64>>,
+    eta: mwm_pipe::pipeline::estimate::Eta,
 }
 
 impl Study {
-    fn finish(&mut self, id: &str) -> String {
+    fn finish(&mut self, id: &str, seconds: Option<f64>) -> String {
+        use mwm_pipe::pipeline::estimate::duration;
         self.done += 1;
-        self.left.remove(id);
-        let seconds: f64 = self.left.values().flatten().sum();
-        let unknown = self.left.values().filter(|v| v.is_none()).count();
-        let eta = mwm_pipe::pipeline::estimate::duration(seconds / self.jobs.max(1) as f64);
+        self.eta.finished(id, seconds);
+        let (seconds, longest, unknown) = self.eta.left();
+        let eta = duration((seconds / self.jobs.max(1) as f64).max(longest));
         let more = if unknown > 0 {
-            format!(" + {unknown} unmeasured")
+            format!(" + {unknown} not estimated")
         } else {
             String::new()
         };
@@ -110,17 +110,17 @@ impl Study {
 }
 
 impl RunDisplay {
-    /// `expected`: per instance id, its estimated seconds (None: no rate); `jobs`: workers.
+    /// `pending`: every instance's work and rate before the run; `jobs`: workers.
     pub fn with_estimate(
         total: u64,
         quiet: bool,
-        expected: Vec<(String, Option<f64>)>,
+        pending: Vec<mwm_pipe::pipeline::estimate::Pending>,
         jobs: usize,
     ) -> Self {
         let d = RunDisplay::new(total, quiet);
         if let Ok(mut s) = d.study.lock() {
             s.jobs = jobs;
-            s.left = expected.into_iter().collect();
+            s.eta = mwm_pipe::pipeline::estimate::Eta::new(pending);
         }
         d
     }
@@ -148,7 +148,7 @@ impl RunDisplay {
                 done: 0,
                 total,
                 jobs: 1,
-                left: std::collections::HashMap::new(),
+                eta: Default::default(),
             }),
         }
     }
@@ -217,10 +217,14 @@ impl mwm_pipe::pipeline::exec::Observer for RunDisplay {
 
     fn finished(&self, id: &str, outcome: &mwm_pipe::pipeline::exec::Outcome) {
         use mwm_pipe::pipeline::exec::Outcome;
+        let seconds = match outcome {
+            Outcome::Ran { seconds } => Some(*seconds),
+            _ => None,
+        };
         let progress = self
             .study
             .lock()
-            .map(|mut s| s.finish(id))
+            .map(|mut s| s.finish(id, seconds))
             .unwrap_or_default();
         if let Some(o) = &self.overall {
             o.inc(1);

@@ -1,6 +1,8 @@
 //! `mwm-pipe run`.
 
-use super::pipeline::{absolute, load_pipeline, registry, statuses, PipelineArgs};
+use super::pipeline::{
+    absolute, calibration_cache, load_pipeline, registry, save_calibrations, statuses, PipelineArgs,
+};
 use anyhow::{Context, Result};
 use mwm_pipe::pipeline::exec::{Dirs, RunOptions};
 use mwm_pipe::pipeline::resources::ExecutorKind;
@@ -76,20 +78,24 @@ pub fn run_loaded(
 ) -> Result<ExitCode> {
     use mwm_pipe::pipeline::exec::{self, Outcome};
     mwm_pipe::agent::set_torch_threads(1);
-    let expected = {
+    let pending = {
         use mwm_pipe::pipeline::estimate;
         let st = statuses(&p, dirs, Check::Sizes);
-        let rates = estimate::measured(&dirs.store, &registry());
-        p.instances
-            .iter()
-            .map(|i| i.id.clone())
-            .zip(estimate::instance_seconds(&p, &st, &rates))
-            .collect()
+        let mut cache = calibration_cache(dirs, false);
+        let mut rater = estimate::Rater::new(
+            estimate::measured(&dirs.store, &registry()),
+            &mut cache,
+            registry(),
+        );
+        let pending = estimate::pending(&p, &st, &mut rater);
+        let failures = std::mem::take(&mut rater.failures);
+        save_calibrations(&mut cache, &failures);
+        pending
     };
     let display = super::progress::RunDisplay::with_estimate(
         p.instances.len() as u64,
         quiet,
-        expected,
+        pending,
         opts.jobs,
     );
     let summary = match executor.unwrap_or(p.executor.kind) {
