@@ -744,7 +744,7 @@ mod tests {
             "{r:?}"
         );
         assert_eq!(again.measured_now, 0);
-        assert!(NET_CALIBRATIONS.load(Ordering::SeqCst) >= before + 1);
+        assert!(NET_CALIBRATIONS.load(Ordering::SeqCst) > before);
     }
 
     #[test]
