@@ -1,7 +1,10 @@
 //! Search-strategy calls on synthetic swim tracks: one seeded generator per strategy, each drawn with
 //! several seeds and noise levels in pools of random position and size, must get its strategy back
 //! (≥ 90 %) and its spatial/non-spatial side always; calls survive translation, scaling, mirroring and
-//! a higher frame rate; malformed tables are refused with the episode named.
+//! a higher frame rate; malformed tables are refused with the episode named. Hand labels in a lab's
+//! own words (a made-up vocabulary over the same generators): read with their sides, refused with
+//! file, line and column named, fitted on and scored leave-animals-out, by the library and by
+//! `tool classify` / `tool strategy-eval --arena circle`; κ checked against hand-computed values.
 //!
 //! The generators are caricatures built from the strategies' published descriptions (Garthe et al.
 //! 2009; Rtrack's strategy notes), not recorded animals: they check that the rules separate what they
@@ -912,4 +915,610 @@ fn positions_beyond_twice_the_radius_are_tracking_gaps() {
     // Without a reach the position is taken as it is.
     let (tracks, _) = read_tracks(&t, "f", Missing::Drop, None).unwrap();
     assert_eq!(tracks[0].x[2], 1e6);
+}
+
+// ---- Hand labels in a lab's own words: reading them, fitting on them, scoring leave-animals-out.
+
+use mwm_pipe::analysis::animal_model::{
+    leave_animals_out, parse_track_labels, score, LabelsSpec, Learner, Row, RuleList, TrackLabel,
+    Vocabulary,
+};
+use mwm_pipe::analysis::forest::ForestParams;
+use mwm_pipe::table::{Column, Table};
+
+/// One pool for a whole labelled set (a lab's file has one pool): radius 100 at the origin, the
+/// platform of radius 6 at 0.5 R.
+fn lab_scene() -> Scene {
+    Scene {
+        center: [0.0, 0.0],
+        radius: 100.0,
+        goal: [-0.5, 0.1],
+        rho: 0.06,
+    }
+}
+
+/// A labelled set in a made-up vocabulary: 6 animals, each with 5 tracks of each of four
+/// generators (`straight` = direct, `near` = focal search, `wall` = thigmotaxis, `middle` =
+/// scanning), noise varying; each animal's first wall track is tagged `wall middle` (one-sided, two
+/// tags) and its first straight track `straight wall` (mixed sides). Returns the tracks (episode,
+/// poses, animal, tags).
+fn lab_set() -> Vec<(i64, Vec<[f64; 2]>, String, &'static str)> {
+    let scene = lab_scene();
+    let kinds: [(&str, Generator); 4] = [
+        ("straight", direct),
+        ("near", focal),
+        ("wall", thigmotaxis),
+        ("middle", scanning),
+    ];
+    let mut out = Vec::new();
+    for animal in 0..6u64 {
+        for (k, (tag, generator)) in kinds.iter().enumerate() {
+            for rep in 0..5u64 {
+                let episode = out.len() as i64;
+                let mut rng = Rng::new(90_000 + 1000 * animal + 100 * k as u64 + rep);
+                let noise = rep as f64 / 4.0;
+                let q = generator(&mut rng, &scene, noise);
+                let track = scene.world(&q, jitter(noise), &mut rng);
+                let tags = match (*tag, episode % 10) {
+                    ("wall", 0) => "wall middle",
+                    ("straight", 0) => "straight wall",
+                    (t, _) => t,
+                };
+                out.push((episode, track, format!("rat{animal}"), tags));
+            }
+        }
+    }
+    out
+}
+
+fn lab_labels_csv(set: &[(i64, Vec<[f64; 2]>, String, &str)]) -> String {
+    let mut csv = "episode,day,rat,labels\n".to_string();
+    for (e, _, animal, tags) in set {
+        csv.push_str(&format!("{e},1,{animal},{tags}\n"));
+    }
+    csv
+}
+
+fn spec(spatial: &[&str]) -> LabelsSpec {
+    LabelsSpec {
+        spatial: Some(spatial.iter().map(|s| s.to_string()).collect()),
+        ..LabelsSpec::default()
+    }
+}
+
+#[test]
+fn labels_in_a_shipped_or_an_own_vocabulary_are_read_with_their_sides() {
+    let text = "# a comment\nepisode,rat id,labels\n1,a,TT IC\n2,a,df\n3,b,\"Scanning_Target SO\"\n4,b,\n5,c,TT TT ST\n";
+    let gehring = LabelsSpec {
+        vocabulary: Some(Vocabulary::gehring()),
+        animal_column: Some("rat id".into()),
+        ..LabelsSpec::default()
+    };
+    let l = parse_track_labels(text, "g.csv", &gehring).unwrap();
+    let code = |k: usize| l.vocabulary.classes[k].code.as_str();
+    // Episode 4 has no tag: not labelled, skipped. Repeated tags count once.
+    assert_eq!(
+        l.rows.iter().map(|r| r.episode).collect::<Vec<_>>(),
+        [1, 2, 3, 5]
+    );
+    let tags: Vec<Vec<&str>> = l
+        .rows
+        .iter()
+        .map(|r| r.tags.iter().map(|&k| code(k)).collect())
+        .collect();
+    assert_eq!(
+        tags,
+        [
+            vec!["TT", "IC"],
+            vec!["DF"],
+            vec!["ST", "SO"],
+            vec!["TT", "ST"]
+        ]
+    );
+    let sides: Vec<Option<bool>> = l.rows.iter().map(|r| r.side(&l.vocabulary)).collect();
+    assert_eq!(sides, [Some(false), Some(true), Some(true), None]);
+    assert_eq!(l.rows[1].single().map(code), Some("DF"));
+    assert_eq!(l.rows[0].single(), None);
+    assert_eq!(l.rows[2].animal.as_deref(), Some("b"));
+    assert_eq!(l.rows[2].line, 5);
+    // SO counted non-spatial by the user's own mapping.
+    let l = parse_track_labels(
+        text,
+        "g.csv",
+        &LabelsSpec {
+            spatial: Some(vec!["ST".into(), "DF".into()]),
+            ..gehring.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(l.rows[2].side(&l.vocabulary), None);
+    // In the file's own words: classes in order of appearance, no sides without a mapping.
+    let own = "episode,animal,label\n7,m1,swim\n8,m2,float wall\n";
+    let l = parse_track_labels(own, "own.csv", &LabelsSpec::default()).unwrap();
+    assert_eq!(l.vocabulary.codes(), ["swim", "float", "wall"]);
+    assert!(!l.vocabulary.has_mapping());
+    assert_eq!(l.rows[0].side(&l.vocabulary), None);
+    let l = parse_track_labels(own, "own.csv", &spec(&["swim"])).unwrap();
+    assert_eq!(
+        l.rows
+            .iter()
+            .map(|r| r.side(&l.vocabulary))
+            .collect::<Vec<_>>(),
+        [Some(true), Some(false)]
+    );
+}
+
+#[test]
+fn bad_labels_files_name_file_line_and_column() {
+    let gehring = LabelsSpec {
+        vocabulary: Some(Vocabulary::gehring()),
+        ..LabelsSpec::default()
+    };
+    let err = |text: &str, spec: &LabelsSpec| {
+        parse_track_labels(text, "lab.csv", spec)
+            .unwrap_err()
+            .to_string()
+    };
+    let m = err("episode,rat,labels\n1,a,TT\n2,a,TT XX\n", &gehring);
+    assert!(
+        m.contains("lab.csv: line 3, column `labels`")
+            && m.contains("`XX`")
+            && m.contains("TT, IC, SC, ST, SO, DF"),
+        "{m}"
+    );
+    let m = err("episode,rat,labels\n1,a,TT\n1,b,IC\n", &gehring);
+    assert!(
+        m.contains("line 3, column `episode`") && m.contains("first on line 2"),
+        "{m}"
+    );
+    let m = err("episode,rat,labels\n1.5,a,TT\n", &gehring);
+    assert!(
+        m.contains("line 2, column `episode`") && m.contains("`1.5`"),
+        "{m}"
+    );
+    let m = err("episode,rat,labels\n1,a\n", &gehring);
+    assert!(
+        m.contains("line 2") && m.contains("2 fields, the header has 3"),
+        "{m}"
+    );
+    let m = err("episode,rat,labels\n1,,TT\n", &gehring);
+    assert!(m.contains("line 2, column `rat`"), "{m}");
+    let m = err("track,labels\n1,TT\n", &gehring);
+    assert!(
+        m.contains("lab.csv") && m.contains("no `episode` column"),
+        "{m}"
+    );
+    let m = err("episode,what\n1,TT\n", &gehring);
+    assert!(m.contains("no tag column"), "{m}");
+    let m = err("episode,labels\n1,swim\n", &spec(&["fly"]));
+    assert!(
+        m.contains("`fly` is not a class") && m.contains("swim"),
+        "{m}"
+    );
+    let m = err("", &gehring);
+    assert!(m.contains("lab.csv: empty"), "{m}");
+}
+
+/// Cohen's κ from a matrix's counts, written out independently of the library.
+fn kappa_by_hand(counts: &[Vec<usize>]) -> f64 {
+    let n: usize = counts.iter().flatten().sum();
+    let n = n as f64;
+    let k = counts.len();
+    let po = (0..k).map(|i| counts[i][i]).sum::<usize>() as f64 / n;
+    let pe = (0..k)
+        .map(|i| {
+            let row: usize = counts[i].iter().sum();
+            let col: usize = counts.iter().map(|r| r[i]).sum();
+            row as f64 * col as f64
+        })
+        .sum::<f64>()
+        / (n * n);
+    (po - pe) / (1.0 - pe)
+}
+
+#[test]
+fn scores_count_single_tag_tracks_and_one_sided_tracks_with_hand_computed_kappa() {
+    let v = Vocabulary::gehring();
+    let (tt, ic, df, so) = (0, 1, 5, 4);
+    let label = |tags: Vec<usize>| TrackLabel {
+        line: 0,
+        episode: 0,
+        tags,
+        animal: None,
+    };
+    let labels = [
+        label(vec![tt]),
+        label(vec![tt]),
+        label(vec![df]),
+        label(vec![df]),
+        label(vec![so]),
+        label(vec![tt, ic]),
+        label(vec![tt, df]),
+    ];
+    let calls = [
+        Some(tt),
+        Some(df),
+        Some(df),
+        Some(so),
+        None,
+        Some(ic),
+        Some(tt),
+    ];
+    let s = score(&labels, &calls, &v);
+    // Strategy: the 5 single-tag tracks; right: TT→TT and DF→DF.
+    assert_eq!(s.strategy.total(), 5);
+    assert!((s.strategy.accuracy() - 0.4).abs() < 1e-12);
+    assert_eq!(s.strategy.counts[df][so], 1);
+    assert_eq!(s.strategy.counts[so][6], 1, "none is the last column");
+    // Rows TT 2, DF 2, SO 1; columns TT 1, DF 2, SO 1, none 1: p_o = 2/5, p_e = (2·1 + 2·2 + 1·1)/25
+    // = 7/25, κ = (10/25 − 7/25) / (18/25) = 1/6.
+    assert!((s.strategy.kappa() - 1.0 / 6.0).abs() < 1e-12);
+    // Spatial: the 6 one-sided tracks (not TT DF): non-spatial TT, TT, TT IC called
+    // non, spatial, non; spatial DF, DF, SO called spatial, spatial, none.
+    let m = s.spatial.unwrap();
+    assert_eq!(m.counts, vec![vec![2, 0, 1], vec![1, 2, 0], vec![0, 0, 0]]);
+    assert!((m.accuracy() - 4.0 / 6.0).abs() < 1e-12);
+    assert!((m.kappa() - kappa_by_hand(&m.counts)).abs() < 1e-12);
+    // Rows 3, 3; columns 3, 2, 1: p_e = (9 + 6)/36, κ = (24/36 − 15/36)/(21/36) = 3/7.
+    assert!((m.kappa() - 3.0 / 7.0).abs() < 1e-12);
+}
+
+fn lab_rows(set: &[(i64, Vec<[f64; 2]>, String, &str)]) -> Vec<Row> {
+    let pool = lab_scene().pool();
+    set.iter()
+        .map(|(_, track, _, _)| classify_track(&pool, track).unwrap().features.values())
+        .collect()
+}
+
+#[test]
+fn a_forest_fitted_on_other_animals_calls_a_new_animals_tracks_in_the_labs_words() {
+    let set = lab_set();
+    let labels = parse_track_labels(
+        &lab_labels_csv(&set),
+        "lab.csv",
+        &spec(&["straight", "near"]),
+    )
+    .unwrap();
+    assert_eq!(labels.animal_column.as_deref(), Some("rat"));
+    let rows = lab_rows(&set);
+    let params = ForestParams {
+        trees: 50,
+        ..ForestParams::default()
+    };
+    let calls = leave_animals_out(
+        &rows,
+        &labels.rows,
+        &labels.vocabulary,
+        Learner::Forest,
+        &params,
+        2,
+    )
+    .unwrap();
+    let s = score(&labels.rows, &calls, &labels.vocabulary);
+    // 120 tracks: 6 straight and 6 wall tracks carry two tags.
+    assert_eq!(s.strategy.total(), 108);
+    let m = s.spatial.as_ref().unwrap();
+    assert_eq!(m.total(), 114, "the 6 `straight wall` tracks mix the sides");
+    assert!(s.strategy.accuracy() >= 0.9, "{}", s.strategy.render());
+    assert!(m.accuracy() >= 0.95, "{}", m.render());
+    assert!((s.strategy.kappa() - kappa_by_hand(&s.strategy.counts)).abs() < 1e-12);
+    // The same folds on one thread give the same calls.
+    let again = leave_animals_out(
+        &rows,
+        &labels.rows,
+        &labels.vocabulary,
+        Learner::Forest,
+        &params,
+        1,
+    )
+    .unwrap();
+    assert_eq!(calls, again);
+    // One animal cannot be held out against the others.
+    let one: Vec<TrackLabel> = labels
+        .rows
+        .iter()
+        .map(|l| TrackLabel {
+            animal: Some("solo".into()),
+            ..l.clone()
+        })
+        .collect();
+    let e = leave_animals_out(&rows, &one, &labels.vocabulary, Learner::Forest, &params, 1)
+        .unwrap_err();
+    assert!(e.to_string().contains("at least 2 animals"), "{e}");
+}
+
+#[test]
+fn tuning_the_gehring_rules_on_labelled_tracks_does_not_lose_accuracy() {
+    // The lab's four kinds in Gehring's words: direct finding, scanning target, thigmotaxis,
+    // scanning.
+    let set: Vec<_> = lab_set()
+        .into_iter()
+        .map(|(e, t, a, tags)| {
+            let g = match tags.split(' ').next() {
+                Some("straight") => "DF",
+                Some("near") => "ST",
+                Some("wall") => "TT",
+                _ => "SC",
+            };
+            (e, t, a, g)
+        })
+        .collect();
+    let labels = parse_track_labels(
+        &lab_labels_csv(&set),
+        "lab.csv",
+        &LabelsSpec {
+            vocabulary: Some(Vocabulary::gehring()),
+            ..LabelsSpec::default()
+        },
+    )
+    .unwrap();
+    let v = &labels.vocabulary;
+    let rows = lab_rows(&set);
+    let accuracy = |rules: &RuleList| {
+        let calls: Vec<Option<usize>> = rows.iter().map(|r| rules.classify(r, v)).collect();
+        score(&labels.rows, &calls, v).strategy.accuracy()
+    };
+    let start = RuleList::gehring_start();
+    let tuned = start.tune(&rows, &labels.rows, v);
+    assert!(
+        accuracy(&tuned) >= accuracy(&start),
+        "{} < {}",
+        accuracy(&tuned),
+        accuracy(&start)
+    );
+    assert!(accuracy(&tuned) >= 0.9, "{}", accuracy(&tuned));
+    // Leave-animals-out tuning calls every track.
+    let calls = leave_animals_out(
+        &rows,
+        &labels.rows,
+        v,
+        Learner::GehringRules,
+        &ForestParams::default(),
+        2,
+    )
+    .unwrap();
+    assert!(calls.iter().all(Option::is_some));
+    assert!(score(&labels.rows, &calls, v).strategy.accuracy() >= 0.85);
+}
+
+fn lab_files(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let set = lab_set();
+    let (mut e, mut t, mut x, mut y) = (vec![], vec![], vec![], vec![]);
+    for (episode, track, _, _) in &set {
+        for (k, p) in track.iter().enumerate() {
+            e.push(*episode);
+            t.push(k as i64);
+            x.push(p[0]);
+            y.push(p[1]);
+        }
+    }
+    let tracks = dir.join("tracks.parquet");
+    Table::new("tracks")
+        .with("episode", Column::I64(e))
+        .with("t", Column::I64(t))
+        .with("x", Column::F64(x))
+        .with("y", Column::F64(y))
+        .write_parquet(&tracks)
+        .unwrap();
+    let labels = dir.join("labels.csv");
+    std::fs::write(&labels, lab_labels_csv(&set)).unwrap();
+    (tracks, labels)
+}
+
+fn mwm(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const LAB_POOL: [&str; 8] = [
+    "--arena",
+    "circle",
+    "--center",
+    "0,0",
+    "--radius",
+    "100",
+    "--platform",
+    "-50,10,6",
+];
+
+#[test]
+fn tool_classify_fits_on_a_labs_labels_and_writes_features() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tracks, labels) = lab_files(dir.path());
+    let (out, feats) = (
+        dir.path().join("calls.parquet"),
+        dir.path().join("f.parquet"),
+    );
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let (tracks_s, labels_s, out_s, feats_s) = (s(&tracks), s(&labels), s(&out), s(&feats));
+    let mut args = vec![
+        "tool",
+        "classify",
+        "--trajectories",
+        &tracks_s,
+        "--labels",
+        &labels_s,
+    ];
+    args.extend(LAB_POOL);
+    args.extend([
+        "--spatial",
+        "straight,near",
+        "--out",
+        &out_s,
+        "--features",
+        &feats_s,
+    ]);
+    let o = mwm(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = Table::read_parquet(&out).unwrap();
+    let set = lab_set();
+    let calls = r.strs("animal_strategy").unwrap();
+    let spatial = r.bools("spatial").unwrap();
+    // Fitted on these very tracks: each single-tag track gets its own tag back.
+    let mut right = 0;
+    for (k, (_, _, _, tags)) in set.iter().enumerate() {
+        if !tags.contains(' ') {
+            right += usize::from(calls[k] == *tags);
+        }
+        assert_eq!(spatial[k], calls[k] == "straight" || calls[k] == "near");
+    }
+    assert!(right >= 105, "{right} of 108");
+    assert_eq!(r.meta("vocabulary"), Some("own"));
+    assert!(r.column("class").is_err(), "own words have no paper class");
+    // The features table: episode and the 22 features, as the library computes them.
+    let f = Table::read_parquet(&feats).unwrap();
+    let pool = lab_scene().pool();
+    let expected = classify_track(&pool, &set[7].1).unwrap().features.values();
+    for (k, name) in TrackFeatures::NAMES.iter().enumerate() {
+        assert_eq!(f.f64s(name).unwrap()[7], expected[k], "{name}");
+    }
+    assert_eq!(f.i64s("episode").unwrap().len(), set.len());
+    // Gehring's rules as shipped, without labels, in Gehring's words.
+    let mut args = vec![
+        "tool",
+        "classify",
+        "--trajectories",
+        &tracks_s,
+        "--vocabulary",
+        "gehring",
+        "--out",
+        &out_s,
+    ];
+    args.extend(LAB_POOL);
+    let o = mwm(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = Table::read_parquet(&out).unwrap();
+    assert!(r
+        .strs("animal_strategy")
+        .unwrap()
+        .iter()
+        .all(|c| ["TT", "IC", "SC", "ST", "SO", "DF"].contains(&c.as_str())));
+    assert_eq!(r.meta("vocabulary"), Some("gehring"));
+    // A tag outside the named vocabulary: refused, naming file, line and column; nothing written.
+    std::fs::remove_file(&out).unwrap();
+    let mut args = vec![
+        "tool",
+        "classify",
+        "--trajectories",
+        &tracks_s,
+        "--labels",
+        &labels_s,
+        "--vocabulary",
+        "gehring",
+        "--out",
+        &out_s,
+    ];
+    args.extend(LAB_POOL);
+    let o = mwm(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("{labels_s}: line 2, column `labels`: `straight`")),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // The forest needs labels.
+    let mut args = vec![
+        "tool",
+        "classify",
+        "--trajectories",
+        &tracks_s,
+        "--method",
+        "forest",
+    ];
+    args.extend(LAB_POOL);
+    let o = mwm(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs --labels"));
+}
+
+#[test]
+fn tool_strategy_eval_scores_a_labs_labels_leave_animals_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tracks, labels) = lab_files(dir.path());
+    let (tracks_s, labels_s) = (tracks.to_str().unwrap(), labels.to_str().unwrap());
+    let mut args = vec![
+        "tool",
+        "strategy-eval",
+        "--trajectories",
+        tracks_s,
+        "--labels",
+        labels_s,
+    ];
+    args.extend(LAB_POOL);
+    args.extend(["--spatial", "straight,near", "--json"]);
+    let o = mwm(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["animals"], 6);
+    assert_eq!(v["labelled_tracks"], 120);
+    let methods = v["methods"].as_array().unwrap();
+    assert_eq!(methods.len(), 1, "own words: the forest only");
+    let forest = &methods[0];
+    assert_eq!(forest["method"], "forest");
+    for level in ["strategy", "spatial"] {
+        let m = &forest[level];
+        let counts: Vec<Vec<usize>> = serde_json::from_value(m["confusion"].clone()).unwrap();
+        let total: usize = counts.iter().flatten().sum();
+        let diag: usize = (0..counts.len()).map(|k| counts[k][k]).sum();
+        assert_eq!(m["tracks"], total);
+        let acc = m["accuracy"].as_f64().unwrap();
+        assert!((acc - diag as f64 / total as f64).abs() < 1e-12, "{level}");
+        assert!((m["kappa"].as_f64().unwrap() - kappa_by_hand(&counts)).abs() < 1e-12);
+        assert!(acc >= 0.9, "{level}: {acc}");
+    }
+    // Without an animal column, refused.
+    let no_animal = dir.path().join("no_animal.csv");
+    std::fs::write(&no_animal, "episode,labels\n0,straight\n1,wall\n").unwrap();
+    let mut args = vec![
+        "tool",
+        "strategy-eval",
+        "--trajectories",
+        tracks_s,
+        "--labels",
+        no_animal.to_str().unwrap(),
+    ];
+    args.extend(LAB_POOL);
+    let o = mwm(&args);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no animal column"));
+}
+
+#[test]
+fn the_gehring_rules_name_track_features_and_gehring_words() {
+    let v = Vocabulary::gehring();
+    for list in [RuleList::gehring_start(), RuleList::gehring()] {
+        for (code, conditions) in &list.rules {
+            assert!(v.index(code).is_some(), "{code}");
+            for c in conditions {
+                assert!(TrackFeatures::NAMES.contains(&c.feature), "{}", c.feature);
+            }
+        }
+        assert!(v.index(list.otherwise).is_some());
+    }
+    assert!(RuleList::gehring()
+        .to_string()
+        .starts_with("DF if success ≥ 0.500, path_efficiency ≥ 0.466"));
+    // The long names and any case name the same class; a wrong word names none.
+    assert_eq!(v.index("direct finding"), v.index("df"));
+    assert_eq!(v.index("Self-Orienting"), Some(4));
+    assert_eq!(v.index("chaining"), None);
+}
+
+#[test]
+fn kappa_of_a_hand_computed_two_by_two_matrix() {
+    // 50 tracks [[20, 5], [10, 15]]: p_o = 0.7; rows 25, 25, columns 30, 20, so
+    // p_e = (25·30 + 25·20) / 2500 = 0.5 and κ = (0.7 − 0.5) / 0.5 = 0.4.
+    let mut m = mwm_pipe::analysis::animal_model::Matrix::new(vec!["a".into(), "b".into()]);
+    for (t, p, n) in [(0, 0, 20), (0, 1, 5), (1, 0, 10), (1, 1, 15)] {
+        for _ in 0..n {
+            m.add(t, p);
+        }
+    }
+    assert!((m.accuracy() - 0.7).abs() < 1e-12);
+    assert!((m.kappa() - 0.4).abs() < 1e-12);
+    assert_eq!(m.recall(1), (15, 25));
+    assert!(m.render().contains("15/25 (60.0 %)"));
 }

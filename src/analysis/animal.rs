@@ -355,6 +355,64 @@ pub struct TrackFeatures {
     pub stationary_fraction: f64,
 }
 
+impl TrackFeatures {
+    /// The numeric features' names, in the order of [`TrackFeatures::values`] (the columns of
+    /// `tool classify --arena circle --features`, the inputs of a fitted [`super::animal_model`]).
+    pub const NAMES: [&'static str; 22] = [
+        "poses",
+        "path_length",
+        "latency",
+        "success",
+        "start_distance",
+        "mean_dist_platform",
+        "mean_dist_center",
+        "mean_dist_centroid",
+        "max_excursion",
+        "wall_fraction",
+        "annulus_fraction",
+        "corridor_fraction",
+        "initial_heading_error",
+        "mean_heading_error",
+        "path_efficiency",
+        "approach_efficiency",
+        "coverage",
+        "spread_area",
+        "angular_sweep",
+        "heading_turns",
+        "turn_density",
+        "stationary_fraction",
+    ];
+
+    /// Every feature as a number (counts as `f64`, `success` as 0 or 1), in the order of
+    /// [`TrackFeatures::NAMES`].
+    pub fn values(&self) -> [f64; 22] {
+        [
+            self.poses as f64,
+            self.path_length,
+            self.latency as f64,
+            f64::from(u8::from(self.success)),
+            self.start_distance,
+            self.mean_dist_platform,
+            self.mean_dist_center,
+            self.mean_dist_centroid,
+            self.max_excursion,
+            self.wall_fraction,
+            self.annulus_fraction,
+            self.corridor_fraction,
+            self.initial_heading_error,
+            self.mean_heading_error,
+            self.path_efficiency,
+            self.approach_efficiency,
+            self.coverage,
+            self.spread_area,
+            self.angular_sweep,
+            self.heading_turns,
+            self.turn_density,
+            self.stationary_fraction,
+        ]
+    }
+}
+
 /// The call for one track.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnimalLabel {

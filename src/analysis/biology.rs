@@ -83,7 +83,7 @@ pub const HEADER: [&str; 8] = [
 
 /// Splits one CSV line: commas separate, double quotes enclose fields that hold commas (`""`
 /// inside quotes is a quote).
-fn fields(line: &str) -> Result<Vec<String>, String> {
+pub(crate) fn fields(line: &str) -> Result<Vec<String>, String> {
     let (mut out, mut cur, mut quoted, mut chars) =
         (Vec::new(), String::new(), false, line.chars().peekable());
     while let Some(c) = chars.next() {

@@ -8,6 +8,7 @@
 pub mod activations;
 pub mod agent_scores;
 pub mod animal;
+pub mod animal_model;
 pub mod aux_losses;
 pub mod biology;
 pub mod classify;

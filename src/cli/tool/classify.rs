@@ -1,17 +1,16 @@
 //! `mwm-pipe tool classify`: simulated trajectories (`--arena square`) or animal tracks
 //! (`--arena circle`).
 
+use super::animal::{self, PoolArgs, WordArgs};
 use super::refuse_overwrites;
-use anyhow::{Context, Result};
-use mwm_pipe::analysis::animal::{classify_timed_track, AnimalStrategy, Pool};
+use anyhow::Result;
 use mwm_pipe::analysis::classify::{confusion, LabelledSet};
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::model::{Method, Model};
 use mwm_pipe::analysis::strategy::{features, Strategy, FEATURE_NAMES};
-use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Reach, Repairs, Schema};
+use mwm_pipe::analysis::trajectory::{read_episodes, Schema};
 use mwm_pipe::readers::read_labels;
 use mwm_pipe::table::{Column, Table};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -26,67 +25,42 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// forest (the default: best on held-out labels) or rules (§G.4's decision list, tuned);
-    /// both fitted on the labelled set shipped in data/reference/labels/.
-    #[arg(long, default_value = "forest")]
-    method: Method,
-    /// A labels CSV (episode,class,note) to score the classification against.
+    /// both fitted on the labelled set shipped in data/reference/labels/. Circle: the shipped
+    /// rules without --labels; with --labels, forest (the default) or rules (the Gehring decision
+    /// list tuned on them) fitted on the labelled tracks.
+    #[arg(long)]
+    method: Option<Method>,
+    /// A labels CSV (episode,class,note) to score the classification against. Circle: hand
+    /// labels of tracks (episode, a tag column, an animal column; any vocabulary) to fit a
+    /// classifier on, which then calls every track (docs/animal_tracks.md).
     #[arg(long)]
     labels: Option<PathBuf>,
     /// Also write every episode's trajectory features (one column each) to this Parquet file.
     #[arg(long)]
     features: Option<PathBuf>,
     /// square (the simulated maze) or circle (animal tracks: columns episode, t, x, y; needs
-    /// --center, --radius and --platform; classes of Garthe et al. / Rtrack mapped onto the
-    /// paper's, docs/animal_tracks.md).
+    /// --center, --radius and --platform; classes of Garthe et al. / Rtrack, or Gehring et al.,
+    /// mapped onto the paper's, docs/animal_tracks.md).
     #[arg(long, default_value = "square", value_parser = ["square", "circle"])]
     arena: String,
-    /// Pool centre `X,Y` (circle).
-    #[arg(long, value_parser = parse_floats::<2>, allow_hyphen_values = true)]
-    center: Option<[f64; 2]>,
-    /// Pool radius (circle).
-    #[arg(long)]
-    radius: Option<f64>,
-    /// Platform `X,Y,R` (circle).
-    #[arg(long, value_parser = parse_floats::<3>, allow_hyphen_values = true)]
-    platform: Option<[f64; 3]>,
-    /// Samples without a position, or with a time that is missing or does not rise (circle):
-    /// drop (leave them out, counted in a note), interpolate (fill gaps inside a track on the
-    /// straight line), or error (refuse the file).
-    #[arg(long, default_value = "drop")]
-    missing: mwm_pipe::analysis::trajectory::Missing,
-}
-
-/// `N` comma-separated numbers.
-fn parse_floats<const N: usize>(s: &str) -> Result<[f64; N], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("`{p}` is not a number"))
-        })
-        .collect::<Result<_, _>>()?;
-    v.try_into()
-        .map_err(|v: Vec<f64>| format!("expected {N} comma-separated numbers, got {}", v.len()))
+    #[command(flatten)]
+    pool: PoolArgs,
+    #[command(flatten)]
+    words: WordArgs,
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
     if args.arena != "circle" {
         return classify(args);
     }
-    let (Some(center), Some(radius), Some(platform)) = (args.center, args.radius, args.platform)
-    else {
-        anyhow::bail!("--arena circle needs --center X,Y, --radius R and --platform X,Y,R");
-    };
-    classify_animal(
+    animal::classify(
         &args.trajectories,
         args.out.as_deref(),
-        &PoolArgs {
-            center,
-            radius,
-            platform,
-        },
-        args.missing,
+        args.features.as_deref(),
+        args.labels.as_deref(),
+        args.method,
+        &args.pool,
+        &args.words,
     )
 }
 
@@ -101,6 +75,7 @@ fn classify(args: Args) -> Result<ExitCode> {
         features: features_out,
         ..
     } = args;
+    let method = method.unwrap_or(Method::Forest);
     let (trajectories, out) = (trajectories.as_path(), out.as_deref());
     let (labels_csv, features_out) = (labels_csv.as_deref(), features_out.as_deref());
     let inputs: Vec<(&str, &Path)> = std::iter::once(("--trajectories", trajectories))
@@ -192,111 +167,4 @@ fn shipped_model(method: Method) -> Result<Model> {
         &set.labels,
         &ForestParams::default(),
     )?)
-}
-
-/// The round pool of `--arena circle`.
-struct PoolArgs {
-    center: [f64; 2],
-    radius: f64,
-    platform: [f64; 3],
-}
-
-/// `tool classify --arena circle`: animal tracks (episode, t, x, y, optionally time) into the
-/// animal-research vocabulary, mapped onto the paper's classes (docs/animal_tracks.md). Missing
-/// samples are handled by `missing` and counted in a note and in the output's metadata; a track
-/// left with fewer than 2 samples is `unknown`.
-fn classify_animal(
-    trajectories: &Path,
-    out: Option<&Path>,
-    pool: &PoolArgs,
-    missing: Missing,
-) -> Result<ExitCode> {
-    refuse_overwrites(
-        &[("--trajectories", trajectories)],
-        &out.map(|o| ("--out", o)).into_iter().collect::<Vec<_>>(),
-    )?;
-    let origin = trajectories.display().to_string();
-    let table = Table::read_parquet(trajectories)?;
-    let [px, py, pr] = pool.platform;
-    let pool = Pool::new(pool.center, pool.radius, [px, py], pr)
-        .context("--center/--radius/--platform")?;
-    // A position beyond twice the radius from the centre is not the animal in the pool.
-    let reach = Reach {
-        centre: pool.center(),
-        max: 2.0 * pool.radius(),
-    };
-    let (tracks, repairs) = read_tracks(&table, &origin, missing, Some(reach))?;
-    let mut cols = (vec![], vec![], vec![], vec![], vec![]);
-    let mut too_short = Vec::new();
-    for track in &tracks {
-        let poses: Vec<[f64; 2]> = track
-            .x
-            .iter()
-            .zip(&track.y)
-            .map(|(&x, &y)| [x, y])
-            .collect();
-        let (class, spatial, confidence, strategy) = if poses.len() < 2 {
-            too_short.push(track.episode.to_string());
-            let u = AnimalStrategy::Unknown;
-            (u.paper_class(), u.is_spatial(), 0.0, u.name())
-        } else {
-            let l = classify_timed_track(&pool, &poses, track.time.as_deref())
-                .with_context(|| format!("{origin}: episode {}", track.episode))?;
-            (l.paper_class, l.spatial, l.confidence, l.strategy.name())
-        };
-        cols.0.push(track.episode);
-        cols.1.push(class.to_string());
-        cols.2.push(spatial);
-        cols.3.push(confidence);
-        cols.4.push(strategy.to_string());
-    }
-    let n = cols.0.len();
-    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-    for s in &cols.4 {
-        *counts.entry(s.clone()).or_default() += 1;
-    }
-    let policy = missing.name();
-    if let Some(out) = out {
-        Table::new("strategies")
-            .with("episode", Column::I64(cols.0))
-            .with("class", Column::Str(cols.1))
-            .with("spatial", Column::Bool(cols.2))
-            .with("confidence", Column::F64(cols.3))
-            .with("animal_strategy", Column::Str(cols.4))
-            .with_meta("arena", "circle")
-            .with_meta("missing.policy", policy)
-            .with_meta("missing.dropped", repairs.dropped.to_string())
-            .with_meta("missing.interpolated", repairs.interpolated.to_string())
-            .with_meta("missing.untimed", repairs.untimed.to_string())
-            .with_meta("missing.outside", repairs.outside.to_string())
-            .with_meta("missing.tracks", repairs.tracks.to_string())
-            .write_parquet(out)?;
-    }
-    if repairs != Repairs::default() {
-        eprintln!(
-            "note: {origin}: --missing {policy}: {} samples without a position dropped, {} \
-             interpolated, {} with a missing or repeated time dropped, in {} of {n} tracks{}",
-            repairs.dropped,
-            repairs.interpolated,
-            repairs.untimed,
-            repairs.tracks,
-            if repairs.outside > 0 {
-                format!(
-                    " ({} of them lay beyond twice the radius from the pool centre)",
-                    repairs.outside
-                )
-            } else {
-                String::new()
-            }
-        );
-    }
-    if !too_short.is_empty() {
-        eprintln!(
-            "note: {origin}: fewer than 2 samples left in episode(s) {}: called unknown",
-            too_short.join(", ")
-        );
-    }
-    let summary: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
-    println!("{n} tracks: {}", summary.join(", "));
-    Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! labelling samples and strategy classification of trajectory tables; scores of activation
 //! tables. One module per command, beside its arguments.
 
+mod animal;
 mod classify;
 mod label_merge;
 mod label_sheets;

@@ -1,5 +1,6 @@
 //! `mwm-pipe tool strategy-eval`.
 
+use super::animal::{self, PoolArgs, WordArgs};
 use anyhow::Result;
 use mwm_pipe::analysis::classify::{Confusion, LabelledSet};
 use mwm_pipe::analysis::forest::ForestParams;
@@ -10,12 +11,25 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Fit each strategy classifier on the labelled set's training part and score it on the
-/// held-out third: 5-class and spatial accuracy, confusion matrix.
+/// held-out third: 5-class and spatial accuracy, confusion matrix. With --arena circle: animal
+/// tracks and their hand labels, leave-one-animal-out.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A labelled set folder (episodes.parquet, labels.csv); default: the shipped one.
+    /// A labelled set folder (episodes.parquet, labels.csv); default: the shipped one. Circle: a
+    /// labels CSV of the --trajectories' tracks (episode, a tag column, an animal column).
     #[arg(long)]
     labels: Option<PathBuf>,
+    /// square (the labelled agent episodes) or circle (animal tracks: --trajectories, --labels,
+    /// the pool; docs/animal_tracks.md).
+    #[arg(long, default_value = "square", value_parser = ["square", "circle"])]
+    arena: String,
+    /// Animal tracks (circle): columns episode, t, x, y, optionally time.
+    #[arg(long)]
+    trajectories: Option<PathBuf>,
+    #[command(flatten)]
+    pool: PoolArgs,
+    #[command(flatten)]
+    words: WordArgs,
     /// List the held-out episodes each method gets wrong.
     #[arg(long)]
     errors: bool,
@@ -31,11 +45,28 @@ pub struct Args {
 /// `tool strategy-eval`: each method scored on episodes it was not fitted on — the held-out third
 /// of the hash split (`group` None), or leave-one-group-out folds over agents or conditions.
 pub fn run(args: Args) -> Result<ExitCode> {
+    if args.arena == "circle" {
+        let (Some(trajectories), Some(labels)) = (&args.trajectories, &args.labels) else {
+            anyhow::bail!(
+                "--arena circle needs --trajectories TRACKS.parquet and --labels LABELS.csv (and \
+                 --center, --radius, --platform)"
+            );
+        };
+        return animal::evaluate(
+            trajectories,
+            labels,
+            &args.pool,
+            &args.words,
+            args.errors,
+            args.json,
+        );
+    }
     let Args {
         labels,
         errors,
         group,
         json,
+        ..
     } = args;
     let group = match group.as_str() {
         "agent" => Some(Grouping::Agent),
