@@ -1194,6 +1194,8 @@ fn a_forest_fitted_on_other_animals_calls_a_new_animals_tracks_in_the_labs_words
         2,
     )
     .unwrap();
+    assert!(calls.rules.is_empty(), "the forest tunes no rules");
+    let calls = calls.calls;
     let s = score(&labels.rows, &calls, &labels.vocabulary);
     // 120 tracks: 6 straight and 6 wall tracks carry two tags.
     assert_eq!(s.strategy.total(), 108);
@@ -1212,7 +1214,7 @@ fn a_forest_fitted_on_other_animals_calls_a_new_animals_tracks_in_the_labs_words
         1,
     )
     .unwrap();
-    assert_eq!(calls, again);
+    assert_eq!(calls, again.calls);
     // One animal cannot be held out against the others.
     let one: Vec<TrackLabel> = labels
         .rows
@@ -1267,18 +1269,72 @@ fn tuning_the_gehring_rules_on_labelled_tracks_does_not_lose_accuracy() {
         accuracy(&start)
     );
     assert!(accuracy(&tuned) >= 0.9, "{}", accuracy(&tuned));
-    // Leave-animals-out tuning calls every track.
-    let calls = leave_animals_out(
-        &rows,
-        &labels.rows,
-        v,
-        Learner::GehringRules,
-        &ForestParams::default(),
-        2,
-    )
-    .unwrap();
-    assert!(calls.iter().all(Option::is_some));
-    assert!(score(&labels.rows, &calls, v).strategy.accuracy() >= 0.85);
+    // Leave-animals-out tuning calls every track, and gives one tuned list per animal held out,
+    // the same on one thread as on two.
+    let folds = |threads| {
+        leave_animals_out(
+            &rows,
+            &labels.rows,
+            v,
+            Learner::GehringRules,
+            &ForestParams::default(),
+            threads,
+        )
+        .unwrap()
+    };
+    let cv = folds(2);
+    assert!(cv.calls.iter().all(Option::is_some));
+    assert!(score(&labels.rows, &cv.calls, v).strategy.accuracy() >= 0.85);
+    let animals: std::collections::BTreeSet<_> =
+        labels.rows.iter().map(|l| l.animal.clone()).collect();
+    assert_eq!(cv.rules.len(), animals.len());
+    assert_eq!(cv, folds(1));
+    // The thresholds the folds choose: each the median of the folds' own.
+    let chosen = RuleList::median(&cv.rules).unwrap();
+    for (r, (code, conditions)) in chosen.rules.iter().enumerate() {
+        for (c, condition) in conditions.iter().enumerate() {
+            let mut t: Vec<f64> = cv.rules.iter().map(|l| l.rules[r].1[c].threshold).collect();
+            t.sort_by(f64::total_cmp);
+            let (below, above) = (
+                t.iter().filter(|&&x| x < condition.threshold).count(),
+                t.iter().filter(|&&x| x > condition.threshold).count(),
+            );
+            assert!(
+                below <= t.len() / 2 && above <= t.len() / 2,
+                "{code} {}: {} is no median of {t:?}",
+                condition.feature,
+                condition.threshold
+            );
+        }
+    }
+    assert!(accuracy(&chosen) >= 0.85, "{}", accuracy(&chosen));
+}
+
+#[test]
+fn the_median_of_rule_lists_is_taken_threshold_by_threshold() {
+    let shifted = |d: f64| {
+        let mut l = RuleList::gehring_start();
+        for (_, conditions) in &mut l.rules {
+            for c in conditions {
+                c.threshold += d;
+            }
+        }
+        l
+    };
+    // Odd count: the middle list; even count: halfway between the middle two.
+    assert_eq!(
+        RuleList::median(&[shifted(0.3), shifted(-0.1), shifted(0.1)]),
+        Some(shifted(0.1))
+    );
+    let even = RuleList::median(&[shifted(0.0), shifted(0.2)]).unwrap();
+    let df_efficiency = even.rules[0].1[1];
+    assert_eq!(df_efficiency.feature, "path_efficiency");
+    assert!((df_efficiency.threshold - 0.8).abs() < 1e-12);
+    assert_eq!(RuleList::median(&[]), None);
+    // Lists of different rules have no threshold-by-threshold median.
+    let mut other = RuleList::gehring_start();
+    other.rules.pop();
+    assert_eq!(RuleList::median(&[RuleList::gehring_start(), other]), None);
 }
 
 fn lab_files(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
@@ -1500,7 +1556,7 @@ fn the_gehring_rules_name_track_features_and_gehring_words() {
     }
     assert!(RuleList::gehring()
         .to_string()
-        .starts_with("DF if success ≥ 0.500, path_efficiency ≥ 0.466"));
+        .starts_with("DF if success ≥ 0.500, path_efficiency ≥ 0.448"));
     // The long names and any case name the same class; a wrong word names none.
     assert_eq!(v.index("direct finding"), v.index("df"));
     assert_eq!(v.index("Self-Orienting"), Some(4));

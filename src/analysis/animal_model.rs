@@ -493,13 +493,15 @@ impl Matrix {
             .max()
             .unwrap_or(0)
             .max(6);
-        let mut s = format!("  {:>w$} |", "truth \\ →");
+        let corner = "truth \\ →";
+        let lw = w.max(corner.chars().count());
+        let mut s = format!("  {corner:>lw$} |");
         for &c in &used {
             s.push_str(&format!(" {:>w$}", self.classes[c]));
         }
         s.push_str(&format!(" | {:>8}\n", "recall"));
         for &t in used.iter().filter(|&&t| self.recall(t).1 > 0) {
-            s.push_str(&format!("  {:>w$} |", self.classes[t]));
+            s.push_str(&format!("  {:>lw$} |", self.classes[t]));
             for &p in &used {
                 s.push_str(&format!(" {:>w$}", self.counts[t][p]));
             }
@@ -658,12 +660,13 @@ impl RuleList {
         }
     }
 
-    /// The shipped Gehring rules: [`RuleList::gehring_start`] tuned ([`RuleList::tune`]) on all 444
-    /// labelled tracks of Gehring et al.'s sets 1 and 2 (37 rats; platform counted within 9 cm),
-    /// rounded to 3 decimals; the self-orienting rule's approach efficiency was tuned to 0, no
-    /// condition, and is left out. Their leave-rats-out accuracy, tuning within each fold from the
-    /// start, is in docs/animal_tracks.md; on those 444 tracks these thresholds are a fit, not a
-    /// test.
+    /// The shipped Gehring rules, their thresholds chosen by leave-one-rat-out cross-validation on
+    /// the 444 labelled tracks of Gehring et al.'s sets 1 and 2 (37 rats; platform counted within
+    /// 9 cm): each fold tunes [`RuleList::gehring_start`] ([`RuleList::tune`]) on 36 rats, and each
+    /// threshold here is the median over the 37 folds ([`RuleList::median`]), rounded to 3
+    /// decimals. The self-orienting rule's approach efficiency came out 0, a condition every track
+    /// meets, and is left out. The leave-rats-out accuracy of this procedure is in
+    /// docs/animal_tracks.md; on those 444 tracks these thresholds are not a test.
     pub fn gehring() -> RuleList {
         RuleList {
             rules: vec![
@@ -671,21 +674,21 @@ impl RuleList {
                     "DF",
                     vec![
                         at_least("success", 0.5),
-                        at_least("path_efficiency", 0.466),
-                        at_least("corridor_fraction", 0.450),
+                        at_least("path_efficiency", 0.448),
+                        at_least("corridor_fraction", 0.431),
                     ],
                 ),
                 (
                     "SO",
-                    vec![at_least("success", 0.5), at_most("path_length", 5.679)],
+                    vec![at_least("success", 0.5), at_most("path_length", 5.879)],
                 ),
-                ("ST", vec![at_most("mean_dist_platform", 0.682)]),
+                ("ST", vec![at_most("mean_dist_platform", 0.637)]),
                 ("TT", vec![at_least("wall_fraction", 0.727)]),
                 (
                     "SC",
                     vec![
-                        at_most("mean_dist_center", 0.697),
-                        at_most("coverage", 0.525),
+                        at_most("mean_dist_center", 0.643),
+                        at_most("coverage", 0.700),
                     ],
                 ),
             ],
@@ -702,6 +705,43 @@ impl RuleList {
             .find(|(_, conditions)| conditions.iter().all(|c| c.holds(row)))
             .map_or(self.otherwise, |(code, _)| code);
         vocabulary.index(code)
+    }
+
+    /// Every threshold the median of that threshold over `lists` (lists of the same rules and
+    /// conditions, such as each cross-validation fold's [`RuleList::tune`] from one start): the
+    /// thresholds chosen by the folds rather than by one fit on every track. `None` for no lists
+    /// or lists of different shapes.
+    pub fn median(lists: &[RuleList]) -> Option<RuleList> {
+        let first = lists.first()?;
+        let same_shape = |l: &RuleList| {
+            l.otherwise == first.otherwise
+                && l.rules.len() == first.rules.len()
+                && l.rules.iter().zip(&first.rules).all(|((a, ca), (b, cb))| {
+                    a == b
+                        && ca.len() == cb.len()
+                        && ca
+                            .iter()
+                            .zip(cb)
+                            .all(|(x, y)| x.feature == y.feature && x.bound == y.bound)
+                })
+        };
+        if !lists.iter().all(same_shape) {
+            return None;
+        }
+        let mut out = first.clone();
+        for (r, (_, conditions)) in out.rules.iter_mut().enumerate() {
+            for (c, condition) in conditions.iter_mut().enumerate() {
+                let mut v: Vec<f64> = lists.iter().map(|l| l.rules[r].1[c].threshold).collect();
+                v.sort_by(f64::total_cmp);
+                let m = v.len() / 2;
+                condition.threshold = if v.len() % 2 == 1 {
+                    v[m]
+                } else {
+                    (v[m - 1] + v[m]) / 2.0
+                };
+            }
+        }
+        Some(out)
     }
 
     /// The classes this list can name, all of which must be in `vocabulary` to tune or apply it.
@@ -772,7 +812,7 @@ impl RuleList {
 }
 
 impl std::fmt::Display for RuleList {
-    /// `DF if success ≥ 0.5, path_efficiency ≥ 0.466; …; else IC`.
+    /// `DF if success ≥ 0.500, path_efficiency ≥ 0.448; …; else IC`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         for (code, conditions) in &self.rules {
             let c: Vec<String> = conditions
@@ -858,9 +898,19 @@ pub enum CrossValidationError {
     Forest(#[from] ForestError),
 }
 
+/// What a leave-animals-out cross-validation gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Folds {
+    /// The call of every track (`None`: a class outside the vocabulary), in the order of the
+    /// labels, each by the model of the fold that held its animal out.
+    pub calls: Vec<Option<usize>>,
+    /// [`Learner::GehringRules`]: each fold's tuned list, one per animal held out (animals sorted
+    /// by name); empty for the forest.
+    pub rules: Vec<RuleList>,
+}
+
 /// Leave-one-animal-out: for each animal (sorted by name), `learner` fitted on every other
-/// animal's tracks calls that animal's; returns the call of every track (`None`: a class outside
-/// `vocabulary`) in the order of `labels`. Folds run on up to `threads` threads; the result does
+/// animal's tracks calls that animal's. Folds run on up to `threads` threads; the result does
 /// not depend on how many.
 pub fn leave_animals_out(
     rows: &[Row],
@@ -869,7 +919,7 @@ pub fn leave_animals_out(
     learner: Learner,
     params: &ForestParams,
     threads: usize,
-) -> Result<Vec<Option<usize>>, CrossValidationError> {
+) -> Result<Folds, CrossValidationError> {
     let animals: Vec<&str> = labels
         .iter()
         .map(|l| l.animal.as_deref().ok_or(CrossValidationError::NoAnimals))
@@ -892,7 +942,8 @@ pub fn leave_animals_out(
             ));
         }
     }
-    let fold = |animal: &str| -> Result<Vec<(usize, Option<usize>)>, ForestError> {
+    type FoldResult = Result<(Vec<(usize, Option<usize>)>, Option<RuleList>), ForestError>;
+    let fold = |animal: &str| -> FoldResult {
         let (mut fit_rows, mut fit_labels) = (Vec::new(), Vec::new());
         let mut held = Vec::new();
         for (k, a) in animals.iter().enumerate() {
@@ -904,24 +955,30 @@ pub fn leave_animals_out(
             }
         }
         let held_rows: Vec<Row> = held.iter().map(|&k| rows[k]).collect();
-        let calls: Vec<Option<usize>> = match learner {
-            Learner::Forest => TrackForest::fit(&fit_rows, &fit_labels, vocabulary, params)?
-                .predict(&held_rows)
-                .into_iter()
-                .map(|(c, _)| Some(c))
-                .collect(),
+        let (calls, rules): (Vec<Option<usize>>, _) = match learner {
+            Learner::Forest => (
+                TrackForest::fit(&fit_rows, &fit_labels, vocabulary, params)?
+                    .predict(&held_rows)
+                    .into_iter()
+                    .map(|(c, _)| Some(c))
+                    .collect(),
+                None,
+            ),
             Learner::GehringRules => {
                 let rules = RuleList::gehring_start().tune(&fit_rows, &fit_labels, vocabulary);
-                held_rows
-                    .iter()
-                    .map(|r| rules.classify(r, vocabulary))
-                    .collect()
+                (
+                    held_rows
+                        .iter()
+                        .map(|r| rules.classify(r, vocabulary))
+                        .collect(),
+                    Some(rules),
+                )
             }
         };
-        Ok(held.into_iter().zip(calls).collect())
+        Ok((held.into_iter().zip(calls).collect(), rules))
     };
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<Result<Vec<(usize, Option<usize>)>, ForestError>> = std::thread::scope(|s| {
+    let results: Vec<(usize, FoldResult)> = std::thread::scope(|s| {
         let workers: Vec<_> = (0..threads.clamp(1, distinct.len()))
             .map(|_| {
                 s.spawn(|| {
@@ -931,7 +988,7 @@ pub fn leave_animals_out(
                         let Some(animal) = distinct.get(j) else {
                             break mine;
                         };
-                        mine.push(fold(animal));
+                        mine.push((j, fold(animal)));
                     }
                 })
             })
@@ -942,10 +999,17 @@ pub fn leave_animals_out(
             .collect()
     });
     let mut calls = vec![None; labels.len()];
-    for r in results {
-        for (k, c) in r? {
+    let mut rules: Vec<(usize, RuleList)> = Vec::new();
+    for (j, r) in results {
+        let (held, list) = r?;
+        for (k, c) in held {
             calls[k] = c;
         }
+        rules.extend(list.map(|l| (j, l)));
     }
-    Ok(calls)
+    rules.sort_by_key(|(j, _)| *j);
+    Ok(Folds {
+        calls,
+        rules: rules.into_iter().map(|(_, l)| l).collect(),
+    })
 }

@@ -517,7 +517,8 @@ pub fn evaluate(
             scores,
         });
     };
-    let forest = leave_animals_out(&rows, &labels.rows, voc, Learner::Forest, &params, threads)?;
+    let forest =
+        leave_animals_out(&rows, &labels.rows, voc, Learner::Forest, &params, threads)?.calls;
     add(
         "forest",
         "fitted on the other animals' tracks".into(),
@@ -539,18 +540,21 @@ pub fn evaluate(
         add(
             "gehring-rules",
             "thresholds tuned on the other animals' tracks".into(),
-            tuned,
+            tuned.calls,
         );
-        let on_all = RuleList::gehring_start().tune(&rows, &labels.rows, voc);
-        eprintln!(
-            "note: the Gehring rules tuned on all {} labelled tracks (no test of them; the \
-             shipped list is this on Gehring et al.'s sets 1 and 2): {on_all}",
-            labels.rows.len()
-        );
+        if let Some(chosen) = RuleList::median(&tuned.rules) {
+            eprintln!(
+                "note: the Gehring rules chosen by the {} folds (each threshold the median of the \
+                 folds' tuned thresholds; the shipped list is this on Gehring et al.'s sets 1 and \
+                 2, rounded): {chosen}",
+                tuned.rules.len()
+            );
+        }
         let shipped = RuleList::gehring();
         add(
             "gehring-rules-shipped",
-            "as shipped (tuned on Gehring et al.'s sets 1 and 2: on those tracks a fit, not a test)"
+            "as shipped (the folds' median thresholds on Gehring et al.'s sets 1 and 2: on those \
+             tracks not a test, each fold saw all rats but one)"
                 .into(),
             rows.iter().map(|r| shipped.classify(r, voc)).collect(),
         );
