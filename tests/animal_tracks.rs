@@ -1491,6 +1491,68 @@ fn tool_classify_fits_on_a_labs_labels_and_writes_features() {
 }
 
 #[test]
+fn tool_strategy_eval_in_gehrings_words_scores_the_forest_and_every_rule_list() {
+    let dir = tempfile::tempdir().unwrap();
+    let (tracks, _) = lab_files(dir.path());
+    // The lab's four kinds in Gehring's words; the two-tag tracks keep a second tag.
+    let set: Vec<_> = lab_set()
+        .into_iter()
+        .map(|(e, t, a, tags)| {
+            let g = match tags {
+                "straight wall" => "DF TT",
+                t if t.starts_with("straight") => "DF",
+                t if t.starts_with("near") => "ST",
+                t if t.starts_with("wall") => "TT",
+                _ => "SC",
+            };
+            (e, t, a, g)
+        })
+        .collect();
+    let singles = set.iter().filter(|s| !s.3.contains(' ')).count();
+    let labels = dir.path().join("gehring.csv");
+    std::fs::write(&labels, lab_labels_csv(&set)).unwrap();
+    let mut args = vec![
+        "tool",
+        "strategy-eval",
+        "--trajectories",
+        tracks.to_str().unwrap(),
+        "--labels",
+        labels.to_str().unwrap(),
+        "--vocabulary",
+        "gehring",
+        "--json",
+    ];
+    args.extend(LAB_POOL);
+    let o = mwm(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("the Gehring rules chosen by the 6 folds"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let methods: Vec<&str> = v["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        methods,
+        [
+            "forest",
+            "gehring-rules",
+            "gehring-rules-start",
+            "gehring-rules-shipped",
+            "garthe-rules"
+        ]
+    );
+    for m in v["methods"].as_array().unwrap() {
+        assert_eq!(m["strategy"]["tracks"], singles, "{}", m["method"]);
+    }
+}
+
+#[test]
 fn tool_strategy_eval_scores_a_labs_labels_leave_animals_out() {
     let dir = tempfile::tempdir().unwrap();
     let (tracks, labels) = lab_files(dir.path());

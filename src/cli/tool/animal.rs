@@ -550,6 +550,12 @@ pub fn evaluate(
                 tuned.rules.len()
             );
         }
+        let start = RuleList::gehring_start();
+        add(
+            "gehring-rules-start",
+            "as reasoned from the words (the tuning's start; nothing fitted)".into(),
+            rows.iter().map(|r| start.classify(r, voc)).collect(),
+        );
         let shipped = RuleList::gehring();
         add(
             "gehring-rules-shipped",
