@@ -3,6 +3,7 @@
 //! labelled tracks; that forest's and the rules' leave-animals-out scores (docs/animal_tracks.md).
 
 use super::refuse_overwrites;
+use crate::cli::output::{output_file, written};
 use anyhow::{Context, Result};
 use mwm_pipe::analysis::animal::{
     classify_timed_track, AnimalLabel, AnimalStrategy, Pool, TrackFeatures,
@@ -271,16 +272,21 @@ pub fn classify(
         .chain(features_out.map(|f| ("--features", f)))
         .collect();
     refuse_overwrites(&inputs, &outputs)?;
+    // What is at each output path is checked before any input is read (src/cli/output.rs).
+    let out = out.map(|o| output_file("--out", o)).transpose()?;
+    let features_out = features_out
+        .map(|f| output_file("--features", f))
+        .transpose()?;
     let tracks = Tracks::read(trajectories, pool)?;
     let result = match labels_csv {
         Some(path) => learnt_calls(&tracks, path, method.unwrap_or(Method::Forest), words)?,
         None => shipped_calls(&tracks, method, words)?,
     };
-    if let Some(path) = out {
-        tracks.meta(result.table).write_parquet(path)?;
+    if let Some(path) = &out {
+        written(tracks.meta(result.table).write_parquet(path))?;
     }
-    if let Some(path) = features_out {
-        tracks.meta(features_table(&tracks)).write_parquet(path)?;
+    if let Some(path) = &features_out {
+        written(tracks.meta(features_table(&tracks)).write_parquet(path))?;
     }
     let summary: Vec<String> = result
         .counts

@@ -3,6 +3,7 @@
 
 use super::animal::{self, PoolArgs, WordArgs};
 use super::refuse_overwrites;
+use crate::cli::output::{output_file, written};
 use anyhow::Result;
 use mwm_pipe::analysis::classify::{confusion, LabelledSet};
 use mwm_pipe::analysis::forest::ForestParams;
@@ -115,7 +116,7 @@ fn classify(args: Args) -> Result<ExitCode> {
                 Column::F64(labelled.iter().map(|(f, _)| f.values()[k]).collect()),
             );
         }
-        t.write_parquet(path)?;
+        written(t.write_parquet(&output_file("--features", path)?))?;
     }
     if let Some(out) = out {
         let result = Table::new("strategies")
@@ -146,7 +147,7 @@ fn classify(args: Args) -> Result<ExitCode> {
                 Column::F64(labelled.iter().map(|(_, l)| l.confidence).collect()),
             )
             .with_meta("method", method.name());
-        result.write_parquet(out)?;
+        written(result.write_parquet(&output_file("--out", out)?))?;
         println!(
             "{} episodes classified into {}",
             episodes.len(),
