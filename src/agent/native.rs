@@ -258,8 +258,9 @@ trait Kernels: Copy {
     /// [`affine_t`] of several samples: rows of `x` (each `wt.len() / b.len()` long) into rows of
     /// `out` (each `b.len()` long).
     fn affine_rows(self, wt: &[f32], b: &[f32], x: &[f32], out: &mut [f32]);
-    /// See [`backward_dx`].
-    fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]);
+    /// [`backward_dx`] of several samples: row `k` of `dy` (each `w.len() / dy.len` long) into
+    /// row `k` of `dx`.
+    fn backward_dx(self, w: &[f32], dy: Rows, dx: &mut [f32]);
     /// See [`weight_grad`].
     fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]);
     /// [`tanh`] of every element, in place.
@@ -302,8 +303,11 @@ impl Kernels for Scalar {
     }
 
     #[inline(always)]
-    fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]) {
-        backward_dx(w, dy, dx);
+    fn backward_dx(self, w: &[f32], dy: Rows, dx: &mut [f32]) {
+        let n = w.len() / dy.len;
+        for (k, d) in dx.chunks_exact_mut(n).enumerate() {
+            backward_dx(w, dy.row(k), d);
+        }
     }
 
     #[inline(always)]
@@ -363,8 +367,16 @@ mod avx2 {
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
     const MAX_REGS: usize = 6;
 
-    /// The `x` and `dy` rows [`weight_grad`] works through at a time: half of a 32 KiB L1.
-    const CHUNK_BYTES: usize = 16 * 1024;
+    /// The samples [`affine_rows`] and [`backward_dx`] take to a register block (of two registers
+    /// of outputs each: 12 accumulators). A block reads its slice of the weights once for all of
+    /// them: at width 64 the GRU's 48 KB `W_hh` does not fit in L1 and a minibatch has 6 samples
+    /// to a time step, so blocks of 2 samples read it from L2 three times a step.
+    const GROUP: usize = 6;
+
+    /// The `x` and `dy` rows [`weight_grad`] works through at a time: at width 64 a column block's
+    /// share of them is at most ≈24 KiB, within a 32 KiB L1, and `dW` (48 KB for `W_hh`) goes
+    /// through L2 once every 64 samples or more.
+    const CHUNK_BYTES: usize = 64 * 1024;
 
     /// Proof that the running CPU has AVX2: only [`Avx2::detect`] makes one.
     #[derive(Debug, Clone, Copy)]
@@ -384,7 +396,7 @@ mod avx2 {
         }
 
         #[inline(always)]
-        fn backward_dx(self, w: &[f32], dy: &[f32], dx: &mut [f32]) {
+        fn backward_dx(self, w: &[f32], dy: Rows, dx: &mut [f32]) {
             // SAFETY: as above.
             unsafe { backward_dx(w, dy, dx) }
         }
@@ -437,6 +449,16 @@ mod avx2 {
         (left / 8).min(MAX_REGS)
     }
 
+    /// Whether rows `ks` of `dy` hold no zero (a NaN is no zero, as for the scalar code's
+    /// `!= 0.0`): then the kernels that skip zeros may add every product plainly. Without
+    /// short-circuits, so that it vectorises.
+    #[inline(always)]
+    fn no_zeros(dy: Rows, ks: impl Iterator<Item = usize>) -> bool {
+        ks.fold(true, |ok, k| {
+            dy.row(k).iter().fold(ok, |ok, &g| ok & (g != 0.0))
+        })
+    }
+
     /// [`super::affine_t`] of every row of `x`: outputs `o..o + 8R` of `G` samples at a time start
     /// from the bias and add `x_i · Wᵀ[i]` for `i = 0, 1, …` in registers (several samples, so
     /// that a narrow layer's additions are not one dependency chain); the last `m mod 8` outputs
@@ -449,15 +471,10 @@ mod avx2 {
         let (wt, x, out) = (&wt[..n * m], &x[..samples * n], &mut out[..samples * m]);
         let mut o = 0;
         while regs(m - o) > 0 {
-            match regs(m - o) {
-                1 => rows_blocks::<4, 1>(wt, b, x, out, o),
-                2 => rows_blocks::<4, 2>(wt, b, x, out, o),
-                3 => rows_blocks::<4, 3>(wt, b, x, out, o),
-                4 => rows_blocks::<3, 4>(wt, b, x, out, o),
-                5 => rows_blocks::<2, 5>(wt, b, x, out, o),
-                _ => rows_blocks::<2, MAX_REGS>(wt, b, x, out, o),
-            }
-            o += 8 * regs(m - o);
+            o += 8 * match regs(m - o) {
+                1 => rows_blocks::<1>(wt, b, x, out, o),
+                _ => rows_blocks::<2>(wt, b, x, out, o),
+            };
         }
         if o < m {
             let mut k = 0;
@@ -508,26 +525,33 @@ mod avx2 {
         }
     }
 
-    /// Outputs `o..o + 8R` of every sample of [`affine_rows`], `G` samples to a block and the
-    /// remainder one by one; the caller checked `o + 8R ≤ b.len()` and the lengths.
+    /// Outputs `o..o + 8R` of every sample of [`affine_rows`], [`GROUP`] samples to a block and
+    /// the remainder in one smaller block; returns `R`. The caller checked `o + 8R ≤ b.len()` and
+    /// the lengths.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn rows_blocks<const G: usize, const R: usize>(
+    unsafe fn rows_blocks<const R: usize>(
         wt: &[f32],
         b: &[f32],
         x: &[f32],
         out: &mut [f32],
         o: usize,
-    ) {
+    ) -> usize {
         let samples = out.len() / b.len();
         let mut k = 0;
-        while k + G <= samples {
-            rows_block::<G, R>(wt, b, x, out, o, k);
-            k += G;
+        while k + GROUP <= samples {
+            rows_block::<GROUP, R>(wt, b, x, out, o, k);
+            k += GROUP;
         }
-        for k in k..samples {
-            rows_block::<1, R>(wt, b, x, out, o, k);
+        match samples - k {
+            0 => {}
+            1 => rows_block::<1, R>(wt, b, x, out, o, k),
+            2 => rows_block::<2, R>(wt, b, x, out, o, k),
+            3 => rows_block::<3, R>(wt, b, x, out, o, k),
+            4 => rows_block::<4, R>(wt, b, x, out, o, k),
+            _ => rows_block::<5, R>(wt, b, x, out, o, k),
         }
+        R
     }
 
     /// Outputs `o..o + 8R` of samples `k..k + G` of [`affine_rows`].
@@ -571,57 +595,128 @@ mod avx2 {
         }
     }
 
-    /// [`super::backward_dx`]: each `dx` element receives `dy_o · W[o]` in order `o = 0, 1, …`
-    /// (skipping zeros), with blocks of `dx` held in registers across `o`.
+    /// [`super::backward_dx`] of every row of `dy`: each `dx` element receives `dy_o · W[o]` in
+    /// order `o = 0, 1, …` (skipping zeros), with blocks of `dx` of `G` samples held in registers
+    /// across `o`, so that a narrow layer's additions are not one dependency chain and each row of
+    /// `W` is loaded once for the `G` samples; columns past the last multiple of 8 one element at a
+    /// time, again in order `o`.
     #[target_feature(enable = "avx2")]
-    unsafe fn backward_dx(w: &[f32], dy: &[f32], dx: &mut [f32]) {
-        let n = dx.len();
-        let w = &w[..dy.len() * n];
+    unsafe fn backward_dx(w: &[f32], dy: Rows, dx: &mut [f32]) {
+        let n = w.len() / dy.len;
+        let samples = dx.len() / n;
+        let (w, dx) = (&w[..dy.len * n], &mut dx[..samples * n]);
+        let clean = no_zeros(dy, 0..samples);
         let mut j = 0;
         while regs(n - j) > 0 {
-            match regs(n - j) {
-                1 => dx_block::<1>(w, dy, dx, j),
-                2 => dx_block::<2>(w, dy, dx, j),
-                3 => dx_block::<3>(w, dy, dx, j),
-                4 => dx_block::<4>(w, dy, dx, j),
-                5 => dx_block::<5>(w, dy, dx, j),
-                _ => dx_block::<MAX_REGS>(w, dy, dx, j),
-            }
-            j += 8 * regs(n - j);
+            j += 8 * match regs(n - j) {
+                1 => dx_blocks::<1>(w, dy, dx, j, clean),
+                _ => dx_blocks::<2>(w, dy, dx, j, clean),
+            };
         }
-        for k in j..n {
-            for (o, &g) in dy.iter().enumerate() {
-                if g != 0.0 {
-                    dx[k] += g * w[o * n + k];
+        for (k, d) in dx.chunks_exact_mut(n).enumerate() {
+            let g = dy.row(k);
+            for c in j..n {
+                for (o, &go) in g.iter().enumerate() {
+                    if go != 0.0 {
+                        d[c] += go * w[o * n + c];
+                    }
                 }
             }
         }
     }
 
-    /// `dx[j..j + 8R] += Σ_o dy_o · W[o, j..j + 8R]`, added in order `o = 0, 1, …`, zeros skipped;
-    /// the caller checked `j + 8R ≤ dx.len()` and `w`'s length.
+    /// Columns `j..j + 8R` of every sample of [`backward_dx`], [`GROUP`] samples to a block and
+    /// the remainder in one smaller block; returns `R`. The caller checked `j + 8R ≤ n` and the
+    /// lengths.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn dx_block<const R: usize>(w: &[f32], dy: &[f32], dx: &mut [f32], j: usize) {
-        let n = dx.len();
-        let mut acc: [__m256; R] = [_mm256_set1_ps(0.0); R];
-        for (r, a) in acc.iter_mut().enumerate() {
-            *a = _mm256_loadu_ps(dx[j + 8 * r..j + 8 * r + 8].as_ptr());
+    unsafe fn dx_blocks<const R: usize>(
+        w: &[f32],
+        dy: Rows,
+        dx: &mut [f32],
+        j: usize,
+        clean: bool,
+    ) -> usize {
+        let samples = dx.len() / (w.len() / dy.len);
+        let mut k = 0;
+        while k + GROUP <= samples {
+            dx_block::<GROUP, R>(w, dy, dx, j, k, clean);
+            k += GROUP;
         }
-        for (o, &g) in dy.iter().enumerate() {
-            if g != 0.0 {
-                let gv = _mm256_set1_ps(g);
-                let row = &w[o * n + j..o * n + j + 8 * R];
-                for (r, a) in acc.iter_mut().enumerate() {
-                    *a = _mm256_add_ps(
-                        *a,
-                        _mm256_mul_ps(gv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
-                    );
+        match samples - k {
+            0 => {}
+            1 => dx_block::<1, R>(w, dy, dx, j, k, clean),
+            2 => dx_block::<2, R>(w, dy, dx, j, k, clean),
+            3 => dx_block::<3, R>(w, dy, dx, j, k, clean),
+            4 => dx_block::<4, R>(w, dy, dx, j, k, clean),
+            _ => dx_block::<5, R>(w, dy, dx, j, k, clean),
+        }
+        R
+    }
+
+    /// `dx_s[j..j + 8R] += Σ_o dy_s[o] · W[o, j..j + 8R]` for samples `s = k..k + G`, added in
+    /// order `o = 0, 1, …`, the sum left as it was where `dy_s[o]` is zero (a `-0.0` in `dx` stays
+    /// `-0.0`): where `clean` ([`no_zeros`] of all the call's `dy` rows, the common case) every
+    /// product is added plainly, otherwise through blends. One test per call, not per `o` or per
+    /// block: a branch per sample made the compiler keep the accumulators on the stack, and
+    /// scalar tests per block took a third of the kernel's time at width 64.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn dx_block<const G: usize, const R: usize>(
+        w: &[f32],
+        dy: Rows,
+        dx: &mut [f32],
+        j: usize,
+        k: usize,
+        clean: bool,
+    ) {
+        let n = w.len() / dy.len;
+        let mut acc = [[_mm256_setzero_ps(); R]; G];
+        for (g, a) in acc.iter_mut().enumerate() {
+            let src = &dx[(k + g) * n + j..(k + g) * n + j + 8 * R];
+            for (r, v) in a.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(src[8 * r..].as_ptr());
+            }
+        }
+        let mut rows: [&[f32]; G] = [&[]; G];
+        for (g, r) in rows.iter_mut().enumerate() {
+            *r = dy.row(k + g);
+        }
+        let zero = _mm256_setzero_ps();
+        let load_row = |o: usize| {
+            let mut wv = [zero; R];
+            for (r, v) in wv.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(w[o * n + j + 8 * r..o * n + j + 8 * r + 8].as_ptr());
+            }
+            wv
+        };
+        if clean {
+            for o in 0..dy.len {
+                let wv = load_row(o);
+                for (a, r) in acc.iter_mut().zip(&rows) {
+                    let gv = _mm256_set1_ps(r[o]);
+                    for (v, wr) in a.iter_mut().zip(&wv) {
+                        *v = _mm256_add_ps(*v, _mm256_mul_ps(gv, *wr));
+                    }
+                }
+            }
+        } else {
+            for o in 0..dy.len {
+                let wv = load_row(o);
+                for (a, r) in acc.iter_mut().zip(&rows) {
+                    let gv = _mm256_set1_ps(r[o]);
+                    let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
+                    for (v, wr) in a.iter_mut().zip(&wv) {
+                        *v = _mm256_blendv_ps(*v, _mm256_add_ps(*v, _mm256_mul_ps(gv, *wr)), keep);
+                    }
                 }
             }
         }
-        for (r, a) in acc.iter().enumerate() {
-            _mm256_storeu_ps(dx[j + 8 * r..j + 8 * r + 8].as_mut_ptr(), *a);
+        for (g, a) in acc.iter().enumerate() {
+            let dst = &mut dx[(k + g) * n + j..(k + g) * n + j + 8 * R];
+            for (r, v) in a.iter().enumerate() {
+                _mm256_storeu_ps(dst[8 * r..].as_mut_ptr(), *v);
+            }
         }
     }
 
@@ -640,10 +735,12 @@ mod avx2 {
         }
         let full = n - n % 8;
         // Samples a chunk at a time, every block over one chunk before the next, so that the
-        // chunk's `x` and `dy` rows (≈16 KiB) stay in L1 across the blocks; each element still
-        // receives its products in the order of `order`.
+        // blocks of one column range find the chunk's `x` columns and `dy` lines in L1 and `dW`
+        // is loaded and stored once a chunk; each element still receives its products in the
+        // order of `order`.
         let chunk = (CHUNK_BYTES / (4 * (n + dy.stride))).max(8);
         for order in order.chunks(chunk) {
+            let clean = no_zeros(dy, order.iter().copied());
             let mut j = 0;
             while j < full {
                 let cb = match (full - j) / 8 {
@@ -654,17 +751,17 @@ mod avx2 {
                 let mut o = 0;
                 while o + 8 / cb <= out {
                     match cb {
-                        1 => weight_block::<8, 1>(dy, x, order, dw, o, j),
-                        2 => weight_block::<4, 2>(dy, x, order, dw, o, j),
-                        _ => weight_block::<2, 4>(dy, x, order, dw, o, j),
+                        1 => weight_block::<8, 1>(dy, x, order, dw, o, j, clean),
+                        2 => weight_block::<4, 2>(dy, x, order, dw, o, j, clean),
+                        _ => weight_block::<2, 4>(dy, x, order, dw, o, j, clean),
                     }
                     o += 8 / cb;
                 }
                 for o in o..out {
                     match cb {
-                        1 => weight_block::<1, 1>(dy, x, order, dw, o, j),
-                        2 => weight_block::<1, 2>(dy, x, order, dw, o, j),
-                        _ => weight_block::<1, 4>(dy, x, order, dw, o, j),
+                        1 => weight_block::<1, 1>(dy, x, order, dw, o, j, clean),
+                        2 => weight_block::<1, 2>(dy, x, order, dw, o, j, clean),
+                        _ => weight_block::<1, 4>(dy, x, order, dw, o, j, clean),
                     }
                 }
                 j += 8 * cb;
@@ -685,10 +782,11 @@ mod avx2 {
     }
 
     /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
-    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero: a sample whose `RB`
-    /// values hold no zero (the common case) adds plainly, one that does goes through a blend
-    /// (zeros come with the data, e.g. a whole critic row when the value loss is clipped). The caller checked `o + RB ≤ dy.len`,
-    /// `j + 8·CB ≤ x.len` and `dw`'s length.
+    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero: where `clean`
+    /// ([`no_zeros`] of the chunk's `dy` rows, the common case) every product is added plainly;
+    /// otherwise a sample whose `RB` values hold no zero adds plainly and one that does goes
+    /// through a blend (zeros come with the data, e.g. a whole critic row when the value loss is
+    /// clipped). The caller checked `o + RB ≤ dy.len`, `j + 8·CB ≤ x.len` and `dw`'s length.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn weight_block<const RB: usize, const CB: usize>(
@@ -698,6 +796,7 @@ mod avx2 {
         dw: &mut [f32],
         o: usize,
         j: usize,
+        clean: bool,
     ) {
         let n = x.len;
         let zero = _mm256_setzero_ps();
@@ -708,26 +807,46 @@ mod avx2 {
                 *a = _mm256_loadu_ps(src[8 * c..].as_ptr());
             }
         }
-        for &s in order {
+        let load_x = |s: usize| {
             let xs = &x.row(s)[j..j + 8 * CB];
-            let gs = &dy.row(s)[o..o + RB];
             let mut xv = [zero; CB];
             for (c, v) in xv.iter_mut().enumerate() {
                 *v = _mm256_loadu_ps(xs[8 * c..].as_ptr());
             }
-            if gs.iter().all(|&g| g != 0.0) {
-                for (row, &g) in acc.iter_mut().zip(gs) {
+            xv
+        };
+        if clean {
+            for &s in order {
+                let xv = load_x(s);
+                for (row, &g) in acc.iter_mut().zip(&dy.row(s)[o..o + RB]) {
                     let gv = _mm256_set1_ps(g);
                     for (a, v) in row.iter_mut().zip(&xv) {
                         *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
                     }
                 }
-            } else {
-                for (row, &g) in acc.iter_mut().zip(gs) {
-                    let gv = _mm256_set1_ps(g);
-                    let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
-                    for (a, v) in row.iter_mut().zip(&xv) {
-                        *a = _mm256_blendv_ps(*a, _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)), keep);
+            }
+        } else {
+            for &s in order {
+                let xv = load_x(s);
+                let gs = &dy.row(s)[o..o + RB];
+                if gs.iter().all(|&g| g != 0.0) {
+                    for (row, &g) in acc.iter_mut().zip(gs) {
+                        let gv = _mm256_set1_ps(g);
+                        for (a, v) in row.iter_mut().zip(&xv) {
+                            *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
+                        }
+                    }
+                } else {
+                    for (row, &g) in acc.iter_mut().zip(gs) {
+                        let gv = _mm256_set1_ps(g);
+                        let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
+                        for (a, v) in row.iter_mut().zip(&xv) {
+                            *a = _mm256_blendv_ps(
+                                *a,
+                                _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)),
+                                keep,
+                            );
+                        }
                     }
                 }
             }
@@ -1382,12 +1501,13 @@ impl NativeNet {
         let mf = m as f32;
         let numeric = spec.numeric_heads().max(1) as f32;
         let mut losses = Losses::default();
-        let mut dh_next = vec![0.0f32; mb.envs * w];
-        let mut dh = vec![0.0f32; w];
+        let envs = mb.envs;
+        let mut dh_next = vec![0.0f32; envs * w];
+        let mut dh = vec![0.0f32; envs * w];
         let mut logp = vec![0.0f32; a];
         // `exp(logp)`, computed once for the entropy and its gradient.
         let mut probs = vec![0.0f32; a];
-        let mut dhp = vec![0.0f32; w];
+        let mut dhp = vec![0.0f32; envs * w];
         let o = self.off.clone();
         let ao = self.aux_outputs;
         cache.order.clear();
@@ -1397,8 +1517,11 @@ impl NativeNet {
                 .flat_map(|t| (0..mb.envs).map(move |b| t * mb.envs + b)),
         );
         for t in (0..mb.steps).rev() {
-            for b in 0..mb.envs {
-                let s = t * mb.envs + b;
+            // The loss terms and output gradients of step `t`'s samples one by one, then the
+            // backward pass layer by layer over all of them (independent within a step).
+            let s0 = t * envs;
+            for b in 0..envs {
+                let s = s0 + b;
                 let sl = s * w..(s + 1) * w;
                 let dlogits = &mut cache.d_logits[s * a..(s + 1) * a];
                 let daux = &mut cache.d_aux[s * ao..(s + 1) * ao];
@@ -1503,68 +1626,87 @@ impl NativeNet {
                     at += outs;
                 }
 
-                // Actor branch (input gradients only: the weight gradients follow the loop).
-                let d_a1 = &mut cache.d_a1[sl.clone()];
-                d_a1.iter_mut().for_each(|v| *v = 0.0);
-                let a1 = &cache.a1[sl.clone()];
-                let (pw, _) = o.policy;
-                kern.backward_dx(&p[pw..pw + a * w], dlogits, d_a1);
-                let mut at = 0;
-                for &(wo, _, outs, _) in &o.aux {
-                    kern.backward_dx(&p[wo..wo + outs * w], &daux[at..at + outs], d_a1);
-                    at += outs;
-                }
-                dh.iter_mut().for_each(|v| *v = 0.0);
-                let a0 = &cache.a0[sl.clone()];
-                tanh_backward(d_a1, a1);
-                let d_a0 = &mut cache.d_a0[sl.clone()];
-                d_a0.iter_mut().for_each(|v| *v = 0.0);
-                kern.backward_dx(&p[o.actor[1].0..o.actor[1].0 + w * w], d_a1, d_a0);
-                tanh_backward(d_a0, a0);
-                kern.backward_dx(&p[o.actor[0].0..o.actor[0].0 + w * w], d_a0, &mut dh);
-
-                // Critic branch.
+                // The value head's gradients, here because they are summed in sample order.
                 let c1 = &cache.c1[sl.clone()];
-                let c0 = &cache.c0[sl.clone()];
-                let d_c1 = &mut cache.d_c1[sl.clone()];
-                {
-                    let (vw, vb) = o.value;
-                    for k in 0..w {
-                        grad[vw + k] += dv * c1[k];
-                        d_c1[k] = dv * p[vw + k];
-                    }
-                    grad[vb] += dv;
+                let d_c1 = &mut cache.d_c1[sl];
+                let (vw, vb) = o.value;
+                for k in 0..w {
+                    grad[vw + k] += dv * c1[k];
+                    d_c1[k] = dv * p[vw + k];
                 }
-                tanh_backward(d_c1, c1);
-                let d_c0 = &mut cache.d_c0[sl.clone()];
-                d_c0.iter_mut().for_each(|v| *v = 0.0);
-                kern.backward_dx(&p[o.critic[1].0..o.critic[1].0 + w * w], d_c1, d_c0);
-                tanh_backward(d_c0, c0);
-                kern.backward_dx(&p[o.critic[0].0..o.critic[0].0 + w * w], d_c0, &mut dh);
+                grad[vb] += dv;
+            }
+            let rows = s0 * w..(s0 + envs) * w;
 
-                // GRU, with the gradient arriving from step t + 1.
-                let dn_from_next = &mut dh_next[b * w..(b + 1) * w];
-                for (d, n) in dh.iter_mut().zip(dn_from_next.iter()) {
-                    *d += n;
-                }
+            // Actor branch (input gradients only: the weight gradients follow the loop).
+            let d_a1 = &mut cache.d_a1[rows.clone()];
+            d_a1.fill(0.0);
+            let (pw, _) = o.policy;
+            let d_logits = Rows::dense(&cache.d_logits[s0 * a..(s0 + envs) * a], a);
+            kern.backward_dx(&p[pw..pw + a * w], d_logits, d_a1);
+            let mut at = 0;
+            for &(wo, _, outs, _) in &o.aux {
+                let d_aux = Rows {
+                    data: &cache.d_aux[s0 * ao..(s0 + envs) * ao],
+                    stride: ao,
+                    offset: at,
+                    len: outs,
+                };
+                kern.backward_dx(&p[wo..wo + outs * w], d_aux, d_a1);
+                at += outs;
+            }
+            tanh_backward(d_a1, &cache.a1[rows.clone()]);
+            let d_a0 = &mut cache.d_a0[rows.clone()];
+            d_a0.fill(0.0);
+            let (a1w, _) = o.actor[1];
+            kern.backward_dx(&p[a1w..a1w + w * w], Rows::dense(d_a1, w), d_a0);
+            tanh_backward(d_a0, &cache.a0[rows.clone()]);
+            dh.fill(0.0);
+            let (a0w, _) = o.actor[0];
+            kern.backward_dx(&p[a0w..a0w + w * w], Rows::dense(d_a0, w), &mut dh);
+
+            // Critic branch.
+            let d_c1 = &mut cache.d_c1[rows.clone()];
+            tanh_backward(d_c1, &cache.c1[rows.clone()]);
+            let d_c0 = &mut cache.d_c0[rows.clone()];
+            d_c0.fill(0.0);
+            let (c1w, _) = o.critic[1];
+            kern.backward_dx(&p[c1w..c1w + w * w], Rows::dense(d_c1, w), d_c0);
+            tanh_backward(d_c0, &cache.c0[rows.clone()]);
+            let (c0w, _) = o.critic[0];
+            kern.backward_dx(&p[c0w..c0w + w * w], Rows::dense(d_c0, w), &mut dh);
+
+            // GRU, with the gradient arriving from step t + 1.
+            for (d, n) in dh.iter_mut().zip(&dh_next) {
+                *d += n;
+            }
+            for b in 0..envs {
+                let (s, bl) = (s0 + b, b * w..(b + 1) * w);
+                let sl = s * w..(s + 1) * w;
                 let st = GruStep {
                     r: &cache.r[sl.clone()],
                     z: &cache.z[sl.clone()],
                     n: &cache.n[sl.clone()],
                     gh_n: &cache.gh_n[sl.clone()],
-                    h_prev: &cache.h_prev[sl.clone()],
+                    h_prev: &cache.h_prev[sl],
                 };
                 kern.gru_gates_backward(
                     st,
-                    &dh,
-                    &mut dhp,
+                    &dh[bl.clone()],
+                    &mut dhp[bl],
                     &mut cache.dgi[3 * s * w..3 * (s + 1) * w],
                     &mut cache.dgh[3 * s * w..3 * (s + 1) * w],
                 );
-                let dgh = &cache.dgh[3 * s * w..3 * (s + 1) * w];
-                kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, &mut dhp);
-                let mask = mb.masks[s];
-                for (d, v) in dn_from_next.iter_mut().zip(&dhp) {
+            }
+            let dgh = Rows::dense(&cache.dgh[3 * s0 * w..3 * (s0 + envs) * w], 3 * w);
+            kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, &mut dhp);
+            for (b, (d, v)) in dh_next
+                .chunks_exact_mut(w)
+                .zip(dhp.chunks_exact(w))
+                .enumerate()
+            {
+                let mask = mb.masks[s0 + b];
+                for (d, v) in d.iter_mut().zip(v) {
                     *d = v * mask;
                 }
             }
@@ -1828,8 +1970,9 @@ mod tests {
 
     /// The deferred weight-gradient kernel against the scalar reference where the backward pass
     /// alone would not reach: sizes with column and row tails, exact zeros in `dy` (skipped, so a
-    /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows and a sample order that is
-    /// not ascending.
+    /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows, a sample order that is
+    /// not ascending, and enough samples for several chunks, zeros in the first ones only (both
+    /// of a chunk's paths).
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn avx2_weight_grad_is_bit_identical_to_scalar() {
@@ -1847,31 +1990,89 @@ mod tests {
             (3, 64),
             (17, 72),
         ] {
-            let samples = 23;
-            let stride = out + 3;
-            let mut dy: Vec<f32> = (0..samples * stride)
-                .map(|_| uniform(&mut rng, 1.0))
-                .map(|v| if v.abs() < 0.3 { 0.0 } else { v })
-                .collect();
-            dy[stride + 2 + out / 2] = f32::NAN;
-            let x: Vec<f32> = (0..samples * n).map(|_| uniform(&mut rng, 2.0)).collect();
-            let dy_rows = Rows {
-                data: &dy,
-                stride,
-                offset: 2,
-                len: out,
-            };
-            let x_rows = Rows::dense(&x, n);
-            let order: Vec<usize> = (0..samples).map(|k| (k * 7) % samples).collect();
-            let mut dw: Vec<f32> = (0..out * n).map(|_| uniform(&mut rng, 1.0)).collect();
-            dw[0] = -0.0;
-            let mut db: Vec<f32> = (0..out).map(|_| uniform(&mut rng, 1.0)).collect();
-            let (mut dw_s, mut db_s) = (dw.clone(), db.clone());
-            Scalar.weight_grad(dy_rows, x_rows, &order, &mut dw_s, &mut db_s);
-            kern.weight_grad(dy_rows, x_rows, &order, &mut dw, &mut db);
-            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&dw_s), bits(&dw), "dW, {out} × {n}");
-            assert_eq!(bits(&db_s), bits(&db), "db, {out} × {n}");
+            for samples in [23, 701] {
+                let stride = out + 3;
+                let mut dy: Vec<f32> = (0..samples * stride)
+                    .map(|k| (k, uniform(&mut rng, 1.0)))
+                    .map(|(k, v)| {
+                        if k < 20 * stride && v.abs() < 0.3 {
+                            0.0
+                        } else {
+                            v
+                        }
+                    })
+                    .collect();
+                dy[stride + 2 + out / 2] = f32::NAN;
+                let x: Vec<f32> = (0..samples * n).map(|_| uniform(&mut rng, 2.0)).collect();
+                let dy_rows = Rows {
+                    data: &dy,
+                    stride,
+                    offset: 2,
+                    len: out,
+                };
+                let x_rows = Rows::dense(&x, n);
+                let order: Vec<usize> = (0..samples).map(|k| (k * 7) % samples).collect();
+                let mut dw: Vec<f32> = (0..out * n).map(|_| uniform(&mut rng, 1.0)).collect();
+                dw[0] = -0.0;
+                let mut db: Vec<f32> = (0..out).map(|_| uniform(&mut rng, 1.0)).collect();
+                let (mut dw_s, mut db_s) = (dw.clone(), db.clone());
+                Scalar.weight_grad(dy_rows, x_rows, &order, &mut dw_s, &mut db_s);
+                kern.weight_grad(dy_rows, x_rows, &order, &mut dw, &mut db);
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&dw_s), bits(&dw), "dW, {out} × {n}, {samples} samples");
+                assert_eq!(bits(&db_s), bits(&db), "db, {out} × {n}, {samples} samples");
+            }
+        }
+    }
+
+    /// The batched input-gradient kernel against the scalar reference where the backward pass
+    /// alone would not reach: widths with column tails, sample counts that leave a smaller last
+    /// register block, exact zeros in `dy` (skipped, so a `-0.0` already in `dx` stays `-0.0`), a
+    /// NaN in `dy`, rows free of zeros (the plain path) and strided rows.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_backward_dx_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut rng = crate::maze::rng::FastRng::new(13);
+        for (out, n) in [
+            (1, 8),
+            (4, 16),
+            (7, 12),
+            (48, 16),
+            (9, 40),
+            (192, 64),
+            (3, 72),
+        ] {
+            for samples in [1, 5, 6, 7, 13] {
+                for zeros in [false, true] {
+                    let stride = out + 3;
+                    let mut dy: Vec<f32> = (0..samples * stride)
+                        .map(|_| uniform(&mut rng, 1.0))
+                        .map(|v| if zeros && v.abs() < 0.3 { 0.0 } else { v })
+                        .collect();
+                    if zeros {
+                        dy[2 + out / 2] = f32::NAN;
+                    }
+                    let dy_rows = Rows {
+                        data: &dy,
+                        stride,
+                        offset: 2,
+                        len: out,
+                    };
+                    let w: Vec<f32> = (0..out * n).map(|_| uniform(&mut rng, 1.0)).collect();
+                    let mut dx: Vec<f32> =
+                        (0..samples * n).map(|_| uniform(&mut rng, 1.0)).collect();
+                    dx[0] = -0.0;
+                    let mut dx_s = dx.clone();
+                    Scalar.backward_dx(&w, dy_rows, &mut dx_s);
+                    kern.backward_dx(&w, dy_rows, &mut dx);
+                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&dx_s), bits(&dx), "dx, {out} × {n}, {samples} samples");
+                }
+            }
         }
     }
 
