@@ -574,16 +574,16 @@ mod avx2 {
                 *v = _mm256_loadu_ps(bias[8 * r..].as_ptr());
             }
         }
-        let xs = &x[k * n..(k + G) * n];
+        // Through pointers: slices here put bounds checks in the inner loop.
+        assert!((k + G) * n <= x.len() && n * m <= wt.len() && o + 8 * R <= m);
+        let xs = x.as_ptr().add(k * n);
         for i in 0..n {
-            let row = &wt[i * m + o..i * m + o + 8 * R];
+            // SAFETY: `i < n`, `g < G` and `8r + 8 ≤ 8R` keep both within the assert's bounds.
+            let row = wt.as_ptr().add(i * m + o);
             for (g, a) in acc.iter_mut().enumerate() {
-                let xv = _mm256_set1_ps(xs[g * n + i]);
+                let xv = _mm256_set1_ps(*xs.add(g * n + i));
                 for (r, v) in a.iter_mut().enumerate() {
-                    *v = _mm256_add_ps(
-                        *v,
-                        _mm256_mul_ps(xv, _mm256_loadu_ps(row[8 * r..].as_ptr())),
-                    );
+                    *v = _mm256_add_ps(*v, _mm256_mul_ps(xv, _mm256_loadu_ps(row.add(8 * r))));
                 }
             }
         }
@@ -678,15 +678,19 @@ mod avx2 {
                 *v = _mm256_loadu_ps(src[8 * r..].as_ptr());
             }
         }
-        let mut rows: [&[f32]; G] = [&[]; G];
+        // Through pointers: slices here put bounds checks in the inner loops.
+        let mut rows = [std::ptr::null(); G];
         for (g, r) in rows.iter_mut().enumerate() {
-            *r = dy.row(k + g);
+            *r = dy.row(k + g).as_ptr();
         }
+        assert!(dy.len * n <= w.len() && j + 8 * R <= n);
         let zero = _mm256_setzero_ps();
+        // SAFETY (both): `o < dy.len`, so row `o` of `W` and element `o` of each `dy` row lie
+        // within the checks above.
         let load_row = |o: usize| {
             let mut wv = [zero; R];
             for (r, v) in wv.iter_mut().enumerate() {
-                *v = _mm256_loadu_ps(w[o * n + j + 8 * r..o * n + j + 8 * r + 8].as_ptr());
+                *v = _mm256_loadu_ps(w.as_ptr().add(o * n + j + 8 * r));
             }
             wv
         };
@@ -694,7 +698,7 @@ mod avx2 {
             for o in 0..dy.len {
                 let wv = load_row(o);
                 for (a, r) in acc.iter_mut().zip(&rows) {
-                    let gv = _mm256_set1_ps(r[o]);
+                    let gv = _mm256_set1_ps(*r.add(o));
                     for (v, wr) in a.iter_mut().zip(&wv) {
                         *v = _mm256_add_ps(*v, _mm256_mul_ps(gv, *wr));
                     }
@@ -704,7 +708,7 @@ mod avx2 {
             for o in 0..dy.len {
                 let wv = load_row(o);
                 for (a, r) in acc.iter_mut().zip(&rows) {
-                    let gv = _mm256_set1_ps(r[o]);
+                    let gv = _mm256_set1_ps(*r.add(o));
                     let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
                     for (v, wr) in a.iter_mut().zip(&wv) {
                         *v = _mm256_blendv_ps(*v, _mm256_add_ps(*v, _mm256_mul_ps(gv, *wr)), keep);
@@ -733,38 +737,37 @@ mod avx2 {
                 *d += g;
             }
         }
+        // The loop above checked every sample's rows of `dy`; this does the same for `x`, so that
+        // the blocks may walk both through pointers.
+        if let Some(&last) = order.iter().max() {
+            assert!(last * x.stride + x.offset + x.len <= x.data.len());
+        }
         let full = n - n % 8;
         // Samples a chunk at a time, every block over one chunk before the next, so that the
         // blocks of one column range find the chunk's `x` columns and `dy` lines in L1 and `dW`
         // is loaded and stored once a chunk; each element still receives its products in the
-        // order of `order`.
+        // order of `order`. The chunk is a list of runs of consecutive samples (the backward
+        // pass's order is a time step's samples in turn), which the blocks follow by adding the
+        // rows' strides instead of looking each sample up.
         let chunk = (CHUNK_BYTES / (4 * (n + dy.stride))).max(8);
+        let mut runs = Vec::new();
         for order in order.chunks(chunk) {
+            runs.clear();
+            for &s in order {
+                match runs.last_mut() {
+                    Some((start, len)) if *start + *len == s => *len += 1,
+                    _ => runs.push((s, 1)),
+                }
+            }
             let clean = no_zeros(dy, order.iter().copied());
             let mut j = 0;
             while j < full {
-                let cb = match (full - j) / 8 {
-                    1 => 1,
-                    2 | 3 => 2,
-                    _ => 4,
+                j += match (full - j >= 16, clean) {
+                    (true, true) => weight_rows::<6, 2, true>(dy, x, &runs, dw, j),
+                    (true, false) => weight_rows::<6, 2, false>(dy, x, &runs, dw, j),
+                    (false, true) => weight_rows::<12, 1, true>(dy, x, &runs, dw, j),
+                    (false, false) => weight_rows::<12, 1, false>(dy, x, &runs, dw, j),
                 };
-                let mut o = 0;
-                while o + 8 / cb <= out {
-                    match cb {
-                        1 => weight_block::<8, 1>(dy, x, order, dw, o, j, clean),
-                        2 => weight_block::<4, 2>(dy, x, order, dw, o, j, clean),
-                        _ => weight_block::<2, 4>(dy, x, order, dw, o, j, clean),
-                    }
-                    o += 8 / cb;
-                }
-                for o in o..out {
-                    match cb {
-                        1 => weight_block::<1, 1>(dy, x, order, dw, o, j, clean),
-                        2 => weight_block::<1, 2>(dy, x, order, dw, o, j, clean),
-                        _ => weight_block::<1, 4>(dy, x, order, dw, o, j, clean),
-                    }
-                }
-                j += 8 * cb;
             }
         }
         for o in 0..out {
@@ -781,22 +784,57 @@ mod avx2 {
         }
     }
 
-    /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
-    /// for `s` in `order`, the sum left as it was where `dy_s[o]` is zero: where `clean`
-    /// ([`no_zeros`] of the chunk's `dy` rows, the common case) every product is added plainly;
-    /// otherwise a sample whose `RB` values hold no zero adds plainly and one that does goes
-    /// through a blend (zeros come with the data, e.g. a whole critic row when the value loss is
-    /// clipped). The caller checked `o + RB ≤ dy.len`, `j + 8·CB ≤ x.len` and `dw`'s length.
+    /// Columns `j..j + 8·CB` of every row of [`weight_grad`]: blocks of `RB` rows (12 accumulators:
+    /// each sample's `CB` loads of `x` and `RB` broadcasts of `dy` serve `12` multiplies and adds),
+    /// then the rows left in one smaller block (a 6-row block first if `RB` is 12); returns `8·CB`.
+    /// `CLEAN`: [`no_zeros`] of the chunk's `dy` rows, a constant so that the common case's loop
+    /// has no test per sample.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn weight_block<const RB: usize, const CB: usize>(
+    unsafe fn weight_rows<const RB: usize, const CB: usize, const CLEAN: bool>(
         dy: Rows,
         x: Rows,
-        order: &[usize],
+        runs: &[(usize, usize)],
+        dw: &mut [f32],
+        j: usize,
+    ) -> usize {
+        let out = dy.len;
+        let mut o = 0;
+        while o + RB <= out {
+            weight_block::<RB, CB, CLEAN>(dy, x, runs, dw, o, j);
+            o += RB;
+        }
+        if out - o >= 6 {
+            weight_block::<6, CB, CLEAN>(dy, x, runs, dw, o, j);
+            o += 6;
+        }
+        match out - o {
+            0 => {}
+            1 => weight_block::<1, CB, CLEAN>(dy, x, runs, dw, o, j),
+            2 => weight_block::<2, CB, CLEAN>(dy, x, runs, dw, o, j),
+            3 => weight_block::<3, CB, CLEAN>(dy, x, runs, dw, o, j),
+            4 => weight_block::<4, CB, CLEAN>(dy, x, runs, dw, o, j),
+            _ => weight_block::<5, CB, CLEAN>(dy, x, runs, dw, o, j),
+        }
+        8 * CB
+    }
+
+    /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
+    /// for the samples of `runs` (`(first, count)` each) in turn, the sum left as it was where
+    /// `dy_s[o]` is zero: where `CLEAN` (the common case) every product is added plainly;
+    /// otherwise a sample whose `RB` values hold no zero adds plainly and one that does goes
+    /// through a blend (zeros come with the data, e.g. a whole
+    /// critic row when the value loss is clipped). The caller checked `o + RB ≤ dy.len`,
+    /// `j + 8·CB ≤ x.len`, `dw`'s length and that every sample's rows lie within `dy` and `x`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn weight_block<const RB: usize, const CB: usize, const CLEAN: bool>(
+        dy: Rows,
+        x: Rows,
+        runs: &[(usize, usize)],
         dw: &mut [f32],
         o: usize,
         j: usize,
-        clean: bool,
     ) {
         let n = x.len;
         let zero = _mm256_setzero_ps();
@@ -807,37 +845,29 @@ mod avx2 {
                 *a = _mm256_loadu_ps(src[8 * c..].as_ptr());
             }
         }
-        let load_x = |s: usize| {
-            let xs = &x.row(s)[j..j + 8 * CB];
-            let mut xv = [zero; CB];
-            for (c, v) in xv.iter_mut().enumerate() {
-                *v = _mm256_loadu_ps(xs[8 * c..].as_ptr());
-            }
-            xv
-        };
-        if clean {
-            for &s in order {
-                let xv = load_x(s);
-                for (row, &g) in acc.iter_mut().zip(&dy.row(s)[o..o + RB]) {
-                    let gv = _mm256_set1_ps(g);
-                    for (a, v) in row.iter_mut().zip(&xv) {
-                        *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
-                    }
+        for &(first, count) in runs {
+            // SAFETY: samples `first..first + count` have rows within `x` and `dy` (checked by
+            // the caller), and the block's columns and rows lie within them.
+            let mut xp = x.data.as_ptr().add(first * x.stride + x.offset + j);
+            let mut gp = dy.data.as_ptr().add(first * dy.stride + dy.offset + o);
+            for _ in 0..count {
+                let mut xv = [zero; CB];
+                for (c, v) in xv.iter_mut().enumerate() {
+                    *v = _mm256_loadu_ps(xp.add(8 * c));
                 }
-            }
-        } else {
-            for &s in order {
-                let xv = load_x(s);
-                let gs = &dy.row(s)[o..o + RB];
-                if gs.iter().all(|&g| g != 0.0) {
-                    for (row, &g) in acc.iter_mut().zip(gs) {
+                let mut gs = [0.0f32; RB];
+                for (r, g) in gs.iter_mut().enumerate() {
+                    *g = *gp.add(r);
+                }
+                if CLEAN || gs.iter().all(|&g| g != 0.0) {
+                    for (row, &g) in acc.iter_mut().zip(&gs) {
                         let gv = _mm256_set1_ps(g);
                         for (a, v) in row.iter_mut().zip(&xv) {
                             *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
                         }
                     }
                 } else {
-                    for (row, &g) in acc.iter_mut().zip(gs) {
+                    for (row, &g) in acc.iter_mut().zip(&gs) {
                         let gv = _mm256_set1_ps(g);
                         let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
                         for (a, v) in row.iter_mut().zip(&xv) {
@@ -849,6 +879,8 @@ mod avx2 {
                         }
                     }
                 }
+                xp = xp.add(x.stride);
+                gp = gp.add(dy.stride);
             }
         }
         for (r, row) in acc.iter().enumerate() {
@@ -1971,8 +2003,9 @@ mod tests {
     /// The deferred weight-gradient kernel against the scalar reference where the backward pass
     /// alone would not reach: sizes with column and row tails, exact zeros in `dy` (skipped, so a
     /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows, a sample order that is
-    /// not ascending, and enough samples for several chunks, zeros in the first ones only (both
-    /// of a chunk's paths).
+    /// not ascending (scattered, or in runs of consecutive samples as the backward pass visits
+    /// them), row counts that leave every smaller last block of 6 and 12 rows, and enough samples
+    /// for several chunks, zeros in the first ones only (both of a chunk's paths).
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn avx2_weight_grad_is_bit_identical_to_scalar() {
@@ -1989,8 +2022,12 @@ mod tests {
             (9, 40),
             (3, 64),
             (17, 72),
+            (13, 24),
+            (23, 8),
+            (64, 64),
+            (192, 64),
         ] {
-            for samples in [23, 701] {
+            for (samples, runs) in [(23, false), (701, false), (701, true)] {
                 let stride = out + 3;
                 let mut dy: Vec<f32> = (0..samples * stride)
                     .map(|k| (k, uniform(&mut rng, 1.0)))
@@ -2011,7 +2048,16 @@ mod tests {
                     len: out,
                 };
                 let x_rows = Rows::dense(&x, n);
-                let order: Vec<usize> = (0..samples).map(|k| (k * 7) % samples).collect();
+                // Scattered, or the backward pass's order: time steps (of 7 samples here, the
+                // last one short) from the last, each step's samples ascending.
+                let order: Vec<usize> = if runs {
+                    (0..samples.div_ceil(7))
+                        .rev()
+                        .flat_map(|t| (7 * t..(7 * t + 7).min(samples)))
+                        .collect()
+                } else {
+                    (0..samples).map(|k| (k * 7) % samples).collect()
+                };
                 let mut dw: Vec<f32> = (0..out * n).map(|_| uniform(&mut rng, 1.0)).collect();
                 dw[0] = -0.0;
                 let mut db: Vec<f32> = (0..out).map(|_| uniform(&mut rng, 1.0)).collect();
