@@ -1177,11 +1177,13 @@ struct Cache {
     d_a0: Vec<f32>,
     d_c1: Vec<f32>,
     d_c0: Vec<f32>,
+    /// The gradient of `h` from both branches (without the part arriving through time).
+    dh: Vec<f32>,
     dgi: Vec<f32>,
     dgh: Vec<f32>,
     /// The samples in the order the backward pass visits them (`t` descending, then `b`).
     order: Vec<usize>,
-    /// Pre-activations `W_ih x + b_ih` and `W_hh h + b_hh` of one time step's samples.
+    /// Pre-activations `W_ih x + b_ih` of every sample and `W_hh h + b_hh` of one time step's.
     gi: Vec<f32>,
     gh: Vec<f32>,
 }
@@ -1205,11 +1207,12 @@ impl Cache {
             &mut self.d_a0,
             &mut self.d_c1,
             &mut self.d_c0,
+            &mut self.dh,
         ] {
             v.resize(m * h, 0.0);
         }
         self.dgi.resize(m * 3 * h, 0.0);
-        self.gi.resize(envs * 3 * h, 0.0);
+        self.gi.resize(m * 3 * h, 0.0);
         self.gh.resize(envs * 3 * h, 0.0);
         self.dgh.resize(m * 3 * h, 0.0);
         self.logits.resize(m * spec.actions, 0.0);
@@ -1259,10 +1262,15 @@ impl NativeNet {
         &self.layout
     }
 
-    /// One time step of `envs` samples, rows `s0..s0 + envs` of `cache` (whose `h_prev` rows the
-    /// caller set) with observations `x` (`envs × obs_dim`), from transposed weights `pt`: the GRU
-    /// (§C.1, PyTorch gate order r, z, n), both MLP branches, logits, values and, with `aux`, the
-    /// aux heads. Layer by layer over all the samples, which are independent within a step.
+    /// `steps` time steps of `envs` samples each (rows `t · envs + b` of `cache`), with
+    /// observations `x` (`steps · envs × obs_dim`) and hidden states `h0` (`envs × width`) before
+    /// the first, from transposed weights `pt`: the GRU (§C.1, PyTorch gate order r, z, n), both
+    /// MLP branches, logits, values and, with `aux`, the aux heads. With `masks` (`steps × envs`)
+    /// each sample's previous state is multiplied by its mask (the caller of `act` masked `h0`).
+    /// Only `W_hh` carries the recurrence: the input gates and the layers after the GRU run over
+    /// all the samples at once, so that their weights stay in L1 across the minibatch instead of
+    /// being evicted by `W_hh` (48 KB at width 64) every step; within a step, layer by layer over
+    /// its samples. Each sample's operations are the same whichever samples share a call.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn forward_rows<K: Kernels>(
@@ -1272,39 +1280,60 @@ impl NativeNet {
         p: &[f32],
         x: &[f32],
         cache: &mut Cache,
-        s0: usize,
-        envs: usize,
+        (steps, envs): (usize, usize),
+        h0: &[f32],
+        masks: Option<&[f32]>,
         aux: bool,
     ) {
         let (i, w, a) = (self.spec.obs_dim, self.spec.width, self.spec.actions);
         let o = &self.off;
-        let rows = s0 * w..(s0 + envs) * w;
-        let gates = 0..envs * 3 * w;
+        let m = steps * envs;
         kern.affine_rows(
             &pt[o.w_ih..o.w_ih + 3 * w * i],
             &pt[o.b_ih..o.b_ih + 3 * w],
-            x,
-            &mut cache.gi[gates.clone()],
+            &x[..m * i],
+            &mut cache.gi[..m * 3 * w],
         );
-        kern.affine_rows(
-            &pt[o.w_hh..o.w_hh + 3 * w * w],
-            &pt[o.b_hh..o.b_hh + 3 * w],
-            &cache.h_prev[rows.clone()],
-            &mut cache.gh[gates],
-        );
-        for s in s0..s0 + envs {
-            let (sl, gl) = (s * w..(s + 1) * w, (s - s0) * 3 * w..(s - s0 + 1) * 3 * w);
-            kern.gru_gates(
-                &cache.gi[gl.clone()],
-                &cache.gh[gl],
-                &cache.h_prev[sl.clone()],
-                &mut cache.r[sl.clone()],
-                &mut cache.z[sl.clone()],
-                &mut cache.n[sl.clone()],
-                &mut cache.gh_n[sl.clone()],
-                &mut cache.h[sl],
+        for t in 0..steps {
+            let s0 = t * envs;
+            for b in 0..envs {
+                let s = s0 + b;
+                let prev = if t == 0 {
+                    &h0[b * w..(b + 1) * w]
+                } else {
+                    &cache.h[(s - envs) * w..(s - envs + 1) * w]
+                };
+                let hp = &mut cache.h_prev[s * w..(s + 1) * w];
+                match masks {
+                    Some(masks) => {
+                        for (d, v) in hp.iter_mut().zip(prev) {
+                            *d = v * masks[s];
+                        }
+                    }
+                    None => hp.copy_from_slice(prev),
+                }
+            }
+            kern.affine_rows(
+                &pt[o.w_hh..o.w_hh + 3 * w * w],
+                &pt[o.b_hh..o.b_hh + 3 * w],
+                &cache.h_prev[s0 * w..(s0 + envs) * w],
+                &mut cache.gh[..envs * 3 * w],
             );
+            for s in s0..s0 + envs {
+                let (sl, gl) = (s * w..(s + 1) * w, (s - s0) * 3 * w..(s - s0 + 1) * 3 * w);
+                kern.gru_gates(
+                    &cache.gi[s * 3 * w..(s + 1) * 3 * w],
+                    &cache.gh[gl],
+                    &cache.h_prev[sl.clone()],
+                    &mut cache.r[sl.clone()],
+                    &mut cache.z[sl.clone()],
+                    &mut cache.n[sl.clone()],
+                    &mut cache.gh_n[sl.clone()],
+                    &mut cache.h[sl],
+                );
+            }
         }
+        let rows = 0..m * w;
         let layer = |(w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]| {
             kern.affine_rows(&pt[w_off..w_off + w * w], &pt[b_off..b_off + w], x, out);
             kern.tanh_all(out);
@@ -1334,15 +1363,15 @@ impl NativeNet {
             &pt[pw..pw + a * w],
             &pt[pb..pb + a],
             &cache.a1[rows],
-            &mut cache.logits[s0 * a..(s0 + envs) * a],
+            &mut cache.logits[..m * a],
         );
         let (vw, vb) = o.value;
-        for s in s0..s0 + envs {
+        for s in 0..m {
             cache.value[s] = dot(&p[vw..vw + w], &cache.c1[s * w..(s + 1) * w]) + p[vb];
         }
         if aux {
             let ao = self.aux_outputs;
-            for s in s0..s0 + envs {
+            for s in 0..m {
                 self.aux_forward(
                     kern,
                     pt,
@@ -1446,8 +1475,7 @@ impl NativeNet {
         self.transpose_into(p, &mut pt);
         let mut cache = std::mem::take(&mut self.act_cache);
         cache.resize(envs, envs, &self.spec, 0);
-        cache.h_prev.copy_from_slice(&h[..envs * w]);
-        self.forward_rows(kern, &pt, p, obs, &mut cache, 0, envs, false);
+        self.forward_rows(kern, &pt, p, obs, &mut cache, (1, envs), h, None, false);
         h[..envs * w].copy_from_slice(&cache.h);
         logits[..envs * a].copy_from_slice(&cache.logits);
         values.copy_from_slice(&cache.value);
@@ -1510,24 +1538,17 @@ impl NativeNet {
         // Forward through time (on transposed weights, see `affine_t`).
         let mut pt = std::mem::take(&mut self.pt);
         self.transpose_into(p, &mut pt);
-        for t in 0..mb.steps {
-            for b in 0..mb.envs {
-                let s = t * mb.envs + b;
-                let mask = mb.masks[s];
-                let hp = &mut cache.h_prev[s * w..(s + 1) * w];
-                let prev = if t == 0 {
-                    &mb.h0[b * w..(b + 1) * w]
-                } else {
-                    &cache.h[(s - mb.envs) * w..(s - mb.envs + 1) * w]
-                };
-                for (d, v) in hp.iter_mut().zip(prev) {
-                    *d = v * mask;
-                }
-            }
-            let s0 = t * mb.envs;
-            let x = &mb.obs[s0 * i..(s0 + mb.envs) * i];
-            self.forward_rows(kern, &pt, p, x, &mut cache, s0, mb.envs, true);
-        }
+        self.forward_rows(
+            kern,
+            &pt,
+            p,
+            mb.obs,
+            &mut cache,
+            (mb.steps, mb.envs),
+            mb.h0,
+            Some(mb.masks),
+            true,
+        );
 
         // Loss terms and output gradients, then backward through time.
         let mf = m as f32;
@@ -1548,9 +1569,9 @@ impl NativeNet {
                 .rev()
                 .flat_map(|t| (0..mb.envs).map(move |b| t * mb.envs + b)),
         );
+        // The loss terms and output gradients sample by sample, in the order of `order` (that of
+        // the sums over samples, the value head's gradients included).
         for t in (0..mb.steps).rev() {
-            // The loss terms and output gradients of step `t`'s samples one by one, then the
-            // backward pass layer by layer over all of them (independent within a step).
             let s0 = t * envs;
             for b in 0..envs {
                 let s = s0 + b;
@@ -1668,49 +1689,54 @@ impl NativeNet {
                 }
                 grad[vb] += dv;
             }
-            let rows = s0 * w..(s0 + envs) * w;
+        }
 
-            // Actor branch (input gradients only: the weight gradients follow the loop).
-            let d_a1 = &mut cache.d_a1[rows.clone()];
-            d_a1.fill(0.0);
-            let (pw, _) = o.policy;
-            let d_logits = Rows::dense(&cache.d_logits[s0 * a..(s0 + envs) * a], a);
-            kern.backward_dx(&p[pw..pw + a * w], d_logits, d_a1);
-            let mut at = 0;
-            for &(wo, _, outs, _) in &o.aux {
-                let d_aux = Rows {
-                    data: &cache.d_aux[s0 * ao..(s0 + envs) * ao],
-                    stride: ao,
-                    offset: at,
-                    len: outs,
-                };
-                kern.backward_dx(&p[wo..wo + outs * w], d_aux, d_a1);
-                at += outs;
-            }
-            tanh_backward(d_a1, &cache.a1[rows.clone()]);
-            let d_a0 = &mut cache.d_a0[rows.clone()];
-            d_a0.fill(0.0);
-            let (a1w, _) = o.actor[1];
-            kern.backward_dx(&p[a1w..a1w + w * w], Rows::dense(d_a1, w), d_a0);
-            tanh_backward(d_a0, &cache.a0[rows.clone()]);
-            dh.fill(0.0);
-            let (a0w, _) = o.actor[0];
-            kern.backward_dx(&p[a0w..a0w + w * w], Rows::dense(d_a0, w), &mut dh);
+        // Both branches' input gradients, layer by layer over all the samples at once (nothing
+        // flows back into them through time, so each sample's sums are as step by step; the
+        // weights stay in L1 as in the forward pass). The weight gradients follow the loop below.
+        let rows = 0..m * w;
+        let d_a1 = &mut cache.d_a1[rows.clone()];
+        d_a1.fill(0.0);
+        let (pw, _) = o.policy;
+        let d_logits = Rows::dense(&cache.d_logits[..m * a], a);
+        kern.backward_dx(&p[pw..pw + a * w], d_logits, d_a1);
+        let mut at = 0;
+        for &(wo, _, outs, _) in &o.aux {
+            let d_aux = Rows {
+                data: &cache.d_aux[..m * ao],
+                stride: ao,
+                offset: at,
+                len: outs,
+            };
+            kern.backward_dx(&p[wo..wo + outs * w], d_aux, d_a1);
+            at += outs;
+        }
+        tanh_backward(d_a1, &cache.a1[rows.clone()]);
+        let d_a0 = &mut cache.d_a0[rows.clone()];
+        d_a0.fill(0.0);
+        let (a1w, _) = o.actor[1];
+        kern.backward_dx(&p[a1w..a1w + w * w], Rows::dense(d_a1, w), d_a0);
+        tanh_backward(d_a0, &cache.a0[rows.clone()]);
+        let dh_heads = &mut cache.dh[rows.clone()];
+        dh_heads.fill(0.0);
+        let (a0w, _) = o.actor[0];
+        kern.backward_dx(&p[a0w..a0w + w * w], Rows::dense(d_a0, w), dh_heads);
+        let d_c1 = &mut cache.d_c1[rows.clone()];
+        tanh_backward(d_c1, &cache.c1[rows.clone()]);
+        let d_c0 = &mut cache.d_c0[rows.clone()];
+        d_c0.fill(0.0);
+        let (c1w, _) = o.critic[1];
+        kern.backward_dx(&p[c1w..c1w + w * w], Rows::dense(d_c1, w), d_c0);
+        tanh_backward(d_c0, &cache.c0[rows.clone()]);
+        let (c0w, _) = o.critic[0];
+        kern.backward_dx(&p[c0w..c0w + w * w], Rows::dense(d_c0, w), dh_heads);
 
-            // Critic branch.
-            let d_c1 = &mut cache.d_c1[rows.clone()];
-            tanh_backward(d_c1, &cache.c1[rows.clone()]);
-            let d_c0 = &mut cache.d_c0[rows.clone()];
-            d_c0.fill(0.0);
-            let (c1w, _) = o.critic[1];
-            kern.backward_dx(&p[c1w..c1w + w * w], Rows::dense(d_c1, w), d_c0);
-            tanh_backward(d_c0, &cache.c0[rows.clone()]);
-            let (c0w, _) = o.critic[0];
-            kern.backward_dx(&p[c0w..c0w + w * w], Rows::dense(d_c0, w), &mut dh);
-
-            // GRU, with the gradient arriving from step t + 1.
-            for (d, n) in dh.iter_mut().zip(&dh_next) {
-                *d += n;
+        // Backward through time: the GRU step by step, with the gradient arriving from t + 1.
+        for t in (0..mb.steps).rev() {
+            let s0 = t * envs;
+            let heads = &cache.dh[s0 * w..(s0 + envs) * w];
+            for ((d, h), n) in dh.iter_mut().zip(heads).zip(&dh_next) {
+                *d = h + n;
             }
             for b in 0..envs {
                 let (s, bl) = (s0 + b, b * w..(b + 1) * w);
@@ -1744,8 +1770,8 @@ impl NativeNet {
             }
         }
 
-        // Weight gradients, each element's products summed in the order the loop above visited
-        // the samples (what adding them inside the loop did).
+        // Weight gradients, each element's products summed in the order of `order` (what adding
+        // them inside a step-by-step backward pass through time did).
         let order = &cache.order;
         let mut layer = |(w_off, b_off): (usize, usize), dy: Rows, x: Rows| {
             let (gw, gb) = split_two(grad, w_off, dy.len * x.len, b_off, dy.len);
