@@ -726,21 +726,17 @@ mod avx2 {
 
     /// [`super::weight_grad`]: blocks of `RB` rows × `8·CB` columns of `dW` stay in registers while
     /// the samples of `order` add their products in turn (instead of every sample loading and
-    /// storing every row); `db` as the scalar code does; columns past the last multiple of 8 one
-    /// element at a time, again in sample order.
+    /// storing every row), `db` likewise in blocks of registers; columns past the last multiple of
+    /// 8 one element at a time, again in sample order.
     #[target_feature(enable = "avx2")]
     unsafe fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
         let (out, n) = (dy.len, x.len);
         let (dw, db) = (&mut dw[..out * n], &mut db[..out]);
-        for &s in order {
-            for (d, g) in db.iter_mut().zip(dy.row(s)) {
-                *d += g;
-            }
-        }
-        // The loop above checked every sample's rows of `dy`; this does the same for `x`, so that
-        // the blocks may walk both through pointers.
+        // Every sample's rows lie within `dy` and `x`, so that the blocks may walk them through
+        // pointers.
         if let Some(&last) = order.iter().max() {
             assert!(last * x.stride + x.offset + x.len <= x.data.len());
+            assert!(last * dy.stride + dy.offset + dy.len <= dy.data.len());
         }
         let full = n - n % 8;
         // Samples a chunk at a time, every block over one chunk before the next, so that the
@@ -759,15 +755,41 @@ mod avx2 {
                     _ => runs.push((s, 1)),
                 }
             }
-            let clean = no_zeros(dy, order.iter().copied());
-            let mut j = 0;
-            while j < full {
-                j += match (full - j >= 16, clean) {
-                    (true, true) => weight_rows::<6, 2, true>(dy, x, &runs, dw, j),
-                    (true, false) => weight_rows::<6, 2, false>(dy, x, &runs, dw, j),
-                    (false, true) => weight_rows::<12, 1, true>(dy, x, &runs, dw, j),
-                    (false, false) => weight_rows::<12, 1, false>(dy, x, &runs, dw, j),
+            let mut o = 0;
+            while regs(out - o) > 0 {
+                o += 8 * match regs(out - o) {
+                    1 => bias_block::<1>(dy, &runs, db, o),
+                    2 => bias_block::<2>(dy, &runs, db, o),
+                    3 => bias_block::<3>(dy, &runs, db, o),
+                    4 => bias_block::<4>(dy, &runs, db, o),
+                    5 => bias_block::<5>(dy, &runs, db, o),
+                    _ => bias_block::<6>(dy, &runs, db, o),
                 };
+            }
+            for (o, d) in db.iter_mut().enumerate().skip(o) {
+                for &(first, count) in &runs {
+                    for s in first..first + count {
+                        *d += dy.data[s * dy.stride + dy.offset + o];
+                    }
+                }
+            }
+            let clean = no_zeros(dy, order.iter().copied());
+            // Bands of 12 rows, every column block of a band before the next band: the chunk's
+            // `x` rows and the band's few `dy` lines stay in L1 (column blocks outside bands read
+            // whole `dy` rows, 48 KiB a chunk for `W_hh`, from L2 once per column block).
+            let mut o = 0;
+            while o < out {
+                let end = (o + 12).min(out);
+                let mut j = 0;
+                while j < full {
+                    j += match (full - j >= 16, clean) {
+                        (true, true) => weight_rows::<6, 2, true>(dy, x, &runs, dw, o..end, j),
+                        (true, false) => weight_rows::<6, 2, false>(dy, x, &runs, dw, o..end, j),
+                        (false, true) => weight_rows::<12, 1, true>(dy, x, &runs, dw, o..end, j),
+                        (false, false) => weight_rows::<12, 1, false>(dy, x, &runs, dw, o..end, j),
+                    };
+                }
+                o = end;
             }
         }
         for o in 0..out {
@@ -784,9 +806,42 @@ mod avx2 {
         }
     }
 
-    /// Columns `j..j + 8·CB` of every row of [`weight_grad`]: blocks of `RB` rows (12 accumulators:
-    /// each sample's `CB` loads of `x` and `RB` broadcasts of `dy` serve `12` multiplies and adds),
-    /// then the rows left in one smaller block (a 6-row block first if `RB` is 12); returns `8·CB`.
+    /// `db[o..o + 8R] += dy_s[o..o + 8R]` for the samples of `runs` in turn, in registers across
+    /// them (a sum per sample through memory is a load, an add and a store per 8 outputs); returns
+    /// `R`. The caller checked `o + 8R ≤ dy.len`, `db`'s length and the samples' rows.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn bias_block<const R: usize>(
+        dy: Rows,
+        runs: &[(usize, usize)],
+        db: &mut [f32],
+        o: usize,
+    ) -> usize {
+        let dst = &mut db[o..o + 8 * R];
+        let mut acc = [_mm256_setzero_ps(); R];
+        for (r, a) in acc.iter_mut().enumerate() {
+            *a = _mm256_loadu_ps(dst[8 * r..].as_ptr());
+        }
+        for &(first, count) in runs {
+            // SAFETY: as for `weight_block`.
+            let mut gp = dy.data.as_ptr().add(first * dy.stride + dy.offset + o);
+            for _ in 0..count {
+                for (r, a) in acc.iter_mut().enumerate() {
+                    *a = _mm256_add_ps(*a, _mm256_loadu_ps(gp.add(8 * r)));
+                }
+                gp = gp.add(dy.stride);
+            }
+        }
+        for (r, a) in acc.iter().enumerate() {
+            _mm256_storeu_ps(dst[8 * r..].as_mut_ptr(), *a);
+        }
+        R
+    }
+
+    /// Columns `j..j + 8·CB` of rows `rows` of [`weight_grad`]: blocks of `RB` rows (12
+    /// accumulators: each sample's `CB` loads of `x` and `RB` broadcasts of `dy` serve 12
+    /// multiplies and adds), then the rows left in one smaller block (a 6-row block first if `RB`
+    /// is 12); returns `8·CB`.
     /// `CLEAN`: [`no_zeros`] of the chunk's `dy` rows, a constant so that the common case's loop
     /// has no test per sample.
     #[target_feature(enable = "avx2")]
@@ -796,10 +851,10 @@ mod avx2 {
         x: Rows,
         runs: &[(usize, usize)],
         dw: &mut [f32],
+        rows: std::ops::Range<usize>,
         j: usize,
     ) -> usize {
-        let out = dy.len;
-        let mut o = 0;
+        let (mut o, out) = (rows.start, rows.end);
         while o + RB <= out {
             weight_block::<RB, CB, CLEAN>(dy, x, runs, dw, o, j);
             o += RB;
@@ -2030,8 +2085,9 @@ mod tests {
     /// alone would not reach: sizes with column and row tails, exact zeros in `dy` (skipped, so a
     /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows, a sample order that is
     /// not ascending (scattered, or in runs of consecutive samples as the backward pass visits
-    /// them), row counts that leave every smaller last block of 6 and 12 rows, and enough samples
-    /// for several chunks, zeros in the first ones only (both of a chunk's paths).
+    /// them), row counts that leave every smaller last block of 6 and 12 rows and take every
+    /// block of `db` (1–6 registers, then a tail), and enough samples for several chunks, zeros
+    /// in the first ones only (both of a chunk's paths).
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn avx2_weight_grad_is_bit_identical_to_scalar() {
@@ -2052,6 +2108,9 @@ mod tests {
             (23, 8),
             (64, 64),
             (192, 64),
+            (24, 16),
+            (32, 24),
+            (40, 8),
         ] {
             for (samples, runs) in [(23, false), (701, false), (701, true)] {
                 let stride = out + 3;
@@ -2079,7 +2138,7 @@ mod tests {
                 let order: Vec<usize> = if runs {
                     (0..samples.div_ceil(7))
                         .rev()
-                        .flat_map(|t| (7 * t..(7 * t + 7).min(samples)))
+                        .flat_map(|t| 7 * t..(7 * t + 7).min(samples))
                         .collect()
                 } else {
                     (0..samples).map(|k| (k * 7) % samples).collect()
