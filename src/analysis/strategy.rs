@@ -96,7 +96,7 @@ impl std::str::FromStr for Strategy {
 }
 
 /// How many features an episode has.
-pub const N_FEATURES: usize = 33;
+pub const N_FEATURES: usize = 40;
 
 /// Names of [`Features`] in order, as table columns.
 pub const FEATURE_NAMES: [&str; N_FEATURES] = [
@@ -133,6 +133,13 @@ pub const FEATURE_NAMES: [&str; N_FEATURES] = [
     "wall_distance",
     "ring_arc",
     "sweep_consistency",
+    "corner_aim",
+    "goal_aim",
+    "corner_turn_distance",
+    "after_turn_efficiency",
+    "first_run_wall_distance",
+    "turn_angle",
+    "corner_run",
 ];
 
 /// Per-episode features (§G.4's definitions, plus a few that separate the classes better).
@@ -206,6 +213,31 @@ pub struct Features {
     pub ring_arc: f64,
     /// |net sweep| / Σ|dψ|: 1 when the agent only ever moves one way around the centre.
     pub sweep_consistency: f64,
+    /// The first run: the forward moves from the first one up to the last before a move ≥ 60° off
+    /// the first move's direction; its end is the turning point. `corner_aim` is the angle between
+    /// the run (start → turning point) and the bearing from its start to the nearest-aimed corner
+    /// other than the goal's and the start's (one it starts within 100 units of, both coordinates);
+    /// π without a run or such a corner.
+    pub corner_aim: f64,
+    /// Angle between the first run and the bearing from its start to the goal centre (π without a
+    /// run).
+    pub goal_aim: f64,
+    /// Distance from the turning point to the corner the first run aims at (the arena's diagonal
+    /// without one).
+    pub corner_turn_distance: f64,
+    /// After the turning point: its distance to the goal per unit of path walked after it (0 on a
+    /// failure or without a run): 1 when the agent goes straight to the platform from the turn, or
+    /// when the first run ends on it.
+    pub after_turn_efficiency: f64,
+    /// Mean distance to the nearest wall over the first run's poses (0 without a run): small when
+    /// the run follows a wall.
+    pub first_run_wall_distance: f64,
+    /// Angle between the first move and the move that ends the first run (0 if none does).
+    pub turn_angle: f64,
+    /// 1 for GUIDE.md's corner test read off the first run: a success whose first run, away from
+    /// the walls (mean wall distance > 30), aims within 0.5 rad of a corner, turns within 95 units
+    /// of it and then goes to the goal with an after-turn efficiency > 0.6.
+    pub corner_run: f64,
 }
 
 impl Features {
@@ -245,6 +277,13 @@ impl Features {
             self.wall_distance,
             self.ring_arc,
             self.sweep_consistency,
+            self.corner_aim,
+            self.goal_aim,
+            self.corner_turn_distance,
+            self.after_turn_efficiency,
+            self.first_run_wall_distance,
+            self.turn_angle,
+            self.corner_run,
         ]
     }
 }
@@ -286,6 +325,67 @@ fn corner_of(p: [f64; 2]) -> Option<usize> {
 
 fn near_corner(p: [f64; 2]) -> bool {
     corner_of(p).is_some()
+}
+
+fn wall_distance(q: [f64; 2]) -> f64 {
+    q[0].min(q[1]).min(ARENA_SIZE - q[0]).min(ARENA_SIZE - q[1])
+}
+
+/// How far a first run's direction may turn before the run ends (the turning point).
+const RUN_TURN: f64 = PI / 3.0;
+
+/// The first-run features of `f` (see [`Features::corner_aim`]): where the agent's first run
+/// points, where it turns and how straight it goes to the goal after the turn.
+fn first_run(ep: &Episode, moved: &[bool], f: &mut Features) {
+    f.corner_aim = PI;
+    f.goal_aim = PI;
+    f.corner_turn_distance = crate::maze::geometry::MAX_LEN;
+    let n = ep.x.len();
+    let p = |k: usize| [ep.x[k], ep.y[k]];
+    let direction = |k: usize| (ep.y[k] - ep.y[k - 1]).atan2(ep.x[k] - ep.x[k - 1]);
+    let Some(first) = moved.iter().position(|&m| m) else {
+        return;
+    };
+    let from = p(first - 1);
+    let d0 = direction(first);
+    let mut turn = first;
+    for k in (first + 1..n).filter(|&k| moved[k]) {
+        let off = wrap(direction(k) - d0).abs();
+        if off >= RUN_TURN {
+            f.turn_angle = off;
+            break;
+        }
+        turn = k;
+    }
+    let to = p(turn);
+    f.first_run_wall_distance =
+        (first - 1..=turn).map(|k| wall_distance(p(k))).sum::<f64>() / (turn + 2 - first) as f64;
+    let run = (to[1] - from[1]).atan2(to[0] - from[0]);
+    let bearing = |c: [f64; 2]| wrap((c[1] - from[1]).atan2(c[0] - from[0]) - run).abs();
+    f.goal_aim = bearing(GOAL_CENTRE);
+    let start = p(0);
+    let aimed = CORNERS
+        .iter()
+        .filter(|c| (start[0] - c[0]).abs() >= 100.0 || (start[1] - c[1]).abs() >= 100.0)
+        .map(|&c| (bearing(c), c))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((aim, corner)) = aimed {
+        f.corner_aim = aim;
+        f.corner_turn_distance = dist(to, corner);
+    }
+    if ep.success {
+        let after: f64 = (turn + 1..n).map(|k| dist(p(k), p(k - 1))).sum();
+        f.after_turn_efficiency = if after > 0.0 {
+            (goal_distance(to) / after).min(1.0)
+        } else {
+            1.0
+        };
+    }
+    let run = f.corner_aim < 0.5
+        && f.corner_turn_distance < 95.0
+        && f.after_turn_efficiency > 0.6
+        && f.first_run_wall_distance > 30.0;
+    f.corner_run = f64::from(u8::from(ep.success && run));
 }
 
 /// The features of an episode. Actions are those recorded; without them (animal tracks) turning
@@ -473,13 +573,8 @@ pub fn features(ep: &Episode) -> Features {
         f.outer_fraction = outer as f64 / forward as f64;
         f.initial_bearing_error = initial.iter().sum::<f64>() / initial.len() as f64;
     }
-    f.wall_distance = (0..n)
-        .map(|k| {
-            let q = p(k);
-            q[0].min(q[1]).min(ARENA_SIZE - q[0]).min(ARENA_SIZE - q[1])
-        })
-        .sum::<f64>()
-        / n as f64;
+    f.wall_distance = (0..n).map(|k| wall_distance(p(k))).sum::<f64>() / n as f64;
+    first_run(ep, &moved, &mut f);
     let g0 = dist(start, GOAL_CENTRE).max(1.0);
     f.first_half_progress = (g0 - dist(p(n / 2), GOAL_CENTRE)) / g0;
 
@@ -849,6 +944,92 @@ pub fn shares(counts: &[u64; 5]) -> [f64; 5] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An episode that turns on the spot toward each waypoint in turn and walks to it in moves of
+    /// 10 units (the last one shorter), starting at `from` facing east.
+    fn walk(from: [f64; 2], waypoints: &[[f64; 2]], success: bool) -> Episode {
+        let mut ep = Episode {
+            episode: 0,
+            x: vec![from[0]],
+            y: vec![from[1]],
+            heading: vec![0.0],
+            action: vec![None],
+            success,
+        };
+        let mut at = from;
+        for w in waypoints {
+            let want = (w[1] - at[1]).atan2(w[0] - at[0]);
+            let mut h = *ep.heading.last().unwrap_or(&0.0);
+            while wrap(want - h).abs() > TURN / 2.0 {
+                let left = wrap(want - h) > 0.0;
+                h += if left { TURN } else { -TURN };
+                ep.x.push(at[0]);
+                ep.y.push(at[1]);
+                ep.heading.push(h);
+                ep.action.push(Some(if left { 2 } else { 0 }));
+            }
+            while dist(at, *w) > 1e-9 {
+                let step = dist(at, *w).min(10.0);
+                at = [at[0] + step * want.cos(), at[1] + step * want.sin()];
+                ep.x.push(at[0]);
+                ep.y.push(at[1]);
+                ep.heading.push(h);
+                ep.action.push(Some(1));
+            }
+        }
+        ep
+    }
+
+    #[test]
+    fn a_first_run_at_a_corner_then_straight_to_the_goal_is_measured_from_the_agents_path() {
+        // From the centre toward the NW corner, turning 72 units short of it, then to the goal.
+        let turn_at = [150.0 - 99.0, 150.0 + 99.0];
+        let f = features(&walk([150.0, 150.0], &[turn_at, GOAL_CENTRE], true));
+        assert!(f.corner_aim < 1e-9, "{f:?}");
+        assert!(
+            (f.corner_turn_distance - 51.0 * 2f64.sqrt()).abs() < 1e-9,
+            "{f:?}"
+        );
+        // The goal lies 174° off the run; the second run is 150° off it.
+        let to_goal = (GOAL_CENTRE[1] - 150.0).atan2(GOAL_CENTRE[0] - 150.0);
+        assert!(
+            (f.goal_aim - wrap(to_goal - 0.75 * PI).abs()).abs() < 1e-9,
+            "{f:?}"
+        );
+        let second = (GOAL_CENTRE[1] - turn_at[1]).atan2(GOAL_CENTRE[0] - turn_at[0]);
+        assert!(
+            (f.turn_angle - wrap(second - 0.75 * PI).abs()).abs() < 1e-9,
+            "{f:?}"
+        );
+        // Straight from the turn to the goal centre: the goal's edge is 1 − 14/dist short of it.
+        let leg = dist(turn_at, GOAL_CENTRE);
+        assert!(f.after_turn_efficiency > (leg - 15.0) / leg, "{f:?}");
+        assert!(f.first_run_wall_distance > 51.0 && f.first_run_wall_distance < 150.0);
+        assert_eq!(f.corner_run, 1.0);
+        // The same path along the walls (W wall to the NW corner) is no corner run.
+        let f = features(&walk([10.0, 150.0], &[[10.0, 249.0], GOAL_CENTRE], true));
+        assert!(
+            f.corner_aim < 0.2 && f.first_run_wall_distance < 30.0,
+            "{f:?}"
+        );
+        assert_eq!(f.corner_run, 0.0);
+    }
+
+    #[test]
+    fn a_run_straight_at_the_goal_aims_at_no_corner() {
+        let f = features(&walk([100.0, 200.0], &[GOAL_CENTRE], true));
+        assert!(f.goal_aim < 1e-9, "{f:?}");
+        assert!(f.corner_aim > 1.0, "{f:?}");
+        assert_eq!((f.turn_angle, f.after_turn_efficiency), (0.0, 1.0));
+        assert_eq!(f.corner_run, 0.0);
+        // A failure that never moves has no run.
+        let still = walk([100.0, 200.0], &[], false);
+        let f = features(&still);
+        assert_eq!(
+            (f.corner_aim, f.goal_aim, f.after_turn_efficiency),
+            (PI, PI, 0.0)
+        );
+    }
 
     fn strings(v: &[&str]) -> Vec<String> {
         v.iter().map(|s| s.to_string()).collect()
