@@ -344,3 +344,31 @@ fn one_group_cannot_be_held_out() {
         "{err}"
     );
 }
+
+/// The recall the strategy figures print after each class name is the shipped set's
+/// leave-one-agent-out recall of the default forest, refitted here (about ten seconds).
+#[test]
+fn the_figures_recall_on_unseen_agents_is_the_shipped_sets_leave_one_agent_out() {
+    use mwm_pipe::analysis::classify::LabelledSet;
+    use mwm_pipe::analysis::model::Method;
+    use mwm_pipe::analysis::strategy::UNSEEN_AGENT_RECALL;
+    let set = LabelledSet::shipped().unwrap();
+    let groups: Vec<String> = set.sources.iter().map(|s| Grouping::Agent.key(s)).collect();
+    let cvs = cross_validate(&set, &groups, &ForestParams::default(), 2).unwrap();
+    let forest = cvs.iter().find(|c| c.method == Method::Forest).unwrap();
+    let c = forest.pooled(&set.labels, |_| true);
+    for s in Strategy::ALL {
+        let k = s.index();
+        let labelled: usize = c.counts[k].iter().sum();
+        assert_eq!(
+            (c.counts[k][k], labelled),
+            UNSEEN_AGENT_RECALL[k],
+            "{s:?}: update UNSEEN_AGENT_RECALL (src/analysis/strategy.rs), the figures' versions \
+             and docs/strategies.md"
+        );
+    }
+    assert_eq!(
+        Strategy::CornerTest.display_with_recall(),
+        "Corner Test (75 %)"
+    );
+}

@@ -65,6 +65,18 @@ impl Strategy {
         Strategy::ALL.iter().position(|&s| s == self).unwrap_or(0)
     }
 
+    /// The share of this class's labelled episodes of agents the default classifier had not seen
+    /// that it calls this class: [`UNSEEN_AGENT_RECALL`] as a whole percentage.
+    pub fn unseen_agent_recall(self) -> u32 {
+        let (hits, n) = UNSEEN_AGENT_RECALL[self.index()];
+        (100.0 * hits as f64 / n as f64).round() as u32
+    }
+
+    /// The name in figures with [`Strategy::unseen_agent_recall`], e.g. `Corner Test (75 %)`.
+    pub fn display_with_recall(self) -> String {
+        format!("{} ({} %)", self.display(), self.unseen_agent_recall())
+    }
+
     /// Colour-blind palette of the paper's stack plots: blue, vermillion, green, pink, yellow.
     pub fn colour(self) -> (u8, u8, u8) {
         match self {
@@ -94,6 +106,14 @@ impl std::str::FromStr for Strategy {
         }
     }
 }
+
+/// Per class in [`Strategy::ALL`] order: (episodes called that class, labelled episodes of the
+/// class), pooled over the leave-one-agent-out folds of the shipped labelled set with the default
+/// forest — how often the classifier finds each class on agents it has not seen (docs/strategies.md;
+/// `mwm-pipe tool strategy-eval --group agent`). tests/strategy_eval.rs refits the folds and checks
+/// these counts, so a change of labels or features that moves them fails until they are updated.
+pub const UNSEEN_AGENT_RECALL: [(usize, usize); 5] =
+    [(230, 244), (183, 217), (59, 79), (274, 294), (136, 137)];
 
 /// How many features an episode has.
 pub const N_FEATURES: usize = 40;

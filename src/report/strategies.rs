@@ -25,7 +25,8 @@ const PANEL: (u32, u32) = (420, 320);
 const LEGEND_FONT: u32 = 15;
 
 /// Draws one stacked panel per condition side by side (at most 4 per row) into `path`, the
-/// strategies' legend below them (on as many lines as the width needs).
+/// strategies' legend below them (on as many lines as the width needs), each with its recall on
+/// unseen agents.
 pub fn render_usage(usage: &[Usage], title: &str, path: &Path) -> Result<(), FigureError> {
     let cols = usage.len().clamp(1, 4) as u32;
     let rows = usage.len().div_ceil(4).max(1) as u32;
@@ -33,7 +34,7 @@ pub fn render_usage(usage: &[Usage], title: &str, path: &Path) -> Result<(), Fig
         .iter()
         .map(|s| {
             let (r, g, b) = s.colour();
-            (s.display().to_string(), RGBColor(r, g, b), row::BOX)
+            (s.display_with_recall(), RGBColor(r, g, b), row::BOX)
         })
         .collect();
     let width = cols * PANEL.0;
@@ -119,11 +120,11 @@ where
     legend_row(&legend_area, legend, LEGEND_FONT)
 }
 
-/// One §G.2 image per strategy, captioned (Fig. 3).
+/// One §G.2 image per strategy, captioned with its name and recall on unseen agents (Fig. 3).
 pub fn examples_sheet(examples: &[(Strategy, Episode)]) -> Image {
     let tiles: Vec<(String, Image)> = examples
         .iter()
-        .map(|(s, ep)| (s.display().to_string(), trajectory_image(ep)))
+        .map(|(s, ep)| (s.display_with_recall(), trajectory_image(ep)))
         .collect();
     contact_sheet(&tiles, tiles.len().max(1))
 }

@@ -36,7 +36,8 @@ pub struct Classify;
 impl Kind for Classify {
     type Params = ClassifyParams;
     const KIND: &'static str = "classify";
-    const VERSION: u32 = 1;
+    /// 2: 40 features (the first run's, docs/strategies.md).
+    const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "navigation strategy of every evaluation episode (direct, indirect, corner test, circling, stuck)";
     const INPUT_KINDS: &'static [&'static str] = &["rollout-collect", "strategy-model"];

@@ -79,7 +79,8 @@ fn cells(c: &crate::analysis::classify::Confusion) -> Vec<u64> {
 impl Kind for StrategyModel {
     type Params = ModelParams;
     const KIND: &'static str = "strategy-model";
-    const VERSION: u32 = 1;
+    /// 2: the forest on 40 features (the first run's, docs/strategies.md).
+    const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "fit the strategy classifiers (tuned §G.4 rules, random forest) on a labelled set, with held-out scores";
 

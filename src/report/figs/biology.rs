@@ -18,10 +18,12 @@ use std::path::Path;
 /// This module's figures (see [`super::FIGURES`]).
 pub const FIGURES: &[&Figure] = &[&FIG16];
 
+/// 4: re-pinned when the guard pipeline's classify outputs changed with the 40-feature forest (the
+/// drawing is 3's).
 pub const FIG16: Figure = Figure {
     id: "fig16",
     title: "Fig. 16: spatial strategy use early and late — mice, humans, RL agents",
-    version: 3,
+    version: 4,
     reads: &[CompareToBiology::KIND],
     size: (1260, 520),
     summary: fig16_tables,

@@ -4,6 +4,7 @@
 use crate::schemas::report::{StrategyAgents};
 use crate::analysis::strategy::{
     most_confident_examples, shares, usage_by_group, AgentCounts, ExampleRows, Strategy,
+    UNSEEN_AGENT_RECALL,
 };
 use crate::pipeline::stage::TableDecl;
 use crate::report::figure::{
@@ -21,10 +22,11 @@ use std::path::Path;
 pub const FIGURES: &[&Figure] = &[&FIG03, &FIG05];
 
 /// Fig. 3: the most confidently classified episode of each strategy over all classify inputs.
+/// 2: each image's caption gives its class's recall on unseen agents.
 pub const FIG03: Figure = Figure {
     id: "fig03",
     title: "Fig. 3: one example trajectory per strategy",
-    version: 1,
+    version: 2,
     reads: &[Classify::KIND],
     size: (0, 0),
     summary: no_tables,
@@ -73,19 +75,20 @@ fn fig03(_: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, Fi
                   the one the classifier is most confident about over all classified \
                   checkpoints. Green = start, cyan = platform reached, white → red = time \
                   spent at a position (stationary turning). As the paper's Fig. 3 (Direct, \
-                  Uncertain Direct, Corner Test, Circling, Stuck)."
-            .into(),
+                  Uncertain Direct, Corner Test, Circling, Stuck). {RECALL}"
+            .replace("{RECALL}", &recall_note()),
         tables: vec![],
     })
 }
 
 /// Figs. 5, 9, 10: stacked strategy fractions over checkpoints, one panel per condition.
 /// 3: `strategy_agents`, each agent's fractions (for spreads over agents). 4: the legend is
-/// draw.rs's legend row of filled boxes, on as many lines as the width needs.
+/// draw.rs's legend row of filled boxes, on as many lines as the width needs. 5: each legend
+/// entry gives its class's recall on unseen agents.
 pub const FIG05: Figure = Figure {
     id: "fig05",
     title: "Figs. 5, 9, 10: strategy usage over training",
-    version: 4,
+    version: 5,
     reads: &[Classify::KIND],
     size: (0, 0),
     summary: fig05_tables,
@@ -171,14 +174,33 @@ fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, 
          <code>{}</code>. Paper (§K.5, 10 agents): control relies on circling throughout \
          (≈35–50 % late); categorical tasks almost eliminate circling at the cost of more \
          stuck episodes early; the Explore Bonus almost eliminates stuck; width-64 agents end \
-         ≈70 % direct (Fig. 10).\n<details><summary>fractions per checkpoint</summary>\n{}</details>",
+         ≈70 % direct (Fig. 10). {}\n<details><summary>fractions per checkpoint</summary>\n{}</details>",
         escape(src.group_by),
+        recall_note(),
         html_table(&table, 3)
     );
     Ok(Drawing::Drawn {
         caption,
         tables: vec![table, per_agent.into_table()],
     })
+}
+
+/// What the percentages after the class names mean, with their counts.
+fn recall_note() -> String {
+    let counts: Vec<String> = Strategy::ALL
+        .iter()
+        .map(|s| {
+            let (hits, n) = UNSEEN_AGENT_RECALL[s.index()];
+            format!("{} {hits}/{n}", s.display())
+        })
+        .collect();
+    format!(
+        "The percentage after each class is how far to trust its share: of the labelled episodes \
+         of that class, the share the default classifier (the forest fitted on the shipped \
+         labelled set) calls that class on agents it has not seen (leave-one-agent-out: {}; \
+         docs/strategies.md).",
+        counts.join(", ")
+    )
 }
 
 fn usage_rows(usage: &[Usage]) -> StrategyUsage {
