@@ -206,6 +206,10 @@ fn a_parquet_round_trip_keeps_every_prediction() {
     assert_eq!(back.params(), &p);
     assert_eq!(back.oob_accuracy(), forest.oob_accuracy());
     assert_eq!(back.importances(), forest.importances());
+    let count = |c: usize| y.iter().filter(|&&l| l == c).count() as f64 / y.len() as f64;
+    let shares: Vec<f64> = (0..4).map(count).collect();
+    assert!(shares.iter().all(|&s| s > 0.0 && s < 0.5), "{shares:?}");
+    assert_eq!(forest.class_shares(), &shares[..]);
     assert_eq!(back, forest);
 }
 
@@ -282,6 +286,21 @@ fn a_corrupted_table_is_an_error_naming_the_tree_and_node() {
     assert_eq!(
         from_table_error(&table),
         "model: metadata `forest.n_classes`: is missing"
+    );
+
+    let mut table = edited("tree", |_| {});
+    for (k, v) in table.metadata.iter_mut() {
+        if k == "forest.class_shares" {
+            *v = "0.7,0.7".into();
+        }
+    }
+    assert!(
+        from_table_error(&table).starts_with(
+            "model: metadata `forest.class_shares`: expected 2 values in [0, 1] summing to 1, \
+             found 2 summing to 1.4"
+        ),
+        "{}",
+        from_table_error(&table)
     );
 }
 

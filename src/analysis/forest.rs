@@ -222,6 +222,8 @@ pub struct Forest {
     trees: Vec<Tree>,
     oob_accuracy: Option<f64>,
     importances: Vec<f64>,
+    /// Each class's share of the training rows.
+    class_shares: Vec<f64>,
 }
 
 /// The training data as the tree growers read it: feature-major, so gathering one feature over a
@@ -656,6 +658,9 @@ impl Forest {
             params: params.clone(),
             oob_accuracy: oob_accuracy(x, y, n_classes, &grown),
             importances: importances(&grown, n_features),
+            class_shares: (0..n_classes)
+                .map(|c| y.iter().filter(|&&l| l == c).count() as f64 / y.len() as f64)
+                .collect(),
             trees: grown.into_iter().map(|g| g.tree).collect(),
         })
     }
@@ -750,6 +755,12 @@ impl Forest {
         self.importances.clone()
     }
 
+    /// Each class's share of the rows the forest was fitted on (its prior), summing to 1: what a
+    /// caller divides the class probabilities by to weigh every class the same.
+    pub fn class_shares(&self) -> &[f64] {
+        &self.class_shares
+    }
+
     pub fn n_classes(&self) -> usize {
         self.n_classes
     }
@@ -812,6 +823,7 @@ impl Forest {
         }
         let p = &self.params;
         let importances: Vec<String> = self.importances.iter().map(|v| format!("{v:?}")).collect();
+        let shares: Vec<String> = self.class_shares.iter().map(|v| format!("{v:?}")).collect();
         let mut table = nodes.into_table();
         table.name = name.to_string();
         table = table
@@ -826,7 +838,8 @@ impl Forest {
                     .map_or_else(|| AUTO.to_string(), |m| m.to_string()),
             )
             .with_meta(META_SEED, p.seed.to_string())
-            .with_meta(META_IMPORTANCES, importances.join(","));
+            .with_meta(META_IMPORTANCES, importances.join(","))
+            .with_meta(META_CLASS_SHARES, shares.join(","));
         if let Some(a) = self.oob_accuracy {
             table = table.with_meta(META_OOB_ACCURACY, format!("{a:?}"));
         }
@@ -879,7 +892,8 @@ impl Forest {
                 Some(a)
             }
         };
-        let importances = parse_importances(table, n_features)?;
+        let importances = parse_distribution(table, META_IMPORTANCES, n_features)?;
+        let class_shares = parse_distribution(table, META_CLASS_SHARES, n_classes)?;
 
         let ForestNodes {
             tree: tree_col,
@@ -1052,6 +1066,7 @@ impl Forest {
             trees,
             oob_accuracy,
             importances,
+            class_shares,
         })
     }
 }
@@ -1080,6 +1095,7 @@ const META_FEATURES_PER_SPLIT: &str = "forest.features_per_split";
 const META_SEED: &str = "forest.seed";
 const META_OOB_ACCURACY: &str = "forest.oob_accuracy";
 const META_IMPORTANCES: &str = "forest.importances";
+const META_CLASS_SHARES: &str = "forest.class_shares";
 /// `features_per_split` = `None` in the metadata.
 const AUTO: &str = "auto";
 
@@ -1097,15 +1113,14 @@ where
         .map_err(|e| err(format!("cannot parse `{text}`: {e}")))
 }
 
-fn parse_importances(table: &Table, n_features: usize) -> Result<Vec<f64>, ForestError> {
+/// `n` comma-separated values in [0, 1] summing to 1 (the importances, the class shares).
+fn parse_distribution(table: &Table, key: &str, n: usize) -> Result<Vec<f64>, ForestError> {
     let err = |message: String| ForestError::Meta {
         table: table.name.clone(),
-        key: META_IMPORTANCES.to_string(),
+        key: key.to_string(),
         message,
     };
-    let text = table
-        .meta(META_IMPORTANCES)
-        .ok_or_else(|| err("is missing".into()))?;
+    let text = table.meta(key).ok_or_else(|| err("is missing".into()))?;
     let values = text
         .split(',')
         .map(|v| {
@@ -1114,12 +1129,12 @@ fn parse_importances(table: &Table, n_features: usize) -> Result<Vec<f64>, Fores
         })
         .collect::<Result<Vec<f64>, _>>()?;
     let sum: f64 = values.iter().sum();
-    if values.len() != n_features
+    if values.len() != n
         || values.iter().any(|v| !(0.0..=1.0).contains(v))
         || (sum - 1.0).abs() > 1e-9
     {
         return Err(err(format!(
-            "expected {n_features} values in [0, 1] summing to 1, found {} summing to {sum}",
+            "expected {n} values in [0, 1] summing to 1, found {} summing to {sum}",
             values.len()
         )));
     }
