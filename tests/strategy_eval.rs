@@ -369,6 +369,6 @@ fn the_figures_recall_on_unseen_agents_is_the_shipped_sets_leave_one_agent_out()
     }
     assert_eq!(
         Strategy::CornerTest.display_with_recall(),
-        "Corner Test (75 %)"
+        "Corner Test (94 %)"
     );
 }

@@ -68,6 +68,7 @@ impl Model {
             Model::Rules(r) => r.classify(f),
             Model::Forest(forest) => forest_label(
                 &importance_order(forest),
+                forest.class_shares(),
                 f,
                 &forest.predict_proba(&f.values()),
             ),
@@ -85,7 +86,7 @@ impl Model {
                 let order = importance_order(forest);
                 fs.into_iter()
                     .zip(p)
-                    .map(|(f, p)| (f, forest_label(&order, &f, &p)))
+                    .map(|(f, p)| (f, forest_label(&order, forest.class_shares(), &f, &p)))
                     .collect()
             }
         }
@@ -102,14 +103,24 @@ fn importance_order(forest: &Forest) -> Vec<usize> {
 }
 
 /// A forest's label from its class probabilities `p`; `order` names the features that say why.
-fn forest_label(order: &[usize], f: &Features, p: &[f64]) -> Label {
+///
+/// Each probability is divided by its class's share of the fitting set (`shares`) before the
+/// largest is taken: the forest's probabilities lean toward the common classes (the corner test is
+/// 8 % of the labels), and dividing by the prior is the call that would be right most often if
+/// every class were equally common, so a rare class is found about as often as a common one
+/// (docs/strategies.md: corner-test recall on unseen agents 75 % → 94 %).
+fn forest_label(order: &[usize], shares: &[f64], f: &Features, p: &[f64]) -> Label {
     // §G.1's definitions: the spatial classes reach the platform and stuck does not, so a class the
     // episode's outcome rules out gets no score.
     let ok = f.success > 0.5;
     let possible = |s: Strategy| s == Strategy::Circling || (s == Strategy::Stuck) != ok;
     let mut scores = [0.0; 5];
-    for ((sc, v), s) in scores.iter_mut().zip(p).zip(Strategy::ALL) {
-        *sc = if possible(s) { *v } else { 0.0 };
+    for (((sc, v), s), &share) in scores.iter_mut().zip(p).zip(Strategy::ALL).zip(shares) {
+        *sc = if possible(s) && share > 0.0 {
+            *v / share
+        } else {
+            0.0
+        };
     }
     let total: f64 = scores.iter().sum();
     if total > 0.0 {
@@ -344,4 +355,39 @@ pub fn cross_validate(
             Ok(CrossValidation { method, folds })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rare_class_wins_when_its_probability_is_large_for_its_share() {
+        let success = Features {
+            success: 1.0,
+            ..Features::default()
+        };
+        // Indirect is the most probable, but corner tests are a tenth of the fitting set.
+        let p = [0.05, 0.5, 0.3, 0.15, 0.0];
+        let shares = [0.3, 0.3, 0.1, 0.2, 0.1];
+        let l = forest_label(&[0], &shares, &success, &p);
+        assert_eq!(l.strategy, Strategy::CornerTest);
+        // 0.3 / 0.1 = 3 against 0.5 / 0.3 = 1.67, 0.15 / 0.2, 0.05 / 0.3: normalised over the four
+        // classes a success allows.
+        let total = 0.05 / 0.3 + 0.5 / 0.3 + 3.0 + 0.75;
+        assert!((l.confidence - 3.0 / total).abs() < 1e-12, "{l:?}");
+        assert_eq!(l.scores[4], 0.0, "a success is never stuck");
+        // With equal shares the most probable class wins, as without the division.
+        let even = [0.2; 5];
+        assert_eq!(
+            forest_label(&[0], &even, &success, &p).strategy,
+            Strategy::Indirect
+        );
+        // A class absent from the fitting set (share 0) is never called.
+        let absent = [0.3, 0.3, 0.0, 0.3, 0.1];
+        assert_eq!(
+            forest_label(&[0], &absent, &success, &p).strategy,
+            Strategy::Indirect
+        );
+    }
 }

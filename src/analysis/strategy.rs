@@ -72,7 +72,7 @@ impl Strategy {
         (100.0 * hits as f64 / n as f64).round() as u32
     }
 
-    /// The name in figures with [`Strategy::unseen_agent_recall`], e.g. `Corner Test (75 %)`.
+    /// The name in figures with [`Strategy::unseen_agent_recall`], e.g. `Corner Test (94 %)`.
     pub fn display_with_recall(self) -> String {
         format!("{} ({} %)", self.display(), self.unseen_agent_recall())
     }
@@ -113,7 +113,7 @@ impl std::str::FromStr for Strategy {
 /// `mwm-pipe tool strategy-eval --group agent`). tests/strategy_eval.rs refits the folds and checks
 /// these counts, so a change of labels or features that moves them fails until they are updated.
 pub const UNSEEN_AGENT_RECALL: [(usize, usize); 5] =
-    [(230, 244), (183, 217), (59, 79), (274, 294), (136, 137)];
+    [(228, 244), (176, 217), (74, 79), (265, 294), (137, 137)];
 
 /// How many features an episode has.
 pub const N_FEATURES: usize = 40;

@@ -36,7 +36,8 @@ pub struct Classify;
 impl Kind for Classify {
     type Params = ClassifyParams;
     const KIND: &'static str = "classify";
-    /// 2: 40 features (the first run's, docs/strategies.md).
+    /// 2: 40 features (the first run's, docs/strategies.md); the forest's call is balanced (its
+    /// probabilities divided by each class's share of the fitting set).
     const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "navigation strategy of every evaluation episode (direct, indirect, corner test, circling, stuck)";

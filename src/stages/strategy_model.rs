@@ -79,7 +79,9 @@ fn cells(c: &crate::analysis::classify::Confusion) -> Vec<u64> {
 impl Kind for StrategyModel {
     type Params = ModelParams;
     const KIND: &'static str = "strategy-model";
-    /// 2: the forest on 40 features (the first run's, docs/strategies.md).
+    /// 2: the forest on 40 features (the first run's, docs/strategies.md), its table's metadata with
+    /// each class's share of the fitting set (`forest.class_shares`), its evaluation with the
+    /// balanced call (probabilities divided by those shares).
     const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "fit the strategy classifiers (tuned §G.4 rules, random forest) on a labelled set, with held-out scores";
