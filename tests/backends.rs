@@ -404,7 +404,7 @@ fn acting_matches_libtorch() {
     let d = data(&spec, 11);
     let n = 10;
     let obs = &d.obs[..n * spec.obs_dim];
-    let native = NativeNet::new(spec.clone());
+    let mut native = NativeNet::new(spec.clone());
     let oracle = TchNet::new(spec.clone(), tch::Kind::Double);
     let (mut hn, mut ht) = (d.h0.clone(), d.h0.clone());
     let (mut ln, mut lt) = (vec![0.0; n * 4], vec![0.0; n * 4]);
