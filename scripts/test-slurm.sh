@@ -60,8 +60,17 @@ echo "test-slurm: killed with $stored instances stored and $in_queue tasks in th
 slurm_s=$((SECONDS - t))
 tail -1 "$tmp/run2.out"
 if [ "$in_queue" -gt 0 ]; then
-  grep -q "still queued from an earlier run" "$tmp/run2.out" \
-    || fail "the re-run did not pick up the $in_queue queued tasks: $(head -5 "$tmp/run2.out")"
+  # Either the re-run found the tasks still queued and waited for them, or (on a loaded host) they
+  # finished between the kill and the re-run, which then found their outputs stored: more cached
+  # instances than were stored at the kill. The exactly-once check below holds in both cases.
+  cached=$(tail -1 "$tmp/run2.out" | sed -n 's/.* ran, \([0-9]*\) cached.*/\1/p')
+  if grep -q "still queued from an earlier run" "$tmp/run2.out"; then
+    echo "test-slurm: the re-run picked up the queued tasks"
+  elif [ "${cached:-0}" -gt "$stored" ]; then
+    echo "test-slurm: the queued tasks finished before the re-run ($cached cached, $stored stored at the kill)"
+  else
+    fail "the re-run did not pick up the $in_queue queued tasks: $(head -5 "$tmp/run2.out")"
+  fi
 fi
 # Every instance was submitted exactly once over both runs.
 python3 - "$runs/slurm" "$n_instances" <<'EOF'
