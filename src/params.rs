@@ -6,8 +6,10 @@
 //! Declare a struct with [`params_struct!`](crate::params_struct) and implement `Default` with the
 //! paper's values.
 
+use crate::yaml::Scalar;
 use serde::de::{self, Deserializer};
 use serde::Deserialize;
+use serde_json::Value;
 
 /// A parameter problem: which parameter (empty when not tied to one), what, and what to do.
 #[derive(Debug, Clone, PartialEq)]
@@ -358,12 +360,43 @@ pub fn from_object<T: serde::de::DeserializeOwned + Documented>(
     })
 }
 
+/// One param as written in the pipeline (after `${axis}` interpolation).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamValue {
+    Scalar(Scalar),
+    List(Vec<Scalar>),
+    /// A mapping (e.g. the report's per-figure `figures:` styles), keys in file order.
+    Map(Vec<(String, ParamValue)>),
+}
+
+fn scalar_json(s: &Scalar) -> Value {
+    match s {
+        Scalar::Null => Value::Null,
+        Scalar::Bool(b) => Value::Bool(*b),
+        Scalar::Int(i) => Value::from(*i),
+        Scalar::Float(f) => Value::from(*f),
+        Scalar::Str(s) => Value::String(s.clone()),
+    }
+}
+
+impl ParamValue {
+    /// The value as JSON, as serde reads it into a kind's params struct.
+    pub fn json(&self) -> Value {
+        match self {
+            ParamValue::Scalar(s) => scalar_json(s),
+            ParamValue::List(items) => Value::Array(items.iter().map(scalar_json).collect()),
+            ParamValue::Map(items) => {
+                Value::Object(items.iter().map(|(k, v)| (k.clone(), v.json())).collect())
+            }
+        }
+    }
+}
+
 /// `key=value` pairs (`--set`) as a JSON object, each value read as the YAML scalar (or flow list)
 /// it would be in a pipeline file: `3e6` a number, `True` a boolean, `[0, 1e5]` a list, `null`,
 /// `{fig04: {width: 1200}}` a mapping.
 pub fn object_from_pairs(pairs: &[(String, String)]) -> serde_json::Map<String, serde_json::Value> {
-    use crate::pipeline::stage::ParamValue;
-    use crate::pipeline::yaml::{parse, Node};
+    use crate::yaml::{parse, Node};
     fn value(n: Node) -> Option<ParamValue> {
         match n {
             Node::Scalar(s, _) => Some(ParamValue::Scalar(s)),

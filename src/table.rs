@@ -643,7 +643,7 @@ impl Table {
             .set_compression(Compression::SNAPPY)
             .set_key_value_metadata(Some(kv))
             .build();
-        let tmp = temp_name(path);
+        let tmp = crate::fsutil::temp_name(path);
         let guard = crate::interrupt::register(tmp.clone());
         // An I/O failure (a full disk) is reported with the system's message, not as the Parquet
         // writer wraps it (`External: …`, `fail to get inner writer: "…"`).
@@ -833,39 +833,6 @@ impl Write for Recording {
         let r = self.file.flush();
         self.note(r)
     }
-}
-
-/// A temporary name beside `path`, unique to this process and call.
-pub fn temp_name(path: &Path) -> std::path::PathBuf {
-    // Process id and a per-process counter: writers in other processes and on other threads of
-    // this one never share a temporary file.
-    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    // The host too: on a shared filesystem a leftover is only judged by a process of its host
-    // (`Store::sweep`).
-    let host = crate::pipeline::lock::hostname();
-    path.with_file_name(format!(".{name}.{host}.{}.{n}.tmp", std::process::id()))
-}
-
-/// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
-/// On failure (a full disk) the temporary is removed, and a signal removes it too
-/// ([`crate::interrupt`]).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_name(path);
-    let guard = crate::interrupt::register(tmp.clone());
-    let written = std::fs::File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    });
-    let done = written.and_then(|()| guard.finish(|| std::fs::rename(&tmp, path)));
-    if done.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    done
 }
 
 #[cfg(test)]

@@ -65,7 +65,7 @@ impl EventWriter {
     /// A new event file in `dir` (created if missing), named as TensorBoard expects.
     pub fn create(dir: &Path) -> std::io::Result<EventWriter> {
         std::fs::create_dir_all(dir)?;
-        let now = crate::pipeline::store::now_unix();
+        let now = crate::fsutil::now_unix();
         let path = dir.join(format!(
             "events.out.tfevents.{}.mwm-pipe.{}",
             now as u64,
@@ -94,7 +94,7 @@ impl EventWriter {
 
     /// One scalar at `step`.
     pub fn scalar(&mut self, tag: &str, step: u64, value: f64) -> std::io::Result<()> {
-        let e = event(crate::pipeline::store::now_unix(), step as i64, |e| {
+        let e = event(crate::fsutil::now_unix(), step as i64, |e| {
             let mut v = Vec::new();
             bytes_field(&mut v, 1, tag.as_bytes());
             varint(&mut v, (2 << 3) | 5);

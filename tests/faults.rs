@@ -353,7 +353,7 @@ fn temporaries_of_dead_processes_are_swept_by_run_and_gc_and_live_ones_kept() {
     let file = tiny(dir.path(), "sweep", 1280);
     let o = mwm(dir.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
-    let host = mwm_pipe::pipeline::lock::hostname();
+    let host = mwm_pipe::fsutil::hostname();
     let dead = 2_147_483_600u32; // no such pid on this host
     let live = std::process::id();
     let key = "0123456789abcdef0123456789abcdef";

@@ -2,9 +2,9 @@
 //! `CheckpointSelection` params fragment, as the stage kinds use them.
 
 use mwm_pipe::pipeline::stage::{check_outputs, ParamValue, StageOutput};
-use mwm_pipe::pipeline::yaml::Scalar;
 use mwm_pipe::table::ColumnType;
 use mwm_pipe::table::Table;
+use mwm_pipe::yaml::Scalar;
 
 const EXTRA: [&str; 2] = ["alpha", "beta"];
 

@@ -12,9 +12,7 @@ use super::optim::{clip_grad_norm, Adam};
 use super::{Backend, BackendKind};
 use crate::aux_tasks::AuxTask;
 use crate::maze::rng::FastRng;
-use crate::maze::{
-    Action, BatchedEnv, EnvConfig, Layout, Revision, RewardShaping, StartRule, Variant,
-};
+use crate::maze::{Action, BatchedEnv, EnvConfig, Layout, Revision, StartRule, Variant};
 
 /// Every hyper-parameter of a training run. Defaults are the paper's (§D.1, §E.3).
 #[derive(Debug, Clone, PartialEq)]
@@ -277,7 +275,7 @@ impl PpoConfig {
         let mut c = EnvConfig::new(self.layout);
         c.start = self.start;
         c.revision = self.revision;
-        c.reward = RewardShaping::for_condition(&self.aux_tasks);
+        c.reward = crate::aux_tasks::reward_shaping(&self.aux_tasks);
         c
     }
 

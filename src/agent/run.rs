@@ -415,7 +415,7 @@ impl AgentRun {
                     self.trainer.save(&mut w);
                     cols.save(&mut w);
                     // A failed snapshot only costs the ability to resume; training goes on.
-                    let _ = crate::table::write_atomic(path, &w.finish());
+                    let _ = crate::fsutil::write_atomic(path, &w.finish());
                     self.last_snapshot = Instant::now();
                 }
             }

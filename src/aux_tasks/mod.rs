@@ -5,7 +5,7 @@
 //! produced by the batched environment ([`crate::maze::BatchedEnv`]).
 
 use crate::maze::geometry::{heading_0_2pi, ARENA_CENTRE, GOAL_CENTRE, MAX_LEN};
-use crate::maze::{Pose, Side};
+use crate::maze::{Pose, RewardShaping, Side};
 use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
@@ -138,6 +138,18 @@ impl FromStr for AuxTask {
             .into_iter()
             .find(|task| task.name() == t || task.abbreviation().eq_ignore_ascii_case(t))
             .ok_or_else(|| UnknownAuxTask(s.to_string()))
+    }
+}
+
+/// The reward shaping a condition's tasks ask for: RD or RE when one of them is in it (at most one
+/// reward task applies per condition, [`crate::agent::ppo::PpoConfig`] checks that), else the goal reward.
+pub fn reward_shaping(tasks: &[AuxTask]) -> RewardShaping {
+    if tasks.contains(&AuxTask::DistanceReward) {
+        RewardShaping::PAPER_DISTANCE
+    } else if tasks.contains(&AuxTask::ExploreBonus) {
+        RewardShaping::PAPER_EXPLORE
+    } else {
+        RewardShaping::Goal
     }
 }
 

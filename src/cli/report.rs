@@ -124,7 +124,7 @@ fn draw_what_exists(p: &mut mwm_pipe::pipeline::Pipeline, dirs: &Dirs) -> Vec<St
             p.instances[i].inputs = kept;
         }
     }
-    mwm_pipe::pipeline::key::assign_keys(p);
+    p.assign_keys();
     notes
 }
 

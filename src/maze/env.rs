@@ -2,20 +2,11 @@
 
 use super::arena::{Arena, Layout, Obstacle};
 use super::geometry::{
-    wrap, Revision, GOAL_CENTRE, GOAL_CORNER, MAX_GOAL_DIST, MAX_LEN, NUM_RAYS, OBS_DIM, SPEED,
-    TURN,
+    wrap, Pose, Revision, GOAL_CENTRE, GOAL_CORNER, MAX_GOAL_DIST, MAX_LEN, NUM_RAYS, OBS_DIM,
+    SPEED, TURN,
 };
 use super::rng::Mt19937;
-use crate::aux_tasks::AuxTask;
 use std::f64::consts::PI;
-
-/// Agent position and heading. The heading is kept as given until the first turn wraps it (§A.8).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
-    pub x: f64,
-    pub y: f64,
-    pub theta: f64,
-}
 
 /// The four actions of §A.7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -80,17 +71,6 @@ impl RewardShaping {
     };
     /// The paper's RE (`rewexplore`): 0.01 per new cell.
     pub const PAPER_EXPLORE: RewardShaping = RewardShaping::ExploreBonus { bonus: 0.01 };
-
-    /// The shaping an auxiliary-task condition asks for (at most one reward task applies).
-    pub fn for_condition(tasks: &[AuxTask]) -> RewardShaping {
-        if tasks.contains(&AuxTask::DistanceReward) {
-            RewardShaping::PAPER_DISTANCE
-        } else if tasks.contains(&AuxTask::ExploreBonus) {
-            RewardShaping::PAPER_EXPLORE
-        } else {
-            RewardShaping::Goal
-        }
-    }
 }
 
 /// Everything that defines an environment.

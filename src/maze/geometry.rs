@@ -33,6 +33,14 @@ pub const FOV: f64 = 1.0;
 /// Observation length: 12 colour codes then 12 distances.
 pub const OBS_DIM: usize = 2 * NUM_RAYS;
 
+/// Agent position and heading. The heading is kept as given until the first turn wraps it (§A.8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
 /// `((θ + π) mod 2π) − π` with a floored modulo, as Python/NumPy compute it: the result lies in `[−π, π)`.
 pub fn wrap(theta: f64) -> f64 {
     (theta + PI).rem_euclid(2.0 * PI) - PI

@@ -18,7 +18,5 @@ pub mod starts;
 
 pub use arena::{Arena, Colour, Layout, Obstacle, Side, Variant, WallColours};
 pub use batched::{BatchedEnv, FinishedEpisode};
-pub use env::{
-    Action, EnvConfig, FixedStart, MazeEnv, Pose, RewardShaping, StartRule, StepOutcome,
-};
-pub use geometry::Revision;
+pub use env::{Action, EnvConfig, FixedStart, MazeEnv, RewardShaping, StartRule, StepOutcome};
+pub use geometry::{Pose, Revision};

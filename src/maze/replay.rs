@@ -6,8 +6,8 @@
 //! 13 auxiliary targets and the collision object.
 
 use super::arena::Variant;
-use super::env::{Action, EnvConfig, MazeEnv, Pose, RewardShaping};
-use super::geometry::{Revision, ARENA_SIZE, MAX_GOAL_DIST, OBS_DIM};
+use super::env::{Action, EnvConfig, MazeEnv, RewardShaping};
+use super::geometry::{Pose, Revision, ARENA_SIZE, MAX_GOAL_DIST, OBS_DIM};
 use serde::Deserialize;
 use std::path::Path;
 

@@ -4,7 +4,8 @@
 //! precision; the test suite checks them against both the sampler and the 6-decimal tables printed in
 //! the specification, so any of the three drifting is caught.
 
-use super::env::{sample_start, Pose, StartRule};
+use super::env::{sample_start, StartRule};
+use super::geometry::Pose;
 use super::geometry::ARENA_CENTRE;
 use super::rng::Mt19937;
 use std::fmt::Write as _;

@@ -684,15 +684,11 @@ mod tests {
             &[
                 (
                     "width".into(),
-                    crate::pipeline::stage::ParamValue::Scalar(crate::pipeline::yaml::Scalar::Int(
-                        width as i64,
-                    )),
+                    crate::params::ParamValue::Scalar(crate::yaml::Scalar::Int(width as i64)),
                 ),
                 (
                     "steps".into(),
-                    crate::pipeline::stage::ParamValue::Scalar(crate::pipeline::yaml::Scalar::Int(
-                        1000,
-                    )),
+                    crate::params::ParamValue::Scalar(crate::yaml::Scalar::Int(1000)),
                 ),
             ],
         )

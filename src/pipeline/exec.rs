@@ -7,10 +7,11 @@
 use super::plan::{record, RunState};
 use super::spec::Pipeline;
 use super::stage::{check_outputs, InputInstance, StageContext};
-use super::store::{now_unix, Meta, Store, StoreError};
-use super::yaml::Scalar;
+use super::store::{Meta, Store, StoreError};
+use crate::fsutil::now_unix;
 use crate::progress::Progress;
 use crate::table::{Column, Table};
+use crate::yaml::Scalar;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
@@ -480,12 +481,12 @@ fn mark_running(
             first.display()
         ));
     }
-    let prefix = format!(".running-{}-", super::lock::hostname());
+    let prefix = format!(".running-{}-", crate::fsutil::hostname());
     let mut interrupted = 0;
     for e in std::fs::read_dir(&run_dir).into_iter().flatten().flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let pid = name.strip_prefix(&prefix).and_then(|p| p.parse().ok());
-        if pid.is_some_and(|pid| !super::lock::pid_alive(pid)) {
+        if pid.is_some_and(|pid| !crate::fsutil::pid_alive(pid)) {
             interrupted += 1;
             let _ = std::fs::remove_file(e.path());
         }
@@ -896,7 +897,7 @@ pub fn finish(p: &Pipeline, dirs: &Dirs, observer: &dyn Observer) -> Result<(), 
         let page = top_page(p, &dirs.reports.join(&p.name), &published, &loose)
             .map_err(|e| io(&top, &e))?;
         if std::fs::read(&top).ok().as_deref() != Some(page.as_bytes()) {
-            crate::table::write_atomic(&top, page.as_bytes()).map_err(|e| io(&top, &e))?;
+            crate::fsutil::write_atomic(&top, page.as_bytes()).map_err(|e| io(&top, &e))?;
         }
     }
     state

@@ -2,7 +2,6 @@
 //! fully resolved params (sorted) and the ids and keys of its inputs in order (ids too, because a
 //! stage may record which instances it read). Same key ⇔ same computation.
 
-use super::spec::Pipeline;
 use super::stage::Canonical;
 
 fn field(h: &mut blake3::Hasher, bytes: &[u8]) {
@@ -33,26 +32,6 @@ pub fn instance_key(
         field(&mut h, k.as_bytes());
     }
     h.finalize().to_hex()[..32].to_string()
-}
-
-/// Fills every instance's key, inputs first (instances are in dependency order).
-pub fn assign_keys(p: &mut Pipeline) {
-    for i in 0..p.instances.len() {
-        let inst = &p.instances[i];
-        let stage = &p.stages[inst.stage];
-        let inputs: Vec<(&str, &str)> = inst
-            .inputs
-            .iter()
-            .map(|&j| (p.instances[j].id.as_str(), p.instances[j].key.as_str()))
-            .collect();
-        let key = instance_key(
-            stage.kind.kind(),
-            stage.kind.version(),
-            &inst.params,
-            &inputs,
-        );
-        p.instances[i].key = key;
-    }
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 //! does not matter. Both executors take the same lock, so a local run and Slurm jobs on one store
 //! exclude each other.
 
+use crate::fsutil::{hostname, pid_alive};
 use std::fs::{File, OpenOptions};
 use std::io::ErrorKind;
 use std::os::fd::AsRawFd;
@@ -56,28 +57,6 @@ impl LockTiming {
         }
         Ok(t)
     }
-}
-
-/// This host's name (the owner file records it; a dead pid only means something on its own host).
-pub fn hostname() -> String {
-    let mut buf = [0u8; 256];
-    // SAFETY: gethostname writes at most `buf.len()` bytes into a buffer this function owns.
-    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) };
-    if rc != 0 {
-        return "unknown-host".into();
-    }
-    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
-    String::from_utf8_lossy(&buf[..end]).into_owned()
-}
-
-/// Whether process `pid` of this host exists.
-pub fn pid_alive(pid: u32) -> bool {
-    let Ok(pid) = libc::pid_t::try_from(pid) else {
-        return false;
-    };
-    // SAFETY: signal 0 only checks that the process exists; nothing is delivered.
-    let rc = unsafe { libc::kill(pid, 0) };
-    rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
 }
 
 /// The owner file's content: `host pid unix-seconds nonce`, one line.

@@ -1,4 +1,4 @@
-//! The pipeline engine: YAML pipeline files ([`spec`], over a position-keeping [`yaml`] tree),
+//! The pipeline engine: YAML pipeline files ([`spec`], over the position-keeping [`crate::yaml`] tree),
 //! content keys ([`key`]), the hash-verified store ([`store`]), plans ([`plan`]) and the local
 //! executor ([`exec`]). See docs/pipeline.md.
 
@@ -13,6 +13,5 @@ pub mod slurm;
 pub mod spec;
 pub mod stage;
 pub mod store;
-pub mod yaml;
 
 pub use spec::{load_file, Override, Pipeline, SpecError};

@@ -68,7 +68,7 @@ impl RunState {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)?;
         }
-        crate::table::write_atomic(&path, &json)
+        crate::fsutil::write_atomic(&path, &json)
     }
 }
 

@@ -18,7 +18,8 @@
 use super::exec::{self, log_path, Dirs, ExecError, Observer, Outcome, Summary};
 use super::resources::{SlurmResources, SlurmSettings};
 use super::spec::Pipeline;
-use super::store::{now_unix, Meta, Store};
+use super::store::{Meta, Store};
+use crate::fsutil::now_unix;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -77,7 +78,7 @@ impl Ledger {
     fn save(&self, dirs: &Dirs, p: &Pipeline) -> Result<(), ExecError> {
         let path = Self::path(dirs, p);
         let json = serde_json::to_vec_pretty(self).map_err(|e| io(&path, e))?;
-        crate::table::write_atomic(&path, &json).map_err(|e| io(&path, e))
+        crate::fsutil::write_atomic(&path, &json).map_err(|e| io(&path, e))
     }
 }
 
@@ -350,9 +351,9 @@ impl Submitter<'_> {
             lines.push('\n');
         }
         let list = dir.join(format!("{name}.tasks"));
-        crate::table::write_atomic(&list, lines.as_bytes()).map_err(|e| io(&list, e))?;
+        crate::fsutil::write_atomic(&list, lines.as_bytes()).map_err(|e| io(&list, e))?;
         let script = dir.join(format!("{name}.sh"));
-        crate::table::write_atomic(
+        crate::fsutil::write_atomic(
             &script,
             self.script(&list, forced, r.cpus.unwrap_or(1)).as_bytes(),
         )

@@ -18,7 +18,7 @@
 
 use super::resources::{self, ExecutorKind, ExecutorSpec, SlurmResources};
 use super::stage::{Canonical, ParamValue, Registry, Stage};
-use super::yaml::{self, Node, Pos, Scalar};
+use crate::yaml::{self, Node, Pos, Scalar};
 use std::collections::BTreeMap;
 use std::fmt;
 
@@ -122,6 +122,33 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
+    /// Fills every instance's content key ([`super::key::instance_key`]), inputs first (instances
+    /// are in dependency order). [`load`] calls it; so does whoever changes an instance's inputs
+    /// (the report command drawing a study that is not finished).
+    pub fn assign_keys(&mut self) {
+        for i in 0..self.instances.len() {
+            let inst = &self.instances[i];
+            let stage = &self.stages[inst.stage];
+            let inputs: Vec<(&str, &str)> = inst
+                .inputs
+                .iter()
+                .map(|&j| {
+                    (
+                        self.instances[j].id.as_str(),
+                        self.instances[j].key.as_str(),
+                    )
+                })
+                .collect();
+            let key = super::key::instance_key(
+                stage.kind.kind(),
+                stage.kind.version(),
+                &inst.params,
+                &inputs,
+            );
+            self.instances[i].key = key;
+        }
+    }
+
     /// What stage `si` asks of Slurm: its `resources`, over its kind's entry of `executor.kinds`,
     /// over the executor's defaults; CPUs default to the stage's threads.
     pub fn slurm_resources(&self, si: usize) -> SlurmResources {
@@ -957,7 +984,7 @@ pub fn load(
         executor,
         warnings,
     };
-    super::key::assign_keys(&mut p);
+    p.assign_keys();
     Ok(p)
 }
 

@@ -6,8 +6,7 @@
 //! params — and the blanket impl turns it into the object-safe [`Stage`] the engine calls.
 
 use crate::params::Documented;
-pub use crate::params::{ParamDoc, ParamError};
-use crate::pipeline::yaml::Scalar;
+pub use crate::params::{ParamDoc, ParamError, ParamValue};
 use crate::progress::Progress;
 pub use crate::table::TableDecl;
 use crate::table::{ColumnType, Table};
@@ -22,38 +21,6 @@ pub type Canonical = BTreeMap<String, Value>;
 /// A canonical value as text for people (strings without quotes).
 pub fn value_text(v: &Value) -> String {
     v.as_str().map_or_else(|| v.to_string(), str::to_string)
-}
-
-/// One param as written in the pipeline (after `${axis}` interpolation).
-#[derive(Debug, Clone, PartialEq)]
-pub enum ParamValue {
-    Scalar(Scalar),
-    List(Vec<Scalar>),
-    /// A mapping (e.g. the report's per-figure `figures:` styles), keys in file order.
-    Map(Vec<(String, ParamValue)>),
-}
-
-fn scalar_json(s: &Scalar) -> Value {
-    match s {
-        Scalar::Null => Value::Null,
-        Scalar::Bool(b) => Value::Bool(*b),
-        Scalar::Int(i) => Value::from(*i),
-        Scalar::Float(f) => Value::from(*f),
-        Scalar::Str(s) => Value::String(s.clone()),
-    }
-}
-
-impl ParamValue {
-    /// The value as JSON, as serde reads it into a kind's params struct.
-    pub fn json(&self) -> Value {
-        match self {
-            ParamValue::Scalar(s) => scalar_json(s),
-            ParamValue::List(items) => Value::Array(items.iter().map(scalar_json).collect()),
-            ParamValue::Map(items) => {
-                Value::Object(items.iter().map(|(k, v)| (k.clone(), v.json())).collect())
-            }
-        }
-    }
 }
 
 /// An upstream instance as a stage sees it.

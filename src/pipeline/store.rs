@@ -7,6 +7,7 @@
 
 pub use super::lock::KeyLock;
 use super::stage::{Canonical, StageOutput};
+use crate::fsutil::{self, now_unix};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -199,7 +200,7 @@ fn listing(dir: &Path) -> Vec<(String, PathBuf, bool)> {
 /// `.tmp-<key>-<host>-<pid>` (an entry being written; `.tmp-<key>-<pid>` from versions before the
 /// host was recorded counts as this host's), `.<key>.owner[.stale].<host>.<pid>.<n>` (a lock
 /// owner file being linked or broken) and `.<file>.<host>.<pid>.<n>.tmp`
-/// ([`crate::table::temp_name`]).
+/// ([`fsutil::temp_name`]).
 fn temp_owner(name: &str, host: &str) -> Option<u32> {
     let body = name.strip_prefix('.')?;
     if let Some(rest) = body.strip_prefix("tmp-") {
@@ -235,7 +236,7 @@ pub fn sweep_dir(dir: &Path) -> Vec<PathBuf> {
     let Ok(rd) = std::fs::read_dir(dir) else {
         return Vec::new();
     };
-    let host = super::lock::hostname();
+    let host = fsutil::hostname();
     let mut removed = Vec::new();
     for e in rd.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -252,7 +253,7 @@ pub fn sweep_dir(dir: &Path) -> Vec<PathBuf> {
         let Some(pid) = temp_owner(&name, &host) else {
             continue;
         };
-        if super::lock::pid_alive(pid) {
+        if fsutil::pid_alive(pid) {
             continue;
         }
         let path = e.path();
@@ -272,7 +273,7 @@ pub fn sweep_dir(dir: &Path) -> Vec<PathBuf> {
 /// A temporary folder in which an entry's files are made before [`Store::commit`] stores them
 /// (the report draws a figure into one: its drawing code writes files, not bytes). It is removed
 /// when dropped, by [`crate::interrupt`] when a signal ends the process, and, when a SIGKILL
-/// leaves it, by [`Store::sweep`]: its name carries host and pid as [`crate::table::temp_name`]'s.
+/// leaves it, by [`Store::sweep`]: its name carries host and pid as [`fsutil::temp_name`]'s.
 #[derive(Debug)]
 pub struct Scratch {
     path: PathBuf,
@@ -289,13 +290,6 @@ impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.path);
     }
-}
-
-/// Seconds since the Unix epoch.
-pub fn now_unix() -> f64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64())
 }
 
 impl Store {
@@ -497,7 +491,7 @@ impl Store {
 
     /// An empty [`Scratch`] folder beside the entries of `kind`, for making the files of `key`.
     pub fn scratch(&self, kind: &str, key: &str) -> Result<Scratch, StoreError> {
-        let path = crate::table::temp_name(&self.root.join(kind).join(key));
+        let path = fsutil::temp_name(&self.root.join(kind).join(key));
         let registered = crate::interrupt::register(path.clone());
         let scratch = Scratch {
             path,
@@ -518,7 +512,7 @@ impl Store {
         let tmp = kind_dir.join(format!(
             ".tmp-{}-{}-{}",
             meta.key,
-            super::lock::hostname(),
+            fsutil::hostname(),
             std::process::id()
         ));
         let guard = crate::interrupt::register(tmp.clone());
@@ -560,7 +554,7 @@ impl Store {
         }
         for (name, data) in &output.files {
             let path = tmp.join(name);
-            crate::table::write_atomic(&path, data).map_err(|e| io(&path, e))?;
+            fsutil::write_atomic(&path, data).map_err(|e| io(&path, e))?;
             meta.files.push(FileRecord {
                 name: name.clone(),
                 bytes: data.len() as u64,
@@ -570,7 +564,7 @@ impl Store {
         }
         let json = serde_json::to_vec_pretty(&meta).map_err(|e| io(tmp, e))?;
         let meta_path = tmp.join("meta.json");
-        crate::table::write_atomic(&meta_path, &json).map_err(|e| io(&meta_path, e))?;
+        fsutil::write_atomic(&meta_path, &json).map_err(|e| io(&meta_path, e))?;
         let dest = self.entry_dir(&meta.kind, &meta.key);
         if dest.exists() {
             self.retire(&meta.kind, &meta.key)?;

@@ -10,8 +10,9 @@
 //! damaged entry moved aside and drawn again.
 
 use super::FigureError;
+use crate::fsutil::now_unix;
 use crate::pipeline::stage::{value_text, Canonical, InputInstance, StageOutput, TableDecl};
-use crate::pipeline::store::{now_unix, Meta, Store, StoreError};
+use crate::pipeline::store::{Meta, Store, StoreError};
 use crate::stages::train::Train;
 use crate::stages::Kind;
 use crate::table::{Column, ColumnType, Schema, Table};

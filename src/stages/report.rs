@@ -10,7 +10,8 @@ use crate::report::figs::FIGURES;
 use crate::report::figure::{
     self, Cached, Fetched, Figure, FigureCache, Loader, Origin, Sources, Style,
 };
-use crate::report::page::{page, utc_now, Provenance};
+use crate::fsutil::utc_now;
+use crate::report::page::{page, Provenance};
 use std::collections::BTreeMap;
 
 pub struct Report;

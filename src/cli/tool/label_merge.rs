@@ -5,8 +5,9 @@ use crate::cli::output::{output_file, output_folder, written};
 use anyhow::{Context, Result};
 use mwm_pipe::analysis::labels;
 use mwm_pipe::analysis::strategy::Strategy;
+use mwm_pipe::fsutil::write_atomic;
 use mwm_pipe::readers::read_labels;
-use mwm_pipe::table::{write_atomic, Table};
+use mwm_pipe::table::Table;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 

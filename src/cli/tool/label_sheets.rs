@@ -7,7 +7,8 @@ use mwm_pipe::analysis::images::{contact_sheet, trajectory_image, Image};
 use mwm_pipe::analysis::labels;
 use mwm_pipe::analysis::strategy::{features, Rules, Strategy};
 use mwm_pipe::analysis::trajectory::{read_episodes, Schema};
-use mwm_pipe::table::{write_atomic, Table};
+use mwm_pipe::fsutil::write_atomic;
+use mwm_pipe::table::Table;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
