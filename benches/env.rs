@@ -1,8 +1,9 @@
 //! Criterion benchmark of the environment: one env step and one 100-env batched step, random actions.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use mwm_pipe::envs::BatchedEnv;
 use mwm_pipe::maze::rng::FastRng;
-use mwm_pipe::maze::{Action, BatchedEnv, EnvConfig, MazeEnv, Variant};
+use mwm_pipe::maze::{Action, EnvConfig, MazeEnv, Variant};
 
 fn env_steps(c: &mut Criterion) {
     let config = EnvConfig::new(Variant::NorthPoster.layout());

@@ -23,9 +23,11 @@ from pathlib import Path
 
 # Lowest first. A module not listed is reported as such (add it where it belongs).
 LAYERS = [
-    ["fsutil", "interrupt", "memory", "progress", "yaml"],
+    ["fonts", "fsutil", "interrupt", "machine", "memory", "progress", "yaml"],
     ["params", "schemas"],
-    ["maze", "aux_tasks", "table", "snapshot", "tensorboard"],
+    ["maze", "table", "snapshot", "tensorboard"],
+    ["aux_tasks"],
+    ["envs"],
     ["agent", "analysis", "readers"],
     ["pipeline"],
     ["stages", "report"],

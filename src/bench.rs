@@ -2,10 +2,11 @@
 //!
 //! The reference speeds are fixed numbers measured once on [`REFERENCE_CPU`]; on another CPU the
 //! reference code runs at another speed (about half on an AMD EPYC), so every ratio holds only for
-//! the CPU it names. Each measurement records the CPU it ran on ([`cpu_description`]).
+//! the CPU it names. Each measurement records the CPU it ran on ([`crate::machine::cpu_description`]).
 
+use crate::envs::BatchedEnv;
 use crate::maze::rng::FastRng;
-use crate::maze::{Action, BatchedEnv, EnvConfig, MazeEnv};
+use crate::maze::{Action, EnvConfig, MazeEnv};
 use std::time::{Duration, Instant};
 
 /// The CPU the reference speeds below were measured on (a 2-core VM; TORCH_SETUP.md).
@@ -16,54 +17,6 @@ pub const REFERENCE_ENV_STEPS_PER_S: f64 = 10_000.0;
 
 /// The same reference environment on an AMD EPYC (AVX2+FMA, 2 cores), for the printed caveat.
 pub const REFERENCE_ENV_STEPS_PER_S_AMD_EPYC: f64 = 4_700.0;
-
-/// The CPU model (`model name` in /proc/cpuinfo, else "unknown CPU") and the logical cores this
-/// process may use, e.g. "Intel(R) Xeon(R) Processor @ 2.00GHz, 2 logical cores". Never fails.
-pub fn cpu_description() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|text| cpu_model(&text))
-        .unwrap_or_else(|| "unknown CPU".to_string());
-    match std::thread::available_parallelism() {
-        Ok(n) if n.get() == 1 => format!("{model}, 1 logical core"),
-        Ok(n) => format!("{model}, {n} logical cores"),
-        Err(_) => model,
-    }
-}
-
-/// The SIMD features the kernels choose by (`avx2 fma`, `avx2`, … or `no avx2`): what makes two
-/// hosts of one model name run the trainer at different speeds.
-pub fn cpu_features() -> String {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let found: Vec<&str> = [
-            ("avx2", std::is_x86_feature_detected!("avx2")),
-            ("fma", std::is_x86_feature_detected!("fma")),
-            ("avx512f", std::is_x86_feature_detected!("avx512f")),
-        ]
-        .into_iter()
-        .filter_map(|(name, has)| has.then_some(name))
-        .collect();
-        if found.is_empty() {
-            "no avx2".to_string()
-        } else {
-            found.join(" ")
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        std::env::consts::ARCH.to_string()
-    }
-}
-
-/// The first non-empty `model name` of a /proc/cpuinfo text, inner runs of spaces collapsed.
-fn cpu_model(cpuinfo: &str) -> Option<String> {
-    cpuinfo.lines().find_map(|line| {
-        let (key, value) = line.split_once(':')?;
-        let value = value.split_whitespace().collect::<Vec<_>>().join(" ");
-        (key.trim() == "model name" && !value.is_empty()).then_some(value)
-    })
-}
 
 /// `3400.0` → "3,400" (whole numbers with thousands separators).
 fn thousands(x: f64) -> String {
@@ -105,7 +58,7 @@ pub struct EnvBench {
     pub reference_steps_per_s: f64,
     /// The CPU the reference speed was measured on ([`REFERENCE_CPU`]).
     pub reference_cpu: String,
-    /// The CPU this measurement ran on ([`cpu_description`]).
+    /// The CPU this measurement ran on ([`crate::machine::cpu_description`]).
     pub cpu: String,
 }
 
@@ -155,7 +108,7 @@ pub fn bench_env(config: EnvConfig, variant: &str, batched_envs: usize, min: Dur
         ratio_to_reference: batched / REFERENCE_ENV_STEPS_PER_S,
         reference_steps_per_s: REFERENCE_ENV_STEPS_PER_S,
         reference_cpu: REFERENCE_CPU.to_string(),
-        cpu: cpu_description(),
+        cpu: crate::machine::cpu_description(),
     }
 }
 
@@ -184,7 +137,7 @@ pub struct TrainBench {
     pub reference_steps_per_s: f64,
     /// The CPU the reference speed was measured on ([`REFERENCE_CPU`]).
     pub reference_cpu: String,
-    /// The CPU this measurement ran on ([`cpu_description`]).
+    /// The CPU this measurement ran on ([`crate::machine::cpu_description`]).
     pub cpu: String,
 }
 
@@ -225,27 +178,8 @@ pub fn bench_train(
         ratio_to_reference: rate / REFERENCE_TRAIN_STEPS_PER_S,
         reference_steps_per_s: REFERENCE_TRAIN_STEPS_PER_S,
         reference_cpu: REFERENCE_CPU.to_string(),
-        cpu: cpu_description(),
+        cpu: crate::machine::cpu_description(),
     })
-}
-
-/// Env steps per second of one agent trained with `config` on the calling thread: one untimed
-/// warm-up update, then updates until `min` has passed (at least two): `plan`'s calibration of
-/// the trainer, the loop of [`bench_train`] shortened.
-pub fn train_rate(
-    config: crate::agent::ppo::PpoConfig,
-    min: Duration,
-) -> Result<f64, crate::agent::ppo::ConfigError> {
-    let batch = config.batch();
-    let mut trainer = crate::agent::ppo::Trainer::new(config)?;
-    trainer.train_update();
-    let start = Instant::now();
-    let mut updates = 0usize;
-    while updates < 2 || start.elapsed() < min {
-        trainer.train_update();
-        updates += 1;
-    }
-    Ok((updates * batch) as f64 / start.elapsed().as_secs_f64())
 }
 
 /// Speed of the strategy analysis: collecting evaluation episodes and classifying them.
@@ -380,7 +314,7 @@ pub fn bench_strategies(
         classify_10k_seconds: classify,
         fit_seconds,
         success_rate,
-        cpu: cpu_description(),
+        cpu: crate::machine::cpu_description(),
     })
 }
 
@@ -388,19 +322,6 @@ pub fn bench_strategies(
 mod tests {
     use super::*;
     use crate::maze::Variant;
-
-    #[test]
-    fn the_cpu_is_described_without_failing() {
-        let cpu = cpu_description();
-        assert!(!cpu.trim().is_empty());
-        let text = "processor\t: 0\nvendor_id\t: GenuineIntel\nmodel name\t: Intel(R) Xeon(R)  Processor @ 2.00GHz\n";
-        assert_eq!(
-            cpu_model(text).as_deref(),
-            Some("Intel(R) Xeon(R) Processor @ 2.00GHz")
-        );
-        assert_eq!(cpu_model("processor\t: 0\nmodel name\t:\n"), None);
-        assert_eq!(cpu_model(""), None);
-    }
 
     #[test]
     fn reference_speeds_are_labelled_with_their_cpu() {
@@ -423,7 +344,10 @@ mod tests {
             Duration::from_millis(20),
         );
         let v: serde_json::Value = serde_json::to_value(&b).unwrap();
-        assert_eq!(v["cpu"].as_str(), Some(cpu_description().as_str()));
+        assert_eq!(
+            v["cpu"].as_str(),
+            Some(crate::machine::cpu_description().as_str())
+        );
         assert!(!v["cpu"].as_str().unwrap().is_empty());
         assert_eq!(v["reference_cpu"].as_str(), Some(REFERENCE_CPU));
         assert_eq!(
@@ -515,6 +439,6 @@ pub fn bench_report(
         figures_drawn: drawn,
         draw_seconds,
         cached_seconds,
-        cpu: cpu_description(),
+        cpu: crate::machine::cpu_description(),
     })
 }

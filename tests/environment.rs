@@ -1,9 +1,11 @@
 //! Hand-computed geometry and rules of the environment (REFERENCE_SPEC §A.13 vectors and more).
 
 use mwm_pipe::aux_tasks::AuxTask;
+use mwm_pipe::envs::replay::reference_aux_vector;
+use mwm_pipe::envs::BatchedEnv;
 use mwm_pipe::maze::geometry::{MAX_GOAL_DIST, MAX_LEN};
 use mwm_pipe::maze::{
-    Action, BatchedEnv, EnvConfig, MazeEnv, Obstacle, Pose, Revision, RewardShaping, Side, Variant,
+    Action, EnvConfig, MazeEnv, Obstacle, Pose, Revision, RewardShaping, Side, Variant,
 };
 use std::f64::consts::PI;
 
@@ -179,7 +181,7 @@ fn vector_e_aux_targets_after_turn_and_move() {
     let mut env = env_at(Variant::NorthPoster, Revision::Training, 100.0, 200.0, 2.5);
     env.step(Action::TurnRight);
     assert!((env.pose().theta - 2.3).abs() < 1e-15);
-    let aux = env.reference_aux_vector();
+    let aux = reference_aux_vector(&env);
     let expected = [
         (2, 0.7321127382227188),
         (3, 0.2321127382227188),
@@ -196,7 +198,7 @@ fn vector_e_aux_targets_after_turn_and_move() {
     let p = env.pose();
     assert!((p.x - 93.337_239_787_201_75).abs() < 1e-12);
     assert!((p.y - 207.457_052_121_767_2).abs() < 1e-12);
-    assert!((env.reference_aux_vector()[6] - 0.491_243_668_975_313_63).abs() < 1e-12);
+    assert!((reference_aux_vector(&env)[6] - 0.491_243_668_975_313_63).abs() < 1e-12);
     assert!((AuxTask::GoalDistance.target(&p).unwrap() - 0.491_243_668_975_313_63).abs() < 1e-12);
 }
 
@@ -359,7 +361,7 @@ fn turns_wrap_the_heading_and_unwrapped_starts_stay_verbatim() {
     assert_eq!(env.pose().theta, 7.0, "no-op keeps the unwrapped heading");
     env.step(Action::Forward);
     assert_eq!(env.pose().theta, 7.0, "moving keeps it too");
-    let aux = env.reference_aux_vector();
+    let aux = reference_aux_vector(&env);
     assert!(
         (aux[2] - (7.0 - 2.0 * PI) / PI).abs() < 1e-12,
         "AD(E) uses θ mod 2π"

@@ -11,7 +11,7 @@
 use mwm_pipe::analysis::activations::read_activations;
 use mwm_pipe::analysis::labels::parse_labels;
 use mwm_pipe::analysis::trajectory::{read_episodes, read_tracks, Missing, Reach, Schema};
-use mwm_pipe::maze::replay::parse_trace;
+use mwm_pipe::envs::replay::parse_trace;
 use mwm_pipe::pipeline::spec::load;
 use mwm_pipe::table::{Column, Table};
 use proptest::prelude::*;

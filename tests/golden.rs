@@ -1,7 +1,7 @@
 //! Conformance: every reference trace in tests/fixtures/golden (recorded from the authors' Python
 //! environment) replays within 1e-6, under both code revisions.
 
-use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
+use mwm_pipe::envs::replay::{read_trace_file, replay_episode, TOLERANCE};
 use mwm_pipe::maze::Revision;
 use std::path::PathBuf;
 

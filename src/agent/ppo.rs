@@ -11,8 +11,9 @@ use super::normalize::VecNormalize;
 use super::optim::{clip_grad_norm, Adam};
 use super::{Backend, BackendKind};
 use crate::aux_tasks::AuxTask;
+use crate::envs::BatchedEnv;
 use crate::maze::rng::FastRng;
-use crate::maze::{Action, BatchedEnv, EnvConfig, Layout, Revision, StartRule, Variant};
+use crate::maze::{Action, EnvConfig, Layout, Revision, StartRule, Variant};
 
 /// Every hyper-parameter of a training run. Defaults are the paper's (§D.1, §E.3).
 #[derive(Debug, Clone, PartialEq)]
@@ -1028,6 +1029,22 @@ fn shuffle(v: &mut [usize], rng: &mut FastRng) {
         let j = rng.below(k as u32 + 1) as usize;
         v.swap(k, j);
     }
+}
+
+/// Env steps per second of one agent trained with `config` on the calling thread: one untimed
+/// warm-up update, then updates until `min` has passed (at least two): `plan`'s calibration of
+/// the trainer, the loop of [`crate::bench::bench_train`] shortened.
+pub fn train_rate(config: PpoConfig, min: std::time::Duration) -> Result<f64, ConfigError> {
+    let batch = config.batch();
+    let mut trainer = Trainer::new(config)?;
+    trainer.train_update();
+    let start = std::time::Instant::now();
+    let mut updates = 0usize;
+    while updates < 2 || start.elapsed() < min {
+        trainer.train_update();
+        updates += 1;
+    }
+    Ok((updates * batch) as f64 / start.elapsed().as_secs_f64())
 }
 
 #[cfg(test)]

@@ -205,7 +205,7 @@ fn draw_captions(
     tile: (usize, usize),
 ) {
     use plotters::prelude::*;
-    crate::report::register_fonts();
+    crate::fonts::register();
     let (w, h) = (sheet.width as u32, sheet.height as u32);
     let root = BitMapBackend::with_buffer(&mut sheet.rgb, (w, h)).into_drawing_area();
     let style = ("sans-serif", 14).into_font().color(&WHITE);

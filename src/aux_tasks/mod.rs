@@ -2,7 +2,7 @@
 //!
 //! Supervised targets describe the *post-action* state (§B.1); the environment computes them after
 //! every step. Terminal prediction needs the running mean episode length of all envs, so its target is
-//! produced by the batched environment ([`crate::maze::BatchedEnv`]).
+//! produced by the batched environment ([`crate::envs::BatchedEnv`]).
 
 use crate::maze::geometry::{heading_0_2pi, ARENA_CENTRE, GOAL_CENTRE, MAX_LEN};
 use crate::maze::{Pose, RewardShaping, Side};

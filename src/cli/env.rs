@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use mwm_pipe::maze::replay::{read_trace_file, replay_episode, TOLERANCE};
+use mwm_pipe::envs::replay::{read_trace_file, replay_episode, TOLERANCE};
 use mwm_pipe::maze::starts::{to_csv, StartSet};
 use mwm_pipe::maze::{Pose, Revision, Variant};
 use std::path::PathBuf;

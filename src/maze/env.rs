@@ -405,33 +405,6 @@ impl MazeEnv {
         self.cast_rays();
         Ok(())
     }
-
-    /// The 13 auxiliary targets of the reference env's full task list, in the golden traces' order:
-    /// null, distance from start, AD E/N/W/S, GD, FW, LR E/N/W/S, QP.
-    pub fn reference_aux_vector(&self) -> [f64; 13] {
-        use super::arena::Side::*;
-        use crate::aux_tasks::{
-            angle_distance, faced_wall, goal_distance, left_right, quadrant_position,
-        };
-        let Pose { x, y, theta } = self.pose;
-        let dx = x - self.start_position[0];
-        let dy = y - self.start_position[1];
-        [
-            0.0,
-            (dx * dx + dy * dy).sqrt() / MAX_LEN,
-            angle_distance(theta, East),
-            angle_distance(theta, North),
-            angle_distance(theta, West),
-            angle_distance(theta, South),
-            goal_distance(x, y),
-            f64::from(faced_wall(theta)),
-            f64::from(left_right(theta, East)),
-            f64::from(left_right(theta, North)),
-            f64::from(left_right(theta, West)),
-            f64::from(left_right(theta, South)),
-            f64::from(quadrant_position(x, y)),
-        ]
-    }
 }
 
 /// Cell index of the explore-bonus grid along one axis: first edge above `v`, minus one (4 if none).

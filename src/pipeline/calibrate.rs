@@ -67,8 +67,8 @@ pub struct Cache {
 pub fn cpu_key() -> String {
     format!(
         "{}; {}",
-        crate::bench::cpu_description(),
-        crate::bench::cpu_features()
+        crate::machine::cpu_description(),
+        crate::machine::cpu_features()
     )
 }
 
@@ -241,7 +241,7 @@ mod tests {
     #[test]
     fn the_cpu_key_names_model_and_features() {
         let key = cpu_key();
-        assert!(key.starts_with(&crate::bench::cpu_description()), "{key}");
-        assert!(key.ends_with(&crate::bench::cpu_features()), "{key}");
+        assert!(key.starts_with(&crate::machine::cpu_description()), "{key}");
+        assert!(key.ends_with(&crate::machine::cpu_features()), "{key}");
     }
 }

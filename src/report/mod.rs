@@ -8,7 +8,7 @@ macro_rules! render_file {
         use plotters::prelude::{BitMapBackend, IntoDrawingArea, SVGBackend};
         let path: &std::path::Path = $path;
         let format = $crate::report::Format::from_path(path)?;
-        $crate::report::register_fonts();
+        $crate::fonts::register();
         let err = |e: String| $crate::report::FigureError::Draw {
             path: path.display().to_string(),
             message: e,
@@ -37,9 +37,6 @@ pub mod page;
 pub mod strategies;
 pub mod tasks;
 
-use plotters::style::FontStyle;
-use std::sync::Once;
-
 /// Error producing a figure.
 #[derive(Debug, thiserror::Error)]
 pub enum FigureError {
@@ -59,24 +56,6 @@ impl FigureError {
             message: e.chain(),
         }
     }
-}
-
-static FONTS: Once = Once::new();
-
-/// Registers the embedded fonts under the family names the figures use (`sans-serif`).
-pub fn register_fonts() {
-    FONTS.call_once(|| {
-        for (style, bytes) in [
-            (FontStyle::Normal, dejavu::sans::regular()),
-            (FontStyle::Bold, dejavu::sans::bold()),
-            (FontStyle::Italic, dejavu::sans::oblique()),
-            (FontStyle::Oblique, dejavu::sans::oblique()),
-        ] {
-            // The bytes are a valid TrueType font shipped by the `dejavu` crate; a failure here would
-            // only drop text from figures, so it is not worth aborting for.
-            let _ = plotters::style::register_font("sans-serif", style, bytes);
-        }
-    });
 }
 
 /// Output format chosen from a file name's extension.

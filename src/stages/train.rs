@@ -105,7 +105,7 @@ fn seconds_per_step(width: usize) -> Result<f64, StageError> {
     }
     .to_config()
     .map_err(|e| StageError::caused_by("the paper's configuration does not form a run", e))?;
-    let steps_per_s = crate::bench::train_rate(config, std::time::Duration::from_millis(300))
+    let steps_per_s = crate::agent::ppo::train_rate(config, std::time::Duration::from_millis(300))
         .map_err(|e| StageError::caused_by("the calibration run could not start", e))?;
     Ok(1.0 / steps_per_s)
 }

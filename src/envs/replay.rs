@@ -5,14 +5,40 @@
 //! exactly, applies the actions and compares every observation value, reward, done flag, pose, the
 //! 13 auxiliary targets and the collision object.
 
-use super::arena::Variant;
-use super::env::{Action, EnvConfig, MazeEnv, RewardShaping};
-use super::geometry::{Pose, Revision, ARENA_SIZE, MAX_GOAL_DIST, OBS_DIM};
+use crate::maze::geometry::{Pose, Revision, ARENA_SIZE, MAX_GOAL_DIST, MAX_LEN, OBS_DIM};
+use crate::maze::{Action, EnvConfig, MazeEnv, RewardShaping, Variant};
 use serde::Deserialize;
 use std::path::Path;
 
 /// Default tolerance on every compared value.
 pub const TOLERANCE: f64 = 1e-6;
+
+/// The 13 auxiliary targets of the reference env's full task list, in the golden traces' order:
+/// null, distance from start, AD E/N/W/S, GD, FW, LR E/N/W/S, QP.
+pub fn reference_aux_vector(env: &MazeEnv) -> [f64; 13] {
+    use crate::aux_tasks::{
+        angle_distance, faced_wall, goal_distance, left_right, quadrant_position,
+    };
+    use crate::maze::Side::*;
+    let Pose { x, y, theta } = env.pose();
+    let dx = x - env.start_position()[0];
+    let dy = y - env.start_position()[1];
+    [
+        0.0,
+        (dx * dx + dy * dy).sqrt() / MAX_LEN,
+        angle_distance(theta, East),
+        angle_distance(theta, North),
+        angle_distance(theta, West),
+        angle_distance(theta, South),
+        goal_distance(x, y),
+        f64::from(faced_wall(theta)),
+        f64::from(left_right(theta, East)),
+        f64::from(left_right(theta, North)),
+        f64::from(left_right(theta, West)),
+        f64::from(left_right(theta, South)),
+        f64::from(quadrant_position(x, y)),
+    ]
+}
 
 /// A malformed trace, naming the file, the line (episode) and the field.
 #[derive(Debug, thiserror::Error)]
@@ -184,7 +210,7 @@ fn validate(raw: TraceEpisode, origin: &str, line: usize) -> Result<Episode, Tra
     let variant: Variant = raw
         .variant
         .parse()
-        .map_err(|e: super::arena::UnknownVariant| err("variant".into(), e.to_string()))?;
+        .map_err(|e: crate::maze::arena::UnknownVariant| err("variant".into(), e.to_string()))?;
     let reward = match raw.env_kwargs.rew_structure.as_deref() {
         None | Some("goal") => RewardShaping::Goal,
         Some("dist") => RewardShaping::DistanceReward {
@@ -348,7 +374,7 @@ pub fn replay_episode(ep: &Episode, revision: Revision, tolerance: f64) -> Episo
         }
     };
     let (d_obs, i_obs) = max_dev(env.observation(), &ep.initial_obs);
-    let (d_aux, i_aux) = max_dev(&env.reference_aux_vector(), &ep.initial_aux);
+    let (d_aux, i_aux) = max_dev(&reference_aux_vector(&env), &ep.initial_aux);
     report.max_obs = d_obs;
     report.max_aux = d_aux;
     if d_obs > tolerance || d_aux > tolerance {
@@ -364,7 +390,7 @@ pub fn replay_episode(ep: &Episode, revision: Revision, tolerance: f64) -> Episo
         let out = env.step(s.action);
         let pose = env.pose();
         let (d_obs, i_obs) = max_dev(env.observation(), &s.obs);
-        let (d_aux, i_aux) = max_dev(&env.reference_aux_vector(), &s.aux);
+        let (d_aux, i_aux) = max_dev(&reference_aux_vector(&env), &s.aux);
         let d_reward = deviation(out.reward, s.reward);
         let d_pose = deviation(pose.x, s.pose.x)
             .max(deviation(pose.y, s.pose.y))

@@ -1,10 +1,9 @@
 //! N environments stepped together with auto-reset, writing into contiguous buffers (the reference's
 //! `SubprocVecEnv` + `Monitor`, plus the terminal-prediction target of its tensor wrapper).
 
-use super::arena::Obstacle;
-use super::env::{Action, EnvConfig, MazeEnv};
-use super::geometry::OBS_DIM;
 use crate::aux_tasks::{AuxKind, AuxTask};
+use crate::maze::geometry::OBS_DIM;
+use crate::maze::{Action, EnvConfig, MazeEnv, Obstacle};
 use std::collections::VecDeque;
 
 /// A finished episode, as the reference's `Monitor` reports it (raw, unnormalised rewards).
