@@ -6,8 +6,9 @@ than one node) and the arrows that point up the declared layers.
     python3 scripts/imports.py [SRC]            # summary: circles and upward arrows
     python3 scripts/imports.py [SRC] --edges    # also every edge, with one place that makes it
 
-A path counts wherever it appears in code (a `use` tree, `crate::x::f()` in an expression, a doc
-link is not code and is skipped with the comments). A file's module is its place under src/
+A path counts wherever it appears in code (a `use` tree, `crate::x::f()` in an expression, a
+`crate::m!` call of an exported macro, which points to the file defining it; a doc link is not code
+and is skipped with the comments). A file's module is its place under src/
 (src/agent/native.rs is crate::agent::native, src/agent/mod.rs is crate::agent); a path names the
 deepest file module it reaches, so `crate::agent::ppo::PpoConfig` is an arrow to src/agent/ppo.rs
 and `crate::agent::NativeNet` (a re-export) one to src/agent/mod.rs. A file's arrows to its own
@@ -24,13 +25,14 @@ from pathlib import Path
 # Lowest first. A module not listed is reported as such (add it where it belongs).
 LAYERS = [
     ["fonts", "fsutil", "interrupt", "machine", "memory", "progress", "yaml"],
-    ["params", "schemas"],
-    ["maze", "table", "snapshot", "tensorboard"],
+    ["params", "table", "snapshot", "tensorboard"],
+    ["schemas", "maze"],
     ["aux_tasks"],
     ["envs"],
     ["agent", "analysis", "readers"],
     ["pipeline"],
-    ["stages", "report"],
+    ["report"],
+    ["stages"],
     ["bench", "cli"],
 ]
 
@@ -114,6 +116,11 @@ def module_of(path, src):
 def collect(src):
     files = sorted(p for p in src.rglob("*.rs"))
     modules = {tuple(module_of(p, src)): p for p in files if p.name != "main.rs"}
+    # `#[macro_export]` macros live at the crate root by name: `crate::table_schema!` is an arrow
+    # to the file that defines it.
+    for p in files:
+        for m in re.finditer(r"#\[macro_export\]\s*macro_rules!\s*([A-Za-z_][A-Za-z0-9_]*)", p.read_text()):
+            modules.setdefault((m.group(1),), p)
     refs = defaultdict(dict)  # file -> {target file: line}
     for p in files:
         if p.name == "main.rs":

@@ -359,6 +359,15 @@ pub trait Schema: Sized {
     fn from_table(t: &Table) -> Result<Self, TableError>;
 }
 
+/// A table one kind writes and others read (declared in src/schemas/): its schema and the kinds
+/// it belongs to, so that a reader names only the type and cannot ask the wrong kind for it.
+pub trait Contract: Schema {
+    /// The kinds whose instances write the table (`crate::schemas::kind`): the first makes it;
+    /// any other passes on a selection of its rows under the same name and columns (the checkpoint
+    /// kind's `checkpoints`, which adds a column).
+    const KINDS: &'static [&'static str];
+}
+
 /// A table a stage kind promises to return: its name and columns in order (made by
 /// [`table_schema!`](crate::table_schema), checked against every instance's output).
 #[derive(Debug, Clone, PartialEq)]
@@ -383,6 +392,9 @@ impl TableDecl {
 /// table, its [`TableDecl`] (`decl()`), its writer (`into_table()`) and its reader
 /// (`from_table()`), so a declaration and the code that writes or reads it cannot disagree.
 ///
+/// `struct S = "name" in kind::TRAIN { … }` makes the table a [`Contract`] of that kind (or kinds,
+/// comma-separated): what other kinds, the figures and the findings may read of it (src/schemas/).
+///
 /// A field is named as its column unless `as "name"` says otherwise (a column `return`). A tail
 /// `; ..field: T = NAMES` after the fixed columns adds one `T` column per name of the constant
 /// list `NAMES`, filled from `field: Vec<Vec<T>>` in that order (one column per trajectory feature).
@@ -390,7 +402,7 @@ impl TableDecl {
 macro_rules! table_schema {
     (
         $(#[$meta:meta])*
-        $vis:vis struct $name:ident = $table:literal {
+        $vis:vis struct $name:ident = $table:literal $(in $($kind:path),+)? {
             $(
                 $(#[doc = $doc:literal])*
                 $field:ident $(as $col:literal)?: $ty:ty
@@ -461,6 +473,10 @@ macro_rules! table_schema {
                 $name::from_table(t)
             }
         }
+
+        $(impl $crate::table::Contract for $name {
+            const KINDS: &'static [&'static str] = &[$($kind),+];
+        })?
     };
     (@col $field:ident) => {
         stringify!($field)

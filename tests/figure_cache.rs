@@ -8,7 +8,7 @@ mod binary;
 use binary::{cmd, copy_tree, mwm, text};
 use mwm_pipe::report::figure::{no_tables, Drawing, Figure, FigureCache, Origin, Sources, Style};
 use mwm_pipe::report::FigureError;
-use mwm_pipe::stages::{train::Train, Kind};
+use mwm_pipe::schemas::kind;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};
@@ -382,7 +382,7 @@ const FAILS: Figure = Figure {
     id: "fig98",
     title: "Fig. 98: fails half-way",
     version: 1,
-    reads: &[Train::KIND],
+    reads: &[kind::TRAIN],
     size: (10, 10),
     summary: no_tables,
     drawing: fails,
@@ -402,7 +402,7 @@ const MISNAMES: Figure = Figure {
     id: "fig97",
     title: "Fig. 97: writes caption.html",
     version: 1,
-    reads: &[Train::KIND],
+    reads: &[kind::TRAIN],
     size: (10, 10),
     summary: no_tables,
     drawing: misnames,

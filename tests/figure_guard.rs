@@ -135,10 +135,10 @@ fn every_figure_s_png_matches_the_pins_for_its_version() {
 /// `FIGURES`, one `const` and its drawing function (in the report its module would also take one
 /// word in `figure_modules!`).
 mod adding_a_figure {
-    use mwm_pipe::agent::run::Episodes;
     use mwm_pipe::report::figure::{no_tables, Drawing, Figure, Sources, Style};
     use mwm_pipe::report::FigureError;
-    use mwm_pipe::stages::{train::Train, Kind};
+    use mwm_pipe::schemas::kind;
+    use mwm_pipe::schemas::train::Episodes;
     use std::path::Path;
 
     /// This module's figures (see [`super::FIGURES`]).
@@ -148,14 +148,14 @@ mod adding_a_figure {
         id: "fig99",
         title: "Fig. 99: how many agents the report has",
         version: 1,
-        reads: &[Train::KIND],
+        reads: &[kind::TRAIN],
         size: (400, 300),
         summary: no_tables,
         drawing: fig99,
     };
 
     fn fig99(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-        let agents = src.tables::<Episodes>(Train::KIND)?.len();
+        let agents = src.tables::<Episodes>()?.len();
         let path = out.join(format!("{}.txt", fig.id));
         std::fs::write(&path, agents.to_string()).map_err(|e| FigureError::Draw {
             path: path.display().to_string(),

@@ -3,6 +3,7 @@
 
 use super::ppo::{ConfigError, PpoConfig, Trainer, UpdateStats};
 use crate::progress::Progress;
+use crate::schemas::train::{Checkpoints, Curve, Episodes, ObsRms};
 use crate::snapshot::{Reader, SnapshotError, Writer};
 use crate::table::{Table, TableError};
 use std::path::Path;
@@ -21,58 +22,6 @@ pub struct TrainRun {
     pub obs_rms: Table,
     /// Wall-clock throughput (not part of any table, so tables stay deterministic).
     pub steps_per_s: f64,
-}
-
-crate::table_schema! {
-    /// The `curve` table: one row per update (§D.4 logging).
-    pub struct Curve = "curve" {
-        update: u64,
-        env_steps: u64,
-        episodes: u64,
-        mean_episode_length: f64,
-        success_rate: f64,
-        policy_loss: f64,
-        value_loss: f64,
-        entropy: f64,
-        aux_loss: f64,
-        approx_kl: f64,
-        clip_fraction: f64,
-        grad_norm: f64,
-    }
-}
-
-crate::table_schema! {
-    /// The `episodes` table: one row per finished training episode.
-    pub struct Episodes = "episodes" {
-        /// The global env step the episode ended at.
-        env_step: u64,
-        length: u32,
-        ret as "return": f64,
-        success: bool,
-    }
-}
-
-crate::table_schema! {
-    /// The `checkpoints` table: one row per (checkpoint, parameter tensor), weights in the shared
-    /// flat layout's order.
-    pub struct Checkpoints = "checkpoints" {
-        update: u64,
-        env_steps: u64,
-        param: String,
-        shape: Vec<u64>,
-        values: Vec<f32>,
-    }
-}
-
-crate::table_schema! {
-    /// The `obs_rms` table: one row per checkpoint, the observation normaliser's running statistics.
-    pub struct ObsRms = "obs_rms" {
-        update: u64,
-        env_steps: u64,
-        mean: Vec<f64>,
-        var: Vec<f64>,
-        count: f64,
-    }
 }
 
 /// Version and provenance written into every table's metadata.

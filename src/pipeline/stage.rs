@@ -9,7 +9,7 @@ use crate::params::Documented;
 pub use crate::params::{ParamDoc, ParamError, ParamValue};
 use crate::progress::Progress;
 pub use crate::table::TableDecl;
-use crate::table::{ColumnType, Table};
+use crate::table::{ColumnType, Contract, Table};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -48,6 +48,27 @@ impl InputInstance {
             .map_err(|e| StageError::caused_by(format!("{}: table {name}", self.id), e))
     }
 
+    /// Reads the instance's table `T`, a contract of the instance's kind (src/schemas/): how a
+    /// kind reads another kind's table, so that a renamed column fails to compile in the reader.
+    pub fn read<T: Contract>(&self) -> Result<Read<T>, StageError> {
+        if !T::KINDS.contains(&self.kind) {
+            return Err(StageError::new(format!(
+                "{}: a `{}` instance writes no `{}` table (that table is a `{}` kind's; a bug in the reading kind)",
+                self.id,
+                self.kind,
+                T::NAME,
+                T::KINDS.join("` or `")
+            )));
+        }
+        let table = self.table(T::NAME)?;
+        let rows = T::from_table(&table)
+            .map_err(|e| StageError::caused_by(format!("{}: table {}", self.id, T::NAME), e))?;
+        Ok(Read {
+            rows,
+            metadata: table.metadata,
+        })
+    }
+
     /// The instance's params read as its kind's params struct.
     pub fn params_as<P: serde::de::DeserializeOwned>(&self) -> Result<P, StageError> {
         let object: serde_json::Map<String, Value> = self.params.clone().into_iter().collect();
@@ -57,6 +78,24 @@ impl InputInstance {
                 self.id, self.kind
             ))
         })
+    }
+}
+
+/// A contract table of an input ([`InputInstance::read`]): its rows, typed, and the table's
+/// metadata (provenance, the agent's `param.*`).
+#[derive(Debug, Clone)]
+pub struct Read<T> {
+    pub rows: T,
+    pub metadata: Vec<(String, String)>,
+}
+
+impl<T> Read<T> {
+    /// A metadata value of the table.
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
     }
 }
 

@@ -13,9 +13,8 @@ use super::FigureError;
 use crate::fsutil::now_unix;
 use crate::pipeline::stage::{value_text, Canonical, InputInstance, StageOutput, TableDecl};
 use crate::pipeline::store::{Meta, Store, StoreError};
-use crate::stages::train::Train;
-use crate::stages::Kind;
-use crate::table::{Column, ColumnType, Schema, Table};
+use crate::schemas::kind;
+use crate::table::{Column, ColumnType, Contract, Schema, Table};
 use std::any::{Any, TypeId};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -138,7 +137,7 @@ impl<T> Loaded<'_, T> {
     /// train instance, else from the table's `param.<name>` metadata (every analysis table
     /// carries its agent's).
     pub fn train_param(&self, name: &str) -> Option<String> {
-        if self.input.kind == Train::KIND {
+        if self.input.kind == kind::TRAIN {
             return self.input.params.get(name).map(value_text);
         }
         self.meta(&format!("param.{name}")).map(str::to_string)
@@ -187,12 +186,10 @@ impl<'a> Sources<'a> {
         )
     }
 
-    /// The table `T` of every input of `kind`, in the report's input order. `kind` must be one
-    /// the figure declares in its `reads` (only those inputs enter its key).
-    pub fn tables<T: Schema + 'static>(
-        &self,
-        kind: &'static str,
-    ) -> Result<Vec<Loaded<'a, T>>, FigureError> {
+    /// The table `T` of every input of the kind that makes it, in the report's input order. The
+    /// kind must be one the figure declares in its `reads` (only those inputs enter its key).
+    pub fn tables<T: Contract + 'static>(&self) -> Result<Vec<Loaded<'a, T>>, FigureError> {
+        let kind = T::KINDS[0];
         if !self.reads.contains(&kind) {
             return Err(FigureError::Draw {
                 path: T::NAME.into(),

@@ -5,10 +5,11 @@
 //! indices directly; `steps: [...]` picks, per requested env step `s`, the saved update `j` minimising
 //! `|j · batch − s|` (a checkpoint after update `j` is plotted at `j · batch`, §D.5; earlier on ties).
 
+use crate::schemas::kind;
 use super::common::{check_against_inputs, select};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
-use crate::agent::run::{Checkpoints, ObsRms};
+use crate::schemas::train::{Checkpoints, ObsRms};
 use crate::params::CheckpointSelection;
 use crate::pipeline::stage::Canonical;
 
@@ -16,7 +17,7 @@ pub struct Checkpoint;
 
 impl Kind for Checkpoint {
     type Params = CheckpointSelection;
-    const KIND: &'static str = "checkpoint";
+    const KIND: &'static str = kind::CHECKPOINT;
     /// 2: typed params.
     const VERSION: u32 = 2;
     const ABOUT: &'static str =
@@ -39,7 +40,7 @@ impl Kind for Checkpoint {
     /// 2-core AMD EPYC's study store (107 instances: 814 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 1_000.0,
         })
     }
@@ -64,14 +65,9 @@ impl Kind for Checkpoint {
             .to_config()
             .map_err(|e| StageError::caused_by(format!("{}: its params", input.id), e))?
             .batch() as u64;
-        let in_table = |name: &'static str| {
-            let id = &input.id;
-            move |e| StageError::caused_by(format!("{id}: {name}"), e)
-        };
-        let ck_table = input.table(Checkpoints::NAME)?;
-        let rms_table = input.table(ObsRms::NAME)?;
-        let ck = Checkpoints::from_table(&ck_table).map_err(in_table(Checkpoints::NAME))?;
-        let rms = ObsRms::from_table(&rms_table).map_err(in_table(ObsRms::NAME))?;
+        let ck_table = input.read::<Checkpoints>()?;
+        let rms_table = input.read::<ObsRms>()?;
+        let (ck, rms) = (&ck_table.rows, &rms_table.rows);
         let (requested, chosen) = select(&rms.update, batch, params)
             .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?;
         let mut out = Selected::default();

@@ -6,6 +6,8 @@
 //! (per checkpoint, the share of episodes of each class: the paper's stacked plots), and `examples`
 //! (per class, the poses of its most confident episode: the paper's Fig. 3).
 
+use crate::schemas::kind;
+use crate::schemas::classify::{Examples, Fractions, Labels};
 use super::common::load_model;
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::model::Method;
@@ -35,7 +37,7 @@ pub struct Classify;
 
 impl Kind for Classify {
     type Params = ClassifyParams;
-    const KIND: &'static str = "classify";
+    const KIND: &'static str = kind::CLASSIFY;
     const VERSION: u32 = 1;
     const ABOUT: &'static str =
         "navigation strategy of every evaluation episode (direct, indirect, corner test, circling, stuck)";
@@ -54,7 +56,7 @@ impl Kind for Classify {
     /// 2-core AMD EPYC's study store (107 instances: 20,698 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 20_000.0,
         })
     }
@@ -78,7 +80,7 @@ impl Kind for Classify {
             .parse()
             .map_err(|e: String| StageError::new(format!("param `method`: {e}")))?;
         let (models, rollouts): (Vec<_>, Vec<_>) =
-            ctx.inputs.iter().partition(|i| i.kind == "strategy-model");
+            ctx.inputs.iter().partition(|i| i.kind == kind::STRATEGY_MODEL);
         let [model_input] = models.as_slice() else {
             return Err(StageError::new(format!(
                 "a classify instance needs exactly one strategy-model input, got {}; add `strategy_model: {{kind: strategy-model}}` to the pipeline and list it in `inputs`",
@@ -238,53 +240,10 @@ impl Columns {
 }
 
 crate::table_schema! {
-    /// One row per checkpoint and episode: its class and what decided it.
-    pub struct Labels = "labels" {
-        update: u64,
-        env_steps: u64,
-        episode: i64,
-        class: String,
-        spatial: bool,
-        confidence: f64,
-        /// Per class, in stack order.
-        scores: Vec<f64>,
-        /// The features that decided the class.
-        features: String,
-    }
-}
-
-crate::table_schema! {
     /// Every trajectory feature of every episode.
     pub struct FeatureTable = "features" {
         update: u64,
         episode: i64;
         ..values: f64 = FEATURE_NAMES
-    }
-}
-
-crate::table_schema! {
-    /// Per checkpoint, the share of episodes of each class (every class, zero included, in stack
-    /// order): the paper's stacked plots.
-    pub struct Fractions = "fractions" {
-        update: u64,
-        env_steps: u64,
-        class: String,
-        episodes: u64,
-        fraction: f64,
-    }
-}
-
-crate::table_schema! {
-    /// Per class, the poses of its most confident episode (the paper's Fig. 3).
-    pub struct Examples = "examples" {
-        class: String,
-        update: u64,
-        episode: i64,
-        confidence: f64,
-        t: i64,
-        x: f64,
-        y: f64,
-        heading: f64,
-        success: bool,
     }
 }

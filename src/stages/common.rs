@@ -11,6 +11,7 @@ use crate::analysis::model::{Method, Model};
 use crate::analysis::strategy::Rules;
 use crate::params::CheckpointSelection;
 use crate::pipeline::stage::Canonical;
+use crate::schemas::kind;
 use crate::table::Table;
 
 /// The saved updates that `params` choose (default: the paper's eight), each with the env step it
@@ -48,9 +49,8 @@ pub fn check_against_inputs(
     selection: &CheckpointSelection,
     inputs: &[(&str, &Canonical)],
 ) -> Result<(), ParamError> {
-    for (kind, params) in inputs {
-        // The kind name as the kinds' INPUT_KINDS spell it (a kind may not import another).
-        if *kind != "train" {
+    for (input_kind, params) in inputs {
+        if *input_kind != kind::TRAIN {
             continue;
         }
         let object = (*params).clone().into_iter().collect();
@@ -149,16 +149,18 @@ pub fn checkpoints_of(
         .to_config()
         .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
     let saved = rms.u64s("update").map_err(in_table)?.clone();
-    let updates =
-        if input.kind == "checkpoint" && selection.steps.is_none() && selection.updates.is_none() {
-            let mut all = saved.clone();
-            all.dedup();
-            all
-        } else {
-            select(&saved, config.batch() as u64, selection)
-                .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?
-                .1
-        };
+    let updates = if input.kind == kind::CHECKPOINT
+        && selection.steps.is_none()
+        && selection.updates.is_none()
+    {
+        let mut all = saved.clone();
+        all.dedup();
+        all
+    } else {
+        select(&saved, config.batch() as u64, selection)
+            .map_err(|e| StageError::new(format!("{}: {e}", input.id)))?
+            .1
+    };
     Ok(Checkpoints {
         table: ck,
         obs_rms: rms,

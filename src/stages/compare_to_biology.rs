@@ -8,6 +8,9 @@
 //! classifier of `mwm-pipe tool classify --arena circle`, so real tracking data can replace
 //! digitised figures. docs/biology.md.
 
+use crate::schemas::classify::Labels;
+use crate::schemas::kind;
+use crate::schemas::compare_to_biology::{Fractions, Strategies};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::animal::{classify_tracks, Pool};
 use crate::analysis::biology::{
@@ -103,7 +106,7 @@ pub struct CompareToBiology;
 
 impl Kind for CompareToBiology {
     type Params = BiologyParams;
-    const KIND: &'static str = "compare-to-biology";
+    const KIND: &'static str = kind::COMPARE_TO_BIOLOGY;
     const VERSION: u32 = 1;
     const ABOUT: &'static str =
         "spatial vs non-spatial strategy use early and late: agents beside mice and humans (§J)";
@@ -142,7 +145,7 @@ impl Kind for CompareToBiology {
     /// 2-core AMD EPYC's study store (1 instance: 158 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 200.0,
         })
     }
@@ -160,15 +163,11 @@ impl Kind for CompareToBiology {
         let mut agents: BTreeMap<&str, Phase> = BTreeMap::new();
         let mut aux: Option<String> = None;
         for input in ctx.inputs.iter() {
-            let labels = input.table("labels")?;
+            let labels = input.read::<Labels>()?;
             if aux.is_none() {
                 aux = labels.meta("param.aux").map(str::to_string);
             }
-            let bad = |e: crate::table::TableError| {
-                StageError::caused_by(format!("{}: labels", input.id), e)
-            };
-            let steps = labels.u64s("env_steps").map_err(bad)?;
-            let class = labels.strs("class").map_err(bad)?;
+            let (steps, class) = (&labels.rows.env_steps, &labels.rows.class);
             for (phase, want) in [("early", p.early_steps), ("late", p.late_steps)] {
                 let Some(&at) = steps.iter().min_by_key(|&&s| s.abs_diff(want)) else {
                     continue;
@@ -352,36 +351,6 @@ fn track_fractions(
         );
     }
     Ok(())
-}
-
-crate::table_schema! {
-    /// Per source, species and phase: the fraction of spatial strategy use.
-    pub struct Fractions = "fractions" {
-        source: String,
-        species: String,
-        /// early or late.
-        phase: String,
-        /// The agents' checkpoint (none for animals).
-        env_steps: Option<i64>,
-        spatial_fraction: f64,
-        /// Episodes or animals behind the fraction, where known.
-        n: Option<i64>,
-        /// How the fraction was obtained.
-        how: String,
-    }
-}
-
-crate::table_schema! {
-    /// Per source, species and phase: the share of each strategy, and whether it counts as spatial.
-    pub struct Strategies = "strategies" {
-        source: String,
-        species: String,
-        phase: String,
-        strategy: String,
-        fraction: f64,
-        /// spatial or non_spatial.
-        spatial: String,
-    }
 }
 
 #[derive(Default)]

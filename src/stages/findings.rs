@@ -13,6 +13,7 @@
 //! not draw (its inputs are not in the pipeline) makes its claims "no data", with the report's
 //! reason, outside the tally.
 
+use crate::schemas::kind;
 use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::findings::{findings, tally, Evidence, Finding, Source, Study, StudyId};
 use crate::analysis::verdict::Verdict;
@@ -74,7 +75,7 @@ crate::table_schema! {
 
 impl Kind for Findings {
     type Params = FindingsParams;
-    const KIND: &'static str = "findings";
+    const KIND: &'static str = kind::FINDINGS;
     /// 2: series named as the paper names them whatever the report table used; TP's zero-target
     /// cosine; FW+QP from Fig. 15's table. 3: a claim that does not hold says its likely reason.
     /// 4: the first-checkpoint dip's reason says where the dip is. 5: four verdicts that can fail
@@ -613,7 +614,7 @@ mod tests {
         t.write_parquet(&dir.join("curve_agents.parquet")).unwrap();
         InputInstance {
             stage: "batch_report".into(),
-            kind: "report",
+            kind: kind::REPORT,
             id: "batch_report".into(),
             cell: vec![],
             params: [("group_by".to_string(), serde_json::json!("batch_size"))]

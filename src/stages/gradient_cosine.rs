@@ -8,6 +8,8 @@
 //! 1 in numerical tasks' RL gradient, TP gradients against zero targets); each quirk is one param
 //! away from the corrected behaviour.
 
+use crate::schemas::kind;
+use crate::schemas::gradient_cosine::{Cosines, RunningMean, Summary};
 use super::common::{checkpoints_of, Checkpoints};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::model::HeadKind;
@@ -82,7 +84,7 @@ pub struct GradientCosine;
 
 impl Kind for GradientCosine {
     type Params = GradientParams;
-    const KIND: &'static str = "gradient-cosine";
+    const KIND: &'static str = kind::GRADIENT_COSINE;
     const VERSION: u32 = 1;
     const ABOUT: &'static str =
         "cosine between RL and auxiliary-task gradients (§H.2), per checkpoint";
@@ -148,7 +150,7 @@ impl Kind for GradientCosine {
     /// 2-core AMD EPYC's study store (36 instances: 332,493 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 330_000.0,
         })
     }
@@ -256,43 +258,6 @@ fn task_kind(tasks: &[AuxTask]) -> Option<TaskKind> {
         None
     } else {
         Some(TaskKind::Supervised)
-    }
-}
-
-crate::table_schema! {
-    /// One row per small batch: its cosine (and, for reward tasks, the goal rewards it earned).
-    pub struct Cosines = "cosines" {
-        update: u64,
-        env_steps: u64,
-        task: String,
-        batch: i64,
-        goal_rewards: Option<i64>,
-        cosine: f64,
-    }
-}
-
-crate::table_schema! {
-    /// Per checkpoint, then pooled over all (update and env_steps null): mean cosine and its
-    /// Student-t 95 % interval.
-    pub struct Summary = "summary" {
-        task: String,
-        update: Option<i64>,
-        env_steps: Option<i64>,
-        n: u64,
-        mean: f64,
-        ci_low: f64,
-        ci_high: f64,
-    }
-}
-
-crate::table_schema! {
-    /// Reward tasks: the cosine against the goal rewards a batch earned, with its running mean.
-    pub struct RunningMean = "running_mean" {
-        task: String,
-        goal_rewards: i64,
-        batches: u64,
-        mean_cosine: f64,
-        running_mean: f64,
     }
 }
 

@@ -2,6 +2,7 @@
 //! cached unit (src/report/figure.rs): a rerun redraws only the figures whose inputs or style
 //! changed and says which; the summary tables the figures compute are this stage's tables.
 
+use crate::schemas::kind;
 use crate::schemas::report::{FigureIndex};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
@@ -87,7 +88,7 @@ fn drawn_from(fig: &Figure, inputs: &[&crate::stages::InputInstance], group_by: 
         let mut groups: BTreeMap<String, usize> = BTreeMap::new();
         let mut ungrouped = 0;
         for i in &of {
-            let g = if i.kind == "train" {
+            let g = if i.kind == kind::TRAIN {
                 i.params
                     .get(group_by)
                     .map(crate::pipeline::stage::value_text)
@@ -121,7 +122,7 @@ fn drawn_from(fig: &Figure, inputs: &[&crate::stages::InputInstance], group_by: 
 
 impl Kind for Report {
     type Params = ReportParams;
-    const KIND: &'static str = "report";
+    const KIND: &'static str = kind::REPORT;
     /// 2: typed params. 3: strategy figures and table from classify inputs. 4: representation
     /// score tables. 5: per-figure cached units, the paper's figures, one self-contained page.
     /// 6: each figure on the page says which inputs it was drawn from. 7: `exclude` (control
@@ -199,7 +200,7 @@ impl Kind for Report {
     /// 2-core AMD EPYC's study store (12 instances: 46,995 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 50_000.0,
         })
     }

@@ -8,6 +8,9 @@
 //! agent adds, per checkpoint, the share of evaluation episodes it classified `direct`, which is
 //! what Figs. 13C/14C correlate with the scores.
 
+use crate::schemas::classify::Fractions;
+use crate::schemas::kind;
+use crate::schemas::representation_score::{AgentScores, Maps, Scores};
 use super::common::{checkpoints_of, Checkpoints};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::evaluate::{collect, Rollouts};
@@ -124,7 +127,7 @@ pub struct RepresentationScore;
 
 impl Kind for RepresentationScore {
     type Params = RepresentationParams;
-    const KIND: &'static str = "representation-score";
+    const KIND: &'static str = kind::REPRESENTATION_SCORE;
     const VERSION: u32 = 2;
     const ABOUT: &'static str =
         "spatial and direction scores of the first actor layer's units (§I), per checkpoint";
@@ -190,7 +193,7 @@ impl Kind for RepresentationScore {
     /// 2-core AMD EPYC's study store (42 instances: 70,745 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 70_000.0,
         })
     }
@@ -205,7 +208,7 @@ impl Kind for RepresentationScore {
         ctx: &mut StageContext,
     ) -> Result<StageOutput, StageError> {
         let (classified, policies): (Vec<_>, Vec<_>) =
-            ctx.inputs.iter().partition(|i| i.kind == "classify");
+            ctx.inputs.iter().partition(|i| i.kind == kind::CLASSIFY);
         let ([input], rest @ ([] | [_])) = (policies.as_slice(), classified.as_slice()) else {
             return Err(StageError::new(format!(
                 "a representation-score instance reads one train or checkpoint instance and at most one classify instance of the same agent, got {} and {}; give it the same `foreach` as its inputs",
@@ -214,7 +217,7 @@ impl Kind for RepresentationScore {
             )));
         };
         let direct = match rest {
-            [c] => Some(direct_fractions(&c.table("fractions")?, &c.id)?),
+            [c] => Some(direct_fractions(&c.read::<Fractions>()?.rows)),
             _ => None,
         };
         let options = params
@@ -317,58 +320,15 @@ impl Kind for RepresentationScore {
 }
 
 /// Per update, the fraction of episodes a classify instance labelled `direct`.
-fn direct_fractions(fractions: &Table, id: &str) -> Result<BTreeMap<u64, f64>, StageError> {
-    let bad = |e: crate::table::TableError| StageError::caused_by(format!("{id}: fractions"), e);
-    let update = fractions.u64s("update").map_err(bad)?;
-    let class = fractions.strs("class").map_err(bad)?;
-    let fraction = fractions.f64s("fraction").map_err(bad)?;
-    Ok(update
+fn direct_fractions(fractions: &Fractions) -> BTreeMap<u64, f64> {
+    fractions
+        .update
         .iter()
-        .zip(class)
-        .zip(fraction)
+        .zip(&fractions.class)
+        .zip(&fractions.fraction)
         .filter(|((_, c), _)| c.as_str() == "direct")
         .map(|((&u, _), &f)| (u, f))
-        .collect())
-}
-
-crate::table_schema! {
-    /// Per checkpoint and unit, its spatial and direction maps (cells as in `tool score`'s `maps`).
-    pub struct Maps = "maps" {
-        update: u64,
-        env_steps: u64,
-        unit: i64,
-        /// spatial or direction.
-        kind: String,
-        cell: i64,
-        value: f64,
-    }
-}
-
-crate::table_schema! {
-    /// Per checkpoint and unit, its four scores.
-    pub struct Scores = "scores" {
-        update: u64,
-        env_steps: u64,
-        unit: i64,
-        spatial_score: f64,
-        direction_score: f64,
-        spatial_info: f64,
-        mvl: f64,
-    }
-}
-
-crate::table_schema! {
-    /// Per checkpoint, the scores' means over units, and the share of episodes a classify input
-    /// labelled `direct` (none without one).
-    pub struct AgentScores = "agent" {
-        update: u64,
-        env_steps: u64,
-        spatial_score: f64,
-        direction_score: f64,
-        spatial_info: f64,
-        mvl: f64,
-        direct_fraction: Option<f64>,
-    }
+        .collect()
 }
 
 impl AgentScores {

@@ -8,6 +8,7 @@
 //! included. Every row carries the first actor layer's 16 activations, so the representation stage
 //! reuses this collector on its own start sets.
 
+use crate::schemas::kind;
 use super::common::{checkpoints_of, Checkpoints};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::evaluate::collect;
@@ -73,7 +74,7 @@ pub struct RolloutCollect;
 
 impl Kind for RolloutCollect {
     type Params = RolloutParams;
-    const KIND: &'static str = "rollout-collect";
+    const KIND: &'static str = kind::ROLLOUT_COLLECT;
     const VERSION: u32 = 1;
     const ABOUT: &'static str =
         "evaluation episodes of checkpoints from fixed starts (default: the 100 of Appendix B.1, arg-max actions)";
@@ -139,7 +140,7 @@ impl Kind for RolloutCollect {
     /// 2-core AMD EPYC's study store (107 instances: 15,729 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 16_000.0,
         })
     }

@@ -6,6 +6,7 @@
 //! `classify` applies. The labelled set is the one built into mwm-pipe
 //! (data/reference/labels/) unless `labels` names a folder; its contents' digest is part of the key.
 
+use crate::schemas::kind;
 use super::common::RulesTable;
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::classify::{LabelledSet, SHIPPED_EPISODES, SHIPPED_LABELS};
@@ -78,7 +79,7 @@ fn cells(c: &crate::analysis::classify::Confusion) -> Vec<u64> {
 
 impl Kind for StrategyModel {
     type Params = ModelParams;
-    const KIND: &'static str = "strategy-model";
+    const KIND: &'static str = kind::STRATEGY_MODEL;
     const VERSION: u32 = 1;
     const ABOUT: &'static str =
         "fit the strategy classifiers (tuned §G.4 rules, random forest) on a labelled set, with held-out scores";
@@ -126,7 +127,7 @@ impl Kind for StrategyModel {
     /// 2-core AMD EPYC's study store (1 instance: 76,262 steps; 2026-12-24).
     fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
         Ok(Calibration::Relative {
-            kind: "train",
+            kind: kind::TRAIN,
             units: 75_000.0,
         })
     }

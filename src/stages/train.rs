@@ -1,15 +1,16 @@
 //! `train`: one agent, recurrent PPO with the condition's auxiliary tasks (REFERENCE_SPEC §D).
 //! Params are [`TrainParams`] (defaults = the paper's). Tables: curve, episodes, checkpoints, obs_rms.
 
+use crate::schemas::kind;
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
-use crate::agent::run::{Checkpoints, Curve, Episodes, ObsRms};
+use crate::schemas::train::{Checkpoints, Curve, Episodes, ObsRms};
 
 pub struct Train;
 
 impl Kind for Train {
     type Params = TrainParams;
-    const KIND: &'static str = "train";
+    const KIND: &'static str = kind::TRAIN;
     /// 2: Adam's `1 − β` coefficients as PyTorch rounds them and the reference's approx-KL estimator
     /// (found by replaying the reference's own updates); typed params.
     const VERSION: u32 = 2;

@@ -3,8 +3,9 @@
 //! `curve`, column `aux_loss`, one value per update) is the sum over the update's 40 minibatch
 //! steps — the paper's "40 × mean minibatch loss". Series are the train param `aux`.
 
+use crate::schemas::kind;
 use crate::schemas::report::{AuxLossAgents, AuxLosses};
-use crate::agent::run::Curve as CurveTable;
+use crate::schemas::train::Curve as CurveTable;
 use crate::analysis::aux_losses::{
     logs_a_loss, loss_curve, AgentLosses, LossCurve, LOSS_ALPHA, SKIP_STEPS,
 };
@@ -13,8 +14,6 @@ use crate::report::draw::{line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
-use crate::stages::train::Train;
-use crate::stages::Kind;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -50,7 +49,7 @@ pub const FIG07: Figure = Figure {
     title: "Fig. 7: auxiliary losses",
     // 4: `aux_loss_agents`, each agent's own start and end.
     version: 4,
-    reads: &[Train::KIND],
+    reads: &[kind::TRAIN],
     size: (1000, HEAD + 2 * ROW),
     summary: fig07_tables,
     drawing: fig07,
@@ -65,7 +64,7 @@ fn fig07_tables() -> Vec<TableDecl> {
 
 fn fig07(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
     let mut by: BTreeMap<Condition, Vec<(String, AgentLosses)>> = BTreeMap::new();
-    for t in src.tables::<CurveTable>(Train::KIND)? {
+    for t in src.tables::<CurveTable>()? {
         let aux = t.train_param("aux").unwrap_or_else(|| "none".into());
         let c = condition(&aux);
         if !matches!(c.category, Category::Numerical | Category::Categorical) {
@@ -275,7 +274,7 @@ mod tests {
         .unwrap();
         InputInstance {
             stage: "train".into(),
-            kind: Train::KIND,
+            kind: kind::TRAIN,
             id: id.into(),
             cell: vec![],
             params: [("aux".to_string(), serde_json::json!(aux))].into(),

@@ -1,6 +1,7 @@
 //! Fig. 16: spatial vs non-spatial strategy use early and late in learning, for mice, humans and
 //! RL agents (§J), from compare-to-biology inputs' `fractions`.
 
+use crate::schemas::kind;
 use crate::schemas::report::{BiologyFractions};
 use crate::analysis::biology::{in_bar_order, PhaseFraction, Subject};
 use crate::pipeline::stage::TableDecl;
@@ -8,8 +9,7 @@ use crate::report::draw::{self, legend_row, row, Zero};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::colour;
 use crate::report::FigureError;
-use crate::stages::compare_to_biology::{CompareToBiology, Fractions};
-use crate::stages::Kind;
+use crate::schemas::compare_to_biology::Fractions;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -22,7 +22,7 @@ pub const FIG16: Figure = Figure {
     id: "fig16",
     title: "Fig. 16: spatial strategy use early and late — mice, humans, RL agents",
     version: 3,
-    reads: &[CompareToBiology::KIND],
+    reads: &[kind::COMPARE_TO_BIOLOGY],
     size: (1260, 520),
     summary: fig16_tables,
     drawing: fig16,
@@ -38,7 +38,7 @@ const PANELS: [(Subject, &str); 3] = [
 /// Every compare-to-biology input's fractions, in bar order.
 fn bars(src: &Sources) -> Result<Vec<PhaseFraction>, FigureError> {
     let mut v = Vec::new();
-    for t in src.tables::<Fractions>(CompareToBiology::KIND)? {
+    for t in src.tables::<Fractions>()? {
         let f = &t.rows;
         for r in 0..f.source.len() {
             v.push(PhaseFraction {
@@ -274,7 +274,7 @@ mod tests {
             .expect("write");
         let input = InputInstance {
             stage: "biology".into(),
-            kind: CompareToBiology::KIND,
+            kind: kind::COMPARE_TO_BIOLOGY,
             id: "biology".into(),
             cell: vec![],
             params: Default::default(),

@@ -3,6 +3,7 @@
 //! control; C and D: spatial and direction scores of the first actor layer over training
 //! (representation-score `agent` table, mean ± 1 SD over agents). Series are the train param `aux`.
 
+use crate::schemas::kind;
 use super::performance::{
     agents_by_condition, boxes, curve, is_control, test_rows, tests_decl, tests_table, Agents,
     TestRow,
@@ -15,9 +16,7 @@ use crate::report::draw::{box_panel, line_panel, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition};
 use crate::report::FigureError;
-use crate::stages::representation_score::{AgentScores, RepresentationScore};
-use crate::stages::train::Train;
-use crate::stages::Kind;
+use crate::schemas::representation_score::AgentScores;
 use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -33,7 +32,7 @@ type ScoreCurves = BTreeMap<usize, (CheckpointCurve, CheckpointCurve)>;
 /// The representation-score inputs' first-layer scores over training by drawn condition (the
 /// agent's train param `aux`; agents of other conditions, or without one, are not drawn).
 fn scores(src: &Sources) -> Result<ScoreCurves, FigureError> {
-    let agents = src.tables::<AgentScores>(RepresentationScore::KIND)?;
+    let agents = src.tables::<AgentScores>()?;
     let drawn = agents.iter().filter_map(|a| {
         let name = condition(&a.train_param("aux")?).name;
         let k = NAMES.iter().position(|n| *n == name)?;
@@ -61,7 +60,7 @@ pub const FIG15: Figure = Figure {
     id: "fig15",
     title: "Fig. 15: combined Faced Wall + Quadrant Position",
     version: 4,
-    reads: &[Train::KIND, RepresentationScore::KIND],
+    reads: &[kind::TRAIN, kind::REPRESENTATION_SCORE],
     size: (1400, 1000),
     summary: fig15_tables,
     drawing: fig15,
@@ -330,7 +329,7 @@ mod tests {
         .unwrap();
         InputInstance {
             stage: "representation".into(),
-            kind: RepresentationScore::KIND,
+            kind: kind::REPRESENTATION_SCORE,
             id: id.into(),
             cell: vec![],
             params: Default::default(),

@@ -4,6 +4,7 @@
 //! cosine(∇RL with bonus, ∇pure bonus) of the reward tasks against the goal rewards in the batch,
 //! with the running exponential mean (α = 0.3 over the per-count means).
 
+use crate::schemas::kind;
 use crate::schemas::report::{
     CosineAgents, CosineSummary, RewardAgents, RewardCrossing, RewardRunningMean,
 };
@@ -17,8 +18,7 @@ use crate::report::draw::{
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
-use crate::stages::gradient_cosine::{Cosines, GradientCosine};
-use crate::stages::Kind;
+use crate::schemas::gradient_cosine::Cosines;
 use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -38,7 +38,7 @@ struct Task {
 /// The gradient-cosine inputs grouped by task (paper order).
 fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
     let mut agents = Vec::new();
-    for t in src.tables::<Cosines>(GradientCosine::KIND)? {
+    for t in src.tables::<Cosines>()? {
         let c = &t.rows;
         let rows: Vec<(String, String, CosinePoint)> = (0..c.task.len())
             .map(|r| {
@@ -83,7 +83,7 @@ fn tasks(src: &Sources) -> Result<Vec<Task>, FigureError> {
 /// (`cosine_agents`: spreads over agents, not batches).
 fn agent_means(src: &Sources) -> Result<Table, FigureError> {
     let mut t = CosineAgents::default();
-    for input in src.tables::<Cosines>(GradientCosine::KIND)? {
+    for input in src.tables::<Cosines>()? {
         let c = &input.rows;
         let mut by: std::collections::BTreeMap<(String, String), Vec<f64>> = Default::default();
         for r in 0..c.task.len() {
@@ -142,7 +142,7 @@ pub const FIG11: Figure = Figure {
     title: "Fig. 11: cosine similarity of auxiliary and RL gradients (supervised tasks)",
     // 4: `cosine_agents`, each agent's mean cosine.
     version: 4,
-    reads: &[GradientCosine::KIND],
+    reads: &[kind::GRADIENT_COSINE],
     size: (1500, 620),
     summary: fig11_tables,
     drawing: fig11,
@@ -411,7 +411,7 @@ pub const FIG12: Figure = Figure {
     // v3 was taken by an earlier layout (34cc016): versions only ever increase, since a
     // report's key is a digest of its figures' versions.
     version: 4,
-    reads: &[GradientCosine::KIND],
+    reads: &[kind::GRADIENT_COSINE],
     size: (0, 0),
     summary: fig12_tables,
     drawing: fig12,
@@ -443,7 +443,7 @@ fn fig12_tables() -> Vec<TableDecl> {
 /// [`reward_curve`] counts them (negative counts as 0, batches without a count left out).
 fn reward_agents(src: &Sources) -> Result<Table, FigureError> {
     let mut t = RewardAgents::default();
-    for input in src.tables::<Cosines>(GradientCosine::KIND)? {
+    for input in src.tables::<Cosines>()? {
         let c = &input.rows;
         let mut by: BTreeMap<(String, String), Vec<(u64, f64)>> = Default::default();
         for r in 0..c.task.len() {
@@ -674,7 +674,7 @@ mod tests {
             .expect("write table");
         InputInstance {
             stage: "gradients".into(),
-            kind: GradientCosine::KIND,
+            kind: kind::GRADIENT_COSINE,
             id: id.into(),
             cell: vec![],
             params: Default::default(),

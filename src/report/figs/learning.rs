@@ -2,8 +2,9 @@
 //! of the report's `group_by` (Fig. 4 groups by `variant`, Fig. 6 by `batch_size`), and the final
 //! performance per series.
 
+use crate::schemas::kind;
 use crate::schemas::report::{CurveAgents, FinalLengths};
-use crate::agent::run::Episodes;
+use crate::schemas::train::Episodes;
 use crate::analysis::curves::{
     by_condition, final_mean_length, final_performance, last_step, smooth_by_condition,
     EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
@@ -13,8 +14,6 @@ use crate::report::curves::{render, Series, SIZE};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{condition, series_label};
 use crate::report::FigureError;
-use crate::stages::train::Train;
-use crate::stages::Kind;
 use std::path::Path;
 
 /// Final performance = mean episode length over an agent's last this many env steps.
@@ -40,7 +39,7 @@ pub const FIG04: Figure = Figure {
     title: "Figs. 4 and 6: learning curves",
     // 4: `curve_agents`, each agent's smoothed curve every 1e5 steps and at its end.
     version: 4,
-    reads: &[Train::KIND],
+    reads: &[kind::TRAIN],
     size: SIZE,
     summary: fig04_tables,
     drawing: fig04,
@@ -55,7 +54,7 @@ fn fig04_tables() -> Vec<TableDecl> {
 }
 
 fn fig04(fig: &Figure, src: &Sources, style: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let episodes = src.tables::<Episodes>(Train::KIND)?;
+    let episodes = src.tables::<Episodes>()?;
     if episodes.is_empty() {
         return Ok(Drawing::Skipped("the report has no train inputs".into()));
     }

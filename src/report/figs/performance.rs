@@ -4,8 +4,9 @@
 //! category (■ numerical, × categorical, ▲ reward), each with the control. Series are the train
 //! param `aux` (paper names), whatever the report's `group_by`.
 
+use crate::schemas::kind;
 use crate::schemas::report::{PerformanceAgents, PerformanceTests};
-use crate::agent::run::Episodes;
+use crate::schemas::train::Episodes;
 use crate::analysis::curves::{
     by_condition, smooth_by_condition, EpisodeSeries, SmoothedCurves, PAPER_ALPHA, PAPER_SPACING,
 };
@@ -19,8 +20,6 @@ use crate::report::draw::{box_panel, line_panel, BoxItem, Curve, LineAxes};
 use crate::report::figure::{escape, html_table, png_and_svg, Drawing, Figure, Sources, Style};
 use crate::report::tasks::{colour, condition, Category, Condition};
 use crate::report::FigureError;
-use crate::stages::train::Train;
-use crate::stages::Kind;
 use crate::table::Table;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -47,7 +46,7 @@ pub struct Agents {
 
 /// The train inputs' agents by condition (train param `aux`, paper names), in paper order.
 pub fn agents_by_condition(src: &Sources) -> Result<Vec<Agents>, FigureError> {
-    let episodes = src.tables::<Episodes>(Train::KIND)?;
+    let episodes = src.tables::<Episodes>()?;
     let of = |e: &crate::report::figure::Loaded<Episodes>| {
         condition(&e.train_param("aux").unwrap_or_else(|| "none".into()))
     };
@@ -264,7 +263,7 @@ pub const FIG08: Figure = Figure {
     title: "Fig. 8: auxiliary tasks' effect on performance",
     // 5: `performance_agents`, every agent's early and late value.
     version: 5,
-    reads: &[Train::KIND],
+    reads: &[kind::TRAIN],
     size: (1700, HEAD + 3 * ROW),
     summary: fig08_tables,
     drawing: fig08,
@@ -436,7 +435,7 @@ pub(crate) mod tests {
         .unwrap();
         InputInstance {
             stage: "train".into(),
-            kind: Train::KIND,
+            kind: kind::TRAIN,
             id: id.into(),
             cell: vec![],
             params: [("aux".to_string(), serde_json::json!(aux))].into(),

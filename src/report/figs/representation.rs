@@ -6,6 +6,7 @@
 //! agent score (§I.6, R²). Within a panel no two groups share a colour and a marker: colours count
 //! within a category, markers tell the categories apart.
 
+use crate::schemas::kind;
 use crate::schemas::report::{
     RepresentationAgents, RepresentationScores, RepresentationVsDirect,
 };
@@ -20,8 +21,7 @@ use crate::report::draw::{self, colour_bar, diverging, legend_row, row, steps_la
 use crate::report::figure::{escape, png_and_svg, Drawing, Figure, Loaded, Sources, Style};
 use crate::report::tasks::{colour, condition, series_label, Category};
 use crate::report::FigureError;
-use crate::stages::representation_score::{AgentScores, Maps, RepresentationScore, Scores};
-use crate::stages::Kind;
+use crate::schemas::representation_score::{AgentScores, Maps, Scores};
 use crate::table::Table;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -38,7 +38,7 @@ pub const FIG13: Figure = Figure {
     title: "Fig. 13: spatial representations",
     // 5: `representation_agents`, every agent's scores per checkpoint.
     version: 5,
-    reads: &[RepresentationScore::KIND],
+    reads: &[kind::REPRESENTATION_SCORE],
     size: (1800, 1000),
     summary: fig13_tables,
     drawing: fig13,
@@ -47,7 +47,7 @@ pub const FIG14: Figure = Figure {
     id: "fig14",
     title: "Fig. 14: direction representations",
     version: 3,
-    reads: &[RepresentationScore::KIND],
+    reads: &[kind::REPRESENTATION_SCORE],
     size: (1800, 1000),
     summary: fig14_tables,
     drawing: fig14,
@@ -267,8 +267,8 @@ impl Method {
 }
 
 fn collect<'a>(src: &Sources<'a>) -> Result<Option<Collected<'a>>, FigureError> {
-    let scores = src.tables::<AgentScores>(RepresentationScore::KIND)?;
-    let units = src.tables::<Scores>(RepresentationScore::KIND)?;
+    let scores = src.tables::<AgentScores>()?;
+    let units = src.tables::<Scores>()?;
     let Some(method) = scores.first().map(Method::of) else {
         return Ok(None);
     };
@@ -1143,7 +1143,7 @@ mod tests {
             .expect("maps");
         InputInstance {
             stage: "representation".into(),
-            kind: RepresentationScore::KIND,
+            kind: kind::REPRESENTATION_SCORE,
             id: id.into(),
             cell: vec![],
             params: Default::default(),

@@ -1,6 +1,7 @@
 //! Fig. 3 (one example trajectory per strategy) and Figs. 5, 9, 10 (stacked strategy usage over the
 //! analysed checkpoints, one panel per condition), from classify inputs.
 
+use crate::schemas::kind;
 use crate::schemas::report::{StrategyAgents};
 use crate::analysis::strategy::{
     most_confident_examples, shares, usage_by_group, AgentCounts, ExampleRows, Strategy,
@@ -12,8 +13,7 @@ use crate::report::figure::{
 use crate::report::strategies::{examples_sheet, render_usage, Usage};
 use crate::report::tasks::{condition, series_label};
 use crate::report::FigureError;
-use crate::stages::classify::{Classify, Examples, Fractions};
-use crate::stages::Kind;
+use crate::schemas::classify::{Examples, Fractions};
 use base64::Engine;
 use std::path::Path;
 
@@ -25,14 +25,14 @@ pub const FIG03: Figure = Figure {
     id: "fig03",
     title: "Fig. 3: one example trajectory per strategy",
     version: 1,
-    reads: &[Classify::KIND],
+    reads: &[kind::CLASSIFY],
     size: (0, 0),
     summary: no_tables,
     drawing: fig03,
 };
 
 fn fig03(_: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let loaded = src.tables::<Examples>(Classify::KIND)?;
+    let loaded = src.tables::<Examples>()?;
     let inputs: Vec<ExampleRows> = loaded
         .iter()
         .map(|t| ExampleRows {
@@ -86,7 +86,7 @@ pub const FIG05: Figure = Figure {
     id: "fig05",
     title: "Figs. 5, 9, 10: strategy usage over training",
     version: 4,
-    reads: &[Classify::KIND],
+    reads: &[kind::CLASSIFY],
     size: (0, 0),
     summary: fig05_tables,
     drawing: fig05,
@@ -110,7 +110,7 @@ fn fig05_tables() -> Vec<TableDecl> {
 }
 
 fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let loaded = src.tables::<Fractions>(Classify::KIND)?;
+    let loaded = src.tables::<Fractions>()?;
     let mut classes = Vec::new();
     for t in &loaded {
         let parsed = t
