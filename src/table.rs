@@ -359,6 +359,15 @@ pub trait Schema: Sized {
     fn from_table(t: &Table) -> Result<Self, TableError>;
 }
 
+/// A table one kind writes and others read (declared in src/schemas/): its schema and the kinds
+/// it belongs to, so that a reader names only the type and cannot ask the wrong kind for it.
+pub trait Contract: Schema {
+    /// The kinds whose instances write the table (`crate::schemas::kind`): the first makes it;
+    /// any other passes on a selection of its rows under the same name and columns (the checkpoint
+    /// kind's `checkpoints`, which adds a column).
+    const KINDS: &'static [&'static str];
+}
+
 /// A table a stage kind promises to return: its name and columns in order (made by
 /// [`table_schema!`](crate::table_schema), checked against every instance's output).
 #[derive(Debug, Clone, PartialEq)]
@@ -383,6 +392,9 @@ impl TableDecl {
 /// table, its [`TableDecl`] (`decl()`), its writer (`into_table()`) and its reader
 /// (`from_table()`), so a declaration and the code that writes or reads it cannot disagree.
 ///
+/// `struct S = "name" in kind::TRAIN { … }` makes the table a [`Contract`] of that kind (or kinds,
+/// comma-separated): what other kinds, the figures and the findings may read of it (src/schemas/).
+///
 /// A field is named as its column unless `as "name"` says otherwise (a column `return`). A tail
 /// `; ..field: T = NAMES` after the fixed columns adds one `T` column per name of the constant
 /// list `NAMES`, filled from `field: Vec<Vec<T>>` in that order (one column per trajectory feature).
@@ -390,7 +402,7 @@ impl TableDecl {
 macro_rules! table_schema {
     (
         $(#[$meta:meta])*
-        $vis:vis struct $name:ident = $table:literal {
+        $vis:vis struct $name:ident = $table:literal $(in $($kind:path),+)? {
             $(
                 $(#[doc = $doc:literal])*
                 $field:ident $(as $col:literal)?: $ty:ty
@@ -461,6 +473,10 @@ macro_rules! table_schema {
                 $name::from_table(t)
             }
         }
+
+        $(impl $crate::table::Contract for $name {
+            const KINDS: &'static [&'static str] = &[$($kind),+];
+        })?
     };
     (@col $field:ident) => {
         stringify!($field)
@@ -643,7 +659,7 @@ impl Table {
             .set_compression(Compression::SNAPPY)
             .set_key_value_metadata(Some(kv))
             .build();
-        let tmp = temp_name(path);
+        let tmp = crate::fsutil::temp_name(path);
         let guard = crate::interrupt::register(tmp.clone());
         // An I/O failure (a full disk) is reported with the system's message, not as the Parquet
         // writer wraps it (`External: …`, `fail to get inner writer: "…"`).
@@ -833,39 +849,6 @@ impl Write for Recording {
         let r = self.file.flush();
         self.note(r)
     }
-}
-
-/// A temporary name beside `path`, unique to this process and call.
-pub fn temp_name(path: &Path) -> std::path::PathBuf {
-    // Process id and a per-process counter: writers in other processes and on other threads of
-    // this one never share a temporary file.
-    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    // The host too: on a shared filesystem a leftover is only judged by a process of its host
-    // (`Store::sweep`).
-    let host = crate::pipeline::lock::hostname();
-    path.with_file_name(format!(".{name}.{host}.{}.{n}.tmp", std::process::id()))
-}
-
-/// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
-/// On failure (a full disk) the temporary is removed, and a signal removes it too
-/// ([`crate::interrupt`]).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = temp_name(path);
-    let guard = crate::interrupt::register(tmp.clone());
-    let written = std::fs::File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    });
-    let done = written.and_then(|()| guard.finish(|| std::fs::rename(&tmp, path)));
-    if done.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    done
 }
 
 #[cfg(test)]
