@@ -18,29 +18,13 @@ pub const REFERENCE_ENV_STEPS_PER_S: f64 = 10_000.0;
 /// The same reference environment on an AMD EPYC (AVX2+FMA, 2 cores), for the printed caveat.
 pub const REFERENCE_ENV_STEPS_PER_S_AMD_EPYC: f64 = 4_700.0;
 
-/// `3400.0` → "3,400" (whole numbers with thousands separators).
-fn thousands(x: f64) -> String {
-    let digits = format!("{:.0}", x.abs());
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    if x < 0.0 && digits != "0" {
-        out.insert(0, '-');
-    }
-    out
-}
-
 /// How a reference speed is labelled in text output, e.g. "3,400 steps/s measured on Intel Xeon
 /// @ 2.00GHz (≈1,800 on AMD EPYC: ratios depend on the CPU)".
 pub fn reference_label(steps_per_s: f64, amd_epyc_steps_per_s: f64) -> String {
     format!(
         "{} steps/s measured on {REFERENCE_CPU} (≈{} on AMD EPYC: ratios depend on the CPU)",
-        thousands(steps_per_s),
-        thousands(amd_epyc_steps_per_s)
+        crate::pipeline::estimate::thousands(steps_per_s),
+        crate::pipeline::estimate::thousands(amd_epyc_steps_per_s)
     )
 }
 
@@ -325,9 +309,12 @@ mod tests {
 
     #[test]
     fn reference_speeds_are_labelled_with_their_cpu() {
-        assert_eq!(thousands(3400.0), "3,400");
-        assert_eq!(thousands(1_234_567.4), "1,234,567");
-        assert_eq!(thousands(999.0), "999");
+        assert_eq!(crate::pipeline::estimate::thousands(3400.0), "3,400");
+        assert_eq!(
+            crate::pipeline::estimate::thousands(1_234_567.4),
+            "1,234,567"
+        );
+        assert_eq!(crate::pipeline::estimate::thousands(999.0), "999");
         assert_eq!(
             reference_label(REFERENCE_TRAIN_STEPS_PER_S, REFERENCE_TRAIN_STEPS_PER_S_AMD_EPYC),
             "3,400 steps/s measured on Intel Xeon @ 2.00GHz (≈1,800 on AMD EPYC: ratios depend on the CPU)"

@@ -168,7 +168,9 @@ fn plural(n: usize, word: &str) -> String {
     }
 }
 
-fn thousands(x: f64) -> String {
+/// `3400.0` → "3,400" (whole numbers with thousands separators; the plan's units and the
+/// benches' speeds).
+pub fn thousands(x: f64) -> String {
     let digits = format!("{:.0}", x.abs());
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
