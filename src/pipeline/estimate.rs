@@ -168,7 +168,9 @@ fn plural(n: usize, word: &str) -> String {
     }
 }
 
-fn thousands(x: f64) -> String {
+/// `3400.0` → "3,400" (whole numbers with thousands separators; the plan's units and the
+/// benches' speeds).
+pub fn thousands(x: f64) -> String {
     let digits = format!("{:.0}", x.abs());
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
@@ -684,15 +686,11 @@ mod tests {
             &[
                 (
                     "width".into(),
-                    crate::pipeline::stage::ParamValue::Scalar(crate::pipeline::yaml::Scalar::Int(
-                        width as i64,
-                    )),
+                    crate::params::ParamValue::Scalar(crate::yaml::Scalar::Int(width as i64)),
                 ),
                 (
                     "steps".into(),
-                    crate::pipeline::stage::ParamValue::Scalar(crate::pipeline::yaml::Scalar::Int(
-                        1000,
-                    )),
+                    crate::params::ParamValue::Scalar(crate::yaml::Scalar::Int(1000)),
                 ),
             ],
         )

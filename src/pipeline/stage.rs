@@ -6,11 +6,10 @@
 //! params — and the blanket impl turns it into the object-safe [`Stage`] the engine calls.
 
 use crate::params::Documented;
-pub use crate::params::{ParamDoc, ParamError};
-use crate::pipeline::yaml::Scalar;
+pub use crate::params::{ParamDoc, ParamError, ParamValue};
 use crate::progress::Progress;
 pub use crate::table::TableDecl;
-use crate::table::{ColumnType, Table};
+use crate::table::{ColumnType, Contract, Table};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -22,38 +21,6 @@ pub type Canonical = BTreeMap<String, Value>;
 /// A canonical value as text for people (strings without quotes).
 pub fn value_text(v: &Value) -> String {
     v.as_str().map_or_else(|| v.to_string(), str::to_string)
-}
-
-/// One param as written in the pipeline (after `${axis}` interpolation).
-#[derive(Debug, Clone, PartialEq)]
-pub enum ParamValue {
-    Scalar(Scalar),
-    List(Vec<Scalar>),
-    /// A mapping (e.g. the report's per-figure `figures:` styles), keys in file order.
-    Map(Vec<(String, ParamValue)>),
-}
-
-fn scalar_json(s: &Scalar) -> Value {
-    match s {
-        Scalar::Null => Value::Null,
-        Scalar::Bool(b) => Value::Bool(*b),
-        Scalar::Int(i) => Value::from(*i),
-        Scalar::Float(f) => Value::from(*f),
-        Scalar::Str(s) => Value::String(s.clone()),
-    }
-}
-
-impl ParamValue {
-    /// The value as JSON, as serde reads it into a kind's params struct.
-    pub fn json(&self) -> Value {
-        match self {
-            ParamValue::Scalar(s) => scalar_json(s),
-            ParamValue::List(items) => Value::Array(items.iter().map(scalar_json).collect()),
-            ParamValue::Map(items) => {
-                Value::Object(items.iter().map(|(k, v)| (k.clone(), v.json())).collect())
-            }
-        }
-    }
 }
 
 /// An upstream instance as a stage sees it.
@@ -81,6 +48,27 @@ impl InputInstance {
             .map_err(|e| StageError::caused_by(format!("{}: table {name}", self.id), e))
     }
 
+    /// Reads the instance's table `T`, a contract of the instance's kind (src/schemas/): how a
+    /// kind reads another kind's table, so that a renamed column fails to compile in the reader.
+    pub fn read<T: Contract>(&self) -> Result<Read<T>, StageError> {
+        if !T::KINDS.contains(&self.kind) {
+            return Err(StageError::new(format!(
+                "{}: a `{}` instance writes no `{}` table (that table is a `{}` kind's; a bug in the reading kind)",
+                self.id,
+                self.kind,
+                T::NAME,
+                T::KINDS.join("` or `")
+            )));
+        }
+        let table = self.table(T::NAME)?;
+        let rows = T::from_table(&table)
+            .map_err(|e| StageError::caused_by(format!("{}: table {}", self.id, T::NAME), e))?;
+        Ok(Read {
+            rows,
+            metadata: table.metadata,
+        })
+    }
+
     /// The instance's params read as its kind's params struct.
     pub fn params_as<P: serde::de::DeserializeOwned>(&self) -> Result<P, StageError> {
         let object: serde_json::Map<String, Value> = self.params.clone().into_iter().collect();
@@ -90,6 +78,24 @@ impl InputInstance {
                 self.id, self.kind
             ))
         })
+    }
+}
+
+/// A contract table of an input ([`InputInstance::read`]): its rows, typed, and the table's
+/// metadata (provenance, the agent's `param.*`).
+#[derive(Debug, Clone)]
+pub struct Read<T> {
+    pub rows: T,
+    pub metadata: Vec<(String, String)>,
+}
+
+impl<T> Read<T> {
+    /// A metadata value of the table.
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        self.metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
     }
 }
 

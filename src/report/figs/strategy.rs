@@ -1,9 +1,11 @@
 //! Fig. 3 (one example trajectory per strategy) and Figs. 5, 9, 10 (stacked strategy usage over the
 //! analysed checkpoints, one panel per condition), from classify inputs.
 
+use crate::schemas::kind;
 use crate::schemas::report::{StrategyAgents};
 use crate::analysis::strategy::{
     most_confident_examples, shares, usage_by_group, AgentCounts, ExampleRows, Strategy,
+    UNSEEN_AGENT_RECALL,
 };
 use crate::pipeline::stage::TableDecl;
 use crate::report::figure::{
@@ -12,8 +14,7 @@ use crate::report::figure::{
 use crate::report::strategies::{examples_sheet, render_usage, Usage};
 use crate::report::tasks::{condition, series_label};
 use crate::report::FigureError;
-use crate::stages::classify::{Classify, Examples, Fractions};
-use crate::stages::Kind;
+use crate::schemas::classify::{Examples, Fractions};
 use base64::Engine;
 use std::path::Path;
 
@@ -21,18 +22,19 @@ use std::path::Path;
 pub const FIGURES: &[&Figure] = &[&FIG03, &FIG05];
 
 /// Fig. 3: the most confidently classified episode of each strategy over all classify inputs.
+/// 2: each image's caption gives its class's recall on unseen agents.
 pub const FIG03: Figure = Figure {
     id: "fig03",
     title: "Fig. 3: one example trajectory per strategy",
-    version: 1,
-    reads: &[Classify::KIND],
+    version: 2,
+    reads: &[kind::CLASSIFY],
     size: (0, 0),
     summary: no_tables,
     drawing: fig03,
 };
 
 fn fig03(_: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let loaded = src.tables::<Examples>(Classify::KIND)?;
+    let loaded = src.tables::<Examples>()?;
     let inputs: Vec<ExampleRows> = loaded
         .iter()
         .map(|t| ExampleRows {
@@ -73,20 +75,21 @@ fn fig03(_: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, Fi
                   the one the classifier is most confident about over all classified \
                   checkpoints. Green = start, cyan = platform reached, white → red = time \
                   spent at a position (stationary turning). As the paper's Fig. 3 (Direct, \
-                  Uncertain Direct, Corner Test, Circling, Stuck)."
-            .into(),
+                  Uncertain Direct, Corner Test, Circling, Stuck). {RECALL}"
+            .replace("{RECALL}", &recall_note()),
         tables: vec![],
     })
 }
 
 /// Figs. 5, 9, 10: stacked strategy fractions over checkpoints, one panel per condition.
 /// 3: `strategy_agents`, each agent's fractions (for spreads over agents). 4: the legend is
-/// draw.rs's legend row of filled boxes, on as many lines as the width needs.
+/// draw.rs's legend row of filled boxes, on as many lines as the width needs. 5: each legend
+/// entry gives its class's recall on unseen agents.
 pub const FIG05: Figure = Figure {
     id: "fig05",
     title: "Figs. 5, 9, 10: strategy usage over training",
-    version: 4,
-    reads: &[Classify::KIND],
+    version: 5,
+    reads: &[kind::CLASSIFY],
     size: (0, 0),
     summary: fig05_tables,
     drawing: fig05,
@@ -110,7 +113,7 @@ fn fig05_tables() -> Vec<TableDecl> {
 }
 
 fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    let loaded = src.tables::<Fractions>(Classify::KIND)?;
+    let loaded = src.tables::<Fractions>()?;
     let mut classes = Vec::new();
     for t in &loaded {
         let parsed = t
@@ -171,14 +174,33 @@ fn fig05(fig: &Figure, src: &Sources, _: &Style, out: &Path) -> Result<Drawing, 
          <code>{}</code>. Paper (§K.5, 10 agents): control relies on circling throughout \
          (≈35–50 % late); categorical tasks almost eliminate circling at the cost of more \
          stuck episodes early; the Explore Bonus almost eliminates stuck; width-64 agents end \
-         ≈70 % direct (Fig. 10).\n<details><summary>fractions per checkpoint</summary>\n{}</details>",
+         ≈70 % direct (Fig. 10). {}\n<details><summary>fractions per checkpoint</summary>\n{}</details>",
         escape(src.group_by),
+        recall_note(),
         html_table(&table, 3)
     );
     Ok(Drawing::Drawn {
         caption,
         tables: vec![table, per_agent.into_table()],
     })
+}
+
+/// What the percentages after the class names mean, with their counts.
+fn recall_note() -> String {
+    let counts: Vec<String> = Strategy::ALL
+        .iter()
+        .map(|s| {
+            let (hits, n) = UNSEEN_AGENT_RECALL[s.index()];
+            format!("{} {hits}/{n}", s.display())
+        })
+        .collect();
+    format!(
+        "The percentage after each class is how far to trust its share: of the labelled episodes \
+         of that class, the share the default classifier (the forest fitted on the shipped \
+         labelled set) calls that class on agents it has not seen (leave-one-agent-out: {}; \
+         docs/strategies.md).",
+        counts.join(", ")
+    )
 }
 
 fn usage_rows(usage: &[Usage]) -> StrategyUsage {
