@@ -14,7 +14,7 @@
 //! reason, outside the tally.
 
 use crate::schemas::kind;
-use super::{Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
+use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::findings::{findings, tally, Evidence, Finding, Source, Study, StudyId};
 use crate::analysis::verdict::Verdict;
 use crate::pipeline::stage::InputInstance;
@@ -82,7 +82,10 @@ impl Kind for Findings {
     /// (confirmed / consistent / inconclusive / contradicted) from per-agent tables, provenance
     /// of every row, each claim counted once, the claims the text makes, an HTML page. 6: a
     /// contradicted row with no measured cause says so; rows link only to figures the report drew.
-    const VERSION: u32 = 7;
+    /// 7: Fig. 12's rows with intervals over agents. 8: a strategy row's cause says what the
+    /// classifier's calls on unseen agents can account for (its corner-test recall, labelled /
+    /// called per class), and 1 Wall Color's corner tests point at GUIDE.md's wall rule.
+    const VERSION: u32 = 8;
     const ABOUT: &'static str =
         "the paper's claims (§K) judged from the report stages' tables: confirmed / consistent / inconclusive / contradicted";
     const INPUT_KINDS: &'static [&'static str] = &["report"];
@@ -90,6 +93,16 @@ impl Kind for Findings {
 
     fn normalize(p: FindingsParams) -> Result<FindingsParams, ParamError> {
         Ok(p)
+    }
+
+    /// An instance costs about 20,000 env steps of width-16 training: the ratio of medians over
+    /// the full study's store on a 2-core AMD EPYC (9 instances: 0.29 s against 1.62e-5 s per
+    /// step, ≈ 17,900 steps; 2026-12-24).
+    fn calibrate(_params: &Self::Params) -> Result<Calibration, StageError> {
+        Ok(Calibration::Relative {
+            kind: kind::TRAIN,
+            units: 20_000.0,
+        })
     }
 
     fn outputs() -> Vec<TableDecl> {
