@@ -351,7 +351,7 @@ fn one_group_cannot_be_held_out() {
 fn the_figures_recall_on_unseen_agents_is_the_shipped_sets_leave_one_agent_out() {
     use mwm_pipe::analysis::classify::LabelledSet;
     use mwm_pipe::analysis::model::Method;
-    use mwm_pipe::analysis::strategy::UNSEEN_AGENT_RECALL;
+    use mwm_pipe::analysis::strategy::{UNSEEN_AGENT_CALLS, UNSEEN_AGENT_RECALL};
     let set = LabelledSet::shipped().unwrap();
     let groups: Vec<String> = set.sources.iter().map(|s| Grouping::Agent.key(s)).collect();
     let cvs = cross_validate(&set, &groups, &ForestParams::default(), 2).unwrap();
@@ -364,6 +364,12 @@ fn the_figures_recall_on_unseen_agents_is_the_shipped_sets_leave_one_agent_out()
             (c.counts[k][k], labelled),
             UNSEEN_AGENT_RECALL[k],
             "{s:?}: update UNSEEN_AGENT_RECALL (src/analysis/strategy.rs), the figures' versions \
+             and docs/strategies.md"
+        );
+        let called: usize = c.counts.iter().map(|row| row[k]).sum();
+        assert_eq!(
+            called, UNSEEN_AGENT_CALLS[k],
+            "{s:?}: update UNSEEN_AGENT_CALLS (src/analysis/strategy.rs), the findings' version \
              and docs/strategies.md"
         );
     }

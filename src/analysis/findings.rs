@@ -13,6 +13,7 @@
 use super::gradients::{running_mean_of_counts, zero_crossing, RUNNING_ALPHA};
 use super::performance::PAPER_FIG8;
 use super::stats::{linregress, mean, median};
+use super::strategy::Strategy;
 use super::verdict::{
     anova, bootstrap, bootstrap_share, correlation_interval, detectable, difference, effect,
     equivalence, level, mean_interval, order, power, seed_of, spearman, wilson, Effect, Interval,
@@ -2215,6 +2216,21 @@ fn biology(r: &mut Rows) {
     );
 }
 
+/// What the classifier's calls on unseen agents can do to a strategy share: its corner-test
+/// recall, and per class the factor that takes a called share to the labelled share it stands for
+/// (src/analysis/strategy.rs `labelled_per_called`) — a few per cent for all but the corner test.
+fn classifier_bounds() -> String {
+    let factors: Vec<String> = Strategy::ALL
+        .iter()
+        .map(|s| format!("{} ×{:.2}", s.display(), s.labelled_per_called()))
+        .collect();
+    format!(
+        "on agents it has not seen the forest finds {} % of corner tests, and a called share times {} is about the labelled share it stands for (labelled / called episodes per class, docs/strategies.md)",
+        Strategy::CornerTest.unseen_agent_recall(),
+        factors.join(", ")
+    )
+}
+
 /// The measured reason a row is contradicted or inconclusive, where this project measured one.
 fn cause(f: &Finding) -> Option<Cause> {
     let (claim, section) = (f.claim.as_str(), f.section);
@@ -2231,11 +2247,17 @@ fn cause(f: &Finding) -> Option<Cause> {
             f.n
         )),
         Verdict::Contradicted => match section {
-            "K.1" | "K.5" if claim.contains("corner") => ours(
-                "the classifier under-reads corner tests: leave-one-agent-out recall of corner_test is its lowest class (docs/strategies.md), and a missed corner test reads as Indirect or circling",
+            "K.1" if claim.starts_with("1 Wall Color") && claim.contains("corner") => ours(
+                &format!(
+                    "GUIDE.md's rule, not the classifier's recall: {}; these agents' late episodes, looked at, are rings along the walls and runs from corner to corner, which GUIDE.md calls circling (docs/strategies.md, §K.1 shares at 10 agents, with pictures)",
+                    classifier_bounds()
+                ),
             ),
-            "K.1" | "K.5" | "K.9" if claim.contains("share") || claim.contains("circling") || claim.contains("stuck") || claim.contains("direct") => ours(
-                "the classifier's boundaries (circling vs stuck, Indirect vs corner test) are its least certain on unseen agents (docs/strategies.md)",
+            "K.1" | "K.5" | "K.9" if claim.contains("share") || claim.contains("corner") || claim.contains("circling") || claim.contains("stuck") || claim.contains("direct") => theirs(
+                format!(
+                    "not the classifier, as far as its unseen-agent calls tell: {}; nothing else measured",
+                    classifier_bounds()
+                ),
             ),
             "K.1" | "K.2" => theirs(
                 "seed variation of RL levels: our agents' smoothed lengths spread by tens of steps between seeds (the n and interval of the row)".into(),

@@ -72,6 +72,16 @@ impl Strategy {
         (100.0 * hits as f64 / n as f64).round() as u32
     }
 
+    /// Labelled episodes of the class over the episodes called the class, on agents the default
+    /// classifier had not seen ([`UNSEEN_AGENT_RECALL`], [`UNSEEN_AGENT_CALLS`]): precision over
+    /// recall, the factor that takes a called share to the labelled share it most likely stands
+    /// for, if the study's episodes are confused as the labelled set's are. It bounds how much of
+    /// a share's distance from the paper the classifier can account for.
+    pub fn labelled_per_called(self) -> f64 {
+        let (_, labelled) = UNSEEN_AGENT_RECALL[self.index()];
+        labelled as f64 / UNSEEN_AGENT_CALLS[self.index()] as f64
+    }
+
     /// The name in figures with [`Strategy::unseen_agent_recall`], e.g. `Corner Test (94 %)`.
     pub fn display_with_recall(self) -> String {
         format!("{} ({} %)", self.display(), self.unseen_agent_recall())
@@ -114,6 +124,11 @@ impl std::str::FromStr for Strategy {
 /// these counts, so a change of labels or features that moves them fails until they are updated.
 pub const UNSEEN_AGENT_RECALL: [(usize, usize); 5] =
     [(228, 244), (176, 217), (74, 79), (265, 294), (137, 137)];
+
+/// Per class in [`Strategy::ALL`] order: the episodes the default forest calls that class in the
+/// same folds as [`UNSEEN_AGENT_RECALL`] (whatever their label), so that `hits / calls` is each
+/// call's precision on unseen agents. tests/strategy_eval.rs checks them with the recall.
+pub const UNSEEN_AGENT_CALLS: [usize; 5] = [240, 217, 97, 275, 142];
 
 /// How many features an episode has.
 pub const N_FEATURES: usize = 40;
