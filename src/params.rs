@@ -4,7 +4,8 @@
 //! serialisation, and `mwm-pipe params` prints its docs.
 //!
 //! Declare a struct with [`params_struct!`](crate::params_struct) and implement `Default` with the
-//! paper's values.
+//! paper's values; a param whose values are names is an enum whose names [`named!`](crate::named)
+//! writes once.
 
 use crate::yaml::Scalar;
 use serde::de::{self, Deserializer};
@@ -145,6 +146,101 @@ macro_rules! params_struct {
             }
         }
     };
+}
+
+/// Gives a fieldless enum its one spelling: each variant with the name that pipeline files, tables
+/// and cache keys write. From that one list come `ALL` (its length counted from the list, not
+/// typed), `name()` (a match with no wildcard: a new variant does not compile until it is named
+/// here), `Display` as the name, and `text` as the type `mwm-pipe params` shows (the field's doc
+/// lists the names, and a test of the params struct checks that it does). With a `what` (`"a code
+/// revision"`) also `FromStr`, whose error names the value, what it should be and every name;
+/// `named!(@serde T)` adds `Serialize` and `Deserialize` as the name, read through `FromStr`.
+///
+/// ```compile_fail
+/// // A variant the list leaves out does not compile (`name()`'s match is not exhaustive):
+/// #[derive(Clone, Copy)]
+/// enum Shape { Round, Square, Star }
+/// mwm_pipe::named!(Shape { Round => "round", Square => "square" });
+/// ```
+///
+/// ```
+/// // Listed, it does; the names read back and are listed in errors.
+/// #[derive(Clone, Copy, Debug, PartialEq)]
+/// enum Shape { Round, Square, Star }
+/// mwm_pipe::named!(Shape, "a shape" { Round => "round", Square => "square", Star => "star" });
+/// assert_eq!(Shape::ALL.len(), 3);
+/// assert_eq!("star".parse::<Shape>(), Ok(Shape::Star));
+/// assert_eq!(
+///     "oval".parse::<Shape>().unwrap_err(),
+///     "`oval` is not a shape: expected round, square or star"
+/// );
+/// ```
+#[macro_export]
+macro_rules! named {
+    (@serde $ty:ident) => {
+        impl ::serde::Serialize for $ty {
+            fn serialize<S: ::serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
+            }
+        }
+
+        impl<'de> ::serde::Deserialize<'de> for $ty {
+            fn deserialize<D: ::serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let text = <String as ::serde::Deserialize>::deserialize(d)?;
+                text.parse().map_err(::serde::de::Error::custom)
+            }
+        }
+    };
+    ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// Every value, in the order of its names.
+            pub const ALL: [$ty; [$($name),+].len()] = [$($ty::$variant),+];
+
+            /// The name pipeline files, tables and cache keys write.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name,)+
+                }
+            }
+        }
+
+        impl ::std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut ::std::fmt::Formatter<'_>) -> ::std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl $crate::params::ParamType for $ty {
+            fn name() -> String {
+                <String as $crate::params::ParamType>::name()
+            }
+        }
+    };
+    ($ty:ident, $what:literal { $($variant:ident => $name:literal),+ $(,)? }) => {
+        $crate::named!($ty { $($variant => $name),+ });
+
+        impl ::std::str::FromStr for $ty {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                $ty::ALL.into_iter().find(|v| v.name() == s).ok_or_else(|| {
+                    format!(
+                        "`{s}` is not {}: expected {}",
+                        $what,
+                        $crate::params::either(&$ty::ALL.map($ty::name))
+                    )
+                })
+            }
+        }
+    };
+}
+
+/// Names as a reader lists the choices: `a`, `a or b`, `a, b or c`.
+pub fn either(names: &[&str]) -> String {
+    match names {
+        [] => String::new(),
+        [one] => (*one).to_string(),
+        [rest @ .., last] => format!("{} or {last}", rest.join(", ")),
+    }
 }
 
 params_struct! {

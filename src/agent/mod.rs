@@ -25,8 +25,7 @@ pub use native::{
 pub use tch_backend::TchNet;
 
 /// Which implementation computes forward passes and gradients.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BackendKind {
     /// Hand-written Rust (the fast default).
     #[default]
@@ -35,16 +34,11 @@ pub enum BackendKind {
     Tch,
 }
 
-impl std::str::FromStr for BackendKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "native" => Ok(BackendKind::Native),
-            "tch" => Ok(BackendKind::Tch),
-            _ => Err(format!("unknown backend `{s}`: expected native or tch")),
-        }
-    }
-}
+crate::named!(BackendKind, "a backend" {
+    Native => "native",
+    Tch => "tch",
+});
+crate::named!(@serde BackendKind);
 
 impl BackendKind {
     /// Whether this build can compute with the backend: tch needs the `tch` feature.

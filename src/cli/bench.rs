@@ -33,7 +33,7 @@ pub fn run(command: Command, dirs: &Dirs) -> Result<ExitCode> {
 /// Single-core env steps per second: one env, and a batch of envs, random actions.
 #[derive(clap::Args)]
 pub struct EnvArgs {
-    #[arg(long, default_value = "north_poster")]
+    #[arg(long, default_value_t = Variant::NorthPoster)]
     variant: Variant,
     #[arg(long, default_value_t = 100)]
     envs: usize,
@@ -201,7 +201,7 @@ fn report(args: ReportArgs, dirs: &Dirs) -> Result<ExitCode> {
 #[derive(clap::Args)]
 pub struct TrainArgs {
     /// native, or tch (libtorch: needs a build with `--features tch`).
-    #[arg(long, default_value = "native")]
+    #[arg(long, default_value_t = BackendKind::Native)]
     backend: BackendKind,
     /// Timed updates per agent (after one warm-up update).
     #[arg(long, default_value_t = 20)]

@@ -27,17 +27,6 @@ pub fn run(command: Command) -> Result<ExitCode> {
     }
 }
 
-/// `--revision`: the reference code revision a trace or recording follows.
-pub fn parse_revision(s: &str) -> Result<Revision, String> {
-    match s {
-        "training" => Ok(Revision::Training),
-        "ppo_aux" => Ok(Revision::PpoAux),
-        _ => Err(format!(
-            "unknown revision `{s}`: expected training or ppo_aux"
-        )),
-    }
-}
-
 /// Replay golden traces (JSON Lines) and compare every step with the reference.
 #[derive(clap::Args)]
 pub struct ReplayArgs {
@@ -48,7 +37,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = TOLERANCE)]
     tolerance: f64,
     /// Reference code revision to follow: training (the paper's runs) or ppo_aux (later HEAD).
-    #[arg(long, default_value = "training", value_parser = parse_revision)]
+    #[arg(long, default_value_t = Revision::Training)]
     revision: Revision,
 }
 

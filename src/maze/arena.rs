@@ -1,7 +1,6 @@
 //! The maze variants: wall colours, the optional poster, and the segments they put in the arena (§A.1–§A.3).
 
 use super::geometry::{Segment, ARENA_SIZE, GOAL_CORNER, GOAL_SIDE};
-use std::fmt;
 use std::str::FromStr;
 
 /// Colour codes of §A.2; the observation carries `code / 6`.
@@ -152,30 +151,20 @@ pub enum Variant {
     WestPoster,
 }
 
+crate::named!(Variant {
+    FourWallColours => "4_wall_colors",
+    TwoAsymmetricWallColours => "2_asymmetric_wall_colors",
+    TwoSymmetricWallColours => "2_symmetric_wall_colors",
+    OneWallColour => "1_wall_color",
+    NorthPoster => "north_poster",
+    EastPoster => "east_poster",
+    WestPoster => "west_poster",
+});
+crate::named!(@serde Variant);
+
+/// A variant's other names and its arena: each a match with no wildcard, so a new variant does
+/// not compile until it has them (docs/extending.md lists the rest).
 impl Variant {
-    pub const ALL: [Variant; 7] = [
-        Variant::FourWallColours,
-        Variant::TwoAsymmetricWallColours,
-        Variant::TwoSymmetricWallColours,
-        Variant::OneWallColour,
-        Variant::NorthPoster,
-        Variant::EastPoster,
-        Variant::WestPoster,
-    ];
-
-    /// Canonical name (file names of the reference traces in tests/fixtures/golden).
-    pub fn name(self) -> &'static str {
-        match self {
-            Variant::FourWallColours => "4_wall_colors",
-            Variant::TwoAsymmetricWallColours => "2_asymmetric_wall_colors",
-            Variant::TwoSymmetricWallColours => "2_symmetric_wall_colors",
-            Variant::OneWallColour => "1_wall_color",
-            Variant::NorthPoster => "north_poster",
-            Variant::EastPoster => "east_poster",
-            Variant::WestPoster => "west_poster",
-        }
-    }
-
     /// The reference code's short name (`nav_<code>_batch16…` configs).
     pub fn code_name(self) -> &'static str {
         match self {
@@ -202,6 +191,7 @@ impl Variant {
         }
     }
 
+    /// The variant's wall colours and poster (§A.3).
     pub fn layout(self) -> Layout {
         let (walls, poster) = match self {
             Variant::FourWallColours => (WallColours::Four, None),
@@ -216,15 +206,12 @@ impl Variant {
     }
 }
 
-impl fmt::Display for Variant {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// Error for a variant name that is not one of the seven.
+/// Error for a variant name that is not one of [`Variant::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown maze variant `{0}`; expected one of: 4_wall_colors, 2_asymmetric_wall_colors, 2_symmetric_wall_colors, 1_wall_color, north_poster, east_poster, west_poster")]
+#[error(
+    "unknown maze variant `{0}`; expected one of: {names}",
+    names = Variant::ALL.map(Variant::name).join(", ")
+)]
 pub struct UnknownVariant(pub String);
 
 impl FromStr for Variant {

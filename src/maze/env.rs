@@ -37,10 +37,7 @@ impl Action {
 }
 
 /// How starts are drawn at reset (§A.8).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum StartRule {
     /// `character_reset_pos=1`, what the experiments used: uniform in `[4, 296]²`, more than 30 units
     /// from the goal centre.
@@ -50,6 +47,12 @@ pub enum StartRule {
     /// from the goal's lower-left corner (the code measures from the corner, not the centre).
     PaperText,
 }
+
+crate::named!(StartRule, "a start rule" {
+    Code => "code",
+    PaperText => "paper_text",
+});
+crate::named!(@serde StartRule);
 
 /// Reward shaping of the reward auxiliary tasks (§B.3).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -70,10 +70,7 @@ impl Segment {
 ///
 /// The two agree to ≈1e-10 everywhere the agent can be; the choice matters only for bit-level
 /// comparisons. The paper's runs used [`Revision::Training`].
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Revision {
     /// `training-rl-algo` [T], the code the paper's experiments ran: exact parallel test, ray length
     /// `MAX_LEN`, ray angles `(θ − 0.5) + i/12`, bonus discarded on wall bumps.
@@ -83,6 +80,12 @@ pub enum Revision {
     /// bonus kept on wall bumps.
     PpoAux,
 }
+
+crate::named!(Revision, "a code revision" {
+    Training => "training",
+    PpoAux => "ppo_aux",
+});
+crate::named!(@serde Revision);
 
 impl Revision {
     /// Length of a sight line.

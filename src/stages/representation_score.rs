@@ -78,7 +78,7 @@ impl Default for RepresentationParams {
             direction_sigma: names.direction_sigma,
             direction_combine: names.direction_combine.into(),
             pairing: "clean".into(),
-            backend: "native".into(),
+            backend: BackendKind::Native.name().into(),
         }
     }
 }

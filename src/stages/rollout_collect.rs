@@ -47,7 +47,7 @@ impl Default for RolloutParams {
             starts_digest: None,
             actions: "deterministic".into(),
             seed: 0,
-            backend: "native".into(),
+            backend: BackendKind::Native.name().into(),
         }
     }
 }

@@ -2,7 +2,6 @@
 //! recorded from the reference training code, replayed and compared.
 
 use super::exit;
-use crate::cli::env::parse_revision;
 use anyhow::{Context, Result};
 use mwm_pipe::agent::replay::{recorded_revision, replay_rollouts, replay_updates, TOLERANCE};
 use mwm_pipe::agent::BackendKind;
@@ -18,7 +17,7 @@ pub struct UpdateArgs {
     #[arg(required = true)]
     files: Vec<PathBuf>,
     /// native, or tch (libtorch: needs a build with `--features tch`).
-    #[arg(long, default_value = "native")]
+    #[arg(long, default_value_t = BackendKind::Native)]
     backend: BackendKind,
 }
 
@@ -64,10 +63,10 @@ pub struct RolloutArgs {
     files: Vec<PathBuf>,
     /// Environment code revision of the recording; by default the one its `source` names
     /// (training-rl-algo → training, none or ppo_aux → ppo_aux).
-    #[arg(long, value_parser = parse_revision)]
+    #[arg(long)]
     revision: Option<Revision>,
     /// native, or tch (libtorch: needs a build with `--features tch`).
-    #[arg(long, default_value = "native")]
+    #[arg(long, default_value_t = BackendKind::Native)]
     backend: BackendKind,
 }
 

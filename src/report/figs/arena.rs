@@ -54,18 +54,8 @@ pub const FIG02: Figure = Figure {
 };
 
 fn fig02(fig: &Figure, _: &Sources, _: &Style, out: &Path) -> Result<Drawing, FigureError> {
-    use Variant::*;
-    let order = [
-        FourWallColours,
-        TwoAsymmetricWallColours,
-        TwoSymmetricWallColours,
-        OneWallColour,
-        NorthPoster,
-        EastPoster,
-        WestPoster,
-    ];
     png_and_svg(out, fig.id, |p| {
-        crate::report::arena::render_grid(&order, 4, POSE, p)
+        crate::report::arena::render_grid(&Variant::ALL, 4, POSE, p)
     })?;
     Ok(Drawing::Drawn {
         caption: "Top: the wall-colour variants (4, 2 asymmetric, 2 symmetric and 1 wall \
