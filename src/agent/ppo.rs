@@ -10,7 +10,7 @@ use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch,
 use super::normalize::VecNormalize;
 use super::optim::{clip_grad_norm, Adam};
 use super::{Backend, BackendKind};
-use crate::aux_tasks::AuxTask;
+use crate::aux_tasks::{AuxKind, AuxTask};
 use crate::envs::BatchedEnv;
 use crate::maze::rng::FastRng;
 use crate::maze::{Action, EnvConfig, Layout, Revision, StartRule, Variant};
@@ -224,15 +224,19 @@ impl PpoConfig {
                 format!("{} must lie in [0, 1]", self.gae_lambda),
             );
         }
-        let rewards = self
-            .aux_tasks
-            .iter()
-            .filter(|t| matches!(t, AuxTask::DistanceReward | AuxTask::ExploreBonus))
-            .count();
-        if rewards > 1 {
+        let is_reward = |t: &&AuxTask| t.kind() == AuxKind::Reward;
+        if self.aux_tasks.iter().filter(is_reward).count() > 1 {
+            let names: Vec<&str> = AuxTask::ALL
+                .iter()
+                .filter(is_reward)
+                .map(|t| t.name())
+                .collect();
             return err(
                 "aux",
-                "at most one reward task (distance_reward or explore_bonus) per run".into(),
+                format!(
+                    "at most one reward task ({}) per run",
+                    crate::params::either(&names)
+                ),
             );
         }
         Ok(())

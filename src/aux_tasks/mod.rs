@@ -1,4 +1,6 @@
-//! The auxiliary tasks of the paper (§B): one definition each — its target, its head, or its reward shaping.
+//! The auxiliary tasks of the paper (§B): one definition each — its name, its target, its head, or
+//! its reward shaping. Every property of a task is a table row or a match with no wildcard, so a new
+//! task is completed by the compiler (docs/extending.md walks through one).
 //!
 //! Supervised targets describe the *post-action* state (§B.1); the environment computes them after
 //! every step. Terminal prediction needs the running mean episode length of all envs, so its target is
@@ -42,22 +44,50 @@ pub enum AuxKind {
     Reward,
 }
 
-impl AuxTask {
-    pub const ALL: [AuxTask; 12] = [
-        AuxTask::GoalDistance,
-        AuxTask::AngleDistance(Side::East),
-        AuxTask::AngleDistance(Side::North),
-        AuxTask::TerminalPrediction,
-        AuxTask::LeftRight(Side::East),
-        AuxTask::LeftRight(Side::North),
-        AuxTask::FacedWall,
-        AuxTask::QuadrantPosition,
-        AuxTask::DistanceReward,
-        AuxTask::ExploreBonus,
-        AuxTask::AngleDistance(Side::West),
-        AuxTask::AngleDistance(Side::South),
-    ];
+/// Declares every task's name and abbreviation in one table: from it come [`AuxTask::ALL`] (its
+/// length counted from the table) and the two matches with no wildcard, so a new task, or a new
+/// side of one, does not compile until it has a row.
+macro_rules! task_table {
+    ($($task:ident $(($side:ident))? => $name:literal, $abbreviation:literal;)+) => {
+        impl AuxTask {
+            /// Every task, in the table's order (the order error messages list them in).
+            pub const ALL: [AuxTask; [$($name),+].len()] = [$(AuxTask::$task $((Side::$side))?),+];
 
+            /// Name used in pipeline files and tables (paper vocabulary).
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(AuxTask::$task $((Side::$side))? => $name,)+
+                }
+            }
+
+            /// The paper's abbreviation (figure legends).
+            pub fn abbreviation(self) -> &'static str {
+                match self {
+                    $(AuxTask::$task $((Side::$side))? => $abbreviation,)+
+                }
+            }
+        }
+    };
+}
+
+task_table! {
+    GoalDistance => "goal_distance", "GD";
+    AngleDistance(East) => "angle_distance_e", "AD (E)";
+    AngleDistance(North) => "angle_distance_n", "AD (N)";
+    TerminalPrediction => "terminal_prediction", "TP";
+    LeftRight(East) => "left_right_e", "LR (E)";
+    LeftRight(North) => "left_right_n", "LR (N)";
+    FacedWall => "faced_wall", "FW";
+    QuadrantPosition => "quadrant_position", "QP";
+    DistanceReward => "distance_reward", "RD";
+    ExploreBonus => "explore_bonus", "RE";
+    AngleDistance(West) => "angle_distance_w", "AD (W)";
+    AngleDistance(South) => "angle_distance_s", "AD (S)";
+    LeftRight(West) => "left_right_w", "LR (W)";
+    LeftRight(South) => "left_right_s", "LR (S)";
+}
+
+impl AuxTask {
     pub fn kind(self) -> AuxKind {
         match self {
             AuxTask::GoalDistance | AuxTask::AngleDistance(_) | AuxTask::TerminalPrediction => {
@@ -69,31 +99,18 @@ impl AuxTask {
         }
     }
 
-    /// Name used in pipeline files and tables (paper vocabulary).
-    pub fn name(self) -> String {
+    /// The reward shaping of a reward task (the environment computes it, §B.3); `None` for a
+    /// supervised task, which leaves the reward alone.
+    pub fn shaping(self) -> Option<RewardShaping> {
         match self {
-            AuxTask::GoalDistance => "goal_distance".into(),
-            AuxTask::AngleDistance(s) => format!("angle_distance_{}", side_letter(s)),
-            AuxTask::TerminalPrediction => "terminal_prediction".into(),
-            AuxTask::LeftRight(s) => format!("left_right_{}", side_letter(s)),
-            AuxTask::FacedWall => "faced_wall".into(),
-            AuxTask::QuadrantPosition => "quadrant_position".into(),
-            AuxTask::DistanceReward => "distance_reward".into(),
-            AuxTask::ExploreBonus => "explore_bonus".into(),
-        }
-    }
-
-    /// The paper's abbreviation (figure legends).
-    pub fn abbreviation(self) -> String {
-        match self {
-            AuxTask::GoalDistance => "GD".into(),
-            AuxTask::AngleDistance(s) => format!("AD ({})", side_letter(s).to_ascii_uppercase()),
-            AuxTask::TerminalPrediction => "TP".into(),
-            AuxTask::LeftRight(s) => format!("LR ({})", side_letter(s).to_ascii_uppercase()),
-            AuxTask::FacedWall => "FW".into(),
-            AuxTask::QuadrantPosition => "QP".into(),
-            AuxTask::DistanceReward => "RD".into(),
-            AuxTask::ExploreBonus => "RE".into(),
+            AuxTask::DistanceReward => Some(RewardShaping::PAPER_DISTANCE),
+            AuxTask::ExploreBonus => Some(RewardShaping::PAPER_EXPLORE),
+            AuxTask::GoalDistance
+            | AuxTask::AngleDistance(_)
+            | AuxTask::TerminalPrediction
+            | AuxTask::LeftRight(_)
+            | AuxTask::FacedWall
+            | AuxTask::QuadrantPosition => None,
         }
     }
 
@@ -110,24 +127,19 @@ impl AuxTask {
     }
 }
 
-fn side_letter(s: Side) -> &'static str {
-    match s {
-        Side::East => "e",
-        Side::North => "n",
-        Side::West => "w",
-        Side::South => "s",
-    }
-}
-
 impl fmt::Display for AuxTask {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.name())
+        f.write_str(self.name())
     }
 }
 
 /// Error for an auxiliary task name that is not known.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown auxiliary task `{0}`; expected `none` or `+`-joined names among: goal_distance, angle_distance_e, angle_distance_n, terminal_prediction, left_right_e, left_right_n, faced_wall, quadrant_position, distance_reward, explore_bonus (or the reference config names goaldist, wall0, wall01, catfacewall, catfacequad, rewexplore, …)")]
+#[error(
+    "unknown auxiliary task `{0}`; expected `none` or `+`-joined names among: {names} (or the \
+     reference config names goaldist, wall0, wall01, catfacewall, catfacequad, rewexplore, …)",
+    names = AuxTask::ALL.map(AuxTask::name).join(", ")
+)]
 pub struct UnknownAuxTask(pub String);
 
 impl FromStr for AuxTask {
@@ -141,15 +153,50 @@ impl FromStr for AuxTask {
     }
 }
 
-/// The reward shaping a condition's tasks ask for: RD or RE when one of them is in it (at most one
-/// reward task applies per condition, [`crate::agent::ppo::PpoConfig`] checks that), else the goal reward.
+/// The reward shaping a condition's tasks ask for: its reward task's ([`AuxTask::shaping`]), else
+/// the goal reward. At most one reward task applies per condition; the run's configuration
+/// (`PpoConfig::validate`) refuses more.
 pub fn reward_shaping(tasks: &[AuxTask]) -> RewardShaping {
-    if tasks.contains(&AuxTask::DistanceReward) {
-        RewardShaping::PAPER_DISTANCE
-    } else if tasks.contains(&AuxTask::ExploreBonus) {
-        RewardShaping::PAPER_EXPLORE
-    } else {
-        RewardShaping::Goal
+    tasks
+        .iter()
+        .find_map(|t| t.shaping())
+        .unwrap_or(RewardShaping::Goal)
+}
+
+/// A condition's tasks as the `aux` parameter holds them: read from any spelling
+/// [`parse_condition`] takes, written as `none` or the `+`-joined task names, so equal conditions
+/// give equal cache keys.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct AuxTasks(pub Vec<AuxTask>);
+
+impl fmt::Display for AuxTasks {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return f.write_str("none");
+        }
+        let names: Vec<&str> = self.0.iter().map(|t| t.name()).collect();
+        f.write_str(&names.join("+"))
+    }
+}
+
+impl serde::Serialize for AuxTasks {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for AuxTasks {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = <String as serde::Deserialize>::deserialize(d)?;
+        parse_condition(&text)
+            .map(AuxTasks)
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+impl crate::params::ParamType for AuxTasks {
+    fn name() -> String {
+        <String as crate::params::ParamType>::name()
     }
 }
 
@@ -331,6 +378,38 @@ mod tests {
         assert!(parse_condition("faced_wal").is_err());
         for t in AuxTask::ALL {
             assert_eq!(t.name().parse::<AuxTask>(), Ok(t));
+            assert_eq!(t.abbreviation().parse::<AuxTask>(), Ok(t));
         }
+    }
+
+    #[test]
+    fn reward_tasks_and_only_they_shape_the_reward() {
+        for t in AuxTask::ALL {
+            assert_eq!(t.kind() == AuxKind::Reward, t.shaping().is_some(), "{t}");
+        }
+        assert_eq!(
+            reward_shaping(&[AuxTask::FacedWall, AuxTask::ExploreBonus]),
+            RewardShaping::PAPER_EXPLORE
+        );
+        assert_eq!(
+            reward_shaping(&[AuxTask::GoalDistance]),
+            RewardShaping::Goal
+        );
+    }
+
+    #[test]
+    fn a_condition_is_written_back_in_task_names() {
+        let read = |text: &str| serde_json::from_value::<AuxTasks>(serde_json::json!(text));
+        let c = read("catfacequad").unwrap();
+        assert_eq!(
+            serde_json::to_value(&c).unwrap(),
+            serde_json::json!("faced_wall+quadrant_position")
+        );
+        assert_eq!(
+            serde_json::to_value(read("control").unwrap()).unwrap(),
+            serde_json::json!("none")
+        );
+        let e = read("faced_wal").unwrap_err().to_string();
+        assert!(e.starts_with("unknown auxiliary task `faced_wal`"), "{e}");
     }
 }

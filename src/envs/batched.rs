@@ -85,7 +85,7 @@ impl BatchedEnv {
         tasks: &[AuxTask],
     ) -> Result<Self, NotSupervised> {
         if let Some(t) = tasks.iter().find(|t| t.kind() == AuxKind::Reward) {
-            return Err(NotSupervised(t.name()));
+            return Err(NotSupervised(t.name().to_string()));
         }
         let envs = (0..n)
             .map(|r| MazeEnv::new(config, seed.wrapping_add(r as u32)))

@@ -3,7 +3,7 @@
 //! (proplot's default cycle: control blue, then orange, green, red, purple, brown within a row).
 
 use crate::aux_tasks::{parse_condition, AuxKind, AuxTask};
-use crate::maze::arena::Variant;
+use crate::maze::arena::{Side, Variant};
 use plotters::style::RGBColor;
 
 /// The row a condition is drawn in.
@@ -49,50 +49,71 @@ pub struct Condition {
     pub name: String,
 }
 
-/// The paper's order of task conditions (Table K.4; FW+QP last, from Fig. 15).
-const ORDER: [&str; 14] = [
-    "Control", "AD (E)", "AD (N)", "AD (N/E)", "GD", "TP", "LR (E)", "LR (N)", "LR (N/E)", "QP",
-    "FW", "RD", "RE", "FW+QP",
-];
+/// Where a condition stands in the paper's order (Table K.4; FW+QP last, from Fig. 15), `None`
+/// for one the paper does not draw (figures put those after the paper's, by name). A condition of
+/// one task is placed by a match with no wildcard, so a new task does not compile until it has a
+/// place here; the paper's pairs are matched by their tasks.
+fn paper_order(tasks: &[AuxTask]) -> Option<usize> {
+    use AuxTask::*;
+    match tasks {
+        [] => Some(0),
+        [task] => match task {
+            AngleDistance(Side::East) => Some(1),
+            AngleDistance(Side::North) => Some(2),
+            GoalDistance => Some(4),
+            TerminalPrediction => Some(5),
+            LeftRight(Side::East) => Some(6),
+            LeftRight(Side::North) => Some(7),
+            QuadrantPosition => Some(9),
+            FacedWall => Some(10),
+            DistanceReward => Some(11),
+            ExploreBonus => Some(12),
+            AngleDistance(Side::West | Side::South) | LeftRight(Side::West | Side::South) => None,
+        },
+        [AngleDistance(Side::East), AngleDistance(Side::North)] => Some(3),
+        [LeftRight(Side::East), LeftRight(Side::North)] => Some(8),
+        [FacedWall, QuadrantPosition] => Some(13),
+        _ => None,
+    }
+}
+
+/// The order of a condition the paper does not draw: after all of the paper's.
+const AFTER_THE_PAPERS: usize = 14;
 
 /// Names an `aux` value (any spelling `parse_condition` takes) as the paper does.
 pub fn condition(aux: &str) -> Condition {
     let Ok(tasks) = parse_condition(aux) else {
         return Condition {
             category: Category::Control,
-            order: ORDER.len(),
+            order: AFTER_THE_PAPERS,
             name: aux.to_string(),
         };
     };
-    let name = paper_name(&tasks);
     let category = match tasks.first().map(|t| t.kind()) {
         None => Category::Control,
         Some(AuxKind::Numeric) => Category::Numerical,
         Some(AuxKind::Categorical { .. }) => Category::Categorical,
         Some(AuxKind::Reward) => Category::Reward,
     };
-    let order = ORDER.iter().position(|n| *n == name).unwrap_or(ORDER.len());
     Condition {
         category,
-        order,
-        name,
+        order: paper_order(&tasks).unwrap_or(AFTER_THE_PAPERS),
+        name: paper_name(&tasks),
     }
 }
 
 /// "AD (N/E)" for both angle distances, "FW+QP", else the `+`-joined abbreviations.
 fn paper_name(tasks: &[AuxTask]) -> String {
-    if tasks.is_empty() {
-        return "Control".into();
-    }
-    let abbr: Vec<String> = tasks.iter().map(|t| t.abbreviation()).collect();
-    if abbr.len() == 2 {
-        for family in ["AD", "LR"] {
-            if abbr == [format!("{family} (E)"), format!("{family} (N)")] {
-                return format!("{family} (N/E)");
-            }
+    use AuxTask::*;
+    match tasks {
+        [] => "Control".into(),
+        [AngleDistance(Side::East), AngleDistance(Side::North)] => "AD (N/E)".into(),
+        [LeftRight(Side::East), LeftRight(Side::North)] => "LR (N/E)".into(),
+        _ => {
+            let abbr: Vec<&str> = tasks.iter().map(|t| t.abbreviation()).collect();
+            abbr.join("+")
         }
     }
-    abbr.join("+")
 }
 
 /// A series label for a value of the report's `group_by`: the paper's task name for `aux`, the
@@ -153,6 +174,30 @@ mod tests {
         assert!(condition("none").order < condition("goal_distance").order);
         assert!(condition("faced_wall").order < condition("explore_bonus").order);
         assert_eq!(condition("bogus").name, "bogus");
+        // The paper's order, as Table K.4 lists its conditions.
+        let paper = [
+            "none",
+            "wall0",
+            "wall1",
+            "wall01",
+            "goaldist",
+            "terminal",
+            "catwall0",
+            "catwall1",
+            "catwall01",
+            "catquad",
+            "catfacewall",
+            "rewdistscale0015",
+            "rewexplore",
+            "catfacequad",
+        ];
+        let orders: Vec<usize> = paper.iter().map(|a| condition(a).order).collect();
+        assert_eq!(orders, (0..AFTER_THE_PAPERS).collect::<Vec<_>>());
+        assert_eq!(
+            condition("quadrant_position+faced_wall").order,
+            AFTER_THE_PAPERS
+        );
+        assert_eq!(condition("angle_distance_w").name, "AD (W)");
     }
 
     #[test]
