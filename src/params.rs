@@ -243,6 +243,36 @@ pub fn either(names: &[&str]) -> String {
     }
 }
 
+/// An f32 as the f64 with the same shortest decimal (7e-4, not 0.000699999975…), so params that
+/// train as 32-bit floats are written as they were given, and equal floats give equal keys.
+pub fn decimal(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
+}
+
+/// serde `serialize_with` for a param that trains as a 32-bit float: its [`decimal`].
+pub fn f32_decimal<S: serde::Serializer>(x: &f32, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(decimal(*x))
+}
+
+/// serde `deserialize_with` for a param that trains as a 32-bit float: a number beyond that range
+/// is named as written, not as the `inf` (or 0) it would become.
+pub fn f32_param<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    let v = f64::deserialize(d)?;
+    if v.is_finite() && v.abs() > f64::from(f32::MAX) {
+        return Err(de::Error::custom(format!(
+            "{v:e} is beyond the range of a 32-bit float (±3.4e38), which it trains as"
+        )));
+    }
+    let x = v as f32;
+    if v != 0.0 && x == 0.0 {
+        return Err(de::Error::custom(format!(
+            "{v:e} is too small for a 32-bit float (the smallest is ≈1.4e-45), which it trains \
+             as: it would be 0"
+        )));
+    }
+    Ok(x)
+}
+
 params_struct! {
     /// Which checkpoints of a `train` or `checkpoint` input a stage analyses: a fragment of the
     /// params of every kind that selects checkpoints. Neither given = every checkpoint of a

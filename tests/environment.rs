@@ -594,7 +594,7 @@ fn other_wall_colour_and_poster_options_of_section_a3() {
     });
     assert_eq!(colour_codes(&env), vec![2; 12], "West is green");
     let c = mwm_pipe::agent::params::TrainParams {
-        variant: "1_wall_color".into(),
+        variant: Variant::OneWallColour,
         wall_colors: Some(3.0),
         ..Default::default()
     }

@@ -1,17 +1,72 @@
 //! The training parameters as a user writes them (pipeline `params:` of a `train` stage,
 //! `mwm-pipe train --set key=value`), checked into a [`PpoConfig`].
 //!
-//! [`TrainParams`] is the one list of the names, types, docs and (through `PpoConfig::default()`)
-//! defaults. [`TrainParams::canonical`] writes every equivalent spelling the same way (`4wall` →
-//! `4_wall_colors`, `batch_size` ↔ `num_steps`, the variant's wall colours and poster made explicit),
-//! so equal runs get equal cache keys.
+//! [`TrainParams`] is the one list of the names, types, docs and defaults (the paper's, §D.1,
+//! §E.3): CleanRL's habit of every hyper-parameter in one struct. Its values are typed, so a bad
+//! name is refused when the params are read, naming the parameter (and through it the file, line
+//! and column), and each enum's names are spelled once, by its [`named!`](crate::named) list.
+//! [`PpoConfig`] holds the same values under the same names and types, plus what they resolve to
+//! (the layout, the condition's tasks, T); [`TrainParams::to_config`] and
+//! [`TrainParams::from_config`] copy field for field, so a new parameter does not compile until
+//! both structs have it. [`TrainParams::canonical`] writes every equivalent spelling the same way
+//! (`4wall` → `4_wall_colors`, `batch_size` ↔ `num_steps`, the variant's wall colours and poster
+//! made explicit), so equal runs get equal cache keys.
 
 use super::model::HeadKind;
-use super::native::{CategoricalLoss, NumericLoss};
 use super::ppo::{ConfigError, PpoConfig};
-use super::BackendKind;
-use crate::maze::{Revision, Side, StartRule, Variant, WallColours};
-use crate::params::{count, opt_count};
+use super::{BackendKind, CategoricalLoss, NumericLoss};
+use crate::aux_tasks::AuxTasks;
+use crate::maze::{Layout, Revision, Side, StartRule, Variant, WallColours};
+use crate::params::{count, either, f32_decimal, f32_param, opt_count, ParamType};
+
+// The loss settings' names, for `ALL` and messages; their serde form is derived where they are
+// defined (the loss contract's file) from the same words, and a test below holds the two equal.
+crate::named!(CategoricalLoss {
+    DoubleSoftmax => "double_softmax",
+    Standard => "standard",
+});
+crate::named!(NumericLoss {
+    HalfMse => "half_mse",
+    Mse => "mse",
+});
+
+/// The `poster` parameter: the wall the poster hangs on, or none (§A.3's other options). Its
+/// names are the sides' and `none`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Poster(pub Option<Side>);
+
+impl Poster {
+    /// `none`, or the side's name.
+    pub fn name(self) -> &'static str {
+        self.0.map_or("none", Side::name)
+    }
+}
+
+impl std::str::FromStr for Poster {
+    type Err = String;
+    /// `none`, or a side in any case (as [`Side`] reads it).
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "none" {
+            return Ok(Poster(None));
+        }
+        s.parse::<Side>()
+            .map(|side| Poster(Some(side)))
+            .map_err(|_| {
+                format!(
+                    "`{s}` is not a poster: expected none, {}",
+                    either(&Side::ALL.map(Side::name))
+                )
+            })
+    }
+}
+
+impl ParamType for Poster {
+    fn name() -> String {
+        <String as ParamType>::name()
+    }
+}
+
+crate::named!(@serde Poster);
 
 crate::params_struct! {
     /// Every parameter of a training run; the defaults are the paper's (§D.1, §E.3).
@@ -19,19 +74,19 @@ crate::params_struct! {
         /// Maze variant: 4_wall_colors, 2_asymmetric_wall_colors, 2_symmetric_wall_colors,
         /// 1_wall_color, north_poster, east_poster or west_poster (or the reference names 4wall,
         /// pdistal, …).
-        pub variant: String,
+        pub variant: Variant,
         /// Wall colours code of §A.3 (1, 2, 2.5, 3, 3.5 or 4); null = the variant's.
         pub wall_colors: Option<f64>,
         /// Poster: none, east, north, west or south; null = the variant's.
-        pub poster: Option<String>,
+        pub poster: Option<Poster>,
         /// Auxiliary tasks: none, or `+`-joined names (goal_distance, angle_distance_e, faced_wall,
         /// quadrant_position, explore_bonus, …), or a reference config name (catfacewall, wall01, …).
-        pub aux: String,
+        pub aux: AuxTasks,
         /// Start rule: code (what the runs did: uniform in [4, 296]², > 30 from the goal centre) or
         /// paper_text.
-        pub start: String,
+        pub start: StartRule,
         /// Environment code revision: training (the paper's runs) or ppo_aux (the later HEAD).
-        pub revision: String,
+        pub revision: Revision,
         /// Trial index: seeds the network (seed) and env r (seed + r).
         #[serde(deserialize_with = "count")]
         pub seed: u32,
@@ -52,11 +107,13 @@ crate::params_struct! {
         pub width: usize,
         /// Implementation: native (hand-written Rust) or tch (libtorch autograd; computing with it
         /// needs a build with the `tch` feature).
-        pub backend: String,
+        pub backend: BackendKind,
         /// Adam learning rate (constant).
-        pub lr: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub lr: f32,
         /// Adam epsilon.
-        pub adam_eps: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub adam_eps: f32,
         /// Discount γ.
         pub gamma: f64,
         /// Generalised advantage estimation instead of n-step returns.
@@ -64,7 +121,8 @@ crate::params_struct! {
         /// GAE λ (used only with use_gae).
         pub gae_lambda: f64,
         /// PPO clip ε (policy ratio and value clipping).
-        pub clip: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub clip: f32,
         /// PPO epochs per update.
         #[serde(deserialize_with = "count")]
         pub epochs: usize,
@@ -72,276 +130,175 @@ crate::params_struct! {
         #[serde(deserialize_with = "count")]
         pub minibatches: usize,
         /// Value-loss coefficient.
-        pub value_coef: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub value_coef: f32,
         /// Entropy coefficient.
-        pub entropy_coef: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub entropy_coef: f32,
         /// Auxiliary-loss coefficient (the paper's "coef1" runs: 1).
-        pub aux_coef: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub aux_coef: f32,
         /// Global gradient-norm clip.
-        pub max_grad_norm: f64,
+        #[serde(deserialize_with = "f32_param", serialize_with = "f32_decimal")]
+        pub max_grad_norm: f32,
         /// Clipped value loss.
         pub clip_value_loss: bool,
         /// Categorical aux loss: double_softmax (cross-entropy on the softmax probabilities, as the
         /// code ran) or standard.
-        pub categorical_loss: String,
+        pub categorical_loss: CategoricalLoss,
         /// Numeric aux loss: half_mse (½·MSE, as the code ran) or mse (the paper's text).
-        pub numeric_loss: String,
+        pub numeric_loss: NumericLoss,
         /// Save a checkpoint after update j when j % checkpoint_interval == 0 (and after the last).
         #[serde(deserialize_with = "count")]
         pub checkpoint_interval: usize,
     }
 }
 
+/// T when neither `num_steps` nor `batch_size` is given: the paper's (a batch of 1,600 over its
+/// 100 envs).
+const DEFAULT_NUM_STEPS: usize = 16;
+
 impl Default for TrainParams {
+    /// The paper's run (§D.1, §E.3); unset: the layout (the variant's) and T and the batch (each
+    /// from the other, else [`DEFAULT_NUM_STEPS`]).
     fn default() -> Self {
-        let mut p = TrainParams::from_config(&PpoConfig::default());
-        // Unset: the variant's layout, and T and the batch from each other.
-        p.wall_colors = None;
-        p.poster = None;
-        p.num_steps = None;
-        p.batch_size = None;
-        p
+        TrainParams {
+            variant: Variant::NorthPoster,
+            wall_colors: None,
+            poster: None,
+            aux: AuxTasks::default(),
+            start: StartRule::Code,
+            revision: Revision::Training,
+            seed: 0,
+            envs: 100,
+            num_steps: None,
+            batch_size: None,
+            total_steps: 3_000_000,
+            width: 16,
+            backend: BackendKind::Native,
+            lr: 7e-4,
+            adam_eps: 1e-5,
+            gamma: 0.99,
+            use_gae: false,
+            gae_lambda: 0.95,
+            clip: 0.2,
+            epochs: 4,
+            minibatches: 10,
+            value_coef: 0.5,
+            entropy_coef: 0.01,
+            aux_coef: 1.0,
+            max_grad_norm: 0.5,
+            clip_value_loss: true,
+            categorical_loss: CategoricalLoss::DoubleSoftmax,
+            numeric_loss: NumericLoss::HalfMse,
+            checkpoint_interval: 10,
+        }
     }
 }
 
-/// An f32 as the f64 with the same shortest decimal (7e-4, not 0.000699999975…), so canonical
-/// params read as they were written.
-fn decimal(x: f32) -> f64 {
-    x.to_string().parse().unwrap_or(f64::from(x))
+impl Default for PpoConfig {
+    /// The paper's run: [`TrainParams::default`] with its variant's layout.
+    fn default() -> Self {
+        let p = TrainParams::default();
+        p.run(p.variant.layout(), DEFAULT_NUM_STEPS)
+    }
 }
 
-fn bad(field: &'static str, value: &str, what: &str) -> ConfigError {
-    ConfigError {
-        field,
-        message: format!("`{value}` is not {what}"),
-    }
+/// The two conversions between [`TrainParams`] and [`PpoConfig`], from one list of the fields they
+/// share (same name, same type, copied as they are): the struct patterns and literals they expand
+/// to name every field of both, so a new parameter does not compile until it is in the list or
+/// converted beside it.
+macro_rules! conversions {
+    ($($field:ident),+ $(,)?) => {
+        impl TrainParams {
+            /// Every parameter of `c`, written canonically: the layout, T and the batch explicit.
+            pub fn from_config(c: &PpoConfig) -> TrainParams {
+                let PpoConfig { layout, aux_tasks, num_steps, $($field),+ } = c.clone();
+                TrainParams {
+                    wall_colors: Some(layout.walls.code()),
+                    poster: Some(Poster(layout.poster)),
+                    aux: AuxTasks(aux_tasks),
+                    num_steps: Some(num_steps),
+                    batch_size: Some(c.batch()),
+                    $($field),+
+                }
+            }
+
+            /// The run of these values on `layout` with `num_steps` steps per env per update.
+            fn run(&self, layout: Layout, num_steps: usize) -> PpoConfig {
+                let TrainParams {
+                    wall_colors: _,
+                    poster: _,
+                    aux,
+                    num_steps: _,
+                    batch_size: _,
+                    $($field),+
+                } = self.clone();
+                PpoConfig { layout, aux_tasks: aux.0, num_steps, $($field),+ }
+            }
+        }
+    };
+}
+
+conversions! {
+    variant, start, revision, seed, envs, total_steps, width, backend, lr, adam_eps, gamma,
+    use_gae, gae_lambda, clip, epochs, minibatches, value_coef, entropy_coef, aux_coef,
+    max_grad_norm, clip_value_loss, categorical_loss, numeric_loss, checkpoint_interval,
 }
 
 impl TrainParams {
-    /// Every parameter of `c`, written canonically.
-    pub fn from_config(c: &PpoConfig) -> TrainParams {
-        let name = |s: &str| s.to_string();
-        TrainParams {
-            variant: c.variant.name().into(),
-            wall_colors: Some(c.layout.walls.code()),
-            poster: Some(c.layout.poster.map_or("none", Side::name).into()),
-            aux: if c.aux_tasks.is_empty() {
-                "none".into()
-            } else {
-                c.aux_tasks
-                    .iter()
-                    .map(|t| t.name())
-                    .collect::<Vec<_>>()
-                    .join("+")
-            },
-            start: name(match c.start {
-                StartRule::Code => "code",
-                StartRule::PaperText => "paper_text",
-            }),
-            revision: name(match c.revision {
-                Revision::Training => "training",
-                Revision::PpoAux => "ppo_aux",
-            }),
-            seed: c.seed,
-            envs: c.envs,
-            num_steps: Some(c.num_steps),
-            batch_size: Some(c.batch()),
-            total_steps: c.total_steps,
-            width: c.width,
-            backend: name(match c.backend {
-                BackendKind::Native => "native",
-                BackendKind::Tch => "tch",
-            }),
-            lr: decimal(c.lr),
-            adam_eps: decimal(c.adam_eps),
-            gamma: c.gamma,
-            use_gae: c.use_gae,
-            gae_lambda: c.gae_lambda,
-            clip: decimal(c.clip),
-            epochs: c.epochs,
-            minibatches: c.minibatches,
-            value_coef: decimal(c.value_coef),
-            entropy_coef: decimal(c.entropy_coef),
-            aux_coef: decimal(c.aux_coef),
-            max_grad_norm: decimal(c.max_grad_norm),
-            clip_value_loss: c.clip_value_loss,
-            categorical_loss: name(match c.categorical_loss {
-                CategoricalLoss::DoubleSoftmax => "double_softmax",
-                CategoricalLoss::Standard => "standard",
-            }),
-            numeric_loss: name(match c.numeric_loss {
-                NumericLoss::HalfMse => "half_mse",
-                NumericLoss::Mse => "mse",
-            }),
-            checkpoint_interval: c.checkpoint_interval,
-        }
-    }
-
     /// The run these parameters describe, checked before any work.
     pub fn to_config(&self) -> Result<PpoConfig, ConfigError> {
-        let TrainParams {
-            variant,
-            wall_colors,
-            poster,
-            aux,
-            start,
-            revision,
-            seed,
-            envs,
-            num_steps,
-            batch_size,
-            total_steps,
-            width,
-            backend,
-            lr,
-            adam_eps,
-            gamma,
-            use_gae,
-            gae_lambda,
-            clip,
-            epochs,
-            minibatches,
-            value_coef,
-            entropy_coef,
-            aux_coef,
-            max_grad_norm,
-            clip_value_loss,
-            categorical_loss,
-            numeric_loss,
-            checkpoint_interval,
-        } = self;
-        let variant: Variant =
-            variant
-                .parse()
-                .map_err(|e: crate::maze::arena::UnknownVariant| ConfigError {
-                    field: "variant",
-                    message: e.to_string(),
-                })?;
-        let mut layout = variant.layout();
-        if let Some(code) = wall_colors {
-            layout.walls = WallColours::ALL
-                .into_iter()
-                .find(|w| w.code() == *code)
-                .ok_or_else(|| {
-                    bad(
-                        "wall_colors",
-                        &code.to_string(),
-                        "a wall_colors code (1, 2, 2.5, 3, 3.5 or 4)",
-                    )
-                })?;
-        }
-        if let Some(p) = poster {
-            layout.poster = match p.as_str() {
-                "none" => None,
-                side => Some(
-                    side.parse()
-                        .map_err(|_| bad("poster", side, "none, east, north, west or south"))?,
-                ),
-            };
-        }
-        // These train as 32-bit floats: a value beyond that range is named as written, not as
-        // the `inf` (or 0) it would become.
-        for (field, v) in [
-            ("lr", *lr),
-            ("adam_eps", *adam_eps),
-            ("clip", *clip),
-            ("value_coef", *value_coef),
-            ("entropy_coef", *entropy_coef),
-            ("aux_coef", *aux_coef),
-            ("max_grad_norm", *max_grad_norm),
-        ] {
-            if v.is_finite() && v.abs() > f64::from(f32::MAX) {
-                return Err(ConfigError {
-                    field,
-                    message: format!(
-                        "{v:e} is beyond the range of a 32-bit float (±3.4e38), which it trains as"
-                    ),
-                });
-            }
-            if v != 0.0 && (v as f32) == 0.0 {
-                return Err(ConfigError {
-                    field,
-                    message: format!(
-                        "{v:e} is too small for a 32-bit float (the smallest is ≈1.4e-45), which \
-                         it trains as: it would be 0"
-                    ),
-                });
-            }
-        }
-        let default_steps = PpoConfig::default().num_steps;
-        let num_steps = match (*num_steps, *batch_size) {
-            (t, None) => t.unwrap_or(default_steps),
-            // No envs: `validate` says so.
-            (t, Some(_)) if *envs == 0 => t.unwrap_or(default_steps),
-            (t, Some(b)) if b > 0 && b % envs == 0 => match t {
-                Some(t) if t * envs != b => {
-                    return Err(ConfigError {
-                        field: "batch_size",
-                        message: format!("{b} disagrees with num_steps {t} × envs {envs}"),
-                    })
-                }
-                _ => b / envs,
-            },
-            (_, Some(b)) => {
-                return Err(ConfigError {
-                    field: "batch_size",
-                    message: format!("{b} is not a positive multiple of envs ({envs})"),
-                })
-            }
-        };
-        let config = PpoConfig {
-            variant,
-            layout,
-            aux_tasks: crate::aux_tasks::parse_condition(aux).map_err(|e| ConfigError {
-                field: "aux",
-                message: e.to_string(),
-            })?,
-            start: match start.as_str() {
-                "code" => StartRule::Code,
-                "paper_text" => StartRule::PaperText,
-                v => return Err(bad("start", v, "a start rule (code or paper_text)")),
-            },
-            revision: match revision.as_str() {
-                "training" => Revision::Training,
-                "ppo_aux" => Revision::PpoAux,
-                v => return Err(bad("revision", v, "a code revision (training or ppo_aux)")),
-            },
-            seed: *seed,
-            envs: *envs,
-            num_steps,
-            total_steps: *total_steps,
-            width: *width,
-            backend: backend.parse().map_err(|e: String| ConfigError {
-                field: "backend",
-                message: e,
-            })?,
-            lr: *lr as f32,
-            adam_eps: *adam_eps as f32,
-            gamma: *gamma,
-            use_gae: *use_gae,
-            gae_lambda: *gae_lambda,
-            clip: *clip as f32,
-            epochs: *epochs,
-            minibatches: *minibatches,
-            value_coef: *value_coef as f32,
-            entropy_coef: *entropy_coef as f32,
-            aux_coef: *aux_coef as f32,
-            max_grad_norm: *max_grad_norm as f32,
-            clip_value_loss: *clip_value_loss,
-            categorical_loss: match categorical_loss.as_str() {
-                "double_softmax" => CategoricalLoss::DoubleSoftmax,
-                "standard" => CategoricalLoss::Standard,
-                v => return Err(bad("categorical_loss", v, "double_softmax or standard")),
-            },
-            numeric_loss: match numeric_loss.as_str() {
-                "half_mse" => NumericLoss::HalfMse,
-                "mse" => NumericLoss::Mse,
-                v => return Err(bad("numeric_loss", v, "half_mse or mse")),
-            },
-            checkpoint_interval: *checkpoint_interval,
-        };
+        let config = self.run(self.layout()?, self.steps_per_update()?);
         config.validate()?;
         Ok(config)
+    }
+
+    /// The variant's wall colours and poster, unless `wall_colors` / `poster` override them.
+    fn layout(&self) -> Result<Layout, ConfigError> {
+        let mut layout = self.variant.layout();
+        if let Some(code) = self.wall_colors {
+            layout.walls = WallColours::ALL
+                .into_iter()
+                .find(|w| w.code() == code)
+                .ok_or_else(|| {
+                    let codes: Vec<String> = WallColours::ALL
+                        .iter()
+                        .map(|w| w.code().to_string())
+                        .collect();
+                    let codes: Vec<&str> = codes.iter().map(String::as_str).collect();
+                    ConfigError {
+                        field: "wall_colors",
+                        message: format!("`{code}` is not a wall_colors code ({})", either(&codes)),
+                    }
+                })?;
+        }
+        if let Some(Poster(side)) = self.poster {
+            layout.poster = side;
+        }
+        Ok(layout)
+    }
+
+    /// T: `num_steps`, or `batch_size / envs`, or [`DEFAULT_NUM_STEPS`]; given both, they must
+    /// agree.
+    fn steps_per_update(&self) -> Result<usize, ConfigError> {
+        let envs = self.envs;
+        let bad = |message: String| ConfigError {
+            field: "batch_size",
+            message,
+        };
+        match (self.num_steps, self.batch_size) {
+            (t, None) => Ok(t.unwrap_or(DEFAULT_NUM_STEPS)),
+            // No envs: `validate` says so.
+            (t, Some(_)) if envs == 0 => Ok(t.unwrap_or(DEFAULT_NUM_STEPS)),
+            (Some(t), Some(b)) if b > 0 && b % envs == 0 && t.checked_mul(envs) != Some(b) => Err(
+                bad(format!("{b} disagrees with num_steps {t} × envs {envs}")),
+            ),
+            (_, Some(b)) if b > 0 && b % envs == 0 => Ok(b / envs),
+            (_, Some(b)) => Err(bad(format!(
+                "{b} is not a positive multiple of envs ({envs})"
+            ))),
+        }
     }
 
     /// Checked and written canonically (equal runs ⇒ equal values): every value explicit, and the
@@ -349,7 +306,7 @@ impl TrainParams {
     pub fn canonical(&self) -> Result<TrainParams, ConfigError> {
         let config = self.to_config()?;
         let mut p = TrainParams::from_config(&config);
-        let d = TrainParams::from_config(&PpoConfig::default());
+        let d = TrainParams::default();
         let heads = config.model_spec().aux_heads;
         if !config.use_gae {
             p.gae_lambda = d.gae_lambda;
@@ -478,12 +435,138 @@ mod tests {
         assert_eq!(e.param, "total_steps");
         let e = TrainParams::from_pairs(&pairs(&[("lr", "fast")])).unwrap_err();
         assert_eq!(e.param, "lr");
-        let p = TrainParams::from_pairs(&pairs(&[("aux", "faced_wal")])).unwrap();
-        assert_eq!(p.to_config().unwrap_err().field, "aux");
+        for (param, value) in [
+            ("aux", "faced_wal"),
+            ("variant", "south_poster"),
+            ("poster", "up"),
+            ("start", "anywhere"),
+            ("revision", "head"),
+            ("backend", "cuda"),
+            ("categorical_loss", "focal"),
+            ("numeric_loss", "l1"),
+            ("lr", "1e300"),
+            ("entropy_coef", "1e-300"),
+        ] {
+            let e = TrainParams::from_pairs(&pairs(&[(param, value)])).unwrap_err();
+            assert_eq!(e.param, param, "{e:?}");
+            assert!(e.message.contains(value), "{param}: {}", e.message);
+        }
+        let e = TrainParams::from_pairs(&pairs(&[("revision", "head")])).unwrap_err();
+        assert_eq!(
+            e.message,
+            "`head` is not a code revision: expected training or ppo_aux"
+        );
+        let e = TrainParams::from_pairs(&pairs(&[("lr", "1e300")])).unwrap_err();
+        assert!(
+            e.message.contains("beyond the range of a 32-bit float"),
+            "{e:?}"
+        );
         let p = TrainParams::from_pairs(&pairs(&[("batch_size", "150")])).unwrap();
         assert_eq!(p.to_config().unwrap_err().field, "batch_size");
         let p = TrainParams::from_pairs(&pairs(&[("wall_colors", "5")])).unwrap();
         assert_eq!(p.to_config().unwrap_err().field, "wall_colors");
+    }
+
+    /// A value's serde form as text (empty when it is not a string).
+    fn json<T: serde::Serialize>(v: &T) -> String {
+        serde_json::to_value(v)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn every_enum_value_is_written_as_its_name() {
+        for v in CategoricalLoss::ALL {
+            assert_eq!(json(&v), v.name());
+        }
+        for v in NumericLoss::ALL {
+            assert_eq!(json(&v), v.name());
+        }
+        for v in Variant::ALL {
+            assert_eq!(json(&v), v.name());
+            assert_eq!(v.code_name().parse::<Variant>(), Ok(v));
+        }
+        for v in BackendKind::ALL {
+            assert_eq!(json(&v), v.name());
+        }
+        for v in Revision::ALL {
+            assert_eq!(json(&v), v.name());
+        }
+        for v in StartRule::ALL {
+            assert_eq!(json(&v), v.name());
+        }
+        assert_eq!(json(&Poster(None)), "none");
+        assert_eq!("North".parse::<Poster>(), Ok(Poster(Some(Side::North))));
+    }
+
+    #[test]
+    fn each_named_fields_doc_lists_its_names() {
+        let docs = TrainParams::docs();
+        let check = |field: &str, names: &[&str]| {
+            let doc = docs
+                .iter()
+                .find(|d| d.name == field)
+                .map(|d| d.doc.as_str());
+            for n in names {
+                assert!(
+                    doc.unwrap_or_default().contains(n),
+                    "{field}'s doc lacks {n}"
+                );
+            }
+        };
+        check("variant", &Variant::ALL.map(Variant::name)[..]);
+        check("poster", &Side::ALL.map(Side::name)[..]);
+        check("start", &StartRule::ALL.map(StartRule::name)[..]);
+        check("revision", &Revision::ALL.map(Revision::name)[..]);
+        check("backend", &BackendKind::ALL.map(BackendKind::name)[..]);
+        check(
+            "categorical_loss",
+            &CategoricalLoss::ALL.map(CategoricalLoss::name)[..],
+        );
+        check("numeric_loss", &NumericLoss::ALL.map(NumericLoss::name)[..]);
+    }
+
+    #[test]
+    fn the_canonical_form_is_the_stored_studys() {
+        // The params of a stored train entry of the paper's study (/work/store, written before
+        // the params were typed): cache keys hash this form, so it must not change.
+        let p = TrainParams::from_pairs(&pairs(&[("variant", "4wall"), ("seed", "8")]))
+            .unwrap()
+            .canonical()
+            .unwrap();
+        let stored = serde_json::json!({
+            "adam_eps": 0.00001,
+            "aux": "none",
+            "aux_coef": 1.0,
+            "backend": "native",
+            "batch_size": 1600,
+            "categorical_loss": "double_softmax",
+            "checkpoint_interval": 10,
+            "clip": 0.2,
+            "clip_value_loss": true,
+            "entropy_coef": 0.01,
+            "envs": 100,
+            "epochs": 4,
+            "gae_lambda": 0.95,
+            "gamma": 0.99,
+            "lr": 0.0007,
+            "max_grad_norm": 0.5,
+            "minibatches": 10,
+            "num_steps": 16,
+            "numeric_loss": "half_mse",
+            "poster": "none",
+            "revision": "training",
+            "seed": 8,
+            "start": "code",
+            "total_steps": 3000000,
+            "use_gae": false,
+            "value_coef": 0.5,
+            "variant": "4_wall_colors",
+            "wall_colors": 4.0,
+            "width": 16
+        });
+        assert_eq!(serde_json::to_value(&p).unwrap(), stored);
     }
 
     #[test]

@@ -1,9 +1,9 @@
 //! Recurrent PPO with auxiliary tasks, as the paper's runs trained (REFERENCE_SPEC §D, Appendix A).
 //!
-//! Read top to bottom: [`PpoConfig`] holds every hyper-parameter with the paper's value as default;
-//! [`Trainer::new`] builds envs, normaliser, network and optimiser; [`Trainer::train_update`] is one
-//! update `j`: collect `T` steps from every env, bootstrap returns, then `epochs × minibatches`
-//! clipped-PPO steps over whole env sequences.
+//! Read top to bottom: [`PpoConfig`] holds every hyper-parameter (declared, with the paper's values
+//! as defaults, in [`super::params`]); [`Trainer::new`] builds envs, normaliser, network and
+//! optimiser; [`Trainer::train_update`] is one update `j`: collect `T` steps from every env,
+//! bootstrap returns, then `epochs × minibatches` clipped-PPO steps over whole env sequences.
 
 use super::model::ModelSpec;
 use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
@@ -15,7 +15,10 @@ use crate::envs::BatchedEnv;
 use crate::maze::rng::FastRng;
 use crate::maze::{Action, EnvConfig, Layout, Revision, StartRule, Variant};
 
-/// Every hyper-parameter of a training run. Defaults are the paper's (§D.1, §E.3).
+/// A checked training run: the values of [`TrainParams`](super::params::TrainParams) under the
+/// same names and types (documented there, with the paper's defaults), plus what they resolve to:
+/// `layout`, `aux_tasks` and `num_steps`. Made by `TrainParams::to_config`, which copies field for
+/// field; `Default` is the paper's run (in params.rs, beside the paper's parameters).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PpoConfig {
     /// The maze variant (its name labels the run; `layout` is what the env uses).
@@ -23,14 +26,13 @@ pub struct PpoConfig {
     /// Wall colours and poster: the variant's, unless `wall_colors` / `poster` override them
     /// (the other options of §A.3).
     pub layout: Layout,
-    /// Auxiliary tasks of the condition (empty = control).
+    /// Auxiliary tasks of the condition (empty = control), from `aux`.
     pub aux_tasks: Vec<AuxTask>,
     pub start: StartRule,
     pub revision: Revision,
-    /// Trial index: seeds the network (`seed`) and env `r` (`seed + r`).
     pub seed: u32,
     pub envs: usize,
-    /// Steps per env per update `T` (batch = envs × T).
+    /// Steps per env per update `T` (batch = envs × T): `num_steps`, or `batch_size / envs`.
     pub num_steps: usize,
     pub total_steps: u64,
     pub width: usize,
@@ -50,42 +52,7 @@ pub struct PpoConfig {
     pub clip_value_loss: bool,
     pub categorical_loss: CategoricalLoss,
     pub numeric_loss: NumericLoss,
-    /// Save a checkpoint after update `j` when `j % checkpoint_interval == 0` (and after the last).
     pub checkpoint_interval: usize,
-}
-
-impl Default for PpoConfig {
-    fn default() -> Self {
-        PpoConfig {
-            variant: Variant::NorthPoster,
-            layout: Variant::NorthPoster.layout(),
-            aux_tasks: Vec::new(),
-            start: StartRule::Code,
-            revision: Revision::Training,
-            seed: 0,
-            envs: 100,
-            num_steps: 16,
-            total_steps: 3_000_000,
-            width: 16,
-            backend: BackendKind::Native,
-            lr: 7e-4,
-            adam_eps: 1e-5,
-            gamma: 0.99,
-            use_gae: false,
-            gae_lambda: 0.95,
-            clip: 0.2,
-            epochs: 4,
-            minibatches: 10,
-            value_coef: 0.5,
-            entropy_coef: 0.01,
-            aux_coef: 1.0,
-            max_grad_norm: 0.5,
-            clip_value_loss: true,
-            categorical_loss: CategoricalLoss::DoubleSoftmax,
-            numeric_loss: NumericLoss::HalfMse,
-            checkpoint_interval: 10,
-        }
-    }
 }
 
 /// A configuration that cannot train.
