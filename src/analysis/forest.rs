@@ -10,6 +10,7 @@
 //! been edited or truncated by anything.
 
 use crate::maze::rng::FastRng;
+use crate::schemas::strategy_model::ForestNodes;
 use crate::table::{Table, TableError};
 use std::fmt::Display;
 use std::str::FromStr;
@@ -1072,21 +1073,6 @@ impl Forest {
 }
 
 const META_N_CLASSES: &str = "forest.n_classes";
-crate::table_schema! {
-    /// A forest as a table (named by its writer; the strategy-model stage's is `forest`): one row
-    /// per node, by tree then node. A split's feature, threshold and children; a leaf's class
-    /// distribution (feature, left and right −1, threshold NaN).
-    pub struct ForestNodes = "forest" {
-        tree: u32,
-        node: u32,
-        feature: i64,
-        threshold: f64,
-        left: i64,
-        right: i64,
-        proba: Vec<f64>,
-    }
-}
-
 const META_N_FEATURES: &str = "forest.n_features";
 const META_TREES: &str = "forest.trees";
 const META_MAX_DEPTH: &str = "forest.max_depth";

@@ -23,11 +23,14 @@
 //! }
 //! ```
 
+pub mod checkpoint;
 pub mod classify;
 pub mod compare_to_biology;
 pub mod gradient_cosine;
 pub mod report;
 pub mod representation_score;
+pub mod rollout_collect;
+pub mod strategy_model;
 pub mod train;
 
 /// Every stage kind's name, once: each kind's `Kind::KIND` is one of these, and so is the kind of

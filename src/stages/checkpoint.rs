@@ -5,13 +5,14 @@
 //! indices directly; `steps: [...]` picks, per requested env step `s`, the saved update `j` minimising
 //! `|j · batch − s|` (a checkpoint after update `j` is plotted at `j · batch`, §D.5; earlier on ties).
 
-use crate::schemas::kind;
 use super::common::{check_against_inputs, select};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::params::TrainParams;
-use crate::schemas::train::{Checkpoints, ObsRms};
 use crate::params::CheckpointSelection;
 use crate::pipeline::stage::Canonical;
+use crate::schemas::checkpoint::{Selected, SelectedObsRms};
+use crate::schemas::kind;
+use crate::schemas::train::{Checkpoints, ObsRms};
 
 pub struct Checkpoint;
 
@@ -103,31 +104,5 @@ impl Kind for Checkpoint {
             files: vec![],
             ..Default::default()
         })
-    }
-}
-
-crate::table_schema! {
-    /// The selected rows of the train instance's `checkpoints`, each with the env step it was
-    /// selected for.
-    pub struct Selected = "checkpoints" {
-        requested_step: u64,
-        update: u64,
-        env_steps: u64,
-        param: String,
-        shape: Vec<u64>,
-        values: Vec<f32>,
-    }
-}
-
-crate::table_schema! {
-    /// The selected rows of the train instance's `obs_rms`, each with the env step it was selected
-    /// for.
-    pub struct SelectedObsRms = "obs_rms" {
-        requested_step: u64,
-        update: u64,
-        env_steps: u64,
-        mean: Vec<f64>,
-        var: Vec<f64>,
-        count: f64,
     }
 }

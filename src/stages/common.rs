@@ -12,6 +12,7 @@ use crate::analysis::strategy::Rules;
 use crate::params::CheckpointSelection;
 use crate::pipeline::stage::Canonical;
 use crate::schemas::kind;
+use crate::schemas::strategy_model::RulesTable;
 use crate::table::Table;
 
 /// The saved updates that `params` choose (default: the paper's eight), each with the env step it
@@ -167,14 +168,6 @@ pub fn checkpoints_of(
         config,
         updates,
     })
-}
-
-crate::table_schema! {
-    /// The tuned thresholds of the rules model, one row each.
-    pub struct RulesTable = "rules" {
-        threshold: String,
-        value: f64,
-    }
 }
 
 /// Thresholds from a `rules` table (names must all be known; missing ones keep §G.4's values).

@@ -8,7 +8,6 @@
 //! included. Every row carries the first actor layer's 16 activations, so the representation stage
 //! reuses this collector on its own start sets.
 
-use crate::schemas::kind;
 use super::common::{checkpoints_of, Checkpoints};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::evaluate::collect;
@@ -17,6 +16,8 @@ use crate::agent::BackendKind;
 use crate::maze::starts::{read_csv, StartSet};
 use crate::maze::Pose;
 use crate::params::CheckpointSelection;
+use crate::schemas::kind;
+use crate::schemas::rollout_collect::{Episodes, Trajectories};
 use crate::table::Table;
 
 crate::params_struct! {
@@ -213,26 +214,6 @@ impl Kind for RolloutCollect {
     }
 }
 
-crate::table_schema! {
-    /// One row per pose of every evaluation episode.
-    pub struct Trajectories = "trajectories" {
-        update: u64,
-        env_steps: u64,
-        episode: i64,
-        /// 0 at the start pose, `t` after `t` actions.
-        t: i64,
-        x: f64,
-        y: f64,
-        heading: f64,
-        /// The action into this pose (none at the start).
-        action: Option<i64>,
-        /// The reward of that action (none at the start).
-        reward: Option<f64>,
-        /// The first actor layer's activations at this pose.
-        actor0: Vec<f32>,
-    }
-}
-
 fn push_rollouts(traj: &mut Trajectories, policy: &Policy, r: &crate::agent::evaluate::Rollouts) {
     let n = r.t.len();
     traj.update.extend(std::iter::repeat_n(policy.update, n));
@@ -247,18 +228,4 @@ fn push_rollouts(traj: &mut Trajectories, policy: &Policy, r: &crate::agent::eva
         .extend(r.action.iter().map(|a| a.map(i64::from)));
     traj.reward.extend(&r.reward);
     traj.actor0.extend(r.actor0.iter().cloned());
-}
-
-crate::table_schema! {
-    /// One row per evaluation episode: its start pose, length and outcome.
-    pub struct Episodes = "episodes" {
-        update: u64,
-        env_steps: u64,
-        episode: i64,
-        start_x: f64,
-        start_y: f64,
-        start_heading: f64,
-        length: i64,
-        success: bool,
-    }
 }

@@ -6,14 +6,14 @@
 //! `classify` applies. The labelled set is the one built into mwm-pipe
 //! (data/reference/labels/) unless `labels` names a folder; its contents' digest is part of the key.
 
-use crate::schemas::kind;
-use super::common::RulesTable;
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::classify::{LabelledSet, SHIPPED_EPISODES, SHIPPED_LABELS};
-use crate::analysis::forest::{ForestNodes, ForestParams};
+use crate::analysis::forest::ForestParams;
 use crate::analysis::model::{evaluate, Method, Model};
 use crate::analysis::strategy::{features, Rules, Strategy};
 use crate::params::count;
+use crate::schemas::kind;
+use crate::schemas::strategy_model::{Evaluation, ForestNodes, RulesTable};
 use crate::table::Table;
 
 crate::params_struct! {
@@ -183,24 +183,11 @@ impl Kind for StrategyModel {
             tables: vec![
                 meta(ev.into_table()),
                 meta(rules_table(&rules)),
-                meta(forest.to_table("forest")),
+                meta(forest.to_table(ForestNodes::NAME)),
             ],
             files: vec![],
             ..Default::default()
         })
-    }
-}
-
-crate::table_schema! {
-    /// Per method and split (held_out, training): the classifier's accuracy on the labelled set.
-    pub struct Evaluation = "evaluation" {
-        method: String,
-        split: String,
-        episodes: u64,
-        accuracy: f64,
-        spatial_accuracy: f64,
-        /// The confusion-matrix cells in row order (truth-major).
-        confusion: Vec<u64>,
     }
 }
 
