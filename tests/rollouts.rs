@@ -226,7 +226,7 @@ stages:
         let ck = table(&p, &dirs, "train", "checkpoints");
         let rms = table(&p, &dirs, "train", "obs_rms");
         let mut policy = Policy::load(&ck, &rms, 3, BackendKind::Native).unwrap();
-        let config = train_params_of(&ck).unwrap().to_config().unwrap();
+        let config = train_params_of(&ck.metadata).unwrap().to_config().unwrap();
         let direct = collect(
             &mut policy,
             config.env_config(),

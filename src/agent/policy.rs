@@ -10,6 +10,7 @@ use super::normalize::{normalize_obs, RunningMeanStd};
 use super::{Backend, BackendKind};
 use crate::aux_tasks::{parse_condition, AuxKind};
 use crate::maze::rng::FastRng;
+use crate::schemas::train::{Checkpoints, ObsRms};
 use crate::table::{Table, TableError};
 
 /// A checkpoint that cannot be loaded.
@@ -104,15 +105,32 @@ fn spec_from(
 }
 
 impl Policy {
-    /// The checkpoint saved after update `update`.
+    /// The checkpoint saved after update `update`, from a train or checkpoint instance's
+    /// `checkpoints` and `obs_rms` tables as read from their files.
     pub fn load(
         checkpoints: &Table,
         obs_rms: &Table,
         update: u64,
         backend: BackendKind,
     ) -> Result<Policy, PolicyError> {
-        let updates = checkpoints.u64s("update")?;
-        let names = checkpoints.strs("param")?;
+        Policy::from_rows(
+            &Checkpoints::from_table(checkpoints)?,
+            &ObsRms::from_table(obs_rms)?,
+            update,
+            backend,
+        )
+    }
+
+    /// The checkpoint saved after update `update`, from the tables' rows as their contracts read
+    /// them (what the stages that read checkpoints hold).
+    pub fn from_rows(
+        checkpoints: &Checkpoints,
+        obs_rms: &ObsRms,
+        update: u64,
+        backend: BackendKind,
+    ) -> Result<Policy, PolicyError> {
+        let updates = &checkpoints.update;
+        let names = &checkpoints.param;
         // One row per tensor: a checkpoint stage's table repeats an update's rows when two requested
         // steps select the same update.
         let mut rows: Vec<usize> = Vec::new();
@@ -126,10 +144,7 @@ impl Policy {
             saved.dedup();
             return Err(PolicyError::NoSuchUpdate { update, saved });
         }
-        let (shapes, values) = (
-            checkpoints.list_u64s("shape")?,
-            checkpoints.list_f32s("values")?,
-        );
+        let (shapes, values) = (&checkpoints.shape, &checkpoints.values);
         let row_names: Vec<&String> = rows.iter().map(|&r| &names[r]).collect();
         let row_shapes: Vec<&Vec<u64>> = rows.iter().map(|&r| &shapes[r]).collect();
         let spec = spec_from(&row_names, &row_shapes, update)?;
@@ -166,9 +181,9 @@ impl Policy {
                 message: format!("tensor {} is missing", layout.entries[k].name),
             });
         }
-        let env_steps = checkpoints.u64s("env_steps")?[rows[0]];
-        let rms_updates = obs_rms.u64s("update")?;
-        let r = rms_updates
+        let env_steps = checkpoints.env_steps[rows[0]];
+        let r = obs_rms
+            .update
             .iter()
             .position(|&u| u == update)
             .ok_or_else(|| PolicyError::Malformed {
@@ -176,9 +191,9 @@ impl Policy {
                 message: "no observation statistics for this update".into(),
             })?;
         let mut rms = RunningMeanStd::new(spec.obs_dim);
-        rms.mean.clone_from(&obs_rms.list_f64s("mean")?[r]);
-        rms.var.clone_from(&obs_rms.list_f64s("var")?[r]);
-        rms.count = obs_rms.f64s("count")?[r];
+        rms.mean.clone_from(&obs_rms.mean[r]);
+        rms.var.clone_from(&obs_rms.var[r]);
+        rms.count = obs_rms.count[r];
         if rms.mean.len() != spec.obs_dim || rms.var.len() != spec.obs_dim {
             return Err(PolicyError::Malformed {
                 update,

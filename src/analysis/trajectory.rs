@@ -7,6 +7,7 @@
 //! tables also come from other tools (pandas, polars, animal trackers).
 
 use crate::maze::geometry::ARENA_SIZE;
+use crate::schemas::rollout_collect::Trajectories;
 use crate::table::{Column, Table};
 use std::collections::BTreeMap;
 
@@ -259,7 +260,77 @@ pub fn read_episodes(
     } else {
         (Vec::new(), Vec::new(), Vec::new())
     };
-    let groups = by_episode(rows.iter().copied(), &episode, &t, origin)?;
+    let poses = Poses {
+        episode,
+        t,
+        x,
+        y,
+        heading,
+        action,
+        reward,
+        agent,
+    };
+    episodes_of(&poses, rows, origin)
+}
+
+/// The episodes of `rows` of a rollout-collect `trajectories` table, read and checked as
+/// [`read_episodes`] reads a table of the agent schema. The columns are the contract's fields
+/// (src/schemas/rollout_collect.rs), so a column renamed there fails to compile here.
+pub fn rollout_episodes(
+    traj: &Trajectories,
+    rows: &[usize],
+    origin: &str,
+) -> Result<Vec<Episode>, TrajectoryError> {
+    if rows.is_empty() {
+        return Err(TrajectoryError::Empty {
+            origin: origin.into(),
+        });
+    }
+    // Only `rows`, renumbered in their order: the poses' order within an episode, and every
+    // check, are the same as on the whole table (no error names a row of a non-null key).
+    let present = |v: &[f64]| -> Vec<Option<f64>> { rows.iter().map(|&r| Some(v[r])).collect() };
+    let poses = Poses {
+        episode: rows.iter().map(|&r| Some(traj.episode[r])).collect(),
+        t: rows.iter().map(|&r| Some(traj.t[r])).collect(),
+        x: present(&traj.x),
+        y: present(&traj.y),
+        heading: present(&traj.heading),
+        action: rows.iter().map(|&r| traj.action[r]).collect(),
+        reward: rows.iter().map(|&r| traj.reward[r]).collect(),
+        agent: true,
+    };
+    let renumbered: Vec<usize> = (0..rows.len()).collect();
+    episodes_of(&poses, &renumbered, origin)
+}
+
+/// A trajectory table's columns, nullable as other tools write them: what episodes are read from.
+struct Poses {
+    episode: Vec<Option<i64>>,
+    t: Vec<Option<i64>>,
+    x: Vec<Option<f64>>,
+    y: Vec<Option<f64>>,
+    /// Empty unless `agent`.
+    heading: Vec<Option<f64>>,
+    action: Vec<Option<i64>>,
+    reward: Vec<Option<f64>>,
+    /// The agent schema (else positions only: headings from the motion, no actions).
+    agent: bool,
+}
+
+/// The episodes of `rows` of `p` (not empty), sorted by episode number (see [`read_episodes`]).
+fn episodes_of(p: &Poses, rows: &[usize], origin: &str) -> Result<Vec<Episode>, TrajectoryError> {
+    let Poses {
+        episode,
+        t,
+        x,
+        y,
+        heading,
+        action,
+        reward,
+        agent,
+    } = p;
+    let agent = *agent;
+    let groups = by_episode(rows.iter().copied(), episode, t, origin)?;
     let mut out = Vec::with_capacity(groups.len());
     for (e, steps) in groups {
         let first = steps[0].0;
@@ -335,12 +406,12 @@ pub fn read_episodes(
             success: false,
         };
         for &(step, r) in &steps {
-            ep.x.push(finite("x", &x, r, step, false)?.unwrap_or_default());
-            ep.y.push(finite("y", &y, r, step, false)?.unwrap_or_default());
+            ep.x.push(finite("x", x, r, step, false)?.unwrap_or_default());
+            ep.y.push(finite("y", y, r, step, false)?.unwrap_or_default());
             if agent {
                 ep.heading
-                    .push(finite("heading", &heading, r, step, false)?.unwrap_or_default());
-                let rew = finite("reward", &reward, r, step, true)?;
+                    .push(finite("heading", heading, r, step, false)?.unwrap_or_default());
+                let rew = finite("reward", reward, r, step, true)?;
                 if step > 0 {
                     let a = action[r].ok_or_else(|| TrajectoryError::Null {
                         origin: origin.into(),
@@ -754,5 +825,43 @@ mod tests {
         assert_eq!(eps[1].x[1], 600.0);
         let eps = read_episodes(&with("heading", -MAX_HEADING), None, Schema::Agent, "f").unwrap();
         assert_eq!(eps[1].heading[1], -MAX_HEADING);
+    }
+
+    #[test]
+    fn a_rollout_table_reads_as_the_same_table_read_by_column_names() {
+        let t = table();
+        let f64s = |name: &str| t.f64s(name).unwrap().clone();
+        let mut traj = Trajectories {
+            update: vec![3; 5],
+            env_steps: vec![4800; 5],
+            episode: t.i64s("episode").unwrap().clone(),
+            t: t.i64s("t").unwrap().clone(),
+            x: f64s("x"),
+            y: f64s("y"),
+            heading: f64s("heading"),
+            action: t.opt_i64s("action").unwrap().clone(),
+            reward: t.opt_f64s("reward").unwrap().clone(),
+            actor0: vec![vec![0.5; 16]; 5],
+        };
+        let by_name = |traj: &Trajectories, rows: Option<&[usize]>| {
+            read_episodes(&traj.clone().into_table(), rows, Schema::Agent, "f")
+        };
+        let all = [0, 1, 2, 3, 4];
+        assert_eq!(rollout_episodes(&traj, &all, "f"), by_name(&traj, None));
+        assert_eq!(rollout_episodes(&traj, &all, "f").unwrap().len(), 2);
+        // A subset of the rows (one checkpoint's), and a pose that fails a check, alike.
+        let episode_1 = [0, 1, 4];
+        assert_eq!(
+            rollout_episodes(&traj, &episode_1, "f"),
+            by_name(&traj, Some(&episode_1[..]))
+        );
+        traj.x[4] = f64::NAN;
+        let e = rollout_episodes(&traj, &episode_1, "f");
+        assert!(e.is_err());
+        assert_eq!(e, by_name(&traj, Some(&episode_1[..])));
+        assert_eq!(
+            rollout_episodes(&traj, &[], "f"),
+            Err(TrajectoryError::Empty { origin: "f".into() })
+        );
     }
 }

@@ -51,6 +51,19 @@ impl InputInstance {
     /// Reads the instance's table `T`, a contract of the instance's kind (src/schemas/): how a
     /// kind reads another kind's table, so that a renamed column fails to compile in the reader.
     pub fn read<T: Contract>(&self) -> Result<Read<T>, StageError> {
+        let table = self.read_table::<T>()?;
+        let rows = T::from_table(&table)
+            .map_err(|e| StageError::caused_by(format!("{}: table {}", self.id, T::NAME), e))?;
+        Ok(Read {
+            rows,
+            metadata: table.metadata,
+        })
+    }
+
+    /// Reads the instance's table `T` (a contract of its kind) as stored, unparsed: for a reader
+    /// that parses it itself through `T` — the forest, whose metadata is its shape; the report's
+    /// loader and the findings, which keep their own error wording or rename values first.
+    pub fn read_table<T: Contract>(&self) -> Result<Table, StageError> {
         if !T::KINDS.contains(&self.kind) {
             return Err(StageError::new(format!(
                 "{}: a `{}` instance writes no `{}` table (that table is a `{}` kind's; a bug in the reading kind)",
@@ -60,13 +73,14 @@ impl InputInstance {
                 T::KINDS.join("` or `")
             )));
         }
-        let table = self.table(T::NAME)?;
-        let rows = T::from_table(&table)
-            .map_err(|e| StageError::caused_by(format!("{}: table {}", self.id, T::NAME), e))?;
-        Ok(Read {
-            rows,
-            metadata: table.metadata,
-        })
+        // Hash-verified by the store before the stage runs.
+        Table::read_parquet(&self.path::<T>())
+            .map_err(|e| StageError::caused_by(format!("{}: table {}", self.id, T::NAME), e))
+    }
+
+
+    fn path<T: Contract>(&self) -> PathBuf {
+        self.dir.join(format!("{}.parquet", T::NAME))
     }
 
     /// The instance's params read as its kind's params struct.

@@ -6,13 +6,14 @@
 //! (per checkpoint, the share of episodes of each class: the paper's stacked plots), and `examples`
 //! (per class, the poses of its most confident episode: the paper's Fig. 3).
 
-use crate::schemas::kind;
-use crate::schemas::classify::{Examples, Fractions, Labels};
 use super::common::load_model;
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::analysis::model::Method;
 use crate::analysis::strategy::{Strategy, FEATURE_NAMES, N_FEATURES};
-use crate::analysis::trajectory::{read_episodes, Schema};
+use crate::analysis::trajectory::rollout_episodes;
+use crate::schemas::classify::{Examples, Fractions, Labels};
+use crate::schemas::kind;
+use crate::schemas::rollout_collect::Trajectories;
 use crate::table::Table;
 use std::collections::BTreeMap;
 
@@ -89,26 +90,16 @@ impl Kind for Classify {
                 models.len()
             )));
         };
-        let model = load_model(
-            method,
-            &model_input.table("rules")?,
-            &model_input.table("forest")?,
-        )
-        .map_err(|e| StageError::new(format!("{}: {e}", model_input.id)))?;
+        let model = load_model(method, model_input)?;
         let mut out = Columns::default();
         let mut provenance: Vec<(String, String)> = Vec::new();
         for input in rollouts {
-            let traj = input.table("trajectories")?;
+            let traj = input.read::<Trajectories>()?;
             if provenance.is_empty() {
                 provenance = traj.metadata.clone();
             }
-            let bad = |e: crate::table::TableError| {
-                StageError::caused_by(format!("{}: trajectories", input.id), e)
-            };
-            let updates = traj.u64s("update").map_err(bad)?;
-            let env_steps = traj.u64s("env_steps").map_err(bad)?;
             let mut by_update: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
-            for (r, &u) in updates.iter().enumerate() {
+            for (r, &u) in traj.rows.update.iter().enumerate() {
                 by_update.entry(u).or_default().push(r);
             }
             let total = by_update.len() as u64;
@@ -116,9 +107,9 @@ impl Kind for Classify {
                 ctx.progress
                     .advance(i as u64, total, &format!("{} update {u}", input.id));
                 let origin = format!("{} (update {u})", input.id);
-                let episodes = read_episodes(&traj, Some(&rows), Schema::Agent, &origin)
+                let episodes = rollout_episodes(&traj.rows, &rows, &origin)
                     .map_err(|e| StageError::caused_by(format!("{}: trajectories", input.id), e))?;
-                let steps = env_steps[rows[0]];
+                let steps = traj.rows.env_steps[rows[0]];
                 let labelled = model.classify(&episodes);
                 out.add(u, steps, &episodes, &labelled);
             }

@@ -10,10 +10,9 @@ use crate::analysis::forest::Forest;
 use crate::analysis::model::{Method, Model};
 use crate::analysis::strategy::Rules;
 use crate::params::CheckpointSelection;
-use crate::pipeline::stage::Canonical;
-use crate::schemas::kind;
-use crate::schemas::strategy_model::RulesTable;
-use crate::table::Table;
+use crate::pipeline::stage::{Canonical, Read};
+use crate::schemas::strategy_model::{ForestNodes, RulesTable};
+use crate::schemas::{kind, train};
 
 /// The saved updates that `params` choose (default: the paper's eight), each with the env step it
 /// stands for (the requested one, or `update · batch`).
@@ -109,10 +108,9 @@ fn saved_list(n: u64, interval: u64) -> String {
     }
 }
 
-/// The train params a checkpoint table was made with (its `param.*` metadata).
-pub fn train_params_of(table: &Table) -> Result<TrainParams, String> {
-    let pairs: Vec<(String, String)> = table
-        .metadata
+/// The train params a checkpoint table was made with, from its metadata (`param.*`).
+pub fn train_params_of(metadata: &[(String, String)]) -> Result<TrainParams, String> {
+    let pairs: Vec<(String, String)> = metadata
         .iter()
         .filter_map(|(k, v)| Some((k.strip_prefix("param.")?.to_string(), v.clone())))
         .collect();
@@ -125,8 +123,8 @@ pub fn train_params_of(table: &Table) -> Result<TrainParams, String> {
 
 /// A train or checkpoint input's saved policies, and the updates a stage analyses.
 pub struct Checkpoints {
-    pub table: Table,
-    pub obs_rms: Table,
+    pub table: Read<train::Checkpoints>,
+    pub obs_rms: Read<train::ObsRms>,
     /// The run's training configuration (from the tables' `param.*` metadata).
     pub config: PpoConfig,
     pub updates: Vec<u64>,
@@ -139,17 +137,14 @@ pub fn checkpoints_of(
     input: &InputInstance,
     selection: &CheckpointSelection,
 ) -> Result<Checkpoints, StageError> {
-    let ck = input.table("checkpoints")?;
-    let rms = input.table("obs_rms")?;
-    let in_table = |e: crate::table::TableError| {
-        StageError::caused_by(format!("{}: its checkpoint tables", input.id), e)
-    };
-    let train = train_params_of(&ck)
+    let ck = input.read::<train::Checkpoints>()?;
+    let rms = input.read::<train::ObsRms>()?;
+    let train = train_params_of(&ck.metadata)
         .map_err(|e| StageError::new(format!("{}: checkpoints {e}", input.id)))?;
     let config = train
         .to_config()
         .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
-    let saved = rms.u64s("update").map_err(in_table)?.clone();
+    let saved = rms.rows.update.clone();
     let updates = if input.kind == kind::CHECKPOINT
         && selection.steps.is_none()
         && selection.updates.is_none()
@@ -171,8 +166,7 @@ pub fn checkpoints_of(
 }
 
 /// Thresholds from a `rules` table (names must all be known; missing ones keep §G.4's values).
-pub fn rules_from_table(t: &Table) -> Result<Rules, String> {
-    let rules = RulesTable::from_table(t).map_err(|e| e.to_string())?;
+fn rules_of(rules: &RulesTable) -> Result<Rules, String> {
     let pairs: Vec<(&str, f64)> = rules
         .threshold
         .iter()
@@ -182,17 +176,81 @@ pub fn rules_from_table(t: &Table) -> Result<Rules, String> {
     Rules::from_named(&pairs)
 }
 
-/// The deployed model of `method` from a strategy-model instance's tables.
-pub fn load_model(method: Method, rules: &Table, forest: &Table) -> Result<Model, String> {
-    Ok(match method {
-        Method::Rules => Model::Rules(rules_from_table(rules)?),
-        Method::Forest => Model::Forest(Forest::from_table(forest).map_err(|e| e.to_string())?),
-    })
+/// The deployed model of `method` from its table of a strategy-model input (`rules` or `forest`).
+/// The forest is read whole, its metadata included: `Forest::from_table` reads the nodes through
+/// their contract and checks every one.
+pub fn load_model(method: Method, input: &InputInstance) -> Result<Model, StageError> {
+    let model = match method {
+        Method::Rules => rules_of(&input.read::<RulesTable>()?.rows).map(Model::Rules),
+        Method::Forest => Forest::from_table(&input.read_table::<ForestNodes>()?)
+            .map(Model::Forest)
+            .map_err(|e| e.to_string()),
+    };
+    model.map_err(|e| StageError::new(format!("{}: {e}", input.id)))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::saved_list;
+    use super::*;
+
+    fn instance(dir: &std::path::Path, kind: &'static str, id: &str) -> InputInstance {
+        InputInstance {
+            stage: "upstream".into(),
+            kind,
+            id: id.into(),
+            cell: vec![],
+            params: Canonical::new(),
+            key: "key".into(),
+            dir: dir.to_path_buf(),
+        }
+    }
+
+    fn error<T>(r: Result<T, StageError>) -> String {
+        match r {
+            Ok(_) => panic!("read without an error"),
+            Err(e) => e.chain(),
+        }
+    }
+
+    #[test]
+    fn a_missing_table_or_column_is_an_error_naming_the_instance_the_table_and_the_column() {
+        let dir = tempfile::tempdir().unwrap();
+        let ck = instance(dir.path(), kind::CHECKPOINT, "checkpoints[seed=0]");
+        let selection = CheckpointSelection::default();
+        let e = error(checkpoints_of(&ck, &selection));
+        assert!(
+            e.starts_with("checkpoints[seed=0]: table checkpoints: "),
+            "{e}"
+        );
+        let mut t = train::Checkpoints::default().into_table();
+        t.columns.retain(|(n, _)| n != "values");
+        t.write_parquet(&dir.path().join("checkpoints.parquet"))
+            .unwrap();
+        let e = error(checkpoints_of(&ck, &selection));
+        assert!(
+            e.starts_with("checkpoints[seed=0]: table checkpoints: ")
+                && e.ends_with("column `values` is missing"),
+            "{e}"
+        );
+
+        let model = instance(dir.path(), kind::STRATEGY_MODEL, "model");
+        let e = error(load_model(Method::Forest, &model));
+        assert!(e.starts_with("model: table forest: "), "{e}");
+        let mut t = RulesTable::default().into_table();
+        t.columns.retain(|(n, _)| n != "value");
+        t.write_parquet(&dir.path().join("rules.parquet")).unwrap();
+        let e = error(load_model(Method::Rules, &model));
+        assert!(
+            e.starts_with("model: table rules: ") && e.ends_with("column `value` is missing"),
+            "{e}"
+        );
+        // A table asked of a kind that does not write it names both.
+        let e = error(load_model(Method::Rules, &ck));
+        assert!(
+            e.contains("a `checkpoint` instance writes no `rules` table"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn saved_updates_are_listed_as_the_run_saves_them() {

@@ -214,7 +214,7 @@ impl Kind for GradientCosine {
         let policies: Vec<Policy> = updates
             .iter()
             .map(|&u| {
-                Policy::load(&ck, &rms, u, BackendKind::Native)
+                Policy::from_rows(&ck.rows, &rms.rows, u, BackendKind::Native)
                     .map_err(|e| StageError::caused_by(format!("{}: update {u}", input.id), e))
             })
             .collect::<Result<_, _>>()?;

@@ -251,7 +251,7 @@ impl Kind for RepresentationScore {
                 updates.len() as u64,
                 &format!("checkpoint at update {update}"),
             );
-            let mut policy = Policy::load(&ck, &rms, update, backend)
+            let mut policy = Policy::from_rows(&ck.rows, &rms.rows, update, backend)
                 .map_err(|e| StageError::caused_by(format!("{}: update {update}", input.id), e))?;
             let samples: Vec<Samples> = starts
                 .iter()

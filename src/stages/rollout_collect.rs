@@ -183,7 +183,7 @@ impl Kind for RolloutCollect {
                 updates.len() as u64,
                 &format!("checkpoint at update {update}"),
             );
-            let mut policy = Policy::load(&ck, &rms, update, backend)
+            let mut policy = Policy::from_rows(&ck.rows, &rms.rows, update, backend)
                 .map_err(|e| StageError::caused_by(format!("{}: update {update}", input.id), e))?;
             // Sampling differs per checkpoint but is reproducible from (seed, update).
             let seed = params.seed ^ update.wrapping_mul(0x9E37_79B9_7F4A_7C15);
