@@ -11,7 +11,7 @@ use mwm_pipe::pipeline::stage::{
 };
 use mwm_pipe::pipeline::store::{Check, Store};
 use mwm_pipe::progress::{Progress, Silent};
-use mwm_pipe::table::ColumnType::{Str, U64};
+use mwm_pipe::table::ColumnType::U64;
 use mwm_pipe::table::{Column, Table};
 
 mwm_pipe::params_struct! {
@@ -29,9 +29,20 @@ mwm_pipe::params_struct! {
 /// Emits its `n` and the sum of its inputs' totals plus `n`.
 struct Count;
 
+const COUNT: &str = "count";
+
+mwm_pipe::table_schema! {
+    /// What a count instance returns and the next one reads: its label, its `n` and the total.
+    pub struct Numbers = "numbers" in COUNT {
+        label: String,
+        n: u64,
+        total: u64,
+    }
+}
+
 impl Kind for Count {
     type Params = CountParams;
-    const KIND: &'static str = "count";
+    const KIND: &'static str = COUNT;
     const VERSION: u32 = 1;
     const ABOUT: &'static str = "test kind: adds its n to its inputs' totals";
 
@@ -47,25 +58,21 @@ impl Kind for Count {
     }
 
     fn outputs() -> Vec<TableDecl> {
-        vec![TableDecl::new(
-            "numbers",
-            &[("label", Str), ("n", U64), ("total", U64)],
-        )]
+        vec![Numbers::decl()]
     }
 
     fn run(&self, p: &CountParams, ctx: &mut StageContext) -> Result<StageOutput, StageError> {
         let mut total = p.n;
         for input in ctx.inputs {
-            total += input
-                .table("numbers")?
-                .u64s("total")
-                .map_err(|e| StageError::caused_by("numbers", e))?[0];
+            total += input.read::<Numbers>()?.rows.total[0];
         }
+        let numbers = Numbers {
+            label: vec![p.label.clone()],
+            n: vec![p.n],
+            total: vec![total],
+        };
         Ok(StageOutput {
-            tables: vec![Table::new("numbers")
-                .with("label", Column::Str(vec![p.label.clone()]))
-                .with("n", Column::U64(vec![p.n]))
-                .with("total", Column::U64(vec![total]))],
+            tables: vec![numbers.into_table()],
             files: vec![],
             notes: vec![],
         })

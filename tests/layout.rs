@@ -1,7 +1,8 @@
 //! The module layout's rules, checked on the source: no stage kind imports another (what kinds
 //! share lives in src/stages/common.rs), and src/analysis/ neither reads files nor runs the agent
 //! (simulation is in src/agent/, reading label files in src/readers.rs); the top-level modules form
-//! no circle, and the report reads kinds only through the contracts of src/schemas/.
+//! no circle, and the report reads kinds only through the contracts of src/schemas/, as every kind,
+//! figure and the findings read an input's tables.
 
 use std::path::{Path, PathBuf};
 
@@ -273,4 +274,32 @@ fn report_reads_kinds_only_through_their_contracts() {
             arrows[&(from.to_string(), to.to_string())]
         );
     }
+}
+
+#[test]
+fn kinds_and_figures_read_their_inputs_only_through_contracts() {
+    // `InputInstance::read::<T>()` and `read_table::<T>()` name a table by its contract; a file
+    // name joined to an input's folder (`.dir`) would read one by a string again.
+    let mut files = Vec::new();
+    all_rust_files(&src("stages"), &mut files);
+    all_rust_files(&src("report"), &mut files);
+    files.sort();
+    let mut found = Vec::new();
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            let folder = code.match_indices(".dir").any(|(at, _)| {
+                !code[at + ".dir".len()..].starts_with(|c: char| c.is_alphanumeric() || c == '_')
+            });
+            if folder {
+                found.push(format!("{}:{}", file.display(), n + 1));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "an input's folder read directly (read its tables with `input.read::<T>()`):\n{}",
+        found.join("\n")
+    );
 }

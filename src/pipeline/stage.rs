@@ -42,12 +42,6 @@ pub struct InputInstance {
 }
 
 impl InputInstance {
-    /// Reads one of the instance's tables (hash-verified by the store before the stage runs).
-    pub fn table(&self, name: &str) -> Result<Table, StageError> {
-        Table::read_parquet(&self.dir.join(format!("{name}.parquet")))
-            .map_err(|e| StageError::caused_by(format!("{}: table {name}", self.id), e))
-    }
-
     /// Reads the instance's table `T`, a contract of the instance's kind (src/schemas/): how a
     /// kind reads another kind's table, so that a renamed column fails to compile in the reader.
     pub fn read<T: Contract>(&self) -> Result<Read<T>, StageError> {
@@ -78,6 +72,10 @@ impl InputInstance {
             .map_err(|e| StageError::caused_by(format!("{}: table {}", self.id, T::NAME), e))
     }
 
+    /// Whether the instance holds table `T` (a report holds the tables of the figures it drew).
+    pub fn has<T: Contract>(&self) -> bool {
+        self.path::<T>().exists()
+    }
 
     fn path<T: Contract>(&self) -> PathBuf {
         self.dir.join(format!("{}.parquet", T::NAME))

@@ -14,7 +14,7 @@ use crate::fsutil::now_unix;
 use crate::pipeline::stage::{value_text, Canonical, InputInstance, StageOutput, TableDecl};
 use crate::pipeline::store::{Meta, Store, StoreError};
 use crate::schemas::kind;
-use crate::table::{Column, ColumnType, Contract, Schema, Table};
+use crate::table::{Column, ColumnType, Contract, Table};
 use std::any::{Any, TypeId};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -93,7 +93,7 @@ impl<'a> Loader<'a> {
         }
     }
 
-    fn parsed<T: Schema + 'static>(&self, k: usize) -> Result<Rc<Parsed<T>>, FigureError> {
+    fn parsed<T: Contract + 'static>(&self, k: usize) -> Result<Rc<Parsed<T>>, FigureError> {
         let key = (k, TypeId::of::<T>());
         if let Some(hit) = self.parsed.borrow().get(&key) {
             if let Ok(p) = Rc::clone(hit).downcast::<Parsed<T>>() {
@@ -101,7 +101,7 @@ impl<'a> Loader<'a> {
             }
         }
         let input = self.inputs[k];
-        let table = input.table(T::NAME).map_err(FigureError::stage)?;
+        let table = input.read_table::<T>().map_err(FigureError::stage)?;
         let rows = T::from_table(&table).map_err(|e| FigureError::Input {
             input: format!("{}: table {}", input.id, T::NAME),
             message: e.to_string(),
@@ -216,7 +216,7 @@ impl<'a> Sources<'a> {
     /// once per report run as every table is: for a large table a figure needs of a few inputs
     /// only (Figs. 13/14 read the maps of their example units), which [`Sources::tables`] would
     /// parse, and hold for the whole run, for every input of the kind.
-    pub fn table_of<T: Schema + 'static>(
+    pub fn table_of<T: Contract + 'static>(
         &self,
         input: &'a InputInstance,
     ) -> Result<Loaded<'a, T>, FigureError> {

@@ -4,9 +4,10 @@
 //!
 //! A contract ([`Contract`](crate::table::Contract)) is declared with
 //! [`table_schema!`](crate::table_schema)'s `in kind::X`, which ties the table to the kind that
-//! writes it; [`InputInstance::read`](crate::pipeline::stage::InputInstance::read)
-//! and the figures' `Sources::tables` take nothing but the type, so a reader cannot ask the wrong
-//! kind for a table either.
+//! writes it; [`InputInstance::read`](crate::pipeline::stage::InputInstance::read) (or
+//! [`read_table`](crate::pipeline::stage::InputInstance::read_table), the stored table for a
+//! reader that parses it through the contract itself) and the figures' `Sources::tables` take
+//! nothing but the type, so a reader cannot ask the wrong kind for a table either.
 //!
 //! ```compile_fail
 //! // A column read by a name the contract does not have fails to compile (the train kind's

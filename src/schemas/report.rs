@@ -1,9 +1,11 @@
 //! The report stage's summary tables that the findings stage reads (src/analysis/findings.rs):
 //! written by the figures of src/report/figs/, one declaration each.
 
+use super::kind;
+
 crate::table_schema! {
     /// The index of figures, one row each (the figures' own tables follow it).
-    pub struct FigureIndex = "figures" {
+    pub struct FigureIndex = "figures" in kind::REPORT {
         figure: String,
         title: String,
         /// drawn or skipped.
@@ -19,7 +21,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Each agent's final performance (Figs. 4/6).
-    pub struct FinalLengths = "final_lengths" {
+    pub struct FinalLengths = "final_lengths" in kind::REPORT {
         instance: String,
         group: String,
         /// Mean episode length over the agent's last 100,000 env steps.
@@ -33,7 +35,7 @@ crate::table_schema! {
     /// Each agent's §F.1-smoothed learning curve (EWM α = 0.001 on its condition's 200-step grid)
     /// at the first grid point at or past every 100,000 env steps, and at the grid's last point
     /// (`last` true: the paper's "at 3e6" read-out of Figs. 4 and 6).
-    pub struct CurveAgents = "curve_agents" {
+    pub struct CurveAgents = "curve_agents" in kind::REPORT {
         instance: String,
         group: String,
         env_steps: u64,
@@ -44,7 +46,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Per task: agents and the mean loss at the first drawn point and the last update (Fig. 7).
-    pub struct AuxLosses = "aux_losses" {
+    pub struct AuxLosses = "aux_losses" in kind::REPORT {
         group: String,
         category: String,
         agents: u64,
@@ -58,7 +60,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// Per agent of a supervised task: its own smoothed loss (Fig. 7's EWM) at the first drawn
     /// update and at its last update.
-    pub struct AuxLossAgents = "aux_loss_agents" {
+    pub struct AuxLossAgents = "aux_loss_agents" in kind::REPORT {
         instance: String,
         group: String,
         start: f64,
@@ -69,7 +71,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// The tests against control: one row per condition and phase (Fig. 8's `performance_tests`;
     /// Fig. 15's `fwqp_tests` has the same columns).
-    pub struct PerformanceTests = "performance_tests" {
+    pub struct PerformanceTests = "performance_tests" in kind::REPORT {
         group: String,
         category: String,
         phase: String,
@@ -87,7 +89,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// Each agent's smoothed episode length at Fig. 8's early and late grid points (§F.1), every
     /// condition of the report (FW+QP included).
-    pub struct PerformanceAgents = "performance_agents" {
+    pub struct PerformanceAgents = "performance_agents" in kind::REPORT {
         instance: String,
         group: String,
         phase: String,
@@ -99,7 +101,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// Each agent's fraction per checkpoint and strategy, as its classify input has it (for
     /// spreads over agents).
-    pub struct StrategyAgents = "strategy_agents" {
+    pub struct StrategyAgents = "strategy_agents" in kind::REPORT {
         group: String,
         agent: String,
         env_steps: u64,
@@ -110,7 +112,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Fig. 11's intervals: per task, each checkpoint's then the pooled (`env_steps` null).
-    pub struct CosineSummary = "cosine_summary" {
+    pub struct CosineSummary = "cosine_summary" in kind::REPORT {
         task: String,
         name: String,
         env_steps: Option<i64>,
@@ -124,7 +126,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// Per agent and supervised task name: the mean cosine over all its probed batches, every
     /// checkpoint pooled (Fig. 11).
-    pub struct CosineAgents = "cosine_agents" {
+    pub struct CosineAgents = "cosine_agents" in kind::REPORT {
         task: String,
         name: String,
         agent: String,
@@ -135,7 +137,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Fig. 12's running mean per reward task and goal-reward count (batches pooled over agents).
-    pub struct RewardRunningMean = "reward_running_mean" {
+    pub struct RewardRunningMean = "reward_running_mean" in kind::REPORT {
         task: String,
         name: String,
         goal_rewards: i64,
@@ -148,7 +150,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// Fig. 12 per agent: each reward task's batches at each goal-reward count, their number and
     /// cosine sum, so the running mean can be bootstrapped over agents (the findings' intervals).
-    pub struct RewardAgents = "reward_agents" {
+    pub struct RewardAgents = "reward_agents" in kind::REPORT {
         task: String,
         name: String,
         agent: String,
@@ -160,7 +162,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Per reward task: where its running mean crosses 0 and where it ends (Fig. 12).
-    pub struct RewardCrossing = "reward_crossing" {
+    pub struct RewardCrossing = "reward_crossing" in kind::REPORT {
         task: String,
         name: String,
         agents: u64,
@@ -173,7 +175,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Per condition and checkpoint, the agent scores' mean and SD over agents (Figs. 13B/14B).
-    pub struct RepresentationScores = "representation_scores" {
+    pub struct RepresentationScores = "representation_scores" in kind::REPORT {
         group: String,
         agents: u64,
         env_steps: u64,
@@ -187,7 +189,7 @@ crate::table_schema! {
 crate::table_schema! {
     /// Each agent's scores per checkpoint and its share of direct episodes there (null without a
     /// classify input), as Figs. 13B/C and 14B/C use them.
-    pub struct RepresentationAgents = "representation_agents" {
+    pub struct RepresentationAgents = "representation_agents" in kind::REPORT {
         group: String,
         agent: String,
         env_steps: u64,
@@ -199,7 +201,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// The fits of direct-strategy share on agent score (Figs. 13C/14C), one row per score.
-    pub struct RepresentationVsDirect = "representation_vs_direct" {
+    pub struct RepresentationVsDirect = "representation_vs_direct" in kind::REPORT {
         /// The score's column: spatial_score or direction_score.
         score: String,
         agents: u64,
@@ -211,7 +213,7 @@ crate::table_schema! {
 
 crate::table_schema! {
     /// Fig. 16's bars: each source's spatial fraction per phase.
-    pub struct BiologyFractions = "biology_fractions" {
+    pub struct BiologyFractions = "biology_fractions" in kind::REPORT {
         source: String,
         species: String,
         phase: String,

@@ -23,7 +23,7 @@ use crate::schemas::report::{
     AuxLossAgents, CosineAgents, CurveAgents, FigureIndex, PerformanceAgents,
     RepresentationAgents, RewardAgents, RewardCrossing, RewardRunningMean, StrategyAgents,
 };
-use crate::table::{Column, Table, TableError};
+use crate::table::{Column, Contract, Table, TableError};
 
 crate::params_struct! {
     /// What the findings page is called.
@@ -202,9 +202,44 @@ struct Link {
 /// One report's tables, each read through its schema when the figure that makes it was drawn,
 /// and the figures it drew.
 fn read_study(input: &InputInstance, group_by: &str) -> Result<(Study, Vec<String>), StageError> {
-    let index = FigureIndex::from_table(&input.table(FigureIndex::NAME)?)
+    let index = FigureIndex::from_table(&input.read_table::<FigureIndex>()?)
         .map_err(|e| schema_error(input, e))?;
-    let read = |name: &str, figure: &str| -> Result<Result<Table, String>, StageError> {
+    let drawn = (0..index.figure.len())
+        .filter(|&k| index.status[k] == "drawn")
+        .map(|k| index.figure[k].clone())
+        .collect();
+    let report = ReportTables {
+        input,
+        index,
+        group_by,
+    };
+    let study = Study {
+        curve_agents: report.of::<CurveAgents>("fig04")?,
+        aux_loss_agents: report.of::<AuxLossAgents>("fig07")?,
+        performance_agents: report.of::<PerformanceAgents>("fig08")?,
+        strategy_agents: report.of::<StrategyAgents>("fig05")?,
+        cosine_agents: report.of::<CosineAgents>("fig11")?,
+        reward_running_mean: report.of::<RewardRunningMean>("fig12")?,
+        reward_crossing: report.of::<RewardCrossing>("fig12")?,
+        reward_agents: report.of::<RewardAgents>("fig12")?,
+        representation_agents: report.of::<RepresentationAgents>("fig13")?,
+    };
+    Ok((study, drawn))
+}
+
+/// A report input with its index of figures: which of the tables the claims need it holds.
+struct ReportTables<'a> {
+    input: &'a InputInstance,
+    index: FigureIndex,
+    group_by: &'a str,
+}
+
+impl ReportTables<'_> {
+    /// Table `T` of `figure`, its groups under the paper's names; when the figure was not drawn,
+    /// why (its claims are "no data"). A drawn figure's table that is missing or does not read as
+    /// `T` is an error: the entry is from another version or damaged.
+    fn of<T: Contract>(&self, figure: &str) -> Result<Result<T, String>, StageError> {
+        let (input, index) = (self.input, &self.index);
         let Some(k) = index.figure.iter().position(|f| f == figure) else {
             return Ok(Err(format!("{} has no {figure}", input.id)));
         };
@@ -214,68 +249,19 @@ fn read_study(input: &InputInstance, group_by: &str) -> Result<(Study, Vec<Strin
                 input.id, index.note[k]
             )));
         }
-        if !input.dir.join(format!("{name}.parquet")).exists() {
+        if !input.has::<T>() {
             return Err(StageError::new(format!(
-                "{}: {figure} was drawn but its table `{name}` is missing — the report entry is \
+                "{}: {figure} was drawn but its table `{}` is missing — the report entry is \
                  from another version or damaged: rerun the report stage (`mwm-pipe run … --force \
                  report`)",
-                input.id
+                input.id,
+                T::NAME
             )));
         }
-        let mut t = input.table(name)?;
-        paper_names(&mut t, group_by);
-        Ok(Ok(t))
-    };
-    fn parse<T>(
-        input: &InputInstance,
-        t: Result<Table, String>,
-        from: fn(&Table) -> Result<T, TableError>,
-    ) -> Result<Result<T, String>, StageError> {
-        match t {
-            Err(why) => Ok(Err(why)),
-            Ok(t) => from(&t).map(Ok).map_err(|e| schema_error(input, e)),
-        }
+        let mut t = input.read_table::<T>()?;
+        paper_names(&mut t, self.group_by);
+        T::from_table(&t).map(Ok).map_err(|e| schema_error(input, e))
     }
-    let drawn = (0..index.figure.len())
-        .filter(|&k| index.status[k] == "drawn")
-        .map(|k| index.figure[k].clone())
-        .collect();
-    let study = Study {
-        curve_agents: parse(input, read("curve_agents", "fig04")?, CurveAgents::from_table)?,
-        aux_loss_agents: parse(
-            input,
-            read("aux_loss_agents", "fig07")?,
-            AuxLossAgents::from_table,
-        )?,
-        performance_agents: parse(
-            input,
-            read("performance_agents", "fig08")?,
-            PerformanceAgents::from_table,
-        )?,
-        strategy_agents: parse(
-            input,
-            read("strategy_agents", "fig05")?,
-            StrategyAgents::from_table,
-        )?,
-        cosine_agents: parse(input, read("cosine_agents", "fig11")?, CosineAgents::from_table)?,
-        reward_running_mean: parse(
-            input,
-            read("reward_running_mean", "fig12")?,
-            RewardRunningMean::from_table,
-        )?,
-        reward_crossing: parse(
-            input,
-            read("reward_crossing", "fig12")?,
-            RewardCrossing::from_table,
-        )?,
-        reward_agents: parse(input, read("reward_agents", "fig12")?, RewardAgents::from_table)?,
-        representation_agents: parse(
-            input,
-            read("representation_agents", "fig13")?,
-            RepresentationAgents::from_table,
-        )?,
-    };
-    Ok((study, drawn))
 }
 
 fn schema_error(input: &InputInstance, e: TableError) -> StageError {
