@@ -544,7 +544,11 @@ fn param_value(
     }
 }
 
-/// Parses, validates and expands a pipeline file's text.
+/// Parses, validates and expands a pipeline file's text, in phases that each check one part and
+/// hand the next what it produced: header → axes → defaults → stages → wiring → expansion → keys.
+/// A file with several mistakes reports the first one met, so the order of the phases (and of the
+/// checks within each) is part of the behaviour; the `executor:` section is read between wiring
+/// and expansion.
 pub fn load(
     text: &str,
     file: &str,
@@ -552,19 +556,65 @@ pub fn load(
     registry: &Registry,
 ) -> Result<Pipeline, SpecError> {
     let ctx = Ctx { file };
-    let root = yaml::parse(text).map_err(|e| {
+    let root = parse_yaml(&ctx, text)?;
+    let head = parse_header(&ctx, &root)?;
+    let matrix = parse_axes(&ctx, &head, overrides)?;
+    let defaults = parse_defaults(&ctx, &head, registry)?;
+    let decls = parse_stages(&ctx, &head, &matrix, &defaults.params, overrides, registry)?;
+    let stages = wire_stages(&ctx, decls)?;
+    let executor = match head.section("executor") {
+        Some((_, _, n)) => executor_spec(&ctx, n, registry)?,
+        None => ExecutorSpec::default(),
+    };
+    let (instances, warnings) = expansion(&ctx, registry, &matrix, &defaults, &stages)?;
+    let mut p = Pipeline {
+        file: file.to_string(),
+        name: head.name,
+        axes: matrix.axes,
+        stages,
+        instances,
+        executor,
+        warnings,
+    };
+    p.assign_keys();
+    Ok(p)
+}
+
+/// The top of a pipeline file once the header phase has checked it.
+struct Header<'n> {
+    /// The document's position: a missing section is reported there.
+    pos: Pos,
+    /// The top-level sections as written.
+    sections: &'n [(String, Pos, Node)],
+    name: String,
+}
+
+impl<'n> Header<'n> {
+    /// The top-level section `key`, if written.
+    fn section(&self, key: &str) -> Option<&'n (String, Pos, Node)> {
+        self.sections.iter().find(|(n, _, _)| n == key)
+    }
+}
+
+/// Header phase, first half: parses the text as YAML; a syntax error names the field path at its
+/// position.
+fn parse_yaml(ctx: &Ctx, text: &str) -> Result<Node, SpecError> {
+    yaml::parse(text).map_err(|e| {
         let field = yaml::path_at(text, e.pos).unwrap_or_default();
         ctx.err(e.pos, &field, e.message, None)
-    })?;
-    let top = ctx.map(&root, "")?;
+    })
+}
+
+/// Header phase: checks that the document is a mapping of known sections with a valid `name`;
+/// produces the sections and the name.
+fn parse_header<'n>(ctx: &Ctx, root: &'n Node) -> Result<Header<'n>, SpecError> {
+    let sections = ctx.map(root, "")?;
     ctx.check_keys(
-        top,
+        sections,
         &["name", "matrix", "defaults", "stages", "executor"],
         "",
     )?;
-    let get = |k: &str| top.iter().find(|(n, _, _)| n == k);
-
-    let (name_pos, name) = match get("name") {
+    let (name_pos, name) = match sections.iter().find(|(n, _, _)| n == "name") {
         Some((_, _, n)) => (n.pos(), ctx.string(n, "name")?),
         None => {
             return Err(ctx.err(
@@ -588,12 +638,30 @@ pub fn load(
             )),
         ));
     }
+    Ok(Header {
+        pos: root.pos(),
+        sections,
+        name,
+    })
+}
 
+/// The matrix once the axes phase has checked it and applied `--set matrix.…`.
+struct Matrix {
+    axes: Vec<Axis>,
+    /// Where each axis is declared, for the warning about an axis no stage expands over.
+    at: Vec<Pos>,
+    /// The axes `--set matrix.AXIS=…` replaced: `where` may name values they no longer have.
+    overridden: Vec<String>,
+}
+
+/// Axes phase: checks each `matrix:` axis's name (usable as a manifest column) and values, then
+/// applies the `--set matrix.AXIS=VALUES` overrides; produces the matrix the stages expand over.
+fn parse_axes(ctx: &Ctx, head: &Header, overrides: &[Override]) -> Result<Matrix, SpecError> {
     let mut axes = Vec::new();
-    let mut axis_pos = Vec::new();
-    if let Some((_, _, m)) = get("matrix") {
+    let mut at = Vec::new();
+    if let Some((_, _, m)) = head.section("matrix") {
         for (k, kp, v) in ctx.map(m, "matrix")? {
-            axis_pos.push(*kp);
+            at.push(*kp);
             let reserved = ["instance", "key", "dir"].contains(&k.as_str()) || k.ends_with("_path");
             if k.is_empty()
                 || k.len() > MAX_NAME
@@ -609,12 +677,26 @@ pub fn load(
             }
             axes.push(Axis {
                 name: k.clone(),
-                values: axis_values(&ctx, k, v)?,
+                values: axis_values(ctx, k, v)?,
             });
         }
     }
-    // `--set matrix.AXIS=VALUES` replaces an axis's values before any stage reads them, so a
-    // reduced study (`--set matrix.seed='{range: [0, 3]}'`) expands exactly as if the file said so.
+    let overridden = override_axes(ctx, &mut axes, overrides)?;
+    Ok(Matrix {
+        axes,
+        at,
+        overridden,
+    })
+}
+
+/// Applies `--set matrix.AXIS=VALUES` (checked as the file's values are) and returns the names of
+/// the axes it replaced. It runs before any stage reads the axes, so a reduced study
+/// (`--set matrix.seed='{range: [0, 3]}'`) expands exactly as if the file said so.
+fn override_axes(
+    ctx: &Ctx,
+    axes: &mut [Axis],
+    overrides: &[Override],
+) -> Result<Vec<String>, SpecError> {
     let mut overridden: Vec<String> = Vec::new();
     for o in overrides.iter().filter(|o| o.stage == MATRIX) {
         overridden.push(o.param.clone());
@@ -624,8 +706,8 @@ pub fn load(
                 file: "--set".into(),
                 pos: Pos::default(),
                 field,
-                message: format!("no matrix axis `{}` in {file}", o.param),
-                hint: Some(axes_hint(&o.param, &axes)),
+                message: format!("no matrix axis `{}` in {}", o.param, ctx.file),
+                hint: Some(axes_hint(&o.param, axes)),
             });
         };
         let node = relocate(
@@ -637,15 +719,31 @@ pub fn load(
             Node::Scalar(..) => Node::Seq(vec![node.clone()], node.pos()),
             other => other,
         };
-        axis.values = axis_values(&ctx, &o.param, &node)?;
+        axis.values = axis_values(ctx, &o.param, &node)?;
     }
+    Ok(overridden)
+}
 
-    let mut defaults = Defaults::new();
-    // Where each `defaults:` entry is written (its kind's key).
-    let mut defaults_at: Vec<(String, Pos)> = Vec::new();
-    if let Some((_, _, d)) = get("defaults") {
+/// The `defaults:` section once the defaults phase has checked it.
+struct DefaultsSection {
+    params: Defaults,
+    /// Where each kind's entry is written (its kind's key), in file order.
+    at: Vec<(String, Pos)>,
+}
+
+/// Defaults phase: checks that each `defaults:` entry names a known kind and is a mapping;
+/// produces the params by kind (their values are checked when a stage, or
+/// [`unused_defaults`], resolves them).
+fn parse_defaults(
+    ctx: &Ctx,
+    head: &Header,
+    registry: &Registry,
+) -> Result<DefaultsSection, SpecError> {
+    let mut params = Defaults::new();
+    let mut at: Vec<(String, Pos)> = Vec::new();
+    if let Some((_, _, d)) = head.section("defaults") {
         for (kind, p, v) in ctx.map(d, "defaults")? {
-            defaults_at.push((kind.clone(), *p));
+            at.push((kind.clone(), *p));
             if registry.find(kind).is_none() {
                 return Err(ctx.err(
                     *p,
@@ -654,16 +752,33 @@ pub fn load(
                     Some(kinds_hint(registry, kind)),
                 ));
             }
-            defaults.insert(
+            params.insert(
                 kind.clone(),
                 ctx.map(v, &format!("defaults.{kind}"))?.to_vec(),
             );
         }
     }
+    Ok(DefaultsSection { params, at })
+}
 
-    let Some((_, stages_pos, stages_node)) = get("stages") else {
+/// A stage as the stages phase declares it, with its inputs still by name and where each is
+/// written: the wiring phase resolves them once every stage is known.
+type Declared = (StageDecl, Vec<(String, Pos)>);
+
+/// Stages phase: checks that `stages:` declares at least one stage and checks each
+/// ([`stage_decl`]), then applies the `--set STAGE.PARAM=VALUE` overrides; produces the
+/// declarations in file order.
+fn parse_stages(
+    ctx: &Ctx,
+    head: &Header,
+    matrix: &Matrix,
+    defaults: &Defaults,
+    overrides: &[Override],
+    registry: &Registry,
+) -> Result<Vec<Declared>, SpecError> {
+    let Some((_, stages_pos, stages_node)) = head.section("stages") else {
         return Err(ctx.err(
-            root.pos(),
+            head.pos,
             "stages",
             "missing `stages`",
             Some("declare at least one stage".into()),
@@ -673,179 +788,235 @@ pub fn load(
     if stage_items.is_empty() {
         return Err(ctx.err(*stages_pos, "stages", "no stages declared", None));
     }
-    let mut decls: Vec<(StageDecl, Vec<(String, Pos)>)> = Vec::new();
-    for (sname, spos, snode) in stage_items {
-        let f = format!("stages.{sname}");
-        if !valid_name(sname) {
+    let mut decls = stage_items
+        .iter()
+        .map(|(sname, spos, snode)| {
+            stage_decl(ctx, sname, *spos, snode, matrix, defaults, registry)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    override_params(ctx, &mut decls, overrides)?;
+    Ok(decls)
+}
+
+/// One stage of `stages:`: checks its name, its keys, its `kind` (registered), `foreach`,
+/// `where` and `resources`; produces its declaration with params as written over its kind's
+/// defaults (their values are checked at expansion, per cell).
+fn stage_decl(
+    ctx: &Ctx,
+    sname: &str,
+    spos: Pos,
+    snode: &Node,
+    matrix: &Matrix,
+    defaults: &Defaults,
+    registry: &Registry,
+) -> Result<Declared, SpecError> {
+    let f = format!("stages.{sname}");
+    if !valid_name(sname) {
+        return Err(ctx.err(
+            spos,
+            &f,
+            format!("`{sname}` is not a valid stage name"),
+            Some(format!(
+                "use letters, digits, `_` and `-`, at most {MAX_NAME}"
+            )),
+        ));
+    }
+    if sname == MATRIX {
+        return Err(ctx.err(
+            spos,
+            &f,
+            format!("`{MATRIX}` cannot name a stage"),
+            Some("`--set matrix.AXIS=…` overrides a matrix axis; rename the stage".into()),
+        ));
+    }
+    let items = ctx.map(snode, &f)?;
+    ctx.check_keys(
+        items,
+        &["kind", "params", "inputs", "foreach", "where", "resources"],
+        &f,
+    )?;
+    let field = |k: &str| items.iter().find(|(n, _, _)| n == k);
+    let Some((_, _, kind_node)) = field("kind") else {
+        return Err(ctx.err(
+            spos,
+            &format!("{f}.kind"),
+            "missing `kind`",
+            Some(kinds_hint(registry, "")),
+        ));
+    };
+    let kind_name = ctx.string(kind_node, &format!("{f}.kind"))?;
+    let kind = registry.find(&kind_name).ok_or_else(|| {
+        ctx.err(
+            kind_node.pos(),
+            &format!("{f}.kind"),
+            format!("unknown stage kind `{kind_name}`"),
+            Some(kinds_hint(registry, &kind_name)),
+        )
+    })?;
+    let foreach = match field("foreach") {
+        Some((_, _, n)) => foreach_axes(ctx, n, &f, &matrix.axes)?,
+        None => vec![],
+    };
+    let filter = match field("where") {
+        Some((_, _, n)) => where_filter(ctx, n, &f, &foreach, matrix)?,
+        None => vec![],
+    };
+    let inputs = match field("inputs") {
+        Some((_, _, n)) => ctx.names(n, &format!("{f}.inputs"))?,
+        None => vec![],
+    };
+    let (threads, slurm) = match field("resources") {
+        Some((_, _, n)) => stage_resources(ctx, n, &f)?,
+        None => (1, SlurmResources::default()),
+    };
+    let mut params: Vec<(String, Pos, Node)> =
+        defaults.get(kind.kind()).cloned().unwrap_or_default();
+    if let Some((_, _, n)) = field("params") {
+        for (k, p, v) in ctx.map(n, &format!("{f}.params"))? {
+            params.retain(|(d, _, _)| d != k);
+            params.push((k.clone(), *p, v.clone()));
+        }
+    }
+    Ok((
+        StageDecl {
+            name: sname.to_string(),
+            pos: spos,
+            kind,
+            foreach,
+            filter,
+            inputs: vec![],
+            params,
+            threads,
+            slurm,
+        },
+        inputs,
+    ))
+}
+
+/// A stage's `foreach` (field `f.foreach`): checks each name is a matrix axis listed once;
+/// produces the axis indices in matrix order.
+fn foreach_axes(ctx: &Ctx, n: &Node, f: &str, axes: &[Axis]) -> Result<Vec<usize>, SpecError> {
+    let mut foreach = Vec::new();
+    for (a, p) in ctx.names(n, &format!("{f}.foreach"))? {
+        let idx = axes.iter().position(|x| x.name == a).ok_or_else(|| {
+            ctx.err(
+                p,
+                &format!("{f}.foreach"),
+                format!("unknown matrix axis `{a}`"),
+                Some(axes_hint(&a, axes)),
+            )
+        })?;
+        if foreach.contains(&idx) {
             return Err(ctx.err(
-                *spos,
-                &f,
-                format!("`{sname}` is not a valid stage name"),
+                p,
+                &format!("{f}.foreach"),
+                format!("axis `{a}` listed twice"),
+                None,
+            ));
+        }
+        foreach.push(idx);
+    }
+    foreach.sort_unstable();
+    Ok(foreach)
+}
+
+/// A stage's `where` (field `f.where`): checks each entry names a `foreach` axis and values of
+/// it; produces, per axis, the value indices kept.
+fn where_filter(
+    ctx: &Ctx,
+    n: &Node,
+    f: &str,
+    foreach: &[usize],
+    matrix: &Matrix,
+) -> Result<Vec<(usize, Vec<usize>)>, SpecError> {
+    let axes = &matrix.axes;
+    let mut filter = Vec::new();
+    let wf = format!("{f}.where");
+    for (a, p, values) in ctx.map(n, &wf)? {
+        let field = format!("{wf}.{a}");
+        let idx = axes
+            .iter()
+            .position(|x| x.name == *a)
+            .filter(|i| foreach.contains(i))
+            .ok_or_else(|| {
+                ctx.err(
+                    *p,
+                    &field,
+                    format!("`{a}` is not an axis this stage expands over"),
+                    Some("`where` keeps some values of a `foreach` axis".into()),
+                )
+            })?;
+        let listed: Vec<&Node> = match values {
+            Node::Seq(items, _) => items.iter().collect(),
+            other => vec![other],
+        };
+        if listed.is_empty() {
+            return Err(ctx.err(
+                values.pos(),
+                &field,
+                format!("lists no value of axis `{a}`: the stage would have no instance"),
                 Some(format!(
-                    "use letters, digits, `_` and `-`, at most {MAX_NAME}"
+                    "name the values to keep (of: {}), or remove `{a}` from `where`",
+                    values_text(&axes[idx].values)
                 )),
             ));
         }
-        if sname == MATRIX {
-            return Err(ctx.err(
-                *spos,
-                &f,
-                format!("`{MATRIX}` cannot name a stage"),
-                Some("`--set matrix.AXIS=…` overrides a matrix axis; rename the stage".into()),
-            ));
-        }
-        let items = ctx.map(snode, &f)?;
-        ctx.check_keys(
-            items,
-            &["kind", "params", "inputs", "foreach", "where", "resources"],
-            &f,
-        )?;
-        let field = |k: &str| items.iter().find(|(n, _, _)| n == k);
-        let Some((_, _, kind_node)) = field("kind") else {
-            return Err(ctx.err(
-                *spos,
-                &format!("{f}.kind"),
-                "missing `kind`",
-                Some(kinds_hint(registry, "")),
-            ));
-        };
-        let kind_name = ctx.string(kind_node, &format!("{f}.kind"))?;
-        let kind = registry.find(&kind_name).ok_or_else(|| {
-            ctx.err(
-                kind_node.pos(),
-                &format!("{f}.kind"),
-                format!("unknown stage kind `{kind_name}`"),
-                Some(kinds_hint(registry, &kind_name)),
-            )
-        })?;
-        let mut foreach = Vec::new();
-        if let Some((_, _, n)) = field("foreach") {
-            for (a, p) in ctx.names(n, &format!("{f}.foreach"))? {
-                let idx = axes.iter().position(|x| x.name == a).ok_or_else(|| {
-                    ctx.err(
-                        p,
-                        &format!("{f}.foreach"),
-                        format!("unknown matrix axis `{a}`"),
-                        Some(axes_hint(&a, &axes)),
-                    )
-                })?;
-                if foreach.contains(&idx) {
-                    return Err(ctx.err(
-                        p,
-                        &format!("{f}.foreach"),
-                        format!("axis `{a}` listed twice"),
-                        None,
-                    ));
-                }
-                foreach.push(idx);
+        let mut keep = Vec::new();
+        for v in listed {
+            let Node::Scalar(sv, vp) = v else {
+                return Err(ctx.err(v.pos(), &field, "values must be scalars", None));
+            };
+            let text = sv.text();
+            let k = axes[idx].values.iter().position(|x| x.text() == text);
+            // An axis narrowed by `--set matrix.…` keeps what `where` names of it: a
+            // reduced study drops the values it no longer has instead of failing.
+            if k.is_none() && matrix.overridden.contains(a) {
+                continue;
             }
+            let Some(k) = k else {
+                return Err(ctx.err(
+                    *vp,
+                    &field,
+                    format!("`{text}` is not a value of axis `{a}`"),
+                    Some(format!("its values: {}", values_text(&axes[idx].values))),
+                ));
+            };
+            keep.push(k);
         }
-        foreach.sort_unstable();
-        let mut filter = Vec::new();
-        if let Some((_, _, n)) = field("where") {
-            let wf = format!("{f}.where");
-            for (a, p, values) in ctx.map(n, &wf)? {
-                let field = format!("{wf}.{a}");
-                let idx = axes
-                    .iter()
-                    .position(|x| x.name == *a)
-                    .filter(|i| foreach.contains(i))
-                    .ok_or_else(|| {
-                        ctx.err(
-                            *p,
-                            &field,
-                            format!("`{a}` is not an axis this stage expands over"),
-                            Some("`where` keeps some values of a `foreach` axis".into()),
-                        )
-                    })?;
-                let listed: Vec<&Node> = match values {
-                    Node::Seq(items, _) => items.iter().collect(),
-                    other => vec![other],
-                };
-                if listed.is_empty() {
-                    return Err(ctx.err(
-                        values.pos(),
-                        &field,
-                        format!("lists no value of axis `{a}`: the stage would have no instance"),
-                        Some(format!(
-                            "name the values to keep (of: {}), or remove `{a}` from `where`",
-                            values_text(&axes[idx].values)
-                        )),
-                    ));
-                }
-                let mut keep = Vec::new();
-                for v in listed {
-                    let Node::Scalar(sv, vp) = v else {
-                        return Err(ctx.err(v.pos(), &field, "values must be scalars", None));
-                    };
-                    let text = sv.text();
-                    let k = axes[idx].values.iter().position(|x| x.text() == text);
-                    // An axis narrowed by `--set matrix.…` keeps what `where` names of it: a
-                    // reduced study drops the values it no longer has instead of failing.
-                    if k.is_none() && overridden.contains(a) {
-                        continue;
-                    }
-                    let Some(k) = k else {
-                        return Err(ctx.err(
-                            *vp,
-                            &field,
-                            format!("`{text}` is not a value of axis `{a}`"),
-                            Some(format!("its values: {}", values_text(&axes[idx].values))),
-                        ));
-                    };
-                    keep.push(k);
-                }
-                filter.push((idx, keep));
-            }
-        }
-        let inputs = match field("inputs") {
-            Some((_, _, n)) => ctx.names(n, &format!("{f}.inputs"))?,
-            None => vec![],
-        };
-        let mut threads = 1;
-        let mut slurm = SlurmResources::default();
-        if let Some((_, _, n)) = field("resources") {
-            let rf = format!("{f}.resources");
-            let r = ctx.map(n, &rf)?;
-            let mut known = vec!["threads"];
-            known.extend_from_slice(SLURM_FIELDS);
-            ctx.check_keys(r, &known, &rf)?;
-            if let Some((_, _, t)) = r.iter().find(|(k, _, _)| k == "threads") {
-                threads = ctx.int(t, &format!("{rf}.threads"), 1, 256)?;
-            }
-            slurm = slurm_fields(&ctx, r, &rf)?;
-        }
-        let mut params: Vec<(String, Pos, Node)> =
-            defaults.get(kind.kind()).cloned().unwrap_or_default();
-        if let Some((_, _, n)) = field("params") {
-            for (k, p, v) in ctx.map(n, &format!("{f}.params"))? {
-                params.retain(|(d, _, _)| d != k);
-                params.push((k.clone(), *p, v.clone()));
-            }
-        }
-        decls.push((
-            StageDecl {
-                name: sname.clone(),
-                pos: *spos,
-                kind,
-                foreach,
-                filter,
-                inputs: vec![],
-                params,
-                threads,
-                slurm,
-            },
-            inputs,
-        ));
+        filter.push((idx, keep));
     }
+    Ok(filter)
+}
 
+/// A stage's `resources` (field `f.resources`): checks its keys and values; produces its threads
+/// and its Slurm requests.
+fn stage_resources(ctx: &Ctx, n: &Node, f: &str) -> Result<(usize, SlurmResources), SpecError> {
+    let rf = format!("{f}.resources");
+    let r = ctx.map(n, &rf)?;
+    let mut known = vec!["threads"];
+    known.extend_from_slice(SLURM_FIELDS);
+    ctx.check_keys(r, &known, &rf)?;
+    let threads = match r.iter().find(|(k, _, _)| k == "threads") {
+        Some((_, _, t)) => ctx.int(t, &format!("{rf}.threads"), 1, 256)?,
+        None => 1,
+    };
+    Ok((threads, slurm_fields(ctx, r, &rf)?))
+}
+
+/// Applies `--set STAGE.PARAM=VALUE` to the declared stages (checking the stage exists): the
+/// value replaces the param as written, its positions marked as the command line's.
+fn override_params(
+    ctx: &Ctx,
+    decls: &mut [Declared],
+    overrides: &[Override],
+) -> Result<(), SpecError> {
     for o in overrides.iter().filter(|o| o.stage != MATRIX) {
         let Some((d, _)) = decls.iter_mut().find(|(d, _)| d.name == o.stage) else {
             return Err(SpecError {
                 file: "--set".into(),
                 pos: Pos::default(),
                 field: format!("{}.{}", o.stage, o.param),
-                message: format!("no stage `{}` in {file}", o.stage),
+                message: format!("no stage `{}` in {}", o.stage, ctx.file),
                 hint: None,
             });
         };
@@ -857,10 +1028,47 @@ pub fn load(
         d.params
             .push((o.param.clone(), Pos { line: 0, col: 0 }, node));
     }
+    Ok(())
+}
 
-    // Inputs by name, then a dependency order (Kahn), reporting cycles.
+/// Wiring phase: resolves each stage's inputs by name ([`resolve_inputs`]), checks their kinds
+/// ([`check_input_kinds`]) and orders the stages so that inputs come first (a cycle is an
+/// error); produces the stages in that order, their inputs as indices into it.
+fn wire_stages(ctx: &Ctx, mut decls: Vec<Declared>) -> Result<Vec<StageDecl>, SpecError> {
     let names: Vec<String> = decls.iter().map(|(d, _)| d.name.clone()).collect();
-    for (d, inputs) in &mut decls {
+    resolve_inputs(ctx, &mut decls, &names)?;
+    check_input_kinds(ctx, &decls, &names)?;
+    let order = topo_order(
+        &decls
+            .iter()
+            .map(|(d, _)| d.inputs.clone())
+            .collect::<Vec<_>>(),
+    )
+    .map_err(|cycle| {
+        let (d, _) = &decls[cycle[0]];
+        let path: Vec<&str> = cycle.iter().map(|&i| names[i].as_str()).collect();
+        ctx.err(
+            d.pos,
+            &format!("stages.{}.inputs", d.name),
+            format!("dependency cycle: {} → {}", path.join(" → "), path[0]),
+            Some("remove one of these inputs".into()),
+        )
+    })?;
+    let mut remap = vec![0; decls.len()];
+    for (new, &old) in order.iter().enumerate() {
+        remap[old] = new;
+    }
+    let mut sorted: Vec<StageDecl> = order.iter().map(|&i| decls[i].0.clone()).collect();
+    for s in &mut sorted {
+        s.inputs = s.inputs.iter().map(|&i| remap[i]).collect();
+    }
+    Ok(sorted)
+}
+
+/// Fills each declaration's `inputs` with the file-order indices of the stages it names: each
+/// must be declared, not the stage itself, and listed once.
+fn resolve_inputs(ctx: &Ctx, decls: &mut [Declared], names: &[String]) -> Result<(), SpecError> {
+    for (d, inputs) in decls.iter_mut() {
         for (i, p) in inputs.iter() {
             let idx = names.iter().position(|n| n == i).ok_or_else(|| {
                 ctx.err(
@@ -898,7 +1106,12 @@ pub fn load(
             d.inputs.push(idx);
         }
     }
-    for (d, inputs) in &decls {
+    Ok(())
+}
+
+/// Checks that every input is of a kind its reader accepts (a kind that lists none reads any).
+fn check_input_kinds(ctx: &Ctx, decls: &[Declared], names: &[String]) -> Result<(), SpecError> {
+    for (d, inputs) in decls {
         let accepted = d.kind.input_kinds();
         for (&i, (_, p)) in d.inputs.iter().zip(inputs) {
             let k = decls[i].0.kind.kind();
@@ -916,49 +1129,41 @@ pub fn load(
             }
         }
     }
-    let order = topo_order(
-        &decls
-            .iter()
-            .map(|(d, _)| d.inputs.clone())
-            .collect::<Vec<_>>(),
-    )
-    .map_err(|cycle| {
-        let (d, _) = &decls[cycle[0]];
-        let path: Vec<&str> = cycle.iter().map(|&i| names[i].as_str()).collect();
-        ctx.err(
-            d.pos,
-            &format!("stages.{}.inputs", d.name),
-            format!("dependency cycle: {} → {}", path.join(" → "), path[0]),
-            Some("remove one of these inputs".into()),
-        )
-    })?;
-    let mut remap = vec![0; decls.len()];
-    for (new, &old) in order.iter().enumerate() {
-        remap[old] = new;
-    }
-    let mut stages_sorted: Vec<StageDecl> = order.iter().map(|&i| decls[i].0.clone()).collect();
-    for s in &mut stages_sorted {
-        s.inputs = s.inputs.iter().map(|&i| remap[i]).collect();
-    }
+    Ok(())
+}
 
-    let executor = match get("executor") {
-        Some((_, _, n)) => executor_spec(&ctx, n, registry)?,
-        None => ExecutorSpec::default(),
-    };
-    let instances = expand(&ctx, &axes, &stages_sorted, &defaults)?;
+/// Expansion phase: expands every stage over its cells into instances with resolved params and
+/// inputs ([`expand`]) and checks the defaults of kinds no stage has ([`unused_defaults`]);
+/// produces the instances and the warnings (axes no stage expands over, then unused defaults).
+fn expansion(
+    ctx: &Ctx,
+    registry: &Registry,
+    matrix: &Matrix,
+    defaults: &DefaultsSection,
+    stages: &[StageDecl],
+) -> Result<(Vec<Instance>, Vec<String>), SpecError> {
+    let instances = expand(ctx, &matrix.axes, stages, &defaults.params)?;
     let unused = unused_defaults(
-        &ctx,
+        ctx,
         registry,
-        &defaults,
-        &defaults_at,
-        &stages_sorted,
-        &axes,
+        &defaults.params,
+        &defaults.at,
+        stages,
+        &matrix.axes,
     )?;
-    let warnings = axes
+    let mut warnings = unused_axes(ctx, matrix, stages);
+    warnings.extend(unused);
+    Ok((instances, warnings))
+}
+
+/// A warning for each matrix axis no stage expands over: it is valid but has no effect.
+fn unused_axes(ctx: &Ctx, matrix: &Matrix, stages: &[StageDecl]) -> Vec<String> {
+    matrix
+        .axes
         .iter()
-        .zip(&axis_pos)
+        .zip(&matrix.at)
         .enumerate()
-        .filter(|(a, _)| !stages_sorted.iter().any(|s| s.foreach.contains(a)))
+        .filter(|(a, _)| !stages.iter().any(|s| s.foreach.contains(a)))
         .map(|(_, (axis, pos))| {
             let n = axis.values.len();
             ctx.err(
@@ -973,25 +1178,13 @@ pub fn load(
             )
             .to_string()
         })
-        .chain(unused)
-        .collect();
-    let mut p = Pipeline {
-        file: file.to_string(),
-        name,
-        axes,
-        stages: stages_sorted,
-        instances,
-        executor,
-        warnings,
-    };
-    p.assign_keys();
-    Ok(p)
+        .collect()
 }
 
-/// The scheduler fields a stage's `resources`, an `executor.kinds` entry and `executor` share.
 /// The `--set` prefix that overrides a matrix axis instead of a stage param.
 const MATRIX: &str = "matrix";
 
+/// The scheduler fields a stage's `resources`, an `executor.kinds` entry and `executor` share.
 const SLURM_FIELDS: &[&str] = &["partition", "account", "time", "memory", "cpus", "pack"];
 
 /// The scheduler fields of a mapping (other keys are checked by the caller).
