@@ -4,6 +4,7 @@
 //! evaluation rollouts from fixed starts ([`evaluate`], §E.1) and the gradient probe ([`probe`], §H.2).
 
 pub mod evaluate;
+pub mod loss;
 pub mod model;
 pub mod native;
 pub mod normalize;
@@ -17,10 +18,9 @@ pub mod run;
 #[cfg(feature = "tch")]
 pub mod tch_backend;
 
+pub use loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 pub use model::{AuxHead, HeadKind, ModelSpec, ParamLayout};
-pub use native::{
-    CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet, NumericLoss,
-};
+pub use native::NativeNet;
 #[cfg(feature = "tch")]
 pub use tch_backend::TchNet;
 

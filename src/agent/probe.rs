@@ -4,7 +4,7 @@
 //! optimiser step is taken. It runs the agent, so it lives here; the statistics over its cosines
 //! ([`cosine`], [`crate::analysis::gradients::running_mean`]) are in analysis.
 
-use crate::agent::native::LossWeights;
+use crate::agent::loss::LossWeights;
 use crate::agent::normalize::RunningMeanStd;
 use crate::agent::ppo::{GradientRequest, Trainer};
 use crate::analysis::gradients::cosine;

@@ -9,8 +9,8 @@
 //! - a rollout collection: envs seeded as recorded, the recorded weights and actions → normalised
 //!   observations, rewards, masks, values, log-probs and hidden states.
 
+use super::loss::{CategoricalLoss, LossConfig, LossWeights, NumericLoss};
 use super::model::{AuxHead, HeadKind, ModelSpec, ParamLayout};
-use super::native::{CategoricalLoss, LossConfig, LossWeights, NumericLoss};
 use super::optim::Adam;
 use super::ppo::{ppo_epochs, PpoConfig, Scratch, Storage, Trainer, UpdateSettings};
 use super::{Backend, BackendKind, TchUnavailable};

@@ -4,8 +4,8 @@
 //! PPO updates) and the place to try new architectures. It reads the same flat parameter vector, so
 //! checkpoints load in either backend; the optimiser and gradient clipping are shared Rust code.
 
+use super::loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch};
 use super::model::{HeadKind, ModelSpec, ParamLayout};
-use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 use tch::{Kind, Tensor};
 
 /// The actor-critic on libtorch, in `f32` (training) or `f64` (a tighter oracle).
@@ -299,11 +299,7 @@ impl TchNet {
         if !numeric_preds.is_empty() {
             let pred = Tensor::cat(&numeric_preds, 1);
             let tgt = Tensor::cat(&numeric_targets, 1);
-            let scale = match cfg.numeric {
-                NumericLoss::HalfMse => 0.5,
-                NumericLoss::Mse => 1.0,
-            };
-            aux += scale * (pred - tgt).square().mean(self.kind);
+            aux += f64::from(cfg.numeric.scale()) * (pred - tgt).square().mean(self.kind);
         }
 
         let total: Tensor = &value * f64::from(weights.value)
