@@ -3,21 +3,12 @@
 //! compare-to-biology on a synthetic reference table and synthetic animal tracks (the path from
 //! raw tracking data to Fig. 16's fractions).
 
+mod common;
+use common::mwm;
 use mwm_pipe::table::{Column, Table};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn mwm(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .arg("--data")
-        .arg(dir.join("data"))
-        .arg("--reports")
-        .arg(dir.join("reports"))
-        .args(args)
-        .output()
-        .expect("run mwm-pipe")
-}
+use std::process::Output;
 
 /// Every instance folder of a stage kind in the store, and one of its tables from each.
 fn tables(dir: &Path, kind: &str, table: &str) -> Vec<Table> {

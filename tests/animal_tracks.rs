@@ -10,6 +10,8 @@
 //! 2009; Rtrack's strategy notes), not recorded animals: they check that the rules separate what they
 //! claim to separate, not that the thresholds match a human rater.
 
+mod common;
+use common::bin;
 use mwm_pipe::analysis::animal::{
     classify_track, classify_tracks, AnimalStrategy, Pool, PoolError, TrackError, TrackFeatures,
 };
@@ -1362,10 +1364,7 @@ fn lab_files(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) 
 }
 
 fn mwm(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .args(args)
-        .output()
-        .unwrap()
+    bin().args(args).output().unwrap()
 }
 
 const LAB_POOL: [&str; 8] = [

@@ -1,12 +1,10 @@
 //! The `mwm-pipe env …` and `bench` commands end to end: good input works, bad input gets a clear
 //! error naming file, line and field, a non-zero exit code and no panic.
 
+mod common;
+use common::{bin, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-}
+use std::process::Output;
 
 fn golden(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -16,10 +14,6 @@ fn golden(name: &str) -> PathBuf {
 
 fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("run mwm-pipe")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {

@@ -4,55 +4,20 @@
 //! compares with an uninterrupted run's table hashes or the store's own verification. Tests that
 //! need root (mounts, another user) print a SKIPPED line to stderr and return when not root.
 
-mod binary;
-use binary::{cmd, mwm, text};
+mod common;
+use common::{cmd, mwm, text, tiny, write_pipeline, EXE, TINY_SEEDS};
 use std::collections::BTreeMap;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// Two training runs, their checkpoints, a strategy model and a report: about a second.
-const TINY: &str = "name: NAME
-matrix:
-  seed: {range: [0, 2]}
-defaults:
-  train: {envs: 20, minibatches: 4, total_steps: STEPS, variant: 4_wall_colors}
-stages:
-  train:
-    kind: train
-    foreach: [seed]
-    params: {seed: '${seed}'}
-  checkpoints:
-    kind: checkpoint
-    foreach: [seed]
-    inputs: [train]
-    params: {updates: [0, 3]}
-  model:
-    kind: strategy-model
-    params: {labels: LABELS, trees: 10}
-  curves:
-    kind: report
-    inputs: [train]
-";
-
 /// One training run long enough (several seconds) to be interrupted while it computes.
 const LONG: &str = "name: long\nstages:\n  train:\n    kind: train\n    params: {total_steps: 4e5, variant: 4_wall_colors, seed: 3}\n";
 
-fn tiny(dir: &Path, name: &str, steps: u64) -> String {
-    let labels = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/labels-small");
-    let text = TINY
-        .replace("NAME", name)
-        .replace("STEPS", &steps.to_string())
-        .replace("LABELS", labels.to_str().unwrap());
-    write(dir, name, &text)
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    std::fs::create_dir_all(dir).unwrap();
-    let file = dir.join(format!("{name}.yaml"));
-    std::fs::write(&file, text).unwrap();
-    file.to_str().unwrap().to_string()
+/// The tiny study [`TINY_SEEDS`] named `name` (also its file's name) in `dir`.
+fn tiny_file(dir: &Path, name: &str) -> String {
+    write_pipeline(dir, name, &tiny(TINY_SEEDS, name, 1280))
 }
 
 /// The `N ran, M cached, K failed …` line.
@@ -135,14 +100,14 @@ fn assert_verifies(root: &Path) {
 #[test]
 fn sigkill_at_many_moments_then_a_finish_stores_what_an_uninterrupted_run_stores() {
     let clean = tempfile::tempdir().unwrap();
-    let file = tiny(clean.path(), "kills", 1280);
+    let file = tiny_file(clean.path(), "kills");
     let o = mwm(clean.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let reference = table_hashes(&clean.path().join("data"));
     assert_eq!(reference.len(), 6);
 
     let dir = tempfile::tempdir().unwrap();
-    let file = tiny(dir.path(), "kills", 1280);
+    let file = tiny_file(dir.path(), "kills");
     // Kill moments spread over a run's life (start-up, training, commits, the report, the
     // bookkeeping), the same on every machine. A run that finishes before its kill starts the
     // store over, so that eight kills land however fast the machine is.
@@ -181,7 +146,7 @@ fn sigkill_at_many_moments_then_a_finish_stores_what_an_uninterrupted_run_stores
 /// Starts the long training with SIGINT ignored (as a script's background job inherits it), waits
 /// until it computes, sends `signal` and returns (exit status, stderr, seconds to stop).
 fn interrupt_long(dir: &Path, signal: libc::c_int) -> (std::process::ExitStatus, String, f64) {
-    let file = write(dir, "long", LONG);
+    let file = write_pipeline(dir, "long", LONG);
     let mut c = cmd(dir, &["run", &file, "--quiet", "--snapshot-every", "0"]);
     c.stdout(Stdio::null()).stderr(Stdio::piped());
     // SAFETY: signal(2) in the forked child before exec; no allocation, no locks.
@@ -234,7 +199,7 @@ fn interrupt_long(dir: &Path, signal: libc::c_int) -> (std::process::ExitStatus,
 #[test]
 fn sigint_and_sigterm_stop_within_two_seconds_and_the_rerun_resumes() {
     let clean = tempfile::tempdir().unwrap();
-    let file = write(clean.path(), "long", LONG);
+    let file = write_pipeline(clean.path(), "long", LONG);
     let o = mwm(clean.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let reference = table_hashes(&clean.path().join("data"));
@@ -306,7 +271,7 @@ fn a_full_disk_fails_the_instances_that_do_not_fit_and_leaves_no_temporaries() {
         return skipped(test, "needs root to mount a small tmpfs");
     }
     let outer = tempfile::tempdir().unwrap();
-    let file = tiny(outer.path(), "full", 1280);
+    let file = tiny_file(outer.path(), "full");
     let disk = outer.path().join("disk");
     std::fs::create_dir_all(&disk).unwrap();
     // 1 MiB: training and checkpoints fit (≈ 0.3 MB), the report's figures (≈ 2.7 MB) do not.
@@ -350,7 +315,7 @@ fn a_full_disk_fails_the_instances_that_do_not_fit_and_leaves_no_temporaries() {
 #[test]
 fn temporaries_of_dead_processes_are_swept_by_run_and_gc_and_live_ones_kept() {
     let dir = tempfile::tempdir().unwrap();
-    let file = tiny(dir.path(), "sweep", 1280);
+    let file = tiny_file(dir.path(), "sweep");
     let o = mwm(dir.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let host = mwm_pipe::fsutil::hostname();
@@ -419,7 +384,7 @@ fn temporaries_of_dead_processes_are_swept_by_run_and_gc_and_live_ones_kept() {
 fn a_complete_store_on_a_read_only_folder_runs_to_all_cached() {
     let test = "a_complete_store_on_a_read_only_folder_runs_to_all_cached";
     let outer = tempfile::tempdir().unwrap();
-    let file = tiny(outer.path(), "ro", 1280);
+    let file = tiny_file(outer.path(), "ro");
     let rw = outer.path().join("rw");
     let o = mwm(&rw, &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
@@ -446,7 +411,7 @@ fn a_complete_store_on_a_read_only_folder_runs_to_all_cached() {
     let plan = mwm(root, &["plan", &file]);
     // Instances that must be computed fail, and their logs cannot be written either: the
     // failure says so instead of pointing at a log that does not exist (issue 29).
-    let more = write(
+    let more = write_pipeline(
         outer.path(),
         "ro-more",
         "name: ro-more\nstages:\n  train: {kind: train, params: {total_steps: 640, envs: 20, minibatches: 4, seed: 7}}\n",
@@ -492,7 +457,7 @@ fn four_concurrent_runs_of_overlapping_pipelines_compute_each_instance_once() {
     // pipeline's name), started at once.
     let files: Vec<String> = ["c1", "c2", "c3", "c4"]
         .iter()
-        .map(|n| tiny(dir.path(), n, 1280))
+        .map(|n| tiny_file(dir.path(), n))
         .collect();
     let children: Vec<_> = files
         .iter()
@@ -533,7 +498,7 @@ fn a_run_as_another_user_stores_the_same_tables() {
         return skipped(test, "needs root to run as another user");
     }
     let mine = tempfile::tempdir().unwrap();
-    let file = tiny(mine.path(), "user", 1280);
+    let file = tiny_file(mine.path(), "user");
     let o = mwm(mine.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let theirs = tempfile::tempdir().unwrap();
@@ -547,9 +512,9 @@ fn a_run_as_another_user_stores_the_same_tables() {
     assert!(chown.success());
     // The pipeline file and a copy of the binary, readable by all, in the other user's folder, so
     // neither depends on who may enter the build's target folder.
-    let file = tiny(&root, "user", 1280);
+    let file = tiny_file(&root, "user");
     let exe = root.join("mwm-pipe");
-    std::fs::copy(env!("CARGO_BIN_EXE_mwm-pipe"), &exe).unwrap();
+    std::fs::copy(EXE, &exe).unwrap();
     let as_nobody = || {
         let mut c = Command::new("setpriv");
         c.args(["--reuid=nobody", "--regid=nogroup", "--clear-groups", "--"])
@@ -595,7 +560,7 @@ fn a_run_as_another_user_stores_the_same_tables() {
 #[test]
 fn a_garbage_state_json_is_kept_aside_with_a_warning_not_silently_replaced() {
     let dir = tempfile::tempdir().unwrap();
-    let file = tiny(dir.path(), "state", 1280);
+    let file = tiny_file(dir.path(), "state");
     let o = mwm(dir.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let state = dir.path().join("data/runs/state/state.json");
@@ -635,7 +600,7 @@ fn a_garbage_state_json_is_kept_aside_with_a_warning_not_silently_replaced() {
 fn a_run_waiting_on_a_stopped_holder_says_who_and_runs_what_it_can() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let long = write(d, "long", LONG);
+    let long = write_pipeline(d, "long", LONG);
     let mut holder = cmd(d, &["run", &long, "--quiet", "--snapshot-every", "0"]);
     holder.stdout(Stdio::null()).stderr(Stdio::null());
     let mut holder = holder.spawn().unwrap();
@@ -656,7 +621,7 @@ fn a_run_waiting_on_a_stopped_holder_says_who_and_runs_what_it_can() {
     assert_eq!(unsafe { libc::kill(pid, libc::SIGSTOP) }, 0);
 
     // The same agent plus an independent one, on a single worker.
-    let both = write(
+    let both = write_pipeline(
         d,
         "both",
         "name: both\nstages:\n  train:\n    kind: train\n    params: {total_steps: 4e5, variant: 4_wall_colors, seed: 3}\n  other:\n    kind: train\n    params: {total_steps: 640, envs: 20, minibatches: 4, variant: 4_wall_colors, seed: 9}\n",
@@ -723,7 +688,7 @@ fn an_instance_too_large_for_memory_fails_alone_and_the_run_finishes() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // Within every bound, but 10^10 checkpoints of a width-1024 network.
-    let file = write(
+    let file = write_pipeline(
         d,
         "huge",
         "name: huge\nstages:\n  big:\n    kind: train\n    params: {width: 1024, envs: 1, minibatches: 1, num_steps: 1, total_steps: 1e10, checkpoint_interval: 1}\n  small:\n    kind: train\n    params: {total_steps: 640, envs: 20, minibatches: 4, variant: 4_wall_colors}\n",

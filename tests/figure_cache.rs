@@ -4,8 +4,8 @@
 //! byte for byte the one an undamaged cache gives; a killed or failed draw leaves nothing the
 //! next run does not remove; two reports drawing the same figures at once draw each once.
 
-mod binary;
-use binary::{cmd, copy_tree, mwm, text};
+mod common;
+use common::{cmd, copy_tree, mwm, text, tiny, write_pipeline, TINY_AUX};
 use mwm_pipe::report::figure::{no_tables, Drawing, Figure, FigureCache, Origin, Sources, Style};
 use mwm_pipe::report::FigureError;
 use mwm_pipe::schemas::kind;
@@ -14,32 +14,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// Four short training runs and a report of them: fig01, fig02, fig04 and fig08 are drawn, the
-/// other figures skipped for want of data.
-const TINY: &str = "name: figcache
-matrix:
-  seed: {range: [0, 2]}
-  aux: [none, faced_wall]
-defaults:
-  train: {envs: 20, minibatches: 4, total_steps: 1280, variant: 4_wall_colors}
-stages:
-  train:
-    kind: train
-    foreach: [seed, aux]
-    params: {seed: '${seed}', aux: '${aux}'}
-  curves:
-    kind: report
-    inputs: [train]
-";
-
+/// The figures the tiny study's report draws ([`TINY_AUX`]); it skips the others for want of data.
 const DRAWN: [&str; 4] = ["fig01", "fig02", "fig04", "fig08"];
 
 /// A store with the tiny study run once; returns the pipeline file.
 fn study(root: &Path) -> String {
-    std::fs::create_dir_all(root).unwrap();
-    let file = root.join("figcache.yaml");
-    std::fs::write(&file, TINY).unwrap();
-    let file = file.to_str().unwrap().to_string();
+    let file = write_pipeline(root, "figcache", &tiny(TINY_AUX, "figcache", 1280));
     let o = mwm(root, &["run", &file, "--quiet", "-j", "2"]);
     assert!(o.status.success(), "{}", text(&o));
     file

@@ -10,10 +10,12 @@
 //! a symlink to the same file, the input's bytes unchanged. The counts are printed (docs/
 //! reliability.md has the table).
 
+mod common;
+use common::bin;
 use std::collections::BTreeMap;
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 /// The longest one invocation may take before it counts as a hang.
@@ -24,11 +26,7 @@ fn root() -> PathBuf {
 }
 
 fn help(path: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .args(path)
-        .arg("--help")
-        .output()
-        .unwrap();
+    let o = bin().args(path).arg("--help").output().unwrap();
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
@@ -147,7 +145,7 @@ fn look(path: &Path) -> String {
 /// stderr, and whether it hung.
 fn invoke(cwd: &Path, args: &[String], fifo: &Path) -> (Option<i32>, String, bool) {
     let err_path = cwd.join(format!(".stderr-{}", std::process::id()));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+    let mut child = bin()
         .args(args)
         .current_dir(cwd)
         .stdin(Stdio::null())
@@ -221,7 +219,7 @@ fn every_command_and_flag_survives_hostile_values() {
     }
     // A trained agent's folder for `report curves`, and a store for the pipeline commands.
     let trained = d.join("trained");
-    let o = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+    let o = bin()
         .current_dir(d)
         .args(["train", "--quiet", "--out", trained.to_str().unwrap()])
         .args([
@@ -235,7 +233,7 @@ fn every_command_and_flag_survives_hostile_values() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+    let o = bin()
         .current_dir(d)
         .args(["run", "--quiet", pipeline.to_str().unwrap()])
         .output()

@@ -1,31 +1,14 @@
 //! The pipeline engine end to end through the CLI: validation errors, incremental reruns, stale
 //! reasons, damaged store entries, concurrent runs, manifests and gc.
 
+mod common;
+use common::{cmd, mwm, stderr, stdout, tiny, write_pipeline, TINY_AUX};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn mwm(data: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .arg("--data")
-        .arg(data.join("data"))
-        .arg("--reports")
-        .arg(data.join("reports"))
-        .args(args)
-        .output()
-        .expect("run mwm-pipe")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Expected `line:col` and message fragment of every invalid pipeline file.
@@ -392,7 +375,7 @@ const INVALID: &[(&str, &str, &str)] = &[
 #[test]
 fn command_line_overrides_are_validated_and_blamed_on_set() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     for (set, want) in [
         (
             "train.lr=abc",
@@ -416,6 +399,7 @@ fn two_stages_naming_one_computation_compute_it_once() {
     let dir = tempfile::tempdir().unwrap();
     let file = write_pipeline(
         dir.path(),
+        "tiny",
         "name: twice
 matrix:
   seed: [0]
@@ -443,7 +427,7 @@ stages:
 #[test]
 fn matrix_axes_are_overridden_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     let plan = |sets: &[&str]| -> serde_json::Value {
         let mut args = vec!["plan", file.as_str(), "--json"];
         for s in sets {
@@ -566,7 +550,7 @@ fn invalid_pipeline_messages_stay_short() {
             ),
         ),
     ] {
-        let file = write_pipeline(dir.path(), &text);
+        let file = write_pipeline(dir.path(), "tiny", &text);
         let o = mwm(dir.path(), &["plan", &file]);
         assert_eq!(o.status.code(), Some(2));
         let err = stderr(&o);
@@ -607,6 +591,7 @@ fn an_axis_no_stage_expands_over_is_warned_about() {
     let dir = tempfile::tempdir().unwrap();
     let file = write_pipeline(
         dir.path(),
+        "tiny",
         "name: p
 matrix:
   seed: [0, 1]
@@ -636,6 +621,7 @@ fn status_columns_line_up_for_long_kind_names() {
     let dir = tempfile::tempdir().unwrap();
     let file = write_pipeline(
         dir.path(),
+        "tiny",
         "name: p
 stages:
   t: {kind: train}
@@ -685,31 +671,9 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-const TINY: &str = "name: tiny
-matrix:
-  seed: {range: [0, 2]}
-  aux: [none, faced_wall]
-defaults:
-  train: {envs: 20, minibatches: 4, total_steps: 1280, variant: 4_wall_colors}
-stages:
-  train:
-    kind: train
-    foreach: [seed, aux]
-    params: {seed: '${seed}', aux: '${aux}'}
-  checkpoints:
-    kind: checkpoint
-    foreach: [seed, aux]
-    inputs: [train]
-    params: {updates: [0, 3]}
-  curves:
-    kind: report
-    inputs: [train]
-";
-
-fn write_pipeline(dir: &Path, text: &str) -> String {
-    let p = dir.join("tiny.yaml");
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+/// The tiny study [`TINY_AUX`] named `tiny`.
+fn tiny_study() -> String {
+    tiny(TINY_AUX, "tiny", 1280)
 }
 
 fn summary(o: &Output) -> String {
@@ -727,7 +691,7 @@ fn estimate_lines(plan: &str) -> Vec<&str> {
 #[test]
 fn plan_on_an_empty_store_estimates_from_calibrations_cached_per_cpu() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     let o = mwm(dir.path(), &["plan", &file]);
     assert!(o.status.success(), "{}", stderr(&o));
     let plan = stdout(&o);
@@ -775,7 +739,7 @@ fn plan_on_an_empty_store_estimates_from_calibrations_cached_per_cpu() {
 #[test]
 fn reruns_compute_only_what_changed_and_plan_says_why() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     let o = mwm(dir.path(), &["run", &file, "-j", "2", "--quiet"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
@@ -791,8 +755,8 @@ fn reruns_compute_only_what_changed_and_plan_says_why() {
     );
 
     // One checkpoint param changes: exactly the 4 checkpoint instances rerun.
-    let edited = TINY.replace("updates: [0, 3]", "updates: [3]");
-    write_pipeline(dir.path(), &edited);
+    let edited = tiny_study().replace("updates: [0, 3]", "updates: [3]");
+    write_pipeline(dir.path(), "tiny", &edited);
     let plan = stdout(&mwm(dir.path(), &["plan", &file]));
     assert!(
         plan.contains("stale    checkpoints[seed=0,aux=none]  (params.updates [0,3] → [3])"),
@@ -880,14 +844,9 @@ fn reruns_compute_only_what_changed_and_plan_says_why() {
 #[test]
 fn two_concurrent_runs_compute_every_instance_once() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     let spawn = || {
-        Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-            .arg("--data")
-            .arg(dir.path().join("data"))
-            .arg("--reports")
-            .arg(dir.path().join("reports"))
-            .args(["run", &file, "--quiet"])
+        cmd(dir.path(), &["run", &file, "--quiet"])
             .stdout(std::process::Stdio::piped())
             .spawn()
             .unwrap()
@@ -914,7 +873,7 @@ fn two_concurrent_runs_compute_every_instance_once() {
 #[test]
 fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     assert!(mwm(dir.path(), &["run", &file, "--quiet"]).status.success());
     let m = mwm_pipe::table::Table::read_parquet(
         &dir.path().join("data/runs/tiny/checkpoints.parquet"),
@@ -938,11 +897,13 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
     assert!(dir.path().join("reports/tiny/curves/fig04.png").is_file());
     assert!(dir.path().join("reports/tiny/curves/index.html").is_file());
     // A report expanded over an axis publishes one folder per instance.
-    let per_aux = TINY.replace("name: tiny", "name: tiny_aux").replace(
-        "  curves:\n    kind: report\n    inputs: [train]\n",
-        "  curves:\n    kind: report\n    foreach: [aux]\n    inputs: [train]\n",
-    );
-    assert_ne!(per_aux, TINY);
+    let per_aux = tiny_study()
+        .replace("name: tiny", "name: tiny_aux")
+        .replace(
+            "  curves:\n    kind: report\n    inputs: [train]\n",
+            "  curves:\n    kind: report\n    foreach: [aux]\n    inputs: [train]\n",
+        );
+    assert_ne!(per_aux, tiny_study());
     let per_aux_file = dir.path().join("per_aux.yaml");
     std::fs::write(&per_aux_file, per_aux).unwrap();
     assert!(mwm(
@@ -988,7 +949,8 @@ fn manifests_list_instances_and_gc_keeps_what_is_referenced() {
     let other = dir.path().join("other.yaml");
     std::fs::write(
         &other,
-        TINY.replace("name: tiny", "name: other")
+        tiny_study()
+            .replace("name: tiny", "name: other")
             .replace("total_steps: 1280", "total_steps: 640")
             // A 640-step run has updates 0 and 1 only: update 3 is refused when the file loads.
             .replace("updates: [0, 3]", "updates: [0, 1]"),
@@ -1165,22 +1127,20 @@ fn shipped_pipelines_are_valid_and_expand_as_designed() {
 fn kill_9_during_training_then_rerun_resumes_to_the_uninterrupted_tables() {
     let text = "name: killme\nstages:\n  train:\n    kind: train\n    params: {total_steps: 4e5, variant: 4_wall_colors, seed: 3}\n";
     let clean = tempfile::tempdir().unwrap();
-    let file_a = write_pipeline(clean.path(), text);
+    let file_a = write_pipeline(clean.path(), "tiny", text);
     assert!(mwm(clean.path(), &["run", &file_a, "--quiet"])
         .status
         .success());
 
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), text);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .arg("--data")
-        .arg(dir.path().join("data"))
-        .arg("--reports")
-        .arg(dir.path().join("reports"))
-        // A snapshot at every checkpoint update, however fast the machine trains.
-        .args(["run", &file, "--quiet", "--snapshot-every", "0"])
-        .spawn()
-        .unwrap();
+    let file = write_pipeline(dir.path(), "tiny", text);
+    // A snapshot at every checkpoint update, however fast the machine trains.
+    let mut child = cmd(
+        dir.path(),
+        &["run", &file, "--quiet", "--snapshot-every", "0"],
+    )
+    .spawn()
+    .unwrap();
     let store = dir.path().join("data/store/train");
     let snapshot = || -> Option<PathBuf> {
         std::fs::read_dir(&store)
@@ -1273,7 +1233,7 @@ fn redraw_note(o: &Output) -> String {
 #[test]
 fn report_redraws_only_the_figures_whose_inputs_or_style_changed() {
     let dir = tempfile::tempdir().unwrap();
-    let file = write_pipeline(dir.path(), TINY);
+    let file = write_pipeline(dir.path(), "tiny", &tiny_study());
     let o = mwm(dir.path(), &["run", &file, "-j", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     // The tiny agents train 1,280 steps: too short for aux losses (drawn from 20k steps), and the

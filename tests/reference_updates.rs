@@ -4,12 +4,13 @@
 //! heads (GD, AD (N/E), TP) from training-rl-algo's trainer on the old auxiliary path the paper
 //! trained them with.
 
+mod common;
+use common::bin;
 use mwm_pipe::agent::replay::{recorded_revision, replay_rollouts, replay_updates, TOLERANCE};
 use mwm_pipe::agent::BackendKind;
 use mwm_pipe::maze::Revision;
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::Command;
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -302,8 +303,7 @@ fn a_changed_action_shows_in_the_rollout_replay() {
 
 #[test]
 fn the_tools_print_one_line_per_update_and_the_summary() {
-    let bin = env!("CARGO_BIN_EXE_mwm-pipe");
-    let o = Command::new(bin)
+    let o = bin()
         .args(["tool", "replay-update"])
         .args(UPDATES.map(fixture))
         .output()
@@ -322,7 +322,7 @@ fn the_tools_print_one_line_per_update_and_the_summary() {
     );
 
     // Each file with the environment revision its `source` names (none: ppo_aux).
-    let o = Command::new(bin)
+    let o = bin()
         .args(["tool", "replay-rollout"])
         .arg(fixture(ROLLOUT))
         .arg(fixture(ROLLOUT_TP))
@@ -349,7 +349,7 @@ fn the_tools_print_one_line_per_update_and_the_summary() {
         r#"{"argv": [], "hyper": {"ppo_epoch": 4}, "updates": []}"#,
     )
     .unwrap();
-    let o = Command::new(bin)
+    let o = bin()
         .args(["tool", "replay-update"])
         .arg(&bad)
         .output()

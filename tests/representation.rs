@@ -4,9 +4,11 @@
 //! synthetic units (a place cell, a head-direction cell, noise, a constant unit, a mixed unit) along
 //! random-walk trajectories, shipped with the activation table it scored.
 
+mod common;
+use common::bin;
 use mwm_pipe::table::{Column, Table};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -15,11 +17,7 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 fn score(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .args(["tool", "score"])
-        .args(args)
-        .output()
-        .unwrap()
+    bin().args(["tool", "score"]).args(args).output().unwrap()
 }
 
 /// A column as plain values (polars writes every column as nullable).

@@ -3,10 +3,12 @@
 //! exactly the instances it is given. The executor itself runs against a real Slurm in
 //! scripts/test-slurm.sh.
 
+mod common;
+use common::{cmd, text};
 use mwm_pipe::pipeline::resources::ExecutorKind;
 use mwm_pipe::pipeline::slurm::plan_arrays;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -14,24 +16,12 @@ fn root() -> PathBuf {
 
 const SMALL: &str = "tests/pipelines/slurm/small.yaml";
 
+/// [`cmd`] run to its end from the repository's root, where [`SMALL`] and its fixtures are.
 fn mwm(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
+    cmd(dir, args)
         .current_dir(root())
-        .arg("--data")
-        .arg(dir.join("data"))
-        .arg("--reports")
-        .arg(dir.join("reports"))
-        .args(args)
         .output()
         .expect("run mwm-pipe")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn small() -> mwm_pipe::pipeline::Pipeline {

@@ -2,6 +2,8 @@
 //! both classifiers against the held-out third of the hand-labelled set, and `tool classify` on good
 //! and bad tables (square maze and round pool).
 
+mod common;
+use common::{bin, stderr};
 use mwm_pipe::analysis::classify::LabelledSet;
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::model::{evaluate, Method};
@@ -10,7 +12,7 @@ use mwm_pipe::analysis::trajectory::Episode;
 use mwm_pipe::table::{Column, Table};
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// An episode through `points`, heading along each move, forward actions only.
 fn episode(points: &[[f64; 2]], success: bool) -> Episode {
@@ -137,14 +139,6 @@ fn on_held_out_labels_the_forest_beats_the_tuned_rules() {
         .filter(|((p, l), h)| **h && p.1.strategy == **l)
         .count();
     assert!(rules.held_out.accuracy() > untuned_right as f64 / held as f64);
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// A valid trajectory table of two episodes: a straight success and a failure standing still.

@@ -2,6 +2,8 @@
 //! every episode held out once), confusion-matrix arithmetic on a hand-checked case, and the printed
 //! accuracies against those recomputed from the printed pooled confusion matrix.
 
+mod common;
+use common::bin;
 use mwm_pipe::analysis::classify::Confusion;
 use mwm_pipe::analysis::forest::ForestParams;
 use mwm_pipe::analysis::model::{cross_validate, group_folds, Grouping};
@@ -10,14 +12,10 @@ use mwm_pipe::table::Table;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn small() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/labels-small")
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
 }
 
 fn eval(labels: &Path, extra: &[&str]) -> Output {

@@ -2,6 +2,8 @@
 //! resolves to an input — the same spelling, a `..` detour, a symlink or a hard link — is refused
 //! with exit 2, an error naming both paths, and the input left as it was (same bytes, same inode).
 
+mod common;
+use common::{bin, stderr};
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -20,15 +22,7 @@ fn fixture(rel: &str) -> PathBuf {
 }
 
 fn tool(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .arg("tool")
-        .args(args)
-        .output()
-        .expect("run mwm-pipe")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    bin().arg("tool").args(args).output().expect("run mwm-pipe")
 }
 
 /// A file's bytes and inode: a tool that renames a new file over it changes the inode even when

@@ -1,6 +1,8 @@
 //! Training runs as tables: determinism, checkpoint schedule, checkpoints loading in both backends
 //! (tch with the `tch` feature), and parameter errors before any work.
 
+mod common;
+use common::bin;
 use mwm_pipe::agent::ppo::PpoConfig;
 use mwm_pipe::agent::run::train;
 use mwm_pipe::agent::{BackendKind, NativeNet};
@@ -8,7 +10,6 @@ use mwm_pipe::aux_tasks::AuxTask;
 use mwm_pipe::maze::rng::FastRng;
 use mwm_pipe::progress::Silent;
 use mwm_pipe::table::{Column, Table};
-use std::process::Command;
 
 fn small(seed: u32) -> PpoConfig {
     PpoConfig {
@@ -293,10 +294,7 @@ impl mwm_pipe::progress::Progress for Counting {
 }
 
 fn cli(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .args(args)
-        .output()
-        .unwrap()
+    bin().args(args).output().unwrap()
 }
 
 #[test]

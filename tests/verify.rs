@@ -3,32 +3,9 @@
 //! must be named by `verify` (exit 1) while `plan` and `status` never count the entry cached.
 //! Nothing they do changes the store.
 
-mod binary;
-use binary::{copy_tree, mwm, text};
+mod common;
+use common::{copy_tree, mwm, text, tiny, write_pipeline, TINY_SEEDS};
 use std::path::{Path, PathBuf};
-
-const TINY: &str = "name: vtiny
-matrix:
-  seed: {range: [0, 2]}
-defaults:
-  train: {envs: 20, minibatches: 4, total_steps: 1280, variant: 4_wall_colors}
-stages:
-  train:
-    kind: train
-    foreach: [seed]
-    params: {seed: '${seed}'}
-  checkpoints:
-    kind: checkpoint
-    foreach: [seed]
-    inputs: [train]
-    params: {updates: [0, 3]}
-  model:
-    kind: strategy-model
-    params: {labels: LABELS, trees: 10}
-  curves:
-    kind: report
-    inputs: [train]
-";
 
 /// Every file under `dir` with its bytes (folders as `None`): what "changes nothing" compares.
 fn tree(dir: &Path) -> Vec<(PathBuf, Option<Vec<u8>>)> {
@@ -499,10 +476,7 @@ const CASES: &[Case] = &[
 #[test]
 fn verify_names_every_corruption_and_plan_never_calls_it_cached() {
     let pristine = tempfile::tempdir().unwrap();
-    let labels = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/labels-small");
-    let file = pristine.path().join("vtiny.yaml");
-    std::fs::write(&file, TINY.replace("LABELS", labels.to_str().unwrap())).unwrap();
-    let file = file.to_str().unwrap().to_string();
+    let file = write_pipeline(pristine.path(), "vtiny", &tiny(TINY_SEEDS, "vtiny", 1280));
     let o = mwm(pristine.path(), &["run", &file, "--quiet"]);
     assert!(o.status.success(), "{}", text(&o));
     let all = entries(pristine.path(), &file);
@@ -633,7 +607,7 @@ fn verify_names_every_corruption_and_plan_never_calls_it_cached() {
 
 #[test]
 fn gc_removes_only_entries_and_refuses_an_empty_pipelines_folder() {
-    use binary::cmd;
+    use common::cmd;
     let root = tempfile::tempdir().unwrap();
     let r = root.path();
     let one = "name: gcone

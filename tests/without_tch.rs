@@ -4,13 +4,15 @@
 //! (which fails alone; the rest of the pipeline runs).
 #![cfg(not(feature = "tch"))]
 
+mod common;
+use common::{bin, stderr};
 use mwm_pipe::agent::policy::{Policy, PolicyError};
 use mwm_pipe::agent::ppo::{PpoConfig, Trainer};
 use mwm_pipe::agent::{Backend, BackendKind, TchUnavailable};
 use mwm_pipe::progress::Silent;
 use mwm_pipe::table::Table;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const REBUILD: &str = "cargo build --release --features tch";
 
@@ -24,14 +26,7 @@ fn tiny() -> PpoConfig {
 }
 
 fn mwm(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mwm-pipe"))
-        .args(args)
-        .output()
-        .expect("run mwm-pipe")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    bin().args(args).output().expect("run mwm-pipe")
 }
 
 fn fixture(name: &str) -> PathBuf {
