@@ -8,7 +8,6 @@ use common::mwm;
 use mwm_pipe::table::{Column, Table};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 /// Every instance folder of a stage kind in the store, and one of its tables from each.
 fn tables(dir: &Path, kind: &str, table: &str) -> Vec<Table> {
