@@ -14,8 +14,7 @@
 //! order of every element is fixed and no multiply-add is fused, so results are bit-identical on every
 //! CPU (`avx2_kernels_are_bit_identical_to_scalar`).
 
-// `pub`: agent/ppo.rs and agent/params.rs still name the loss contract through this module.
-pub use super::loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
+use super::loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch};
 use super::model::{HeadKind, ModelSpec, ParamLayout};
 
 /// Offsets of every tensor in the flat parameter vector.
@@ -1811,6 +1810,7 @@ fn split_two(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agent::loss::NumericLoss;
 
     #[test]
     fn dot_matches_naive_sum() {

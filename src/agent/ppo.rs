@@ -5,8 +5,8 @@
 //! optimiser; [`Trainer::train_update`] is one update `j`: collect `T` steps from every env,
 //! bootstrap returns, then `epochs × minibatches` clipped-PPO steps over whole env sequences.
 
+use super::loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 use super::model::ModelSpec;
-use super::native::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
 use super::normalize::VecNormalize;
 use super::optim::{clip_grad_norm, Adam};
 use super::{Backend, BackendKind};
