@@ -1486,6 +1486,10 @@ impl NativeNet {
         self.loss_and_grad_impl(kern, p, mb, cfg, weights, grad)
     }
 
+    /// The update's loss and gradient in its five phases: forward through time, every sample's
+    /// loss terms and output gradients, both branches' input gradients, the GRU backward through
+    /// time, and the weight gradients. Each phase keeps the summation order of the one pass it
+    /// replaced, so the bits are those of the scalar reference (`avx2_kernels_are_bit_identical…`).
     #[inline(always)]
     fn loss_and_grad_impl<K: Kernels>(
         &mut self,
@@ -1496,12 +1500,9 @@ impl NativeNet {
         weights: &LossWeights,
         grad: &mut [f32],
     ) -> Losses {
-        let spec = self.spec.clone();
-        let (i, w, a) = (spec.obs_dim, spec.width, spec.actions);
         let m = mb.steps * mb.envs;
         let mut cache = std::mem::take(&mut self.cache);
-        cache.resize(m, mb.envs, &spec, self.aux_outputs);
-
+        cache.resize(m, mb.envs, &self.spec, self.aux_outputs);
         // Forward through time (on transposed weights, see `affine_t`).
         let mut pt = std::mem::take(&mut self.pt);
         self.transpose_into(p, &mut pt);
@@ -1516,151 +1517,140 @@ impl NativeNet {
             Some(mb.masks),
             true,
         );
+        let losses = self.output_gradients(&mut cache, p, mb, cfg, weights, grad);
+        self.heads_backward(kern, &mut cache, p, m);
+        self.gru_backward(kern, &mut cache, p, mb);
+        self.weight_grads(kern, &cache, mb.obs, grad);
+        self.cache = cache;
+        self.pt = pt;
+        losses
+    }
 
-        // Loss terms and output gradients, then backward through time.
-        let mf = m as f32;
-        let numeric = spec.numeric_heads().max(1) as f32;
+    /// The loss terms and every sample's output gradients (logits, aux heads, the value head's
+    /// input), sample by sample in the backward pass's order (`t` descending, then `b`), which is
+    /// also the order of the sums over samples; the value head's weight gradients are added here
+    /// because they are summed in that order. Fills `cache.order`.
+    #[inline(always)]
+    fn output_gradients(
+        &self,
+        cache: &mut Cache,
+        p: &[f32],
+        mb: &Minibatch,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+        grad: &mut [f32],
+    ) -> Losses {
+        let (w, a, ao) = (self.spec.width, self.spec.actions, self.aux_outputs);
+        let mf = (mb.steps * mb.envs) as f32;
         let mut losses = Losses::default();
-        let envs = mb.envs;
-        let mut dh_next = vec![0.0f32; envs * w];
-        let mut dh = vec![0.0f32; envs * w];
         let mut logp = vec![0.0f32; a];
         // `exp(logp)`, computed once for the entropy and its gradient.
         let mut probs = vec![0.0f32; a];
-        let mut dhp = vec![0.0f32; envs * w];
-        let o = self.off.clone();
-        let ao = self.aux_outputs;
         cache.order.clear();
         cache.order.extend(
             (0..mb.steps)
                 .rev()
                 .flat_map(|t| (0..mb.envs).map(move |b| t * mb.envs + b)),
         );
-        // The loss terms and output gradients sample by sample, in the order of `order` (that of
-        // the sums over samples, the value head's gradients included).
-        for t in (0..mb.steps).rev() {
-            let s0 = t * envs;
-            for b in 0..envs {
-                let s = s0 + b;
-                let sl = s * w..(s + 1) * w;
-                let dlogits = &mut cache.d_logits[s * a..(s + 1) * a];
-                let daux = &mut cache.d_aux[s * ao..(s + 1) * ao];
-                // Policy and entropy.
-                let lg = &cache.logits[s * a..(s + 1) * a];
-                log_softmax(lg, &mut logp);
-                let act = usize::from(mb.actions[s]);
-                let adv = mb.advantages[s];
-                let ratio = (logp[act] - mb.old_log_probs[s]).exp();
-                let surr1 = ratio * adv;
-                let surr2 = ratio.clamp(1.0 - cfg.clip, 1.0 + cfg.clip) * adv;
-                losses.policy -= surr1.min(surr2) / mf;
-                // The reference's estimator: mean((ρ − 1) − log ρ).
-                losses.approx_kl += ((ratio - 1.0) - (logp[act] - mb.old_log_probs[s])) / mf;
-                if (ratio - 1.0).abs() > cfg.clip {
-                    losses.clip_fraction += 1.0 / mf;
-                }
-                for (e, l) in probs.iter_mut().zip(&logp) {
-                    *e = l.exp();
-                }
-                let entropy: f32 = -probs.iter().zip(&logp).map(|(e, l)| e * l).sum::<f32>();
-                losses.entropy += entropy / mf;
-                let g_logp = if surr1 <= surr2 {
-                    -adv * ratio / mf * weights.policy
-                } else {
-                    0.0
-                };
-                for k in 0..a {
-                    let pk = probs[k];
-                    let onehot = if k == act { 1.0 } else { 0.0 };
-                    dlogits[k] =
-                        g_logp * (onehot - pk) + weights.entropy / mf * pk * (logp[k] + entropy);
-                }
+        let (vw, vb) = self.off.value;
+        for &s in &cache.order {
+            let lg = &cache.logits[s * a..(s + 1) * a];
+            let dlogits = &mut cache.d_logits[s * a..(s + 1) * a];
+            policy_terms(
+                lg,
+                dlogits,
+                (&mut logp, &mut probs),
+                mb,
+                s,
+                cfg,
+                weights,
+                &mut losses,
+            );
+            let dv = value_term(cache.value[s], mb, s, cfg, weights, &mut losses);
+            self.aux_terms(
+                &cache.aux[s * ao..(s + 1) * ao],
+                &mut cache.d_aux[s * ao..(s + 1) * ao],
+                &mb.aux_targets[s * self.off.aux.len()..(s + 1) * self.off.aux.len()],
+                mf,
+                cfg,
+                weights,
+                &mut losses,
+            );
+            let c1 = &cache.c1[s * w..(s + 1) * w];
+            let d_c1 = &mut cache.d_c1[s * w..(s + 1) * w];
+            for k in 0..w {
+                grad[vw + k] += dv * c1[k];
+                d_c1[k] = dv * p[vw + k];
+            }
+            grad[vb] += dv;
+        }
+        losses
+    }
 
-                // Value.
-                let v = cache.value[s];
-                let (v_old, ret) = (mb.old_values[s], mb.returns[s]);
-                let dv = if cfg.clip_value_loss {
-                    let delta = v - v_old;
-                    let v_clip = v_old + delta.clamp(-cfg.clip, cfg.clip);
-                    let (l1, l2) = ((v - ret) * (v - ret), (v_clip - ret) * (v_clip - ret));
-                    losses.value += 0.5 * l1.max(l2) / mf;
-                    let inside = if (-cfg.clip..=cfg.clip).contains(&delta) {
-                        1.0
-                    } else {
-                        0.0
-                    };
-                    let g = if l1 > l2 {
-                        2.0 * (v - ret)
-                    } else if l2 > l1 {
-                        2.0 * (v_clip - ret) * inside
-                    } else {
-                        (v - ret) + (v_clip - ret) * inside
-                    };
-                    0.5 * g / mf * weights.value
-                } else {
-                    losses.value += 0.5 * (v - ret) * (v - ret) / mf;
-                    (v - ret) / mf * weights.value
-                };
-
-                // Auxiliary heads.
-                let out = &cache.aux[s * ao..(s + 1) * ao];
-                let targets = &mb.aux_targets[s * o.aux.len()..(s + 1) * o.aux.len()];
-                let mut at = 0;
-                for (k, &(_, _, outs, kind)) in o.aux.iter().enumerate() {
-                    let y = targets[k];
-                    match kind {
-                        HeadKind::Numeric => {
-                            let e = out[at] - y;
-                            let c = cfg.numeric.scale();
-                            losses.aux += c * e * e / (mf * numeric);
-                            daux[at] = 2.0 * c * e / (mf * numeric) * weights.aux;
+    /// One sample's aux losses (§B.4) and the gradients of its head outputs `out`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn aux_terms(
+        &self,
+        out: &[f32],
+        daux: &mut [f32],
+        targets: &[f32],
+        mf: f32,
+        cfg: &LossConfig,
+        weights: &LossWeights,
+        losses: &mut Losses,
+    ) {
+        let numeric = self.spec.numeric_heads().max(1) as f32;
+        let mut at = 0;
+        for (k, &(_, _, outs, kind)) in self.off.aux.iter().enumerate() {
+            let y = targets[k];
+            match kind {
+                HeadKind::Numeric => {
+                    let e = out[at] - y;
+                    let c = cfg.numeric.scale();
+                    losses.aux += c * e * e / (mf * numeric);
+                    daux[at] = 2.0 * c * e / (mf * numeric) * weights.aux;
+                }
+                HeadKind::Categorical(_) => {
+                    let probs = &out[at..at + outs];
+                    let label = y as usize;
+                    match cfg.categorical {
+                        CategoricalLoss::DoubleSoftmax => {
+                            let mut q = [0.0f32; 16];
+                            log_softmax(probs, &mut q[..outs]);
+                            losses.aux -= q[label] / mf;
+                            let mut dp = [0.0f32; 16];
+                            for c in 0..outs {
+                                let onehot = if c == label { 1.0 } else { 0.0 };
+                                dp[c] = (q[c].exp() - onehot) / mf * weights.aux;
+                            }
+                            let inner: f32 = (0..outs).map(|c| probs[c] * dp[c]).sum();
+                            for c in 0..outs {
+                                daux[at + c] = probs[c] * (dp[c] - inner);
+                            }
                         }
-                        HeadKind::Categorical(_) => {
-                            let probs = &out[at..at + outs];
-                            let label = y as usize;
-                            match cfg.categorical {
-                                CategoricalLoss::DoubleSoftmax => {
-                                    let mut q = [0.0f32; 16];
-                                    log_softmax(probs, &mut q[..outs]);
-                                    losses.aux -= q[label] / mf;
-                                    let mut dp = [0.0f32; 16];
-                                    for c in 0..outs {
-                                        let onehot = if c == label { 1.0 } else { 0.0 };
-                                        dp[c] = (q[c].exp() - onehot) / mf * weights.aux;
-                                    }
-                                    let inner: f32 = (0..outs).map(|c| probs[c] * dp[c]).sum();
-                                    for c in 0..outs {
-                                        daux[at + c] = probs[c] * (dp[c] - inner);
-                                    }
-                                }
-                                CategoricalLoss::Standard => {
-                                    losses.aux -= probs[label].max(f32::MIN_POSITIVE).ln() / mf;
-                                    for c in 0..outs {
-                                        let onehot = if c == label { 1.0 } else { 0.0 };
-                                        daux[at + c] = (probs[c] - onehot) / mf * weights.aux;
-                                    }
-                                }
+                        CategoricalLoss::Standard => {
+                            losses.aux -= probs[label].max(f32::MIN_POSITIVE).ln() / mf;
+                            for c in 0..outs {
+                                let onehot = if c == label { 1.0 } else { 0.0 };
+                                daux[at + c] = (probs[c] - onehot) / mf * weights.aux;
                             }
                         }
                     }
-                    at += outs;
                 }
-
-                // The value head's gradients, here because they are summed in sample order.
-                let c1 = &cache.c1[sl.clone()];
-                let d_c1 = &mut cache.d_c1[sl];
-                let (vw, vb) = o.value;
-                for k in 0..w {
-                    grad[vw + k] += dv * c1[k];
-                    d_c1[k] = dv * p[vw + k];
-                }
-                grad[vb] += dv;
             }
+            at += outs;
         }
+    }
 
-        // Both branches' input gradients, layer by layer over all the samples at once (nothing
-        // flows back into them through time, so each sample's sums are as step by step; the
-        // weights stay in L1 as in the forward pass). The weight gradients follow the loop below.
+    /// Both branches' input gradients into `cache.dh`, layer by layer over all `m` samples at once
+    /// (nothing flows back into them through time, so each sample's sums are as step by step; the
+    /// weights stay in L1 as in the forward pass). The weight gradients follow in
+    /// [`NativeNet::weight_grads`].
+    #[inline(always)]
+    fn heads_backward<K: Kernels>(&self, kern: K, cache: &mut Cache, p: &[f32], m: usize) {
+        let (w, a, ao) = (self.spec.width, self.spec.actions, self.aux_outputs);
+        let o = &self.off;
         let rows = 0..m * w;
         let d_a1 = &mut cache.d_a1[rows.clone()];
         d_a1.fill(0.0);
@@ -1697,8 +1687,17 @@ impl NativeNet {
         tanh_backward(d_c0, &cache.c0[rows.clone()]);
         let (c0w, _) = o.critic[0];
         kern.backward_dx(&p[c0w..c0w + w * w], Rows::dense(d_c0, w), dh_heads);
+    }
 
-        // Backward through time: the GRU step by step, with the gradient arriving from t + 1.
+    /// Backward through time: the GRU step by step, with the gradient arriving from `t + 1`,
+    /// leaving the gates' gradients of every sample in `cache.dgi` and `cache.dgh`.
+    #[inline(always)]
+    fn gru_backward<K: Kernels>(&self, kern: K, cache: &mut Cache, p: &[f32], mb: &Minibatch) {
+        let (w, envs) = (self.spec.width, mb.envs);
+        let w_hh = self.off.w_hh;
+        let mut dh_next = vec![0.0f32; envs * w];
+        let mut dh = vec![0.0f32; envs * w];
+        let mut dhp = vec![0.0f32; envs * w];
         for t in (0..mb.steps).rev() {
             let s0 = t * envs;
             let heads = &cache.dh[s0 * w..(s0 + envs) * w];
@@ -1724,7 +1723,7 @@ impl NativeNet {
                 );
             }
             let dgh = Rows::dense(&cache.dgh[3 * s0 * w..3 * (s0 + envs) * w], 3 * w);
-            kern.backward_dx(&p[o.w_hh..o.w_hh + 3 * w * w], dgh, &mut dhp);
+            kern.backward_dx(&p[w_hh..w_hh + 3 * w * w], dgh, &mut dhp);
             for (b, (d, v)) in dh_next
                 .chunks_exact_mut(w)
                 .zip(dhp.chunks_exact(w))
@@ -1736,9 +1735,19 @@ impl NativeNet {
                 }
             }
         }
+    }
 
-        // Weight gradients, each element's products summed in the order of `order` (what adding
-        // them inside a step-by-step backward pass through time did).
+    /// Every layer's weight gradients into `grad`, each element's products summed in the order of
+    /// `cache.order` (what adding them inside a step-by-step backward pass through time did).
+    #[inline(always)]
+    fn weight_grads<K: Kernels>(&self, kern: K, cache: &Cache, obs: &[f32], grad: &mut [f32]) {
+        let (i, w, a, ao) = (
+            self.spec.obs_dim,
+            self.spec.width,
+            self.spec.actions,
+            self.aux_outputs,
+        );
+        let o = &self.off;
         let order = &cache.order;
         let mut layer = |(w_off, b_off): (usize, usize), dy: Rows, x: Rows| {
             let (gw, gb) = split_two(grad, w_off, dy.len * x.len, b_off, dy.len);
@@ -1772,16 +1781,100 @@ impl NativeNet {
         layer(
             (o.w_ih, o.b_ih),
             Rows::dense(&cache.dgi, 3 * w),
-            Rows::dense(mb.obs, i),
+            Rows::dense(obs, i),
         );
         layer(
             (o.w_hh, o.b_hh),
             Rows::dense(&cache.dgh, 3 * w),
             Rows::dense(&cache.h_prev, w),
         );
-        self.cache = cache;
-        self.pt = pt;
-        losses
+    }
+}
+
+/// One sample's clipped policy loss, approximate KL, clip fraction and entropy (§D), and the
+/// gradient of its logits `lg` into `dlogits`; `scratch` holds its log-probabilities and
+/// probabilities (`exp(logp)`, computed once for the entropy and its gradient).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn policy_terms(
+    lg: &[f32],
+    dlogits: &mut [f32],
+    scratch: (&mut [f32], &mut [f32]),
+    mb: &Minibatch,
+    s: usize,
+    cfg: &LossConfig,
+    weights: &LossWeights,
+    losses: &mut Losses,
+) {
+    let (logp, probs) = scratch;
+    let mf = (mb.steps * mb.envs) as f32;
+    log_softmax(lg, logp);
+    let act = usize::from(mb.actions[s]);
+    let adv = mb.advantages[s];
+    let ratio = (logp[act] - mb.old_log_probs[s]).exp();
+    let surr1 = ratio * adv;
+    let surr2 = ratio.clamp(1.0 - cfg.clip, 1.0 + cfg.clip) * adv;
+    losses.policy -= surr1.min(surr2) / mf;
+    // The reference's estimator: mean((ρ − 1) − log ρ).
+    losses.approx_kl += ((ratio - 1.0) - (logp[act] - mb.old_log_probs[s])) / mf;
+    if (ratio - 1.0).abs() > cfg.clip {
+        losses.clip_fraction += 1.0 / mf;
+    }
+    for (e, l) in probs.iter_mut().zip(logp.iter()) {
+        *e = l.exp();
+    }
+    let entropy: f32 = -probs
+        .iter()
+        .zip(logp.iter())
+        .map(|(e, l)| e * l)
+        .sum::<f32>();
+    losses.entropy += entropy / mf;
+    let g_logp = if surr1 <= surr2 {
+        -adv * ratio / mf * weights.policy
+    } else {
+        0.0
+    };
+    for k in 0..lg.len() {
+        let pk = probs[k];
+        let onehot = if k == act { 1.0 } else { 0.0 };
+        dlogits[k] = g_logp * (onehot - pk) + weights.entropy / mf * pk * (logp[k] + entropy);
+    }
+}
+
+/// One sample's value loss (§D, clipped around the old value when `cfg.clip_value_loss`) added to
+/// `losses`; returns the gradient of the value head's output.
+#[inline(always)]
+fn value_term(
+    v: f32,
+    mb: &Minibatch,
+    s: usize,
+    cfg: &LossConfig,
+    weights: &LossWeights,
+    losses: &mut Losses,
+) -> f32 {
+    let mf = (mb.steps * mb.envs) as f32;
+    let (v_old, ret) = (mb.old_values[s], mb.returns[s]);
+    if cfg.clip_value_loss {
+        let delta = v - v_old;
+        let v_clip = v_old + delta.clamp(-cfg.clip, cfg.clip);
+        let (l1, l2) = ((v - ret) * (v - ret), (v_clip - ret) * (v_clip - ret));
+        losses.value += 0.5 * l1.max(l2) / mf;
+        let inside = if (-cfg.clip..=cfg.clip).contains(&delta) {
+            1.0
+        } else {
+            0.0
+        };
+        let g = if l1 > l2 {
+            2.0 * (v - ret)
+        } else if l2 > l1 {
+            2.0 * (v_clip - ret) * inside
+        } else {
+            (v - ret) + (v_clip - ret) * inside
+        };
+        0.5 * g / mf * weights.value
+    } else {
+        losses.value += 0.5 * (v - ret) * (v - ret) / mf;
+        (v - ret) / mf * weights.value
     }
 }
 
