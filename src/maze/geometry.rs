@@ -134,9 +134,17 @@ pub fn intersect(x1: f64, y1: f64, x2: f64, y2: f64, s: &Segment, revision: Revi
     if den == 0.0 {
         return f64::INFINITY;
     }
-    let ua = ((s.x4 - s.x3) * (y1 - s.y3) - (s.y4 - s.y3) * (x1 - s.x3)) / den;
-    let ub = ((x2 - x1) * (y1 - s.y3) - (y2 - y1) * (x1 - s.x3)) / den;
-    if !((0.0..=1.0).contains(&ua) && (0.0..=1.0).contains(&ub)) {
+    let ua_num = (s.x4 - s.x3) * (y1 - s.y3) - (s.y4 - s.y3) * (x1 - s.x3);
+    if !may_be_unit(ua_num, den) {
+        return f64::INFINITY;
+    }
+    let ua = ua_num / den;
+    let ub_num = (x2 - x1) * (y1 - s.y3) - (y2 - y1) * (x1 - s.x3);
+    if !(0.0..=1.0).contains(&ua) || !may_be_unit(ub_num, den) {
+        return f64::INFINITY;
+    }
+    let ub = ub_num / den;
+    if !(0.0..=1.0).contains(&ub) {
         return f64::INFINITY;
     }
     let hx = x1 + ua * (x2 - x1);
@@ -149,6 +157,18 @@ pub fn intersect(x1: f64, y1: f64, x2: f64, y2: f64, s: &Segment, revision: Revi
     } else {
         d
     }
+}
+
+/// Whether `num / den` (`den ≠ 0`) can round into `[0, 1]`: `false` only where it cannot, so that
+/// [`intersect`] skips a division whose quotient it would reject and returns what it would have.
+/// A nonzero `num` of the opposite sign gives a negative quotient (it never rounds to `−0.0`: a
+/// nonzero difference of these products of arena coordinates is far above the underflow range);
+/// `|num| > 2|den|` gives one of 2 or more. A NaN is no reason to skip (the quotient's range test
+/// rejects it).
+#[inline(always)]
+fn may_be_unit(num: f64, den: f64) -> bool {
+    let opposite = (num < 0.0 && den > 0.0) || (num > 0.0 && den < 0.0);
+    !(opposite || num.abs() > 2.0 * den.abs())
 }
 
 /// Index and distance of the nearest segment hit by `(x1, y1) → (x2, y2)`; the first index wins ties.
@@ -174,6 +194,61 @@ pub fn nearest_hit(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`intersect`] as REFERENCE_SPEC §A.5 writes it: both quotients, then the range tests.
+    fn intersect_spec(x1: f64, y1: f64, x2: f64, y2: f64, s: &Segment, revision: Revision) -> f64 {
+        let den =
+            (s.y4 - s.y3) * (x2 - x1) - (s.x4 - s.x3) * (y2 - y1) + revision.denominator_epsilon();
+        if den == 0.0 {
+            return f64::INFINITY;
+        }
+        let ua = ((s.x4 - s.x3) * (y1 - s.y3) - (s.y4 - s.y3) * (x1 - s.x3)) / den;
+        let ub = ((x2 - x1) * (y1 - s.y3) - (y2 - y1) * (x1 - s.x3)) / den;
+        if !((0.0..=1.0).contains(&ua) && (0.0..=1.0).contains(&ub)) {
+            return f64::INFINITY;
+        }
+        let (hx, hy) = (x1 + ua * (x2 - x1), y1 + ua * (y2 - y1));
+        let d = ((hx - x1) * (hx - x1) + (hy - y1) * (hy - y1)).sqrt();
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            d
+        }
+    }
+
+    /// Skipping the divisions `may_be_unit` rules out changes no distance: random rays from inside
+    /// the arena against random segments, and segments that start at the ray's end, end at its
+    /// start or run along it (quotients of exactly 0 and 1, zero numerators), bit for bit.
+    #[test]
+    fn skipped_divisions_change_no_distance() {
+        let mut rng = crate::maze::rng::FastRng::new(7);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let mut hits = 0;
+        for k in 0..200_000 {
+            let (x1, y1) = (u(0.0, 300.0), u(0.0, 300.0));
+            let (theta, len) = (u(-PI, PI), u(0.0, 500.0));
+            let (x2, y2) = (x1 + len * theta.cos(), y1 + len * theta.sin());
+            let seg = match k % 4 {
+                0 => Segment::new(u(0.0, 300.0), u(0.0, 300.0), u(0.0, 300.0), u(0.0, 300.0)),
+                1 => Segment::new(x2, y2, u(0.0, 300.0), u(0.0, 300.0)),
+                2 => Segment::new(u(0.0, 300.0), u(0.0, 300.0), x1, y1),
+                _ => Segment::new(x1, y1, x2, y2),
+            };
+            for rev in [Revision::Training, Revision::PpoAux] {
+                let (a, b) = (
+                    intersect(x1, y1, x2, y2, &seg, rev),
+                    intersect_spec(x1, y1, x2, y2, &seg, rev),
+                );
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "ray ({x1}, {y1}) → ({x2}, {y2}), {seg:?}"
+                );
+                hits += usize::from(a.is_finite());
+            }
+        }
+        assert!(hits > 50_000, "the cases must include hits ({hits})");
+    }
 
     #[test]
     fn max_len_is_the_arena_diagonal() {
