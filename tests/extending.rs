@@ -110,7 +110,15 @@ fn patched_copy(dir: &Path, diff: &[FileDiff], skip: Option<&str>) {
             std::fs::copy(from, to).unwrap();
         }
     }
-    for item in ["Cargo.toml", "Cargo.lock", "build.rs", "src", "benches"] {
+    // data/reference: the labelled set and the biology table the library embeds (include_bytes!).
+    for item in [
+        "Cargo.toml",
+        "Cargo.lock",
+        "build.rs",
+        "src",
+        "benches",
+        "data/reference",
+    ] {
         copy(&root().join(item), &dir.join(item));
     }
     // Cargo reads every declared target's file; the tests' own files are all it needs of tests/.
