@@ -128,18 +128,19 @@ pub struct TrainBench {
 /// Times `updates` PPO updates of each of `agents` agents (seeds `seed…seed+agents−1`) trained in
 /// lockstep on the calling thread, after one untimed warm-up update each.
 pub fn bench_train(
-    config: crate::agent::ppo::PpoConfig,
+    config: crate::agent::params::PpoConfig,
     updates: usize,
     agents: usize,
-) -> Result<TrainBench, crate::agent::ppo::ConfigError> {
-    let backend = format!("{:?}", config.backend).to_lowercase();
+) -> Result<TrainBench, crate::agent::params::ConfigError> {
+    let backend = format!("{:?}", config.params().backend).to_lowercase();
     let batch = config.batch();
     let mut trainers = (0..agents)
         .map(|k| {
-            crate::agent::ppo::Trainer::new(crate::agent::ppo::PpoConfig {
-                seed: config.seed + k as u32,
-                ..config.clone()
-            })
+            let params = crate::agent::params::TrainParams {
+                seed: config.params().seed + k as u32,
+                ..config.params().clone()
+            };
+            crate::agent::ppo::Trainer::new(params.to_config()?)
         })
         .collect::<Result<Vec<_>, _>>()?;
     for t in trainers.iter_mut() {
@@ -198,12 +199,14 @@ pub fn bench_strategies(
     use crate::analysis::model::{Method, Model};
     use crate::analysis::strategy::features;
     use crate::analysis::trajectory::Episode;
-    let config = crate::agent::ppo::PpoConfig {
+    let config = crate::agent::params::TrainParams {
         envs: 20,
         minibatches: 4,
         total_steps: 20 * 16,
-        ..crate::agent::ppo::PpoConfig::default()
-    };
+        ..crate::agent::params::TrainParams::default()
+    }
+    .to_config()
+    .map_err(|e| e.to_string())?;
     // The checkpoints timed: a train/checkpoint store entry's (its first 8), or one barely trained.
     let (ck, rms, updates) = match from {
         Some(dir) => {

@@ -3,12 +3,13 @@
 //! file only with the `tch` feature (`cargo test --release --features tch --test backends`).
 
 use mwm_pipe::agent::model::ModelSpec;
-use mwm_pipe::agent::ppo::{PpoConfig, Trainer};
+use mwm_pipe::agent::params::TrainParams;
+use mwm_pipe::agent::ppo::Trainer;
 use mwm_pipe::agent::{
     BackendKind, CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NativeNet,
     NumericLoss, TchNet,
 };
-use mwm_pipe::aux_tasks::AuxTask;
+use mwm_pipe::aux_tasks::{AuxTask, AuxTasks};
 use mwm_pipe::maze::rng::FastRng;
 use mwm_pipe::maze::{Side, Variant};
 
@@ -425,16 +426,18 @@ fn acting_matches_libtorch() {
 type CurveRow = (f64, f64, f64, f64);
 
 fn small_run(backend: BackendKind) -> (Vec<f32>, Vec<CurveRow>) {
-    let config = PpoConfig {
+    let config = TrainParams {
         variant: Variant::NorthPoster,
-        aux_tasks: vec![AuxTask::FacedWall, AuxTask::GoalDistance],
+        aux: AuxTasks(vec![AuxTask::FacedWall, AuxTask::GoalDistance]),
         envs: 20,
         minibatches: 4,
         total_steps: 20 * 16 * 2,
         backend,
         seed: 3,
-        ..PpoConfig::default()
-    };
+        ..TrainParams::default()
+    }
+    .to_config()
+    .unwrap();
     let mut t = Trainer::new(config).unwrap();
     let mut curve = Vec::new();
     for _ in 0..2 {

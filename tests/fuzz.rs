@@ -457,7 +457,7 @@ fn load_generated(text: &str) -> Result<(), TestCaseError> {
         let config = params.to_config().unwrap();
         let (bytes, _) = config.memory_bytes();
         prop_assert!(bytes < u64::MAX, "{text}");
-        if bytes < 256 << 20 && config.width <= 64 && config.envs <= 200 {
+        if bytes < 256 << 20 && params.width <= 64 && params.envs <= 200 {
             mwm_pipe::agent::ppo::Trainer::new(config).unwrap();
         }
     }

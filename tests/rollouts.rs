@@ -3,8 +3,8 @@
 //! deterministic.
 
 use mwm_pipe::agent::evaluate::collect;
+use mwm_pipe::agent::params::TrainParams;
 use mwm_pipe::agent::policy::{ActionMode, Policy};
-use mwm_pipe::agent::ppo::PpoConfig;
 use mwm_pipe::agent::run::train;
 use mwm_pipe::agent::BackendKind;
 use mwm_pipe::maze::starts::read_csv;
@@ -14,15 +14,16 @@ use std::path::PathBuf;
 
 #[test]
 fn rollouts_from_the_evaluation_starts_replay_exactly_and_are_deterministic() {
-    let config = PpoConfig {
+    let config = TrainParams {
         variant: Variant::FourWallColours,
-        layout: Variant::FourWallColours.layout(),
         envs: 20,
         minibatches: 4,
         total_steps: 20 * 16 * 11,
         seed: 2,
-        ..PpoConfig::default()
-    };
+        ..TrainParams::default()
+    }
+    .to_config()
+    .unwrap();
     let run = train(&config, &mut Silent).unwrap();
     let last = *run
         .checkpoints

@@ -3,23 +3,27 @@
 
 mod common;
 use common::bin;
-use mwm_pipe::agent::ppo::PpoConfig;
+use mwm_pipe::agent::params::{PpoConfig, TrainParams};
 use mwm_pipe::agent::run::train;
 use mwm_pipe::agent::{BackendKind, NativeNet};
-use mwm_pipe::aux_tasks::AuxTask;
+use mwm_pipe::aux_tasks::{AuxTask, AuxTasks};
 use mwm_pipe::maze::rng::FastRng;
 use mwm_pipe::progress::Silent;
 use mwm_pipe::table::{Column, Table};
 
-fn small(seed: u32) -> PpoConfig {
-    PpoConfig {
-        aux_tasks: vec![AuxTask::FacedWall, AuxTask::TerminalPrediction],
+fn small_params(seed: u32) -> TrainParams {
+    TrainParams {
+        aux: AuxTasks(vec![AuxTask::FacedWall, AuxTask::TerminalPrediction]),
         envs: 20,
         minibatches: 4,
         total_steps: 20 * 16 * 23,
         seed,
-        ..PpoConfig::default()
+        ..TrainParams::default()
     }
+}
+
+fn small(seed: u32) -> PpoConfig {
+    small_params(seed).to_config().unwrap()
 }
 
 #[test]
@@ -55,10 +59,12 @@ fn same_seed_same_tables_and_different_seed_different_tables() {
 fn agents_in_lockstep_give_exactly_the_tables_of_training_them_alone() {
     let configs = [
         small(6),
-        PpoConfig {
-            aux_tasks: vec![],
-            ..small(7)
-        },
+        TrainParams {
+            aux: AuxTasks(vec![]),
+            ..small_params(7)
+        }
+        .to_config()
+        .unwrap(),
     ];
     let together = mwm_pipe::agent::run::train_lockstep(&configs, &mut Silent).unwrap();
     for (c, t) in configs.iter().zip(&together) {
@@ -66,12 +72,12 @@ fn agents_in_lockstep_give_exactly_the_tables_of_training_them_alone() {
         assert!(
             t.curve == alone.curve && t.episodes == alone.episodes,
             "seed {}",
-            c.seed
+            c.params().seed
         );
         assert!(
             t.checkpoints == alone.checkpoints && t.obs_rms == alone.obs_rms,
             "seed {}",
-            c.seed
+            c.params().seed
         );
     }
 }
@@ -99,10 +105,12 @@ fn checkpoints_every_ten_updates_and_at_the_end() {
 #[test]
 fn a_checkpoint_read_back_from_parquet_drives_both_backends_identically() {
     use mwm_pipe::agent::policy::{Acted, ActionMode, Policy, PolicyError};
-    let config = PpoConfig {
-        aux_tasks: vec![AuxTask::FacedWall, AuxTask::GoalDistance],
-        ..small(4)
-    };
+    let config = TrainParams {
+        aux: AuxTasks(vec![AuxTask::FacedWall, AuxTask::GoalDistance]),
+        ..small_params(4)
+    }
+    .to_config()
+    .unwrap();
     let run = train(&config, &mut Silent).unwrap();
     let dir = tempfile::tempdir().unwrap();
     run.write(dir.path()).unwrap();
@@ -250,10 +258,12 @@ fn a_run_stopped_midway_resumes_from_its_snapshot_to_identical_tables() {
     );
 
     // A snapshot of another config, or a damaged one, is ignored: the run starts over.
-    let other = PpoConfig {
+    let other = TrainParams {
         lr: 3e-4,
-        ..config.clone()
-    };
+        ..config.params().clone()
+    }
+    .to_config()
+    .unwrap();
     let mut count = Counting::default();
     mwm_pipe::agent::run::train_resumable(&other, Some(dir.path()), zero, &mut count).unwrap();
     assert_eq!(count.0, 23);

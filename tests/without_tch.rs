@@ -6,8 +6,9 @@
 
 mod common;
 use common::{bin, stderr};
+use mwm_pipe::agent::params::{PpoConfig, TrainParams};
 use mwm_pipe::agent::policy::{Policy, PolicyError};
-use mwm_pipe::agent::ppo::{PpoConfig, Trainer};
+use mwm_pipe::agent::ppo::Trainer;
 use mwm_pipe::agent::{Backend, BackendKind, TchUnavailable};
 use mwm_pipe::progress::Silent;
 use mwm_pipe::table::Table;
@@ -16,13 +17,17 @@ use std::process::Output;
 
 const REBUILD: &str = "cargo build --release --features tch";
 
-fn tiny() -> PpoConfig {
-    PpoConfig {
+fn tiny_params() -> TrainParams {
+    TrainParams {
         envs: 20,
         minibatches: 4,
         total_steps: 20 * 16 * 2,
-        ..PpoConfig::default()
+        ..TrainParams::default()
     }
+}
+
+fn tiny() -> PpoConfig {
+    tiny_params().to_config().unwrap()
 }
 
 fn mwm(args: &[&str]) -> Output {
@@ -47,11 +52,13 @@ fn the_library_refuses_tch_and_says_how_to_rebuild() {
         Err(TchUnavailable)
     ));
 
-    let config = PpoConfig {
+    let config = TrainParams {
         backend: BackendKind::Tch,
-        ..tiny()
-    };
-    assert_eq!(config.validate(), Ok(()), "tch is a valid parameter value");
+        ..tiny_params()
+    }
+    .to_config();
+    assert!(config.is_ok(), "tch is a valid parameter value");
+    let config = config.unwrap();
     let e = Trainer::new(config).err().map(|e| (e.field, e.message));
     assert_eq!(e, Some(("backend", TchUnavailable.to_string())));
 

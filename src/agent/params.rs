@@ -13,9 +13,8 @@
 //! made explicit), so equal runs get equal cache keys.
 
 use super::model::HeadKind;
-use super::ppo::{ConfigError, PpoConfig};
 use super::{BackendKind, CategoricalLoss, NumericLoss};
-use crate::aux_tasks::AuxTasks;
+use crate::aux_tasks::{AuxKind, AuxTask, AuxTasks};
 use crate::maze::{Layout, Revision, Side, StartRule, Variant, WallColours};
 use crate::params::{count, either, f32_decimal, f32_param, opt_count, ParamType};
 
@@ -154,6 +153,210 @@ crate::params_struct! {
     }
 }
 
+/// A checked training run: its [`TrainParams`] (every parameter, documented there with the
+/// paper's defaults), written canonically, and what they resolve to: the layout and `T`. Made only
+/// by [`TrainParams::to_config`], which checks it, so its fields are read through methods and a
+/// run is changed through its params; `Default` is the paper's run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PpoConfig {
+    pub(super) params: TrainParams,
+    /// Wall colours and poster: the variant's, unless `wall_colors` / `poster` override them
+    /// (the other options of §A.3).
+    pub(super) layout: Layout,
+    /// Steps per env per update `T` (batch = envs × T): `num_steps`, or `batch_size / envs`.
+    pub(super) num_steps: usize,
+}
+
+/// A configuration that cannot train.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid training parameter `{field}`: {message}")]
+pub struct ConfigError {
+    pub field: &'static str,
+    pub message: String,
+}
+
+/// The largest hidden width that trains (the paper's are 16 and 64); its orthogonal
+/// initialisation alone is a QR of a 3·width × width matrix.
+pub const MAX_WIDTH: usize = 1024;
+/// The most parallel environments.
+pub const MAX_ENVS: usize = 10_000;
+/// The most steps per env per update.
+pub const MAX_NUM_STEPS: usize = 100_000;
+/// The largest batch (envs × num_steps) per update; the paper's are 1,600 and 3,200.
+pub const MAX_BATCH: usize = 1_000_000;
+/// The most PPO epochs per update.
+pub const MAX_EPOCHS: usize = 1_000;
+/// The longest run in env steps (the paper's: 3,000,000).
+pub const MAX_TOTAL_STEPS: u64 = 10_000_000_000;
+
+impl PpoConfig {
+    /// The run's parameters, every value explicit (the layout, T and the batch included).
+    pub fn params(&self) -> &TrainParams {
+        &self.params
+    }
+
+    /// Wall colours and poster of the run's maze.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Steps per env per update `T`.
+    pub fn num_steps(&self) -> usize {
+        self.num_steps
+    }
+
+    /// Auxiliary tasks of the condition (empty = control).
+    pub fn aux_tasks(&self) -> &[AuxTask] {
+        &self.params.aux.0
+    }
+
+    /// Batch size per update.
+    pub fn batch(&self) -> usize {
+        self.params.envs * self.num_steps
+    }
+
+    /// Number of updates: `total_steps // T // envs`, as the reference computes it.
+    pub fn updates(&self) -> usize {
+        (self.params.total_steps / self.num_steps as u64 / self.params.envs as u64) as usize
+    }
+
+    /// Checks every parameter before any work starts.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let err = |field, message: String| Err(ConfigError { field, message });
+        if self.params.envs == 0 {
+            return err("envs", "must be at least 1".into());
+        }
+        if self.num_steps == 0 {
+            return err("num_steps", "must be at least 1".into());
+        }
+        if self.params.width == 0 {
+            return err("width", "must be at least 1".into());
+        }
+        let over = |field, v: u64, max: u64, what: &str| {
+            err(
+                field,
+                format!("{v} is more than {max}, the most {what} a run may have"),
+            )
+        };
+        if self.params.width > MAX_WIDTH {
+            return over(
+                "width",
+                self.params.width as u64,
+                MAX_WIDTH as u64,
+                "hidden units",
+            );
+        }
+        if self.params.envs > MAX_ENVS {
+            return over(
+                "envs",
+                self.params.envs as u64,
+                MAX_ENVS as u64,
+                "environments",
+            );
+        }
+        if self.num_steps > MAX_NUM_STEPS {
+            return over(
+                "num_steps",
+                self.num_steps as u64,
+                MAX_NUM_STEPS as u64,
+                "steps per env per update",
+            );
+        }
+        if self.params.envs * self.num_steps > MAX_BATCH {
+            return over(
+                "batch_size",
+                (self.params.envs * self.num_steps) as u64,
+                MAX_BATCH as u64,
+                "samples per update (envs × num_steps)",
+            );
+        }
+        if self.params.epochs > MAX_EPOCHS {
+            return over(
+                "epochs",
+                self.params.epochs as u64,
+                MAX_EPOCHS as u64,
+                "epochs",
+            );
+        }
+        if self.params.total_steps > MAX_TOTAL_STEPS {
+            return over(
+                "total_steps",
+                self.params.total_steps,
+                MAX_TOTAL_STEPS,
+                "env steps",
+            );
+        }
+        if self.params.minibatches == 0 || self.params.envs % self.params.minibatches != 0 {
+            return err(
+                "minibatches",
+                format!(
+                    "{} must divide the number of envs ({}) into equal groups",
+                    self.params.minibatches, self.params.envs
+                ),
+            );
+        }
+        if self.params.epochs == 0 {
+            return err("epochs", "must be at least 1".into());
+        }
+        if self.updates() == 0 {
+            return err(
+                "total_steps",
+                format!(
+                    "{} is less than one batch ({} envs × {} steps)",
+                    self.params.total_steps, self.params.envs, self.num_steps
+                ),
+            );
+        }
+        if self.params.checkpoint_interval == 0 {
+            return err("checkpoint_interval", "must be at least 1".into());
+        }
+        for (field, v) in [
+            ("lr", self.params.lr),
+            ("adam_eps", self.params.adam_eps),
+            ("clip", self.params.clip),
+            ("max_grad_norm", self.params.max_grad_norm),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return err(field, format!("{v} must be a positive number"));
+            }
+        }
+        for (field, v) in [
+            ("value_coef", self.params.value_coef),
+            ("entropy_coef", self.params.entropy_coef),
+            ("aux_coef", self.params.aux_coef),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return err(field, format!("{v} must be a non-negative number"));
+            }
+        }
+        if !(self.params.gamma > 0.0 && self.params.gamma <= 1.0) {
+            return err("gamma", format!("{} must lie in (0, 1]", self.params.gamma));
+        }
+        if !(0.0..=1.0).contains(&self.params.gae_lambda) {
+            return err(
+                "gae_lambda",
+                format!("{} must lie in [0, 1]", self.params.gae_lambda),
+            );
+        }
+        let is_reward = |t: &&AuxTask| t.kind() == AuxKind::Reward;
+        if self.aux_tasks().iter().filter(is_reward).count() > 1 {
+            let names: Vec<&str> = AuxTask::ALL
+                .iter()
+                .filter(is_reward)
+                .map(|t| t.name())
+                .collect();
+            return err(
+                "aux",
+                format!(
+                    "at most one reward task ({}) per run",
+                    crate::params::either(&names)
+                ),
+            );
+        }
+        Ok(())
+    }
+}
+
 /// T when neither `num_steps` nor `batch_size` is given: the paper's (a batch of 1,600 over its
 /// 100 envs).
 const DEFAULT_NUM_STEPS: usize = 16;
@@ -204,46 +407,28 @@ impl Default for PpoConfig {
     }
 }
 
-/// The two conversions between [`TrainParams`] and [`PpoConfig`], from one list of the fields they
-/// share (same name, same type, copied as they are): the struct patterns and literals they expand
-/// to name every field of both, so a new parameter does not compile until it is in the list or
-/// converted beside it.
-macro_rules! conversions {
-    ($($field:ident),+ $(,)?) => {
-        impl TrainParams {
-            /// Every parameter of `c`, written canonically: the layout, T and the batch explicit.
-            pub fn from_config(c: &PpoConfig) -> TrainParams {
-                let PpoConfig { layout, aux_tasks, num_steps, $($field),+ } = c.clone();
-                TrainParams {
-                    wall_colors: Some(layout.walls.code()),
-                    poster: Some(Poster(layout.poster)),
-                    aux: AuxTasks(aux_tasks),
-                    num_steps: Some(num_steps),
-                    batch_size: Some(c.batch()),
-                    $($field),+
-                }
-            }
+impl TrainParams {
+    /// Every parameter of `c`, written canonically: the layout, T and the batch explicit.
+    pub fn from_config(c: &PpoConfig) -> TrainParams {
+        c.params.clone()
+    }
 
-            /// The run of these values on `layout` with `num_steps` steps per env per update.
-            fn run(&self, layout: Layout, num_steps: usize) -> PpoConfig {
-                let TrainParams {
-                    wall_colors: _,
-                    poster: _,
-                    aux,
-                    num_steps: _,
-                    batch_size: _,
-                    $($field),+
-                } = self.clone();
-                PpoConfig { layout, aux_tasks: aux.0, num_steps, $($field),+ }
-            }
+    /// The run of these values on `layout` with `num_steps` steps per env per update, its params
+    /// written with both made explicit.
+    fn run(&self, layout: Layout, num_steps: usize) -> PpoConfig {
+        let params = TrainParams {
+            wall_colors: Some(layout.walls.code()),
+            poster: Some(Poster(layout.poster)),
+            num_steps: Some(num_steps),
+            batch_size: Some(self.envs.saturating_mul(num_steps)),
+            ..self.clone()
+        };
+        PpoConfig {
+            params,
+            layout,
+            num_steps,
         }
-    };
-}
-
-conversions! {
-    variant, start, revision, seed, envs, total_steps, width, backend, lr, adam_eps, gamma,
-    use_gae, gae_lambda, clip, epochs, minibatches, value_coef, entropy_coef, aux_coef,
-    max_grad_norm, clip_value_loss, categorical_loss, numeric_loss, checkpoint_interval,
+    }
 }
 
 impl TrainParams {
@@ -308,7 +493,7 @@ impl TrainParams {
         let mut p = TrainParams::from_config(&config);
         let d = TrainParams::default();
         let heads = config.model_spec().aux_heads;
-        if !config.use_gae {
+        if !config.params.use_gae {
             p.gae_lambda = d.gae_lambda;
         }
         if heads.is_empty() {
@@ -582,8 +767,8 @@ mod tests {
         assert_eq!(c.layout.walls, WallColours::ThreeAsymmetric);
         assert_eq!(c.layout.poster, Some(Side::South));
         assert_eq!(
-            c.aux_tasks,
-            vec![AuxTask::FacedWall, AuxTask::QuadrantPosition]
+            c.aux_tasks(),
+            [AuxTask::FacedWall, AuxTask::QuadrantPosition]
         );
     }
 }

@@ -5,210 +5,18 @@
 //! optimiser; [`Trainer::train_update`] is one update `j`: collect `T` steps from every env,
 //! bootstrap returns, then `epochs × minibatches` clipped-PPO steps over whole env sequences.
 
-use super::loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch, NumericLoss};
+use super::loss::{LossConfig, LossWeights, Losses, Minibatch};
 use super::model::ModelSpec;
 use super::normalize::VecNormalize;
 use super::optim::{clip_grad_norm, Adam};
-use super::{Backend, BackendKind};
-use crate::aux_tasks::{AuxKind, AuxTask};
+use super::params::{ConfigError, PpoConfig};
+use super::Backend;
+use crate::aux_tasks::AuxTask;
 use crate::envs::BatchedEnv;
 use crate::maze::rng::FastRng;
-use crate::maze::{Action, EnvConfig, Layout, Revision, StartRule, Variant};
-
-/// A checked training run: the values of [`TrainParams`](super::params::TrainParams) under the
-/// same names and types (documented there, with the paper's defaults), plus what they resolve to:
-/// `layout`, `aux_tasks` and `num_steps`. Made by `TrainParams::to_config`, which copies field for
-/// field; `Default` is the paper's run (in params.rs, beside the paper's parameters).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PpoConfig {
-    /// The maze variant (its name labels the run; `layout` is what the env uses).
-    pub variant: Variant,
-    /// Wall colours and poster: the variant's, unless `wall_colors` / `poster` override them
-    /// (the other options of §A.3).
-    pub layout: Layout,
-    /// Auxiliary tasks of the condition (empty = control), from `aux`.
-    pub aux_tasks: Vec<AuxTask>,
-    pub start: StartRule,
-    pub revision: Revision,
-    pub seed: u32,
-    pub envs: usize,
-    /// Steps per env per update `T` (batch = envs × T): `num_steps`, or `batch_size / envs`.
-    pub num_steps: usize,
-    pub total_steps: u64,
-    pub width: usize,
-    pub backend: BackendKind,
-    pub lr: f32,
-    pub adam_eps: f32,
-    pub gamma: f64,
-    pub use_gae: bool,
-    pub gae_lambda: f64,
-    pub clip: f32,
-    pub epochs: usize,
-    pub minibatches: usize,
-    pub value_coef: f32,
-    pub entropy_coef: f32,
-    pub aux_coef: f32,
-    pub max_grad_norm: f32,
-    pub clip_value_loss: bool,
-    pub categorical_loss: CategoricalLoss,
-    pub numeric_loss: NumericLoss,
-    pub checkpoint_interval: usize,
-}
-
-/// A configuration that cannot train.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid training parameter `{field}`: {message}")]
-pub struct ConfigError {
-    pub field: &'static str,
-    pub message: String,
-}
-
-/// The largest hidden width that trains (the paper's are 16 and 64); its orthogonal
-/// initialisation alone is a QR of a 3·width × width matrix.
-pub const MAX_WIDTH: usize = 1024;
-/// The most parallel environments.
-pub const MAX_ENVS: usize = 10_000;
-/// The most steps per env per update.
-pub const MAX_NUM_STEPS: usize = 100_000;
-/// The largest batch (envs × num_steps) per update; the paper's are 1,600 and 3,200.
-pub const MAX_BATCH: usize = 1_000_000;
-/// The most PPO epochs per update.
-pub const MAX_EPOCHS: usize = 1_000;
-/// The longest run in env steps (the paper's: 3,000,000).
-pub const MAX_TOTAL_STEPS: u64 = 10_000_000_000;
+use crate::maze::{Action, EnvConfig};
 
 impl PpoConfig {
-    /// Batch size per update.
-    pub fn batch(&self) -> usize {
-        self.envs * self.num_steps
-    }
-
-    /// Number of updates: `total_steps // T // envs`, as the reference computes it.
-    pub fn updates(&self) -> usize {
-        (self.total_steps / self.num_steps as u64 / self.envs as u64) as usize
-    }
-
-    /// Checks every parameter before any work starts.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let err = |field, message: String| Err(ConfigError { field, message });
-        if self.envs == 0 {
-            return err("envs", "must be at least 1".into());
-        }
-        if self.num_steps == 0 {
-            return err("num_steps", "must be at least 1".into());
-        }
-        if self.width == 0 {
-            return err("width", "must be at least 1".into());
-        }
-        let over = |field, v: u64, max: u64, what: &str| {
-            err(
-                field,
-                format!("{v} is more than {max}, the most {what} a run may have"),
-            )
-        };
-        if self.width > MAX_WIDTH {
-            return over("width", self.width as u64, MAX_WIDTH as u64, "hidden units");
-        }
-        if self.envs > MAX_ENVS {
-            return over("envs", self.envs as u64, MAX_ENVS as u64, "environments");
-        }
-        if self.num_steps > MAX_NUM_STEPS {
-            return over(
-                "num_steps",
-                self.num_steps as u64,
-                MAX_NUM_STEPS as u64,
-                "steps per env per update",
-            );
-        }
-        if self.envs * self.num_steps > MAX_BATCH {
-            return over(
-                "batch_size",
-                (self.envs * self.num_steps) as u64,
-                MAX_BATCH as u64,
-                "samples per update (envs × num_steps)",
-            );
-        }
-        if self.epochs > MAX_EPOCHS {
-            return over("epochs", self.epochs as u64, MAX_EPOCHS as u64, "epochs");
-        }
-        if self.total_steps > MAX_TOTAL_STEPS {
-            return over(
-                "total_steps",
-                self.total_steps,
-                MAX_TOTAL_STEPS,
-                "env steps",
-            );
-        }
-        if self.minibatches == 0 || self.envs % self.minibatches != 0 {
-            return err(
-                "minibatches",
-                format!(
-                    "{} must divide the number of envs ({}) into equal groups",
-                    self.minibatches, self.envs
-                ),
-            );
-        }
-        if self.epochs == 0 {
-            return err("epochs", "must be at least 1".into());
-        }
-        if self.updates() == 0 {
-            return err(
-                "total_steps",
-                format!(
-                    "{} is less than one batch ({} envs × {} steps)",
-                    self.total_steps, self.envs, self.num_steps
-                ),
-            );
-        }
-        if self.checkpoint_interval == 0 {
-            return err("checkpoint_interval", "must be at least 1".into());
-        }
-        for (field, v) in [
-            ("lr", self.lr),
-            ("adam_eps", self.adam_eps),
-            ("clip", self.clip),
-            ("max_grad_norm", self.max_grad_norm),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return err(field, format!("{v} must be a positive number"));
-            }
-        }
-        for (field, v) in [
-            ("value_coef", self.value_coef),
-            ("entropy_coef", self.entropy_coef),
-            ("aux_coef", self.aux_coef),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return err(field, format!("{v} must be a non-negative number"));
-            }
-        }
-        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
-            return err("gamma", format!("{} must lie in (0, 1]", self.gamma));
-        }
-        if !(0.0..=1.0).contains(&self.gae_lambda) {
-            return err(
-                "gae_lambda",
-                format!("{} must lie in [0, 1]", self.gae_lambda),
-            );
-        }
-        let is_reward = |t: &&AuxTask| t.kind() == AuxKind::Reward;
-        if self.aux_tasks.iter().filter(is_reward).count() > 1 {
-            let names: Vec<&str> = AuxTask::ALL
-                .iter()
-                .filter(is_reward)
-                .map(|t| t.name())
-                .collect();
-            return err(
-                "aux",
-                format!(
-                    "at most one reward task ({}) per run",
-                    crate::params::either(&names)
-                ),
-            );
-        }
-        Ok(())
-    }
-
     /// An upper estimate of the bytes training this config holds at its peak, and the param that
     /// makes most of it (what to lower when it does not fit): the network's copies (weights,
     /// gradients, Adam moments and scratch) and its orthogonal initialisation (f64 QR of a
@@ -217,12 +25,12 @@ impl PpoConfig {
     /// pass, and the curve and episode tables (an episode takes at least 10 steps).
     pub fn memory_bytes(&self) -> (u64, &'static str) {
         let params = self.model_spec().layout().total as u64;
-        let w = self.width as u64;
+        let w = self.params.width as u64;
         let network = 8 * 4 * params + 80 * w * w;
-        let kept = (self.updates() / self.checkpoint_interval.max(1) + 2) as u64;
+        let kept = (self.updates() / self.params.checkpoint_interval.max(1) + 2) as u64;
         let checkpoints = (3 * 4 * params).saturating_mul(kept);
         let rollout = self.batch() as u64 * (16 * w + 100) * 4;
-        let tables = self.updates() as u64 * 600 + self.total_steps / 10 * 72;
+        let tables = self.updates() as u64 * 600 + self.params.total_steps / 10 * 72;
         let parts = [
             (network, "width"),
             (checkpoints, "checkpoint_interval"),
@@ -240,14 +48,14 @@ impl PpoConfig {
     }
 
     pub fn model_spec(&self) -> ModelSpec {
-        ModelSpec::for_tasks(self.width, &self.aux_tasks)
+        ModelSpec::for_tasks(self.params.width, self.aux_tasks())
     }
 
     pub fn env_config(&self) -> EnvConfig {
         let mut c = EnvConfig::new(self.layout);
-        c.start = self.start;
-        c.revision = self.revision;
-        c.reward = crate::aux_tasks::reward_shaping(&self.aux_tasks);
+        c.start = self.params.start;
+        c.revision = self.params.revision;
+        c.reward = crate::aux_tasks::reward_shaping(self.aux_tasks());
         c
     }
 
@@ -566,27 +374,37 @@ impl Trainer {
         config.validate()?;
         let spec = config.model_spec();
         // Before the envs are built: a build without libtorch refuses tch at once.
-        let backend = Backend::new(config.backend, spec.clone()).map_err(|e| ConfigError {
-            field: "backend",
-            message: e.to_string(),
-        })?;
+        let backend =
+            Backend::new(config.params.backend, spec.clone()).map_err(|e| ConfigError {
+                field: "backend",
+                message: e.to_string(),
+            })?;
         let dims = (spec.obs_dim, spec.width, spec.actions);
         let tasks = config.supervised_tasks();
-        let env = BatchedEnv::new(config.env_config(), config.envs, config.seed, &tasks).map_err(
-            |e| ConfigError {
-                field: "aux",
-                message: e.to_string(),
-            },
-        )?;
-        let (n, t, i, w) = (config.envs, config.num_steps, spec.obs_dim, spec.width);
-        let params = spec.layout().init(u64::from(config.seed));
-        let adam = Adam::new(params.len(), config.lr, config.adam_eps);
-        let mut norm = VecNormalize::new(i, n, config.gamma);
+        let env = BatchedEnv::new(
+            config.env_config(),
+            config.params.envs,
+            config.params.seed,
+            &tasks,
+        )
+        .map_err(|e| ConfigError {
+            field: "aux",
+            message: e.to_string(),
+        })?;
+        let (n, t, i, w) = (
+            config.params.envs,
+            config.num_steps,
+            spec.obs_dim,
+            spec.width,
+        );
+        let params = spec.layout().init(u64::from(config.params.seed));
+        let adam = Adam::new(params.len(), config.params.lr, config.params.adam_eps);
+        let mut norm = VecNormalize::new(i, n, config.params.gamma);
         let mut roll = Storage::new(n, t, i, w, spec.aux_heads.len());
         norm.reset(&env.obs, &mut roll.obs[..n * i]);
         Ok(Trainer {
             backend,
-            rng: FastRng::new(u64::from(config.seed) ^ 0x5eed_0fa1_1000),
+            rng: FastRng::new(u64::from(config.params.seed) ^ 0x5eed_0fa1_1000),
             config,
             env,
             norm,
@@ -605,9 +423,9 @@ impl Trainer {
     /// [`Trainer::load`] gives bit-identical results to never stopping.
     pub fn save(&self, w: &mut crate::snapshot::Writer) {
         let (n, i, w_) = (
-            self.config.envs,
+            self.config.params.envs,
             crate::maze::geometry::OBS_DIM,
-            self.config.width,
+            self.config.params.width,
         );
         w.u64(self.update as u64);
         w.u64(self.env_steps);
@@ -627,9 +445,9 @@ impl Trainer {
         r: &mut crate::snapshot::Reader,
     ) -> Result<(), crate::snapshot::SnapshotError> {
         let (n, i, w_) = (
-            self.config.envs,
+            self.config.params.envs,
             crate::maze::geometry::OBS_DIM,
-            self.config.width,
+            self.config.params.width,
         );
         self.update = usize::try_from(r.u64()?)
             .map_err(|_| crate::snapshot::SnapshotError("update count".into()))?;
@@ -665,12 +483,12 @@ impl Trainer {
 
     /// Whether a checkpoint is due after update `j` (§D.5).
     pub fn checkpoint_due(&self, j: usize) -> bool {
-        j % self.config.checkpoint_interval == 0 || j + 1 == self.config.updates()
+        j % self.config.params.checkpoint_interval == 0 || j + 1 == self.config.updates()
     }
 
     /// Step 1 of an update (§D.3): `T` steps of every env with the current policy.
     fn collect_rollout(&mut self, source: ActionSource) -> (usize, f64, usize) {
-        let (n, t_max) = (self.config.envs, self.config.num_steps);
+        let (n, t_max) = (self.config.params.envs, self.config.num_steps);
         let (i, w, a) = self.dims;
         let k = self.roll.heads;
         let mut logits = vec![0.0f32; n * a];
@@ -734,7 +552,7 @@ impl Trainer {
 
     /// Step 2 (§D.3): the bootstrap value `V(obs[T], h[T]·m[T])`, returns and normalised advantages.
     fn compute_returns(&mut self) -> Vec<f32> {
-        let (n, t_max) = (self.config.envs, self.config.num_steps);
+        let (n, t_max) = (self.config.params.envs, self.config.num_steps);
         let (i, w, a) = self.dims;
         let mut h: Vec<f32> = self.roll.hidden[t_max * n * w..].to_vec();
         for (b, hb) in h.chunks_exact_mut(w).enumerate() {
@@ -746,8 +564,13 @@ impl Trainer {
         let next_values = &mut self.roll.values[t_max * n..];
         self.backend
             .act(&self.params, obs_t, &mut h, &mut logits, next_values, None);
-        let gae = self.config.use_gae.then_some(self.config.gae_lambda as f32);
-        self.roll.compute_returns(self.config.gamma as f32, gae);
+        let gae = self
+            .config
+            .params
+            .use_gae
+            .then_some(self.config.params.gae_lambda as f32);
+        self.roll
+            .compute_returns(self.config.params.gamma as f32, gae);
         self.roll.normalized_advantages()
     }
 
@@ -755,22 +578,22 @@ impl Trainer {
     pub fn update_settings(&self) -> UpdateSettings {
         UpdateSettings {
             loss: LossConfig {
-                clip: self.config.clip,
-                clip_value_loss: self.config.clip_value_loss,
-                categorical: self.config.categorical_loss,
-                numeric: self.config.numeric_loss,
+                clip: self.config.params.clip,
+                clip_value_loss: self.config.params.clip_value_loss,
+                categorical: self.config.params.categorical_loss,
+                numeric: self.config.params.numeric_loss,
             },
             weights: LossWeights {
                 policy: 1.0,
-                value: self.config.value_coef,
-                entropy: self.config.entropy_coef,
+                value: self.config.params.value_coef,
+                entropy: self.config.params.entropy_coef,
                 aux: if self.roll.heads == 0 {
                     0.0
                 } else {
-                    self.config.aux_coef
+                    self.config.params.aux_coef
                 },
             },
-            max_grad_norm: self.config.max_grad_norm,
+            max_grad_norm: self.config.params.max_grad_norm,
         }
     }
 
@@ -778,8 +601,8 @@ impl Trainer {
     pub fn train_update(&mut self) -> UpdateStats {
         let (episodes, length_sum, successes) = self.collect_rollout(ActionSource::Sample);
         let advantages = self.compute_returns();
-        let mut order: Vec<usize> = (0..self.config.envs).collect();
-        let perms: Vec<Vec<usize>> = (0..self.config.epochs)
+        let mut order: Vec<usize> = (0..self.config.params.envs).collect();
+        let perms: Vec<Vec<usize>> = (0..self.config.params.epochs)
             .map(|_| {
                 shuffle(&mut order, &mut self.rng);
                 order.clone()
@@ -793,7 +616,7 @@ impl Trainer {
             &self.roll,
             &advantages,
             &perms,
-            self.config.minibatches,
+            self.config.params.minibatches,
             &settings,
             &mut self.scratch,
         );
@@ -835,7 +658,7 @@ impl Trainer {
         actions: &[u8],
         start_hidden: Option<&[f32]>,
     ) -> Result<&Storage, ConfigError> {
-        let (n, t) = (self.config.envs, self.config.num_steps);
+        let (n, t) = (self.config.params.envs, self.config.num_steps);
         if actions.len() != n * t || actions.iter().any(|&a| usize::from(a) >= self.dims.2) {
             return Err(ConfigError {
                 field: "actions",
@@ -891,7 +714,12 @@ impl Trainer {
     /// the hidden states and masks of the last row; otherwise they start at zero and one (a new
     /// checkpoint). The first observations are the envs' current ones, normalised now.
     pub fn restart_rollouts(&mut self, steps: usize, carry: bool) {
-        let (n, i, w, k) = (self.config.envs, self.dims.0, self.dims.1, self.roll.heads);
+        let (n, i, w, k) = (
+            self.config.params.envs,
+            self.dims.0,
+            self.dims.1,
+            self.roll.heads,
+        );
         let old = std::mem::replace(&mut self.roll, Storage::new(n, steps, i, w, k));
         if carry {
             let t = old.steps;
@@ -915,9 +743,13 @@ impl Trainer {
         self.compute_returns();
         let rewards = self.roll.rewards.clone();
         let targets = self.roll.aux_targets.clone();
-        let gae = self.config.use_gae.then_some(self.config.gae_lambda as f32);
+        let gae = self
+            .config
+            .params
+            .use_gae
+            .then_some(self.config.params.gae_lambda as f32);
         let settings = self.update_settings();
-        let all: Vec<usize> = (0..self.config.envs).collect();
+        let all: Vec<usize> = (0..self.config.params.envs).collect();
         let mut grads = Vec::with_capacity(requests.len());
         for req in requests {
             if let Some(limit) = req.drop_rewards_from {
@@ -936,10 +768,14 @@ impl Trainer {
                     .step_by(k.max(1))
                     .for_each(|v| *v = 0.0);
             }
-            self.roll.compute_returns(self.config.gamma as f32, gae);
+            self.roll
+                .compute_returns(self.config.params.gamma as f32, gae);
             let advantages = self.roll.normalized_advantages();
             self.roll.gather(&all, &advantages, &mut self.scratch.mb);
-            let minibatch = self.scratch.mb.view(self.roll.steps, self.config.envs);
+            let minibatch = self
+                .scratch
+                .mb
+                .view(self.roll.steps, self.config.params.envs);
             let mut g = vec![0.0f32; self.params.len()];
             self.backend.loss_and_grad(
                 &self.params,
@@ -1021,57 +857,57 @@ pub fn train_rate(config: PpoConfig, min: std::time::Duration) -> Result<f64, Co
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agent::params::TrainParams;
 
     #[test]
     fn defaults_are_the_papers() {
         let c = PpoConfig::default();
+        let p = c.params();
         assert_eq!(
-            (c.envs, c.num_steps, c.batch(), c.updates()),
+            (p.envs, c.num_steps(), c.batch(), c.updates()),
             (100, 16, 1600, 1875)
         );
         assert_eq!(
-            (c.lr, c.adam_eps, c.clip, c.epochs, c.minibatches),
+            (p.lr, p.adam_eps, p.clip, p.epochs, p.minibatches),
             (7e-4, 1e-5, 0.2, 4, 10)
         );
         assert_eq!(
-            (c.value_coef, c.entropy_coef, c.max_grad_norm, c.aux_coef),
+            (p.value_coef, p.entropy_coef, p.max_grad_norm, p.aux_coef),
             (0.5, 0.01, 0.5, 1.0)
         );
-        assert!(!c.use_gae && c.clip_value_loss);
-        let t32 = PpoConfig {
-            num_steps: 32,
-            ..PpoConfig::default()
+        assert!(!p.use_gae && p.clip_value_loss);
+        let t32 = TrainParams {
+            num_steps: Some(32),
+            ..TrainParams::default()
         };
-        assert_eq!(t32.updates(), 937);
+        assert_eq!(t32.to_config().unwrap().updates(), 937);
     }
 
     #[test]
     fn bad_parameters_are_rejected_before_work() {
+        let d = TrainParams::default;
         let bad = [
-            PpoConfig {
-                width: 0,
-                ..Default::default()
-            },
-            PpoConfig {
+            TrainParams { width: 0, ..d() },
+            TrainParams {
                 total_steps: 10,
-                ..Default::default()
+                ..d()
             },
-            PpoConfig {
+            TrainParams {
                 minibatches: 7,
-                ..Default::default()
+                ..d()
             },
-            PpoConfig {
-                lr: -1.0,
-                ..Default::default()
-            },
-            PpoConfig {
-                aux_tasks: vec![AuxTask::DistanceReward, AuxTask::ExploreBonus],
-                ..Default::default()
+            TrainParams { lr: -1.0, ..d() },
+            TrainParams {
+                aux: crate::aux_tasks::AuxTasks(vec![
+                    AuxTask::DistanceReward,
+                    AuxTask::ExploreBonus,
+                ]),
+                ..d()
             },
         ];
         let fields: Vec<&str> = bad
             .iter()
-            .map(|c| c.validate().unwrap_err().field)
+            .map(|p| p.to_config().unwrap_err().field)
             .collect();
         assert_eq!(
             fields,

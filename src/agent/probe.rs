@@ -80,7 +80,7 @@ pub fn probe(
     }
     let rl = LossWeights {
         policy: 1.0,
-        value: trainer.config.value_coef,
+        value: trainer.config.params.value_coef,
         entropy: o.entropy_weight,
         aux: 0.0,
     };
@@ -88,7 +88,7 @@ pub fn probe(
         policy: 0.0,
         value: 0.0,
         entropy: 0.0,
-        aux: trainer.config.aux_coef,
+        aux: trainer.config.params.aux_coef,
     };
     let request = |weights: LossWeights, drop: Option<f32>| GradientRequest {
         weights,

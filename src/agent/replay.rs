@@ -12,9 +12,10 @@
 use super::loss::{CategoricalLoss, LossConfig, LossWeights, NumericLoss};
 use super::model::{AuxHead, HeadKind, ModelSpec, ParamLayout};
 use super::optim::Adam;
-use super::ppo::{ppo_epochs, PpoConfig, Scratch, Storage, Trainer, UpdateSettings};
+use super::params::{Poster, PpoConfig, TrainParams};
+use super::ppo::{ppo_epochs, Scratch, Storage, Trainer, UpdateSettings};
 use super::{Backend, BackendKind, TchUnavailable};
-use crate::aux_tasks::AuxTask;
+use crate::aux_tasks::{AuxTask, AuxTasks};
 use crate::maze::{Revision, Side, WallColours};
 use serde_json::Value;
 
@@ -1033,17 +1034,17 @@ impl RolloutReplay {
 
 /// The training configuration of a recorded rollout, from its command line.
 fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoConfig, ReplayError> {
-    let mut c = PpoConfig {
+    let (gamma, _) = argv.returns()?;
+    let mut c = TrainParams {
         revision,
         width,
-        ..PpoConfig::default()
+        envs: argv.number("--num-processes", 16usize)?,
+        num_steps: Some(argv.number("--num-steps", 5usize)?),
+        seed: argv.number("--seed", 1u32)?,
+        minibatches: 1,
+        gamma: f64::from(gamma),
+        ..TrainParams::default()
     };
-    c.envs = argv.number("--num-processes", 16usize)?;
-    c.num_steps = argv.number("--num-steps", 5usize)?;
-    c.seed = argv.number("--seed", 1u32)?;
-    c.minibatches = 1;
-    let (gamma, _) = argv.returns()?;
-    c.gamma = f64::from(gamma);
     for (key, want) in [
         ("task_structure", "2"),
         ("num_rays", "12"),
@@ -1061,16 +1062,17 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
         }
     }
     if let Some(v) = argv.kwarg("wall_colors") {
-        c.layout.walls = v
+        c.wall_colors = v
             .parse::<f64>()
             .ok()
             .and_then(|code| WallColours::ALL.into_iter().find(|w| w.code() == code))
+            .map(|w| Some(w.code()))
             .ok_or_else(|| ReplayError {
                 field: "argv wall_colors".into(),
                 message: format!("`{v}` is not a wall_colors code (1, 2, 2.5, 3, 3.5 or 4)"),
             })?;
     }
-    c.layout.poster = match argv.kwarg("poster") {
+    let side = match argv.kwarg("poster") {
         None | Some("False") | Some("None") => None,
         Some("0") => Some(Side::East),
         Some("1") => Some(Side::North),
@@ -1086,7 +1088,7 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
     // Reward shaping by the recording code's keywords (§A.12: at HEAD `explore` gives no bonus).
     let rew = argv.kwarg("rew_structure").unwrap_or("goal");
     let bonus = argv.kwarg("sub_goal_reward");
-    c.aux_tasks = match (rew, revision) {
+    let mut tasks = match (rew, revision) {
         ("goal", _) | ("explore", Revision::PpoAux) => vec![],
         ("dist", _) if bonus.is_none_or(|b| b.parse::<f64>() == Ok(0.0015)) => {
             vec![AuxTask::DistanceReward]
@@ -1105,20 +1107,22 @@ fn rollout_config(argv: &Argv, width: usize, revision: Revision) -> Result<PpoCo
             )
         }
     };
-    c.aux_tasks.extend(recorded_aux_tasks(argv)?);
+    tasks.extend(recorded_aux_tasks(argv)?);
+    c.poster = Some(Poster(side));
+    c.aux = AuxTasks(tasks);
+    let steps = c.num_steps.unwrap_or_default();
     c.total_steps = c
         .envs
-        .checked_mul(c.num_steps)
+        .checked_mul(steps)
         .and_then(|b| (b as u64).checked_mul(1_000_000))
         .ok_or_else(|| ReplayError {
             field: "argv --num-processes".into(),
-            message: format!("{} envs × {} steps is too large", c.envs, c.num_steps),
+            message: format!("{} envs × {steps} steps is too large", c.envs),
         })?;
-    c.validate().map_err(|e| ReplayError {
+    c.to_config().map_err(|e| ReplayError {
         field: format!("argv ({})", e.field),
         message: e.message,
-    })?;
-    Ok(c)
+    })
 }
 
 /// A list keyword of the reference's `ParseKwargs` (`[2,2]`, `[0,None]`), `None` as `None`.
@@ -1247,9 +1251,9 @@ pub fn replay_rollouts(
             message: "no update records the weights (`params`) the policy acted with".into(),
         })?;
     let mut config = rollout_config(&argv, width, revision)?;
-    config.backend = backend;
+    config.params.backend = backend;
     let spec = config.model_spec();
-    let (n, t, i, w) = (config.envs, config.num_steps, spec.obs_dim, width);
+    let (n, t, i, w) = (config.params.envs, config.num_steps, spec.obs_dim, width);
     // Checked before the envs are built, so a wrong argv costs no memory.
     if let Some(u) = updates.first() {
         tensor_of_shape(

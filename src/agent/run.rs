@@ -1,7 +1,8 @@
 //! A whole training run as tables: the learning curve, every finished episode, checkpoints (weights
 //! and observation statistics) — what `mwm-pipe train` writes and the `train` stage caches.
 
-use super::ppo::{ConfigError, PpoConfig, Trainer, UpdateStats};
+use super::params::{ConfigError, PpoConfig};
+use super::ppo::{Trainer, UpdateStats};
 use crate::progress::Progress;
 use crate::schemas::train::{Checkpoints, Curve, Episodes, ObsRms};
 use crate::snapshot::{Reader, SnapshotError, Writer};
@@ -32,7 +33,7 @@ pub fn provenance(config: &PpoConfig) -> Vec<(String, String)> {
             env!("CARGO_PKG_VERSION").to_string(),
         ),
         ("mwm_pipe.git".to_string(), env!("MWM_GIT_REV").to_string()),
-        ("seed".to_string(), config.seed.to_string()),
+        ("seed".to_string(), config.params.seed.to_string()),
     ];
     m.extend(
         super::params::TrainParams::from_config(config)
@@ -256,11 +257,11 @@ fn reserve_memory(config: &PpoConfig) -> Result<crate::memory::Reservation, Conf
             "training {} (width {}: {} parameters, {} checkpoints kept; batch {}; {} env steps): \
              lower `{largest}`, or run where more memory is free",
             e,
-            config.width,
+            config.params.width,
             config.model_spec().layout().total,
-            config.updates() / config.checkpoint_interval.max(1) + 1,
+            config.updates() / config.params.checkpoint_interval.max(1) + 1,
             config.batch(),
-            config.total_steps
+            config.params.total_steps
         ),
     })
 }

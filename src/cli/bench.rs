@@ -3,7 +3,7 @@
 use super::pipeline::{load_pipeline, PipelineArgs};
 use anyhow::{bail, Context, Result};
 use clap::Subcommand;
-use mwm_pipe::agent::ppo::PpoConfig;
+use mwm_pipe::agent::params::TrainParams;
 use mwm_pipe::agent::BackendKind;
 use mwm_pipe::maze::{EnvConfig, Variant};
 use mwm_pipe::pipeline::exec::Dirs;
@@ -228,11 +228,13 @@ fn train(args: TrainArgs) -> Result<ExitCode> {
         bail!("--updates and --agents must be at least 1");
     }
     backend.available()?;
-    let config = PpoConfig {
+    let config = TrainParams {
         backend,
-        aux_tasks: mwm_pipe::aux_tasks::parse_condition(&aux)?,
-        ..PpoConfig::default()
-    };
+        aux: mwm_pipe::aux_tasks::AuxTasks(mwm_pipe::aux_tasks::parse_condition(&aux)?),
+        ..TrainParams::default()
+    }
+    .to_config()
+    .map_err(|e| anyhow::anyhow!("--aux {aux}: {e}"))?;
     mwm_pipe::agent::set_torch_threads(1);
     let b = mwm_pipe::bench::bench_train(config, updates, agents)?;
     if json {

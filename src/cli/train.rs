@@ -1,8 +1,7 @@
 //! `mwm-pipe train`.
 
 use anyhow::{Context, Result};
-use mwm_pipe::agent::params::TrainParams;
-use mwm_pipe::agent::ppo::PpoConfig;
+use mwm_pipe::agent::params::{PpoConfig, TrainParams};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -45,17 +44,21 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let config = params
         .to_config()
         .map_err(|e| anyhow::anyhow!("--set {}: {e}", e.field))?;
-    config.backend.available()?;
+    config.params().backend.available()?;
     crate::cli::output::output_folder("--out", &out)?;
     mwm_pipe::agent::set_torch_threads(1);
     if !seeds.is_empty() {
         let configs: Vec<PpoConfig> = seeds
             .iter()
-            .map(|&seed| PpoConfig {
-                seed,
-                ..config.clone()
+            .map(|&seed| {
+                TrainParams {
+                    seed,
+                    ..config.params().clone()
+                }
+                .to_config()
+                .map_err(|e| anyhow::anyhow!("--seeds {seed}: {e}"))
             })
-            .collect();
+            .collect::<anyhow::Result<_>>()?;
         let mut progress =
             super::progress::CliProgress::new(&format!("train {} seeds", seeds.len()), quiet);
         let runs = mwm_pipe::agent::run::train_lockstep(&configs, &mut progress)?;
@@ -72,7 +75,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     let mut progress =
-        super::progress::CliProgress::new(&format!("train seed {}", config.seed), quiet);
+        super::progress::CliProgress::new(&format!("train seed {}", config.params().seed), quiet);
     let run = mwm_pipe::agent::run::train(&config, &mut progress)?;
     progress.finish();
     crate::cli::output::written(run.write(&out))?;

@@ -3,9 +3,9 @@
 //! loading a `strategy-model` instance's classifier.
 
 use super::{InputInstance, ParamError, StageError};
+use crate::agent::params::PpoConfig;
 use crate::agent::params::TrainParams;
 use crate::agent::policy::{nearest_updates, paper_checkpoints, paper_updates, PAPER_STEPS};
-use crate::agent::ppo::PpoConfig;
 use crate::analysis::forest::Forest;
 use crate::analysis::model::{Method, Model};
 use crate::analysis::strategy::Rules;
@@ -62,7 +62,7 @@ pub fn check_against_inputs(
             continue;
         };
         let (n, batch) = (config.updates() as u64, config.batch() as u64);
-        let interval = config.checkpoint_interval as u64;
+        let interval = config.params().checkpoint_interval as u64;
         let saved = |j: u64| j < n && (j % interval == 0 || j + 1 == n);
         let end = n * batch;
         if let Some(j) = selection.updates.iter().flatten().find(|j| !saved(**j)) {

@@ -14,6 +14,7 @@ use super::common::{checkpoints_of, Checkpoints};
 use super::{Calibration, Kind, ParamError, StageContext, StageError, StageOutput, TableDecl};
 use crate::agent::model::HeadKind;
 use crate::agent::policy::Policy;
+use crate::agent::params::TrainParams;
 use crate::agent::ppo::Trainer;
 use crate::agent::probe::{probe, ProbeCheckpoint, ProbeOptions, TaskKind};
 use crate::agent::BackendKind;
@@ -169,11 +170,11 @@ impl Kind for GradientCosine {
         let Checkpoints {
             table: ck,
             obs_rms: rms,
-            mut config,
+            config,
             updates,
         } = checkpoints_of(input, &p.selection)?;
         let task = ck.meta("param.aux").unwrap_or("none").to_string();
-        let kind = task_kind(&config.aux_tasks).ok_or_else(|| {
+        let kind = task_kind(config.aux_tasks()).ok_or_else(|| {
             StageError::new(format!(
                 "{}: a control agent (aux `{task}`) has no auxiliary gradient; give gradient-cosine agents trained with an auxiliary task",
                 input.id
@@ -218,9 +219,15 @@ impl Kind for GradientCosine {
                     .map_err(|e| StageError::caused_by(format!("{}: update {u}", input.id), e))
             })
             .collect::<Result<_, _>>()?;
-        config.seed = u32::try_from(p.seed)
-            .map_err(|_| StageError::new(format!("param `seed`: {} is too large", p.seed)))?;
-        config.backend = BackendKind::Native;
+        let params = TrainParams {
+            seed: u32::try_from(p.seed)
+                .map_err(|_| StageError::new(format!("param `seed`: {} is too large", p.seed)))?,
+            backend: BackendKind::Native,
+            ..config.params().clone()
+        };
+        let config = params
+            .to_config()
+            .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
         let mut trainer = Trainer::new(config)
             .map_err(|e| StageError::caused_by(format!("{}: its train params", input.id), e))?;
         let checkpoints: Vec<ProbeCheckpoint> = policies
