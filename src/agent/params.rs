@@ -5,12 +5,11 @@
 //! §E.3): CleanRL's habit of every hyper-parameter in one struct. Its values are typed, so a bad
 //! name is refused when the params are read, naming the parameter (and through it the file, line
 //! and column), and each enum's names are spelled once, by its [`named!`](crate::named) list.
-//! [`PpoConfig`] holds the same values under the same names and types, plus what they resolve to
-//! (the layout, the condition's tasks, T); [`TrainParams::to_config`] and
-//! [`TrainParams::from_config`] copy field for field, so a new parameter does not compile until
-//! both structs have it. [`TrainParams::canonical`] writes every equivalent spelling the same way
-//! (`4wall` → `4_wall_colors`, `batch_size` ↔ `num_steps`, the variant's wall colours and poster
-//! made explicit), so equal runs get equal cache keys.
+//! [`PpoConfig`] is a run: these values, checked and written canonically, plus only what they
+//! resolve to (the layout, T); [`TrainParams::to_config`] is the one way to make one, so a
+//! parameter is declared, documented and defaulted once, here. [`TrainParams::canonical`] writes
+//! every equivalent spelling the same way (`4wall` → `4_wall_colors`, `batch_size` ↔ `num_steps`,
+//! the variant's wall colours and poster made explicit), so equal runs get equal cache keys.
 
 use super::model::HeadKind;
 use super::{BackendKind, CategoricalLoss, NumericLoss};
