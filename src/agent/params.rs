@@ -231,59 +231,56 @@ impl PpoConfig {
         if self.params.width == 0 {
             return err("width", "must be at least 1".into());
         }
-        let over = |field, v: u64, max: u64, what: &str| {
-            err(
-                field,
-                format!("{v} is more than {max}, the most {what} a run may have"),
-            )
-        };
-        if self.params.width > MAX_WIDTH {
-            return over(
+        // In this order, each checked only once the ones before it hold (the batch's product
+        // cannot overflow once envs and num_steps are bounded).
+        /// A bounded param: its name, its value in a run, the most it may be, what it counts.
+        type Bound = (&'static str, fn(&PpoConfig) -> u64, u64, &'static str);
+        let bounds: [Bound; 6] = [
+            (
                 "width",
-                self.params.width as u64,
+                |c| c.params.width as u64,
                 MAX_WIDTH as u64,
                 "hidden units",
-            );
-        }
-        if self.params.envs > MAX_ENVS {
-            return over(
+            ),
+            (
                 "envs",
-                self.params.envs as u64,
+                |c| c.params.envs as u64,
                 MAX_ENVS as u64,
                 "environments",
-            );
-        }
-        if self.num_steps > MAX_NUM_STEPS {
-            return over(
+            ),
+            (
                 "num_steps",
-                self.num_steps as u64,
+                |c| c.num_steps as u64,
                 MAX_NUM_STEPS as u64,
                 "steps per env per update",
-            );
-        }
-        if self.params.envs * self.num_steps > MAX_BATCH {
-            return over(
+            ),
+            (
                 "batch_size",
-                (self.params.envs * self.num_steps) as u64,
+                |c| (c.params.envs * c.num_steps) as u64,
                 MAX_BATCH as u64,
                 "samples per update (envs × num_steps)",
-            );
-        }
-        if self.params.epochs > MAX_EPOCHS {
-            return over(
+            ),
+            (
                 "epochs",
-                self.params.epochs as u64,
+                |c| c.params.epochs as u64,
                 MAX_EPOCHS as u64,
                 "epochs",
-            );
-        }
-        if self.params.total_steps > MAX_TOTAL_STEPS {
-            return over(
+            ),
+            (
                 "total_steps",
-                self.params.total_steps,
+                |c| c.params.total_steps,
                 MAX_TOTAL_STEPS,
                 "env steps",
-            );
+            ),
+        ];
+        for (field, value, max, what) in bounds {
+            let v = value(self);
+            if v > max {
+                return err(
+                    field,
+                    format!("{v} is more than {max}, the most {what} a run may have"),
+                );
+            }
         }
         if self.params.minibatches == 0 || self.params.envs % self.params.minibatches != 0 {
             return err(
