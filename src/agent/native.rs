@@ -374,14 +374,10 @@ mod avx2 {
     /// to a time step, so blocks of 2 samples read it from L2 three times a step.
     const GROUP: usize = 6;
 
-    /// What [`weight_grad`]'s packed copy of a chunk's `x` columns and of one band's `dy` values
-    /// may take: within a 32 KiB L1 beside a block's share of `dW`. At width 64 a chunk is 80
-    /// samples, so that `dW` (48 KB for `W_hh`) goes through L2 once every 80 samples.
-    const PACK_BYTES: usize = 24 * 1024;
-
-    /// The `dW` rows [`weight_grad`] takes to a band: every column block of a band before the
-    /// next band, so that only the band's values of each `dy` row are packed at a time.
-    const BAND: usize = 12;
+    /// The `x` and `dy` rows [`weight_grad`] works through at a time: at width 64 a column block's
+    /// share of them is at most ≈24 KiB, within a 32 KiB L1, and `dW` (48 KB for `W_hh`) goes
+    /// through L2 once every 64 samples or more.
+    const CHUNK_BYTES: usize = 64 * 1024;
 
     /// Proof that the running CPU has AVX2: only [`Avx2::detect`] makes one.
     #[derive(Debug, Clone, Copy)]
@@ -737,68 +733,61 @@ mod avx2 {
     unsafe fn weight_grad(dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]) {
         let (out, n) = (dy.len, x.len);
         let (dw, db) = (&mut dw[..out * n], &mut db[..out]);
-        // Every sample's rows lie within `dy` and `x`, so that the bias blocks may read them
-        // through pointers.
+        // Every sample's rows lie within `dy` and `x`, so that the blocks may walk them through
+        // pointers.
         if let Some(&last) = order.iter().max() {
             assert!(last * x.stride + x.offset + x.len <= x.data.len());
             assert!(last * dy.stride + dy.offset + dy.len <= dy.data.len());
         }
         let full = n - n % 8;
-        // Samples a chunk at a time, every block over one chunk before the next, so that `dW` is
-        // loaded and stored once a chunk; each element still receives its products in the order
-        // of `order`. The chunk's `x` columns (once) and each band's `dy` values (once a band)
-        // are first copied in that order into packed buffers, which the blocks then read
-        // sequentially from L1. Reading the rows where they lie left the multiplies waiting on
-        // loads: the backward pass's order is a time step's samples ascending and the steps
-        // descending, which the prefetchers do not follow, and a band reads 48 bytes of each
-        // 768-byte `dy` row of `W_hh`.
-        let chunk = (PACK_BYTES / (4 * (full + BAND))).max(8);
-        let mut xs = vec![0.0f32; chunk * full];
-        let mut gs = vec![0.0f32; chunk * BAND];
+        // Samples a chunk at a time, every block over one chunk before the next, so that the
+        // blocks of one column range find the chunk's `x` columns and `dy` lines in L1 and `dW`
+        // is loaded and stored once a chunk; each element still receives its products in the
+        // order of `order`. The chunk is a list of runs of consecutive samples (the backward
+        // pass's order is a time step's samples in turn), which the blocks follow by adding the
+        // rows' strides instead of looking each sample up.
+        let chunk = (CHUNK_BYTES / (4 * (n + dy.stride))).max(8);
+        let mut runs = Vec::new();
         for order in order.chunks(chunk) {
-            let count = order.len();
-            for (c, &s) in order.iter().enumerate() {
-                xs[c * full..(c + 1) * full].copy_from_slice(&x.row(s)[..full]);
+            runs.clear();
+            for &s in order {
+                match runs.last_mut() {
+                    Some((start, len)) if *start + *len == s => *len += 1,
+                    _ => runs.push((s, 1)),
+                }
             }
             let mut o = 0;
             while regs(out - o) > 0 {
                 o += 8 * match regs(out - o) {
-                    1 => bias_block::<1>(dy, order, db, o),
-                    2 => bias_block::<2>(dy, order, db, o),
-                    3 => bias_block::<3>(dy, order, db, o),
-                    4 => bias_block::<4>(dy, order, db, o),
-                    5 => bias_block::<5>(dy, order, db, o),
-                    _ => bias_block::<6>(dy, order, db, o),
+                    1 => bias_block::<1>(dy, &runs, db, o),
+                    2 => bias_block::<2>(dy, &runs, db, o),
+                    3 => bias_block::<3>(dy, &runs, db, o),
+                    4 => bias_block::<4>(dy, &runs, db, o),
+                    5 => bias_block::<5>(dy, &runs, db, o),
+                    _ => bias_block::<6>(dy, &runs, db, o),
                 };
             }
             for (o, d) in db.iter_mut().enumerate().skip(o) {
-                for &s in order {
-                    *d += dy.row(s)[o];
+                for &(first, count) in &runs {
+                    for s in first..first + count {
+                        *d += dy.data[s * dy.stride + dy.offset + o];
+                    }
                 }
             }
             let clean = no_zeros(dy, order.iter().copied());
-            // Bands of `BAND` rows, every column block of a band before the next band.
+            // Bands of 12 rows, every column block of a band before the next band: the chunk's
+            // `x` rows and the band's few `dy` lines stay in L1 (column blocks outside bands read
+            // whole `dy` rows, 48 KiB a chunk for `W_hh`, from L2 once per column block).
             let mut o = 0;
             while o < out {
-                let end = (o + BAND).min(out);
-                let width = end - o;
-                for (c, &s) in order.iter().enumerate() {
-                    gs[c * width..(c + 1) * width].copy_from_slice(&dy.row(s)[o..end]);
-                }
-                let band = Band {
-                    dy: &gs[..count * width],
-                    x: &xs[..count * full],
-                    rows: o..end,
-                    cols: full,
-                    count,
-                };
+                let end = (o + 12).min(out);
                 let mut j = 0;
                 while j < full {
                     j += match (full - j >= 16, clean) {
-                        (true, true) => weight_rows::<6, 2, true>(&band, dw, n, j),
-                        (true, false) => weight_rows::<6, 2, false>(&band, dw, n, j),
-                        (false, true) => weight_rows::<12, 1, true>(&band, dw, n, j),
-                        (false, false) => weight_rows::<12, 1, false>(&band, dw, n, j),
+                        (true, true) => weight_rows::<6, 2, true>(dy, x, &runs, dw, o..end, j),
+                        (true, false) => weight_rows::<6, 2, false>(dy, x, &runs, dw, o..end, j),
+                        (false, true) => weight_rows::<12, 1, true>(dy, x, &runs, dw, o..end, j),
+                        (false, false) => weight_rows::<12, 1, false>(dy, x, &runs, dw, o..end, j),
                     };
                 }
                 o = end;
@@ -818,25 +807,14 @@ mod avx2 {
         }
     }
 
-    /// One band of a chunk of [`weight_grad`], packed: `count` samples in the chunk's order, the
-    /// `dy` values of rows `rows` (`rows.len()` to a sample) and the first `cols` `x` columns
-    /// (`cols` to a sample).
-    struct Band<'a> {
-        dy: &'a [f32],
-        x: &'a [f32],
-        rows: std::ops::Range<usize>,
-        cols: usize,
-        count: usize,
-    }
-
-    /// `db[o..o + 8R] += dy_s[o..o + 8R]` for the samples of `order` in turn, in registers across
+    /// `db[o..o + 8R] += dy_s[o..o + 8R]` for the samples of `runs` in turn, in registers across
     /// them (a sum per sample through memory is a load, an add and a store per 8 outputs); returns
     /// `R`. The caller checked `o + 8R ≤ dy.len`, `db`'s length and the samples' rows.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn bias_block<const R: usize>(
         dy: Rows,
-        order: &[usize],
+        runs: &[(usize, usize)],
         db: &mut [f32],
         o: usize,
     ) -> usize {
@@ -845,12 +823,14 @@ mod avx2 {
         for (r, a) in acc.iter_mut().enumerate() {
             *a = _mm256_loadu_ps(dst[8 * r..].as_ptr());
         }
-        for &s in order {
-            // SAFETY: sample `s`'s row lies within `dy` (checked by the caller) and `o + 8R`
-            // within the row.
-            let gp = dy.data.as_ptr().add(s * dy.stride + dy.offset + o);
-            for (r, a) in acc.iter_mut().enumerate() {
-                *a = _mm256_add_ps(*a, _mm256_loadu_ps(gp.add(8 * r)));
+        for &(first, count) in runs {
+            // SAFETY: as for `weight_block`.
+            let mut gp = dy.data.as_ptr().add(first * dy.stride + dy.offset + o);
+            for _ in 0..count {
+                for (r, a) in acc.iter_mut().enumerate() {
+                    *a = _mm256_add_ps(*a, _mm256_loadu_ps(gp.add(8 * r)));
+                }
+                gp = gp.add(dy.stride);
             }
         }
         for (r, a) in acc.iter().enumerate() {
@@ -859,58 +839,60 @@ mod avx2 {
         R
     }
 
-    /// Columns `j..j + 8·CB` of the band's rows of [`weight_grad`] (`dW` rows `n` long): blocks
-    /// of `RB` rows (12 accumulators: each sample's `CB` loads of `x` and `RB` broadcasts of `dy`
-    /// serve 12 multiplies and adds), then the rows left in one smaller block (a 6-row block first
-    /// if `RB` is 12); returns `8·CB`.
+    /// Columns `j..j + 8·CB` of rows `rows` of [`weight_grad`]: blocks of `RB` rows (12
+    /// accumulators: each sample's `CB` loads of `x` and `RB` broadcasts of `dy` serve 12
+    /// multiplies and adds), then the rows left in one smaller block (a 6-row block first if `RB`
+    /// is 12); returns `8·CB`.
     /// `CLEAN`: [`no_zeros`] of the chunk's `dy` rows, a constant so that the common case's loop
     /// has no test per sample.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn weight_rows<const RB: usize, const CB: usize, const CLEAN: bool>(
-        band: &Band,
+        dy: Rows,
+        x: Rows,
+        runs: &[(usize, usize)],
         dw: &mut [f32],
-        n: usize,
+        rows: std::ops::Range<usize>,
         j: usize,
     ) -> usize {
-        let (mut o, out) = (band.rows.start, band.rows.end);
+        let (mut o, out) = (rows.start, rows.end);
         while o + RB <= out {
-            weight_block::<RB, CB, CLEAN>(band, dw, n, o, j);
+            weight_block::<RB, CB, CLEAN>(dy, x, runs, dw, o, j);
             o += RB;
         }
         if out - o >= 6 {
-            weight_block::<6, CB, CLEAN>(band, dw, n, o, j);
+            weight_block::<6, CB, CLEAN>(dy, x, runs, dw, o, j);
             o += 6;
         }
         match out - o {
             0 => {}
-            1 => weight_block::<1, CB, CLEAN>(band, dw, n, o, j),
-            2 => weight_block::<2, CB, CLEAN>(band, dw, n, o, j),
-            3 => weight_block::<3, CB, CLEAN>(band, dw, n, o, j),
-            4 => weight_block::<4, CB, CLEAN>(band, dw, n, o, j),
-            _ => weight_block::<5, CB, CLEAN>(band, dw, n, o, j),
+            1 => weight_block::<1, CB, CLEAN>(dy, x, runs, dw, o, j),
+            2 => weight_block::<2, CB, CLEAN>(dy, x, runs, dw, o, j),
+            3 => weight_block::<3, CB, CLEAN>(dy, x, runs, dw, o, j),
+            4 => weight_block::<4, CB, CLEAN>(dy, x, runs, dw, o, j),
+            _ => weight_block::<5, CB, CLEAN>(dy, x, runs, dw, o, j),
         }
         8 * CB
     }
 
     /// Rows `o..o + RB`, columns `j..j + 8·CB` of [`weight_grad`]: `dW[o, j] += dy_s[o] · x_s[j]`
-    /// for the band's samples in turn, the sum left as it was where `dy_s[o]` is zero: where
-    /// `CLEAN` (the common case) every product is added plainly; otherwise a sample whose `RB`
-    /// values hold no zero adds plainly and one that does goes through a blend (zeros come with
-    /// the data, e.g. a whole critic row when the value loss is clipped).
+    /// for the samples of `runs` (`(first, count)` each) in turn, the sum left as it was where
+    /// `dy_s[o]` is zero: where `CLEAN` (the common case) every product is added plainly;
+    /// otherwise a sample whose `RB` values hold no zero adds plainly and one that does goes
+    /// through a blend (zeros come with the data, e.g. a whole
+    /// critic row when the value loss is clipped). The caller checked `o + RB ≤ dy.len`,
+    /// `j + 8·CB ≤ x.len`, `dw`'s length and that every sample's rows lie within `dy` and `x`.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn weight_block<const RB: usize, const CB: usize, const CLEAN: bool>(
-        band: &Band,
+        dy: Rows,
+        x: Rows,
+        runs: &[(usize, usize)],
         dw: &mut [f32],
-        n: usize,
         o: usize,
         j: usize,
     ) {
-        let width = band.rows.len();
-        let r0 = o - band.rows.start;
-        assert!(r0 + RB <= width && j + 8 * CB <= band.cols);
-        assert!(band.dy.len() >= band.count * width && band.x.len() >= band.count * band.cols);
+        let n = x.len;
         let zero = _mm256_setzero_ps();
         let mut acc = [[zero; CB]; RB];
         for (r, row) in acc.iter_mut().enumerate() {
@@ -919,37 +901,43 @@ mod avx2 {
                 *a = _mm256_loadu_ps(src[8 * c..].as_ptr());
             }
         }
-        // SAFETY: by the asserts, sample `c < count`'s values `r0..r0 + RB` and columns
-        // `j..j + 8·CB` lie within the packed buffers.
-        let mut xp = band.x.as_ptr().add(j);
-        let mut gp = band.dy.as_ptr().add(r0);
-        for _ in 0..band.count {
-            let mut xv = [zero; CB];
-            for (c, v) in xv.iter_mut().enumerate() {
-                *v = _mm256_loadu_ps(xp.add(8 * c));
-            }
-            let mut gs = [0.0f32; RB];
-            for (r, g) in gs.iter_mut().enumerate() {
-                *g = *gp.add(r);
-            }
-            if CLEAN || gs.iter().all(|&g| g != 0.0) {
-                for (row, &g) in acc.iter_mut().zip(&gs) {
-                    let gv = _mm256_set1_ps(g);
-                    for (a, v) in row.iter_mut().zip(&xv) {
-                        *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
+        for &(first, count) in runs {
+            // SAFETY: samples `first..first + count` have rows within `x` and `dy` (checked by
+            // the caller), and the block's columns and rows lie within them.
+            let mut xp = x.data.as_ptr().add(first * x.stride + x.offset + j);
+            let mut gp = dy.data.as_ptr().add(first * dy.stride + dy.offset + o);
+            for _ in 0..count {
+                let mut xv = [zero; CB];
+                for (c, v) in xv.iter_mut().enumerate() {
+                    *v = _mm256_loadu_ps(xp.add(8 * c));
+                }
+                let mut gs = [0.0f32; RB];
+                for (r, g) in gs.iter_mut().enumerate() {
+                    *g = *gp.add(r);
+                }
+                if CLEAN || gs.iter().all(|&g| g != 0.0) {
+                    for (row, &g) in acc.iter_mut().zip(&gs) {
+                        let gv = _mm256_set1_ps(g);
+                        for (a, v) in row.iter_mut().zip(&xv) {
+                            *a = _mm256_add_ps(*a, _mm256_mul_ps(gv, *v));
+                        }
+                    }
+                } else {
+                    for (row, &g) in acc.iter_mut().zip(&gs) {
+                        let gv = _mm256_set1_ps(g);
+                        let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
+                        for (a, v) in row.iter_mut().zip(&xv) {
+                            *a = _mm256_blendv_ps(
+                                *a,
+                                _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)),
+                                keep,
+                            );
+                        }
                     }
                 }
-            } else {
-                for (row, &g) in acc.iter_mut().zip(&gs) {
-                    let gv = _mm256_set1_ps(g);
-                    let keep = _mm256_cmp_ps::<_CMP_NEQ_UQ>(gv, zero);
-                    for (a, v) in row.iter_mut().zip(&xv) {
-                        *a = _mm256_blendv_ps(*a, _mm256_add_ps(*a, _mm256_mul_ps(gv, *v)), keep);
-                    }
-                }
+                xp = xp.add(x.stride);
+                gp = gp.add(dy.stride);
             }
-            xp = xp.add(band.cols);
-            gp = gp.add(width);
         }
         for (r, row) in acc.iter().enumerate() {
             let dst = &mut dw[(o + r) * n + j..(o + r) * n + j + 8 * CB];
@@ -2104,8 +2092,8 @@ mod tests {
     /// `-0.0` already in `dW` stays `-0.0`), a NaN in `dy`, strided rows, a sample order that is
     /// not ascending (scattered, or in runs of consecutive samples as the backward pass visits
     /// them), row counts that leave every smaller last block of 6 and 12 rows and take every
-    /// block of `db` (1–6 registers, then a tail), and enough samples for several chunks, zeros
-    /// in the first ones only (both of a chunk's paths).
+    /// block of `db` (1–6 registers, then a tail), enough samples for several chunks, scattered
+    /// zeros in the first ones only (both of a chunk's paths) and whole rows of zeros in all.
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn avx2_weight_grad_is_bit_identical_to_scalar() {
@@ -2143,6 +2131,10 @@ mod tests {
                     })
                     .collect();
                 dy[stride + 2 + out / 2] = f32::NAN;
+                // Whole rows of zeros (a clipped value loss's critic rows) in every chunk.
+                for s in (3..samples).step_by(50) {
+                    dy[s * stride + 2..s * stride + 2 + out].fill(0.0);
+                }
                 let x: Vec<f32> = (0..samples * n).map(|_| uniform(&mut rng, 2.0)).collect();
                 let dy_rows = Rows {
                     data: &dy,
@@ -2177,7 +2169,8 @@ mod tests {
     /// The batched input-gradient kernel against the scalar reference where the backward pass
     /// alone would not reach: widths with column tails, sample counts that leave a smaller last
     /// register block, exact zeros in `dy` (skipped, so a `-0.0` already in `dx` stays `-0.0`), a
-    /// NaN in `dy`, rows free of zeros (the plain path) and strided rows.
+    /// NaN in `dy`, rows free of zeros (the plain path), rows of zeros only, strided rows and
+    /// enough samples for several register blocks.
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn avx2_backward_dx_is_bit_identical_to_scalar() {
@@ -2195,7 +2188,7 @@ mod tests {
             (192, 64),
             (3, 72),
         ] {
-            for samples in [1, 5, 6, 7, 13] {
+            for samples in [1, 5, 6, 7, 13, 40] {
                 for zeros in [false, true] {
                     let stride = out + 3;
                     let mut dy: Vec<f32> = (0..samples * stride)
@@ -2204,6 +2197,10 @@ mod tests {
                         .collect();
                     if zeros {
                         dy[2 + out / 2] = f32::NAN;
+                        // Whole rows of zeros, as a clipped value loss leaves in the critic's.
+                        for s in (1..samples).step_by(3) {
+                            dy[s * stride + 2..s * stride + 2 + out].fill(0.0);
+                        }
                     }
                     let dy_rows = Rows {
                         data: &dy,
@@ -2215,6 +2212,8 @@ mod tests {
                     let mut dx: Vec<f32> =
                         (0..samples * n).map(|_| uniform(&mut rng, 1.0)).collect();
                     dx[0] = -0.0;
+                    let second = n.min(dx.len() - 1);
+                    dx[second] = -0.0;
                     let mut dx_s = dx.clone();
                     Scalar.backward_dx(&w, dy_rows, &mut dx_s);
                     kern.backward_dx(&w, dy_rows, &mut dx);
