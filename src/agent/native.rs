@@ -976,7 +976,10 @@ mod avx2 {
         q = horner(x2, q, 4.893_525e-3);
         let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
         let small = _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(4e-4));
-        _mm256_blendv_ps(_mm256_div_ps(p, q), v, small)
+        // A small lane's `x` is its `v`, bit for bit (the clamp leaves it as it is). Blending in
+        // `v` itself let LLVM turn `tanh_all`'s blend and store into a masked store of the
+        // quotients, which AMD CPUs run as microcode: a quarter of `tanh_all`'s time.
+        _mm256_blendv_ps(_mm256_div_ps(p, q), x, small)
     }
 
     /// [`super::sigmoid`] of eight lanes.

@@ -357,19 +357,7 @@ impl MazeEnv {
             x2[i] = x1 + len * c;
             y2[i] = y1 + len * s;
         }
-        let mut best = [f64::INFINITY; NUM_RAYS];
-        let mut colour = [self.arena.visible_colour[0].obs_value(); NUM_RAYS];
-        let rev = self.config.revision;
-        for (seg, seg_colour) in self.arena.visible.iter().zip(&self.arena.visible_colour) {
-            let value = seg_colour.obs_value();
-            for i in 0..NUM_RAYS {
-                let d = super::geometry::intersect(x1, y1, x2[i], y2[i], seg, rev);
-                if d < best[i] {
-                    best[i] = d;
-                    colour[i] = value;
-                }
-            }
-        }
+        let (best, colour) = nearest_walls(&self.arena, self.config.revision, (x1, y1), &x2, &y2);
         let (colours, distances) = self.obs.split_at_mut(NUM_RAYS);
         colours.copy_from_slice(&colour);
         for (o, d) in distances.iter_mut().zip(best) {
@@ -410,6 +398,88 @@ impl MazeEnv {
     }
 }
 
+/// Each ray's nearest visible segment, from `origin` to the ends `(x2, y2)`: its distance (`+∞`
+/// if none) and colour value (the first segment's if none); the first segment wins ties. On CPUs
+/// with AVX2 four rays at a time ([`intersect4`](super::geometry::intersect4)), the same bits.
+#[inline(always)]
+fn nearest_walls(
+    arena: &Arena,
+    rev: Revision,
+    origin: (f64, f64),
+    x2: &[f64; NUM_RAYS],
+    y2: &[f64; NUM_RAYS],
+) -> ([f64; NUM_RAYS], [f64; NUM_RAYS]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { nearest_walls_avx2(arena, rev, origin, x2, y2) };
+    }
+    nearest_walls_scalar(arena, rev, origin, x2, y2)
+}
+
+/// [`nearest_walls`] one ray at a time: the reference the AVX2 path is tested against.
+fn nearest_walls_scalar(
+    arena: &Arena,
+    rev: Revision,
+    (x1, y1): (f64, f64),
+    x2: &[f64; NUM_RAYS],
+    y2: &[f64; NUM_RAYS],
+) -> ([f64; NUM_RAYS], [f64; NUM_RAYS]) {
+    let mut best = [f64::INFINITY; NUM_RAYS];
+    let mut colour = [arena.visible_colour[0].obs_value(); NUM_RAYS];
+    for (seg, seg_colour) in arena.visible.iter().zip(&arena.visible_colour) {
+        let value = seg_colour.obs_value();
+        for i in 0..NUM_RAYS {
+            let d = super::geometry::intersect(x1, y1, x2[i], y2[i], seg, rev);
+            if d < best[i] {
+                best[i] = d;
+                colour[i] = value;
+            }
+        }
+    }
+    (best, colour)
+}
+
+/// [`nearest_walls`] four rays to an f64 lane: a lane takes a segment's distance and colour where
+/// it is below the lane's best (`<`, as the scalar code, so the first of equal distances stays).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn nearest_walls_avx2(
+    arena: &Arena,
+    rev: Revision,
+    (x1, y1): (f64, f64),
+    x2: &[f64; NUM_RAYS],
+    y2: &[f64; NUM_RAYS],
+) -> ([f64; NUM_RAYS], [f64; NUM_RAYS]) {
+    use std::arch::x86_64::{
+        _mm256_blendv_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_set1_pd, _mm256_storeu_pd,
+        _CMP_LT_OQ,
+    };
+    const _: () = assert!(NUM_RAYS % 4 == 0);
+    let mut best = [f64::INFINITY; NUM_RAYS];
+    let mut colour = [arena.visible_colour[0].obs_value(); NUM_RAYS];
+    for j in (0..NUM_RAYS).step_by(4) {
+        let (ex, ey) = (
+            _mm256_loadu_pd(x2[j..j + 4].as_ptr()),
+            _mm256_loadu_pd(y2[j..j + 4].as_ptr()),
+        );
+        let mut b = _mm256_set1_pd(f64::INFINITY);
+        let mut c = _mm256_set1_pd(colour[j]);
+        for (seg, seg_colour) in arena.visible.iter().zip(&arena.visible_colour) {
+            let d = super::geometry::intersect4(x1, y1, ex, ey, seg, rev);
+            let nearer = _mm256_cmp_pd::<_CMP_LT_OQ>(d, b);
+            b = _mm256_blendv_pd(b, d, nearer);
+            c = _mm256_blendv_pd(c, _mm256_set1_pd(seg_colour.obs_value()), nearer);
+        }
+        _mm256_storeu_pd(best[j..j + 4].as_mut_ptr(), b);
+        _mm256_storeu_pd(colour[j..j + 4].as_mut_ptr(), c);
+    }
+    (best, colour)
+}
+
 /// Cell index of the explore-bonus grid along one axis: first edge above `v`, minus one (4 if none).
 fn explore_cell(v: f64) -> u32 {
     EXPLORE_EDGES
@@ -434,5 +504,81 @@ pub fn sample_start(rng: &mut Mt19937, rule: StartRule) -> Pose {
             let theta = wrap(rng.uniform(0.0, 2.0 * PI));
             return Pose { x, y, theta };
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::maze::arena::{Side, WallColours};
+    use crate::maze::geometry::intersect;
+
+    /// The AVX2 rays give the scalar rays' distances and colours bit for bit: every wall colouring
+    /// with and without each poster, both revisions, random origins (the rim included) and
+    /// headings, and origins on a wall.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_rays_are_the_scalar_rays() {
+        if !std::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut rng = crate::maze::rng::FastRng::new(5);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let posters = [
+            None,
+            Some(Side::East),
+            Some(Side::North),
+            Some(Side::West),
+            Some(Side::South),
+        ];
+        let (mut finite, mut ties) = (0, 0);
+        for walls in WallColours::ALL {
+            for poster in posters {
+                let arena = Arena::new(Layout { walls, poster });
+                for rev in [Revision::Training, Revision::PpoAux] {
+                    let offsets = rev.ray_offsets();
+                    for k in 0..2_000 {
+                        let (x1, y1) = match k % 4 {
+                            0 => (0.0, u(0.0, 300.0)),
+                            1 => (u(0.0, 300.0), 300.0),
+                            _ => (u(0.0, 300.0), u(0.0, 300.0)),
+                        };
+                        let theta = u(-PI, PI);
+                        let len = rev.ray_length();
+                        let mut x2 = offsets.map(|o| x1 + len * (theta + o).cos());
+                        let mut y2 = offsets.map(|o| y1 + len * (theta + o).sin());
+                        if k % 4 == 3 {
+                            // Rays that end in the walls' corners (two walls at the same
+                            // distance, where the first must stay) and on the segments' ends.
+                            let (lo, hi) = (arena.visible[0].x3, arena.visible[3].x3);
+                            let corners = [(lo, lo), (lo, hi), (hi, lo), (hi, hi)];
+                            for (i, &(cx, cy)) in corners.iter().enumerate() {
+                                (x2[i], y2[i]) = (cx, cy);
+                            }
+                            for (i, seg) in arena.visible.iter().enumerate() {
+                                (x2[i + 4], y2[i + 4]) = (seg.x4, seg.y4);
+                            }
+                        }
+                        let a = nearest_walls_scalar(&arena, rev, (x1, y1), &x2, &y2);
+                        ties += (0..NUM_RAYS)
+                            .filter(|&i| {
+                                let d = |s| intersect(x1, y1, x2[i], y2[i], s, rev);
+                                let ds: Vec<f64> = arena.visible.iter().map(d).collect();
+                                ds.iter().filter(|&&v| v == a.0[i]).count() > 1
+                            })
+                            .count();
+                        // SAFETY: AVX2 was detected above.
+                        let b = unsafe { nearest_walls_avx2(&arena, rev, (x1, y1), &x2, &y2) };
+                        for i in 0..NUM_RAYS {
+                            assert_eq!(a.0[i].to_bits(), b.0[i].to_bits(), "distance, ray {i}");
+                            assert_eq!(a.1[i].to_bits(), b.1[i].to_bits(), "colour, ray {i}");
+                            finite += usize::from(a.0[i].is_finite());
+                        }
+                    }
+                }
+            }
+        }
+        assert!(finite > 500_000, "the rays must hit walls ({finite})");
+        assert!(ties > 10_000, "the cases must include ties ({ties})");
     }
 }

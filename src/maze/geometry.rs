@@ -171,6 +171,62 @@ fn may_be_unit(num: f64, den: f64) -> bool {
     !(opposite || num.abs() > 2.0 * den.abs())
 }
 
+/// [`intersect`] of four rays from one origin `(x1, y1)` to the ends `(x2, y2)`, one to an f64
+/// lane, against one segment: the same operations lane by lane. Both quotients are always
+/// computed; their range tests reject what the scalar code's skipped divisions would have, and
+/// a zero denominator gives an infinite or NaN quotient that they reject too, so each lane's
+/// distance is the scalar one bit for bit (`four_lane_intersect_is_the_scalar_one`).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub unsafe fn intersect4(
+    x1: f64,
+    y1: f64,
+    x2: std::arch::x86_64::__m256d,
+    y2: std::arch::x86_64::__m256d,
+    s: &Segment,
+    revision: Revision,
+) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::{
+        _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_cmp_pd, _mm256_div_pd,
+        _mm256_mul_pd, _mm256_set1_pd, _mm256_sqrt_pd, _mm256_sub_pd, _CMP_GE_OQ, _CMP_LE_OQ,
+        _CMP_ORD_Q,
+    };
+    let (vx1, vy1) = (_mm256_set1_pd(x1), _mm256_set1_pd(y1));
+    let (dx, dy) = (_mm256_sub_pd(x2, vx1), _mm256_sub_pd(y2, vy1));
+    let den = _mm256_add_pd(
+        _mm256_sub_pd(
+            _mm256_mul_pd(_mm256_set1_pd(s.y4 - s.y3), dx),
+            _mm256_mul_pd(_mm256_set1_pd(s.x4 - s.x3), dy),
+        ),
+        _mm256_set1_pd(revision.denominator_epsilon()),
+    );
+    let (oy, ox) = (y1 - s.y3, x1 - s.x3);
+    let ua_num = _mm256_set1_pd((s.x4 - s.x3) * oy - (s.y4 - s.y3) * ox);
+    let ub_num = _mm256_sub_pd(
+        _mm256_mul_pd(dx, _mm256_set1_pd(oy)),
+        _mm256_mul_pd(dy, _mm256_set1_pd(ox)),
+    );
+    let ua = _mm256_div_pd(ua_num, den);
+    let ub = _mm256_div_pd(ub_num, den);
+    let (zero, one) = (_mm256_set1_pd(0.0), _mm256_set1_pd(1.0));
+    let unit = |q| {
+        _mm256_and_pd(
+            _mm256_cmp_pd::<_CMP_GE_OQ>(q, zero),
+            _mm256_cmp_pd::<_CMP_LE_OQ>(q, one),
+        )
+    };
+    let hit = _mm256_and_pd(unit(ua), unit(ub));
+    let hx = _mm256_sub_pd(_mm256_add_pd(vx1, _mm256_mul_pd(ua, dx)), vx1);
+    let hy = _mm256_sub_pd(_mm256_add_pd(vy1, _mm256_mul_pd(ua, dy)), vy1);
+    let d = _mm256_sqrt_pd(_mm256_add_pd(_mm256_mul_pd(hx, hx), _mm256_mul_pd(hy, hy)));
+    let keep = _mm256_and_pd(hit, _mm256_cmp_pd::<_CMP_ORD_Q>(d, d));
+    _mm256_blendv_pd(_mm256_set1_pd(f64::INFINITY), d, keep)
+}
+
 /// Index and distance of the nearest segment hit by `(x1, y1) → (x2, y2)`; the first index wins ties.
 #[inline(always)]
 pub fn nearest_hit(
@@ -248,6 +304,66 @@ mod tests {
             }
         }
         assert!(hits > 50_000, "the cases must include hits ({hits})");
+    }
+
+    /// [`intersect4`] against [`intersect`], bit for bit: random origins and segments, each with
+    /// four ends (a random one, the segment's two end points and the origin itself: quotients of
+    /// exactly 0 and 1, zero denominators), and rays along the segment.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn four_lane_intersect_is_the_scalar_one() {
+        use std::arch::x86_64::{_mm256_loadu_pd, _mm256_storeu_pd};
+        if !std::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut rng = crate::maze::rng::FastRng::new(11);
+        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+        let (mut hits, mut misses) = (0, 0);
+        for k in 0..100_000 {
+            let (x1, y1) = (u(0.0, 300.0), u(0.0, 300.0));
+            let (theta, len) = (u(-PI, PI), u(0.0, 500.0));
+            let seg = if k % 5 == 0 {
+                Segment::new(x1, y1, x1 + len * theta.cos(), y1 + len * theta.sin())
+            } else {
+                Segment::new(u(0.0, 300.0), u(0.0, 300.0), u(0.0, 300.0), u(0.0, 300.0))
+            };
+            let xs = [x1 + len * theta.cos(), seg.x3, seg.x4, x1];
+            let ys = [y1 + len * theta.sin(), seg.y3, seg.y4, y1];
+            for rev in [Revision::Training, Revision::PpoAux] {
+                let mut got = [0.0; 4];
+                // SAFETY: AVX2 was detected above; the arrays hold four lanes.
+                unsafe {
+                    let d = intersect4(
+                        x1,
+                        y1,
+                        _mm256_loadu_pd(xs.as_ptr()),
+                        _mm256_loadu_pd(ys.as_ptr()),
+                        &seg,
+                        rev,
+                    );
+                    _mm256_storeu_pd(got.as_mut_ptr(), d);
+                }
+                for lane in 0..4 {
+                    let want = intersect(x1, y1, xs[lane], ys[lane], &seg, rev);
+                    assert_eq!(
+                        got[lane].to_bits(),
+                        want.to_bits(),
+                        "lane {lane}: ray ({x1}, {y1}) → ({}, {}), {seg:?}, {rev:?}",
+                        xs[lane],
+                        ys[lane]
+                    );
+                    if want.is_finite() {
+                        hits += 1;
+                    } else {
+                        misses += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            hits > 100_000 && misses > 100_000,
+            "{hits} hits, {misses} misses"
+        );
     }
 
     #[test]
