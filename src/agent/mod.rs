@@ -4,6 +4,7 @@
 //! evaluation rollouts from fixed starts ([`evaluate`], §E.1) and the gradient probe ([`probe`], §H.2).
 
 pub mod evaluate;
+pub mod expf;
 pub mod loss;
 pub mod model;
 pub mod native;

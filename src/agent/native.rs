@@ -14,6 +14,7 @@
 //! order of every element is fixed and no multiply-add is fused, so results are bit-identical on every
 //! CPU (`avx2_kernels_are_bit_identical_to_scalar`).
 
+use super::expf;
 use super::loss::{CategoricalLoss, LossConfig, LossWeights, Losses, Minibatch};
 use super::model::{HeadKind, ModelSpec, ParamLayout};
 
@@ -266,6 +267,8 @@ trait Kernels: Copy {
     fn weight_grad(self, dy: Rows, x: Rows, order: &[usize], dw: &mut [f32], db: &mut [f32]);
     /// [`tanh`] of every element, in place.
     fn tanh_all(self, v: &mut [f32]);
+    /// [`expf::exp`] of every element, in place.
+    fn exp_all(self, v: &mut [f32]);
     /// See [`gru_gates`] (all elements).
     #[allow(clippy::too_many_arguments)]
     fn gru_gates(
@@ -324,6 +327,13 @@ impl Kernels for Scalar {
     }
 
     #[inline(always)]
+    fn exp_all(self, v: &mut [f32]) {
+        for x in v.iter_mut() {
+            *x = expf::exp(*x);
+        }
+    }
+
+    #[inline(always)]
     fn gru_gates(
         self,
         gi: &[f32],
@@ -356,13 +366,18 @@ impl Kernels for Scalar {
 /// stores its output); these keep up to six registers of outputs live across a whole layer.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
+    use super::expf::{self, C0, C1, C2, INV_LN2_N, SHIFT, SPECIAL_TOP, TABLE};
     use super::{GruStep, Kernels, Rows};
     use std::arch::x86_64::{
-        __m256, _mm256_add_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_cmp_ps,
-        _mm256_cmpgt_epi32, _mm256_div_ps, _mm256_loadu_ps, _mm256_maskload_ps,
-        _mm256_maskstore_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_ps, _mm256_set1_epi32,
-        _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps, _mm256_sub_ps,
-        _CMP_LT_OQ, _CMP_NEQ_UQ,
+        __m128, __m256, _mm256_add_epi64, _mm256_add_pd, _mm256_add_ps, _mm256_and_si256,
+        _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castpd_si256, _mm256_castsi256_pd,
+        _mm256_cmp_ps, _mm256_cmpgt_epi32, _mm256_cvtpd_ps, _mm256_cvtps_pd, _mm256_div_ps,
+        _mm256_i64gather_epi64, _mm256_loadu_ps, _mm256_maskload_ps, _mm256_maskstore_ps,
+        _mm256_max_ps, _mm256_min_ps, _mm256_mul_pd, _mm256_mul_ps, _mm256_set1_epi32,
+        _mm256_set1_epi64x, _mm256_set1_pd, _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_ps,
+        _mm256_slli_epi64, _mm256_storeu_ps, _mm256_sub_pd, _mm256_sub_ps, _mm_and_si128,
+        _mm_castps_si128, _mm_cmpgt_epi32, _mm_loadu_ps, _mm_movemask_epi8, _mm_set1_epi32,
+        _mm_srli_epi32, _mm_storeu_ps, _CMP_LT_OQ, _CMP_NEQ_UQ,
     };
 
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
@@ -412,6 +427,12 @@ mod avx2 {
         fn tanh_all(self, v: &mut [f32]) {
             // SAFETY: as above.
             unsafe { tanh_all(v) }
+        }
+
+        #[inline(always)]
+        fn exp_all(self, v: &mut [f32]) {
+            // SAFETY: as above.
+            unsafe { exp_all(v) }
         }
 
         #[inline(always)]
@@ -1016,6 +1037,50 @@ mod avx2 {
         }
     }
 
+    /// [`expf::exp`] of every element: four at a time in f64 lanes ([`exp4`]), the rest, and any
+    /// four that hold an `|x| ≥ 88`, an infinity or a NaN, by the scalar code.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn exp_all(v: &mut [f32]) {
+        let full = v.len() - v.len() % 4;
+        for j in (0..full).step_by(4) {
+            let x = _mm_loadu_ps(v[j..j + 4].as_ptr());
+            let top = _mm_and_si128(
+                _mm_srli_epi32::<20>(_mm_castps_si128(x)),
+                _mm_set1_epi32(0x7ff),
+            );
+            let special = _mm_cmpgt_epi32(top, _mm_set1_epi32(SPECIAL_TOP as i32 - 1));
+            if _mm_movemask_epi8(special) == 0 {
+                _mm_storeu_ps(v[j..j + 4].as_mut_ptr(), exp4(x));
+            } else {
+                v[j..j + 4].iter_mut().for_each(|e| *e = expf::exp(*e));
+            }
+        }
+        v[full..].iter_mut().for_each(|e| *e = expf::exp(*e));
+    }
+
+    /// The general path of [`expf::exp`] for four lanes in `[−103.97, 88.72]`: the same f64
+    /// operations in the same order, the table read by a gather.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn exp4(x: __m128) -> __m128 {
+        let shift = _mm256_set1_pd(SHIFT);
+        let z = _mm256_mul_pd(_mm256_set1_pd(INV_LN2_N), _mm256_cvtps_pd(x));
+        let shifted = _mm256_add_pd(z, shift);
+        let ki = _mm256_castpd_si256(shifted);
+        let r = _mm256_sub_pd(z, _mm256_sub_pd(shifted, shift));
+        let i = _mm256_and_si256(ki, _mm256_set1_epi64x(31));
+        let t = _mm256_i64gather_epi64::<8>(TABLE.as_ptr().cast::<i64>(), i);
+        let s = _mm256_castsi256_pd(_mm256_add_epi64(t, _mm256_slli_epi64::<47>(ki)));
+        let cubic = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(C0), r), _mm256_set1_pd(C1));
+        let r2 = _mm256_mul_pd(r, r);
+        let linear = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(C2), r), _mm256_set1_pd(1.0));
+        _mm256_cvtpd_ps(_mm256_mul_pd(
+            _mm256_add_pd(_mm256_mul_pd(cubic, r2), linear),
+            s,
+        ))
+    }
+
     /// [`super::gru_gates`]: eight elements at a time, the rest by the scalar code.
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
@@ -1112,14 +1177,25 @@ fn sigmoid(x: f32) -> f32 {
     0.5 + 0.5 * tanh(0.5 * x)
 }
 
-/// Log-softmax of `logits` into `out`.
+/// Log-softmax of every row of `n` of `x` into `out`: per row `l − (max + ln Σ exp(l − max))`,
+/// the sum in the row's order. The exps of all rows are one [`Kernels::exp_all`] call (in `out`
+/// before it is overwritten), so that the AVX2 kernel gets long runs instead of four at a time.
 #[inline(always)]
-fn log_softmax(logits: &[f32], out: &mut [f32]) {
-    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let sum: f32 = logits.iter().map(|l| (l - max).exp()).sum();
-    let lse = max + sum.ln();
-    for (o, l) in out.iter_mut().zip(logits) {
-        *o = l - lse;
+fn log_softmax_rows<K: Kernels>(kern: K, x: &[f32], n: usize, out: &mut [f32]) {
+    let row_max = |row: &[f32]| row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    for (row, e) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
+        let max = row_max(row);
+        for (e, l) in e.iter_mut().zip(row) {
+            *e = l - max;
+        }
+    }
+    kern.exp_all(out);
+    for (row, o) in x.chunks_exact(n).zip(out.chunks_exact_mut(n)) {
+        let sum: f32 = o.iter().sum();
+        let lse = row_max(row) + sum.ln();
+        for (o, l) in o.iter_mut().zip(row) {
+            *o = l - lse;
+        }
     }
 }
 
@@ -1139,6 +1215,17 @@ struct Cache {
     logits: Vec<f32>,
     value: Vec<f32>,
     aux: Vec<f32>,
+    /// One aux head's outputs of every sample and their log-softmax (scratch of `aux_forward`).
+    head: Vec<f32>,
+    head_ls: Vec<f32>,
+    /// Per sample: the policy's log-probabilities and probabilities (`m × actions`), the ratio
+    /// to the old policy, and of the categorical aux heads (laid out as `aux`) the log-softmax
+    /// of their probabilities and its exp (the double softmax loss).
+    logp: Vec<f32>,
+    probs: Vec<f32>,
+    ratio: Vec<f32>,
+    aux_q: Vec<f32>,
+    aux_eq: Vec<f32>,
     /// Output gradients of every layer per sample, summed into the weight gradients after the
     /// backward pass through time ([`weight_grad`]).
     d_logits: Vec<f32>,
@@ -1190,6 +1277,13 @@ impl Cache {
         self.value.resize(m, 0.0);
         self.aux.resize(m * aux_outputs, 0.0);
         self.d_aux.resize(m * aux_outputs, 0.0);
+        self.head.resize(m * aux_outputs, 0.0);
+        self.head_ls.resize(m * aux_outputs, 0.0);
+        self.logp.resize(m * spec.actions, 0.0);
+        self.probs.resize(m * spec.actions, 0.0);
+        self.ratio.resize(m, 0.0);
+        self.aux_q.resize(m * aux_outputs, 0.0);
+        self.aux_eq.resize(m * aux_outputs, 0.0);
     }
 }
 
@@ -1340,15 +1434,7 @@ impl NativeNet {
             cache.value[s] = dot(&p[vw..vw + w], &cache.c1[s * w..(s + 1) * w]) + p[vb];
         }
         if aux {
-            let ao = self.aux_outputs;
-            for s in 0..m {
-                self.aux_forward(
-                    kern,
-                    pt,
-                    &cache.a1[s * w..(s + 1) * w],
-                    &mut cache.aux[s * ao..(s + 1) * ao],
-                );
-            }
+            self.aux_forward(kern, pt, m, cache);
         }
     }
 
@@ -1371,20 +1457,29 @@ impl NativeNet {
         }
     }
 
-    /// Aux head outputs from the final actor layer: numeric values, categorical softmax probabilities.
+    /// Aux head outputs of `m` samples from the final actor layer into `cache.aux`: numeric
+    /// values, categorical softmax probabilities. A head at a time over all the samples (a
+    /// sample's operations are as one at a time), then into each sample's row.
     #[inline(always)]
-    fn aux_forward<K: Kernels>(&self, kern: K, pt: &[f32], a1: &[f32], out: &mut [f32]) {
-        let w = self.spec.width;
+    fn aux_forward<K: Kernels>(&self, kern: K, pt: &[f32], m: usize, cache: &mut Cache) {
+        let (w, ao) = (self.spec.width, self.aux_outputs);
         let mut at = 0;
         for &(wo, bo, outs, kind) in &self.off.aux {
-            let o = &mut out[at..at + outs];
-            kern.affine_rows(&pt[wo..wo + outs * w], &pt[bo..bo + outs], a1, o);
+            let head = &mut cache.head[..m * outs];
+            kern.affine_rows(
+                &pt[wo..wo + outs * w],
+                &pt[bo..bo + outs],
+                &cache.a1[..m * w],
+                head,
+            );
             if let HeadKind::Categorical(_) = kind {
-                let mut ls = [0.0f32; 16];
-                log_softmax(o, &mut ls[..outs]);
-                for (v, l) in o.iter_mut().zip(&ls) {
-                    *v = l.exp();
-                }
+                let ls = &mut cache.head_ls[..m * outs];
+                log_softmax_rows(kern, head, outs, ls);
+                head.copy_from_slice(ls);
+                kern.exp_all(head);
+            }
+            for (row, h) in cache.aux.chunks_exact_mut(ao).zip(head.chunks_exact(outs)) {
+                row[at..at + outs].copy_from_slice(h);
             }
             at += outs;
         }
@@ -1520,7 +1615,7 @@ impl NativeNet {
             Some(mb.masks),
             true,
         );
-        let losses = self.output_gradients(&mut cache, p, mb, cfg, weights, grad);
+        let losses = self.output_gradients(kern, &mut cache, p, mb, cfg, weights, grad);
         self.heads_backward(kern, &mut cache, p, m);
         self.gru_backward(kern, &mut cache, p, mb);
         self.weight_grads(kern, &cache, mb.obs, grad);
@@ -1534,8 +1629,10 @@ impl NativeNet {
     /// also the order of the sums over samples; the value head's weight gradients are added here
     /// because they are summed in that order. Fills `cache.order`.
     #[inline(always)]
-    fn output_gradients(
+    #[allow(clippy::too_many_arguments)]
+    fn output_gradients<K: Kernels>(
         &self,
+        kern: K,
         cache: &mut Cache,
         p: &[f32],
         mb: &Minibatch,
@@ -1544,11 +1641,10 @@ impl NativeNet {
         grad: &mut [f32],
     ) -> Losses {
         let (w, a, ao) = (self.spec.width, self.spec.actions, self.aux_outputs);
-        let mf = (mb.steps * mb.envs) as f32;
+        let m = mb.steps * mb.envs;
+        let mf = m as f32;
         let mut losses = Losses::default();
-        let mut logp = vec![0.0f32; a];
-        // `exp(logp)`, computed once for the entropy and its gradient.
-        let mut probs = vec![0.0f32; a];
+        self.exps(kern, cache, mb, cfg);
         cache.order.clear();
         cache.order.extend(
             (0..mb.steps)
@@ -1556,13 +1652,13 @@ impl NativeNet {
                 .flat_map(|t| (0..mb.envs).map(move |b| t * mb.envs + b)),
         );
         let (vw, vb) = self.off.value;
+        debug_assert_eq!(cache.order.len(), m);
         for &s in &cache.order {
-            let lg = &cache.logits[s * a..(s + 1) * a];
-            let dlogits = &mut cache.d_logits[s * a..(s + 1) * a];
+            let (sa, so) = (s * a..(s + 1) * a, s * ao..(s + 1) * ao);
             policy_terms(
-                lg,
-                dlogits,
-                (&mut logp, &mut probs),
+                (&cache.logp[sa.clone()], &cache.probs[sa.clone()]),
+                cache.ratio[s],
+                &mut cache.d_logits[sa],
                 mb,
                 s,
                 cfg,
@@ -1571,8 +1667,9 @@ impl NativeNet {
             );
             let dv = value_term(cache.value[s], mb, s, cfg, weights, &mut losses);
             self.aux_terms(
-                &cache.aux[s * ao..(s + 1) * ao],
-                &mut cache.d_aux[s * ao..(s + 1) * ao],
+                &cache.aux[so.clone()],
+                (&cache.aux_q[so.clone()], &cache.aux_eq[so.clone()]),
+                &mut cache.d_aux[so],
                 &mb.aux_targets[s * self.off.aux.len()..(s + 1) * self.off.aux.len()],
                 mf,
                 cfg,
@@ -1590,12 +1687,57 @@ impl NativeNet {
         losses
     }
 
-    /// One sample's aux losses (§B.4) and the gradients of its head outputs `out`.
+    /// Every exp of the loss terms, over all `m` samples at once (each value by the operations
+    /// the loss took sample by sample): the policy's log-softmax, its exp and the ratio
+    /// `exp(log π − log π_old)`, and with the double softmax loss the categorical aux heads'
+    /// log-softmax of their probabilities and its exp.
+    #[inline(always)]
+    fn exps<K: Kernels>(&self, kern: K, cache: &mut Cache, mb: &Minibatch, cfg: &LossConfig) {
+        let (a, ao) = (self.spec.actions, self.aux_outputs);
+        let m = mb.steps * mb.envs;
+        log_softmax_rows(kern, &cache.logits[..m * a], a, &mut cache.logp[..m * a]);
+        cache.probs[..m * a].copy_from_slice(&cache.logp[..m * a]);
+        kern.exp_all(&mut cache.probs[..m * a]);
+        for (s, r) in cache.ratio[..m].iter_mut().enumerate() {
+            *r = cache.logp[s * a + usize::from(mb.actions[s])] - mb.old_log_probs[s];
+        }
+        kern.exp_all(&mut cache.ratio[..m]);
+        if cfg.categorical != CategoricalLoss::DoubleSoftmax {
+            return;
+        }
+        let mut at = 0;
+        for &(_, _, outs, kind) in &self.off.aux {
+            if let HeadKind::Categorical(_) = kind {
+                let head = &mut cache.head[..m * outs];
+                for (h, row) in head.chunks_exact_mut(outs).zip(cache.aux.chunks_exact(ao)) {
+                    h.copy_from_slice(&row[at..at + outs]);
+                }
+                let q = &mut cache.head_ls[..m * outs];
+                log_softmax_rows(kern, head, outs, q);
+                head.copy_from_slice(q);
+                kern.exp_all(head);
+                for ((qr, er), (q, e)) in cache
+                    .aux_q
+                    .chunks_exact_mut(ao)
+                    .zip(cache.aux_eq.chunks_exact_mut(ao))
+                    .zip(q.chunks_exact(outs).zip(head.chunks_exact(outs)))
+                {
+                    qr[at..at + outs].copy_from_slice(q);
+                    er[at..at + outs].copy_from_slice(e);
+                }
+            }
+            at += outs;
+        }
+    }
+
+    /// One sample's aux losses (§B.4) and the gradients of its head outputs `out`; `(q, eq)` are
+    /// its rows of `cache.aux_q` and `cache.aux_eq` (read by the double softmax loss).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn aux_terms(
         &self,
         out: &[f32],
+        (aux_q, aux_eq): (&[f32], &[f32]),
         daux: &mut [f32],
         targets: &[f32],
         mf: f32,
@@ -1619,13 +1761,11 @@ impl NativeNet {
                     let label = y as usize;
                     match cfg.categorical {
                         CategoricalLoss::DoubleSoftmax => {
-                            let mut q = [0.0f32; 16];
-                            log_softmax(probs, &mut q[..outs]);
-                            losses.aux -= q[label] / mf;
+                            losses.aux -= aux_q[at + label] / mf;
                             let mut dp = [0.0f32; 16];
-                            for c in 0..outs {
+                            for (c, d) in dp[..outs].iter_mut().enumerate() {
                                 let onehot = if c == label { 1.0 } else { 0.0 };
-                                dp[c] = (q[c].exp() - onehot) / mf * weights.aux;
+                                *d = (aux_eq[at + c] - onehot) / mf * weights.aux;
                             }
                             let inner: f32 = (0..outs).map(|c| probs[c] * dp[c]).sum();
                             for c in 0..outs {
@@ -1795,26 +1935,23 @@ impl NativeNet {
 }
 
 /// One sample's clipped policy loss, approximate KL, clip fraction and entropy (§D), and the
-/// gradient of its logits `lg` into `dlogits`; `scratch` holds its log-probabilities and
-/// probabilities (`exp(logp)`, computed once for the entropy and its gradient).
+/// gradient of its logits into `dlogits`, from its log-probabilities, probabilities (`exp(logp)`,
+/// once for the entropy and its gradient) and `ratio` (from [`NativeNet::exps`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn policy_terms(
-    lg: &[f32],
+    (logp, probs): (&[f32], &[f32]),
+    ratio: f32,
     dlogits: &mut [f32],
-    scratch: (&mut [f32], &mut [f32]),
     mb: &Minibatch,
     s: usize,
     cfg: &LossConfig,
     weights: &LossWeights,
     losses: &mut Losses,
 ) {
-    let (logp, probs) = scratch;
     let mf = (mb.steps * mb.envs) as f32;
-    log_softmax(lg, logp);
     let act = usize::from(mb.actions[s]);
     let adv = mb.advantages[s];
-    let ratio = (logp[act] - mb.old_log_probs[s]).exp();
     let surr1 = ratio * adv;
     let surr2 = ratio.clamp(1.0 - cfg.clip, 1.0 + cfg.clip) * adv;
     losses.policy -= surr1.min(surr2) / mf;
@@ -1822,9 +1959,6 @@ fn policy_terms(
     losses.approx_kl += ((ratio - 1.0) - (logp[act] - mb.old_log_probs[s])) / mf;
     if (ratio - 1.0).abs() > cfg.clip {
         losses.clip_fraction += 1.0 / mf;
-    }
-    for (e, l) in probs.iter_mut().zip(logp.iter()) {
-        *e = l.exp();
     }
     let entropy: f32 = -probs
         .iter()
@@ -1837,7 +1971,7 @@ fn policy_terms(
     } else {
         0.0
     };
-    for k in 0..lg.len() {
+    for k in 0..logp.len() {
         let pk = probs[k];
         let onehot = if k == act { 1.0 } else { 0.0 };
         dlogits[k] = g_logp * (onehot - pk) + weights.entropy / mf * pk * (logp[k] + entropy);
@@ -2260,10 +2394,51 @@ mod tests {
         }
     }
 
+    /// The AVX2 `exp_all` against the scalar `expf::exp`, bit for bit: every 1,009th f32 bit
+    /// pattern (both signs, every exponent), so that groups of four mix the general path with
+    /// infinities, NaNs and `|x| ≥ 88`, plus lengths that leave a tail of 1–3.
+    #[test]
+    fn avx2_exp_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut v: Vec<f32> = (0..1u64 << 32)
+            .step_by(1009)
+            .map(|b| f32::from_bits(b as u32))
+            .collect();
+        v.extend([
+            88.0,
+            -88.0,
+            88.722_83,
+            -103.972_08,
+            0.0,
+            -0.0,
+            1e-45,
+            -1e-45,
+        ]);
+        let general = v.iter().filter(|x| x.abs() < 88.0).count();
+        assert!(
+            general > v.len() / 3 && general < v.len(),
+            "{general} of {}",
+            v.len()
+        );
+        for tail in [0, 1, 2, 3] {
+            let len = v.len() - v.len() % 4 - 4 + tail;
+            let mut scalar = v[..len].to_vec();
+            let mut vector = scalar.clone();
+            Scalar.exp_all(&mut scalar);
+            kern.exp_all(&mut vector);
+            for (k, (a, b)) in scalar.iter().zip(&vector).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "exp({:e}), element {k}", v[k]);
+            }
+        }
+    }
+
     #[test]
     fn log_softmax_normalises() {
         let mut out = [0.0; 4];
-        log_softmax(&[1.0, 2.0, 3.0, 1000.0], &mut out);
+        log_softmax_rows(Scalar, &[1.0, 2.0, 3.0, 1000.0], 4, &mut out);
         let total: f32 = out.iter().map(|l| l.exp()).sum();
         assert!((total - 1.0).abs() < 1e-6);
         assert!(out[3].abs() < 1e-6);

@@ -5,6 +5,7 @@
 //! optimiser; [`Trainer::train_update`] is one update `j`: collect `T` steps from every env,
 //! bootstrap returns, then `epochs × minibatches` clipped-PPO steps over whole env sequences.
 
+use super::expf;
 use super::loss::{LossConfig, LossWeights, Losses, Minibatch};
 use super::model::ModelSpec;
 use super::normalize::VecNormalize;
@@ -804,7 +805,7 @@ impl Trainer {
 /// `log softmax(logits)[k]`.
 fn log_prob(logits: &[f32], k: usize) -> f32 {
     let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let sum: f32 = logits.iter().map(|l| (l - max).exp()).sum();
+    let sum: f32 = logits.iter().map(|l| expf::exp(l - max)).sum();
     logits[k] - max - sum.ln()
 }
 
@@ -814,7 +815,7 @@ pub(crate) fn sample(logits: &[f32], rng: &mut FastRng) -> (usize, f32) {
     let mut probs = [0.0f32; 8];
     let mut sum = 0.0f32;
     for (p, l) in probs.iter_mut().zip(logits) {
-        *p = (l - max).exp();
+        *p = expf::exp(l - max);
         sum += *p;
     }
     let u = rng.next_f64() as f32 * sum;
