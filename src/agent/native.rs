@@ -1730,8 +1730,8 @@ impl NativeNet {
         }
     }
 
-    /// One sample's aux losses (§B.4) and the gradients of its head outputs `out`; `(q, eq)` are
-    /// its rows of `cache.aux_q` and `cache.aux_eq` (read by the double softmax loss).
+    /// One sample's aux losses (§B.4) and the gradients of its head outputs `out`, given its rows
+    /// of `cache.aux_q` and `cache.aux_eq` (read by the double softmax loss).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn aux_terms(
