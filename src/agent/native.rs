@@ -269,10 +269,12 @@ trait Kernels: Copy {
     fn tanh_all(self, v: &mut [f32]);
     /// [`expf::exp`] of every element, in place.
     fn exp_all(self, v: &mut [f32]);
-    /// See [`gru_gates`] (all elements).
+    /// [`gru_gates`] (all elements) of every sample of one time step: rows of `3w` in `gi` and
+    /// `gh`, of `w` in the rest.
     #[allow(clippy::too_many_arguments)]
     fn gru_gates(
         self,
+        w: usize,
         gi: &[f32],
         gh: &[f32],
         hp: &[f32],
@@ -336,6 +338,7 @@ impl Kernels for Scalar {
     #[inline(always)]
     fn gru_gates(
         self,
+        w: usize,
         gi: &[f32],
         gh: &[f32],
         hp: &[f32],
@@ -345,7 +348,20 @@ impl Kernels for Scalar {
         gh_n: &mut [f32],
         h: &mut [f32],
     ) {
-        gru_gates(0, gi, gh, hp, r, z, n, gh_n, h);
+        for s in 0..hp.len() / w {
+            let (g3, g1) = (s * 3 * w..(s + 1) * 3 * w, s * w..(s + 1) * w);
+            gru_gates(
+                0,
+                &gi[g3.clone()],
+                &gh[g3],
+                &hp[g1.clone()],
+                &mut r[g1.clone()],
+                &mut z[g1.clone()],
+                &mut n[g1.clone()],
+                &mut gh_n[g1.clone()],
+                &mut h[g1],
+            );
+        }
     }
 
     #[inline(always)]
@@ -370,14 +386,15 @@ mod avx2 {
     use super::{GruStep, Kernels, Rows};
     use std::arch::x86_64::{
         __m128, __m256, _mm256_add_epi64, _mm256_add_pd, _mm256_add_ps, _mm256_and_si256,
-        _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castpd_si256, _mm256_castsi256_pd,
-        _mm256_cmp_ps, _mm256_cmpgt_epi32, _mm256_cvtpd_ps, _mm256_cvtps_pd, _mm256_div_ps,
-        _mm256_i64gather_epi64, _mm256_loadu_ps, _mm256_maskload_ps, _mm256_maskstore_ps,
-        _mm256_max_ps, _mm256_min_ps, _mm256_mul_pd, _mm256_mul_ps, _mm256_set1_epi32,
-        _mm256_set1_epi64x, _mm256_set1_pd, _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_ps,
-        _mm256_slli_epi64, _mm256_storeu_ps, _mm256_sub_pd, _mm256_sub_ps, _mm_and_si128,
-        _mm_castps_si128, _mm_cmpgt_epi32, _mm_loadu_ps, _mm_movemask_epi8, _mm_set1_epi32,
-        _mm_srli_epi32, _mm_storeu_ps, _CMP_LT_OQ, _CMP_NEQ_UQ,
+        _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castpd_si256, _mm256_castps256_ps128,
+        _mm256_castsi256_pd, _mm256_cmp_ps, _mm256_cmpgt_epi32, _mm256_cvtpd_ps, _mm256_cvtps_pd,
+        _mm256_div_ps, _mm256_extractf128_ps, _mm256_i64gather_epi64, _mm256_loadu_ps,
+        _mm256_maskload_ps, _mm256_max_ps, _mm256_min_ps, _mm256_mul_pd, _mm256_mul_ps,
+        _mm256_set1_epi32, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_set1_ps, _mm256_setr_epi32,
+        _mm256_setzero_ps, _mm256_slli_epi64, _mm256_storeu_ps, _mm256_sub_pd, _mm256_sub_ps,
+        _mm_and_si128, _mm_castps_si128, _mm_cmpgt_epi32, _mm_loadu_ps, _mm_movehl_ps,
+        _mm_movemask_epi8, _mm_set1_epi32, _mm_srli_epi32, _mm_store_ss, _mm_storel_epi64,
+        _mm_storeu_ps, _CMP_LT_OQ, _CMP_NEQ_UQ,
     };
 
     /// Most output registers a kernel holds at once (plus a broadcast and a load: 8 of 16 ymm).
@@ -438,6 +455,7 @@ mod avx2 {
         #[inline(always)]
         fn gru_gates(
             self,
+            w: usize,
             gi: &[f32],
             gh: &[f32],
             hp: &[f32],
@@ -448,7 +466,7 @@ mod avx2 {
             h: &mut [f32],
         ) {
             // SAFETY: as above.
-            unsafe { gru_gates(gi, gh, hp, r, z, n, gh_n, h) }
+            unsafe { gru_gates(w, gi, gh, hp, r, z, n, gh_n, h) }
         }
 
         #[inline(always)]
@@ -539,11 +557,28 @@ mod avx2 {
             }
         }
         for (g, a) in acc.iter().enumerate() {
-            _mm256_maskstore_ps(
-                out[(k + g) * m + o..(k + g + 1) * m].as_mut_ptr(),
-                lanes,
-                *a,
-            );
+            store_first(&mut out[(k + g) * m + o..(k + g + 1) * m], *a);
+        }
+    }
+
+    /// The first `dst.len() < 8` lanes of `v` into `dst`, four, two and one at a time: AMD CPUs
+    /// run a masked store as microcode (≈ 4 % of `affine_rows`'s time at width 16).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store_first(dst: &mut [f32], v: __m256) {
+        assert!(dst.len() < 8);
+        let (mut at, mut part) = (0, _mm256_castps256_ps128(v));
+        if dst.len() >= 4 {
+            _mm_storeu_ps(dst.as_mut_ptr(), part);
+            (at, part) = (4, _mm256_extractf128_ps::<1>(v));
+        }
+        // SAFETY (both): `at + 2 ≤ len`, `at + 1 ≤ len` by the tests.
+        if dst.len() - at >= 2 {
+            _mm_storel_epi64(dst.as_mut_ptr().add(at).cast(), _mm_castps_si128(part));
+            (at, part) = (at + 2, _mm_movehl_ps(part, part));
+        }
+        if dst.len() > at {
+            _mm_store_ss(dst.as_mut_ptr().add(at), part);
         }
     }
 
@@ -968,47 +1003,76 @@ mod avx2 {
         }
     }
 
-    /// `x2 · acc + k`, one Horner step of [`tanh8`] (a multiply, then an add: no FMA).
+    /// `x2 · acc + k` for each of `K` registers, one Horner step of [`tanh8k`] (a multiply, then
+    /// an add: no FMA).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn horner(x2: __m256, acc: __m256, k: f32) -> __m256 {
-        _mm256_add_ps(_mm256_mul_ps(x2, acc), _mm256_set1_ps(k))
+    unsafe fn horner<const K: usize>(x2: &[__m256; K], acc: [__m256; K], k: f32) -> [__m256; K] {
+        let mut out = acc;
+        for (o, (x2, a)) in out.iter_mut().zip(x2.iter().zip(&acc)) {
+            *o = _mm256_add_ps(_mm256_mul_ps(*x2, *a), _mm256_set1_ps(k));
+        }
+        out
     }
 
-    /// [`super::tanh`] of eight lanes: the same operations in the same order. The clamp is
-    /// `max(lo, x)` then `min(hi, ·)`, which (like `f32::clamp`) passes a NaN through.
+    /// [`super::tanh`] of eight lanes in each of `K` registers: the same operations in the same
+    /// order. The registers' steps are interleaved, so that `K` independent dependency chains
+    /// (≈ 70 cycles each) are in flight at once. The clamp is `max(lo, x)` then `min(hi, ·)`,
+    /// which (like `f32::clamp`) passes a NaN through.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn tanh8k<const K: usize>(v: [__m256; K]) -> [__m256; K] {
+        let mut x = v;
+        let mut x2 = v;
+        for ((x, x2), v) in x.iter_mut().zip(x2.iter_mut()).zip(&v) {
+            *x = _mm256_min_ps(
+                _mm256_set1_ps(7.905_311),
+                _mm256_max_ps(_mm256_set1_ps(-7.905_311), *v),
+            );
+            *x2 = _mm256_mul_ps(*x, *x);
+        }
+        let mut p = horner(&x2, [_mm256_set1_ps(-2.760_768_5e-16); K], 2.000_188e-13);
+        p = horner(&x2, p, -8.604_672e-11);
+        p = horner(&x2, p, 5.122_297e-8);
+        p = horner(&x2, p, 1.485_722_4e-5);
+        p = horner(&x2, p, 6.372_619_3e-4);
+        p = horner(&x2, p, 4.893_524_6e-3);
+        let mut q = horner(&x2, [_mm256_set1_ps(1.198_258_4e-6); K], 1.185_347_1e-4);
+        q = horner(&x2, q, 2.268_434_6e-3);
+        q = horner(&x2, q, 4.893_525e-3);
+        let mut out = v;
+        for (k, o) in out.iter_mut().enumerate() {
+            let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), v[k]);
+            let small = _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(4e-4));
+            // A small lane's `x` is its `v`, bit for bit (the clamp leaves it as it is). Blending
+            // in `v` itself let LLVM turn `tanh_all`'s blend and store into a masked store of the
+            // quotients, which AMD CPUs run as microcode: a quarter of `tanh_all`'s time.
+            *o = _mm256_blendv_ps(_mm256_div_ps(_mm256_mul_ps(p[k], x[k]), q[k]), x[k], small);
+        }
+        out
+    }
+
+    /// [`tanh8k`] of one register.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn tanh8(v: __m256) -> __m256 {
-        let x = _mm256_min_ps(
-            _mm256_set1_ps(7.905_311),
-            _mm256_max_ps(_mm256_set1_ps(-7.905_311), v),
-        );
-        let x2 = _mm256_mul_ps(x, x);
-        let mut p = horner(x2, _mm256_set1_ps(-2.760_768_5e-16), 2.000_188e-13);
-        p = horner(x2, p, -8.604_672e-11);
-        p = horner(x2, p, 5.122_297e-8);
-        p = horner(x2, p, 1.485_722_4e-5);
-        p = horner(x2, p, 6.372_619_3e-4);
-        p = horner(x2, p, 4.893_524_6e-3);
-        p = _mm256_mul_ps(p, x);
-        let mut q = horner(x2, _mm256_set1_ps(1.198_258_4e-6), 1.185_347_1e-4);
-        q = horner(x2, q, 2.268_434_6e-3);
-        q = horner(x2, q, 4.893_525e-3);
-        let abs = _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
-        let small = _mm256_cmp_ps::<_CMP_LT_OQ>(abs, _mm256_set1_ps(4e-4));
-        // A small lane's `x` is its `v`, bit for bit (the clamp leaves it as it is). Blending in
-        // `v` itself let LLVM turn `tanh_all`'s blend and store into a masked store of the
-        // quotients, which AMD CPUs run as microcode: a quarter of `tanh_all`'s time.
-        _mm256_blendv_ps(_mm256_div_ps(p, q), x, small)
+        tanh8k([v])[0]
     }
 
-    /// [`super::sigmoid`] of eight lanes.
+    /// [`super::sigmoid`] of eight lanes in each of `K` registers, interleaved as in [`tanh8k`].
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn sigmoid8(x: __m256) -> __m256 {
+    unsafe fn sigmoid8k<const K: usize>(x: [__m256; K]) -> [__m256; K] {
         let half = _mm256_set1_ps(0.5);
-        _mm256_add_ps(half, _mm256_mul_ps(half, tanh8(_mm256_mul_ps(half, x))))
+        let mut t = x;
+        for t in t.iter_mut() {
+            *t = _mm256_mul_ps(half, *t);
+        }
+        let mut out = tanh8k(t);
+        for o in out.iter_mut() {
+            *o = _mm256_add_ps(half, _mm256_mul_ps(half, *o));
+        }
+        out
     }
 
     /// Eight values of `v` from `j` (bounds checked).
@@ -1081,10 +1145,14 @@ mod avx2 {
         ))
     }
 
-    /// [`super::gru_gates`]: eight elements at a time, the rest by the scalar code.
+    /// [`super::gru_gates`] of every sample of one time step (rows of `3w` in `gi`, `gh`, of `w`
+    /// in the rest): eight elements at a time, two such groups interleaved ([`gate_groups`]; the
+    /// gates of one group are two dependent chains of `tanh8`, ≈ 140 cycles of latency for ≈ 60 of
+    /// work), the elements past the last multiple of 8 of each sample by the scalar code.
     #[target_feature(enable = "avx2")]
     #[allow(clippy::too_many_arguments)]
     unsafe fn gru_gates(
+        w: usize,
         gi: &[f32],
         gh: &[f32],
         hp: &[f32],
@@ -1094,25 +1162,81 @@ mod avx2 {
         gh_n: &mut [f32],
         h: &mut [f32],
     ) {
-        let w = hp.len();
-        let full = w - w % 8;
+        let samples = hp.len() / w;
+        let per = w / 8;
+        let groups = samples * per;
+        // Group `u`'s first element in a `3w` row and in a `w` row.
+        let at = |u: usize| {
+            let (s, j) = (u / per, (u % per) * 8);
+            (s * 3 * w + j, s * w + j)
+        };
+        let mut u = 0;
+        while u + 2 <= groups {
+            let outs = [&mut *r, &mut *z, &mut *n, &mut *gh_n, &mut *h];
+            gate_groups(w, gi, gh, hp, outs, [at(u), at(u + 1)]);
+            u += 2;
+        }
+        if u < groups {
+            let outs = [&mut *r, &mut *z, &mut *n, &mut *gh_n, &mut *h];
+            gate_groups(w, gi, gh, hp, outs, [at(u)]);
+        }
+        if w % 8 != 0 {
+            for s in 0..samples {
+                let (g3, g1) = (s * 3 * w..(s + 1) * 3 * w, s * w..(s + 1) * w);
+                super::gru_gates(
+                    per * 8,
+                    &gi[g3.clone()],
+                    &gh[g3],
+                    &hp[g1.clone()],
+                    &mut r[g1.clone()],
+                    &mut z[g1.clone()],
+                    &mut n[g1.clone()],
+                    &mut gh_n[g1.clone()],
+                    &mut h[g1],
+                );
+            }
+        }
+    }
+
+    /// `K` groups of eight elements of [`gru_gates`], group `k` at `at[k]` (its offset in the
+    /// `3w` rows, in the `w` rows), each gate's chains of the `K` groups interleaved; the outputs
+    /// in the order r, z, n, gh_n, h.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn gate_groups<const K: usize>(
+        w: usize,
+        gi: &[f32],
+        gh: &[f32],
+        hp: &[f32],
+        [r, z, n, gh_n, h]: [&mut [f32]; 5],
+        at: [(usize, usize); K],
+    ) {
+        let zero = _mm256_setzero_ps();
+        let (mut rp, mut zp, mut ghn) = ([zero; K], [zero; K], [zero; K]);
+        for (k, &(g, _)) in at.iter().enumerate() {
+            rp[k] = _mm256_add_ps(load8(gi, g), load8(gh, g));
+            zp[k] = _mm256_add_ps(load8(gi, w + g), load8(gh, w + g));
+            ghn[k] = load8(gh, 2 * w + g);
+        }
+        let rv = sigmoid8k(rp);
+        let zv = sigmoid8k(zp);
+        let mut np = [zero; K];
+        for (k, &(g, _)) in at.iter().enumerate() {
+            np[k] = _mm256_add_ps(load8(gi, 2 * w + g), _mm256_mul_ps(rv[k], ghn[k]));
+        }
+        let nv = tanh8k(np);
         let one = _mm256_set1_ps(1.0);
-        for j in (0..full).step_by(8) {
-            let rv = sigmoid8(_mm256_add_ps(load8(gi, j), load8(gh, j)));
-            let zv = sigmoid8(_mm256_add_ps(load8(gi, w + j), load8(gh, w + j)));
-            let ghn = load8(gh, 2 * w + j);
-            let nv = tanh8(_mm256_add_ps(load8(gi, 2 * w + j), _mm256_mul_ps(rv, ghn)));
+        for (k, &(_, j)) in at.iter().enumerate() {
             let hv = _mm256_add_ps(
-                _mm256_mul_ps(_mm256_sub_ps(one, zv), nv),
-                _mm256_mul_ps(zv, load8(hp, j)),
+                _mm256_mul_ps(_mm256_sub_ps(one, zv[k]), nv[k]),
+                _mm256_mul_ps(zv[k], load8(hp, j)),
             );
-            store8(r, j, rv);
-            store8(z, j, zv);
-            store8(gh_n, j, ghn);
-            store8(n, j, nv);
+            store8(r, j, rv[k]);
+            store8(z, j, zv[k]);
+            store8(gh_n, j, ghn[k]);
+            store8(n, j, nv[k]);
             store8(h, j, hv);
         }
-        super::gru_gates(full, gi, gh, hp, r, z, n, gh_n, h);
     }
 
     /// [`super::gru_gates_backward`]: eight elements at a time, the rest by the scalar code.
@@ -1296,8 +1420,10 @@ pub struct NativeNet {
     off: Offsets,
     aux_outputs: usize,
     cache: Cache,
-    /// The transposed weights of the last call (see [`NativeNet::transpose_into`]).
+    /// The transposed weights of the last call (see [`NativeNet::transpose_into`]) and the
+    /// parameters they were made from: a rollout's `act` calls share one set.
     pt: Vec<f32>,
+    pt_of: Vec<f32>,
     /// The activations of the last `act` call.
     act_cache: Cache,
 }
@@ -1314,6 +1440,7 @@ impl NativeNet {
             aux_outputs,
             cache: Cache::default(),
             pt: Vec::new(),
+            pt_of: Vec::new(),
             act_cache: Cache::default(),
         }
     }
@@ -1383,19 +1510,18 @@ impl NativeNet {
                 &cache.h_prev[s0 * w..(s0 + envs) * w],
                 &mut cache.gh[..envs * 3 * w],
             );
-            for s in s0..s0 + envs {
-                let (sl, gl) = (s * w..(s + 1) * w, (s - s0) * 3 * w..(s - s0 + 1) * 3 * w);
-                kern.gru_gates(
-                    &cache.gi[s * 3 * w..(s + 1) * 3 * w],
-                    &cache.gh[gl],
-                    &cache.h_prev[sl.clone()],
-                    &mut cache.r[sl.clone()],
-                    &mut cache.z[sl.clone()],
-                    &mut cache.n[sl.clone()],
-                    &mut cache.gh_n[sl.clone()],
-                    &mut cache.h[sl],
-                );
-            }
+            let sl = s0 * w..(s0 + envs) * w;
+            kern.gru_gates(
+                w,
+                &cache.gi[s0 * 3 * w..(s0 + envs) * 3 * w],
+                &cache.gh[..envs * 3 * w],
+                &cache.h_prev[sl.clone()],
+                &mut cache.r[sl.clone()],
+                &mut cache.z[sl.clone()],
+                &mut cache.n[sl.clone()],
+                &mut cache.gh_n[sl.clone()],
+                &mut cache.h[sl],
+            );
         }
         let rows = 0..m * w;
         let layer = |(w_off, b_off): (usize, usize), x: &[f32], out: &mut [f32]| {
@@ -1440,17 +1566,28 @@ impl NativeNet {
 
     /// Every weight matrix of `p` transposed (biases as they are) into `t`: the forward pass's
     /// layout. `t` is kept between calls: at width 64 a fresh vector is a new mapping whose pages
-    /// fault in on every call.
-    fn transpose_into(&self, p: &[f32], t: &mut Vec<f32>) {
+    /// fault in on every call. Nothing is done when `p` has the bits of the last call's (`of`).
+    fn transpose_into(&self, p: &[f32], t: &mut Vec<f32>, of: &mut Vec<f32>) {
+        // Without short-circuits, so that it vectorises.
+        let same = p.len() == of.len()
+            && p.iter()
+                .zip(of.iter())
+                .fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()));
+        if same && t.len() == p.len() {
+            return;
+        }
+        of.clear();
+        of.extend_from_slice(p);
         t.clear();
         t.extend_from_slice(p);
         for e in &self.layout.entries {
             if let [rows, cols] = e.shape[..] {
                 let src = &p[e.offset..e.offset + e.len];
                 let dst = &mut t[e.offset..e.offset + e.len];
-                for r in 0..rows {
-                    for c in 0..cols {
-                        dst[c * rows + r] = src[r * cols + c];
+                // In the order of `dst`: its stores in sequence, the loads strided.
+                for (c, col) in dst.chunks_exact_mut(rows).enumerate() {
+                    for (r, d) in col.iter_mut().enumerate() {
+                        *d = src[r * cols + c];
                     }
                 }
             }
@@ -1536,8 +1673,11 @@ impl NativeNet {
     ) {
         let (w, a) = (self.spec.width, self.spec.actions);
         let envs = values.len();
-        let mut pt = std::mem::take(&mut self.pt);
-        self.transpose_into(p, &mut pt);
+        let (mut pt, mut pt_of) = (
+            std::mem::take(&mut self.pt),
+            std::mem::take(&mut self.pt_of),
+        );
+        self.transpose_into(p, &mut pt, &mut pt_of);
         let mut cache = std::mem::take(&mut self.act_cache);
         cache.resize(envs, envs, &self.spec, 0);
         self.forward_rows(kern, &pt, p, obs, &mut cache, (1, envs), h, None, false);
@@ -1548,7 +1688,7 @@ impl NativeNet {
             out[..envs * w].copy_from_slice(&cache.a0);
         }
         self.act_cache = cache;
-        self.pt = pt;
+        (self.pt, self.pt_of) = (pt, pt_of);
     }
 
     /// Forward over a recurrent minibatch, then the loss and its gradient (accumulated into `grad`,
@@ -1602,8 +1742,11 @@ impl NativeNet {
         let mut cache = std::mem::take(&mut self.cache);
         cache.resize(m, mb.envs, &self.spec, self.aux_outputs);
         // Forward through time (on transposed weights, see `affine_t`).
-        let mut pt = std::mem::take(&mut self.pt);
-        self.transpose_into(p, &mut pt);
+        let (mut pt, mut pt_of) = (
+            std::mem::take(&mut self.pt),
+            std::mem::take(&mut self.pt_of),
+        );
+        self.transpose_into(p, &mut pt, &mut pt_of);
         self.forward_rows(
             kern,
             &pt,
@@ -1620,7 +1763,7 @@ impl NativeNet {
         self.gru_backward(kern, &mut cache, p, mb);
         self.weight_grads(kern, &cache, mb.obs, grad);
         self.cache = cache;
-        self.pt = pt;
+        (self.pt, self.pt_of) = (pt, pt_of);
         losses
     }
 
@@ -2356,6 +2499,38 @@ mod tests {
                     kern.backward_dx(&w, dy_rows, &mut dx);
                     let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&dx_s), bits(&dx), "dx, {out} × {n}, {samples} samples");
+                }
+            }
+        }
+    }
+
+    /// The AVX2 `affine_rows` against the scalar one for every output count up to 19 (tails of
+    /// 1–7 after 0, 1 or 2 full registers, stored four, two and one lanes at a time) and sample
+    /// counts up to 6: a tail store that spilled past its row would overwrite the next row's
+    /// first outputs, written before it.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx2_affine_rows_is_bit_identical_to_scalar() {
+        let Some(kern) = avx2::Avx2::detect() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut rng = crate::maze::rng::FastRng::new(11);
+        for m in 1..=19 {
+            for n in [1, 5, 16] {
+                for samples in 1..=6 {
+                    let wt: Vec<f32> = (0..n * m).map(|_| uniform(&mut rng, 1.0)).collect();
+                    let b: Vec<f32> = (0..m).map(|_| uniform(&mut rng, 1.0)).collect();
+                    let x: Vec<f32> = (0..samples * n).map(|_| uniform(&mut rng, 2.0)).collect();
+                    let (mut want, mut got) = (vec![0.0; samples * m], vec![f32::NAN; samples * m]);
+                    Scalar.affine_rows(&wt, &b, &x, &mut want);
+                    kern.affine_rows(&wt, &b, &x, &mut got);
+                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        bits(&want),
+                        bits(&got),
+                        "{m} outputs, {n} inputs, {samples} samples"
+                    );
                 }
             }
         }

@@ -56,19 +56,58 @@ impl Adam {
             self.beta2 as f32,
             (1.0 - self.beta2) as f32,
         );
-        let eps = self.eps;
-        for (((p, g), m), v) in params
-            .iter_mut()
-            .zip(grad)
-            .zip(self.m.iter_mut())
-            .zip(self.v.iter_mut())
-        {
-            *m += w1 * (g - *m);
-            *v = *v * b2 + w2 * g * g;
-            let denom = v.sqrt() / bc2_sqrt + eps;
-            *p -= step_size * *m / denom;
+        let k = Coefficients {
+            w1,
+            b2,
+            w2,
+            bc2_sqrt,
+            step_size,
+            eps: self.eps,
+        };
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx2") {
+            // SAFETY: the running CPU has AVX2.
+            return unsafe { step_avx2(k, params, grad, &mut self.m, &mut self.v) };
         }
+        step(k, params, grad, &mut self.m, &mut self.v);
     }
+}
+
+/// The f32 scalars of one Adam step.
+#[derive(Debug, Clone, Copy)]
+struct Coefficients {
+    w1: f32,
+    b2: f32,
+    w2: f32,
+    bc2_sqrt: f32,
+    step_size: f32,
+    eps: f32,
+}
+
+/// One Adam step over every parameter: element-wise, so the compiler's vectors give the same bits
+/// as one element at a time (IEEE `sqrt` and division, no FMA).
+#[inline(always)]
+fn step(k: Coefficients, params: &mut [f32], grad: &[f32], m: &mut [f32], v: &mut [f32]) {
+    for (((p, g), m), v) in params.iter_mut().zip(grad).zip(m).zip(v) {
+        *m += k.w1 * (g - *m);
+        *v = *v * k.b2 + k.w2 * g * g;
+        let denom = v.sqrt() / k.bc2_sqrt + k.eps;
+        *p -= k.step_size * *m / denom;
+    }
+}
+
+/// [`step`] in eight-lane vectors: its square roots and divisions are most of an Adam step's time,
+/// and AVX2 halves their count against the baseline's four lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn step_avx2(
+    k: Coefficients,
+    params: &mut [f32],
+    grad: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+) {
+    step(k, params, grad, m, v)
 }
 
 /// Scales `grad` so that its global L2 norm is at most `max_norm` (PyTorch's `clip_grad_norm_`,
@@ -101,6 +140,49 @@ mod tests {
         for (v, want) in p.iter().zip([0.9, 1.1, 0.9]) {
             assert!((v - want).abs() < 1e-5, "{v}");
         }
+    }
+
+    /// Many steps of varied gradients (tiny, huge, zero, the tail past the last eight): the
+    /// eight-lane step must give the scalar step's bits for every parameter and moment.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_step_is_bit_identical_to_scalar() {
+        if !is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut rng = crate::maze::rng::FastRng::new(7);
+        let mut draw =
+            |scale: f32| ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * scale;
+        let n = 1003;
+        let k = Coefficients {
+            w1: 0.1,
+            b2: 0.999,
+            w2: 0.001,
+            bc2_sqrt: 0.031_622_78,
+            step_size: 0.007,
+            eps: 1e-5,
+        };
+        let mut a: Vec<f32> = (0..n).map(|_| draw(2.0)).collect();
+        let (mut am, mut av) = (vec![0.0; n], vec![0.0; n]);
+        let (mut b, mut bm, mut bv) = (a.clone(), am.clone(), av.clone());
+        for round in 0..20 {
+            let scale = [1e-30, 1e-6, 1.0, 1e4, 1e30][round % 5];
+            let g: Vec<f32> = (0..n)
+                .map(|i| if i % 97 == 0 { 0.0 } else { draw(scale) })
+                .collect();
+            step(k, &mut a, &g, &mut am, &mut av);
+            // SAFETY: checked above.
+            unsafe { step_avx2(k, &mut b, &g, &mut bm, &mut bv) };
+        }
+        for (x, y) in [(&a, &b), (&am, &bm), (&av, &bv)] {
+            let differ = x
+                .iter()
+                .zip(y.iter())
+                .filter(|(p, q)| p.to_bits() != q.to_bits())
+                .count();
+            assert_eq!(differ, 0);
+        }
+        assert!(a.iter().all(|p| p.is_finite()));
     }
 
     #[test]
