@@ -1568,11 +1568,14 @@ impl NativeNet {
     /// layout. `t` is kept between calls: at width 64 a fresh vector is a new mapping whose pages
     /// fault in on every call. Nothing is done when `p` has the bits of the last call's (`of`).
     fn transpose_into(&self, p: &[f32], t: &mut Vec<f32>, of: &mut Vec<f32>) {
-        // Without short-circuits, so that it vectorises.
+        // 64 values at a time without short-circuits, so that it vectorises; after an update
+        // the first chunk differs.
         let same = p.len() == of.len()
-            && p.iter()
-                .zip(of.iter())
-                .fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()));
+            && p.chunks(64).zip(of.chunks(64)).all(|(x, y)| {
+                x.iter()
+                    .zip(y)
+                    .fold(true, |ok, (a, b)| ok & (a.to_bits() == b.to_bits()))
+            });
         if same && t.len() == p.len() {
             return;
         }
