@@ -201,6 +201,38 @@ fn gru_gates(
     }
 }
 
+/// [`gru_gates`] for elements `start..w` of every sample of one time step: rows of `3w` in `gi`
+/// and `gh`, of `w` in the rest.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gru_gates_rows(
+    start: usize,
+    w: usize,
+    gi: &[f32],
+    gh: &[f32],
+    hp: &[f32],
+    r: &mut [f32],
+    z: &mut [f32],
+    n: &mut [f32],
+    gh_n: &mut [f32],
+    h: &mut [f32],
+) {
+    for s in 0..hp.len() / w {
+        let (g3, g1) = (s * 3 * w..(s + 1) * 3 * w, s * w..(s + 1) * w);
+        gru_gates(
+            start,
+            &gi[g3.clone()],
+            &gh[g3],
+            &hp[g1.clone()],
+            &mut r[g1.clone()],
+            &mut z[g1.clone()],
+            &mut n[g1.clone()],
+            &mut gh_n[g1.clone()],
+            &mut h[g1],
+        );
+    }
+}
+
 /// The stored activations of one sample's GRU step that its backward pass reads.
 #[derive(Debug, Clone, Copy)]
 struct GruStep<'a> {
@@ -348,20 +380,7 @@ impl Kernels for Scalar {
         gh_n: &mut [f32],
         h: &mut [f32],
     ) {
-        for s in 0..hp.len() / w {
-            let (g3, g1) = (s * 3 * w..(s + 1) * 3 * w, s * w..(s + 1) * w);
-            gru_gates(
-                0,
-                &gi[g3.clone()],
-                &gh[g3],
-                &hp[g1.clone()],
-                &mut r[g1.clone()],
-                &mut z[g1.clone()],
-                &mut n[g1.clone()],
-                &mut gh_n[g1.clone()],
-                &mut h[g1],
-            );
-        }
+        gru_gates_rows(0, w, gi, gh, hp, r, z, n, gh_n, h);
     }
 
     #[inline(always)]
@@ -1181,20 +1200,7 @@ mod avx2 {
             gate_groups(w, gi, gh, hp, outs, [at(u)]);
         }
         if w % 8 != 0 {
-            for s in 0..samples {
-                let (g3, g1) = (s * 3 * w..(s + 1) * 3 * w, s * w..(s + 1) * w);
-                super::gru_gates(
-                    per * 8,
-                    &gi[g3.clone()],
-                    &gh[g3],
-                    &hp[g1.clone()],
-                    &mut r[g1.clone()],
-                    &mut z[g1.clone()],
-                    &mut n[g1.clone()],
-                    &mut gh_n[g1.clone()],
-                    &mut h[g1],
-                );
-            }
+            super::gru_gates_rows(per * 8, w, gi, gh, hp, r, z, n, gh_n, h);
         }
     }
 
