@@ -2219,6 +2219,11 @@ mod tests {
         assert!((tanh(100.0) - 1.0).abs() < 6e-7);
     }
 
+    /// The bit patterns of `v`, to compare kernels' outputs exactly.
+    fn bits(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|f| f.to_bits()).collect()
+    }
+
     /// Uniform in `[-scale, scale)`.
     fn uniform(rng: &mut crate::maze::rng::FastRng, scale: f32) -> f32 {
         ((rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0) * scale
@@ -2448,7 +2453,6 @@ mod tests {
                 let (mut dw_s, mut db_s) = (dw.clone(), db.clone());
                 Scalar.weight_grad(dy_rows, x_rows, &order, &mut dw_s, &mut db_s);
                 kern.weight_grad(dy_rows, x_rows, &order, &mut dw, &mut db);
-                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&dw_s), bits(&dw), "dW, {out} × {n}, {samples} samples");
                 assert_eq!(bits(&db_s), bits(&db), "db, {out} × {n}, {samples} samples");
             }
@@ -2506,7 +2510,6 @@ mod tests {
                     let mut dx_s = dx.clone();
                     Scalar.backward_dx(&w, dy_rows, &mut dx_s);
                     kern.backward_dx(&w, dy_rows, &mut dx);
-                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&dx_s), bits(&dx), "dx, {out} × {n}, {samples} samples");
                 }
             }
@@ -2534,7 +2537,6 @@ mod tests {
                     let (mut want, mut got) = (vec![0.0; samples * m], vec![f32::NAN; samples * m]);
                     Scalar.affine_rows(&wt, &b, &x, &mut want);
                     kern.affine_rows(&wt, &b, &x, &mut got);
-                    let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
                     assert_eq!(
                         bits(&want),
                         bits(&got),
